@@ -1,0 +1,11 @@
+# core/: physics, volumes, the ray-caster, color and image I/O, the headless GL context.
+# Each part is its own library target in its own folder; dustdome::core links them all.
+add_subdirectory(base)
+add_subdirectory(gl)
+add_subdirectory(image)
+
+add_library(dustdome_core INTERFACE)
+add_library(dustdome::core ALIAS dustdome_core)
+target_link_libraries(dustdome_core INTERFACE dustdome_base dustdome_gl dustdome_image)
+set_target_properties(dustdome_core PROPERTIES EXPORT_NAME core)
+install(TARGETS dustdome_core EXPORT dustdomeTargets)

@@ -1,0 +1,1 @@
+# fisheye/: cube faces to domemaster (issue [dome-output]).

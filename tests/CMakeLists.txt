@@ -1,0 +1,1 @@
+# Integration tests across libraries and the dustdome command.

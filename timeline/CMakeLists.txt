@@ -1,0 +1,1 @@
+# timeline/: show files and the keyframed timeline engine (issue [timeline]).
