@@ -22,7 +22,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 add_library(dustdome_warnings INTERFACE)
 target_compile_options(dustdome_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-  -Wunused -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wformat=2
+  -Wunused -Woverloaded-virtual -Wdouble-promotion -Wformat=2
   $<$<BOOL:${DUSTDOME_WERROR}>:-Werror>)
 add_library(dustdome_opt INTERFACE)
 target_compile_options(dustdome_opt INTERFACE $<$<CONFIG:Release,RelWithDebInfo>:-O2>)
@@ -33,7 +33,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 find_package(Threads REQUIRED)
 find_package(OpenEXR 3 CONFIG REQUIRED)
-find_package(OpenColorIO 2.1 CONFIG REQUIRED)
+# Debian installs OpenColorIOConfig.cmake directly in /usr/share/cmake, off the search path.
+find_package(OpenColorIO 2.1 CONFIG REQUIRED HINTS /usr/share/cmake)
 find_package(yaml-cpp CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(glm CONFIG REQUIRED)

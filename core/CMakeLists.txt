@@ -6,6 +6,6 @@ add_subdirectory(image)
 
 add_library(dustdome_core INTERFACE)
 add_library(dustdome::core ALIAS dustdome_core)
-target_link_libraries(dustdome_core INTERFACE dustdome_base dustdome_gl dustdome_image)
+target_link_libraries(dustdome_core INTERFACE dustdome_base)
 set_target_properties(dustdome_core PROPERTIES EXPORT_NAME core)
 install(TARGETS dustdome_core EXPORT dustdomeTargets)

@@ -1,0 +1,1 @@
+# dustdome_gl: headless OpenGL context and shaders (being written)

@@ -1,0 +1,1 @@
+# dustdome_image: EXR I/O (being written)
