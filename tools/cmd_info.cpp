@@ -5,7 +5,7 @@
 #include <cstdio>
 
 namespace dustdome::tools {
-void addInfoCommand(CLI::App& app, CommandContext&) {
+void addInfoCommands(CLI::App& app, CLI::App&, CommandContext&) {
     auto* cmd = app.add_subcommand("info", "Print the software and GL environment for bug reports");
     cmd->callback([] { std::printf("dustdome %s\n", std::string(versionString()).c_str()); });
 }

@@ -1,8 +1,9 @@
 #pragma once
-// The dustdome command: one binary, one subcommand per file (cmd_<name>.cpp). Each add*Command
-// registers its options and a callback that calls library code. Callbacks report failure by
-// throwing dustdome::Error (printed as "dustdome: error: ...", exit 1) or by setting
-// ctx.exitCode; only main() exits the process (STYLE.md: tools are thin).
+// The dustdome command: one binary, one file per area (cmd_<area>.cpp). Each add*Commands
+// registers its subcommands on `app` and its benchmarks under `dustdome bench` (the `bench` app),
+// with callbacks that call library code. Callbacks report failure by throwing dustdome::Error
+// (printed, exit 1) or by setting ctx.exitCode; only main() exits the process (STYLE.md: tools
+// are thin).
 #include <CLI/CLI.hpp>
 
 namespace dustdome::tools {
@@ -11,6 +12,6 @@ struct CommandContext {
     int exitCode = 0;
 };
 
-void addInfoCommand(CLI::App& app, CommandContext& ctx);
+void addInfoCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
 
 }  // namespace dustdome::tools

@@ -14,14 +14,19 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
 
     CommandContext ctx;
-    addInfoCommand(app, ctx);
+    CLI::App* bench = app.add_subcommand("bench", "Benchmarks; record their figures in docs/performance.md");
+    bench->require_subcommand(1);
+    addInfoCommands(app, *bench, ctx);
 
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         return app.exit(e);
+    } catch (const dustdome::InputError& e) {
+        std::fprintf(stderr, "%s\n", e.what());  // already "file:line:col: error: ..."
+        return 1;
     } catch (const dustdome::Error& e) {
-        std::fprintf(stderr, "dustdome: %s\n", e.what());
+        std::fprintf(stderr, "dustdome: error: %s\n", e.what());
         return 1;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "dustdome: internal error: %s\n", e.what());
