@@ -23,9 +23,11 @@ add_library(dustdome_warnings INTERFACE)
 target_compile_options(dustdome_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
   -Wunused -Woverloaded-virtual -Wdouble-promotion -Wformat=2
+  -Wno-missing-field-initializers  # C++20 designated initializers leave the rest defaulted
   $<$<BOOL:${DUSTDOME_WERROR}>:-Werror>)
 add_library(dustdome_opt INTERFACE)
-target_compile_options(dustdome_opt INTERFACE $<$<CONFIG:Release,RelWithDebInfo>:-O2>)
+# Math functions never set errno here, which lets the compiler inline and vectorize sqrt.
+target_compile_options(dustdome_opt INTERFACE -fno-math-errno)
 install(TARGETS dustdome_warnings dustdome_opt EXPORT dustdomeTargets)
 
 # Every dependency is a Debian 12 package installed by scripts/setup.
@@ -33,8 +35,9 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 find_package(Threads REQUIRED)
 find_package(OpenEXR 3 CONFIG REQUIRED)
-# Debian installs OpenColorIOConfig.cmake directly in /usr/share/cmake, off the search path.
-find_package(OpenColorIO 2.1 CONFIG REQUIRED HINTS /usr/share/cmake)
+# Debian's OpenColorIOConfig.cmake sits in /usr/share/cmake and computes a wrong prefix from
+# there ("/include"); its pkg-config file is right.
+pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO>=2.1)
 find_package(yaml-cpp CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(glm CONFIG REQUIRED)

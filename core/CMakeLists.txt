@@ -3,9 +3,10 @@
 add_subdirectory(base)
 add_subdirectory(gl)
 add_subdirectory(image)
+add_subdirectory(color)
 
 add_library(dustdome_core INTERFACE)
 add_library(dustdome::core ALIAS dustdome_core)
-target_link_libraries(dustdome_core INTERFACE dustdome_base)
+target_link_libraries(dustdome_core INTERFACE dustdome_base dustdome_gl dustdome_image dustdome_color)
 set_target_properties(dustdome_core PROPERTIES EXPORT_NAME core)
 install(TARGETS dustdome_core EXPORT dustdomeTargets)

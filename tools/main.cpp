@@ -2,6 +2,7 @@
 
 #include "dustdome/base/error.h"
 #include "dustdome/base/version.h"
+#include "dustdome/image/exr.h"
 
 #include <cstdio>
 #include <exception>
@@ -12,6 +13,8 @@ int main(int argc, char** argv) {
     CLI::App app{"dustdome: physically based nebulae for planetarium domes"};
     app.set_version_flag("--version", std::string(dustdome::versionString()));
     app.require_subcommand(1);
+
+    dustdome::image::setExrThreadCount(0);  // one EXR thread per hardware thread
 
     CommandContext ctx;
     CLI::App* bench = app.add_subcommand("bench", "Benchmarks; record their figures in docs/performance.md");

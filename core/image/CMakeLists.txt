@@ -1,1 +1,14 @@
-# dustdome_image: EXR I/O (being written)
+# dustdome_image: EXR reading and writing (atomic, multithreaded, attributes).
+add_library(dustdome_image src/exr.cpp)
+add_library(dustdome::image ALIAS dustdome_image)
+target_include_directories(dustdome_image PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(dustdome_image PUBLIC dustdome_base
+                      PRIVATE OpenEXR::OpenEXR dustdome_warnings dustdome_opt)
+set_target_properties(dustdome_image PROPERTIES EXPORT_NAME image)
+install(TARGETS dustdome_image EXPORT dustdomeTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+if(DUSTDOME_BUILD_TESTS)
+  dustdome_add_test(NAME image_tests SOURCES tests/exr_test.cpp LIBS dustdome_image)
+endif()

@@ -1,0 +1,75 @@
+#pragma once
+// OpenEXR I/O for frames, tables and test images. Writing is atomic (a temporary file, then a
+// rename), so a killed render never leaves a truncated frame under its final name.
+#include <array>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dustdome::image {
+
+// A float image with named channels, interleaved, row-major, top row first.
+struct Image {
+    int width = 0;
+    int height = 0;
+    std::vector<std::string> channels;  // e.g. {"R","G","B","A"} or {"Y"}
+    std::vector<float> pixels;          // width * height * channels.size()
+
+    Image() = default;
+    Image(int w, int h, std::vector<std::string> names);
+
+    std::size_t channelCount() const { return channels.size(); }
+    float& at(int x, int y, std::size_t c) { return pixels[index(x, y, c)]; }
+    float at(int x, int y, std::size_t c) const { return pixels[index(x, y, c)]; }
+    // The index of a channel by name, or nothing.
+    std::optional<std::size_t> channelIndex(const std::string& name) const;
+
+private:
+    std::size_t index(int x, int y, std::size_t c) const {
+        return (std::size_t(y) * std::size_t(width) + std::size_t(x)) * channels.size() + c;
+    }
+};
+
+enum class ExrPixelType { Half, Float };
+enum class ExrCompression { None, Zip, Zips, Piz, Dwaa, Dwab };
+
+// CIE xy chromaticities of the primaries and white point (the EXR 'chromaticities' attribute).
+struct Chromaticities {
+    std::array<float, 2> red, green, blue, white;
+};
+
+struct ExrAttributes {
+    std::map<std::string, std::string> strings;
+    std::map<std::string, float> floats;
+    std::map<std::string, int> ints;
+    std::optional<Chromaticities> chromaticities;
+};
+
+struct ExrWriteOptions {
+    ExrPixelType pixelType = ExrPixelType::Half;
+    ExrCompression compression = ExrCompression::Zip;
+    ExrAttributes attributes;
+};
+
+// Parses "none", "zip", "zips", "piz", "dwaa", "dwab"; throws dustdome::Error otherwise.
+ExrCompression parseExrCompression(const std::string& name);
+const char* exrCompressionName(ExrCompression c);
+
+// Writes img atomically. Throws dustdome::Error naming the file on failure.
+void writeExr(const std::filesystem::path& path, const Image& img, const ExrWriteOptions& options = {});
+
+// Reads every channel as float (channels in the file's order, which EXR sorts by name).
+// attributesOut, if given, receives the string, float and int attributes and chromaticities.
+// Throws dustdome::Error naming the file on failure (missing, not an EXR, truncated).
+Image readExr(const std::filesystem::path& path, ExrAttributes* attributesOut = nullptr);
+
+// Sets OpenEXR's global thread pool (0: one thread per hardware thread). Called by tools.
+void setExrThreadCount(int threads);
+int exrThreadCount();
+
+// The OpenEXR library version, e.g. "3.1.5".
+std::string openExrVersion();
+
+}  // namespace dustdome::image
