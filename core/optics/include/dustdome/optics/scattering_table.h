@@ -1,0 +1,119 @@
+#pragma once
+// The Monte-Carlo voxel scattering table of paper 000 (section 4.1 and appendix), with the
+// corrections of shared/DESIGN.md ("Monte-Carlo voxel table", "Table normalization"):
+//
+// A voxel of edge l is a sphere of equal volume, R = l (3/4π)^{1/3}. A photon enters on the
+// surface heading for the centre. Free paths use σ_ext = σ_sct/a and each interaction multiplies
+// the weight by a; low weights end by Russian roulette. Photons that leave unscattered are
+// direct light and are not tallied. B[k] is the weight per photon leaving in μ-bin k; the table
+// stores the scattering emissivity per unit length
+//     S(τ, μ_k) = B[k] / (2π Δμ) / (2R/l),
+// whose optically thin limit is single scattering, S → τ p(μ)/(2π).
+// τ is the voxel's scattering depth per voxel length l (σ_sct l); the optical depth along the full
+// chord 2R is (τ/a)(2R/l).
+#include "dustdome/optics/phase_function.h"
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace dustdome {
+class Progress;
+}
+
+namespace dustdome::optics {
+
+// R/l for the voxel sphere of equal volume: (3/4π)^{1/3} ≈ 0.6204.
+inline constexpr double k_voxelSphereRadius = 0.62035049089940001;
+// The chord through the centre in voxel lengths, 2R/l ≈ 1.2407.
+inline constexpr double k_voxelChord = 2.0 * k_voxelSphereRadius;
+
+struct TableGrid {
+    int tauCount = 1000;  // rows τ_i = τ_min + i (τ_max − τ_min)/(tauCount − 1); one row: τ_min
+    double tauMin = 0.0;
+    double tauMax = 10.0;
+    int muBins = 72;  // equal bins in μ from −1 to +1
+
+    double tau(int row) const;
+    double muBinWidth() const { return 2.0 / muBins; }
+    double muCentre(int bin) const { return -1.0 + (bin + 0.5) * muBinWidth(); }
+    std::size_t size() const { return std::size_t(tauCount) * std::size_t(muBins); }
+    // Throws dustdome::Error naming the bad field.
+    void validate() const;
+};
+
+struct ScatteringTableParams {
+    double albedo = 0.6;  // paper 000 section 4.1: a = 0.6, g = 0.6 for interstellar dust
+    std::shared_ptr<const PhaseFunction> phase = std::make_shared<HenyeyGreenstein>(0.6);
+    TableGrid grid;
+    std::uint64_t photons = 100000;  // per τ row (the default table in ~7 s on 2 cores)
+    std::uint64_t seed = 1;
+
+    // Throws dustdome::Error naming the bad parameter.
+    void validate() const;
+    // Every input that changes the result, including the code versions, as text (the cache
+    // stores it in full and checks it on load).
+    std::string cacheKey() const;
+};
+
+class ScatteringTable {
+public:
+    ScatteringTable() = default;
+    // values and standardError: grid.size() entries, row-major (τ rows, μ bins).
+    ScatteringTable(TableGrid grid, std::vector<float> values, std::vector<float> standardError);
+
+    const TableGrid& grid() const { return m_grid; }
+    // S at row i (τ_i) and bin k (centre μ_k).
+    double value(int row, int bin) const { return double(m_values[index(row, bin)]); }
+    // The Monte-Carlo standard error of value(row, bin) (0 where no photon contributed).
+    double standardError(int row, int bin) const { return double(m_stdErr[index(row, bin)]); }
+    std::span<const float> values() const { return m_values; }
+    std::span<const float> standardErrors() const { return m_stdErr; }
+
+    // S(τ, μ), bilinear: linear in τ between rows and linear in μ between bin centres (constant
+    // in the outer half-bins), as a GL_LINEAR texture lookup at texel centres gives.
+    // Outside the grid, chosen to be finite and physical (docs/optics.md):
+    //  - τ > τ_max: the last row. A voxel that dense is opaque; the light it scatters per unit
+    //    incident flux saturates (it reflects like a semi-infinite medium), so S stops changing.
+    //  - τ < τ_min: S(τ_min) τ/τ_min, the thin limit's proportionality to τ.
+    //  - τ ≤ 0 or NaN: 0. μ is clamped to [−1, 1].
+    double lookup(double tau, double mu) const;
+
+    // The total fraction of the incident light scattered out in row i, Σ_k B[k] = Σ_k S 2πΔμ 2R/l.
+    double scatteredFraction(int row) const;
+
+private:
+    std::size_t index(int row, int bin) const {
+        return std::size_t(row) * std::size_t(m_grid.muBins) + std::size_t(bin);
+    }
+    double rowLookup(int row, double mu) const;
+
+    TableGrid m_grid;
+    std::vector<float> m_values;
+    std::vector<float> m_stdErr;
+};
+
+struct ScatteringTableStats {
+    std::uint64_t photons = 0;       // photons traced (all rows)
+    std::uint64_t interactions = 0;  // scattering events (all rows)
+    double seconds = 0.0;            // wall time of the computation
+};
+
+// Runs the simulation on the calling thread's TBB arena (all its threads). The result depends
+// only on params, never on the thread count: photons are split into fixed blocks of
+// k_photonsPerBlock, each with its own RNG stream seeded from (seed, row, block), and blocks are
+// summed in order. progress, if given, advances by one per τ row.
+inline constexpr std::uint64_t k_photonsPerBlock = 4096;
+// Blocks traced in sequence by one task (a unit of parallel work).
+inline constexpr std::uint64_t k_blocksPerTask = 8;
+ScatteringTable computeScatteringTable(const ScatteringTableParams& params,
+                                       ScatteringTableStats* stats = nullptr,
+                                       Progress* progress = nullptr);
+
+// Bumped whenever computeScatteringTable's results change for the same params (part of the cache
+// key, together with dustdome::k_cacheCodeVersion).
+inline constexpr int k_scatteringTableAlgorithmVersion = 1;
+
+}  // namespace dustdome::optics
