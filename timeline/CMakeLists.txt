@@ -1,1 +1,29 @@
 # timeline/: show files and the keyframed timeline engine (issue [timeline]).
+# Parses and validates show files (libyaml) against the parameter declarations in schema.cpp and
+# evaluates the scene state (core/scene) at any frame. No GL.
+add_library(dustdome_timeline
+  src/curve.cpp src/docs.cpp src/schema.cpp src/show.cpp src/yaml_document.cpp)
+add_library(dustdome::timeline ALIAS dustdome_timeline)
+target_include_directories(dustdome_timeline PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+# Show files are read with libyaml (Debian libyaml-dev; see src/yaml_document.h for why not
+# yaml-cpp).
+pkg_check_modules(LIBYAML REQUIRED IMPORTED_TARGET yaml-0.1)
+# Only the header-only spectral-type table of core/optics is used (spectral_types.h).
+target_include_directories(dustdome_timeline PRIVATE ${PROJECT_SOURCE_DIR}/core/optics/include)
+target_link_libraries(dustdome_timeline PUBLIC dustdome_scene dustdome_base glm::glm
+                      PRIVATE PkgConfig::LIBYAML dustdome_warnings dustdome_opt)
+set_target_properties(dustdome_timeline PROPERTIES EXPORT_NAME timeline)
+install(TARGETS dustdome_timeline EXPORT dustdomeTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+if(DUSTDOME_BUILD_TESTS)
+  dustdome_add_test(NAME timeline_tests
+    SOURCES tests/curve_test.cpp tests/show_test.cpp tests/bad_input_test.cpp
+            tests/cli_test.cpp
+    LIBS dustdome_timeline)
+  target_include_directories(timeline_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/optics/include)
+  # The CLI test runs the built dustdome binary.
+  add_dependencies(timeline_tests dustdome)
+  target_compile_definitions(timeline_tests PRIVATE DUSTDOME_EXE="$<TARGET_FILE:dustdome>")
+endif()

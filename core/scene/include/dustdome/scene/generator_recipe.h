@@ -21,11 +21,11 @@ struct DustGeneratorRecipe {
     glm::dvec3 center{0.0};           // bubble centre, box coordinates in [-1, 1]
     double bubbleRadius = 0.35;       // inner radius of the shell
     double bubbleDensity = 0.02;      // relative density inside the bubble
-    double shellThickness = 0.08;     // width of the swept-up shell's sharp rise
+    double shellThickness = 0.08;     // width of the swept-up shell's sharp rise (to the peak 1.0)
     double falloffLength = 0.2;       // e-folding length of the density beyond the shell
     glm::dvec3 cloudDirection{0.0, 0.0, -1.0};  // from the centre toward the dense far side
     double cloudDistance = 0.45;      // distance from the centre to the cloud's front
-    double cloudEdgeWidth = 0.05;     // softness of the cloud's front
+    double cloudEdgeWidth = 0.05;     // width of the front (half density at cloudDistance)
     double cloudDensity = 3.0;        // relative density of the far-side cloud
     double noiseAmplitude = 0.6;      // relative modulation: density *= max(0, 1 + amp * noise)
     double noiseFrequency = 4.0;      // noise cycles across the box's longest edge

@@ -1,0 +1,152 @@
+#pragma once
+// The evaluated scene state at one frame: everything the renderer needs, as plain structs.
+// timeline/ fills it from a show file (docs/show-format.md); `dustdome eval` prints it as JSON
+// (scene_json.h); the ray-caster and the dome output consume it. core knows nothing of show files.
+//
+// Units and frames, stated once (docs/show-format.md): lengths in parsecs (pc); the world frame is
+// right-handed with +Y up; the camera-local frame is +X right, +Y up, looking along -Z (as glTF),
+// and Camera::orientation maps camera-local vectors to world vectors. Angles are in degrees,
+// temperatures in kelvin, luminosities in solar luminosities (L_sun), colors scene-linear RGB in
+// the renderer's B/V/R working space (DESIGN.md).
+#include "dustdome/scene/generator_recipe.h"
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <glm/gtc/quaternion.hpp>
+#include <glm/vec3.hpp>
+
+namespace dustdome::scene {
+
+struct ShowInfo {
+    std::string name;              // used in output file names ({show})
+    std::string sourceFile;        // the show file as given
+    std::uint64_t sourceHash = 0;  // StableHash of the show file's bytes (stamped into frames)
+    double fps = 30.0;             // frames per second; t = frame / fps
+    std::int64_t firstFrame = 0;   // inclusive
+    std::int64_t lastFrame = 0;    // inclusive
+};
+
+struct FrameTime {
+    std::int64_t frame = 0;
+    double seconds = 0.0;  // frame / fps, never accumulated
+};
+
+struct Dome {
+    int size = 1024;      // domemaster edge in pixels (square frame)
+    double fovDeg = 180;  // fisheye field of view
+    double tiltDeg = 0;   // elevation on the dome at which the camera's forward direction appears
+};
+
+// How the camera's orientation was given; the renderer only reads Camera::orientation.
+enum class CameraAim { Orientation = 0, LookAt = 1 };
+
+struct Camera {
+    glm::dvec3 position{0.0, 0.0, 10.0};  // pc, world
+    glm::dquat orientation{1, 0, 0, 0};   // unit; camera-local to world (glm order w, x, y, z)
+    CameraAim aim = CameraAim::Orientation;
+    glm::dvec3 target{0.0, 0.0, -1.0};  // look-at point (pc), meaningful when aim == LookAt
+    glm::dvec3 up{0.0, 1.0, 0.0};       // world up hint for look-at
+    double perspectiveFovDeg = 60.0;    // vertical FOV of perspective stills only
+    double exposure = 0.0;              // photographic stops applied before the view transform
+};
+
+// An axis-aligned box in world coordinates.
+struct VolumeBox {
+    glm::dvec3 origin{-5.0};  // min corner, pc
+    glm::dvec3 size{10.0};    // extent per axis, pc
+};
+
+enum class VolumeSourceKind { None = 0, Generator = 1, File = 2 };
+
+struct DustSource {
+    VolumeSourceKind kind = VolumeSourceKind::Generator;  // Generator or File
+    DustGeneratorRecipe generator;                        // kind == Generator
+    std::string file;              // kind == File: path resolved against the show's folder
+    std::string grid = "density";  // grid name inside the file
+    VolumeBox box;
+    double density = 1.0;       // V-band scattering depth per pc (tau_sct/pc) at relative density 1
+    double densityScale = 1.0;  // animatable multiplier of density
+};
+
+struct EmissionSource {
+    VolumeSourceKind kind = VolumeSourceKind::None;  // None or File
+    std::string file;
+    std::string grid = "emission";
+    VolumeBox box;
+    double strength = 1.0;  // multiplies the grid: scene-linear radiance per pc
+    glm::dvec3 color{1.0};  // linear RGB tint of the emission
+};
+
+struct DustOptics {
+    double albedo = 0.6;  // single-scattering albedo a, [0, 1]
+    double g = 0.6;       // Henyey-Greenstein asymmetry, (-1, 1)
+    double rv = 3.1;      // R_V of the CCM89 extinction law, > 0
+};
+
+struct Nebula {
+    DustSource dust;
+    DustOptics optics;
+    EmissionSource emission;
+    double interstellarExtinction = 0.0;  // V-band extinction depth per pc outside the box
+};
+
+enum class StarColorMode { Temperature = 0, Rgb = 1 };
+
+struct Star {
+    std::string name;
+    glm::dvec3 position{0.0};  // pc, world
+    double luminosity = 1.0;   // L_sun
+    StarColorMode colorMode = StarColorMode::Temperature;
+    double temperatureK = 5772.0;  // colorMode == Temperature (the Sun by default)
+    std::string spectralType;      // when the temperature came from a constant spectral type
+    glm::dvec3 rgb{1.0};           // colorMode == Rgb: linear RGB, multiplies the luminosity
+};
+
+enum class QualityPreset { Draft = 0, Preview = 1, Final = 2 };
+
+enum class ImageFormat { Exr = 0, Png = 1 };
+enum class ExrPixelType { Half = 0, Float = 1 };
+
+struct Output {
+    std::string directory = "renders";  // resolved against the show's folder
+    // Placeholders: {show}, {frame} or {frame:0Nd} (zero-padded to N digits), {ext}.
+    std::string pattern = "{show}.{frame:05d}.{ext}";
+    std::vector<ImageFormat> formats{ImageFormat::Exr};
+    ExrPixelType exrPixelType = ExrPixelType::Half;
+    std::string exrColorspace = "ACES2065-1";  // scene-linear space of EXR frames
+    int pngBits = 8;                           // 8 or 16
+    std::string ocioDisplay;                   // empty: the config's default display
+    std::string ocioView;                      // empty: the display's default view
+};
+
+struct SceneState {
+    ShowInfo show;
+    FrameTime time;
+    Dome dome;
+    Camera camera;
+    Nebula nebula;
+    std::vector<Star> stars;
+    QualityPreset quality = QualityPreset::Preview;
+    Output output;
+};
+
+// Stable names, as written in show files and JSON.
+std::string_view toString(VolumeSourceKind k);
+std::string_view toString(CameraAim a);
+std::string_view toString(StarColorMode m);
+std::string_view toString(QualityPreset q);
+std::string_view toString(ImageFormat f);  // also the file extension
+std::string_view toString(ExrPixelType t);
+
+// The file name of a frame: output.pattern with its placeholders replaced (no directory).
+// The pattern must have been checked by checkFramePattern.
+std::string framePath(const Output& output, std::string_view showName, std::int64_t frame,
+                      ImageFormat format);
+
+// Checks a pattern; returns an empty string if it is valid, otherwise what is wrong with it.
+std::string checkFramePattern(std::string_view pattern);
+
+}  // namespace dustdome::scene

@@ -1,0 +1,118 @@
+#include "dustdome/scene/scene.h"
+
+#include "dustdome/base/check.h"
+
+#include <cstdio>
+
+namespace dustdome::scene {
+
+std::string_view toString(VolumeSourceKind k) {
+    switch (k) {
+        case VolumeSourceKind::None:
+            return "none";
+        case VolumeSourceKind::Generator:
+            return "generator";
+        case VolumeSourceKind::File:
+            return "file";
+    }
+    return "?";
+}
+std::string_view toString(CameraAim a) {
+    return a == CameraAim::LookAt ? "look_at" : "orientation";
+}
+std::string_view toString(StarColorMode m) {
+    return m == StarColorMode::Rgb ? "rgb" : "temperature";
+}
+std::string_view toString(QualityPreset q) {
+    switch (q) {
+        case QualityPreset::Draft:
+            return "draft";
+        case QualityPreset::Preview:
+            return "preview";
+        case QualityPreset::Final:
+            return "final";
+    }
+    return "?";
+}
+std::string_view toString(ImageFormat f) {
+    return f == ImageFormat::Png ? "png" : "exr";
+}
+std::string_view toString(ExrPixelType t) {
+    return t == ExrPixelType::Float ? "float" : "half";
+}
+
+namespace {
+// Calls onText for literal runs and onField(name, width) for each {name} or {name:0Nd}.
+// Returns an error description, or "" when the pattern is well formed.
+template <class Text, class Field>
+std::string scanPattern(std::string_view p, Text onText, Field onField) {
+    std::size_t i = 0;
+    while (i < p.size()) {
+        const std::size_t open = p.find_first_of("{}", i);
+        if (open == std::string_view::npos) {
+            onText(p.substr(i));
+            break;
+        }
+        onText(p.substr(i, open - i));
+        if (p[open] == '}') return "unmatched '}' at character " + std::to_string(open + 1);
+        const std::size_t close = p.find('}', open);
+        if (close == std::string_view::npos)
+            return "unmatched '{' at character " + std::to_string(open + 1);
+        std::string_view field = p.substr(open + 1, close - open - 1);
+        int width = 0;
+        const std::size_t colon = field.find(':');
+        std::string_view name = field.substr(0, colon);
+        if (colon != std::string_view::npos) {
+            // The only format spec is Python's zero-padded integer, "0Nd" (1 <= N <= 18).
+            std::string_view spec = field.substr(colon + 1);
+            const bool ok = spec.size() >= 3 && spec.size() <= 4 && spec.front() == '0' &&
+                            spec.back() == 'd' && spec[1] >= '0' && spec[1] <= '9' &&
+                            (spec.size() == 3 || (spec[2] >= '0' && spec[2] <= '9'));
+            if (ok) width = std::stoi(std::string(spec.substr(1, spec.size() - 2)));
+            if (!ok || width < 1 || width > 18 || name != "frame")
+                return "bad format '{" + std::string(field) +
+                       "}': only {frame:0Nd} with 1 <= N <= 18 takes a format";
+        }
+        if (name != "show" && name != "frame" && name != "ext")
+            return "unknown placeholder '{" + std::string(name) +
+                   "}' (known: {show}, {frame}, {frame:0Nd}, {ext})";
+        onField(name, width);
+        i = close + 1;
+    }
+    return {};
+}
+}  // namespace
+
+std::string checkFramePattern(std::string_view pattern) {
+    bool hasFrame = false;
+    std::string err = scanPattern(
+        pattern, [](std::string_view) {},
+        [&](std::string_view name, int) { hasFrame |= name == "frame"; });
+    if (!err.empty()) return err;
+    if (!hasFrame) return "needs a {frame} placeholder so that frames get distinct names";
+    if (pattern.find('/') != std::string_view::npos && pattern.find("..") != std::string_view::npos)
+        return "must not leave the output directory ('..')";
+    return {};
+}
+
+std::string framePath(const Output& output, std::string_view showName, std::int64_t frame,
+                      ImageFormat format) {
+    std::string out;
+    const std::string err = scanPattern(
+        output.pattern, [&](std::string_view t) { out += t; },
+        [&](std::string_view name, int width) {
+            if (name == "show") {
+                out += showName;
+            } else if (name == "ext") {
+                out += toString(format);
+            } else {
+                char buf[32];
+                std::snprintf(buf, sizeof buf, "%0*lld", width, static_cast<long long>(frame));
+                out += buf;
+            }
+        });
+    DD_CHECK_MSG(err.empty(), err);
+    return out;
+}
+
+}  // namespace dustdome::scene

@@ -1,0 +1,372 @@
+#include "dustdome/timeline/schema.h"
+
+#include "dustdome/optics/spectral_types.h"
+
+#include <cstdio>
+
+namespace dustdome::timeline {
+
+std::string_view toString(ParamType type) {
+    switch (type) {
+        case ParamType::Number:
+            return "number";
+        case ParamType::Integer:
+            return "integer";
+        case ParamType::Vec3:
+            return "vec3";
+        case ParamType::Color:
+            return "color";
+        case ParamType::Orientation:
+            return "quaternion";
+        case ParamType::Temperature:
+            return "temperature";
+        case ParamType::String:
+            return "string";
+        case ParamType::Path:
+            return "path";
+        case ParamType::Enum:
+            return "enum";
+        case ParamType::EnumList:
+            return "enum list";
+    }
+    return "?";
+}
+
+bool Range::contains(double v) const {
+    if (minOpen ? !(v > min) : !(v >= min)) return false;
+    if (maxOpen ? !(v < max) : !(v <= max)) return false;
+    return true;
+}
+
+namespace {
+std::string num(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.10g", v);
+    return buf;
+}
+}  // namespace
+
+std::string Range::describe() const {
+    if (nonZero) {
+        Range r = *this;
+        r.nonZero = false;
+        const std::string rest = r.describe();
+        return rest.empty() ? "not zero" : rest + ", not zero";
+    }
+    const bool lo = min > -std::numeric_limits<double>::infinity();
+    const bool hi = max < std::numeric_limits<double>::infinity();
+    if (lo && hi) {
+        if (min == max) return "exactly " + num(min);
+        return std::string("in ") + (minOpen ? "(" : "[") + num(min) + ", " + num(max) +
+               (maxOpen ? ")" : "]");
+    }
+    if (lo) return (minOpen ? "> " : ">= ") + num(min);
+    if (hi) return (maxOpen ? "< " : "<= ") + num(max);
+    return {};
+}
+
+std::string ParamDecl::path() const {
+    return section.empty() ? std::string(key) : std::string(section) + "." + std::string(key);
+}
+
+namespace {
+
+constexpr double k_inf = std::numeric_limits<double>::infinity();
+constexpr Range k_any{};
+constexpr Range k_positive{0.0, k_inf, true, false};
+constexpr Range k_nonNegative{0.0, k_inf, false, false};
+constexpr Range k_nonZero{-k_inf, k_inf, false, false, true};
+constexpr Range closed(double a, double b) {
+    return Range{a, b, false, false};
+}
+constexpr Range open(double a, double b) {
+    return Range{a, b, true, true};
+}
+
+// Binding constructors: `expr` names the scene field, with `s` the scene and `i` the list index.
+#define DD_NUM(expr)                                                               \
+    Binding {                                                                      \
+        .number = [](Scene& s, std::size_t i) -> double& { return (void)i, expr; } \
+    }
+#define DD_VEC(expr)                                                                 \
+    Binding {                                                                        \
+        .vec3 = [](Scene& s, std::size_t i) -> glm::dvec3& { return (void)i, expr; } \
+    }
+#define DD_QUAT(expr)                                                                \
+    Binding {                                                                        \
+        .quat = [](Scene& s, std::size_t i) -> glm::dquat& { return (void)i, expr; } \
+    }
+#define DD_INT(type, expr)                                       \
+    Binding {                                                    \
+        .integer = [](Scene& s, std::size_t i, std::int64_t v) { \
+            (void)i;                                             \
+            expr = static_cast<type>(v);                         \
+        }                                                        \
+    }
+#define DD_TEXT(expr)                                                                    \
+    Binding {                                                                            \
+        .text = [](Scene& s, std::size_t i, const std::string& v) { (void)i, expr = v; } \
+    }
+// Handled by the parser itself (mutually exclusive keys, derived values).
+#define DD_SPECIAL \
+    Binding {}
+
+std::vector<std::string> spectralTypeNames() {
+    std::vector<std::string> names;
+    for (const optics::SpectralType& t : optics::k_spectralTypes) names.emplace_back(t.name);
+    return names;
+}
+
+std::vector<ParamDecl> makeParameters() {
+    using P = ParamType;
+    using scene::ExrPixelType;
+    using scene::ImageFormat;
+    using scene::QualityPreset;
+    // clang-format off
+    std::vector<ParamDecl> p = {
+    {"", "version", P::Integer, false, closed(1, 1), "1", false, "",
+     "show-file format version", {}, DD_SPECIAL},
+
+    {"show", "name", P::String, false, k_any, "", true, "",
+     "the show's name, used in output file names ({show})", {}, DD_TEXT(s.show.name)},
+    {"show", "fps", P::Number, false, k_positive, "30", false, "1/s",
+     "frames per second; a frame's time is frame / fps", {}, DD_NUM(s.show.fps)},
+    {"show", "frame_start", P::Integer, false, closed(0, 1e15), "0", false, "frame",
+     "first frame (inclusive)", {}, DD_INT(std::int64_t, s.show.firstFrame)},
+    {"show", "frame_end", P::Integer, false, closed(0, 1e15), "", false, "frame",
+     "last frame (inclusive); give this or duration", {}, DD_SPECIAL},
+    {"show", "duration", P::Number, false, k_positive, "", false, "s",
+     "length of the show; frame_end = frame_start + round(duration * fps) - 1", {}, DD_SPECIAL},
+
+    {"dome", "size", P::Integer, false, closed(1, 65536), "1024", false, "px",
+     "domemaster edge length (the frame is square)", {}, DD_INT(int, s.dome.size)},
+    {"dome", "fov", P::Number, false, Range{0, 360, true, false}, "180", false, "deg",
+     "fisheye field of view", {}, DD_NUM(s.dome.fovDeg)},
+    {"dome", "tilt", P::Number, true, closed(-90, 90), "0", false, "deg",
+     "elevation on the dome at which the camera's forward direction appears", {},
+     DD_NUM(s.dome.tiltDeg)},
+
+    {"camera", "position", P::Vec3, true, k_any, "[0, 0, 10]", false, "pc",
+     "camera position in the world", {}, DD_VEC(s.camera.position)},
+    {"camera", "look_at", P::Vec3, true, k_any, "", false, "pc",
+     "point the camera looks at (instead of orientation); interpolates as a point", {},
+     DD_VEC(s.camera.target)},
+    {"camera", "up", P::Vec3, true, k_nonZero, "[0, 1, 0]", false, "",
+     "world direction that appears up when aiming with look_at", {}, DD_VEC(s.camera.up)},
+    {"camera", "orientation", P::Orientation, true, k_nonZero, "{w: 1, x: 0, y: 0, z: 0}", false,
+     "", "rotation from camera-local (+X right, +Y up, looking along -Z) to world", {},
+     DD_QUAT(s.camera.orientation)},
+    {"camera", "fov", P::Number, true, open(0, 180), "60", false, "deg",
+     "vertical field of view of perspective stills (the dome uses dome.fov)", {},
+     DD_NUM(s.camera.perspectiveFovDeg)},
+    {"camera", "exposure", P::Number, true, closed(-64, 64), "0", false, "stops",
+     "exposure applied before the view transform: radiance times 2^exposure", {},
+     DD_NUM(s.camera.exposure)},
+
+    {"nebula", "interstellar_extinction", P::Number, true, k_nonNegative, "0", false, "1/pc",
+     "constant V-band extinction depth per pc outside the dust box", {},
+     DD_NUM(s.nebula.interstellarExtinction)},
+
+    {"nebula.dust", "density", P::Number, false, k_nonNegative, "1", false, "tau_sct/pc",
+     "V-band scattering depth per pc where the relative density is 1", {},
+     DD_NUM(s.nebula.dust.density)},
+    {"nebula.dust", "density_scale", P::Number, true, k_nonNegative, "1", false, "",
+     "animatable factor on the density", {}, DD_NUM(s.nebula.dust.densityScale)},
+    {"nebula.dust", "file", P::Path, false, k_any, "", false, "",
+     "dust from a file (.vdb or a raw grid's .json sidecar) instead of the generator", {},
+     DD_SPECIAL},
+    {"nebula.dust", "grid", P::String, false, k_any, "density", false, "",
+     "grid name inside the file", {}, DD_TEXT(s.nebula.dust.grid)},
+
+    {"nebula.dust.box", "origin", P::Vec3, false, k_any, "[-5, -5, -5]", false, "pc",
+     "minimum corner of the dust box", {}, DD_VEC(s.nebula.dust.box.origin)},
+    {"nebula.dust.box", "size", P::Vec3, false, k_positive, "[10, 10, 10]", false, "pc",
+     "extent of the dust box along x, y, z", {}, DD_VEC(s.nebula.dust.box.size)},
+
+    {"nebula.dust.generator", "resolution", P::Integer, false, closed(8, 2048), "128", false,
+     "voxels", "voxels along the box's longest edge", {},
+     DD_INT(int, s.nebula.dust.generator.resolution)},
+    {"nebula.dust.generator", "seed", P::Integer, false, closed(0, 4294967295.0), "1", false, "",
+     "noise permutation seed", {}, DD_INT(std::uint32_t, s.nebula.dust.generator.seed)},
+    {"nebula.dust.generator", "center", P::Vec3, false, closed(-1, 1), "[0, 0, 0]", false, "box",
+     "bubble centre in box coordinates (-1 to 1 per axis)", {},
+     DD_VEC(s.nebula.dust.generator.center)},
+    {"nebula.dust.generator", "bubble_radius", P::Number, false, k_positive, "0.35", false,
+     "half-extent", "inner radius of the swept-up shell", {},
+     DD_NUM(s.nebula.dust.generator.bubbleRadius)},
+    {"nebula.dust.generator", "bubble_density", P::Number, false, k_nonNegative, "0.02", false,
+     "relative", "density inside the bubble", {}, DD_NUM(s.nebula.dust.generator.bubbleDensity)},
+    {"nebula.dust.generator", "shell_thickness", P::Number, false, k_positive, "0.08", false,
+     "half-extent", "width of the shell's sharp rise", {},
+     DD_NUM(s.nebula.dust.generator.shellThickness)},
+    {"nebula.dust.generator", "falloff_length", P::Number, false, k_positive, "0.2", false,
+     "half-extent", "e-folding length of the density beyond the shell", {},
+     DD_NUM(s.nebula.dust.generator.falloffLength)},
+    {"nebula.dust.generator", "cloud_direction", P::Vec3, false, k_nonZero, "[0, 0, -1]", false,
+     "", "direction from the centre toward the dense far-side cloud", {},
+     DD_VEC(s.nebula.dust.generator.cloudDirection)},
+    {"nebula.dust.generator", "cloud_distance", P::Number, false, k_nonNegative, "0.45", false,
+     "half-extent", "distance from the centre to the cloud's front", {},
+     DD_NUM(s.nebula.dust.generator.cloudDistance)},
+    {"nebula.dust.generator", "cloud_edge_width", P::Number, false, k_positive, "0.05", false,
+     "half-extent", "softness of the cloud's front", {},
+     DD_NUM(s.nebula.dust.generator.cloudEdgeWidth)},
+    {"nebula.dust.generator", "cloud_density", P::Number, false, k_nonNegative, "3", false,
+     "relative", "density of the far-side cloud", {},
+     DD_NUM(s.nebula.dust.generator.cloudDensity)},
+    {"nebula.dust.generator", "noise_amplitude", P::Number, false, k_nonNegative, "0.6", false,
+     "relative", "noise modulation: density *= max(0, 1 + amplitude * noise)", {},
+     DD_NUM(s.nebula.dust.generator.noiseAmplitude)},
+    {"nebula.dust.generator", "noise_frequency", P::Number, false, k_positive, "4", false,
+     "cycles", "noise cycles across the box's longest edge", {},
+     DD_NUM(s.nebula.dust.generator.noiseFrequency)},
+    {"nebula.dust.generator", "noise_octaves", P::Integer, false, closed(1, 16), "4", false, "",
+     "fractal noise octaves", {}, DD_INT(int, s.nebula.dust.generator.noiseOctaves)},
+    {"nebula.dust.generator", "noise_persistence", P::Number, false, closed(0, 1), "0.5", false,
+     "", "amplitude ratio between successive octaves", {},
+     DD_NUM(s.nebula.dust.generator.noisePersistence)},
+
+    {"nebula.optics", "albedo", P::Number, true, closed(0, 1), "0.6", false, "",
+     "single-scattering albedo a (tau_opt = tau_sct / a)", {}, DD_NUM(s.nebula.optics.albedo)},
+    {"nebula.optics", "g", P::Number, true, open(-1, 1), "0.6", false, "",
+     "Henyey-Greenstein asymmetry parameter", {}, DD_NUM(s.nebula.optics.g)},
+    {"nebula.optics", "rv", P::Number, true, Range{0, 20, true, false}, "3.1", false, "",
+     "R_V of the Cardelli-Clayton-Mathis (1989) extinction law", {},
+     DD_NUM(s.nebula.optics.rv)},
+
+    {"nebula.emission", "file", P::Path, false, k_any, "", false, "",
+     "emission (ionized gas) from a file (.vdb or a raw grid's .json sidecar); none if absent",
+     {}, DD_SPECIAL},
+    {"nebula.emission", "grid", P::String, false, k_any, "emission", false, "",
+     "grid name inside the file", {}, DD_TEXT(s.nebula.emission.grid)},
+    {"nebula.emission", "strength", P::Number, true, k_nonNegative, "1", false, "1/pc",
+     "factor on the grid's values: scene-linear radiance per pc", {},
+     DD_NUM(s.nebula.emission.strength)},
+    {"nebula.emission", "color", P::Color, true, k_nonNegative, "[1, 1, 1]", false, "",
+     "linear RGB tint of the emission", {}, DD_VEC(s.nebula.emission.color)},
+    {"nebula.emission.box", "origin", P::Vec3, false, k_any, "", false, "pc",
+     "minimum corner of the emission box (default: the dust box)", {},
+     DD_VEC(s.nebula.emission.box.origin)},
+    {"nebula.emission.box", "size", P::Vec3, false, k_positive, "", false, "pc",
+     "extent of the emission box (default: the dust box)", {},
+     DD_VEC(s.nebula.emission.box.size)},
+
+    {"stars", "name", P::String, false, k_any, "", true, "",
+     "the star's name, unique in the show", {}, DD_TEXT(s.stars[i].name)},
+    {"stars", "position", P::Vec3, true, k_any, "[0, 0, 0]", false, "pc",
+     "star position in the world", {}, DD_VEC(s.stars[i].position)},
+    {"stars", "luminosity", P::Number, true, k_positive, "1", false, "L_sun",
+     "bolometric luminosity in solar luminosities", {}, DD_NUM(s.stars[i].luminosity)},
+    {"stars", "temperature", P::Temperature, true, k_positive, "5772", false, "K",
+     "effective temperature (or a spectral type name per key); sets the color", {},
+     DD_NUM(s.stars[i].temperatureK)},
+    {"stars", "spectral_type", P::Enum, false, k_any, "", false, "",
+     "main-sequence type instead of temperature (Pecaut & Mamajek 2013)", spectralTypeNames(),
+     DD_SPECIAL},
+    {"stars", "color", P::Color, true, k_nonNegative, "", false, "",
+     "explicit linear RGB instead of temperature; multiplies the luminosity", {},
+     DD_VEC(s.stars[i].rgb)},
+
+    {"quality", "preset", P::Enum, false, k_any, "preview", false, "",
+     "render quality; the ray-caster defines what each preset means",
+     {"draft", "preview", "final"},
+     Binding{.choice = [](Scene& s, std::size_t, int c) { s.quality = QualityPreset(c); }}},
+
+    {"output", "directory", P::Path, false, k_any, "renders", false, "",
+     "where frames go, relative to the show file's folder", {}, DD_TEXT(s.output.directory)},
+    {"output", "pattern", P::String, false, k_any, "\"{show}.{frame:05d}.{ext}\"", false, "",
+     "frame file name: {show}, {frame} or {frame:0Nd} (N digits), {ext}", {},
+     DD_TEXT(s.output.pattern)},
+    {"output", "formats", P::EnumList, false, k_any, "[exr]", false, "",
+     "image formats written per frame", {"exr", "png"},
+     Binding{.choiceList =
+                 [](Scene& s, std::size_t, const std::vector<int>& c) {
+                     s.output.formats.clear();
+                     for (int f : c) s.output.formats.push_back(ImageFormat(f));
+                 }}},
+    {"output", "exr_pixel_type", P::Enum, false, k_any, "half", false, "",
+     "EXR channel type", {"half", "float"},
+     Binding{.choice = [](Scene& s, std::size_t, int c) { s.output.exrPixelType = ExrPixelType(c); }}},
+    {"output", "exr_colorspace", P::String, false, k_any, "ACES2065-1", false, "",
+     "OCIO scene-linear color space of EXR frames", {}, DD_TEXT(s.output.exrColorspace)},
+    {"output", "png_bits", P::Enum, false, k_any, "8", false, "bits",
+     "PNG bit depth per channel", {"8", "16"},
+     Binding{.choice = [](Scene& s, std::size_t, int c) { s.output.pngBits = c == 0 ? 8 : 16; }}},
+    {"output", "ocio_display", P::String, false, k_any, "\"\"", false, "",
+     "OCIO display for PNG previews; empty: the config's default", {},
+     DD_TEXT(s.output.ocioDisplay)},
+    {"output", "ocio_view", P::String, false, k_any, "\"\"", false, "",
+     "OCIO view for PNG previews; empty: the display's default", {},
+     DD_TEXT(s.output.ocioView)},
+    };
+    // clang-format on
+    return p;
+}
+
+const std::vector<ParamDecl>& parameterTable() {
+    static const std::vector<ParamDecl> table = makeParameters();
+    return table;
+}
+
+constexpr SectionDecl k_sections[] = {
+    {"", false, "The top level of a show file."},
+    {"show", false, "What the show is called and which frames it has."},
+    {"dome", false, "The domemaster frames."},
+    {"camera", false,
+     "Where the camera is and where it looks: give `look_at` (with `up`) or `orientation`, not "
+     "both. Without either the camera looks along world -Z."},
+    {"nebula", false, "The dust and gas."},
+    {"nebula.dust", false,
+     "Dust: from the generator (default) or from `file`, not both. Density is V-band scattering "
+     "depth per parsec."},
+    {"nebula.dust.box", false, "Where the dust grid sits in the world."},
+    {"nebula.dust.generator", false,
+     "The synthetic reflection nebula of paper 000 section 4.3 (scene::DustGeneratorRecipe). "
+     "Changing these rebuilds the volume, so they are not animatable."},
+    {"nebula.optics", false, "Dust optics, the same in all channels except through R_V."},
+    {"nebula.emission", false, "Emission by ionized gas; none unless `file` is given."},
+    {"nebula.emission.box", false, "Where the emission grid sits in the world."},
+    {"stars", true,
+     "A list of stars. Give at most one of `temperature`, `spectral_type` and `color`; "
+     "without any the star has the Sun's temperature."},
+    {"quality", false, "Render quality."},
+    {"output", false, "Where and how frames are written."},
+};
+
+}  // namespace
+
+std::span<const ParamDecl> parameters() {
+    return parameterTable();
+}
+std::span<const SectionDecl> sections() {
+    return k_sections;
+}
+
+const ParamDecl* findParameter(std::string_view section, std::string_view key) {
+    for (const ParamDecl& p : parameterTable())
+        if (p.section == section && p.key == key) return &p;
+    return nullptr;
+}
+
+const SectionDecl* findSection(std::string_view path) {
+    for (const SectionDecl& s : k_sections)
+        if (s.path == path) return &s;
+    return nullptr;
+}
+
+std::vector<std::string> sectionKeys(std::string_view section) {
+    std::vector<std::string> keys;
+    for (const ParamDecl& p : parameterTable())
+        if (p.section == section) keys.emplace_back(p.key);
+    for (const SectionDecl& s : k_sections) {
+        if (s.path.empty()) continue;
+        const std::size_t dot = s.path.rfind('.');
+        const std::string_view parent =
+            dot == std::string_view::npos ? std::string_view{} : s.path.substr(0, dot);
+        if (parent == section)
+            keys.emplace_back(dot == std::string_view::npos ? s.path : s.path.substr(dot + 1));
+    }
+    return keys;
+}
+
+}  // namespace dustdome::timeline

@@ -1,0 +1,4 @@
+show:
+  name: bad
+  duration: 2
+  frame_end: 59

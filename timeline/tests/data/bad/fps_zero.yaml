@@ -1,0 +1,1 @@
+show: {name: bad, fps: 0, duration: 2}

@@ -1,0 +1,1 @@
+show: {name: bad, frame_start: 100, frame_end: 10}

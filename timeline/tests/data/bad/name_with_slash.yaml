@@ -1,0 +1,1 @@
+show: {name: a/b, duration: 2}

@@ -1,0 +1,3 @@
+show:
+  name: bad
+  fps: 30

@@ -1,0 +1,4 @@
+show: {name: bad, duration: 2}
+stars:
+  - name: Merope
+    luminosity: bright

@@ -1,0 +1,6 @@
+show: {name: bad, duration: 2}
+camera:
+  position:
+    keys: [{t: 0, value: [0, 0, 10]}, {t: 2, value: [10, 0, 0]}]
+    constant_speed: true
+    progress: {keys: [{t: 0, value: 0}, {t: 2, value: 1.2}]}

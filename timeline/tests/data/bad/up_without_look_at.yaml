@@ -1,0 +1,4 @@
+show: {name: bad, duration: 2}
+camera:
+  position: [0, 0, 10]
+  up: [0, 0, 1]
