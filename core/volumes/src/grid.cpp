@@ -1,0 +1,63 @@
+#include "dustdome/volumes/grid.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+
+namespace dustdome::volumes {
+
+std::string GridDims::str() const {
+    return std::to_string(nx) + "x" + std::to_string(ny) + "x" + std::to_string(nz);
+}
+
+void Box::validate(const std::string& what) const {
+    for (int a = 0; a < 3; ++a) {
+        if (!std::isfinite(origin[a]) || !std::isfinite(size[a]) || !(size[a] > 0.0)) {
+            char buf[256];
+            std::snprintf(buf, sizeof buf,
+                          "%s: box origin (%g, %g, %g) size (%g, %g, %g) pc: every size must be "
+                          "positive and finite",
+                          what.c_str(), origin.x, origin.y, origin.z, size.x, size.y, size.z);
+            throw Error(buf);
+        }
+    }
+}
+
+MemoryBudget MemoryBudget::system() {
+    const long pages = sysconf(_SC_PHYS_PAGES);
+    const long pageSize = sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || pageSize <= 0) return MemoryBudget(std::uint64_t{4} << 30);
+    return MemoryBudget(static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(pageSize) /
+                        2);
+}
+
+void MemoryBudget::check(std::uint64_t bytes, const std::string& what) const {
+    if (bytes <= m_bytes) return;
+    throw Error(what + " needs " + formatBytes(bytes) + ", more than the memory budget of " +
+                formatBytes(m_bytes) +
+                "; lower the resolution or raise the budget (--memory-budget)");
+}
+
+std::string formatBytes(std::uint64_t bytes) {
+    char buf[64];
+    const double b = static_cast<double>(bytes);
+    if (bytes >= (std::uint64_t{1} << 30))
+        std::snprintf(buf, sizeof buf, "%.1f GiB", b / 1073741824.0);
+    else if (bytes >= (std::uint64_t{1} << 20))
+        std::snprintf(buf, sizeof buf, "%.1f MiB", b / 1048576.0);
+    else if (bytes >= 1024)
+        std::snprintf(buf, sizeof buf, "%.1f KiB", b / 1024.0);
+    else
+        std::snprintf(buf, sizeof buf, "%llu B", static_cast<unsigned long long>(bytes));
+    return buf;
+}
+
+double dustContent(const DustGrid& grid) {
+    double sum = 0.0;
+    for (float v : grid.values()) sum += static_cast<double>(v);
+    const glm::dvec3 e = grid.voxelSize();
+    return sum * e.x * e.y * e.z;
+}
+
+}  // namespace dustdome::volumes

@@ -1,0 +1,250 @@
+// dustdome generate (the nebula generator of paper 000 section 4.3) and dustdome bench volumes.
+// Thin: the work is in core/volumes.
+#include "commands.h"
+
+#include "dustdome/base/error.h"
+#include "dustdome/volumes/generator.h"
+#include "dustdome/volumes/illumination.h"
+#include "dustdome/volumes/pyramid.h"
+#include "dustdome/volumes/volume_io.h"
+
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace dustdome::tools {
+namespace {
+
+using namespace dustdome::volumes;
+
+glm::dvec3 vec3(const std::vector<double>& v) {
+    return {v[0], v[1], v[2]};
+}
+
+MemoryBudget budgetFrom(double gib) {
+    return gib > 0.0 ? MemoryBudget(static_cast<std::uint64_t>(gib * 1073741824.0))
+                     : MemoryBudget::system();
+}
+
+struct GenerateOptions {
+    scene::DustGeneratorRecipe recipe;
+    std::vector<double> center{0, 0, 0}, cloudDirection{0, 0, -1};
+    std::vector<double> origin{-5, -5, -5}, size{10, 10, 10};
+    double depthPerParsec = 1.0;
+    double memoryBudgetGiB = 0.0;
+    std::string out;
+};
+
+void generate(GenerateOptions& o) {
+    o.recipe.center = vec3(o.center);
+    o.recipe.cloudDirection = vec3(o.cloudDirection);
+    const Box box{vec3(o.origin), vec3(o.size)};
+    const auto t0 = std::chrono::steady_clock::now();
+    Volume v;
+    v.dust = generateNebula(o.recipe, box, o.depthPerParsec, budgetFrom(o.memoryBudgetGiB));
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    writeVolume(o.out, v);
+    const auto [lo, hi] = std::minmax_element(v.dust.values().begin(), v.dust.values().end());
+    std::printf("%s: density %s voxels of %.4g pc, tau_sct/pc %.4g .. %.4g (generated in %.2f s)\n",
+                o.out.c_str(), v.dust.dims().str().c_str(), v.dust.voxelLength(),
+                static_cast<double>(*lo), static_cast<double>(*hi), seconds);
+}
+
+// Median wall-clock and process CPU seconds over `repeat` runs. CPU time shows how much of the
+// two cores a run had when other processes share the machine.
+struct Timing {
+    double wall = 0.0, cpu = 0.0;
+};
+
+double cpuSeconds() {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+template <typename F>
+Timing median(int repeat, F&& f) {
+    std::vector<double> wall, cpu;
+    for (int r = 0; r < repeat; ++r) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const double c0 = cpuSeconds();
+        f();
+        cpu.push_back(cpuSeconds() - c0);
+        wall.push_back(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    std::sort(wall.begin(), wall.end());
+    std::sort(cpu.begin(), cpu.end());
+    return {wall[wall.size() / 2], cpu[cpu.size() / 2]};
+}
+
+void report(const char* what, const Timing& t, double target) {
+    std::printf("%-44s %7.3f s wall, %7.3f s cpu", what, t.wall, t.cpu);
+    if (target > 0.0)
+        std::printf("  (target <= %.1f s: %s)", target, t.wall <= target ? "met" : "MISSED");
+    std::printf("\n");
+    std::fflush(stdout);
+}
+
+scene::DustGeneratorRecipe benchRecipe(int n) {
+    scene::DustGeneratorRecipe r;  // the defaults: bubble, shell, cloud and 4 octaves of noise
+    r.resolution = n;
+    return r;
+}
+const Box k_benchBox{{-5, -5, -5}, {10, 10, 10}};
+const glm::dvec3 k_benchStar{0.3, -0.2, 0.4};  // inside the bubble, off the voxel lattice
+constexpr int k_benchLevels = 4;
+
+// One scene as a render would prepare it: dust, a 4-level pyramid, one star's depths for every
+// level. Run in a child process so that its peak resident memory can be measured alone.
+std::uint64_t buildScene(int n) {
+    const MemoryBudget budget = MemoryBudget::system();
+    const DustPyramid pyramid(generateNebula(benchRecipe(n), k_benchBox, 1.0, budget),
+                              k_benchLevels, budget);
+    const StarIllumination light(pyramid, k_benchStar, budget);
+    std::uint64_t bytes = 0;
+    for (int i = 0; i < pyramid.levelCount(); ++i)
+        bytes += pyramid.level(i).bytes() + light.level(i).bytes();
+    return bytes;
+}
+
+// Peak RSS (KiB) of `dustdome bench volumes --scene-child n`, from wait4's rusage.
+long childPeakKiB(int n) {
+    const std::string nStr = std::to_string(n);
+    std::string self = "/proc/self/exe";
+    std::vector<std::string> args{"dustdome", "bench", "volumes", "--scene-child", nStr};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_t pid = 0;
+    if (posix_spawn(&pid, self.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
+        throw Error("bench volumes: cannot start the child process for the memory measurement");
+    int status = 0;
+    rusage ru{};
+    if (wait4(pid, &status, 0, &ru) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+        throw Error("bench volumes: the " + nStr + "^3 scene child failed");
+    return ru.ru_maxrss;
+}
+
+void benchVolumes(int repeat, int sceneChild) {
+    if (sceneChild > 0) {
+        const std::uint64_t bytes = buildScene(sceneChild);
+        std::printf("  (child) scene %d^3: %s in grids\n", sceneChild, formatBytes(bytes).c_str());
+        return;
+    }
+    const MemoryBudget budget = MemoryBudget::system();
+    std::printf("dustdome bench volumes: medians of %d runs, %u hardware threads\n", repeat,
+                std::thread::hardware_concurrency());
+    // Memory first: posix_spawn's child starts in the parent's address space (vfork), and its
+    // ru_maxrss would count whatever the parent holds by then.
+    for (int n : {256, 512}) {
+        const long kib = childPeakKiB(n);
+        std::printf("scene %d^3 (dust, %d-level pyramid, 1 star): peak RSS %.1f MiB\n", n,
+                    k_benchLevels, static_cast<double>(kib) / 1024.0);
+        std::fflush(stdout);
+    }
+    for (int n : {128, 256}) {
+        const DustGrid dust = generateNebula(benchRecipe(n), k_benchBox, 1.0, budget);
+        const std::string label = "illumination " + std::to_string(n) + "^3, one star";
+        report((label + ", level 0").c_str(),
+               median(repeat, [&] { (void)computeStarDepth(dust, k_benchStar, budget); }),
+               n == 128 ? 0.2 : 2.0);
+        const DustPyramid pyramid(dust, k_benchLevels, budget);
+        report((label + ", " + std::to_string(k_benchLevels) + " levels").c_str(),
+               median(repeat, [&] { (void)StarIllumination(pyramid, k_benchStar, budget); }), 0.0);
+    }
+    report("generate 256^3 (4 octaves of noise)",
+           median(repeat, [&] { (void)generateNebula(benchRecipe(256), k_benchBox, 1.0, budget); }),
+           2.0);
+    const DustGrid dust = generateNebula(benchRecipe(256), k_benchBox, 1.0, budget);
+    report("pyramid 256^3, 4 levels",
+           median(repeat, [&] { (void)DustPyramid(dust, k_benchLevels, budget); }), 0.0);
+}
+
+}  // namespace
+
+void addVolumeCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
+    auto o = std::make_shared<GenerateOptions>();
+    auto* gen = app.add_subcommand(
+        "generate", "Generate a reflection nebula (paper 000 section 4.3) and write a volume file");
+    auto& r = o->recipe;
+    gen->add_option("--out,-o", o->out,
+                    "Output: FILE.vdb, or FILE.json / FILE.raw (raw float32 "
+                    "+ JSON sidecar)")
+        ->required();
+    gen->add_option("--box-origin", o->origin, "Box min corner (pc)")
+        ->expected(3)
+        ->capture_default_str();
+    gen->add_option("--box-size", o->size, "Box extent per axis (pc)")
+        ->expected(3)
+        ->capture_default_str();
+    gen->add_option("--depth-per-pc", o->depthPerParsec,
+                    "V-band scattering depth per parsec at the shell's peak (density 1)")
+        ->capture_default_str();
+    gen->add_option("--resolution", r.resolution, "Voxels along the box's longest edge")
+        ->capture_default_str();
+    gen->add_option("--seed", r.seed, "Perlin noise seed")->capture_default_str();
+    gen->add_option("--center", o->center, "Bubble centre, box coordinates in [-1, 1]")
+        ->expected(3)
+        ->capture_default_str();
+    gen->add_option("--bubble-radius", r.bubbleRadius,
+                    "Inner radius of the shell (fraction of the box's half extent)")
+        ->capture_default_str();
+    gen->add_option("--bubble-density", r.bubbleDensity, "Relative density inside the bubble")
+        ->capture_default_str();
+    gen->add_option("--shell-thickness", r.shellThickness,
+                    "Width of the shell's sharp rise (fraction of the half extent)")
+        ->capture_default_str();
+    gen->add_option("--falloff-length", r.falloffLength,
+                    "e-folding length beyond the shell (fraction of the half extent)")
+        ->capture_default_str();
+    gen->add_option("--cloud-direction", o->cloudDirection,
+                    "From the centre toward the dense far side")
+        ->expected(3)
+        ->capture_default_str();
+    gen->add_option("--cloud-distance", r.cloudDistance,
+                    "Centre to the cloud's front (fraction of the half extent)")
+        ->capture_default_str();
+    gen->add_option("--cloud-edge-width", r.cloudEdgeWidth, "Softness of the cloud's front")
+        ->capture_default_str();
+    gen->add_option("--cloud-density", r.cloudDensity, "Relative density of the far-side cloud")
+        ->capture_default_str();
+    gen->add_option("--noise-amplitude", r.noiseAmplitude,
+                    "Relative modulation: density *= max(0, 1 + amplitude * noise)")
+        ->capture_default_str();
+    gen->add_option("--noise-frequency", r.noiseFrequency,
+                    "Noise cycles across the box's longest edge")
+        ->capture_default_str();
+    gen->add_option("--noise-octaves", r.noiseOctaves, "Fractal octaves")->capture_default_str();
+    gen->add_option("--noise-persistence", r.noisePersistence,
+                    "Amplitude ratio between successive octaves")
+        ->capture_default_str();
+    gen->add_option("--memory-budget", o->memoryBudgetGiB,
+                    "Refuse volumes larger than this (GiB; default: half the physical memory)");
+    gen->callback([o] { generate(*o); });
+
+    auto repeat = std::make_shared<int>(5);
+    auto sceneChild = std::make_shared<int>(0);
+    auto* b = bench.add_subcommand(
+        "volumes",
+        "Illumination 128^3 / 256^3, generation 256^3, peak memory of 256^3 / 512^3 scenes");
+    b->add_option("--repeat", *repeat, "Runs per timing (the median is reported)")
+        ->capture_default_str();
+    b->add_option("--scene-child", *sceneChild)->group("");  // internal: the measured child
+    b->callback([repeat, sceneChild] { benchVolumes(std::max(1, *repeat), *sceneChild); });
+}
+
+}  // namespace dustdome::tools
