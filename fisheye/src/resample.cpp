@@ -6,6 +6,7 @@
 #include <tbb/parallel_for.h>
 
 #include <array>
+#include <cmath>
 
 namespace dustdome::fisheye {
 
@@ -30,7 +31,13 @@ image::Image resampleToDomemaster(const CubeMap& cube, const DomemasterSpec& spe
                     const auto dir = imageToDome(spec, p);
                     if (!dir) continue;
                     cube.sample(*dir, sample.data());
-                    for (int c = 0; c < 3; ++c) sum[std::size_t(c)] += alpha * double(sample[std::size_t(c)]);
+                    // A NaN or Inf texel in the bilinear footprint makes the lookup non-finite;
+                    // that sample contributes black to its channel rather than poisoning the
+                    // pixel (and the EXR frame) with NaN. The GPU path does the same.
+                    for (int c = 0; c < 3; ++c) {
+                        const float v = sample[std::size_t(c)];
+                        if (std::isfinite(v)) sum[std::size_t(c)] += alpha * double(v);
+                    }
                     sum[3] += alpha;
                 }
             for (std::size_t c = 0; c < 4; ++c) out.at(x, y, c) = float(sum[c] / (n * n));

@@ -51,7 +51,7 @@ TEST(Cube, FaceRoundTripAndGlConventions) {
 TEST(Cube, NeededRectsFor180And360) {
     const int w = 256;
     const auto r180 = neededFaceRects(180, w);
-    EXPECT_EQ(r180[int(CubeFace::PosY)].texels(), w * w) << "the top face is needed whole";
+    EXPECT_EQ(r180[int(CubeFace::PosY)].pixels(), w * w) << "the top face is needed whole";
     EXPECT_TRUE(r180[int(CubeFace::NegY)].empty()) << "a 180° dome never sees the bottom face";
     for (CubeFace f : {CubeFace::PosX, CubeFace::NegX, CubeFace::PosZ, CubeFace::NegZ}) {
         const FaceRect& r = r180[int(f)];
@@ -62,11 +62,11 @@ TEST(Cube, NeededRectsFor180And360) {
         EXPECT_GE(r.y1, w / 2);
         EXPECT_LE(r.y1, w / 2 + 4) << cubeFaceName(f);
     }
-    for (const FaceRect& r : neededFaceRects(360, w)) EXPECT_EQ(r.texels(), w * w);
+    for (const FaceRect& r : neededFaceRects(360, w)) EXPECT_EQ(r.pixels(), w * w);
     const auto r90 = neededFaceRects(90, w);  // θ ≤ 45°: the top face only, not quite whole
     // θ ≤ 45°: the cap touches the top face's edge midpoints, so its bounding box is the whole
     // top face, and only a sliver along the top edge of each side face.
-    EXPECT_EQ(r90[int(CubeFace::PosY)].texels(), w * w);
+    EXPECT_EQ(r90[int(CubeFace::PosY)].pixels(), w * w);
     EXPECT_FALSE(r90[int(CubeFace::PosX)].empty()) << "the side faces' top edges are at θ = 45°";
     EXPECT_LE(r90[int(CubeFace::PosX)].y1, 4);
     EXPECT_TRUE(r90[int(CubeFace::NegY)].empty());

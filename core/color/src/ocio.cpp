@@ -1,36 +1,36 @@
 #include "dustdome/color/ocio.h"
 
-#include "dustdome/base/error.h"
+#include "config_impl.h"
+#include "dustdome/color/config.h"
 
 #include <OpenColorIO/OpenColorIO.h>
-
-#include <cstdlib>
 
 namespace OCIO = OCIO_NAMESPACE;
 
 namespace dustdome::color {
 
-std::string ocioVersion() { return OCIO::GetVersion(); }
+std::string ocioVersion() {
+    return OCIO::GetVersion();
+}
 
-ConfigDescription activeConfig() {
+ConfigDescription activeConfig(const std::optional<std::filesystem::path>& ocioOption) {
+    const ColorConfig config = ColorConfig::select(ocioOption);
     ConfigDescription d;
-    OCIO::ConstConfigRcPtr config;
-    const char* env = std::getenv("OCIO");
-    try {
-        if (env && *env) {
+    switch (config.origin()) {
+        case ConfigOrigin::Builtin:
+            d.source = "built-in";
+            break;
+        case ConfigOrigin::Environment:
             d.source = "$OCIO";
-            d.path = env;
-            config = OCIO::Config::CreateFromFile(env);
-        } else {
-            d.source = "raw";
-            config = OCIO::Config::CreateRaw();
-        }
-    } catch (const OCIO::Exception& e) {
-        throw Error("cannot load the OpenColorIO config '" + d.path + "' named by $OCIO: " + e.what());
+            break;
+        case ConfigOrigin::File:
+            d.source = "--ocio";
+            break;
     }
-    d.name = config->getName() ? config->getName() : "";
-    d.colorSpaces = config->getNumColorSpaces();
-    d.displays = config->getNumDisplays();
+    d.path = config.path().string();
+    d.name = config.name();
+    d.colorSpaces = config.impl().config->getNumColorSpaces();
+    d.displays = config.impl().config->getNumDisplays();
     return d;
 }
 

@@ -1,61 +1,24 @@
 #pragma once
-// Cube maps in dome space with OpenGL's face conventions (OpenGL 4.5 core §8.13, Table 8.19:
-// major axis, then s_c, t_c), so that the GPU path can sample them as a samplerCube and the CPU
-// path agrees with it texel for texel.
-#include "dustdome/image/exr.h"
-
-#include <glm/vec2.hpp>
-#include <glm/vec3.hpp>
+// Cube maps in dome space: the cube conventions are image::CubeMap's (GL's); this adds which
+// texels a domemaster needs.
+#include "dustdome/image/cube_map.h"
 
 #include <array>
-#include <vector>
 
 namespace dustdome::fisheye {
 
-enum class CubeFace : int { PosX = 0, NegX = 1, PosY = 2, NegY = 3, PosZ = 4, NegZ = 5 };
-inline constexpr std::array<CubeFace, 6> k_cubeFaces{CubeFace::PosX, CubeFace::NegX,
-                                                      CubeFace::PosY, CubeFace::NegY,
-                                                      CubeFace::PosZ, CubeFace::NegZ};
-const char* cubeFaceName(CubeFace f);  // "+x", "-x", ...
-
-// A point on a face: s, t in [0, 1] (s to the right, t downward in the face image, as texel
-// rows are stored top row first).
-struct FacePoint {
-    CubeFace face;
-    glm::dvec2 st;
-};
-
-// The face and face coordinates a direction hits (GL's selection rule: the largest |component|,
-// ties broken x before y before z).
-FacePoint directionToFace(glm::dvec3 d);
-// The (unnormalized) direction through a face point.
-glm::dvec3 faceToDirection(CubeFace face, glm::dvec2 st);
-
-// A texel rectangle [x0, x1) x [y0, y1) of a face; empty when x0 >= x1.
-struct FaceRect {
-    int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
-    bool empty() const { return x0 >= x1 || y0 >= y1; }
-    long long texels() const { return empty() ? 0 : static_cast<long long>(x1 - x0) * (y1 - y0); }
-};
+using image::CubeFace;
+using image::CubeMap;
+using image::cubeFaceName;
+using image::directionToFace;
+using image::FacePoint;
+using image::faceToDirection;
+using image::k_cubeFaces;
+using FaceRect = image::PixelRect;
 
 // For each face, the texels that a domemaster of the given field of view samples (with a
 // one-texel margin for bilinear filtering): the top face and the upper halves of the four sides
 // for 180°, every face for 360°. Faces are size x size texels.
 std::array<FaceRect, 6> neededFaceRects(double fovDegrees, int size);
-
-// Six square faces of the same size and channels, indexed by CubeFace.
-struct CubeMap {
-    int size = 0;
-    std::array<image::Image, 6> faces;
-
-    CubeMap() = default;
-    CubeMap(int faceSize, std::vector<std::string> channels);
-    image::Image& face(CubeFace f) { return faces[std::size_t(f)]; }
-    const image::Image& face(CubeFace f) const { return faces[std::size_t(f)]; }
-
-    // Bilinear sample in direction d, seamless across face edges (as GL_TEXTURE_CUBE_MAP_SEAMLESS:
-    // texels beyond an edge are read from the neighbouring face). out has channelCount() values.
-    void sample(glm::dvec3 d, float* out) const;
-};
 
 }  // namespace dustdome::fisheye

@@ -16,7 +16,9 @@ struct ResampleOptions {
 
 // An RGBA domemaster (premultiplied alpha, as EXR expects): channels R, G, B from the cube map's
 // first three channels, A the coverage of the circle (with the rim feather). Pixels outside the
-// circle are 0 in every channel. Multithreaded over rows.
+// circle are 0 in every channel. A sample whose bilinear lookup is not finite (a NaN or Inf texel
+// in its footprint) contributes black to that channel: the output is always finite.
+// Multithreaded over rows.
 image::Image resampleToDomemaster(const CubeMap& cube, const DomemasterSpec& spec,
                                   const ResampleOptions& options = {});
 

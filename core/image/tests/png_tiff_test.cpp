@@ -1,0 +1,193 @@
+#include "dustdome/base/error.h"
+#include "dustdome/image/png.h"
+#include "dustdome/image/tiff.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+using namespace dustdome;
+using namespace dustdome::image;
+namespace fs = std::filesystem;
+
+namespace {
+std::string errorOf(auto&& fn) {
+    try {
+        fn();
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "";
+}
+
+fs::path scratch(const std::string& name) {
+    const fs::path dir =
+        fs::temp_directory_path() / ("dustdome-png-tiff-" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    return dir / name;
+}
+
+// A gradient through every channel, with values outside [0, 1] and NaN in the first row.
+Image testImage(std::vector<std::string> channels) {
+    Image img(37, 11, std::move(channels));
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x)
+            for (std::size_t c = 0; c < img.channelCount(); ++c)
+                img.at(x, y, c) = float(x * 7 + y * 13 + int(c) * 5 % 97) / 500.0f;
+    img.at(0, 0, 0) = -0.25f;
+    img.at(1, 0, 0) = 1.75f;
+    img.at(2, 0, 0) = std::numeric_limits<float>::quiet_NaN();
+    img.at(3, 0, 0) = std::numeric_limits<float>::infinity();
+    return img;
+}
+
+// What a stored sample must read back as: clamped to [0, 1] (NaN as 0), within half a step.
+float expected(float v) {
+    return std::isnan(v) ? 0.0f : std::clamp(v, 0.0f, 1.0f);
+}
+
+void expectRoundTrip(const Image& written, const Image& read, int bitDepth) {
+    ASSERT_EQ(read.width, written.width);
+    ASSERT_EQ(read.height, written.height);
+    ASSERT_EQ(read.channels, written.channels);
+    // Rounding to the nearest of 2^b − 1 steps errs by at most half a step (plus float error).
+    const float tol = 0.5f / float((1 << bitDepth) - 1) + 1e-7f;
+    for (int y = 0; y < read.height; ++y)
+        for (int x = 0; x < read.width; ++x)
+            for (std::size_t c = 0; c < read.channelCount(); ++c)
+                ASSERT_NEAR(read.at(x, y, c), expected(written.at(x, y, c)), tol)
+                    << x << "," << y << "," << c;
+}
+
+std::string bytesOf(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Built with snprintf: GCC 12 warns falsely (-Wrestrict) on chains of std::string operator+.
+std::string fileName(int bits, std::size_t channels, const char* ext) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "t%d-%zu%s", bits, channels, ext);
+    return buf;
+}
+
+bool onlyFinalFileIn(const fs::path& dir) {
+    int n = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++n;
+    return n == 1;
+}
+}  // namespace
+
+TEST(Png, RoundTripsEightAndSixteenBitsInEveryLayout) {
+    for (int bits : {8, 16})
+        for (const auto& channels : std::vector<std::vector<std::string>>{
+                 {"R", "G", "B", "A"}, {"R", "G", "B"}, {"Y"}, {"Y", "A"}}) {
+            const Image img = testImage(channels);
+            const fs::path file = scratch(fileName(bits, channels.size(), ".png"));
+            writePng(
+                file, img,
+                {.bitDepth = bits, .text = {{"dustdome:frame", "12"}, {"Software", "dustdome"}}});
+            PngInfo info;
+            const Image back = readPng(file, &info);
+            EXPECT_EQ(info.bitDepth, bits);
+            EXPECT_EQ(info.text.at("dustdome:frame"), "12");
+            expectRoundTrip(img, back, bits);
+            // The header as the PNG specification lays it out (§11.2.2): bit depth at byte 24,
+            // colour type at 25 (0 grey, 2 RGB, 4 grey+alpha, 6 RGBA).
+            const std::string bytes = bytesOf(file);
+            ASSERT_GT(bytes.size(), 26u);
+            EXPECT_EQ(bytes.substr(1, 3), "PNG");
+            EXPECT_EQ(int(bytes[24]), bits);
+            const int colorType = channels.size() >= 3 ? (channels.size() == 4 ? 6 : 2)
+                                                       : (channels.size() == 2 ? 4 : 0);
+            EXPECT_EQ(int(bytes[25]), colorType);
+        }
+}
+
+TEST(Png, ChannelsAreFoundByNameAsReadExrOrdersThem) {
+    Image img(2, 1, {"A", "B", "G", "R"});
+    img.at(0, 0, 0) = 1.0f, img.at(0, 0, 1) = 0.0f, img.at(0, 0, 2) = 0.0f, img.at(0, 0, 3) = 1.0f;
+    const fs::path file = scratch("order.png");
+    writePng(file, img);
+    const Image back = readPng(file);
+    ASSERT_EQ(back.channels, (std::vector<std::string>{"R", "G", "B", "A"}));
+    EXPECT_EQ(back.at(0, 0, 0), 1.0f) << "red stays red";
+    EXPECT_EQ(back.at(0, 0, 2), 0.0f);
+}
+
+TEST(Png, ErrorsNameTheFileAndProblem) {
+    const fs::path file = scratch("bad.png");
+    EXPECT_EQ(errorOf([&] {
+                  writePng(file, testImage({"R", "G", "B"}), {.bitDepth = 12});
+              }),
+              "cannot write PNG '" + file.string() + "': bit depth must be 8 or 16 (got 12)");
+    EXPECT_EQ(
+        errorOf([&] { writePng(file, testImage({"X"})); }),
+        "cannot write PNG '" + file.string() + "': it needs channels R,G,B or Y (the image has X)");
+    EXPECT_EQ(errorOf([&] { readPng(scratch("missing.png")); }),
+              "cannot read PNG '" + scratch("missing.png").string() + "': no such file");
+    std::ofstream(scratch("fake.png")) << "not a png at all";
+    EXPECT_EQ(errorOf([&] { readPng(scratch("fake.png")); }),
+              "cannot read PNG '" + scratch("fake.png").string() + "': not a PNG file");
+    // A truncated file: libpng's own message, after the file name.
+    const fs::path good = scratch("good.png");
+    writePng(good, testImage({"R", "G", "B"}));
+    const std::string bytes = bytesOf(good);
+    std::ofstream(scratch("truncated.png"), std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+    const std::string msg = errorOf([&] { readPng(scratch("truncated.png")); });
+    EXPECT_EQ(msg.rfind("cannot read PNG '" + scratch("truncated.png").string() + "': ", 0), 0u)
+        << msg;
+    EXPECT_GT(msg.size(), ("cannot read PNG '" + scratch("truncated.png").string() + "': ").size())
+        << msg;
+}
+
+TEST(Png, WritingIsAtomic) {
+    const fs::path dir = scratch("atomic");
+    fs::remove_all(dir);
+    const fs::path file = dir / "frame.0001.png";
+    writePng(file, testImage({"R", "G", "B", "A"}));
+    writePng(file, testImage({"Y"}));  // replaces it whole
+    EXPECT_TRUE(onlyFinalFileIn(dir)) << "no temporary file left behind";
+    EXPECT_EQ(readPng(file).channels, (std::vector<std::string>{"Y"}));
+}
+
+TEST(Tiff, RoundTripsEightAndSixteenBits) {
+    for (int bits : {8, 16})
+        for (auto compression :
+             {TiffCompression::None, TiffCompression::Deflate, TiffCompression::Lzw})
+            for (const auto& channels :
+                 std::vector<std::vector<std::string>>{{"R", "G", "B", "A"}, {"Y"}}) {
+                const Image img = testImage(channels);
+                const fs::path file = scratch(fileName(bits, channels.size(), ".tif"));
+                writeTiff(file, img,
+                          {.bitDepth = bits, .compression = compression, .description = "frame 7"});
+                TiffInfo info;
+                const Image back = readTiff(file, &info);
+                EXPECT_EQ(info.bitDepth, bits);
+                EXPECT_EQ(info.description, "frame 7");
+                expectRoundTrip(img, back, bits);
+            }
+}
+
+TEST(Tiff, ErrorsAndAtomicity) {
+    const fs::path dir = scratch("tiff-atomic");
+    fs::remove_all(dir);
+    const fs::path file = dir / "frame.tif";
+    EXPECT_EQ(errorOf([&] {
+                  writeTiff(file, testImage({"R", "G", "B"}), {.bitDepth = 32});
+              }),
+              "cannot write TIFF '" + file.string() + "': bit depth must be 8 or 16 (got 32)");
+    EXPECT_EQ(errorOf([&] { writeTiff(file, Image(0, 4, {"Y"})); }),
+              "cannot write TIFF '" + file.string() + "': the image is empty (0x4)");
+    writeTiff(file, testImage({"R", "G", "B"}));
+    EXPECT_TRUE(onlyFinalFileIn(dir));
+    EXPECT_EQ(errorOf([&] { readTiff(dir / "none.tif"); }),
+              "cannot read TIFF '" + (dir / "none.tif").string() + "': no such file");
+    std::ofstream(dir / "fake.tif") << "II*\0garbage";
+    const std::string msg = errorOf([&] { readTiff(dir / "fake.tif"); });
+    EXPECT_EQ(msg.rfind("cannot read TIFF '" + (dir / "fake.tif").string() + "': ", 0), 0u) << msg;
+}

@@ -1,0 +1,47 @@
+#pragma once
+// Cube map to domemaster on the GPU: the fast path, checked against the CPU reference
+// (resample.h) by fisheye/tests/gpu_resample_test.cpp. Same mapping, rim feather and stratified
+// supersampling; bilinear filtering is the GL's (seamless cube-map filtering), so results agree
+// with the CPU to the texture unit's filtering precision, not bit for bit.
+//
+// The cube is in dome space (as for resampleToDomemaster): the dome tilt is applied when the
+// faces are rendered (domeFromCamera), not here.
+#include "dustdome/fisheye/cube.h"
+#include "dustdome/fisheye/domemaster.h"
+#include "dustdome/fisheye/resample.h"
+#include "dustdome/gl/buffer.h"
+#include "dustdome/gl/shader.h"
+
+#include <epoxy/gl.h>
+
+namespace dustdome::fisheye {
+
+// Uploads a cube map as a GL_RGBA32F cube-map texture without mipmaps: face k of the CubeMap to
+// GL_TEXTURE_CUBE_MAP_POSITIVE_X + k, rows top row first (cube.h's t axis is GL's t), R, G, B
+// from the first three channels and A from the fourth (1 when there are three). Linear
+// filtering, clamped to the edge. Needs a current GL context.
+gl::Texture uploadCubeMap(const CubeMap& cube);
+
+class GpuResampler {
+public:
+    // Compiles fisheye/resample.comp; needs a current GL 4.5 context (gl::HeadlessContext).
+    GpuResampler();
+
+    // Resamples a cube-map texture (any filterable colour format: the one uploadCubeMap makes, or
+    // the ray-caster's faces) into out, which receives spec.size² RGBA float pixels, row-major
+    // top row first, premultiplied alpha. Enables GL_TEXTURE_CUBE_MAP_SEAMLESS. Asynchronous: no
+    // wait for the GPU. Throws dustdome::Error for a bad spec or supersample count.
+    void dispatch(GLuint cubeTexture, const DomemasterSpec& spec, const ResampleOptions& options,
+                  const gl::Buffer& out) const;
+
+    // dispatch() into a new buffer, then reads it back as an image (channels R, G, B, A).
+    image::Image resample(GLuint cubeTexture, const DomemasterSpec& spec,
+                          const ResampleOptions& options = {}) const;
+
+private:
+    gl::ShaderLibrary m_library;
+    gl::ComputeProgram m_program;
+    GLint m_size, m_halfFov, m_feather, m_supersample;
+};
+
+}  // namespace dustdome::fisheye
