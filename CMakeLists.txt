@@ -24,6 +24,7 @@ target_compile_options(dustdome_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
   -Wunused -Woverloaded-virtual -Wdouble-promotion -Wformat=2
   -Wno-missing-field-initializers  # C++20 designated initializers leave the rest defaulted
+  -Wno-restrict  # GCC 12 false positives in std::string operations (GCC PRs 105329, 105651)
   $<$<BOOL:${DUSTDOME_WERROR}>:-Werror>)
 add_library(dustdome_opt INTERFACE)
 # Math functions never set errno here, which lets the compiler inline and vectorize sqrt.
@@ -38,12 +39,11 @@ find_package(OpenEXR 3 CONFIG REQUIRED)
 # Debian's OpenColorIOConfig.cmake sits in /usr/share/cmake and computes a wrong prefix from
 # there ("/include"); its pkg-config file is right.
 pkg_check_modules(OCIO REQUIRED IMPORTED_TARGET OpenColorIO>=2.1)
-find_package(yaml-cpp CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(glm CONFIG REQUIRED)
 find_package(TBB CONFIG REQUIRED)
 
-include(cmake/EmbedShaders.cmake)
+include(cmake/EmbedFiles.cmake)
 
 if(DUSTDOME_BUILD_TESTS)
   enable_testing()

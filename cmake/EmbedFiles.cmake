@@ -1,16 +1,17 @@
-# Shaders are source files (STYLE.md): .comp/.glsl files in the tree are embedded into the binary
-# at build time as byte arrays, never as hand-written C++ string literals.
+# Files the binary carries (shaders, the OCIO config, the default show) stay source files in the
+# tree (STYLE.md: never shader source in C++ string literals): they are embedded at build time as
+# byte arrays.
 #
-# dustdome_embed_shaders(<target> NAMESPACE <ns> ROOT <dir> FILES <f>...)
+# dustdome_embed_files(<target> NAMESPACE <ns> ROOT <dir> FILES <f>...)
 #   adds a generated source to <target> defining
-#     std::span<const dustdome::gl::EmbeddedShader> dustdome::<ns>::embeddedShaders();
-#   Each entry has the file's name relative to ROOT (what #include uses) and its path relative to
-#   the project root (what error messages print).
-set(_DUSTDOME_EMBED_SCRIPT ${CMAKE_CURRENT_LIST_DIR}/EmbedShadersScript.cmake)
+#     std::span<const dustdome::EmbeddedFile> dustdome::<ns>::embeddedFiles();
+#   Each entry has the file's name relative to ROOT (what #include and lookups use) and its path
+#   relative to the project root (what error messages print).
+set(_DUSTDOME_EMBED_SCRIPT ${CMAKE_CURRENT_LIST_DIR}/EmbedFilesScript.cmake)
 
-function(dustdome_embed_shaders target)
+function(dustdome_embed_files target)
   cmake_parse_arguments(E "" "NAMESPACE;ROOT" "FILES" ${ARGN})
-  set(out ${CMAKE_CURRENT_BINARY_DIR}/${E_NAMESPACE}_embedded_shaders.cpp)
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/${E_NAMESPACE}_embedded_files.cpp)
   set(abs_files)
   foreach(f ${E_FILES})
     get_filename_component(a ${f} ABSOLUTE BASE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
@@ -24,7 +25,9 @@ function(dustdome_embed_shaders target)
             -DPROJECT_ROOT=${PROJECT_SOURCE_DIR} "-DFILES=${files_arg}"
             -P ${_DUSTDOME_EMBED_SCRIPT}
     DEPENDS ${abs_files} ${_DUSTDOME_EMBED_SCRIPT}
-    COMMENT "Embedding shaders for ${E_NAMESPACE}"
+    COMMENT "Embedding files for ${E_NAMESPACE}"
     VERBATIM)
   target_sources(${target} PRIVATE ${out})
+  # The generated file includes dustdome/base/embedded_file.h.
+  target_link_libraries(${target} PRIVATE dustdome_base)
 endfunction()

@@ -1,1 +1,12 @@
 # Integration tests across libraries and the dustdome command.
+
+# cmake --install gives a dustdome on the PATH and a CMake package another program can link.
+add_test(NAME Install.ConsumerLinksTheInstalledPackage
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(Install.ConsumerLinksTheInstalledPackage PROPERTIES LABELS integration TIMEOUT 600)
+
+# dustdome still: perspective, cube and dome views of a show, read back by exrheader.
+add_test(NAME Still.RendersEveryViewOfTheDefaultShow
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/still_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/still_test)
+set_tests_properties(Still.RendersEveryViewOfTheDefaultShow PROPERTIES LABELS "integration;gl" TIMEOUT 900)

@@ -2,6 +2,14 @@
 add_executable(dustdome
   main.cpp
   cmd_info.cpp
+  cmd_render.cpp
+  cmd_fisheye.cpp
+  cmd_optics.cpp
+  cmd_timeline.cpp
+  cmd_volumes.cpp
 )
-target_link_libraries(dustdome PRIVATE dustdome_core CLI11::CLI11 dustdome_warnings dustdome_opt)
+target_link_libraries(dustdome PRIVATE dustdome_core dustdome_render dustdome_color dustdome_fisheye dustdome_optics TBB::tbb dustdome_timeline dustdome_volumes CLI11::CLI11 dustdome_warnings dustdome_opt)
+# The README's main job renders the default show from the binary itself.
+dustdome_embed_files(dustdome NAMESPACE embedded_shows ROOT ${PROJECT_SOURCE_DIR}/shows
+  FILES ${PROJECT_SOURCE_DIR}/shows/default.yaml)
 install(TARGETS dustdome EXPORT dustdomeTargets)

@@ -13,5 +13,10 @@ struct CommandContext {
 };
 
 void addInfoCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
+void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
+void addVolumeCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
+void addFisheyeCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
+void addOpticsCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
+void addTimelineCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
 
 }  // namespace dustdome::tools

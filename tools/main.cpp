@@ -20,6 +20,11 @@ int main(int argc, char** argv) {
     CLI::App* bench = app.add_subcommand("bench", "Benchmarks; record their figures in docs/performance.md");
     bench->require_subcommand(1);
     addInfoCommands(app, *bench, ctx);
+    addRenderCommands(app, *bench, ctx);
+    addVolumeCommands(app, *bench, ctx);
+    addFisheyeCommands(app, *bench, ctx);
+    addOpticsCommands(app, *bench, ctx);
+    addTimelineCommands(app, *bench, ctx);
 
     try {
         app.parse(argc, argv);

@@ -2,7 +2,7 @@
 # and RAII GL objects. libepoxy loads both EGL and GL.
 add_library(dustdome_gl src/context.cpp src/shader.cpp)
 add_library(dustdome::gl ALIAS dustdome_gl)
-dustdome_embed_shaders(dustdome_gl NAMESPACE gl_shaders ROOT shaders
+dustdome_embed_files(dustdome_gl NAMESPACE gl_shaders ROOT shaders
   FILES shaders/common/constants.glsl shaders/gl/smoke.comp)
 target_include_directories(dustdome_gl PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
@@ -15,7 +15,7 @@ install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME gl_tests SOURCES tests/gl_test.cpp tests/shader_test.cpp
                     LIBS dustdome_gl LABELS gl)
-  dustdome_embed_shaders(gl_tests NAMESPACE gl_test_shaders ROOT tests/shaders
+  dustdome_embed_files(gl_tests NAMESPACE gl_test_shaders ROOT tests/shaders
     FILES tests/shaders/broken.comp tests/shaders/broken_include.comp
           tests/shaders/common/helper_with_error.glsl)
 endif()

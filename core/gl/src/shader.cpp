@@ -15,8 +15,7 @@ ShaderLibrary::ShaderLibrary(std::vector<std::span<const EmbeddedShader>> sets)
 
 const EmbeddedShader* ShaderLibrary::find(std::string_view name) const {
     for (const auto& set : m_sets)
-        for (const EmbeddedShader& s : set)
-            if (name == s.name) return &s;
+        if (const EmbeddedShader* s = findEmbeddedFile(set, name)) return s;
     return nullptr;
 }
 

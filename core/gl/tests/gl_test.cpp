@@ -51,7 +51,7 @@ TEST(HeadlessContext, SurfacelessPlatformWorksWhenForced) {
 
 TEST(ComputeSmoke, ShaderResultsMatchTheCpu) {
     auto ctx = HeadlessContext::create();
-    const ShaderLibrary library({gl_shaders::embeddedShaders()});
+    const ShaderLibrary library({gl_shaders::embeddedFiles()});
     ComputeProgram program(library, "gl/smoke.comp");
 
     constexpr unsigned count = 1000;  // not a multiple of the work-group size: tests the bound

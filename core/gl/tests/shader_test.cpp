@@ -7,7 +7,7 @@
 #include <fstream>
 
 namespace dustdome::gl_test_shaders {
-std::span<const gl::EmbeddedShader> embeddedShaders();
+std::span<const EmbeddedFile> embeddedFiles();
 }
 
 using namespace dustdome;
@@ -16,7 +16,7 @@ namespace fs = std::filesystem;
 
 namespace {
 ShaderLibrary testLibrary() {
-    return ShaderLibrary({gl_shaders::embeddedShaders(), gl_test_shaders::embeddedShaders()});
+    return ShaderLibrary({gl_shaders::embeddedFiles(), gl_test_shaders::embeddedFiles()});
 }
 
 std::string compileError(const ShaderLibrary& lib, const char* name) {
@@ -101,7 +101,7 @@ TEST(ShaderCompile, SourceRootReadsEditedFilesFromDisk) {
     std::ofstream(root / "core/gl/shaders/gl/smoke.comp")
         << "#version 450\n#include \"common/constants.glsl\"\nlayout(local_size_x = 1) in;\n"
            "void main() { float a = PI + edited_error; }\n";
-    ShaderLibrary lib({gl_shaders::embeddedShaders()});
+    ShaderLibrary lib({gl_shaders::embeddedFiles()});
     lib.setSourceRoot(root);
     auto ctx = HeadlessContext::create();
     const std::string msg = compileError(lib, "gl/smoke.comp");

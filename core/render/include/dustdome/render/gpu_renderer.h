@@ -1,0 +1,48 @@
+#pragma once
+// The GPU ray-caster: OpenGL 4.5 compute shaders (shaders/render/march.comp) implementing the
+// same model as the CPU reference (cpu_renderer.h), against which the tests check it.
+#include "dustdome/image/exr.h"
+#include "dustdome/render/render_scene.h"
+#include "dustdome/render/view.h"
+
+#include <memory>
+
+namespace dustdome::render {
+
+// Counts of what the renderer (re)computed, so that tests can show that only what changed is
+// recomputed between frames.
+struct GpuRenderStats {
+    int volumeUploads = 0;  // dust, emission and occupancy uploads (per level)
+    int depthUploads = 0;   // star depth grids uploaded (per star and level)
+    int tableUploads = 0;
+    int dispatches = 0;     // compute dispatches (per level and star batch)
+};
+
+class GpuRenderer {
+public:
+    // Needs a current OpenGL 4.5 context (gl::HeadlessContext or a window). Compiles the shaders;
+    // throws gl::ShaderError / dustdome::Error.
+    GpuRenderer();
+    ~GpuRenderer();
+    GpuRenderer(const GpuRenderer&) = delete;
+    GpuRenderer& operator=(const GpuRenderer&) = delete;
+
+    // The same contract as renderCpu: an RGB image, scene-linear. Volumes, depth grids and the
+    // table are uploaded when their objects change (by identity); optics, stars' luminosities,
+    // density scale and the camera are per-frame uniforms.
+    image::Image render(const RenderScene& scene, const View& view, const MarchSettings& settings);
+
+    const GpuRenderStats& stats() const { return m_stats; }
+
+    // Stars per compute dispatch; more stars take more dispatches, summed (superposition).
+    static constexpr int k_starsPerPass = 8;
+    // The edge of an occupancy block in voxels (empty-space skipping).
+    static constexpr int k_occupancyBlock = 8;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> m_impl;
+    GpuRenderStats m_stats;
+};
+
+}  // namespace dustdome::render

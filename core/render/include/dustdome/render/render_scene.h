@@ -1,0 +1,65 @@
+#pragma once
+// What the ray-caster needs for one frame (paper 000 sections 4-5, DESIGN.md "Physics notes"),
+// independent of show files: the dust pyramid, each star's depth grids, emission, the optics and
+// the stars' fluxes. The frame pipeline fills it from the evaluated scene; tests build it
+// directly. Nothing here is owned: the prepared volumes and tables outlive the frame.
+#include "dustdome/optics/bands.h"
+#include "dustdome/optics/scattering_table.h"
+#include "dustdome/volumes/grid.h"
+#include "dustdome/volumes/illumination.h"
+#include "dustdome/volumes/pyramid.h"
+
+#include <glm/vec3.hpp>
+
+#include <vector>
+
+namespace dustdome::render {
+
+struct RenderStar {
+    glm::dvec3 position{0.0};  // world, pc
+    // Φ_c: the star's luminosity per channel (optics::starChannelLuminosity), so that the flux at
+    // distance r is Φ_c / (4π r²) before extinction (paper 000 eq. 2).
+    optics::Rgb luminosity{1.0, 1.0, 1.0};
+    // The V-band depth from this star to every voxel, per pyramid level (DESIGN.md
+    // "Illumination"); levels must match the pyramid's.
+    const volumes::StarIllumination* illumination = nullptr;
+};
+
+struct RenderOptics {
+    double albedo = 0.6;  // a: τ_opt = τ_sct / a (paper 000 sections 3.1, 4)
+    // k_c = A_c / A_V (optics::channelExtinctionRatios): per-channel depth = k_c · V-band depth.
+    optics::Rgb extinctionRatio{0.748, 1.0, 1.324};
+    double densityScale = 1.0;  // multiplies every dust depth (grids and star depths)
+    // A constant V-band optical depth of interstellar dust between the camera and everything it
+    // sees (paper 000 section 5: "initialized ... to a fixed offset").
+    double interstellarDepthV = 0.0;
+    // Multiplies the emission grid per channel (a show's emission strength times its tint).
+    optics::Rgb emissionScale{1.0, 1.0, 1.0};
+    // The table S(τ_sct, μ) for this albedo and phase function.
+    const optics::ScatteringTable* table = nullptr;
+};
+
+struct RenderScene {
+    const volumes::DustPyramid* dust = nullptr;          // level 0 is the full-resolution dust
+    const volumes::EmissionGrid* emission = nullptr;     // optional: radiance per pc per channel
+    std::vector<RenderStar> stars;
+    RenderOptics optics;
+
+    // Throws dustdome::Error when something is missing or inconsistent (level counts, albedo).
+    void validate() const;
+};
+
+// The quality knobs (issue 6 item 8).
+struct MarchSettings {
+    double stepVoxels = 0.5;  // ray-march step relative to the current level's voxel edge
+    // Rays stop once every channel's transmittance is below this. What is dropped is at most
+    // this fraction of the brightest radiance the rest of the ray could deliver unattenuated.
+    double minTransmittance = 1e-4;
+    int multiresLevels = 0;  // wide-range multiple scattering levels (paper 000 section 4.2); 0: off
+    bool drawStars = true;   // stars as point sources with a footprint of about a pixel
+    // A floor on a star's distance when the camera passes through it (pc), so its flux stays
+    // finite: 1e-3 pc is about 200 au.
+    double minStarDistance = 1e-3;
+};
+
+}  // namespace dustdome::render

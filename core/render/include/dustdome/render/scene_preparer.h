@@ -1,0 +1,53 @@
+#pragma once
+// From the evaluated scene state (core/scene, filled by the timeline) to what the ray-caster
+// reads, recomputing between frames only what changed (issue 7 item 5): camera motion, star
+// colour and luminosity, R_V, albedo, density and density scale, emission strength recompute
+// nothing here; a moved star recomputes its depths; reshaped dust rebuilds the volume, its
+// pyramid and every star's depths; a new albedo or g interpolates a table from the cached lattice
+// (optics::AnimatedScatteringTables).
+#include "dustdome/optics/animated_tables.h"
+#include "dustdome/optics/table_cache.h"
+#include "dustdome/render/render_scene.h"
+#include "dustdome/render/view.h"
+#include "dustdome/scene/scene.h"
+
+#include <map>
+#include <memory>
+
+namespace dustdome::render {
+
+// What each quality preset means for the ray march. Their measured cost and error are in
+// docs/accuracy.md and docs/performance.md.
+MarchSettings presetSettings(scene::QualityPreset preset);
+
+struct PrepareStats {
+    int dustBuilds = 0;          // volume generated or read, pyramid built
+    int emissionBuilds = 0;
+    int illuminationBuilds = 0;  // per star
+    int tableBuilds = 0;         // tables produced (interpolated or loaded)
+};
+
+class ScenePreparer {
+public:
+    // pyramidLevels: levels kept for multires (level 0 included); the cache holds the tables,
+    // computed with tableParams' grid, photons and seed (albedo and phase come from the scene).
+    ScenePreparer(optics::ScatteringTableCache& cache, int pyramidLevels = 4,
+                  optics::ScatteringTableParams tableParams = {},
+                  volumes::MemoryBudget budget = volumes::MemoryBudget::system());
+    ~ScenePreparer();
+
+    // The render scene for this state; valid until the next call. Throws dustdome::Error for
+    // unreadable volume files, bad optics, ...
+    const RenderScene& prepare(const scene::SceneState& state);
+
+    const PrepareStats& stats() const { return m_stats; }
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> m_impl;
+    PrepareStats m_stats;
+};
+
+RenderCamera renderCamera(const scene::Camera& camera);
+
+}  // namespace dustdome::render

@@ -1,0 +1,183 @@
+#include "dustdome/render/scene_preparer.h"
+
+#include "dustdome/base/error.h"
+#include "dustdome/base/hash.h"
+#include "dustdome/optics/extinction.h"
+#include "dustdome/optics/star_color.h"
+#include "dustdome/volumes/generator.h"
+#include "dustdome/volumes/volume_io.h"
+
+#include <glm/gtc/quaternion.hpp>
+
+#include <algorithm>
+
+namespace dustdome::render {
+
+MarchSettings presetSettings(scene::QualityPreset preset) {
+    MarchSettings s;
+    switch (preset) {
+        case scene::QualityPreset::Draft:
+            s.stepVoxels = 1.0;  // the paper's voxel-length steps (section 5)
+            s.minTransmittance = 1e-3;
+            s.multiresLevels = 0;
+            break;
+        case scene::QualityPreset::Preview:
+            s.stepVoxels = 0.5;
+            s.minTransmittance = 1e-4;
+            s.multiresLevels = 1;
+            break;
+        case scene::QualityPreset::Final:
+            s.stepVoxels = 0.25;
+            s.minTransmittance = 1e-5;
+            s.multiresLevels = 3;
+            break;
+    }
+    return s;
+}
+
+RenderCamera renderCamera(const scene::Camera& camera) {
+    return {camera.position, glm::mat3_cast(glm::normalize(camera.orientation))};
+}
+
+namespace {
+void addBox(StableHash& h, const scene::VolumeBox& b) {
+    for (int a = 0; a < 3; ++a) h.add(b.origin[a]).add(b.size[a]);
+}
+
+std::uint64_t dustKey(const scene::DustSource& d, int levels) {
+    StableHash h;
+    h.add(int(d.kind)).add(levels);
+    addBox(h, d.box);
+    if (d.kind == scene::VolumeSourceKind::File) {
+        h.add(d.file).add(d.grid);
+    } else {
+        const scene::DustGeneratorRecipe& r = d.generator;
+        h.add(r.resolution).add(std::int64_t(r.seed));
+        for (int a = 0; a < 3; ++a) h.add(r.center[a]).add(r.cloudDirection[a]);
+        h.add(r.bubbleRadius).add(r.bubbleDensity).add(r.shellThickness).add(r.falloffLength);
+        h.add(r.cloudDistance).add(r.cloudEdgeWidth).add(r.cloudDensity).add(r.noiseAmplitude);
+        h.add(r.noiseFrequency).add(r.noiseOctaves).add(r.noisePersistence);
+    }
+    return h.value();
+}
+
+volumes::Box toBox(const scene::VolumeBox& b) { return {b.origin, b.size}; }
+}  // namespace
+
+struct ScenePreparer::Impl {
+    optics::ScatteringTableCache& cache;
+    int levels;
+    volumes::MemoryBudget budget;
+    optics::AnimatedScatteringTables tables;
+
+    std::uint64_t dustKey = 0;
+    std::unique_ptr<volumes::DustPyramid> pyramid;
+    std::string emissionKey;
+    std::unique_ptr<volumes::EmissionGrid> emission;
+    // Star depths for the current dust, by exact position.
+    std::map<std::array<double, 3>, std::unique_ptr<volumes::StarIllumination>> depths;
+    double tableAlbedo = -1, tableG = -2;
+    std::unique_ptr<optics::ScatteringTable> table;
+    RenderScene scene;
+
+    Impl(optics::ScatteringTableCache& c, int l, optics::ScatteringTableParams p, volumes::MemoryBudget b)
+        : cache(c), levels(l), budget(b), tables(c, std::move(p)) {}
+};
+
+ScenePreparer::ScenePreparer(optics::ScatteringTableCache& cache, int pyramidLevels,
+                             optics::ScatteringTableParams tableParams, volumes::MemoryBudget budget)
+    : m_impl(std::make_unique<Impl>(cache, pyramidLevels, std::move(tableParams), budget)) {}
+
+ScenePreparer::~ScenePreparer() = default;
+
+const RenderScene& ScenePreparer::prepare(const scene::SceneState& state) {
+    Impl& m = *m_impl;
+    const scene::Nebula& neb = state.nebula;
+
+    // Dust: the grid holds τ_sct/pc at relative density 1; density and its scale are uniforms.
+    const std::uint64_t key = dustKey(neb.dust, m.levels);
+    if (!m.pyramid || key != m.dustKey) {
+        const volumes::Box box = toBox(neb.dust.box);
+        volumes::DustGrid grid;
+        if (neb.dust.kind == scene::VolumeSourceKind::File) {
+            volumes::VolumeReadOptions opt;
+            opt.box = box;
+            opt.budget = m.budget;
+            grid = std::move(volumes::readVolume(neb.dust.file, opt).dust);
+        } else {
+            grid = volumes::generateNebula(neb.dust.generator, box, 1.0, m.budget);
+        }
+        const int levels = std::min(m.levels, volumes::maxPyramidLevels(grid.dims()));
+        m.pyramid = std::make_unique<volumes::DustPyramid>(grid, levels, m.budget);
+        m.depths.clear();
+        m.dustKey = key;
+        ++m_stats.dustBuilds;
+    }
+
+    // Emission: read when its file, grid or box change; strength and colour are uniforms.
+    const std::string ekey = neb.emission.kind == scene::VolumeSourceKind::File
+                                 ? neb.emission.file + "|" + neb.emission.grid
+                                 : std::string();
+    if (ekey != m.emissionKey) {
+        m.emission.reset();
+        if (!ekey.empty()) {
+            volumes::VolumeReadOptions opt;
+            opt.box = toBox(neb.emission.box);
+            opt.budget = m.budget;
+            volumes::Volume v = volumes::readVolume(neb.emission.file, opt);
+            if (!v.emission)
+                throw Error("emission file '" + neb.emission.file + "' has no emission grid");
+            m.emission = std::make_unique<volumes::EmissionGrid>(std::move(*v.emission));
+            ++m_stats.emissionBuilds;
+        }
+        m.emissionKey = ekey;
+    }
+
+    // Stars: depths by position; keep only the stars of this frame.
+    std::map<std::array<double, 3>, std::unique_ptr<volumes::StarIllumination>> kept;
+    RenderScene& rs = m.scene;
+    rs.stars.clear();
+    for (const scene::Star& s : state.stars) {
+        const std::array<double, 3> p{s.position.x, s.position.y, s.position.z};
+        std::unique_ptr<volumes::StarIllumination>& slot = kept[p];  // shared by equal positions
+        if (!slot) {
+            const auto it = m.depths.find(p);
+            if (it != m.depths.end()) {
+                slot = std::move(it->second);
+            } else {
+                slot = std::make_unique<volumes::StarIllumination>(*m.pyramid, s.position, m.budget);
+                ++m_stats.illuminationBuilds;
+            }
+        }
+        optics::StarColorSpec spec;
+        spec.luminosity = s.luminosity;
+        if (s.colorMode == scene::StarColorMode::Rgb)
+            spec.color = optics::Rgb{s.rgb.x, s.rgb.y, s.rgb.z};
+        else
+            spec.temperatureK = s.temperatureK;
+        rs.stars.push_back({s.position, optics::starChannelLuminosity(spec), slot.get()});
+    }
+    m.depths = std::move(kept);
+
+    // Optics: per-frame values, and a table only when albedo or g change.
+    if (!m.table || neb.optics.albedo != m.tableAlbedo || neb.optics.g != m.tableG) {
+        m.table = std::make_unique<optics::ScatteringTable>(m.tables.tableAt(neb.optics.albedo, neb.optics.g));
+        m.tableAlbedo = neb.optics.albedo;
+        m.tableG = neb.optics.g;
+        ++m_stats.tableBuilds;
+    }
+    rs.dust = m.pyramid.get();
+    rs.emission = m.emission.get();
+    rs.optics.albedo = neb.optics.albedo;
+    rs.optics.extinctionRatio = optics::channelExtinctionRatios(neb.optics.rv);
+    rs.optics.densityScale = neb.dust.density * neb.dust.densityScale;
+    rs.optics.interstellarDepthV = neb.interstellarExtinction;
+    rs.optics.emissionScale = {neb.emission.strength * neb.emission.color.x,
+                               neb.emission.strength * neb.emission.color.y,
+                               neb.emission.strength * neb.emission.color.z};
+    rs.optics.table = m.table.get();
+    rs.validate();
+    return rs;
+}
+
+}  // namespace dustdome::render

@@ -1,0 +1,206 @@
+// The CPU reference renderer against exact single scattering, and the paper's qualitative
+// results (paper 000 section 4.1, Fig. 5, Figs. 7 and 9).
+#include "dustdome/optics/phase_function.h"
+#include "dustdome/render/cpu_renderer.h"
+
+#include "test_scenes.h"
+
+#include <gtest/gtest.h>
+
+#include <glm/geometric.hpp>
+
+#include <cmath>
+#include <numbers>
+
+using namespace dustdome;
+using namespace dustdome::render;
+using namespace dustdome::render::testing;
+
+namespace {
+constexpr double k_pi = std::numbers::pi;
+const volumes::Box k_box{{-1, -1, -1}, {2, 2, 2}};
+const glm::dvec3 k_forward{0, 0, -1};
+
+double luminance(const optics::Rgb& c) { return c.r + c.g + c.b; }
+
+// A slab of V-band depth `sigma` per pc between z0 and z1, zero elsewhere.
+std::function<double(glm::dvec3)> slab(double z0, double z1, double sigma) {
+    return [=](glm::dvec3 p) { return p.z > z0 && p.z < z1 ? sigma : 0.0; };
+}
+}  // namespace
+
+TEST(CpuRenderer, ThinDustConvergesToExactSingleScattering) {
+    // DESIGN.md: with the table's normalization the renderer converges to exact single
+    // scattering for thin dust. Uniform dust of 0.02 τ_sct/pc fills the box; a star at the centre;
+    // the ray passes it at 0.5 pc, so μ sweeps from -0.89 to +0.89. The table runs to τ = 0.1 so
+    // that linear interpolation between its rows is exact to 0.1%.
+    const double sigma = 0.02, a = 0.6, g = 0.6;
+    auto t = makeScene(k_box, {32, 32, 32}, [=](glm::dvec3) { return sigma; }, {{{0, 0, 0}}}, a, g, 1,
+                       0.1, 400000);
+    const glm::dvec3 camera(0, 0.5, 3);
+    MarchSettings settings;
+    settings.stepVoxels = 0.25;
+    const RaySample got = marchRayCpu(t->scene, 0, camera, k_forward, 1e30, settings);
+
+    // The reference: ∫ σ_c p(μ)/(2π) Φ/(4π r²) e^{-k_c σ (s_cam + r)/a} ds by the midpoint rule
+    // with 20000 steps from z = 1 to z = -1 (the camera's path in the box starts at z = 1).
+    const optics::HenyeyGreenstein hg(g);
+    const optics::Rgb k = t->scene.optics.extinctionRatio;
+    double ref[3] = {0, 0, 0};
+    const int n = 20000;
+    for (int i = 0; i < n; ++i) {
+        const double z = 1.0 - (i + 0.5) * 2.0 / n, ds = 2.0 / n;
+        const glm::dvec3 x(0, 0.5, z);
+        const double r = glm::length(x);
+        const double mu = glm::dot(x / r, -k_forward);
+        const double kc[3] = {k.r, k.g, k.b};
+        for (int c = 0; c < 3; ++c) {
+            const double ext = std::exp(-kc[c] * sigma * ((1.0 - z) + r) / a);
+            ref[c] += kc[c] * sigma * hg.pdf(mu) / (2 * k_pi) / (4 * k_pi * r * r) * ext * ds;
+        }
+    }
+    // 2%: the table's thin limit holds to 1% (optics tests), its Monte-Carlo noise averaged over
+    // the ~60 μ bins the ray crosses is ~0.5% at 400000 photons per row, the star-depth sweep and
+    // the 1/r² rule for the star's own voxel add < 0.5% here.
+    EXPECT_NEAR(got.radiance.r / ref[0], 1.0, 0.02);
+    EXPECT_NEAR(got.radiance.g / ref[1], 1.0, 0.02);
+    EXPECT_NEAR(got.radiance.b / ref[2], 1.0, 0.02);
+    const double tau = 2.0 * sigma / a;  // optical depth of the ray's path through the box
+    // The grid stores σ as float: relative rounding 2^-24 in τ.
+    EXPECT_NEAR(got.transmittance.g, std::exp(-tau), 1e-7);
+}
+
+TEST(CpuRenderer, ThinDustInFrontOfTheStarIsMuchBrighterThanBehindIt) {
+    // Paper 000 section 4.1: forward scattering. The same thin layer, once between the star and
+    // the camera, once behind the star. HG g = 0.6: p(1)/p(-1) = ((1+g)/(1-g))³ = 64; over the
+    // layer's spread of angles the ratio stays far above 5.
+    const glm::dvec3 camera(0, 0, 8);
+    MarchSettings s;
+    auto front = makeScene(k_box, {32, 32, 32}, slab(0.5, 0.75, 0.05), {{{0, 0, 0}}}, 0.6, 0.6);
+    auto back = makeScene(k_box, {32, 32, 32}, slab(-0.75, -0.5, 0.05), {{{0, 0, 0}}}, 0.6, 0.6);
+    const glm::dvec3 dir = glm::normalize(glm::dvec3(0.1, 0.05, -8));
+    const RaySample f = marchRayCpu(front->scene, 0, camera, dir, 1e30, s);
+    const RaySample b = marchRayCpu(back->scene, 0, camera, dir, 1e30, s);
+    EXPECT_GT(luminance(f.radiance), 5.0 * luminance(b.radiance));
+}
+
+TEST(CpuRenderer, ThinVeilsAreBluerThanTheStarDenseDustBehindTakesItsColour) {
+    // Paper 000 Fig. 5, for a white star: thin dust in front and behind scatters blue more
+    // (τ_B/τ_R = k_B/k_R ≈ 1.77 at R_V = 3.1); dense dust behind the star reflects the star's
+    // colour (every channel saturates), and dense dust in front reddens and dims the star.
+    const glm::dvec3 camera(0, 0, 8);
+    const glm::dvec3 dir = glm::normalize(glm::dvec3(0.12, 0.0, -8));
+    MarchSettings s;
+    auto thinFront = makeScene(k_box, {32, 32, 32}, slab(0.5, 0.75, 0.05), {{{0, 0, 0}}}, 0.6, 0.6);
+    auto thinBack = makeScene(k_box, {32, 32, 32}, slab(-0.75, -0.5, 0.05), {{{0, 0, 0}}}, 0.6, 0.6);
+    auto denseBack = makeScene(k_box, {32, 32, 32}, slab(-1, -0.5, 300.0), {{{0, 0, 0}}}, 0.6, 0.6);
+    for (const TestScene* t : {thinFront.get(), thinBack.get()}) {
+        const RaySample r = marchRayCpu(t->scene, 0, camera, dir, 1e30, s);
+        EXPECT_GT(r.radiance.b / r.radiance.r, 1.5) << "a thin veil is bluer than its star";
+    }
+    const RaySample dense = marchRayCpu(denseBack->scene, 0, camera, dir, 1e30, s);
+    const double ratio = dense.radiance.b / dense.radiance.r;
+    EXPECT_GT(ratio, 0.8);
+    EXPECT_LT(ratio, 1.25) << "dense dust behind the star reflects the star's colour";
+
+    auto denseFront = makeScene(k_box, {32, 32, 32}, slab(0.25, 0.75, 4.0), {{{0, 0, 0}}}, 0.6, 0.6);
+    const glm::dvec3 toStar = -camera;
+    const RaySample through = marchRayCpu(denseFront->scene, 0, camera, toStar, glm::length(toStar), s);
+    // Transmitted starlight: T_c = exp(-k_c · 4 · 0.5 / 0.6) per channel: dimmer, and redder.
+    EXPECT_NEAR(through.transmittance.g, std::exp(-4.0 * 0.5 / 0.6), 0.02 * through.transmittance.g);
+    EXPECT_LT(through.transmittance.b, through.transmittance.g);
+    EXPECT_LT(through.transmittance.g, through.transmittance.r);
+}
+
+TEST(CpuRenderer, EachMultiresLevelOnlyBrightensAndMostInFront) {
+    // Paper 000 Figs. 7 and 9: a homogeneous layer in front of the star gains visibly from
+    // wide-range multiple scattering, the same layer behind it little. The layers sit two
+    // coarsest-level voxels (1 pc at level 3) away from the star, so that averaging never moves
+    // dust into the star's own voxel: the method assumes smooth dust (paper 000 section 4.2).
+    const int size = 24;
+    const RenderCamera camera{{0, 0, 12}, glm::dmat3(1.0)};
+    const View view = perspectiveView(camera, 30, size, size);
+    const volumes::Box box{{-4, -4, -4}, {8, 8, 8}};
+    auto front = makeScene(box, {64, 64, 64}, slab(2.0, 3.0, 0.2), {{{0, 0, 0}}}, 0.6, 0.6, 4);
+    auto back = makeScene(box, {64, 64, 64}, slab(-3.0, -2.0, 0.2), {{{0, 0, 0}}}, 0.6, 0.6, 4);
+    MarchSettings s;
+    s.drawStars = false;
+    double gain[2] = {0, 0}, base[2] = {0, 0};
+    int which = 0;
+    for (const TestScene* t : {front.get(), back.get()}) {
+        double previous = 0, first = 0;
+        image::Image last;
+        for (int levels = 0; levels <= 3; ++levels) {
+            s.multiresLevels = levels;
+            const image::Image img = renderCpu(t->scene, view, s);
+            double total = 0;
+            for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+                ASSERT_TRUE(std::isfinite(img.pixels[i]));
+                if (levels > 0) {
+                    ASSERT_GE(img.pixels[i], last.pixels[i]) << "levels " << levels << " pixel " << i;
+                }
+                total += double(img.pixels[i]);
+            }
+            if (levels == 0) first = total;
+            EXPECT_GE(total, previous);
+            previous = total;
+            last = img;
+        }
+        base[which] = first;
+        gain[which++] = previous / first - 1.0;
+    }
+    // Measured with this geometry: +36% in front, +24% behind (relative), and in absolute terms
+    // the front layer (forward scattering, much brighter at level 0) gains far more.
+    EXPECT_GT(gain[0], 0.05) << "a visible brightening in front of the star";
+    EXPECT_GT(gain[0], gain[1]) << "front gains more than back, relative to its level-0 image";
+    EXPECT_GT(gain[0] * base[0], 5.0 * gain[1] * base[1]) << "and far more in absolute terms";
+}
+
+TEST(CpuRenderer, StarsAreDrawnWithTheirFluxAndDimmedByDust) {
+    // An empty volume: the star's image carries exactly its flux Φ/(4π d²) (integrated over the
+    // footprint's solid angle); with dust in front, times the transmittance.
+    const RenderCamera camera{{0, 0, 5}, glm::dmat3(1.0)};
+    const View view = perspectiveView(camera, 20, 64, 64);
+    MarchSettings s;
+    auto empty = makeScene(k_box, {8, 8, 8}, [](glm::dvec3) { return 0.0; }, {{{0.01, 0.02, 0}, {2, 1, 0.5}}}, 0.6, 0.6);
+    const image::Image img = renderCpu(empty->scene, view, s);
+    double flux[3] = {0, 0, 0};
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x)
+            for (int c = 0; c < 3; ++c) flux[c] += double(img.at(x, y, std::size_t(c))) * view.pixelSolidAngle(x, y);
+    const double d2 = 0.01 * 0.01 + 0.02 * 0.02 + 25.0;
+    // The footprint's normalization uses the solid angle of the star's pixel; over ±3 pixels the
+    // solid angle changes by < 0.1% at this field of view, and the Gaussian's tail beyond 3
+    // pixels (5σ) is 4e-6.
+    EXPECT_NEAR(flux[0], 2.0 / (4 * k_pi * d2), 0.002 * flux[0]);
+    EXPECT_NEAR(flux[1], 1.0 / (4 * k_pi * d2), 0.002 * flux[1]);
+    EXPECT_NEAR(flux[2], 0.5 / (4 * k_pi * d2), 0.002 * flux[2]);
+}
+
+TEST(CpuRenderer, ExtremesStayFinite) {
+    // Issue 6 item 10: per-voxel τ from 0 to 1e4, albedo 0 and 1, g near ±1, a star inside a dense
+    // voxel, rays grazing the box, degenerate volumes. No NaN or Inf reaches an image.
+    MarchSettings s;
+    s.multiresLevels = 1;
+    const RenderCamera outside{{0.3, 0.2, 4}, glm::dmat3(1.0)};
+    const RenderCamera inside{{0.1, 0.1, 0.1}, glm::dmat3(1.0)};
+    struct Case {
+        double sigmaPerPc, albedo, g;
+    };
+    for (const Case c : {Case{0.0, 0.6, 0.6}, Case{8e4, 0.6, 0.6}, Case{8.0, 0.0, 0.6}, Case{8.0, 1.0, 0.6},
+                         Case{8.0, 0.6, 0.999}, Case{8.0, 0.6, -0.999}}) {
+        // 8 voxels over 2 pc: per-voxel τ = σ / 4; 8e4 gives 2e4.
+        auto t = makeScene(k_box, {8, 8, 8}, [&](glm::dvec3) { return c.sigmaPerPc; },
+                           {{{0.0, 0.0, 0.0}}, {{0.125, 0.125, 0.125}}}, c.albedo, c.g, 2, 10.0, 2000);
+        for (const RenderCamera& cam : {outside, inside}) {
+            const image::Image img = renderCpu(t->scene, perspectiveView(cam, 60, 16, 16), s);
+            for (float v : img.pixels) ASSERT_TRUE(std::isfinite(v)) << c.sigmaPerPc << " " << c.albedo << " " << c.g;
+        }
+    }
+    // One voxel thick, and a ray grazing the box's face exactly.
+    auto thin = makeScene({{-1, -1, 0}, {2, 2, 0.01}}, {8, 8, 1}, [](glm::dvec3) { return 50.0; }, {{{0, 0, 0.5}}}, 0.6, 0.6, 2);
+    const RaySample graze = marchRayCpu(thin->scene, 0, {-3, 0, 0.01}, {1, 0, 0}, 1e30, s);
+    EXPECT_TRUE(std::isfinite(graze.radiance.g));
+    const image::Image img = renderCpu(thin->scene, perspectiveView({{0, 0, 3}, glm::dmat3(1.0)}, 90, 16, 16), s);
+    for (float v : img.pixels) ASSERT_TRUE(std::isfinite(v));
+}

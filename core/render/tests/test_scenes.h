@@ -1,0 +1,37 @@
+#pragma once
+// Small scenes for the renderer tests: owned volumes, depths and a table, and the RenderScene
+// that points at them.
+#include "dustdome/render/render_scene.h"
+
+#include <functional>
+#include <memory>
+#include <vector>
+
+namespace dustdome::render::testing {
+
+// A scattering table for a and g with 101 τ rows on [0, tauMax], computed once per argument set
+// per process.
+const optics::ScatteringTable& testTable(double albedo, double g, double tauMax = 10.0,
+                                         std::uint64_t photons = 40000);
+
+struct TestStar {
+    glm::dvec3 position;
+    optics::Rgb luminosity{1.0, 1.0, 1.0};
+};
+
+// Owns what a RenderScene points at.
+struct TestScene {
+    std::unique_ptr<volumes::DustPyramid> pyramid;
+    std::vector<std::unique_ptr<volumes::StarIllumination>> illumination;
+    std::unique_ptr<volumes::EmissionGrid> emission;
+    RenderScene scene;
+};
+
+// dust: V-band τ_sct per pc as a function of the voxel centre. Levels: pyramid levels (≥ 1).
+std::unique_ptr<TestScene> makeScene(const volumes::Box& box, volumes::GridDims dims,
+                                     const std::function<double(glm::dvec3)>& dust,
+                                     const std::vector<TestStar>& stars, double albedo, double g,
+                                     int levels = 1, double tableTauMax = 10.0,
+                                     std::uint64_t tablePhotons = 40000);
+
+}  // namespace dustdome::render::testing

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# dustdome still end to end on a show of shows/: a domemaster EXR that an independent reader
+# (exrheader, Debian's openexr) reads with its attributes, and a PNG preview. Arguments: the
+# dustdome binary, the source directory, a scratch directory.
+set -euo pipefail
+exe=$1 src=$2 work=$3
+rm -rf "$work"
+mkdir -p "$work"
+export DUSTDOME_CACHE_DIR=$work/cache
+"$exe" still "$src/shows/default.yaml" --frame 12 --view dome --quality draft --face-size 96 \
+       --out "$work/dome.exr" --png "$work/dome.png"
+header=$(exrheader "$work/dome.exr")
+echo "$header"
+grep -q 'dataWindow (type box2i): (0 0) - (1023 1023)' <<<"$header"
+grep -q 'dustdome:colorspace (type string): "ACES2065-1"' <<<"$header"
+grep -q 'dustdome:frame (type int): 12' <<<"$header"
+grep -q 'white (0.32168 0.33767)' <<<"$header"
+for c in R G B A; do grep -q "^    $c, 32-bit floating-point" <<<"$header"; done
+# A PNG signature (89 50 4E 47) and the perspective and cube views.
+[[ $(head -c 4 "$work/dome.png" | od -An -tx1 | tr -d ' \n') == 89504e47 ]]
+"$exe" still "$src/shows/default.yaml" --view perspective --width 64 --height 36 --quality draft --out "$work/p.exr"
+grep -q '(0 0) - (63 35)' <<<"$(exrheader "$work/p.exr")"
+"$exe" still "$src/shows/default.yaml" --view cube --face-size 16 --quality draft --out "$work/c.exr"
+grep -q '(0 0) - (95 15)' <<<"$(exrheader "$work/c.exr")"
+# Bad input: a clear error and no output file.
+if "$exe" still "$src/shows/default.yaml" --view fisheye --out "$work/bad.exr" 2> "$work/err.txt"; then exit 1; fi
+grep -q "fisheye" "$work/err.txt"
+test ! -e "$work/bad.exr"

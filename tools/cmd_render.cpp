@@ -1,0 +1,201 @@
+#include "commands.h"
+
+#include "dustdome/base/check.h"
+#include "dustdome/base/embedded_file.h"
+#include "dustdome/base/error.h"
+#include "dustdome/base/version.h"
+#include "dustdome/color/config.h"
+#include "dustdome/color/processors.h"
+#include "dustdome/fisheye/cube.h"
+#include "dustdome/fisheye/resample.h"
+#include "dustdome/gl/context.h"
+#include "dustdome/image/exr.h"
+#include "dustdome/image/png.h"
+#include "dustdome/render/bench.h"
+#include "dustdome/render/cube_render.h"
+#include "dustdome/render/scene_preparer.h"
+#include "dustdome/timeline/show.h"
+
+#include <glm/matrix.hpp>
+
+#include <cstdio>
+#include <memory>
+#include <optional>
+
+namespace dustdome::embedded_shows {
+std::span<const EmbeddedFile> embeddedFiles();  // shows/default.yaml (tools/CMakeLists.txt)
+}
+
+namespace dustdome::tools {
+
+namespace {
+
+struct StillOptions {
+    std::string show;
+    std::int64_t frame = 0;
+    std::optional<double> time;
+    std::string view = "dome";
+    std::string out;
+    std::string png;      // optional display-referred preview
+    std::string ocio;     // optional studio config
+    std::string quality;  // empty: the show's
+    int width = 1024, height = 576;
+    int faceSize = 0;  // 0: from the dome size
+    bool cpu = false;
+};
+
+scene::QualityPreset parseQuality(const std::string& q) {
+    if (q == "draft") return scene::QualityPreset::Draft;
+    if (q == "preview") return scene::QualityPreset::Preview;
+    if (q == "final") return scene::QualityPreset::Final;
+    throw Error("--quality must be draft, preview or final (got '" + q + "')");
+}
+
+// The GPU when a context can be made, else the CPU reference (with a note on stderr).
+struct Renderer {
+    std::unique_ptr<gl::HeadlessContext> context;
+    std::unique_ptr<render::GpuRenderer> gpu;
+    explicit Renderer(bool cpuOnly) {
+        if (cpuOnly) return;
+        try {
+            context = gl::HeadlessContext::create();
+            gpu = std::make_unique<render::GpuRenderer>();
+        } catch (const Error& e) {
+            std::fprintf(stderr, "dustdome: no GL context, rendering on the CPU: %s\n", e.what());
+        }
+    }
+};
+
+void renderStill(const timeline::Show& show, const StillOptions& o) {
+    const scene::SceneState state = o.time ? show.evaluateTime(*o.time) : show.evaluateFrame(o.frame);
+    optics::ScatteringTableCache cache;
+    render::ScenePreparer preparer(cache);
+    const render::RenderScene& scene = preparer.prepare(state);
+    const scene::QualityPreset quality = o.quality.empty() ? state.quality : parseQuality(o.quality);
+    const render::MarchSettings settings = render::presetSettings(quality);
+    const render::RenderCamera camera = render::renderCamera(state.camera);
+    Renderer renderer(o.cpu);
+
+    image::ExrWriteOptions exr;
+    exr.pixelType = image::ExrPixelType::Float;
+    exr.attributes.strings["dustdome:show"] = state.show.name;
+    exr.attributes.strings["dustdome:version"] = std::string(versionString());
+    exr.attributes.strings["dustdome:view"] = o.view;
+    exr.attributes.ints["dustdome:frame"] = int(state.time.frame);
+    exr.attributes.floats["dustdome:time"] = float(state.time.seconds);
+
+    image::Image img;
+    if (o.view == "perspective") {
+        const render::View view = render::perspectiveView(camera, state.camera.perspectiveFovDeg, o.width, o.height);
+        img = renderer.gpu ? renderer.gpu->render(scene, view, settings) : render::renderCpu(scene, view, settings);
+    } else if (o.view == "cube" || o.view == "dome") {
+        const fisheye::DomemasterSpec dome{state.dome.size, state.dome.fovDeg, state.dome.tiltDeg};
+        dome.validate();
+        const int face = o.faceSize > 0 ? o.faceSize : fisheye::fullResolutionFaceSize(dome);
+        const glm::dmat3 cubeToCamera = glm::transpose(fisheye::domeFromCamera(dome));
+        std::array<image::PixelRect, 6> regions;
+        if (o.view == "cube") regions.fill({0, 0, face, face});
+        else regions = fisheye::neededFaceRects(dome.fovDegrees, face);
+        const image::CubeMap cube = render::renderCube(scene, camera, cubeToCamera, face, regions, settings, renderer.gpu.get());
+        if (o.view == "dome") {
+            img = fisheye::resampleToDomemaster(cube, dome);
+        } else {
+            // A horizontal strip of the six faces in GL order.
+            img = image::Image(6 * face, face, {"R", "G", "B"});
+            for (int f = 0; f < 6; ++f)
+                for (int y = 0; y < face; ++y)
+                    for (int x = 0; x < face; ++x)
+                        for (std::size_t c = 0; c < 3; ++c)
+                            img.at(f * face + x, y, c) = cube.faces[std::size_t(f)].at(x, y, c);
+            exr.attributes.strings["dustdome:cubeFaces"] = "+x -x +y -y +z -z, left to right";
+        }
+    } else {
+        throw Error("--view must be perspective, cube or dome (got '" + o.view + "')");
+    }
+    // Delivery: scene-linear in the show's EXR space (ACES2065-1 by default), exposure applied;
+    // the preview PNG through the show's display and view.
+    const color::ColorConfig config = color::ColorConfig::select(
+        o.ocio.empty() ? std::nullopt : std::optional<std::filesystem::path>(o.ocio));
+    if (!o.png.empty()) {
+        image::Image preview = img;
+        color::DisplayOptions d;
+        d.display = state.output.ocioDisplay;
+        d.view = state.output.ocioView;
+        d.exposureStops = state.camera.exposure;
+        color::DisplayTransform(config, d).apply(preview);
+        image::writePng(o.png, preview);
+    }
+    color::SceneLinearOptions lin;
+    lin.space = state.output.exrColorspace;
+    lin.exposureStops = state.camera.exposure;
+    const color::SceneLinearTransform toDelivery(config, lin);
+    toDelivery.apply(img);
+    exr.attributes.strings["dustdome:colorspace"] = toDelivery.space();
+    exr.attributes.chromaticities = toDelivery.chromaticities();
+    image::writeExr(o.out, img, exr);
+    std::printf("wrote %s (%dx%d, %s, frame %lld)\n", o.out.c_str(), img.width, img.height,
+                o.view.c_str(), static_cast<long long>(state.time.frame));
+}
+
+void runStill(const StillOptions& o) { renderStill(timeline::Show::load(o.show), o); }
+
+// The README's main job: the embedded default show (shows/default.yaml) as a domemaster.
+void runDemo(const std::string& dir, const std::string& quality) {
+    const EmbeddedFile* file = findEmbeddedFile(embedded_shows::embeddedFiles(), "default.yaml");
+    DD_CHECK(file != nullptr);
+    const timeline::Show show = timeline::Show::parse(file->source, std::string(file->path) + " (embedded)",
+                                                      std::filesystem::current_path());
+    StillOptions o;
+    o.view = "dome";
+    o.quality = quality;
+    o.out = (std::filesystem::path(dir) / "default.0000.exr").string();
+    o.png = (std::filesystem::path(dir) / "default.0000.png").string();
+    renderStill(show, o);
+}
+
+}  // namespace
+
+void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
+    auto still = std::make_shared<StillOptions>();
+    auto* s = app.add_subcommand("still", "Render one frame of a show as a perspective image, a cube map or a domemaster");
+    s->add_option("show", still->show, "the show file")->required()->check(CLI::ExistingFile);
+    s->add_option("--frame", still->frame, "frame number (t = frame / fps)");
+    s->add_option("--time", still->time, "time in seconds instead of a frame");
+    s->add_option("--view", still->view, "perspective, cube (six faces side by side) or dome")
+        ->check(CLI::IsMember({"perspective", "cube", "dome"}));
+    s->add_option("--out", still->out, "output EXR file")->required();
+    s->add_option("--png", still->png, "also write a display-referred PNG preview (OCIO view)");
+    s->add_option("--ocio", still->ocio, "a studio's OCIO config instead of $OCIO or the built-in one")
+        ->check(CLI::ExistingFile);
+    s->add_option("--quality", still->quality, "draft, preview or final (default: the show's)")
+        ->check(CLI::IsMember({"draft", "preview", "final"}));
+    s->add_option("--width", still->width, "perspective image width")->check(CLI::Range(1, 16384));
+    s->add_option("--height", still->height, "perspective image height")->check(CLI::Range(1, 16384));
+    s->add_option("--face-size", still->faceSize, "cube face size (default: full resolution for the dome)")
+        ->check(CLI::Range(1, 16384));
+    s->add_flag("--cpu", still->cpu, "render with the CPU reference instead of the GPU");
+    s->callback([still] { runStill(*still); });
+
+    auto* demo = app.add_subcommand("demo", "The main job on the embedded default show: a domemaster EXR and PNG");
+    auto demoDir = std::make_shared<std::string>("out/demo");
+    auto demoQuality = std::make_shared<std::string>("draft");
+    demo->add_option("--out", *demoDir, "output folder");
+    demo->add_option("--quality", *demoQuality, "draft, preview or final")
+        ->check(CLI::IsMember({"draft", "preview", "final"}));
+    demo->callback([demoDir, demoQuality] { runDemo(*demoDir, *demoQuality); });
+
+    auto* b = bench.add_subcommand(
+        "render", "The paper's headline table: fps at 512x512 from a 128^3 generated nebula");
+    auto options = std::make_shared<render::RenderBenchOptions>();
+    b->add_option("--size", options->size, "image width and height in pixels")->check(CLI::Range(8, 8192));
+    b->add_option("--resolution", options->resolution, "nebula voxels along each edge")->check(CLI::Range(8, 1024));
+    b->add_option("--repetitions", options->repetitions, "timed runs per configuration (median)")->check(CLI::Range(1, 1000));
+    b->add_flag("--quick", options->quick, "a small smoke run (128x128, 48^3, 2 runs)");
+    b->callback([options] {
+        const auto ctx = gl::HeadlessContext::create();
+        const render::RenderBenchResult r = render::runRenderBench(*options);
+        std::fputs(render::formatRenderBench(r).c_str(), stdout);
+    });
+}
+
+}  // namespace dustdome::tools
