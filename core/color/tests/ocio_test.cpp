@@ -2,6 +2,8 @@
 #include "dustdome/base/error.h"
 #include "dustdome/color/config.h"
 
+#include "dustdome/testing/error_of.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -11,14 +13,7 @@
 using namespace dustdome;
 
 namespace {
-std::string errorOf(auto&& fn) {
-    try {
-        fn();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return "";
-}
+using dustdome::testing::errorOf;
 const std::filesystem::path k_shipped =
     std::filesystem::path(DUSTDOME_SOURCE_DIR) / "core/color/config/dustdome.ocio";
 }  // namespace

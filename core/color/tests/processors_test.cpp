@@ -2,6 +2,8 @@
 #include "dustdome/base/error.h"
 #include "dustdome/image/png.h"
 
+#include "dustdome/testing/error_of.h"
+
 #include <gtest/gtest.h>
 
 #include <array>
@@ -13,14 +15,7 @@ using namespace dustdome;
 using namespace dustdome::color;
 
 namespace {
-std::string errorOf(auto&& fn) {
-    try {
-        fn();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return "";
-}
+using dustdome::testing::errorOf;
 
 std::array<float, 3> convert(const SceneLinearTransform& t, std::array<float, 3> rgb) {
     t.applyRGB(rgb.data(), 1);

@@ -2,6 +2,8 @@
 #include "dustdome/image/png.h"
 #include "dustdome/image/tiff.h"
 
+#include "dustdome/testing/error_of.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,14 +17,7 @@ using namespace dustdome::image;
 namespace fs = std::filesystem;
 
 namespace {
-std::string errorOf(auto&& fn) {
-    try {
-        fn();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return "";
-}
+using dustdome::testing::errorOf;
 
 fs::path scratch(const std::string& name) {
     const fs::path dir =

@@ -6,6 +6,8 @@
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/volumes/generator.h"
 
+#include "dustdome/testing/error_of.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -23,14 +25,7 @@ namespace fs = std::filesystem;
 
 const MemoryBudget k_budget(std::uint64_t{4} << 30);
 
-std::string errorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return "(no error)";
-}
+using dustdome::testing::errorOf;
 
 class VolumeFiles : public ::testing::Test {
 protected:

@@ -7,6 +7,8 @@
 #include "dustdome/volumes/perlin.h"
 #include "dustdome/volumes/pyramid.h"
 
+#include "dustdome/testing/error_of.h"
+
 #include <gtest/gtest.h>
 
 #include <glm/geometric.hpp>
@@ -23,14 +25,7 @@ namespace {
 
 const MemoryBudget k_budget(std::uint64_t{4} << 30);
 
-std::string errorOf(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return "(no error)";
-}
+using dustdome::testing::errorOf;
 
 // ---- grids and boxes ----------------------------------------------------------------------
 
