@@ -163,8 +163,8 @@ std::vector<ParamDecl> makeParameters() {
      "exposure applied before the view transform: radiance times 2^exposure", {},
      DD_NUM(s.camera.exposure)},
 
-    {"nebula", "interstellar_extinction", P::Number, true, k_nonNegative, "0", false, "1/pc",
-     "constant V-band extinction depth per pc outside the dust box", {},
+    {"nebula", "interstellar_extinction", P::Number, true, k_nonNegative, "0", false, "",
+     "V-band optical depth of interstellar dust in front of everything seen (paper 000 sec. 5)", {},
      DD_NUM(s.nebula.interstellarExtinction)},
 
     {"nebula.dust", "density", P::Number, false, k_nonNegative, "1", false, "tau_sct/pc",

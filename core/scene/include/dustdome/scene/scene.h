@@ -90,7 +90,7 @@ struct Nebula {
     DustSource dust;
     DustOptics optics;
     EmissionSource emission;
-    double interstellarExtinction = 0.0;  // V-band extinction depth per pc outside the box
+    double interstellarExtinction = 0.0;  // V-band optical depth in front of everything seen
 };
 
 enum class StarColorMode { Temperature = 0, Rgb = 1 };
