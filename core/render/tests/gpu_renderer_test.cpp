@@ -156,3 +156,19 @@ TEST_F(GpuRendererTest, ExtremesStayFiniteOnTheGpu) {
     }
 }
 
+
+TEST_F(GpuRendererTest, EmptySpaceSkippingIsExactOnSizesThatAreNotMultiplesOfTheBlock) {
+    // 20 voxels per edge: 3 occupancy blocks of 8 cover 24 voxels, the last block hanging over
+    // the box. Dust only in one clump; the rest of the box is empty and skipped, which must not
+    // change the image (the CPU reference never skips).
+    auto t = makeScene(k_box, {20, 20, 20},
+                       [](glm::dvec3 p) { return glm::length(p - glm::dvec3(0.6, 0.55, 0.5)) < 0.3 ? 4.0 : 0.0; },
+                       {{{0.2, 0.1, 0.3}}}, 0.6, 0.6);
+    MarchSettings s;
+    s.drawStars = false;
+    for (const RenderCamera& cam : {RenderCamera{{0.0, 0.0, 3.0}, glm::dmat3(1.0)},
+                                    RenderCamera{{0.5, 0.4, 0.95}, glm::dmat3(1.0)}}) {  // inside the box
+        const View view = perspectiveView(cam, 70, 32, 32);
+        expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "odd-size skipping");
+    }
+}

@@ -107,6 +107,8 @@ void main() {
         float R = 0.62035049 * u_voxelLength;  // voxel sphere of equal volume (DESIGN.md)
         float innerInvR2 = 3.0 / (R * R);       // mean of 1/r² over it
         int i = 0;
+        ivec3 lastBlock = ivec3(-1);
+        bool blockEmpty = false;
         while (i < steps) {
             float t = t0 + (float(i) + 0.5) * ds;
             vec3 x = d * t;
@@ -114,7 +116,13 @@ void main() {
             // Empty-space skipping: a block whose densest voxel (dilated by one voxel) is zero
             // holds no dust; jump to its far side along the ray, keeping the step grid.
             int advance = 1;
-            if (!u_hasEmission && textureLod(u_occupancy, uvw, 0.0).r <= 0.0) {
+            // One occupancy fetch per block entered, not per sample.
+            ivec3 block = ivec3(floor((x - u_boxOrigin) / u_blockSize));
+            if (block != lastBlock) {
+                lastBlock = block;
+                blockEmpty = !u_hasEmission && texelFetch(u_occupancy, clamp(block, ivec3(0), textureSize(u_occupancy, 0) - 1), 0).r <= 0.0;
+            }
+            if (blockEmpty) {
                 vec3 cell = floor((x - u_boxOrigin) / u_blockSize);
                 vec3 exitPlane = (cell + step(vec3(0.0), d)) * u_blockSize + u_boxOrigin;
                 vec3 texit = mix((exitPlane - x) / d, vec3(1e30), equal(d, vec3(0.0)));
