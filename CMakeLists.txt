@@ -44,6 +44,7 @@ find_package(glm CONFIG REQUIRED)
 find_package(TBB CONFIG REQUIRED)
 
 include(cmake/EmbedFiles.cmake)
+include(cmake/DustdomeLibrary.cmake)
 
 if(DUSTDOME_BUILD_TESTS)
   enable_testing()

@@ -1,11 +1,8 @@
 # timeline/: show files and the keyframed timeline engine (issue [timeline]).
 # Parses and validates show files (libyaml) against the parameter declarations in schema.cpp and
 # evaluates the scene state (core/scene) at any frame. No GL.
-add_library(dustdome_timeline
+dustdome_add_library(timeline
   src/curve.cpp src/docs.cpp src/schema.cpp src/show.cpp src/yaml_document.cpp)
-add_library(dustdome::timeline ALIAS dustdome_timeline)
-target_include_directories(dustdome_timeline PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 # Show files are read with libyaml (Debian libyaml-dev; see src/yaml_document.h for why not
 # yaml-cpp).
 pkg_check_modules(LIBYAML REQUIRED IMPORTED_TARGET yaml-0.1)
@@ -13,9 +10,6 @@ pkg_check_modules(LIBYAML REQUIRED IMPORTED_TARGET yaml-0.1)
 target_include_directories(dustdome_timeline PRIVATE ${PROJECT_SOURCE_DIR}/core/optics/include)
 target_link_libraries(dustdome_timeline PUBLIC dustdome_scene dustdome_base glm::glm
                       PRIVATE PkgConfig::LIBYAML dustdome_warnings dustdome_opt)
-set_target_properties(dustdome_timeline PROPERTIES EXPORT_NAME timeline)
-install(TARGETS dustdome_timeline EXPORT dustdomeTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME timeline_tests

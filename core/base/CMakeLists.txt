@@ -11,16 +11,10 @@ if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
 endif()
 configure_file(src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
 
-add_library(dustdome_base
+dustdome_add_library(base
   src/atomic_file.cpp src/error.cpp src/hash.cpp src/progress.cpp src/suggest.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
-add_library(dustdome::base ALIAS dustdome_base)
-target_include_directories(dustdome_base PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(dustdome_base PRIVATE dustdome_warnings dustdome_opt PUBLIC Threads::Threads)
-set_target_properties(dustdome_base PROPERTIES EXPORT_NAME base)
-install(TARGETS dustdome_base EXPORT dustdomeTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME base_tests SOURCES tests/base_test.cpp LIBS dustdome_base)

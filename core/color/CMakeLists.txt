@@ -1,19 +1,13 @@
 # dustdome_color: color management with OpenColorIO: the built-in config (config/dustdome.ocio,
 # embedded at build time), config selection ($OCIO, --ocio FILE) and CPU processors from the
 # working space to EXR delivery spaces and to display views.
-add_library(dustdome_color src/ocio.cpp src/config.cpp src/processors.cpp)
-add_library(dustdome::color ALIAS dustdome_color)
+dustdome_add_library(color src/ocio.cpp src/config.cpp src/processors.cpp)
 
 # The shipped OCIO config is a file in the tree, embedded as bytes.
 dustdome_embed_files(dustdome_color NAMESPACE color_config ROOT config FILES config/dustdome.ocio)
 
-target_include_directories(dustdome_color PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(dustdome_color PUBLIC dustdome_base dustdome_image
                       PRIVATE PkgConfig::OCIO TBB::tbb dustdome_warnings dustdome_opt)
-set_target_properties(dustdome_color PROPERTIES EXPORT_NAME color)
-install(TARGETS dustdome_color EXPORT dustdomeTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME color_tests SOURCES tests/ocio_test.cpp tests/processors_test.cpp

@@ -1,16 +1,10 @@
 # dustdome_gl: the headless OpenGL 4.5 context (EGL), shader assembly with #include and #line,
 # and RAII GL objects. libepoxy loads both EGL and GL.
-add_library(dustdome_gl src/context.cpp src/shader.cpp)
-add_library(dustdome::gl ALIAS dustdome_gl)
+dustdome_add_library(gl src/context.cpp src/shader.cpp)
 dustdome_embed_files(dustdome_gl NAMESPACE gl_shaders ROOT shaders
   FILES shaders/common/constants.glsl shaders/gl/smoke.comp)
-target_include_directories(dustdome_gl PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(dustdome_gl PUBLIC dustdome_base PkgConfig::EPOXY
                       PRIVATE dustdome_warnings dustdome_opt)
-set_target_properties(dustdome_gl PROPERTIES EXPORT_NAME gl)
-install(TARGETS dustdome_gl EXPORT dustdomeTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME gl_tests SOURCES tests/gl_test.cpp tests/shader_test.cpp

@@ -1,17 +1,11 @@
 # dustdome_optics: dust optics. Phase functions, the Monte-Carlo voxel scattering tables (and
 # their disk cache), the extinction law, star colors. Pure C++, no GL (paper 000, sections 3-4
 # and the appendix, with the corrections of shared/DESIGN.md).
-add_library(dustdome_optics
+dustdome_add_library(optics
   src/animated_tables.cpp src/extinction.cpp src/phase_function.cpp src/scattering_table.cpp
   src/star_color.cpp src/table_cache.cpp src/table_io.cpp)
-add_library(dustdome::optics ALIAS dustdome_optics)
-target_include_directories(dustdome_optics PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(dustdome_optics PUBLIC dustdome_base
                       PRIVATE dustdome_image TBB::tbb dustdome_warnings dustdome_opt)
-set_target_properties(dustdome_optics PROPERTIES EXPORT_NAME optics)
-install(TARGETS dustdome_optics EXPORT dustdomeTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME optics_tests

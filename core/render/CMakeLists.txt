@@ -1,18 +1,12 @@
 # dustdome_render: the ray-caster of paper 000 sections 4-5. A CPU reference in double precision
 # (the truth for the tests, and the fallback without GL) and the GPU path on OpenGL 4.5 compute.
-add_library(dustdome_render src/render_scene.cpp src/view.cpp src/cpu_renderer.cpp
+dustdome_add_library(render src/render_scene.cpp src/view.cpp src/cpu_renderer.cpp
   src/gpu_renderer.cpp src/bench.cpp src/scene_preparer.cpp src/cube_render.cpp)
 dustdome_embed_files(dustdome_render NAMESPACE render_shaders ROOT shaders
   FILES shaders/render/march.comp shaders/render/trivial_march.comp)
-add_library(dustdome::render ALIAS dustdome_render)
-target_include_directories(dustdome_render PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(dustdome_render
   PUBLIC dustdome_base dustdome_image dustdome_gl dustdome_optics dustdome_volumes dustdome_scene glm::glm
   PRIVATE TBB::tbb dustdome_warnings dustdome_opt)
-set_target_properties(dustdome_render PROPERTIES EXPORT_NAME render)
-install(TARGETS dustdome_render EXPORT dustdomeTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME render_tests

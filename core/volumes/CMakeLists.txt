@@ -7,12 +7,9 @@ find_library(DUSTDOME_OPENVDB_LIBRARY openvdb REQUIRED)
 find_package(Imath CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 
-add_library(dustdome_volumes
+dustdome_add_library(volumes
   src/axisymmetric.cpp src/generator.cpp src/grid.cpp src/illumination.cpp src/perlin.cpp
   src/pyramid.cpp src/raw_io.cpp src/vdb_io.cpp src/volume_io.cpp)
-add_library(dustdome::volumes ALIAS dustdome_volumes)
-target_include_directories(dustdome_volumes PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 # OpenVDB's headers are third-party: include them as system headers so that our warning flags
 # (-Wshadow, -Wold-style-cast, ...) do not fire inside them.
 target_include_directories(dustdome_volumes SYSTEM PRIVATE ${DUSTDOME_OPENVDB_INCLUDE_DIR})
@@ -20,9 +17,6 @@ target_link_libraries(dustdome_volumes
   PUBLIC dustdome_base dustdome_scene glm::glm
   PRIVATE ${DUSTDOME_OPENVDB_LIBRARY} Imath::Imath TBB::tbb nlohmann_json::nlohmann_json
           dustdome_warnings dustdome_opt)
-set_target_properties(dustdome_volumes PROPERTIES EXPORT_NAME volumes)
-install(TARGETS dustdome_volumes EXPORT dustdomeTargets)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME volumes_tests
