@@ -131,8 +131,9 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
 namespace {
 
 image::Image renderLevel(const RenderScene& scene, const View& view, int level,
-                         const MarchSettings& settings) {
+                         const MarchSettings& settings, image::Image* transmittance) {
     image::Image img(view.width, view.height, {"R", "G", "B"});
+    if (transmittance) *transmittance = image::Image(view.width, view.height, {"R", "G", "B"});
     const image::PixelRect r = view.region;
     tbb::parallel_for(r.y0, r.y1, [&](int y) {
         for (int x = r.x0; x < r.x1; ++x) {
@@ -143,6 +144,11 @@ image::Image renderLevel(const RenderScene& scene, const View& view, int level,
             img.at(x, y, 0) = float(s.radiance.r);
             img.at(x, y, 1) = float(s.radiance.g);
             img.at(x, y, 2) = float(s.radiance.b);
+            if (transmittance) {
+                transmittance->at(x, y, 0) = float(s.transmittance.r);
+                transmittance->at(x, y, 1) = float(s.transmittance.g);
+                transmittance->at(x, y, 2) = float(s.transmittance.b);
+            }
         }
     });
     return img;
@@ -245,10 +251,49 @@ image::Image renderCpu(const RenderScene& scene, const View& view, const MarchSe
                     " multires levels asked for, but the dust pyramid has only " +
                     std::to_string(scene.dust->levelCount() - 1) + " coarser levels");
     std::vector<image::Image> images;
-    for (int i = 0; i <= levels; ++i) images.push_back(renderLevel(scene, levelView(view, i), i, settings));
+    image::Image transmittance;
+    for (int i = 0; i <= levels; ++i)
+        images.push_back(renderLevel(scene, levelView(view, i), i, settings,
+                                     i == 0 && scene.background ? &transmittance : nullptr));
     image::Image img = combineMultires(images);
+    if (scene.background) compositeBackground(scene, view, transmittance, img);
     if (settings.drawStars) drawStarsCpu(scene, view, settings, img);
     return img;
+}
+
+optics::Rgb sampleBackground(const image::Image& bg, const glm::dvec3& direction) {
+    const glm::dvec3 d = glm::normalize(direction);
+    // Texel centres at ((i + 0.5)/W, (j + 0.5)/H), as a GL_LINEAR texture with REPEAT in u.
+    const double u = 0.5 + std::atan2(d.x, -d.z) / (2.0 * std::numbers::pi);
+    const double v = std::acos(std::clamp(d.y, -1.0, 1.0)) / std::numbers::pi;
+    const double x = u * bg.width - 0.5, y = std::clamp(v * bg.height - 0.5, 0.0, double(bg.height - 1));
+    const int x0 = int(std::floor(x)), y0 = int(y);
+    const double fx = x - x0, fy = y - y0;
+    const int y1 = std::min(y0 + 1, bg.height - 1);
+    auto wrap = [&](int i) { return ((i % bg.width) + bg.width) % bg.width; };
+    double c[3];
+    for (std::size_t k = 0; k < 3; ++k) {
+        const double top = (1 - fx) * double(bg.at(wrap(x0), y0, k)) + fx * double(bg.at(wrap(x0 + 1), y0, k));
+        const double bottom = (1 - fx) * double(bg.at(wrap(x0), y1, k)) + fx * double(bg.at(wrap(x0 + 1), y1, k));
+        c[k] = (1 - fy) * top + fy * bottom;
+    }
+    return {c[0], c[1], c[2]};
+}
+
+void compositeBackground(const RenderScene& scene, const View& view,
+                         const image::Image& transmittance, image::Image& img) {
+    DD_CHECK(scene.background && scene.background->channelCount() >= 3);
+    const image::PixelRect r = view.region;
+    tbb::parallel_for(r.y0, r.y1, [&](int y) {
+        for (int x = r.x0; x < r.x1; ++x) {
+            const double u = 2.0 * (x + 0.5) / view.width - 1.0;
+            const double v = 2.0 * (y + 0.5) / view.height - 1.0;
+            const optics::Rgb b = sampleBackground(*scene.background, view.direction(u, v));
+            img.at(x, y, 0) += float(b.r * double(transmittance.at(x, y, 0)));
+            img.at(x, y, 1) += float(b.g * double(transmittance.at(x, y, 1)));
+            img.at(x, y, 2) += float(b.b * double(transmittance.at(x, y, 2)));
+        }
+    });
 }
 
 }  // namespace dustdome::render

@@ -171,6 +171,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
     glBindTextureUnit(2, m.table.id());
 
     std::vector<image::Image> images;
+    image::Image transmittance;
     for (int level = 0; level < levelCount; ++level) {
         const View lv = levelView(view, level);
         const volumes::DustGrid& dust = scene.dust->level(level);
@@ -179,6 +180,10 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         const float clear[4] = {0, 0, 0, 0};
         glClearTexImage(out.id(), 0, GL_RGBA, GL_FLOAT, clear);
         glBindImageTexture(0, out.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
+        gl::Texture transmittanceTex = makeTexture(GL_TEXTURE_2D);
+        glTextureStorage2D(transmittanceTex.id(), 1, GL_RGBA32F, lv.width, lv.height);
+        glClearTexImage(transmittanceTex.id(), 0, GL_RGBA, GL_FLOAT, clear);
+        glBindImageTexture(1, transmittanceTex.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
 
         const glm::mat3 basis(lv.rayBasis);
         glUniformMatrix3fv(m.loc("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));
@@ -226,12 +231,21 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
             for (std::size_t p = 0; p < std::size_t(lv.width) * std::size_t(lv.height); ++p)
                 for (std::size_t c = 0; c < 3; ++c) sum.pixels[p * 3 + c] += rgba[p * 4 + c];
             glClearTexImage(out.id(), 0, GL_RGBA, GL_FLOAT, clear);
+            if (level == 0 && pass == 0 && scene.background) {
+                // Every pass marches the same extinction; read it once.
+                glGetTextureImage(transmittanceTex.id(), 0, GL_RGBA, GL_FLOAT,
+                                  GLsizei(rgba.size() * sizeof(float)), rgba.data());
+                transmittance = image::Image(lv.width, lv.height, {"R", "G", "B"});
+                for (std::size_t p = 0; p < std::size_t(lv.width) * std::size_t(lv.height); ++p)
+                    for (std::size_t c = 0; c < 3; ++c) transmittance.pixels[p * 3 + c] = rgba[p * 4 + c];
+            }
         }
         images.push_back(std::move(sum));
     }
     const GLenum err = glGetError();
     if (err != GL_NO_ERROR) throw Error("render: OpenGL error 0x" + std::to_string(err) + " in the ray-caster");
     image::Image img = combineMultires(images);
+    if (scene.background) compositeBackground(scene, view, transmittance, img);
     if (settings.drawStars) drawStarsCpu(scene, view, settings, img);
     return img;
 }

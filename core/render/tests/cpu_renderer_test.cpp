@@ -204,3 +204,40 @@ TEST(CpuRenderer, ExtremesStayFinite) {
     const image::Image img = renderCpu(thin->scene, perspectiveView({{0, 0, 3}, glm::dmat3(1.0)}, 90, 16, 16), s);
     for (float v : img.pixels) ASSERT_TRUE(std::isfinite(v));
 }
+
+TEST(CpuRenderer, BackgroundIsSeenThroughTheDustAndReddened) {
+    // An equirectangular background, smooth in longitude and latitude. Through empty space the
+    // image is the background itself; through a slab of V-band depth 0.5/pc · 0.5 pc per channel
+    // c it is dimmed by exp(-k_c · 0.25 / a), more in blue than in red (paper 000 Fig. 8).
+    image::Image bg(64, 32, {"R", "G", "B"});
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 64; ++x)
+            for (std::size_t c = 0; c < 3; ++c)
+                bg.at(x, y, c) = float(1.0 + 0.5 * std::sin(2 * k_pi * (x + 0.5) / 64) + 0.1 * double(c) + 0.01 * y);
+    const View view = perspectiveView({{0.1, 0.2, 4}, glm::dmat3(1.0)}, 20, 16, 16);
+    MarchSettings s;
+    s.drawStars = false;
+    auto empty = makeScene(k_box, {8, 8, 8}, [](glm::dvec3) { return 0.0; }, {}, 0.6, 0.6);
+    empty->scene.background = &bg;
+    const image::Image clear = renderCpu(empty->scene, view, s);
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 16; ++x) {
+            const optics::Rgb b = sampleBackground(bg, view.direction(2.0 * (x + 0.5) / 16 - 1, 2.0 * (y + 0.5) / 16 - 1));
+            ASSERT_NEAR(clear.at(x, y, 0), b.r, 1e-6);
+            ASSERT_NEAR(clear.at(x, y, 2), b.b, 1e-6);
+        }
+    auto dusty = makeScene(k_box, {8, 8, 8}, slab(0.0, 0.5, 0.5), {}, 0.6, 0.6);
+    dusty->scene.background = &bg;
+    const image::Image through = renderCpu(dusty->scene, view, s);
+    const optics::Rgb k = dusty->scene.optics.extinctionRatio;
+    // The slab's faces sit on voxel boundaries (z = 0 and 0.5 with 0.25 pc voxels), where the
+    // trilinear sample is the exact mean: the depth along the near-axial rays is 0.25 to 0.1%.
+    for (int y = 4; y < 12; ++y)
+        for (int x = 4; x < 12; ++x) {
+            EXPECT_NEAR(through.at(x, y, 0) / clear.at(x, y, 0), std::exp(-k.r * 0.25 / 0.6), 0.01);
+            EXPECT_NEAR(through.at(x, y, 2) / clear.at(x, y, 2), std::exp(-k.b * 0.25 / 0.6), 0.01);
+        }
+    // Wrapping in longitude: the seam behind the camera (u = 0 and 1) is continuous.
+    const optics::Rgb left = sampleBackground(bg, {-1e-9, 0, 1}), right = sampleBackground(bg, {1e-9, 0, 1});
+    EXPECT_NEAR(left.g, right.g, 1e-6);
+}

@@ -172,3 +172,16 @@ TEST_F(GpuRendererTest, EmptySpaceSkippingIsExactOnSizesThatAreNotMultiplesOfThe
         expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "odd-size skipping");
     }
 }
+
+TEST_F(GpuRendererTest, BackgroundAgreesWithTheCpuThroughDustAndMultires) {
+    image::Image bg(48, 24, {"R", "G", "B"});
+    for (int y = 0; y < 24; ++y)
+        for (int x = 0; x < 48; ++x)
+            for (std::size_t c = 0; c < 3; ++c) bg.at(x, y, c) = float(0.5 + 0.02 * x + 0.03 * y + 0.1 * double(c));
+    auto t = makeScene(k_box, {16, 16, 16}, clumpy, {{{0.1, 0, 0}}, {{-0.3, 0.2, 0.1}}}, 0.6, 0.6, 2);
+    t->scene.background = &bg;
+    MarchSettings s;
+    s.multiresLevels = 1;
+    const View view = perspectiveView({{0.2, 0.1, 2.5}, glm::dmat3(1.0)}, 70, 24, 24);
+    expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "background");
+}

@@ -12,6 +12,8 @@
 
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(rgba32f, binding = 0) uniform writeonly image2D u_out;
+// The transmittance along each ray, for compositing the background after multires.
+layout(rgba32f, binding = 1) uniform writeonly image2D u_transmittanceOut;
 
 layout(binding = 0) uniform sampler3D u_dust;       // V-band τ_sct per pc
 layout(binding = 1) uniform sampler3D u_emission;   // RGB radiance per pc
@@ -166,4 +168,5 @@ void main() {
         }
     }
     imageStore(u_out, pixel, vec4(radiance, 1.0));
+    imageStore(u_transmittanceOut, pixel, vec4(transmittance, 1.0));
 }

@@ -27,6 +27,16 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
 void drawStarsCpu(const RenderScene& scene, const View& view, const MarchSettings& settings,
                   image::Image& img);
 
+// The background's radiance in a world direction (bilinear, wrapping around in longitude).
+optics::Rgb sampleBackground(const image::Image& equirect, const glm::dvec3& direction);
+
+// Adds the background seen through the dust: transmittance (channels R, G, B, the level-0
+// transmittance of each pixel's ray) times the background in the pixel's direction. Both
+// renderers composite it after the multires combination, which it must not enter: it is not
+// scattered light.
+void compositeBackground(const RenderScene& scene, const View& view,
+                         const image::Image& transmittance, image::Image& img);
+
 // Paper 000 section 4.2, Fig. 6: from images I_0 ... I_n (I_i at level i, each half the size of
 // the previous), D = 0; for j = n..1: D ← up(D + max(0, I_j − down(I_{j−1}))) at level j−1;
 // result I_0 + D. Sizes: ceil(W_{j−1} / 2).

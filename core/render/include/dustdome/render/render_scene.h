@@ -3,6 +3,7 @@
 // independent of show files: the dust pyramid, each star's depth grids, emission, the optics and
 // the stars' fluxes. The frame pipeline fills it from the evaluated scene; tests build it
 // directly. Nothing here is owned: the prepared volumes and tables outlive the frame.
+#include "dustdome/image/exr.h"
 #include "dustdome/optics/bands.h"
 #include "dustdome/optics/scattering_table.h"
 #include "dustdome/volumes/grid.h"
@@ -44,6 +45,11 @@ struct RenderScene {
     const volumes::EmissionGrid* emission = nullptr;     // optional: radiance per pc per channel
     std::vector<RenderStar> stars;
     RenderOptics optics;
+    // Optional: what lies beyond the nebula (a star-field photograph, as paper 000 composites in
+    // its Fig. 8), an equirectangular image of radiance in the working space (channels R, G, B):
+    // column u = 0.5 + atan2(x, -z)/(2π) (the centre column looks along world -Z), row
+    // v = acos(y)/π from the zenith (+Y) at the top. Seen through the dust, extincted per channel.
+    const image::Image* background = nullptr;
 
     // Throws dustdome::Error when something is missing or inconsistent (level counts, albedo).
     void validate() const;
