@@ -4,6 +4,8 @@
 #include "dustdome/fisheye/resample.h"
 #include "dustdome/gl/context.h"
 
+#include "test_cubes.h"
+
 #include <gtest/gtest.h>
 
 #include <glm/geometric.hpp>
@@ -16,20 +18,7 @@ using namespace dustdome;
 using namespace dustdome::fisheye;
 
 namespace {
-// A cube map whose texels hold f(direction of the texel centre).
-template <class F>
-CubeMap cubeOf(int size, F f) {
-    CubeMap cube(size, {"R", "G", "B"});
-    for (CubeFace face : k_cubeFaces)
-        for (int y = 0; y < size; ++y)
-            for (int x = 0; x < size; ++x) {
-                const glm::dvec3 d =
-                    glm::normalize(faceToDirection(face, {(x + 0.5) / size, (y + 0.5) / size}));
-                const glm::dvec3 v = f(d);
-                for (int c = 0; c < 3; ++c) cube.face(face).at(x, y, std::size_t(c)) = float(v[c]);
-            }
-    return cube;
-}
+using dustdome::fisheye::testing::cubeOf;
 
 // The largest difference between neighbouring texels of a face (finite ones only).
 double largestTexelStep(const CubeMap& cube) {

@@ -1,5 +1,6 @@
 #include "dustdome/optics/phase_function.h"
 
+#include "dustdome/base/format.h"
 #include "dustdome/base/error.h"
 #include "dustdome/base/hash.h"
 
@@ -13,17 +14,6 @@
 namespace dustdome::optics {
 
 namespace {
-// Exact (round-trips a double, for cache keys) and short (for messages) text.
-std::string fmtExact(double v) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    return buf;
-}
-std::string fmtShort(double v) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%g", v);
-    return buf;
-}
 std::string fmtFixed4(double v) {
     char buf[40];
     std::snprintf(buf, sizeof buf, "%.4f", v);
@@ -35,7 +25,7 @@ std::string fmtFixed4(double v) {
 
 HenyeyGreenstein::HenyeyGreenstein(double g) : m_g(g) {
     if (!std::isfinite(g) || !(std::fabs(g) < 1.0))
-        throw Error("anisotropy g " + fmtExact(g) +
+        throw Error("anisotropy g " + exactNumber(g) +
                     " must be strictly between -1 and 1 (|g| = 1 is a delta function)");
     m_small = std::fabs(g) < k_smallG;
     m_oneMinusG2 = 1.0 - g * g;
@@ -63,10 +53,10 @@ double HenyeyGreenstein::cdf(double mu) const {
 }
 
 std::string HenyeyGreenstein::cacheKey() const {
-    return "hg:g=" + fmtExact(m_g);
+    return "hg:g=" + exactNumber(m_g);
 }
 std::string HenyeyGreenstein::describe() const {
-    return "Henyey-Greenstein g=" + fmtShort(m_g);
+    return "Henyey-Greenstein g=" + shortNumber(m_g);
 }
 
 // ---- Tabulated ----------------------------------------------------------------------------------
@@ -83,18 +73,18 @@ TabulatedPhaseFunction::TabulatedPhaseFunction(std::vector<double> mu, std::vect
                     std::to_string(m_mu.size()));
     for (std::size_t i = 0; i < m_mu.size(); ++i) {
         if (!std::isfinite(m_mu[i]) || m_mu[i] < -1.0 || m_mu[i] > 1.0)
-            throw Error(where + ": sample " + std::to_string(i + 1) + ": mu " + fmtShort(m_mu[i]) +
+            throw Error(where + ": sample " + std::to_string(i + 1) + ": mu " + shortNumber(m_mu[i]) +
                         " is outside [-1, 1]");
         if (!std::isfinite(m_p[i]) || m_p[i] < 0.0)
-            throw Error(where + ": sample " + std::to_string(i + 1) + ": p " + fmtShort(m_p[i]) +
+            throw Error(where + ": sample " + std::to_string(i + 1) + ": p " + shortNumber(m_p[i]) +
                         " must be finite and non-negative");
         if (i > 0 && !(m_mu[i] > m_mu[i - 1]))
-            throw Error(where + ": sample " + std::to_string(i + 1) + ": mu " + fmtShort(m_mu[i]) +
-                        " does not increase (previous " + fmtShort(m_mu[i - 1]) + ")");
+            throw Error(where + ": sample " + std::to_string(i + 1) + ": mu " + shortNumber(m_mu[i]) +
+                        " does not increase (previous " + shortNumber(m_mu[i - 1]) + ")");
     }
     if (m_mu.front() != -1.0 || m_mu.back() != 1.0)
         throw Error(where + ": mu must run from exactly -1 to exactly 1 (got " +
-                    fmtShort(m_mu.front()) + " to " + fmtShort(m_mu.back()) + ")");
+                    shortNumber(m_mu.front()) + " to " + shortNumber(m_mu.back()) + ")");
     // Normalize: the trapezoid rule is the exact integral of the piecewise-linear p.
     double integral = 0.0;
     for (std::size_t i = 1; i < m_mu.size(); ++i)
@@ -204,15 +194,15 @@ TabulatedPhaseFunction TabulatedPhaseFunction::load(const std::filesystem::path&
             throw InputError({file, lineNo, int(pos) + 1},
                              "unexpected third column (two columns: mu p)");
         if (!(m >= -1.0 && m <= 1.0))
-            throw InputError({file, lineNo, mcol}, "mu " + fmtShort(m) + " is outside [-1, 1]");
+            throw InputError({file, lineNo, mcol}, "mu " + shortNumber(m) + " is outside [-1, 1]");
         if (!std::isfinite(v) || v < 0.0)
             throw InputError({file, lineNo, pcol},
-                             "p " + fmtShort(v) + " must be finite and non-negative");
+                             "p " + shortNumber(v) + " must be finite and non-negative");
         if (!mu.empty() && !(m > mu.back()))
-            throw InputError({file, lineNo, mcol}, "mu " + fmtShort(m) +
+            throw InputError({file, lineNo, mcol}, "mu " + shortNumber(m) +
                                                        " does not increase (previous line " +
                                                        std::to_string(lineOf.back()) + " has " +
-                                                       fmtShort(mu.back()) + ")");
+                                                       shortNumber(mu.back()) + ")");
         mu.push_back(m);
         p.push_back(v);
         lineOf.push_back(lineNo);
@@ -222,10 +212,10 @@ TabulatedPhaseFunction TabulatedPhaseFunction::load(const std::filesystem::path&
                                            std::to_string(mu.size()));
     if (mu.front() != -1.0)
         throw InputError({file, lineOf.front(), 1},
-                         "the first mu must be exactly -1, got " + fmtShort(mu.front()));
+                         "the first mu must be exactly -1, got " + shortNumber(mu.front()));
     if (mu.back() != 1.0)
         throw InputError({file, lineOf.back(), 1},
-                         "the last mu must be exactly 1, got " + fmtShort(mu.back()));
+                         "the last mu must be exactly 1, got " + shortNumber(mu.back()));
     bool anyPositive = false;
     for (double v : p) anyPositive = anyPositive || v > 0.0;
     if (!anyPositive) throw InputError({file, 0, 0}, "p is zero everywhere");

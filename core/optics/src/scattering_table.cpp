@@ -1,5 +1,6 @@
 #include "dustdome/optics/scattering_table.h"
 
+#include "dustdome/base/format.h"
 #include "dustdome/base/check.h"
 #include "dustdome/base/error.h"
 #include "dustdome/base/progress.h"
@@ -17,14 +18,6 @@
 
 namespace dustdome::optics {
 
-namespace {
-std::string fmt17(double v) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    return buf;
-}
-}  // namespace
-
 double TableGrid::tau(int row) const {
     if (tauCount == 1) return tauMin;
     return tauMin + (tauMax - tauMin) * double(row) / double(tauCount - 1);
@@ -38,16 +31,16 @@ void TableGrid::validate() const {
         throw Error("table grid: mu bins " + std::to_string(muBins) +
                     " must be between 1 and 100000");
     if (!std::isfinite(tauMin) || !std::isfinite(tauMax) || tauMin < 0.0)
-        throw Error("table grid: tau range [" + fmt17(tauMin) + ", " + fmt17(tauMax) +
+        throw Error("table grid: tau range [" + exactNumber(tauMin) + ", " + exactNumber(tauMax) +
                     "] must be finite and non-negative");
     if (tauCount == 1 ? tauMax < tauMin : tauMax <= tauMin)
-        throw Error("table grid: tau max " + fmt17(tauMax) + " must exceed tau min " +
-                    fmt17(tauMin));
+        throw Error("table grid: tau max " + exactNumber(tauMax) + " must exceed tau min " +
+                    exactNumber(tauMin));
 }
 
 void ScatteringTableParams::validate() const {
     if (!std::isfinite(albedo) || albedo < 0.0 || albedo > 1.0)
-        throw Error("albedo " + fmt17(albedo) + " must be between 0 and 1");
+        throw Error("albedo " + exactNumber(albedo) + " must be between 0 and 1");
     if (!phase) throw Error("scattering table: no phase function given");
     grid.validate();
     if (photons < 1) throw Error("photon count must be at least 1");
@@ -55,9 +48,9 @@ void ScatteringTableParams::validate() const {
 
 std::string ScatteringTableParams::cacheKey() const {
     // Every input, exactly (%.17g round-trips doubles), and the code versions.
-    return "dustdome-scattering-table;albedo=" + fmt17(albedo) + ";phase=" + phase->cacheKey() +
-           ";tau_count=" + std::to_string(grid.tauCount) + ";tau_min=" + fmt17(grid.tauMin) +
-           ";tau_max=" + fmt17(grid.tauMax) + ";mu_bins=" + std::to_string(grid.muBins) +
+    return "dustdome-scattering-table;albedo=" + exactNumber(albedo) + ";phase=" + phase->cacheKey() +
+           ";tau_count=" + std::to_string(grid.tauCount) + ";tau_min=" + exactNumber(grid.tauMin) +
+           ";tau_max=" + exactNumber(grid.tauMax) + ";mu_bins=" + std::to_string(grid.muBins) +
            ";photons=" + std::to_string(photons) + ";seed=" + std::to_string(seed) +
            ";cache_code=" + std::to_string(k_cacheCodeVersion) +
            ";algorithm=" + std::to_string(k_scatteringTableAlgorithmVersion);

@@ -1,5 +1,6 @@
 #include "dustdome/optics/star_color.h"
 
+#include "dustdome/base/format.h"
 #include "dustdome/base/error.h"
 #include "dustdome/base/suggest.h"
 #include "dustdome/optics/spectral_types.h"
@@ -22,16 +23,11 @@ double planck(double lambdaM, double t) {
     return 2.0 * k_h * k_c * k_c / std::pow(lambdaM, 5) / std::expm1(x);
 }
 
-std::string fmt(double v) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%g", v);
-    return buf;
-}
 
 void checkTemperature(double t) {
     if (!std::isfinite(t) || t < k_minStarTemperatureK || t > k_maxStarTemperatureK)
-        throw Error("star temperature " + fmt(t) + " K is outside [" + fmt(k_minStarTemperatureK) +
-                    ", " + fmt(k_maxStarTemperatureK) + "] K");
+        throw Error("star temperature " + shortNumber(t) + " K is outside [" + shortNumber(k_minStarTemperatureK) +
+                    ", " + shortNumber(k_maxStarTemperatureK) + "] K");
 }
 }  // namespace
 
@@ -61,12 +57,12 @@ Rgb starColor(double temperatureK) {
 
 void StarColorSpec::validate() const {
     if (!std::isfinite(luminosity) || luminosity < 0.0)
-        throw Error("star luminosity " + fmt(luminosity) + " must be finite and non-negative");
+        throw Error("star luminosity " + shortNumber(luminosity) + " must be finite and non-negative");
     if (color) {
         if (!std::isfinite(color->r) || !std::isfinite(color->g) || !std::isfinite(color->b) ||
             color->r < 0.0 || color->g < 0.0 || color->b < 0.0)
-            throw Error("star color (" + fmt(color->r) + ", " + fmt(color->g) + ", " +
-                        fmt(color->b) + ") must be finite and non-negative");
+            throw Error("star color (" + shortNumber(color->r) + ", " + shortNumber(color->g) + ", " +
+                        shortNumber(color->b) + ") must be finite and non-negative");
         return;  // an explicit color overrides temperature and type
     }
     if (spectralType && !spectralTypeTemperature(*spectralType)) {
