@@ -56,6 +56,11 @@ endif()
 add_subdirectory(core)
 add_subdirectory(timeline)
 add_subdirectory(fisheye)
+# subdirectory: sequence
+# subdirectory: accuracy
+# subdirectory: farm
+# subdirectory: preview
+# subdirectory: reconstruct
 add_subdirectory(tools)
 if(DUSTDOME_BUILD_TESTS)
   add_subdirectory(tests)

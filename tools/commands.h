@@ -18,5 +18,10 @@ void addVolumeCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
 void addFisheyeCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
 void addOpticsCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
 void addTimelineCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
+void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
+void addAccuracyCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
+void addFarmCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
+void addPreviewCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
+void addReconstructCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
 
 }  // namespace dustdome::tools

@@ -25,6 +25,11 @@ int main(int argc, char** argv) {
     addFisheyeCommands(app, *bench, ctx);
     addOpticsCommands(app, *bench, ctx);
     addTimelineCommands(app, *bench, ctx);
+    addSequenceCommands(app, *bench, ctx);
+    addAccuracyCommands(app, *bench, ctx);
+    addFarmCommands(app, *bench, ctx);
+    addPreviewCommands(app, *bench, ctx);
+    addReconstructCommands(app, *bench, ctx);
 
     try {
         app.parse(argc, argv);

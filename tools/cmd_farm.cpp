@@ -1,0 +1,7 @@
+#include "commands.h"
+
+namespace dustdome::tools {
+
+void addFarmCommands(CLI::App&, CLI::App&, CommandContext&) {}
+
+}  // namespace dustdome::tools
