@@ -1,17 +1,23 @@
 #include "dustdome/render/bench.h"
 
+#include "dustdome/base/check.h"
 #include "dustdome/gl/buffer.h"
 #include "dustdome/gl/shader.h"
 #include "dustdome/optics/extinction.h"
 #include "dustdome/optics/table_cache.h"
+#include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/gpu_renderer.h"
+#include "dustdome/render/scene_preparer.h"
 #include "dustdome/volumes/generator.h"
 
+#include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 
 namespace dustdome::render_shaders {
@@ -27,6 +33,86 @@ double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v.empty() ? 0.0 : v[v.size() / 2];
 }
+
+// The benchmark nebula: the paper's generator (section 4.3) in a 2 pc box, a 4-level pyramid and
+// the depths of up to five stars.
+struct BenchScene {
+    static constexpr glm::dvec3 k_stars[5] = {{0, 0, 0}, {0.3, 0.1, 0.1}, {-0.25, -0.1, 0.2},
+                                              {0.1, -0.3, -0.15}, {-0.1, 0.25, -0.2}};
+    volumes::Box box{{-1, -1, -1}, {2, 2, 2}};
+    volumes::DustGrid dust;
+    std::unique_ptr<volumes::DustPyramid> pyramid;
+    std::vector<std::unique_ptr<volumes::StarIllumination>> illumination;
+
+    BenchScene(int resolution, int stars) {
+        const volumes::MemoryBudget budget = volumes::MemoryBudget::system();
+        scene::DustGeneratorRecipe recipe;
+        recipe.resolution = resolution;
+        dust = volumes::generateNebula(recipe, box, 10.0, budget);
+        pyramid = std::make_unique<volumes::DustPyramid>(dust, 4, budget);
+        for (int s = 0; s < stars; ++s)
+            illumination.push_back(std::make_unique<volumes::StarIllumination>(*pyramid, k_stars[s], budget));
+    }
+    RenderScene scene(int stars, const optics::ScatteringTable& table) const {
+        RenderScene s;
+        s.dust = pyramid.get();
+        s.optics.albedo = 0.6;
+        s.optics.extinctionRatio = optics::channelExtinctionRatios(3.1);
+        s.optics.table = &table;
+        for (int i = 0; i < stars; ++i) s.stars.push_back({k_stars[i], {1, 1, 1}, illumination[std::size_t(i)].get()});
+        return s;
+    }
+};
+
+// The trivial one-fetch kernel (shaders/render/trivial_march.comp) over one view's rays.
+class TrivialMarch {
+public:
+    TrivialMarch(const volumes::DustGrid& dust, const View& view, double step)
+        : m_library({gl_shaders::embeddedFiles(), render_shaders::embeddedFiles()}),
+          m_program(m_library, "render/trivial_march.comp"), m_width(view.width), m_height(view.height) {
+        GLuint id = 0;
+        glCreateTextures(GL_TEXTURE_3D, 1, &id);
+        m_dust = gl::Texture(id);
+        glTextureStorage3D(id, 1, GL_R32F, dust.dims().nx, dust.dims().ny, dust.dims().nz);
+        glTextureSubImage3D(id, 0, 0, 0, 0, dust.dims().nx, dust.dims().ny, dust.dims().nz, GL_RED,
+                            GL_FLOAT, dust.values().data());
+        glTextureParameteri(id, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTextureParameteri(id, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glCreateTextures(GL_TEXTURE_2D, 1, &id);
+        m_out = gl::Texture(id);
+        glTextureStorage2D(id, 1, GL_RGBA32F, m_width, m_height);
+        const std::uint32_t zero = 0;
+        m_counter = gl::Buffer::withData<std::uint32_t>({&zero, 1}, GL_DYNAMIC_READ);
+        m_program.use();
+        glUniformMatrix3fv(m_program.uniform("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(glm::mat3(view.rayBasis)));
+        glUniform2i(m_program.uniform("u_size"), m_width, m_height);
+        glUniform3fv(m_program.uniform("u_boxOrigin"), 1, glm::value_ptr(glm::vec3(dust.box().origin - view.camera.position)));
+        glUniform3fv(m_program.uniform("u_boxSize"), 1, glm::value_ptr(glm::vec3(dust.box().size)));
+        glUniform1f(m_program.uniform("u_step"), float(step * dust.voxelLength()));
+    }
+    // One dispatch, waited for; returns seconds. samples: the steps marched.
+    double run(std::uint32_t& samples) {
+        const std::uint32_t zero = 0;
+        m_program.use();
+        glBindTextureUnit(0, m_dust.id());
+        glBindImageTexture(0, m_out.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+        m_counter.bindStorage(0);
+        glNamedBufferSubData(m_counter.id(), 0, sizeof zero, &zero);
+        const auto t = Clock::now();
+        glDispatchCompute(GLuint((m_width + 7) / 8), GLuint((m_height + 7) / 8), 1);
+        glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+        samples = m_counter.read<std::uint32_t>(1)[0];  // waits for the dispatch
+        return since(t);
+    }
+
+private:
+    gl::ShaderLibrary m_library;
+    gl::ComputeProgram m_program;
+    gl::Texture m_dust, m_out;
+    gl::Buffer m_counter;
+    int m_width, m_height;
+};
+
 }  // namespace
 
 double RenderBenchRow::medianFps() const {
@@ -40,78 +126,30 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
     const int size = options.quick ? 128 : options.size;
     const int res = options.quick ? 48 : options.resolution;
     const int reps = options.quick ? 2 : options.repetitions;
+    const MarchSettings draft = presetSettings(scene::QualityPreset::Draft);
+    MarchSettings settings = draft;
+    if (options.stepVoxels > 0) settings.stepVoxels = options.stepVoxels;
+    if (options.minTransmittance > 0) settings.minTransmittance = options.minTransmittance;
+    result.stepVoxels = settings.stepVoxels;
+    result.minTransmittance = settings.minTransmittance;
+    result.size = size;
+    result.resolution = res;
+    result.repetitions = reps;
 
-    // The scene: the paper's generator (section 4.3) in a 2 pc box, one to five stars.
     const auto setup = Clock::now();
-    const volumes::MemoryBudget budget = volumes::MemoryBudget::system();
-    const volumes::Box box{{-1, -1, -1}, {2, 2, 2}};
-    scene::DustGeneratorRecipe recipe;
-    recipe.resolution = res;
-    const volumes::DustGrid dust = volumes::generateNebula(recipe, box, 10.0, budget);
-    const volumes::DustPyramid pyramid(dust, 4, budget);
-    const glm::dvec3 starPositions[5] = {{0, 0, 0}, {0.3, 0.1, 0.1}, {-0.25, -0.1, 0.2},
-                                         {0.1, -0.3, -0.15}, {-0.1, 0.25, -0.2}};
-    std::vector<std::unique_ptr<volumes::StarIllumination>> illumination;
-    for (const glm::dvec3& p : starPositions)
-        illumination.push_back(std::make_unique<volumes::StarIllumination>(pyramid, p, budget));
+    const BenchScene bench(res, 5);
     optics::ScatteringTableCache cache;
     const auto table = cache.get(optics::ScatteringTableParams{});  // a = g = 0.6, 1000 x 72
     result.setupSeconds = since(setup);
 
-    RenderScene scene;
-    scene.dust = &pyramid;
-    scene.optics.albedo = 0.6;
-    scene.optics.extinctionRatio = optics::channelExtinctionRatios(3.1);
-    scene.optics.table = table.get();
     const RenderCamera camera{{0, 0, 3.2}, glm::dmat3(1.0)};
     const View view = perspectiveView(camera, 40, size, size);
-
     GpuRenderer renderer;
-    MarchSettings settings;
-
-    // The trivial kernel over the same rays and steps (level 0, no skipping).
-    const gl::ShaderLibrary library({gl_shaders::embeddedFiles(), render_shaders::embeddedFiles()});
-    gl::ComputeProgram trivial(library, "render/trivial_march.comp");
-    gl::Texture tex;
-    {
-        GLuint id = 0;
-        glCreateTextures(GL_TEXTURE_3D, 1, &id);
-        tex = gl::Texture(id);
-        glTextureStorage3D(id, 1, GL_R32F, dust.dims().nx, dust.dims().ny, dust.dims().nz);
-        glTextureSubImage3D(id, 0, 0, 0, 0, dust.dims().nx, dust.dims().ny, dust.dims().nz, GL_RED,
-                            GL_FLOAT, dust.values().data());
-        glTextureParameteri(id, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-        glTextureParameteri(id, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    }
-    gl::Texture out;
-    {
-        GLuint id = 0;
-        glCreateTextures(GL_TEXTURE_2D, 1, &id);
-        out = gl::Texture(id);
-        glTextureStorage2D(id, 1, GL_RGBA32F, size, size);
-    }
-    const std::uint32_t zero = 0;
-    const gl::Buffer counter = gl::Buffer::withData<std::uint32_t>({&zero, 1}, GL_DYNAMIC_READ);
-    trivial.use();
-    glUniformMatrix3fv(trivial.uniform("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(glm::mat3(view.rayBasis)));
-    glUniform2i(trivial.uniform("u_size"), size, size);
-    glUniform3fv(trivial.uniform("u_boxOrigin"), 1, glm::value_ptr(glm::vec3(box.origin - camera.position)));
-    glUniform3fv(trivial.uniform("u_boxSize"), 1, glm::value_ptr(glm::vec3(box.size)));
-    glUniform1f(trivial.uniform("u_step"), float(settings.stepVoxels * dust.voxelLength()));
-    glBindTextureUnit(0, tex.id());
-    glBindImageTexture(0, out.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
-    counter.bindStorage(0);
+    TrivialMarch trivial(bench.dust, view, settings.stepVoxels);
     result.trivial.name = "trivial one-fetch march";
     std::uint32_t samples = 0;
-    for (int r = 0; r <= reps; ++r) {
-        glNamedBufferSubData(counter.id(), 0, sizeof zero, &zero);
-        const auto t = Clock::now();
-        glDispatchCompute(GLuint((size + 7) / 8), GLuint((size + 7) / 8), 1);
-        glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
-        samples = counter.read<std::uint32_t>(1)[0];  // waits for the dispatch
-        if (r > 0) result.trivial.seconds.push_back(since(t));  // the first run warms up
-    }
-    result.trivial.samplesPerSecond = samples / median(result.trivial.seconds);
+    trivial.run(samples);  // warm-up
+    result.samplesPerFrame = samples;
 
     struct Config {
         const char* name;
@@ -122,40 +160,240 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
                               {"2 stars", 2, 0, 4.7}, {"3 stars", 3, 0, 3.6},
                               {"4 stars", 4, 0, 2.5}, {"5 stars", 5, 0, 1.9}};
     for (const Config& c : configs) {
-        RenderBenchRow row{c.name, c.stars, c.multires, c.paper, {}, 0};
-        scene.stars.clear();
-        for (int s = 0; s < c.stars; ++s)
-            scene.stars.push_back({starPositions[s], {1, 1, 1}, illumination[std::size_t(s)].get()});
+        if (c.stars > options.maxStars) continue;
+        RenderBenchRow row{c.name, c.stars, c.multires, c.paper, {}, 0, 0};
+        const RenderScene scene = bench.scene(c.stars, *table);
         settings.multiresLevels = c.multires;
-        for (int r = 0; r <= reps; ++r) {
+        renderer.render(scene, view, settings);  // warm-up: uploads, compilation
+        std::vector<double> ratios;
+        for (int r = 0; r < reps; ++r) {
+            const double tt = trivial.run(samples);
+            result.trivial.seconds.push_back(tt);
             const auto t = Clock::now();
             renderer.render(scene, view, settings);
-            if (r > 0) row.seconds.push_back(since(t));
+            row.seconds.push_back(since(t));
+            ratios.push_back(tt / row.seconds.back());
         }
         row.samplesPerSecond = samples / median(row.seconds);
+        row.vsTrivial = median(ratios);
         result.rows.push_back(row);
     }
+    result.trivial.samplesPerSecond = samples / median(result.trivial.seconds);
+    result.trivial.vsTrivial = 1.0;
     return result;
 }
 
 std::string formatRenderBench(const RenderBenchResult& r) {
     std::string s = "renderer: " + r.renderer + "\n";
     char line[256];
+    std::snprintf(line, sizeof line,
+                  "%dx%d from a %d^3 nebula, step %.3g voxel, min transmittance %.3g (draft preset unless "
+                  "set), %.1f M samples per frame, median of %d\n",
+                  r.size, r.size, r.resolution, r.stepVoxels, r.minTransmittance, r.samplesPerFrame / 1e6,
+                  r.repetitions);
+    s += line;
     std::snprintf(line, sizeof line, "setup (generate, illuminate 5 stars x 4 levels, table): %.2f s\n",
                   r.setupSeconds);
     s += line;
-    std::snprintf(line, sizeof line, "%-28s %9s %9s %14s %9s\n", "configuration", "fps", "paper",
-                  "Msamples/s", "vs limit");
+    std::snprintf(line, sizeof line, "%-28s %9s %9s %14s %10s\n", "configuration", "fps", "paper",
+                  "Msamples/s", "vs trivial");
     s += line;
     for (const RenderBenchRow& row : r.rows) {
-        std::snprintf(line, sizeof line, "%-28s %9.2f %9.1f %14.1f %8.1f%%\n", row.name.c_str(),
-                      row.medianFps(), row.paperFps, row.samplesPerSecond / 1e6,
-                      100.0 * row.samplesPerSecond / r.trivial.samplesPerSecond);
+        std::snprintf(line, sizeof line, "%-28s %9.2f %9.1f %14.1f %9.1f%%\n", row.name.c_str(),
+                      row.medianFps(), row.paperFps, row.samplesPerSecond / 1e6, 100.0 * row.vsTrivial);
         s += line;
     }
-    std::snprintf(line, sizeof line, "%-28s %9.2f %9s %14.1f %8.1f%%\n", r.trivial.name.c_str(),
+    std::snprintf(line, sizeof line, "%-28s %9.2f %9s %14.1f %9.1f%%\n", r.trivial.name.c_str(),
                   r.trivial.medianFps(), "-", r.trivial.samplesPerSecond / 1e6, 100.0);
     s += line;
+    s += "(vs trivial: median over repetitions of the trivial kernel's time over the row's, each "
+         "pair timed back to back; Msamples/s counts the level-0 steps without skipping)\n";
+    return s;
+}
+
+namespace {
+
+// sqrt(Σ (a − b)²) and sqrt(Σ b²) over every pixel and channel.
+struct RmsSums {
+    double diff2 = 0, ref2 = 0;
+    void add(const image::Image& got, const image::Image& ref) {
+        DD_CHECK(got.pixels.size() == ref.pixels.size());
+        for (std::size_t i = 0; i < ref.pixels.size(); ++i) {
+            const double d = double(got.pixels[i]) - double(ref.pixels[i]);
+            diff2 += d * d;
+            ref2 += double(ref.pixels[i]) * double(ref.pixels[i]);
+        }
+    }
+    double relative() const { return ref2 > 0 ? std::sqrt(diff2 / ref2) : 0.0; }
+};
+
+// A box filter by an integer factor.
+image::Image shrink(const image::Image& in, int f) {
+    image::Image out(in.width / f, in.height / f, in.channels);
+    for (int y = 0; y < out.height; ++y)
+        for (int x = 0; x < out.width; ++x)
+            for (std::size_t c = 0; c < in.channelCount(); ++c) {
+                double s = 0;
+                for (int dy = 0; dy < f; ++dy)
+                    for (int dx = 0; dx < f; ++dx) s += double(in.at(x * f + dx, y * f + dy, c));
+                out.at(x, y, c) = float(s / (f * f));
+            }
+    return out;
+}
+
+}  // namespace
+
+PresetBenchResult runPresetBench(const PresetBenchOptions& options) {
+    PresetBenchResult result;
+    result.options = options;
+    PresetBenchOptions& o = result.options;
+    if (o.quick) {
+        o.resolution = 32;
+        o.errorSize = 32;
+        o.timeSize = 64;
+        o.repetitions = 1;
+        o.referenceStep = 0.25;
+    }
+    result.renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+    const BenchScene bench(o.resolution, 2);
+    optics::ScatteringTableCache cache;
+    const auto table = cache.get(optics::ScatteringTableParams{});
+    const RenderScene scene = bench.scene(2, *table);
+    // Outside the nebula (as `bench render`), and inside it looking past both stars.
+    const RenderCamera outside{{0, 0, 3.2}, glm::dmat3(1.0)};
+    const RenderCamera inside{{0.15, -0.1, 0.75}, glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.3, glm::dvec3(0, 1, 0)))};
+    const std::vector<View> views = {perspectiveView(outside, 40, o.errorSize, o.errorSize),
+                                      perspectiveView(inside, 70, o.errorSize, o.errorSize)};
+    const View timeView = perspectiveView(outside, 40, o.timeSize, o.timeSize);
+    GpuRenderer gpu;
+
+    // The reference: the CPU renderer in double precision, fine steps, no termination to speak
+    // of, at the multires level count of the settings it is compared with.
+    std::map<int, std::vector<image::Image>> references;
+    auto reference = [&](int multires) -> const std::vector<image::Image>& {
+        auto& r = references[multires];
+        if (r.empty()) {
+            MarchSettings s;
+            s.stepVoxels = o.referenceStep;
+            s.minTransmittance = 1e-7;
+            s.multiresLevels = multires;
+            s.drawStars = false;
+            for (const View& v : views) r.push_back(renderCpu(scene, v, s));
+        }
+        return r;
+    };
+    auto error = [&](const RenderScene& sc, MarchSettings s, int referenceMultires) {
+        s.drawStars = false;
+        RmsSums sums;
+        const auto& ref = reference(referenceMultires);
+        for (std::size_t i = 0; i < views.size(); ++i) sums.add(gpu.render(sc, views[i], s), ref[i]);
+        return sums.relative();
+    };
+    auto time = [&](const RenderScene& sc, MarchSettings s, const View& v) {
+        s.drawStars = false;
+        gpu.render(sc, v, s);  // warm-up
+        std::vector<double> t;
+        for (int r = 0; r < o.repetitions; ++r) {
+            const auto start = Clock::now();
+            gpu.render(sc, v, s);
+            t.push_back(since(start));
+        }
+        return median(t);
+    };
+    auto add = [&](std::string group, std::string name, const MarchSettings& s, int referenceMultires,
+                   const RenderScene& sc = RenderScene{}) {
+        const RenderScene& use = sc.dust ? sc : scene;
+        result.rows.push_back({std::move(name), std::move(group), error(use, s, referenceMultires), time(use, s, timeView)});
+    };
+    // The knob's own effect: against the GPU at the base settings with only the knob at its
+    // finest (the threshold at 1e-7, the default 1000-row table).
+    auto isolated = [&](std::string group, std::string name, const RenderScene& sc, MarchSettings s,
+                        const RenderScene& refScene, MarchSettings refSettings) {
+        s.drawStars = refSettings.drawStars = false;
+        RmsSums sums;
+        for (const View& v : views) sums.add(gpu.render(sc, v, s), gpu.render(refScene, v, refSettings));
+        result.rows.push_back({std::move(name), std::move(group), sums.relative(), time(sc, s, timeView)});
+    };
+
+    const std::pair<const char*, scene::QualityPreset> presets[] = {
+        {"draft", scene::QualityPreset::Draft}, {"preview", scene::QualityPreset::Preview},
+        {"final", scene::QualityPreset::Final}};
+    for (const auto& [name, preset] : presets) {
+        const MarchSettings s = presetSettings(preset);
+        add("preset", name, s, s.multiresLevels);
+    }
+    MarchSettings base;  // step 0.5, min transmittance 1e-4, multires 0
+    for (double step : {2.0, 1.0, 0.5, 0.25}) {
+        MarchSettings s = base;
+        s.stepVoxels = step;
+        char n[64];
+        std::snprintf(n, sizeof n, "step %.3g voxel", step);
+        add("step", n, s, 0);
+    }
+    for (double t : {1e-2, 1e-3, 1e-4, 1e-5}) {
+        MarchSettings s = base;
+        s.minTransmittance = t;
+        char n[64];
+        std::snprintf(n, sizeof n, "min transmittance %.0e", t);
+        MarchSettings fine = base;
+        fine.minTransmittance = 1e-7;
+        isolated("termination", n, scene, s, scene, fine);
+    }
+    // Multires: the change it makes against no multires (wide-range multiple scattering is
+    // part of the model, not an error), and what it costs.
+    for (int levels = 1; levels <= 3; ++levels) {
+        MarchSettings s = base;
+        s.multiresLevels = levels;
+        add("multires", std::to_string(levels) + " levels (change vs 0)", s, 0);
+    }
+    // Table resolution: fewer τ rows (same photons per row) against the reference with the
+    // default 1000 rows.
+    for (int rows : {26, 101, 251}) {
+        optics::ScatteringTableParams p;
+        p.grid.tauCount = rows;
+        const auto t = cache.get(p);
+        const RenderScene sc = bench.scene(2, *t);
+        isolated("table", std::to_string(rows) + " tau rows", sc, base, scene, base);
+    }
+    // Face resolution: one cube face from inside the nebula at 1/4 and 1/2 of a reference face,
+    // compared after box-filtering the reference down; the time is that face's.
+    {
+        const int full = 4 * std::max(8, o.errorSize / 2);
+        MarchSettings s = base;
+        s.drawStars = false;
+        const image::Image ref = gpu.render(scene, cubeFaceView(inside, glm::dmat3(1.0), image::CubeFace::NegZ, full), s);
+        for (int f : {4, 2}) {
+            const View v = cubeFaceView(inside, glm::dmat3(1.0), image::CubeFace::NegZ, full / f);
+            RmsSums sums;
+            sums.add(gpu.render(scene, v, s), shrink(ref, f));
+            result.rows.push_back({"face " + std::to_string(full / f) + " (vs " + std::to_string(full) + ")",
+                                   "face", sums.relative(), time(scene, s, v)});
+        }
+    }
+    return result;
+}
+
+std::string formatPresetBench(const PresetBenchResult& r) {
+    const PresetBenchOptions& o = r.options;
+    std::string s = "renderer: " + r.renderer + "\n";
+    char line[320];
+    std::snprintf(line, sizeof line,
+                  "%d^3 generated nebula, 2 stars; error: relative RMS against the CPU reference (step %.3g "
+                  "voxel, double precision) over %dx%d images from outside and inside; time: median of %d "
+                  "GPU frames of %dx%d from outside\n",
+                  o.resolution, o.referenceStep, o.errorSize, o.errorSize, o.repetitions, o.timeSize, o.timeSize);
+    s += line;
+    std::snprintf(line, sizeof line, "%-12s %-34s %12s %10s\n", "group", "setting", "rms error", "time (s)");
+    s += line;
+    for (const PresetBenchRow& row : r.rows) {
+        std::snprintf(line, sizeof line, "%-12s %-34s %12.2e %10.3f\n", row.group.c_str(), row.name.c_str(),
+                      row.rmsError, row.seconds);
+        s += line;
+    }
+    s += "(presets and steps: against the CPU reference; the other knobs at the base (step 0.5 voxel, min "
+         "transmittance 1e-4, no multires, the 1000-row table), each against the GPU with only that knob at "
+         "its finest: termination vs 1e-7, table vs 1000 rows, multires vs none (the change it makes), face vs "
+         "a 4x finer face box-filtered down (time: that face alone))\n";
     return s;
 }
 

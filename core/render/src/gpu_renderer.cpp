@@ -11,7 +11,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <array>
 #include <map>
+#include <numbers>
 #include <string>
 
 namespace dustdome::render_shaders {
@@ -72,34 +74,83 @@ volumes::DustGrid occupancy(const volumes::DustGrid& dust, int k) {
     return occ;
 }
 
+// Interleaves up to four grids of one pyramid level into an RGBA32F texture (missing channels are
+// zero), so that one trilinear fetch reads all four: trilinear filtering is per channel, so each
+// channel samples exactly as its own R32F texture would.
+gl::Texture uploadPacked(const std::array<const volumes::DustGrid*, 4>& grids) {
+    const volumes::DustGrid* first = nullptr;
+    for (const volumes::DustGrid* g : grids)
+        if (g) {
+            first = g;
+            break;
+        }
+    DD_CHECK(first != nullptr);
+    const volumes::GridDims& n = first->dims();
+    const std::size_t count = std::size_t(n.nx) * std::size_t(n.ny) * std::size_t(n.nz);
+    std::vector<float> rgba(count * 4, 0.0f);
+    for (std::size_t c = 0; c < 4; ++c) {
+        if (!grids[c]) continue;
+        DD_CHECK(grids[c]->dims().nx == n.nx && grids[c]->dims().ny == n.ny && grids[c]->dims().nz == n.nz);
+        const float* v = grids[c]->values().data();
+        for (std::size_t i = 0; i < count; ++i) rgba[i * 4 + c] = v[i];
+    }
+    gl::Texture tex = makeTexture(GL_TEXTURE_3D);
+    glTextureStorage3D(tex.id(), 1, GL_RGBA32F, n.nx, n.ny, n.nz);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glTextureSubImage3D(tex.id(), 0, 0, 0, 0, n.nx, n.ny, n.nz, GL_RGBA, GL_FLOAT, rgba.data());
+    setFilter(tex.id(), GL_LINEAR);
+    return tex;
+}
+
 }  // namespace
 
 struct GpuRenderer::Impl {
     gl::ShaderLibrary library{{gl_shaders::embeddedFiles(), render_shaders::embeddedFiles()}};
-    gl::ComputeProgram march{library, "render/march.comp"};  // MAX_STARS = k_starsPerPass
+    // One march program per (stars in the pass, emission), compiled when first needed.
+    std::map<std::pair<int, bool>, gl::ComputeProgram> marchPrograms;
+
+    const gl::ComputeProgram& march(int stars, bool withEmission) {
+        auto it = marchPrograms.find({stars, withEmission});
+        if (it == marchPrograms.end()) {
+            const gl::ShaderDefines defines{{"NUM_STARS", std::to_string(stars)},
+                                            {"HAS_EMISSION", withEmission ? "1" : "0"}};
+            it = marchPrograms.emplace(std::pair{stars, withEmission}, gl::ComputeProgram(library, "render/march.comp", defines)).first;
+        }
+        return it->second;
+    }
 
     struct LevelTextures {
-        gl::Texture dust, occupancy;
+        gl::Texture occupancy;
         glm::dvec3 occupancyBlock{1.0};
+    };
+    // The dust and the depths of one pass's stars at one level (march.comp's u_dustDepth,
+    // u_depths1, u_depths2), re-packed when the pass's stars change.
+    struct PassTextures {
+        // By object and position: a star that moved has new depths even if a freed depth
+        // object's address is reused for them.
+        std::vector<std::pair<const volumes::StarIllumination*, glm::dvec3>> stars;
+        gl::Texture dustDepth, depths1, depths2;
     };
     const volumes::DustPyramid* pyramid = nullptr;
     std::vector<LevelTextures> levels;
+    std::map<std::pair<int, int>, PassTextures> passes;  // by (level, pass)
     const volumes::EmissionGrid* emissionGrid = nullptr;
     gl::Texture emission;
     const optics::ScatteringTable* tableSource = nullptr;
+    // T_c(τ_V, μ) = S(k_c τ_V, μ), RGBA32F, for the extinction ratios tableK.
     gl::Texture table;
-    // Depth textures by (illumination object, level).
-    std::map<std::pair<const volumes::StarIllumination*, int>, gl::Texture> depths;
+    glm::vec3 tableK{0.0f};
+    int tableRows = 0;
+    float tableStep = 1.0f;      // the source's row spacing in τ
+    bool tableZeroNode = false;  // a row at τ = 0 below τ_min
     gl::Texture dummy3D;  // bound to unused sampler units
-
-    GLint loc(const char* name) const { return march.uniform(name); }
 };
 
 GpuRenderer::GpuRenderer() : m_impl(std::make_unique<Impl>()) {
     m_impl->dummy3D = makeTexture(GL_TEXTURE_3D);
-    glTextureStorage3D(m_impl->dummy3D.id(), 1, GL_RGB32F, 1, 1, 1);
-    const float zero[3] = {0, 0, 0};
-    glTextureSubImage3D(m_impl->dummy3D.id(), 0, 0, 0, 0, 1, 1, 1, GL_RGB, GL_FLOAT, zero);
+    glTextureStorage3D(m_impl->dummy3D.id(), 1, GL_RGBA32F, 1, 1, 1);
+    const float zero[4] = {0, 0, 0, 0};
+    glTextureSubImage3D(m_impl->dummy3D.id(), 0, 0, 0, 0, 1, 1, 1, GL_RGBA, GL_FLOAT, zero);
 }
 
 GpuRenderer::~GpuRenderer() = default;
@@ -117,59 +168,86 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
     // Uploads, only for objects not seen before.
     if (m.pyramid != scene.dust) {
         m.levels.clear();
-        m.depths.clear();
+        m.passes.clear();
         m.pyramid = scene.dust;
     }
     for (int i = int(m.levels.size()); i < levelCount; ++i) {
         const volumes::DustGrid& dust = scene.dust->level(i);
         Impl::LevelTextures t;
-        t.dust = upload3D(dust, GL_LINEAR);
         const volumes::DustGrid occ = occupancy(dust, k_occupancyBlock);
         t.occupancy = upload3D(occ, GL_NEAREST);
         t.occupancyBlock = dust.voxelSize() * double(k_occupancyBlock);
         m.levels.push_back(std::move(t));
-        ++m_stats.volumeUploads;
     }
+    const int passCount = std::max(1, int(scene.stars.size() + k_starsPerPass - 1) / k_starsPerPass);
+    for (int level = 0; level < levelCount; ++level)
+        for (int pass = 0; pass < passCount; ++pass) {
+            const std::size_t first = std::size_t(pass * k_starsPerPass);
+            const std::size_t count = std::min(std::size_t(k_starsPerPass), scene.stars.size() - std::min(first, scene.stars.size()));
+            std::vector<std::pair<const volumes::StarIllumination*, glm::dvec3>> stars;
+            for (std::size_t s = 0; s < count; ++s)
+                stars.push_back({scene.stars[first + s].illumination, scene.stars[first + s].position});
+            Impl::PassTextures& p = m.passes[{level, pass}];
+            if (p.dustDepth.id() && p.stars == stars) continue;
+            auto depth = [&](std::size_t s) -> const volumes::DustGrid* {
+                return s < count ? &stars[s].first->level(level) : nullptr;
+            };
+            // The dust is uploaded again with each pass's depths (counted as a volume upload).
+            p.dustDepth = uploadPacked({&scene.dust->level(level), depth(0), depth(1), depth(2)});
+            p.depths1 = count > 3 ? uploadPacked({depth(3), depth(4), depth(5), depth(6)}) : gl::Texture();
+            p.depths2 = count > 7 ? uploadPacked({depth(7), nullptr, nullptr, nullptr}) : gl::Texture();
+            p.stars = std::move(stars);
+            ++m_stats.volumeUploads;
+            m_stats.depthUploads += int(count);
+        }
     if (m.emissionGrid != scene.emission) {
         m.emissionGrid = scene.emission;
         m.emission = scene.emission ? upload3D(*scene.emission, GL_LINEAR) : gl::Texture();
         if (scene.emission) ++m_stats.volumeUploads;
     }
+    const RenderOptics& o = scene.optics;
+    const glm::vec3 k(float(o.extinctionRatio.r), float(o.extinctionRatio.g), float(o.extinctionRatio.b));
+    const optics::TableGrid& tg = o.table->grid();
     if (m.tableSource != scene.optics.table) {
-        const optics::ScatteringTable& t = *scene.optics.table;
-        m.table = makeTexture(GL_TEXTURE_2D);
-        glTextureStorage2D(m.table.id(), 1, GL_R32F, t.grid().muBins, t.grid().tauCount);
-        glTextureSubImage2D(m.table.id(), 0, 0, 0, t.grid().muBins, t.grid().tauCount, GL_RED,
-                            GL_FLOAT, t.values().data());
-        setFilter(m.table.id(), GL_LINEAR);
         m.tableSource = scene.optics.table;
+        m.table.reset();
         ++m_stats.tableUploads;
     }
-    for (const RenderStar& star : scene.stars)
-        for (int i = 0; i < levelCount; ++i) {
-            auto& tex = m.depths[{star.illumination, i}];
-            if (!tex.id()) {
-                tex = upload3D(star.illumination->level(i), GL_LINEAR);
-                ++m_stats.depthUploads;
-            }
+    if (!m.table.id() || k != m.tableK) {
+        // T_c(τ_V, μ) = S(k_c τ_V, μ) with one row at every τ_V where any channel's S has a
+        // node: τ_V = τ_i / k_c for each source row τ_i (and τ = 0 below τ_min), sorted. Between
+        // two adjacent rows every channel is linear in τ_V, so the GPU's linear filtering between
+        // them reproduces ScatteringTable::lookup exactly (march.comp finds the row pair from the
+        // node counts). Computed here in double precision with lookup itself: 3 rows per source
+        // row, ~650k lookups for the default table.
+        const bool zeroNode = tg.tauMin > 0.0;
+        const double h = tg.tauCount > 1 ? (tg.tauMax - tg.tauMin) / (tg.tauCount - 1) : 1.0;
+        const double kc[3] = {double(k.x), double(k.y), double(k.z)};
+        std::vector<double> nodes;
+        for (double kk : kc) {
+            DD_CHECK(kk > 0.0);
+            if (zeroNode) nodes.push_back(0.0);
+            for (int i = 0; i < tg.tauCount; ++i) nodes.push_back((tg.tauMin + i * h) / kk);
         }
+        std::sort(nodes.begin(), nodes.end());
+        m.tableRows = int(nodes.size());
+        std::vector<float> rgba(std::size_t(m.tableRows) * std::size_t(tg.muBins) * 4, 0.0f);
+        for (int j = 0; j < m.tableRows; ++j)
+            for (int b = 0; b < tg.muBins; ++b)
+                for (std::size_t c = 0; c < 3; ++c)
+                    rgba[(std::size_t(j) * std::size_t(tg.muBins) + std::size_t(b)) * 4 + c] =
+                        float(o.table->lookup(kc[c] * nodes[std::size_t(j)], tg.muCentre(b)));
+        m.table = makeTexture(GL_TEXTURE_2D);
+        glTextureStorage2D(m.table.id(), 1, GL_RGBA32F, tg.muBins, m.tableRows);
+        glTextureSubImage2D(m.table.id(), 0, 0, 0, tg.muBins, m.tableRows, GL_RGBA, GL_FLOAT, rgba.data());
+        setFilter(m.table.id(), GL_LINEAR);
+        m.tableK = k;
+        m.tableStep = float(h);
+        m.tableZeroNode = zeroNode;
+        ++m_stats.tableResamples;
+    }
 
-    m.march.use();
-    const RenderOptics& o = scene.optics;
     const glm::dvec3 cam = view.camera.position;
-    const glm::vec3 k(float(o.extinctionRatio.r), float(o.extinctionRatio.g), float(o.extinctionRatio.b));
-    glUniform3fv(m.loc("u_k"), 1, glm::value_ptr(k));
-    glUniform3fv(m.loc("u_interstellar"), 1, glm::value_ptr(k * float(o.interstellarDepthV)));
-    glUniform1f(m.loc("u_densityScale"), float(o.densityScale));
-    glUniform3f(m.loc("u_emissionScale"), float(o.emissionScale.r), float(o.emissionScale.g),
-                float(o.emissionScale.b));
-    glUniform1f(m.loc("u_invAlbedo"), float(1.0 / std::max(o.albedo, 1e-6)));
-    glUniform1f(m.loc("u_minTransmittance"), float(settings.minTransmittance));
-    const optics::TableGrid& tg = o.table->grid();
-    glUniform2f(m.loc("u_tableTau"), float(tg.tauMin), float(tg.tauMax));
-    glUniform2i(m.loc("u_tableSize"), tg.muBins, tg.tauCount);
-    glBindTextureUnit(2, m.table.id());
-
     std::vector<image::Image> images;
     image::Image transmittance;
     for (int level = 0; level < levelCount; ++level) {
@@ -185,40 +263,50 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         glClearTexImage(transmittanceTex.id(), 0, GL_RGBA, GL_FLOAT, clear);
         glBindImageTexture(1, transmittanceTex.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
 
-        const glm::mat3 basis(lv.rayBasis);
-        glUniformMatrix3fv(m.loc("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));
-        glUniform2i(m.loc("u_size"), lv.width, lv.height);
-        glUniform4i(m.loc("u_region"), lv.region.x0, lv.region.y0, lv.region.x1, lv.region.y1);
-        const glm::vec3 boxOrigin(dust.box().origin - cam);
-        glUniform3fv(m.loc("u_boxOrigin"), 1, glm::value_ptr(boxOrigin));
-        glUniform3fv(m.loc("u_boxSize"), 1, glm::value_ptr(glm::vec3(dust.box().size)));
-        glUniform1f(m.loc("u_voxelLength"), float(dust.voxelLength()));
-        glUniform3fv(m.loc("u_blockSize"), 1, glm::value_ptr(glm::vec3(m.levels[std::size_t(level)].occupancyBlock)));
-        glUniform1f(m.loc("u_step"), float(settings.stepVoxels * dust.voxelLength()));
-        glBindTextureUnit(0, m.levels[std::size_t(level)].dust.id());
-        glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
-
-        const int passes = std::max(1, int(scene.stars.size() + k_starsPerPass - 1) / k_starsPerPass);
-        // Passes add up (superposition); emission is counted in the first only.
         image::Image sum(lv.width, lv.height, {"R", "G", "B"});
-        for (int pass = 0; pass < passes; ++pass) {
+        for (int pass = 0; pass < passCount; ++pass) {
             const bool emission = pass == 0 && m.emission.id();
-            glUniform1i(m.loc("u_hasEmission"), emission ? 1 : 0);
-            glBindTextureUnit(1, emission ? m.emission.id() : m.dummy3D.id());
             const int first = pass * k_starsPerPass;
-            const int count = std::min(k_starsPerPass, int(scene.stars.size()) - first);
-            glUniform1i(m.loc("u_starCount"), std::max(count, 0));
-            for (int s = 0; s < k_starsPerPass; ++s) {
-                GLuint tex = m.dummy3D.id();
-                if (s < count) {
-                    const RenderStar& star = scene.stars[std::size_t(first + s)];
-                    tex = m.depths[{star.illumination, level}].id();
-                    const std::string i = "[" + std::to_string(s) + "]";
-                    glUniform3fv(m.loc(("u_starPos" + i).c_str()), 1, glm::value_ptr(glm::vec3(star.position - cam)));
-                    const glm::vec3 lum(float(star.luminosity.r), float(star.luminosity.g), float(star.luminosity.b));
-                    glUniform3fv(m.loc(("u_starLum" + i).c_str()), 1, glm::value_ptr(lum));
-                }
-                glBindTextureUnit(GLuint(4 + s), tex);  // u_depth<s>: binding 4 + s (march.comp)
+            const int count = std::max(0, std::min(k_starsPerPass, int(scene.stars.size()) - first));
+            const gl::ComputeProgram& prog = m.march(count, emission);
+            prog.use();
+            auto loc = [&](const char* name) { return prog.uniform(name); };
+            glUniform3fv(loc("u_k"), 1, glm::value_ptr(k));
+            glUniform3fv(loc("u_interstellar"), 1, glm::value_ptr(k * float(o.interstellarDepthV)));
+            glUniform1f(loc("u_densityScale"), float(o.densityScale));
+            glUniform3f(loc("u_emissionScale"), float(o.emissionScale.r), float(o.emissionScale.g),
+                        float(o.emissionScale.b));
+            glUniform1f(loc("u_invAlbedo"), float(1.0 / std::max(o.albedo, 1e-6)));
+            glUniform1f(loc("u_minTransmittance"), float(settings.minTransmittance));
+            glUniform3f(loc("u_tableTau"), float(tg.tauMin), m.tableStep, float(tg.tauCount - 1));
+            glUniform1f(loc("u_tableZeroNode"), m.tableZeroNode ? 1.0f : 0.0f);
+            glUniform1i(loc("u_tableRows"), m.tableRows);
+            const glm::mat3 basis(lv.rayBasis);
+            glUniformMatrix3fv(loc("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));
+            glUniform2i(loc("u_size"), lv.width, lv.height);
+            glUniform4i(loc("u_region"), lv.region.x0, lv.region.y0, lv.region.x1, lv.region.y1);
+            const glm::vec3 boxOrigin(dust.box().origin - cam);
+            glUniform3fv(loc("u_boxOrigin"), 1, glm::value_ptr(boxOrigin));
+            glUniform3fv(loc("u_boxSize"), 1, glm::value_ptr(glm::vec3(dust.box().size)));
+            glUniform1f(loc("u_voxelLength"), float(dust.voxelLength()));
+            glUniform3fv(loc("u_blockSize"), 1, glm::value_ptr(glm::vec3(m.levels[std::size_t(level)].occupancyBlock)));
+            glUniform1f(loc("u_step"), float(settings.stepVoxels * dust.voxelLength()));
+            const Impl::PassTextures& tex = m.passes.at({level, pass});
+            glBindTextureUnit(0, tex.dustDepth.id());
+            glBindTextureUnit(1, emission ? m.emission.id() : m.dummy3D.id());
+            glBindTextureUnit(2, m.table.id());
+            glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
+            glBindTextureUnit(4, tex.depths1.id() ? tex.depths1.id() : m.dummy3D.id());
+            glBindTextureUnit(5, tex.depths2.id() ? tex.depths2.id() : m.dummy3D.id());
+            for (int s = 0; s < count; ++s) {
+                const RenderStar& star = scene.stars[std::size_t(first + s)];
+                const std::string i = "[" + std::to_string(s) + "]";
+                glUniform3fv(loc(("u_starPos" + i).c_str()), 1, glm::value_ptr(glm::vec3(star.position - cam)));
+                // Φ_c / (4π): paper 000 eq. 2's flux without its 1/r² (march.comp).
+                const glm::vec3 flux(float(star.luminosity.r * 0.25 / std::numbers::pi),
+                                     float(star.luminosity.g * 0.25 / std::numbers::pi),
+                                     float(star.luminosity.b * 0.25 / std::numbers::pi));
+                glUniform3fv(loc(("u_starFlux" + i).c_str()), 1, glm::value_ptr(flux));
             }
             const int w = lv.region.x1 - lv.region.x0, h = lv.region.y1 - lv.region.y0;
             if (w > 0 && h > 0) {

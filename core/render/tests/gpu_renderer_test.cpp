@@ -2,6 +2,7 @@
 // with explicit tolerances): outside and inside cameras, one and many stars, emission, multires,
 // cube faces, and the extremes.
 #include "dustdome/gl/context.h"
+#include "dustdome/optics/extinction.h"
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/gpu_renderer.h"
 
@@ -12,6 +13,8 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <cmath>
+#include <functional>
+#include <sstream>
 
 using namespace dustdome;
 using namespace dustdome::render;
@@ -184,4 +187,209 @@ TEST_F(GpuRendererTest, BackgroundAgreesWithTheCpuThroughDustAndMultires) {
     s.multiresLevels = 1;
     const View view = perspectiveView({{0.2, 0.1, 2.5}, glm::dmat3(1.0)}, 70, 24, 24);
     expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "background");
+}
+
+TEST_F(GpuRendererTest, EveryStarCountVariantAgreesWithTheCpu) {
+    // One program per star count (march.comp NUM_STARS): stars 0-2 read their depths with the
+    // dust, 3-6 from a second texture, 7 from a third; 9 stars take a second pass of one. Emission
+    // with no stars is the NUM_STARS = 0, HAS_EMISSION = 1 variant.
+    std::vector<TestStar> all;
+    for (int i = 0; i < 9; ++i)
+        all.push_back({{0.5 * std::cos(i * 0.9), 0.4 * std::sin(i * 1.7), 0.5 * std::sin(i * 0.9)},
+                       {0.3 + 0.07 * i, 0.4, 0.6 - 0.05 * i}});
+    MarchSettings s;
+    s.drawStars = false;
+    const View view = perspectiveView({{0.1, 0.2, 3.0}, glm::dmat3(1.0)}, 50, 16, 16);
+    for (std::size_t n = 1; n <= all.size(); ++n) {
+        auto t = makeScene(k_box, {16, 16, 16}, clumpy, {all.begin(), all.begin() + std::ptrdiff_t(n)}, 0.6, 0.6);
+        const std::string what = std::to_string(n) + " stars";
+        expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), what.c_str());
+    }
+    auto t = makeScene(k_box, {16, 16, 16}, clumpy, {}, 0.6, 0.6);
+    volumes::EmissionGrid emission({8, 8, 8}, k_box, volumes::MemoryBudget::system(), "emission");
+    for (int k = 0; k < 8; ++k)
+        for (int j = 0; j < 8; ++j)
+            for (int i = 0; i < 8; ++i) emission.at(i, j, k) = glm::vec3(0.1f * float(i), 0.05f * float(j), 0.02f * float(k + 1));
+    t->scene.emission = &emission;
+    expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "emission, no stars");
+}
+
+TEST_F(GpuRendererTest, PerChannelTableIsRecomputedOnlyWhenTableOrExtinctionRatiosChange) {
+    auto t = makeScene(k_box, {16, 16, 16}, clumpy, {{{0, 0, 0}}}, 0.6, 0.6);
+    MarchSettings s;
+    s.drawStars = false;
+    const View view = perspectiveView({{0, 0, 3}, glm::dmat3(1.0)}, 40, 16, 16);
+    gpu->render(t->scene, view, s);
+    EXPECT_EQ(gpu->stats().tableResamples, 1);
+    t->scene.optics.albedo = 0.5;  // a uniform: the table stays
+    gpu->render(t->scene, view, s);
+    EXPECT_EQ(gpu->stats().tableResamples, 1);
+    // A new R_V: the per-channel table T_c(τ_V, μ) = S(k_c τ_V, μ) follows, and still agrees.
+    t->scene.optics.extinctionRatio = optics::channelExtinctionRatios(5.0);
+    expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "R_V = 5");
+    EXPECT_EQ(gpu->stats().tableResamples, 2);
+    EXPECT_EQ(gpu->stats().tableUploads, 1);
+}
+
+TEST_F(GpuRendererTest, ExtremesAgreeWithTheCpuAndStayFinite) {
+    // Issue 6 item 10 on the GPU: per-voxel τ from 0 to 2e4, albedo 0 and 1, g near ±1, stars
+    // inside a dense voxel, outside and inside cameras. Where the reference has light, the GPU must
+    // agree with it as on ordinary scenes.
+    MarchSettings s;
+    s.multiresLevels = 1;
+    s.drawStars = false;
+    struct Case {
+        double sigmaPerPc, albedo, g;
+        bool denseBall;  // σ only within 0.2 pc of the centre (two stars inside), 0.5/pc elsewhere
+    };
+    for (const Case c : {Case{0.0, 0.6, 0.6, false}, Case{8e4, 0.6, 0.6, false}, Case{8e4, 0.6, 0.6, true},
+                         Case{8.0, 0.0, 0.6, false}, Case{8.0, 1.0, 0.6, false}, Case{8.0, 0.6, 0.999, false},
+                         Case{8.0, 0.6, -0.999, false}, Case{0.4, 1.0, 0.999, false}}) {
+        // 8 voxels over 2 pc: per-voxel τ = σ / 4; 8e4 gives 2e4.
+        auto t = makeScene(k_box, {8, 8, 8},
+                           [&](glm::dvec3 p) { return !c.denseBall || glm::length(p) < 0.2 ? c.sigmaPerPc : 0.5; },
+                           {{{0.0, 0.0, 0.0}}, {{0.125, 0.125, 0.125}}, {{0.6, 0.3, -0.2}}}, c.albedo, c.g, 2, 10.0, 2000);
+        for (const RenderCamera& cam : {RenderCamera{{0.3, 0.2, 4}, glm::dmat3(1.0)}, RenderCamera{{0.1, 0.1, 0.5}, glm::dmat3(1.0)}}) {
+            const View view = perspectiveView(cam, 60, 16, 16);
+            const image::Image g = gpu->render(t->scene, view, s), r = renderCpu(t->scene, view, s);
+            std::ostringstream what;
+            what << "sigma " << c.sigmaPerPc << " albedo " << c.albedo << " g " << c.g << " ball " << c.denseBall;
+            for (float v : g.pixels) ASSERT_TRUE(std::isfinite(v)) << what.str();
+            if (c.sigmaPerPc == 0.0 || c.albedo == 0.0 || (c.sigmaPerPc > 1e4 && !c.denseBall)) {
+                // No light: an empty box, black dust, or every star buried in opaque dust
+                // (exp(-2e4) underflows to exactly zero on both paths).
+                for (std::size_t i = 0; i < g.pixels.size(); ++i) {
+                    EXPECT_EQ(g.pixels[i], 0.0f) << what.str();
+                    EXPECT_EQ(r.pixels[i], 0.0f) << what.str();
+                }
+            } else {
+                expectAgreement(compare(g, r), what.str().c_str());
+            }
+        }
+    }
+}
+
+TEST_F(GpuRendererTest, DegenerateVolumesAndGrazingRays) {
+    // A volume one voxel thick seen face-on and edge-on, and rays exactly along the box's faces
+    // (a camera in the plane of the top face: the middle row of an odd-height image has d.y = 0).
+    MarchSettings s;
+    s.drawStars = false;
+    auto thin = makeScene({{-1, -1, 0}, {2, 2, 0.01}}, {8, 8, 1}, [](glm::dvec3) { return 50.0; }, {{{0, 0, 0.5}}}, 0.6, 0.6, 2);
+    for (const RenderCamera& cam : {RenderCamera{{0.1, 0.05, 3}, glm::dmat3(1.0)},
+                                    RenderCamera{{0.1, 0.2, 0.005}, glm::dmat3(1.0)}}) {  // inside the slab
+        const View view = perspectiveView(cam, 90, 16, 16);
+        const image::Image g = gpu->render(thin->scene, view, s);
+        for (float v : g.pixels) ASSERT_TRUE(std::isfinite(v));
+        expectAgreement(compare(g, renderCpu(thin->scene, view, s)), "one voxel thick");
+    }
+    auto t = makeScene(k_box, {16, 16, 16}, clumpy, {{{0.1, 0, 0}}}, 0.6, 0.6);
+    for (const RenderCamera& cam : {RenderCamera{{0.2, 1.0, 4}, glm::dmat3(1.0)},     // top face's plane
+                                    RenderCamera{{1.0, 0.3, 4}, glm::dmat3(1.0)}}) {  // a side face's plane
+        const View view = perspectiveView(cam, 40, 15, 15);
+        const image::Image g = gpu->render(t->scene, view, s);
+        for (float v : g.pixels) ASSERT_TRUE(std::isfinite(v));
+        expectAgreement(compare(g, renderCpu(t->scene, view, s)), "grazing");
+    }
+    // An empty volume: no light at all but the stars' own images.
+    auto empty = makeScene(k_box, {8, 8, 8}, [](glm::dvec3) { return 0.0; }, {{{0, 0, 0}}}, 0.6, 0.6);
+    const image::Image e = gpu->render(empty->scene, perspectiveView({{0.3, 0.1, 0.2}, glm::dmat3(1.0)}, 90, 16, 16), s);
+    for (float v : e.pixels) ASSERT_EQ(v, 0.0f);
+}
+
+namespace {
+double total(const image::Image& img) {
+    double s = 0;
+    for (float v : img.pixels) s += double(v);
+    return s;
+}
+double channel(const image::Image& img, std::size_t c) {
+    double s = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) s += double(img.at(x, y, c));
+    return s;
+}
+std::function<double(glm::dvec3)> slab(double z0, double z1, double sigma) {
+    return [=](glm::dvec3 p) { return p.z > z0 && p.z < z1 ? sigma : 0.0; };
+}
+}  // namespace
+
+TEST_F(GpuRendererTest, PaperQualitativeResultsHoldOnTheGpu) {
+    // The qualitative results of cpu_renderer_test.cpp, on GPU images: a white star at the centre,
+    // the camera 8 pc away on the axis, a 4° field around the star.
+    MarchSettings s;
+    s.drawStars = false;
+    const View view = perspectiveView({{0, 0, 8}, glm::dmat3(1.0)}, 4, 12, 12);
+    auto thinFront = makeScene(k_box, {32, 32, 32}, slab(0.5, 0.75, 0.05), {{{0, 0, 0}}}, 0.6, 0.6);
+    auto thinBack = makeScene(k_box, {32, 32, 32}, slab(-0.75, -0.5, 0.05), {{{0, 0, 0}}}, 0.6, 0.6);
+    auto denseBack = makeScene(k_box, {32, 32, 32}, slab(-1, -0.5, 300.0), {{{0, 0, 0}}}, 0.6, 0.6);
+    const image::Image front = gpu->render(thinFront->scene, view, s), back = gpu->render(thinBack->scene, view, s);
+    // Paper 000 section 4.1: forward scattering (HG g = 0.6: p(1)/p(-1) = 64).
+    EXPECT_GT(total(front), 5.0 * total(back));
+    // Fig. 5: thin veils are bluer than the star (k_B/k_R ≈ 1.77 at R_V = 3.1) ...
+    EXPECT_GT(channel(front, 2) / channel(front, 0), 1.5);
+    EXPECT_GT(channel(back, 2) / channel(back, 0), 1.5);
+    // ... dense dust behind it reflects the star's colour ...
+    const image::Image dense = gpu->render(denseBack->scene, view, s);
+    EXPECT_GT(channel(dense, 2) / channel(dense, 0), 0.8);
+    EXPECT_LT(channel(dense, 2) / channel(dense, 0), 1.25);
+    // ... and dense dust in front reddens and dims what lies behind: a white background seen
+    // through V-band depth 2 (τ_opt = 2 / a) keeps exp(-k_c 2 / 0.6) per channel.
+    image::Image white(16, 8, {"R", "G", "B"});
+    std::fill(white.pixels.begin(), white.pixels.end(), 1.0f);
+    auto denseFront = makeScene(k_box, {32, 32, 32}, slab(0.25, 0.75, 4.0), {}, 0.6, 0.6);
+    denseFront->scene.background = &white;
+    const image::Image through = gpu->render(denseFront->scene, view, s);
+    const optics::Rgb k = denseFront->scene.optics.extinctionRatio;
+    const double n = 144;
+    EXPECT_NEAR(channel(through, 1) / n, std::exp(-k.g * 2.0 / 0.6), 0.02 * std::exp(-k.g * 2.0 / 0.6));
+    EXPECT_LT(channel(through, 2), channel(through, 1));
+    EXPECT_LT(channel(through, 1), channel(through, 0));
+}
+
+TEST_F(GpuRendererTest, EachMultiresLevelOnlyBrightensAndMostInFrontOnTheGpu) {
+    // Paper 000 Figs. 7 and 9 (the CPU test's geometry): every added level only brightens, and a
+    // layer in front of the star gains more than the same layer behind it.
+    const View view = perspectiveView({{0, 0, 12}, glm::dmat3(1.0)}, 30, 24, 24);
+    const volumes::Box box{{-4, -4, -4}, {8, 8, 8}};
+    auto front = makeScene(box, {64, 64, 64}, slab(2.0, 3.0, 0.2), {{{0, 0, 0}}}, 0.6, 0.6, 4);
+    auto back = makeScene(box, {64, 64, 64}, slab(-3.0, -2.0, 0.2), {{{0, 0, 0}}}, 0.6, 0.6, 4);
+    MarchSettings s;
+    s.drawStars = false;
+    double gain[2] = {0, 0}, base[2] = {0, 0};
+    int which = 0;
+    for (const TestScene* t : {front.get(), back.get()}) {
+        image::Image last;
+        for (int levels = 0; levels <= 3; ++levels) {
+            s.multiresLevels = levels;
+            const image::Image img = gpu->render(t->scene, view, s);
+            if (levels > 0) {
+                for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+                    ASSERT_GE(img.pixels[i], last.pixels[i]) << "levels " << levels << " pixel " << i;
+                }
+            }
+            if (levels == 0) base[which] = total(img);
+            last = img;
+        }
+        gain[which] = total(last) / base[which] - 1.0;
+        ++which;
+    }
+    EXPECT_GT(gain[0], 0.05) << "a visible brightening in front of the star";
+    EXPECT_GT(gain[0], gain[1]);
+    EXPECT_GT(gain[0] * base[0], 5.0 * gain[1] * base[1]);
+}
+
+TEST_F(GpuRendererTest, CameraPassingThroughAStar) {
+    // Issue 6 item 3: the camera at a star, and just beside it, inside the dust: finite images that
+    // agree with the reference (the scattered light around a star falls as 1/r² only down to the
+    // voxel sphere, where it is the sphere's mean), and a finite drawn star (distance floored at
+    // MarchSettings::minStarDistance).
+    auto t = makeScene(k_box, {16, 16, 16}, clumpy, {{{0.1, 0.05, 0.2}}, {{-0.4, 0.1, 0.0}}}, 0.6, 0.6);
+    MarchSettings s;
+    for (const glm::dvec3& p : {glm::dvec3(0.1, 0.05, 0.2), glm::dvec3(0.1, 0.05, 0.2 + 1e-4)}) {
+        const View view = perspectiveView({p, glm::dmat3(1.0)}, 90, 16, 16);
+        s.drawStars = false;
+        expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "at a star");
+        s.drawStars = true;
+        for (float v : gpu->render(t->scene, view, s).pixels) ASSERT_TRUE(std::isfinite(v));
+    }
 }

@@ -5,9 +5,19 @@
 // extinction ratios; τ_opt = τ_sct / a. Mirrors src/cpu_renderer.cpp (the reference).
 // World positions are relative to the camera (the CPU subtracts in double precision), so
 // coordinates far from the origin keep float precision near the camera.
+//
+// Program variants (gpu_renderer.cpp compiles one per combination): NUM_STARS, 0 to 8, the stars
+// of this pass, and HAS_EMISSION, 0 or 1. With both constant, every star's code and texture are
+// fixed at compile time: on llvmpipe a runtime star loop and a sampler chosen by a runtime index
+// (an if-chain over eight samplers) ran 5-10 times slower (docs/performance.md "Render").
 #include "common/constants.glsl"
 
-// Stars per pass; the host binds one depth texture per star (units 4 to 11).
+#ifndef NUM_STARS
+#error "NUM_STARS must be defined (0 to 8)"
+#endif
+#ifndef HAS_EMISSION
+#error "HAS_EMISSION must be defined (0 or 1)"
+#endif
 #define MAX_STARS 8
 
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -15,28 +25,22 @@ layout(rgba32f, binding = 0) uniform writeonly image2D u_out;
 // The transmittance along each ray, for compositing the background after multires.
 layout(rgba32f, binding = 1) uniform writeonly image2D u_transmittanceOut;
 
-layout(binding = 0) uniform sampler3D u_dust;       // V-band τ_sct per pc
+// r: V-band τ_sct per pc of the dust; g, b, a: the V-band depth star → voxel of stars 0, 1, 2 of
+// the pass. One trilinear fetch gives a sample's dust and its first three stars' depths.
+layout(binding = 0) uniform sampler3D u_dustDepth;
 layout(binding = 1) uniform sampler3D u_emission;   // RGB radiance per pc
-layout(binding = 2) uniform sampler2D u_table;      // S(τ, μ): x = μ bins, y = τ rows
+// rgb: T_c(τ_V, μ) = S(k_c τ_V, μ): x = μ bins, y = rows at every τ_V where a channel's S has a
+// node (gpu_renderer.cpp), so that linear filtering between rows is exact (tableRow).
+layout(binding = 2) uniform sampler2D u_table;
 layout(binding = 3) uniform sampler3D u_occupancy;  // max dust per block (nearest)
-// V-band depth star → voxel, one texture per star of the pass. Separate samplers, not an array:
-// llvmpipe (Mesa 22.3) returns wrong fetches from an indexed sampler array inside divergent
-// control flow (found by the GPU-vs-CPU tests), so starDepth() selects with constant indices.
-layout(binding = 4) uniform sampler3D u_depth0;
-layout(binding = 5) uniform sampler3D u_depth1;
-layout(binding = 6) uniform sampler3D u_depth2;
-layout(binding = 7) uniform sampler3D u_depth3;
-layout(binding = 8) uniform sampler3D u_depth4;
-layout(binding = 9) uniform sampler3D u_depth5;
-layout(binding = 10) uniform sampler3D u_depth6;
-layout(binding = 11) uniform sampler3D u_depth7;
+layout(binding = 4) uniform sampler3D u_depths1;    // r, g, b, a: stars 3, 4, 5, 6
+layout(binding = 5) uniform sampler3D u_depths2;    // r: star 7
 
 uniform mat3 u_rayBasis;        // direction = u_rayBasis * (u, v, 1)
 uniform ivec2 u_size;           // image size at this level
 uniform ivec4 u_region;         // x0, y0, x1, y1
 uniform vec3 u_boxOrigin;       // camera-relative
 uniform vec3 u_boxSize;
-uniform vec3 u_voxelSize;
 uniform float u_voxelLength;    // geometric-mean edge (pc)
 uniform vec3 u_blockSize;       // occupancy block edge (pc), per axis
 uniform float u_step;           // march step (pc)
@@ -45,51 +49,64 @@ uniform float u_densityScale;
 uniform float u_invAlbedo;      // 1 / max(a, 1e-6)
 uniform vec3 u_k;               // extinction ratios R, G, B
 uniform vec3 u_interstellar;    // per-channel optical depth before the nebula
-uniform bool u_hasEmission;
 uniform vec3 u_emissionScale;   // strength times tint
-uniform vec2 u_tableTau;        // τ_min, τ_max of the table rows
-uniform ivec2 u_tableSize;      // μ bins, τ rows
-uniform int u_starCount;
+uniform vec3 u_tableTau;        // the source table: τ_min, row spacing h, last row index N − 1
+uniform float u_tableZeroNode;  // 1: the source has a node at τ = 0 below τ_min (τ_min > 0)
+uniform int u_tableRows;        // rows of u_table
 uniform vec3 u_starPos[MAX_STARS];  // camera-relative
-uniform vec3 u_starLum[MAX_STARS];  // Φ_c
+uniform vec3 u_starFlux[MAX_STARS]; // Φ_c / (4π)
 
-float starDepth(int s, vec3 uvw) {
-    if (s == 0) return textureLod(u_depth0, uvw, 0.0).r;
-    if (s == 1) return textureLod(u_depth1, uvw, 0.0).r;
-    if (s == 2) return textureLod(u_depth2, uvw, 0.0).r;
-    if (s == 3) return textureLod(u_depth3, uvw, 0.0).r;
-    if (s == 4) return textureLod(u_depth4, uvw, 0.0).r;
-    if (s == 5) return textureLod(u_depth5, uvw, 0.0).r;
-    if (s == 6) return textureLod(u_depth6, uvw, 0.0).r;
-    return textureLod(u_depth7, uvw, 0.0).r;
+// The texture coordinate y of τ_V in u_table. Channel c's S(k_c τ_V) is piecewise linear with
+// nodes at τ_V = τ_i / k_c (τ_i = τ_min + i h, and 0 if τ_min > 0); u_table has one row per node
+// of every channel, sorted. With K nodes at or below τ_V, the last of them (row K − 1) is the
+// largest channel's previous node and row K the smallest next node; no channel has a node in
+// between, so linear interpolation between the two rows is exact. Beyond the last node every
+// channel is saturated (ScatteringTable::lookup's last row).
+float tableRow(float tauV) {
+    vec3 x = (u_k * tauV - u_tableTau.x) / u_tableTau.y;
+    vec3 n = clamp(floor(x), vec3(-1.0), vec3(u_tableTau.z));  // source row at or below
+    vec3 prevTau = mix(u_tableTau.x + n * u_tableTau.y, vec3(0.0), lessThan(n, vec3(0.0)));
+    vec3 nextTau = mix(u_tableTau.x + (n + 1.0) * u_tableTau.y, vec3(3.0e38), greaterThanEqual(n, vec3(u_tableTau.z)));
+    vec3 prevV = prevTau / u_k, nextV = nextTau / u_k;
+    float prev = max(max(prevV.x, prevV.y), prevV.z), next = min(min(nextV.x, nextV.y), nextV.z);
+    float K = dot(n + 1.0 + u_tableZeroNode, vec3(1.0));
+    float row = K - 1.0 + clamp((tauV - prev) / (next - prev), 0.0, 1.0);
+    return (min(row, float(u_tableRows - 1)) + 0.5) / float(u_tableRows);
 }
 
 // The box's entry and exit along the ray (slab method); t0 >= 0 (the camera may be inside).
+// A direction component of exactly zero (a ray along a face) would give 0 · ∞ = NaN: that slab
+// bounds nothing if the camera lies in it, faces included (as the CPU reference), else it misses.
 bool clipBox(vec3 d, out float t0, out float t1) {
-    vec3 inv = 1.0 / d;
-    vec3 ta = (u_boxOrigin - vec3(0.0)) * inv;
+    bvec3 parallel = equal(d, vec3(0.0));
+    vec3 inv = 1.0 / mix(d, vec3(1.0), parallel);
+    vec3 ta = u_boxOrigin * inv;
     vec3 tb = (u_boxOrigin + u_boxSize) * inv;
-    vec3 lo = min(ta, tb), hi = max(ta, tb);
+    vec3 lo = mix(min(ta, tb), vec3(-3.0e38), parallel), hi = mix(max(ta, tb), vec3(3.0e38), parallel);
+    // 1 where the camera (the origin) lies in the slab, faces included.
+    vec3 inSlab = step(u_boxOrigin, vec3(0.0)) * step(vec3(0.0), u_boxOrigin + u_boxSize);
+    if (dot(vec3(parallel), 1.0 - inSlab) > 0.0) return false;
     t0 = max(max(lo.x, lo.y), max(lo.z, 0.0));
     t1 = min(min(hi.x, hi.y), hi.z);
     return t0 < t1;
 }
 
-// Texture coordinates of a camera-relative point (voxel centres at texel centres).
-vec3 volumeCoord(vec3 p) { return (p - u_boxOrigin) / u_boxSize; }
-
-// S(τ, μ) bilinear at texel centres; beyond τ_max the last row, below τ_min linear in τ
-// (core/optics ScatteringTable::lookup, docs/optics.md).
-float tableLookup(float tau, float mu) {
-    if (!(tau > 0.0)) return 0.0;
-    float rows = float(u_tableSize.y);
-    float x = (clamp(mu, -1.0, 1.0) + 1.0) * 0.5;
-    float scale = 1.0;
-    float t = tau;
-    if (t < u_tableTau.x) { scale = t / u_tableTau.x; t = u_tableTau.x; }
-    float f = rows > 1.0 ? (t - u_tableTau.x) / (u_tableTau.y - u_tableTau.x) : 0.0;
-    float y = (clamp(f, 0.0, 1.0) * (rows - 1.0) + 0.5) / rows;
-    return scale * textureLod(u_table, vec2(x, y), 0.0).r;
+// One star's scattered light at the sample, per unit length times l (the caller divides by l):
+// paper 000 eq. 2, F_c = Φ_c / (4π r²) exp(−k_c τ_path / a), times the table T_c(τ_V, μ), μ the
+// cosine between the starlight's direction of travel and the direction to the camera. s is a
+// compile-time constant at every call.
+vec3 starLight(int s, float depthV, vec3 x, vec3 d, float sigma, float R, float innerInvR2,
+               vec3 kOverA, float tableY) {
+    vec3 toSample = x - u_starPos[s];
+    float r2 = dot(toSample, toSample);
+    float invR2 = r2 < R * R ? innerInvR2 : 1.0 / r2;
+    float mu = r2 > 0.0 ? dot(toSample, -d) * inversesqrt(r2) : 0.0;
+    // The table's voxel is lit on its surface: the depth stops at the voxel sphere's surface
+    // (the sample's own dust over R removed).
+    float tauPath = max(0.0, u_densityScale * depthV - sigma * R);
+    vec3 flux = u_starFlux[s] * invR2 * exp(-kOverA * tauPath);
+    vec2 tc = vec2((clamp(mu, -1.0, 1.0) + 1.0) * 0.5, tableY);
+    return textureLod(u_table, tc, 0.0).rgb * flux;
 }
 
 void main() {
@@ -108,59 +125,82 @@ void main() {
         float ds = (t1 - t0) / float(steps);
         float R = 0.62035049 * u_voxelLength;  // voxel sphere of equal volume (DESIGN.md)
         float innerInvR2 = 3.0 / (R * R);       // mean of 1/r² over it
+        vec3 kOverA = u_k * u_invAlbedo;
         int i = 0;
         ivec3 lastBlock = ivec3(-1);
         bool blockEmpty = false;
+        ivec3 lastOccupancy = textureSize(u_occupancy, 0) - 1;
         while (i < steps) {
             float t = t0 + (float(i) + 0.5) * ds;
             vec3 x = d * t;
-            vec3 uvw = volumeCoord(x);
             // Empty-space skipping: a block whose densest voxel (dilated by one voxel) is zero
             // holds no dust; jump to its far side along the ray, keeping the step grid.
             int advance = 1;
             // One occupancy fetch per block entered, not per sample.
-            ivec3 block = ivec3(floor((x - u_boxOrigin) / u_blockSize));
+            vec3 cell = floor((x - u_boxOrigin) / u_blockSize);
+            ivec3 block = ivec3(cell);
             if (block != lastBlock) {
                 lastBlock = block;
-                blockEmpty = !u_hasEmission && texelFetch(u_occupancy, clamp(block, ivec3(0), textureSize(u_occupancy, 0) - 1), 0).r <= 0.0;
+                blockEmpty = HAS_EMISSION == 0 &&
+                             texelFetch(u_occupancy, clamp(block, ivec3(0), lastOccupancy), 0).r <= 0.0;
             }
             if (blockEmpty) {
-                vec3 cell = floor((x - u_boxOrigin) / u_blockSize);
                 vec3 exitPlane = (cell + step(vec3(0.0), d)) * u_blockSize + u_boxOrigin;
                 vec3 texit = mix((exitPlane - x) / d, vec3(1e30), equal(d, vec3(0.0)));
                 advance = max(1, int(floor(min(min(texit.x, texit.y), texit.z) / ds)));
             } else {
-                float sigma = u_densityScale * textureLod(u_dust, uvw, 0.0).r;
-                vec3 emitted = u_hasEmission ? u_emissionScale * textureLod(u_emission, uvw, 0.0).rgb : vec3(0.0);
+                vec3 uvw = (x - u_boxOrigin) / u_boxSize;  // voxel centres at texel centres
+                vec4 dustDepth = textureLod(u_dustDepth, uvw, 0.0);
+                float sigma = u_densityScale * dustDepth.r;
+#if HAS_EMISSION
+                vec3 emitted = u_emissionScale * textureLod(u_emission, uvw, 0.0).rgb;
+#endif
                 vec3 scattered = vec3(0.0);
+#if NUM_STARS > 0
                 if (sigma > 0.0) {
-                    for (int s = 0; s < MAX_STARS; ++s) {
-                        if (s >= u_starCount) break;
-                        vec3 toSample = x - u_starPos[s];
-                        float r2 = dot(toSample, toSample);
-                        float invR2 = r2 < R * R ? innerInvR2 : 1.0 / r2;
-                        float mu = r2 > 0.0 ? dot(toSample, -d) * inversesqrt(r2) : 0.0;
-                        // The table's voxel is lit on its surface: the depth stops at the voxel
-                        // sphere's surface (the sample's own dust over R removed).
-                        float tauPath = max(0.0, u_densityScale * starDepth(s, uvw) - sigma * R);
-                        // Paper 000 eq. 2: F_c = Φ_c / (4π r²) exp(-k_c τ_path / a).
-                        vec3 flux = u_starLum[s] * invR2 * (0.25 / PI) * exp(-u_k * tauPath * u_invAlbedo);
-                        vec3 tau = u_k * sigma * u_voxelLength;
-                        vec3 S = vec3(tableLookup(tau.r, mu), tableLookup(tau.g, mu), tableLookup(tau.b, mu));
-                        scattered += S / u_voxelLength * flux;
-                    }
+                    // The table row of this sample's V-band voxel depth τ_V = σ l, shared by
+                    // every star and channel; beyond the last row every channel is saturated.
+                    float tableY = tableRow(sigma * u_voxelLength);
+                    scattered += starLight(0, dustDepth.g, x, d, sigma, R, innerInvR2, kOverA, tableY);
+#if NUM_STARS > 1
+                    scattered += starLight(1, dustDepth.b, x, d, sigma, R, innerInvR2, kOverA, tableY);
+#endif
+#if NUM_STARS > 2
+                    scattered += starLight(2, dustDepth.a, x, d, sigma, R, innerInvR2, kOverA, tableY);
+#endif
+#if NUM_STARS > 3
+                    vec4 depths1 = textureLod(u_depths1, uvw, 0.0);
+                    scattered += starLight(3, depths1.r, x, d, sigma, R, innerInvR2, kOverA, tableY);
+#if NUM_STARS > 4
+                    scattered += starLight(4, depths1.g, x, d, sigma, R, innerInvR2, kOverA, tableY);
+#endif
+#if NUM_STARS > 5
+                    scattered += starLight(5, depths1.b, x, d, sigma, R, innerInvR2, kOverA, tableY);
+#endif
+#if NUM_STARS > 6
+                    scattered += starLight(6, depths1.a, x, d, sigma, R, innerInvR2, kOverA, tableY);
+#endif
+#endif
+#if NUM_STARS > 7
+                    scattered += starLight(7, textureLod(u_depths2, uvw, 0.0).r, x, d, sigma, R, innerInvR2, kOverA, tableY);
+#endif
+                    scattered /= u_voxelLength;  // S per voxel length (DESIGN.md "Table normalization")
                 }
-                vec3 kappa = u_k * sigma * u_invAlbedo;
+#endif
+                vec3 kappa = kOverA * sigma;
                 vec3 attenuation = exp(-kappa * ds);
                 // Scattered light is dimmed by the dust in front of the voxel sphere only (the
                 // table includes its self-shielding): the transmittance at t - R, never above
                 // the entry's.
                 float inside = min(R, (float(i) + 0.5) * ds);
                 vec3 front = min(transmittance * exp(kappa * (inside - 0.5 * ds)), entry);
+                radiance += front * scattered * ds;
+#if HAS_EMISSION
                 // Emission constant over the step, integrated exactly; ds where κ ds is tiny.
                 vec3 weight = mix((1.0 - attenuation) / max(kappa, vec3(1e-30)), vec3(ds),
                                   lessThan(kappa * ds, vec3(1e-6)));
-                radiance += front * scattered * ds + transmittance * emitted * weight;
+                radiance += transmittance * emitted * weight;
+#endif
                 transmittance *= attenuation;
                 if (max(max(transmittance.r, transmittance.g), transmittance.b) < u_minTransmittance) advance = steps;
             }

@@ -3,6 +3,8 @@
 // generated nebula on a GeForce 6800 Ultra: 7.5 fps with 1 star and multires off, 6.1 fps with
 // 3 levels, 4.7, 3.6, 2.5, 1.9 fps with 2, 3, 4, 5 stars), measured on this machine, with a
 // trivial one-fetch ray march of the same rays as the machine's limit.
+// `dustdome bench presets`: each quality preset's error against the CPU reference and its time,
+// and the effect of each quality knob.
 #include <string>
 #include <vector>
 
@@ -16,6 +18,9 @@ struct RenderBenchRow {
     std::vector<double> seconds;  // one entry per repetition
     double medianFps() const;
     double samplesPerSecond = 0;  // ray-march samples (steps) per second, median run
+    // The trivial kernel's time over this configuration's time, each repetition timed right
+    // after a trivial run (so that a shared machine's load changes cancel); the median.
+    double vsTrivial = 0;
 };
 
 struct RenderBenchResult {
@@ -23,18 +28,54 @@ struct RenderBenchResult {
     std::vector<RenderBenchRow> rows;
     RenderBenchRow trivial;  // the one-fetch kernel
     double setupSeconds = 0;  // generating the nebula, its illumination and the table
+    double stepVoxels = 0;    // the march step of every row, in voxels
+    double minTransmittance = 0;
+    int size = 0, resolution = 0, repetitions = 0;
+    double samplesPerFrame = 0;  // steps of the level-0 rays (without skipping or termination)
 };
 
 struct RenderBenchOptions {
     int size = 512;
     int resolution = 128;
     int repetitions = 5;
-    bool quick = false;  // smaller sizes for a smoke run
+    // The march step in voxels; 0: the draft preset's (presetSettings), the paper's voxel-length
+    // steps (paper 000 section 5).
+    double stepVoxels = 0;
+    double minTransmittance = 0;  // 0: the draft preset's
+    bool quick = false;           // smaller sizes for a smoke run
+    int maxStars = 5;             // configurations with more stars are left out
 };
 
 // Needs a current GL context. Prints nothing; the tool formats the result.
 RenderBenchResult runRenderBench(const RenderBenchOptions& options);
 
 std::string formatRenderBench(const RenderBenchResult& r);
+
+// `dustdome bench presets`.
+struct PresetBenchOptions {
+    int resolution = 64;     // nebula voxels per edge
+    int errorSize = 96;      // image size for the comparisons with the CPU reference
+    int timeSize = 512;      // image size for the timings
+    int repetitions = 3;     // timed runs per preset (median)
+    double referenceStep = 0.125;  // the CPU reference's step, in voxels
+    bool quick = false;
+};
+
+struct PresetBenchRow {
+    std::string name;    // "draft", or the knob and its value
+    std::string group;   // "preset", "step", "termination", "multires", "table", "face"
+    double rmsError = 0;         // relative RMS error against the reference (see formatter)
+    double seconds = 0;          // median GPU time of one timeSize² frame (0: not timed)
+};
+
+struct PresetBenchResult {
+    std::string renderer;
+    std::vector<PresetBenchRow> rows;
+    PresetBenchOptions options;
+};
+
+// Needs a current GL context.
+PresetBenchResult runPresetBench(const PresetBenchOptions& options);
+std::string formatPresetBench(const PresetBenchResult& r);
 
 }  // namespace dustdome::render

@@ -12,9 +12,14 @@ namespace dustdome::render {
 // Counts of what the renderer (re)computed, so that tests can show that only what changed is
 // recomputed between frames.
 struct GpuRenderStats {
-    int volumeUploads = 0;  // dust, emission and occupancy uploads (per level)
+    // Dust uploads (per level and star batch: the dust travels in one texture with the batch's
+    // first three star depths, with the occupancy grid once per level) and emission uploads.
+    int volumeUploads = 0;
     int depthUploads = 0;   // star depth grids uploaded (per star and level)
-    int tableUploads = 0;
+    int tableUploads = 0;   // scattering tables S(τ, μ) uploaded
+    // Per-channel tables T_c(τ_V, μ) = S(k_c τ_V, μ) computed (on the CPU, exactly, 3 rows per
+    // table row) and uploaded, when the table or the extinction ratios (R_V) change.
+    int tableResamples = 0;
     int dispatches = 0;     // compute dispatches (per level and star batch)
 };
 
