@@ -77,7 +77,9 @@ double rimAlpha(const DomemasterSpec& spec, glm::dvec2 p) {
 int fullResolutionFaceSize(const DomemasterSpec& spec) {
     // Centre of the master: N / FOV pixels per radian; centre of a face: W / 2 per radian.
     const double pixelsPerRadian = spec.size / (spec.fovDegrees * k_degree);
-    return int(std::ceil(2.0 * pixelsPerRadian));
+    // A very narrow field would need more than any GL texture holds (and more than an int):
+    // clamped to k_maxFaceSize; such views should set the face size themselves.
+    return int(std::min(std::ceil(2.0 * pixelsPerRadian), double(k_maxFaceSize)));
 }
 
 }  // namespace dustdome::fisheye

@@ -35,10 +35,18 @@ HenyeyGreenstein::HenyeyGreenstein(double g) : m_g(g) {
     m_inv2G = m_small ? 0.0 : 1.0 / (2.0 * g);
 }
 
+// 1 + g² − 2gμ as a sum of non-negative terms, (1 − g)² + 2g(1 − μ) for g ≥ 0 and
+// (1 + g)² − 2g(1 + μ) for g < 0: no cancellation as |g| → 1 at μ = ±1 (the extremes suite found
+// g = ±(1 − 1e-9) giving Inf and NaN).
+double HenyeyGreenstein::denominator(double mu) const {
+    return m_g >= 0.0 ? m_oneMinusG * m_oneMinusG + m_twoG * (1.0 - mu)
+                      : (1.0 + m_g) * (1.0 + m_g) - m_twoG * (1.0 + mu);
+}
+
 double HenyeyGreenstein::pdf(double mu) const {
     if (!(mu >= -1.0 && mu <= 1.0)) return 0.0;
     // Paper 000 eq. 1.
-    const double d = m_onePlusG2 - m_twoG * mu;
+    const double d = denominator(mu);
     return m_oneMinusG2 / (2.0 * d * std::sqrt(d));
 }
 
@@ -48,7 +56,7 @@ double HenyeyGreenstein::cdf(double mu) const {
     if (m_small) return (mu + 1.0) * 0.5 + 0.75 * m_g * (mu * mu - 1.0);  // first order in g
     // ∫_{−1}^{μ} eq. 1 = (1 − g²)/(2g) [(1 + g² − 2gμ)^{−1/2} − (1 + g)^{−1}].
     const double c =
-        m_oneMinusG2 * m_inv2G * (1.0 / std::sqrt(m_onePlusG2 - m_twoG * mu) - 1.0 / (1.0 + m_g));
+        m_oneMinusG2 * m_inv2G * (1.0 / std::sqrt(denominator(mu)) - 1.0 / (1.0 + m_g));
     return std::clamp(c, 0.0, 1.0);
 }
 

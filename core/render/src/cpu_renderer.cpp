@@ -110,7 +110,9 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
             for (std::size_t c = 0; c < 3; ++c) {
                 const double kappa = k[c] * sigma / a;  // extinction per pc, τ_opt = τ_sct/a
                 const double attenuation = std::exp(-kappa * ds);
-                const double front = std::min(transmittance[c] * std::exp(kappa * (inside - 0.5 * ds)), entry[c]);
+                // A transmittance that has underflowed to 0 stays 0 (not 0 · Inf for τ ≳ 1e3 per voxel).
+                const double front = transmittance[c] > 0.0
+                    ? std::min(transmittance[c] * std::exp(kappa * (inside - 0.5 * ds)), entry[c]) : 0.0;
                 // Emission constant over the step, integrated exactly: ∫ e^{-κs} ds.
                 const double weight = kappa * ds > 1e-8 ? (1.0 - attenuation) / kappa : ds;
                 radiance[c] += front * scattered[c] * ds + transmittance[c] * emitted[c] * weight;

@@ -45,7 +45,9 @@ double rimAlpha(const DomemasterSpec& spec, glm::dvec2 p);
 
 // The cube-face size that keeps full resolution everywhere: a 180° master of N pixels has
 // N/π pixels per radian at its centre, a cube face of W pixels W/2 per radian at its centre,
-// so W ≥ 2N/π (DESIGN.md; about 2608 for 4K). Scaled by FOV/180° for other fields of view.
+// so W ≥ 2N/π (DESIGN.md; about 2608 for 4K). Scaled by FOV/180° for other fields of view;
+// at most k_maxFaceSize.
+inline constexpr int k_maxFaceSize = 16384;
 int fullResolutionFaceSize(const DomemasterSpec& spec);
 
 }  // namespace dustdome::fisheye

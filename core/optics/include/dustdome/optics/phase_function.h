@@ -66,6 +66,7 @@ public:
 private:
     double m_g;
     bool m_small;
+    double denominator(double mu) const;
     double m_oneMinusG2, m_oneMinusG, m_onePlusG2, m_twoG, m_inv2G;
 };
 
