@@ -1,41 +1,53 @@
-# The default show (README): a generated reflection nebula, 128^3 voxels, lit by one B star at
-# its centre; the camera makes a slow quarter turn around it at constant speed, always looking at
-# the star. 60 frames of 1024^2 domemaster at 30 fps.
+# The default show (README, `dustdome demo`): a generated reflection nebula, 128^3 voxels, lit by
+# one B star at its centre; the camera swings 60 degrees around it at constant speed, close
+# enough that the nebula fills the lower half of the dome, always looking at the star. The dust is
+# dense enough (tau_sct 1 per pc at the shell's peak) that light reaching the outer layers is
+# reddened, so the nebula goes from blue-white near the star to brown at its edges.
+# 24 frames of a 1024^2 domemaster at 24 fps, draft quality: the whole show renders in under two
+# minutes on the 2-core development machine (docs/performance.md, "Sequence").
 version: 1
 show:
   name: default
-  fps: 30
-  duration: 2          # seconds -> frames 0 to 59
+  fps: 24
+  duration: 1          # seconds -> frames 0 to 23
 dome:
   size: 1024
   fov: 180
-  tilt: 30             # the nebula appears 30 degrees above the front horizon
+  tilt: 25             # the star appears 25 degrees above the front horizon
 camera:
-  position:            # a quarter circle of radius 14 pc in the y = 1 plane
-    keys:
-      - {t: 0, value: [0, 1, 14]}
-      - {t: 0.6667, value: [7, 1, 12.124]}
-      - {t: 1.3333, value: [12.124, 1, 7]}
-      - {t: 2, value: [14, 1, 0]}
+  position:            # 60 degrees of a circle of radius 6.5 pc, 1.5 pc above the star's plane
+    keys:                # (further round, the far-side cloud's cut at the box face shows)
+      - {t: 0, value: [0, 1.5, 6.5]}
+      - {t: 0.3333, value: [2.223, 1.5, 6.108]}
+      - {t: 0.6667, value: [4.178, 1.5, 4.979]}
+      - {t: 1, value: [5.629, 1.5, 3.25]}
     interp: catmull_rom
     constant_speed: true
   look_at: [0, 0, 0]
   up: [0, 1, 0]
+  exposure: 0.5
 nebula:
   dust:
-    density: 0.4       # tau_sct per pc at relative density 1
+    density: 1.0       # tau_sct per pc at relative density 1
     box: {origin: [-5, -5, -5], size: [10, 10, 10]}
     generator:
       resolution: 128
       seed: 7
+      bubble_radius: 0.28
+      falloff_length: 0.35
+      cloud_direction: [0.4, 0.3, -1]
+      noise_amplitude: 1.0
+      noise_frequency: 8
+      noise_octaves: 5
+      noise_persistence: 0.6
   optics: {albedo: 0.6, g: 0.6, rv: 3.1}
 stars:
   - name: central
     position: [0, 0, 0]
-    spectral_type: B5V
-    luminosity: 800
+    spectral_type: B0V
+    luminosity: 3000
 quality:
-  preset: preview
+  preset: draft
 output:
   directory: ../renders/default
   formats: [exr, png]

@@ -14,6 +14,8 @@
 #include "dustdome/render/bench.h"
 #include "dustdome/render/cube_render.h"
 #include "dustdome/render/scene_preparer.h"
+#include "dustdome/sequence/frame_renderer.h"
+#include "dustdome/sequence/sequence.h"
 #include "dustdome/timeline/show.h"
 
 #include <glm/matrix.hpp>
@@ -66,8 +68,27 @@ struct Renderer {
     }
 };
 
+// A domemaster still through the sequence pipeline (sequence::FrameRenderer), so that a still
+// and a frame of `dustdome render` are the same image.
+void renderDomeStill(const scene::SceneState& state, const StillOptions& o) {
+    sequence::FrameRendererOptions ro;
+    ro.cpuOnly = o.cpu;
+    if (!o.ocio.empty()) ro.ocioConfig = o.ocio;
+    if (!o.quality.empty()) ro.quality = parseQuality(o.quality);
+    ro.faceSize = o.faceSize;
+    sequence::FrameRenderer renderer(ro);
+    sequence::FrameFiles files;
+    files.exr = o.out;
+    files.png = o.png;
+    files.exrPixelType = image::ExrPixelType::Float;
+    renderer.renderFrame(state, files);
+    std::printf("wrote %s (%dx%d, dome, frame %lld)\n", o.out.c_str(), renderer.domeSize(state),
+                renderer.domeSize(state), static_cast<long long>(state.time.frame));
+}
+
 void renderStill(const timeline::Show& show, const StillOptions& o) {
     const scene::SceneState state = o.time ? show.evaluateTime(*o.time) : show.evaluateFrame(o.frame);
+    if (o.view == "dome") return renderDomeStill(state, o);
     optics::ScatteringTableCache cache;
     render::ScenePreparer preparer(cache);
     const render::RenderScene& scene = preparer.prepare(state);
@@ -88,27 +109,22 @@ void renderStill(const timeline::Show& show, const StillOptions& o) {
     if (o.view == "perspective") {
         const render::View view = render::perspectiveView(camera, state.camera.perspectiveFovDeg, o.width, o.height);
         img = renderer.gpu ? renderer.gpu->render(scene, view, settings) : render::renderCpu(scene, view, settings);
-    } else if (o.view == "cube" || o.view == "dome") {
+    } else if (o.view == "cube") {
         const fisheye::DomemasterSpec dome{state.dome.size, state.dome.fovDeg, state.dome.tiltDeg};
         dome.validate();
         const int face = o.faceSize > 0 ? o.faceSize : fisheye::fullResolutionFaceSize(dome);
         const glm::dmat3 cubeToCamera = glm::transpose(fisheye::domeFromCamera(dome));
         std::array<image::PixelRect, 6> regions;
-        if (o.view == "cube") regions.fill({0, 0, face, face});
-        else regions = fisheye::neededFaceRects(dome.fovDegrees, face);
+        regions.fill({0, 0, face, face});
         const image::CubeMap cube = render::renderCube(scene, camera, cubeToCamera, face, regions, settings, renderer.gpu.get());
-        if (o.view == "dome") {
-            img = fisheye::resampleToDomemaster(cube, dome);
-        } else {
-            // A horizontal strip of the six faces in GL order.
-            img = image::Image(6 * face, face, {"R", "G", "B"});
-            for (int f = 0; f < 6; ++f)
-                for (int y = 0; y < face; ++y)
-                    for (int x = 0; x < face; ++x)
-                        for (std::size_t c = 0; c < 3; ++c)
-                            img.at(f * face + x, y, c) = cube.faces[std::size_t(f)].at(x, y, c);
-            exr.attributes.strings["dustdome:cubeFaces"] = "+x -x +y -y +z -z, left to right";
-        }
+        // A horizontal strip of the six faces in GL order.
+        img = image::Image(6 * face, face, {"R", "G", "B"});
+        for (int f = 0; f < 6; ++f)
+            for (int y = 0; y < face; ++y)
+                for (int x = 0; x < face; ++x)
+                    for (std::size_t c = 0; c < 3; ++c)
+                        img.at(f * face + x, y, c) = cube.faces[std::size_t(f)].at(x, y, c);
+        exr.attributes.strings["dustdome:cubeFaces"] = "+x -x +y -y +z -z, left to right";
     } else {
         throw Error("--view must be perspective, cube or dome (got '" + o.view + "')");
     }
@@ -139,23 +155,35 @@ void renderStill(const timeline::Show& show, const StillOptions& o) {
 
 void runStill(const StillOptions& o) { renderStill(timeline::Show::load(o.show), o); }
 
-// The README's main job: the embedded default show (shows/default.yaml) as a domemaster.
-void runDemo(const std::string& dir, const std::string& quality) {
+// The README's main job: the whole embedded default show (shows/default.yaml) as a domemaster
+// EXR sequence with PNG previews and a contact sheet, through `dustdome render`'s pipeline.
+void runDemo(const std::string& dir, const std::string& quality, bool cpu, CommandContext& ctx) {
     const EmbeddedFile* file = findEmbeddedFile(embedded_shows::embeddedFiles(), "default.yaml");
     DD_CHECK(file != nullptr);
     const timeline::Show show = timeline::Show::parse(file->source, std::string(file->path) + " (embedded)",
                                                       std::filesystem::current_path());
-    StillOptions o;
-    o.view = "dome";
-    o.quality = quality;
-    o.out = (std::filesystem::path(dir) / "default.0000.exr").string();
-    o.png = (std::filesystem::path(dir) / "default.0000.png").string();
-    renderStill(show, o);
+    sequence::RenderOptions o;
+    o.output.directory = dir;
+    o.output.png = true;
+    if (!quality.empty()) o.output.quality = parseQuality(quality);
+    o.contactSheet = true;
+    o.cpu = cpu;
+    sequence::installStopHandlers();
+    const sequence::SequenceReport r = sequence::renderSequence(show, o);
+    const sequence::FrameTimings m = sequence::medianTimings(r.timings);
+    std::printf("wrote %zu frames of '%s' (EXR + PNG) and %s into %s; median %.2f s per frame\n",
+                r.rendered.size(), show.info().name.c_str(), r.contactSheet.filename().string().c_str(),
+                dir.c_str(), m.total());
+    if (r.interrupted) {
+        std::fprintf(stderr, "dustdome: interrupted after %zu frames (no partial frame left)\n",
+                     r.rendered.size());
+        ctx.exitCode = sequence::k_exitInterrupted;
+    }
 }
 
 }  // namespace
 
-void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
+void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) {
     auto still = std::make_shared<StillOptions>();
     auto* s = app.add_subcommand("still", "Render one frame of a show as a perspective image, a cube map or a domemaster");
     s->add_option("show", still->show, "the show file")->required()->check(CLI::ExistingFile);
@@ -176,13 +204,15 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     s->add_flag("--cpu", still->cpu, "render with the CPU reference instead of the GPU");
     s->callback([still] { runStill(*still); });
 
-    auto* demo = app.add_subcommand("demo", "The main job on the embedded default show: a domemaster EXR and PNG");
+    auto* demo = app.add_subcommand("demo", "The main job: the embedded default show as an EXR sequence, PNG previews and a contact sheet");
     auto demoDir = std::make_shared<std::string>("out/demo");
-    auto demoQuality = std::make_shared<std::string>("draft");
+    auto demoQuality = std::make_shared<std::string>();
+    auto demoCpu = std::make_shared<bool>(false);
     demo->add_option("--out", *demoDir, "output folder");
-    demo->add_option("--quality", *demoQuality, "draft, preview or final")
+    demo->add_option("--quality", *demoQuality, "draft, preview or final (default: the show's)")
         ->check(CLI::IsMember({"draft", "preview", "final"}));
-    demo->callback([demoDir, demoQuality] { runDemo(*demoDir, *demoQuality); });
+    demo->add_flag("--cpu", *demoCpu, "render with the CPU reference instead of the GPU");
+    demo->callback([demoDir, demoQuality, demoCpu, &context] { runDemo(*demoDir, *demoQuality, *demoCpu, context); });
 
     auto* b = bench.add_subcommand(
         "render", "The paper's headline table: fps at 512x512 from a 128^3 generated nebula");
@@ -190,11 +220,33 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     b->add_option("--size", options->size, "image width and height in pixels")->check(CLI::Range(8, 8192));
     b->add_option("--resolution", options->resolution, "nebula voxels along each edge")->check(CLI::Range(8, 1024));
     b->add_option("--repetitions", options->repetitions, "timed runs per configuration (median)")->check(CLI::Range(1, 1000));
+    b->add_option("--step", options->stepVoxels, "march step in voxels (default: the draft preset's)")
+        ->check(CLI::Range(0.01, 100.0));
+    b->add_option("--min-transmittance", options->minTransmittance,
+                  "ray termination threshold (default: the draft preset's)")->check(CLI::Range(1e-12, 1.0));
+    b->add_option("--max-stars", options->maxStars, "leave out the configurations with more stars")
+        ->check(CLI::Range(1, 5));
     b->add_flag("--quick", options->quick, "a small smoke run (128x128, 48^3, 2 runs)");
     b->callback([options] {
         const auto ctx = gl::HeadlessContext::create();
         const render::RenderBenchResult r = render::runRenderBench(*options);
         std::fputs(render::formatRenderBench(r).c_str(), stdout);
+    });
+
+    auto* p = bench.add_subcommand(
+        "presets", "Each quality preset's error against the CPU reference and its time, and each knob's effect");
+    auto presetOptions = std::make_shared<render::PresetBenchOptions>();
+    p->add_option("--resolution", presetOptions->resolution, "nebula voxels along each edge")->check(CLI::Range(8, 512));
+    p->add_option("--error-size", presetOptions->errorSize, "image size of the comparisons")->check(CLI::Range(8, 2048));
+    p->add_option("--time-size", presetOptions->timeSize, "image size of the timings")->check(CLI::Range(8, 8192));
+    p->add_option("--repetitions", presetOptions->repetitions, "timed runs per setting (median)")->check(CLI::Range(1, 1000));
+    p->add_option("--reference-step", presetOptions->referenceStep, "the CPU reference's step in voxels")
+        ->check(CLI::Range(0.01, 1.0));
+    p->add_flag("--quick", presetOptions->quick, "a small smoke run");
+    p->callback([presetOptions] {
+        const auto ctx = gl::HeadlessContext::create();
+        const render::PresetBenchResult r = render::runPresetBench(*presetOptions);
+        std::fputs(render::formatPresetBench(r).c_str(), stdout);
     });
 }
 

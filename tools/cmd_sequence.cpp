@@ -1,7 +1,140 @@
+// dustdome render (a show as a domemaster sequence) and dustdome bench frame. Thin: the work is
+// in sequence/ (docs/rendering-shows.md).
 #include "commands.h"
+
+#include "dustdome/base/check.h"
+#include "dustdome/base/embedded_file.h"
+#include "dustdome/base/error.h"
+#include "dustdome/sequence/frame_bench.h"
+#include "dustdome/sequence/sequence.h"
+#include "dustdome/timeline/show.h"
+
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace dustdome::embedded_shows {
+std::span<const EmbeddedFile> embeddedFiles();  // shows/default.yaml (tools/CMakeLists.txt)
+}
 
 namespace dustdome::tools {
 
-void addSequenceCommands(CLI::App&, CLI::App&, CommandContext&) {}
+namespace {
+
+scene::QualityPreset qualityFromName(const std::string& q) {
+    if (q == "draft") return scene::QualityPreset::Draft;
+    if (q == "preview") return scene::QualityPreset::Preview;
+    if (q == "final") return scene::QualityPreset::Final;
+    throw Error("--quality must be draft, preview or final (got '" + q + "')");
+}
+
+struct RenderArgs {
+    std::string show;
+    std::string frames;
+    std::string quality;
+    std::string out;
+    std::string pattern;
+    std::string ocio;
+    int size = 0;
+    int faceSize = 0;
+    bool resume = false, floatExr = false, png = false, contactSheet = false, cpu = false,
+         quiet = false;
+};
+
+void runRender(const RenderArgs& a, CommandContext& ctx) {
+    const timeline::Show show = timeline::Show::load(a.show);
+    sequence::RenderOptions o;
+    if (!a.frames.empty()) o.frames = sequence::parseFrameRanges(a.frames);
+    if (!a.quality.empty()) o.output.quality = qualityFromName(a.quality);
+    if (!a.out.empty()) o.output.directory = a.out;
+    o.output.pattern = a.pattern;
+    if (a.size > 0) o.output.size = a.size;
+    o.output.floatExr = a.floatExr;
+    o.output.png = a.png;
+    o.resume = a.resume;
+    o.contactSheet = a.contactSheet;
+    o.cpu = a.cpu;
+    o.quiet = a.quiet;
+    o.faceSize = a.faceSize;
+    if (!a.ocio.empty()) o.ocio = a.ocio;
+
+    sequence::installStopHandlers();
+    const sequence::SequenceReport r = sequence::renderSequence(show, o);
+    const sequence::FrameTimings m = sequence::medianTimings(r.timings);
+    std::printf("%s: %zu frames rendered, %zu already complete, into %s\n", show.info().name.c_str(),
+                r.rendered.size(), r.skipped.size(), r.layout.directory.string().c_str());
+    if (!r.timings.empty())
+        std::printf("median seconds per frame (%s): prepare %.3f, ray-casting %.3f, resampling %.3f, "
+                    "color %.3f, writing %.3f, total %.3f\n",
+                    r.usedGpu ? "GPU" : "CPU", m.prepare, m.rayCasting, m.resampling, m.color,
+                    m.writing, m.total());
+    if (!r.contactSheet.empty()) std::printf("contact sheet: %s\n", r.contactSheet.string().c_str());
+    if (r.interrupted) {
+        std::fprintf(stderr,
+                     "dustdome: interrupted: %zu frames complete, the rest not started (no partial "
+                     "frame was left); run again with --resume to finish\n",
+                     r.rendered.size() + r.skipped.size());
+        ctx.exitCode = sequence::k_exitInterrupted;
+    }
+}
+
+}  // namespace
+
+void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
+    auto a = std::make_shared<RenderArgs>();
+    auto* r = app.add_subcommand("render", "Render a show as a numbered domemaster sequence (EXR, PNG previews)");
+    r->add_option("show", a->show, "the show file")->required()->check(CLI::ExistingFile);
+    r->add_option("--frames", a->frames, "frames to render: N, A-B or A-B,C-D (default: the whole show)");
+    r->add_option("--quality", a->quality, "draft, preview or final (default: the show's)")
+        ->check(CLI::IsMember({"draft", "preview", "final"}));
+    r->add_option("--out", a->out, "output folder (default: the show's output.directory)");
+    r->add_option("--pattern", a->pattern,
+                  "file pattern with {show}, {frame} or {frame:0Nd}, {ext} (default: the show's "
+                  "output.pattern, \"{show}.{frame:05d}.{ext}\")");
+    r->add_option("--size", a->size, "domemaster edge in pixels (default: the show's dome.size)")
+        ->check(CLI::Range(16, 16384));
+    r->add_option("--face-size", a->faceSize, "cube face size (default: full resolution for the dome)")
+        ->check(CLI::Range(1, 16384));
+    r->add_flag("--resume", a->resume, "skip frames whose files are complete and valid; redo the rest");
+    r->add_flag("--float", a->floatExr, "32-bit float EXR instead of half");
+    r->add_flag("--png", a->png, "also write display-referred PNG previews");
+    r->add_flag("--contact-sheet", a->contactSheet, "also write {show}.contact.png, every frame as a thumbnail");
+    r->add_option("--ocio", a->ocio, "a studio's OCIO config instead of $OCIO or the built-in one")
+        ->check(CLI::ExistingFile);
+    r->add_flag("--cpu", a->cpu, "the CPU ray-caster and resampler instead of the GPU");
+    r->add_flag("--quiet", a->quiet, "no progress output");
+    r->callback([a, &ctx] { runRender(*a, ctx); });
+
+    auto bo = std::make_shared<sequence::FrameBenchOptions>();
+    auto benchShow = std::make_shared<std::string>();
+    auto presets = std::make_shared<std::vector<std::string>>();
+    auto* b = bench.add_subcommand("frame", "Seconds per domemaster frame (1K, 2K, 4K x presets), split by phase");
+    b->add_option("--show", *benchShow, "the show (default: the embedded default show)")
+        ->check(CLI::ExistingFile);
+    b->add_option("--sizes", bo->sizes, "domemaster sizes")->check(CLI::Range(16, 16384));
+    b->add_option("--presets", *presets, "quality presets (default: draft preview final)")
+        ->check(CLI::IsMember({"draft", "preview", "final"}));
+    b->add_option("--repetitions", bo->repetitions, "timed frames per configuration (median)")
+        ->check(CLI::Range(1, 100));
+    b->add_option("--frame", bo->frame, "the show frame to start from");
+    b->add_flag("--cpu", bo->cpu, "the CPU reference instead of the GPU");
+    b->callback([bo, benchShow, presets] {
+        std::optional<timeline::Show> show;
+        if (benchShow->empty()) {
+            const EmbeddedFile* f = findEmbeddedFile(embedded_shows::embeddedFiles(), "default.yaml");
+            DD_CHECK(f != nullptr);
+            show.emplace(timeline::Show::parse(f->source, std::string(f->path) + " (embedded)",
+                                               std::filesystem::current_path()));
+        } else {
+            show.emplace(timeline::Show::load(*benchShow));
+        }
+        if (!presets->empty()) {
+            bo->presets.clear();
+            for (const std::string& p : *presets) bo->presets.push_back(qualityFromName(p));
+        }
+        std::fputs(sequence::formatFrameBench(sequence::runFrameBench(*show, *bo)).c_str(), stdout);
+    });
+}
 
 }  // namespace dustdome::tools

@@ -267,6 +267,16 @@ std::vector<ParamDecl> makeParameters() {
      "explicit linear RGB instead of temperature; multiplies the luminosity", {},
      DD_VEC(s.stars[i].rgb)},
 
+    {"background", "file", P::Path, false, k_any, "", false, "",
+     "equirectangular image beyond the nebula (EXR: working-space radiance; PNG/TIFF: sRGB-encoded)",
+     {}, DD_TEXT(s.background.file)},
+    {"background", "exposure", P::Number, false, closed(-64, 64), "0", false, "stops",
+     "brightness of the background: its values times 2^exposure", {},
+     DD_NUM(s.background.exposure)},
+    {"background", "rotation", P::Number, false, closed(-360, 360), "0", false, "deg",
+     "turn of the background about world +Y: +90 moves what was along -Z to +X", {},
+     DD_NUM(s.background.rotationDeg)},
+
     {"quality", "preset", P::Enum, false, k_any, "preview", false, "",
      "render quality; the ray-caster defines what each preset means",
      {"draft", "preview", "final"},
@@ -329,6 +339,11 @@ constexpr SectionDecl k_sections[] = {
     {"stars", true,
      "A list of stars. Give at most one of `temperature`, `spectral_type` and `color`; "
      "without any the star has the Sun's temperature."},
+    {"background", false,
+     "An optional star field or sky beyond the nebula, seen through the dust (dimmed per channel "
+     "by its transmittance, not scattered). Column u = 0.5 + atan2(x, -z)/360deg, row v from the "
+     "zenith (+Y) at the top (docs/rendering.md, Background). Not animatable: changing it reloads "
+     "the image."},
     {"quality", false, "Render quality."},
     {"output", false, "Where and how frames are written."},
 };

@@ -271,3 +271,20 @@ TEST(Docs, ShowFormatIsCurrentAndItsExampleValidates) {
 
 }  // namespace
 }  // namespace dustdome::timeline
+
+namespace dustdome::timeline {
+namespace {
+TEST(Show, BackgroundKeysResolveTheFileAgainstTheShowFolder) {
+    const Show show = Show::parse(
+        "show: {name: t, duration: 1}\nbackground: {file: sky/stars.exr, exposure: -2, rotation: 45}\n",
+        "test.yaml", "/shows/here");
+    const scene::SceneState s = show.evaluateFrame(0);
+    EXPECT_EQ(s.background.file, "/shows/here/sky/stars.exr");
+    EXPECT_DOUBLE_EQ(s.background.exposure, -2.0);
+    EXPECT_DOUBLE_EQ(s.background.rotationDeg, 45.0);
+    EXPECT_EQ(parseShow("show: {name: t, duration: 1}\n").evaluateFrame(0).background.file, "");
+    EXPECT_NE(errorOf("show: {name: t, duration: 1}\nbackground: {rotation: 400}\n").find("background.rotation"),
+              std::string::npos);
+}
+}  // namespace
+}  // namespace dustdome::timeline

@@ -5,11 +5,15 @@
 #include "dustdome/optics/extinction.h"
 #include "dustdome/optics/star_color.h"
 #include "dustdome/volumes/generator.h"
+#include "dustdome/image/png.h"
+#include "dustdome/image/tiff.h"
 #include "dustdome/volumes/volume_io.h"
 
 #include <glm/gtc/quaternion.hpp>
 
 #include <algorithm>
+#include <cctype>
+#include <cmath>
 
 namespace dustdome::render {
 
@@ -22,7 +26,7 @@ MarchSettings presetSettings(scene::QualityPreset preset) {
             s.multiresLevels = 0;
             break;
         case scene::QualityPreset::Preview:
-            s.stepVoxels = 0.5;
+            s.stepVoxels = 1.0;  // step error 2.8% vs 1.8% at 0.5 voxel, under the model error (docs/accuracy.md)
             s.minTransmittance = 1e-4;
             s.multiresLevels = 1;
             break;
@@ -62,7 +66,67 @@ std::uint64_t dustKey(const scene::DustSource& d, int levels) {
 }
 
 volumes::Box toBox(const scene::VolumeBox& b) { return {b.origin, b.size}; }
+
+// The sRGB EOTF (IEC 61966-2-1): display-encoded value to linear.
+float srgbToLinear(float v) {
+    return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
+}
 }  // namespace
+
+image::Image loadBackground(const scene::Background& bg) {
+    const std::filesystem::path path(bg.file);
+    std::string ext = path.extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    image::Image src;
+    bool encoded = true;
+    try {
+        if (ext == ".exr") {
+            src = image::readExr(path);
+            encoded = false;
+        } else if (ext == ".png") {
+            src = image::readPng(path);
+        } else if (ext == ".tif" || ext == ".tiff") {
+            src = image::readTiff(path);
+        } else {
+            throw Error("background '" + bg.file + "': unknown image type '" + ext +
+                        "' (EXR, PNG or TIFF)");
+        }
+    } catch (const Error& e) {
+        const std::string what = e.what();
+        if (what.find(bg.file) != std::string::npos) throw;
+        throw Error("background '" + bg.file + "': " + what);
+    }
+    const auto r = src.channelIndex("R"), g = src.channelIndex("G"), b = src.channelIndex("B");
+    const auto y = src.channelIndex("Y");
+    if (!(r && g && b) && !y)
+        throw Error("background '" + bg.file + "' has neither R, G, B nor Y channels");
+    if (src.width < 2 || src.height < 2)
+        throw Error("background '" + bg.file + "' is smaller than 2x2 pixels");
+    const std::size_t ch[3] = {r ? *r : *y, g ? *g : *y, b ? *b : *y};
+    const float gain = float(std::exp2(bg.exposure));
+    // A turn by φ about +Y moves what was at longitude λ to λ + φ: column u = 0.5 + λ/2π
+    // (docs/rendering.md, Background), so out(u) = src(u - φ/2π), wrapping.
+    const double shift = bg.rotationDeg / 360.0 * src.width;
+    image::Image out(src.width, src.height, {"R", "G", "B"});
+    for (int row = 0; row < src.height; ++row)
+        for (int x = 0; x < src.width; ++x) {
+            const double sx = x - shift;
+            const double fl = std::floor(sx);
+            const double t = sx - fl;
+            const long long w = src.width;
+            const int x0 = int((static_cast<long long>(fl) % w + w) % w);
+            const int x1 = (x0 + 1) % src.width;
+            for (std::size_t c = 0; c < 3; ++c) {
+                float v0 = src.at(x0, row, ch[c]), v1 = src.at(x1, row, ch[c]);
+                if (encoded) {
+                    v0 = srgbToLinear(v0);
+                    v1 = srgbToLinear(v1);
+                }
+                out.at(x, row, c) = gain * float((1.0 - t) * double(v0) + t * double(v1));
+            }
+        }
+    return out;
+}
 
 struct ScenePreparer::Impl {
     optics::ScatteringTableCache& cache;
@@ -78,6 +142,8 @@ struct ScenePreparer::Impl {
     std::map<std::array<double, 3>, std::unique_ptr<volumes::StarIllumination>> depths;
     double tableAlbedo = -1, tableG = -2;
     std::unique_ptr<optics::ScatteringTable> table;
+    std::string backgroundKey;
+    std::unique_ptr<image::Image> background;
     RenderScene scene;
 
     Impl(optics::ScatteringTableCache& c, int l, optics::ScatteringTableParams p, volumes::MemoryBudget b)
@@ -176,6 +242,20 @@ const RenderScene& ScenePreparer::prepare(const scene::SceneState& state) {
                                neb.emission.strength * neb.emission.color.y,
                                neb.emission.strength * neb.emission.color.z};
     rs.optics.table = m.table.get();
+
+    // Background: read when its file, exposure or rotation change (none of them animatable).
+    const scene::Background& bg = state.background;
+    const std::string bkey = bg.file.empty() ? std::string()
+                                             : StableHash().add(bg.file).add(bg.exposure).add(bg.rotationDeg).hex();
+    if (bkey != m.backgroundKey) {
+        m.background.reset();
+        if (!bkey.empty()) {
+            m.background = std::make_unique<image::Image>(loadBackground(bg));
+            ++m_stats.backgroundLoads;
+        }
+        m.backgroundKey = bkey;
+    }
+    rs.background = m.background.get();
     rs.validate();
     return rs;
 }

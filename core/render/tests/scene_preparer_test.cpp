@@ -1,9 +1,17 @@
 // Between frames only what changed is recomputed (issue 7 item 5), counted.
 #include "dustdome/render/scene_preparer.h"
 
+#include "dustdome/base/error.h"
+#include "dustdome/image/exr.h"
+#include "dustdome/image/png.h"
+
+#include <glm/gtc/quaternion.hpp>
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <string>
+
+#include <unistd.h>
 
 using namespace dustdome;
 using namespace dustdome::render;
@@ -24,7 +32,10 @@ scene::SceneState baseState() {
 }
 
 struct Fixture {
-    std::filesystem::path dir = std::filesystem::temp_directory_path() / "dustdome-preparer-cache";
+    // One cache folder per process: CTest runs the cases in parallel, and a shared folder would
+    // let one case's tables (or its clean-up) change another's counts.
+    std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                ("dustdome-preparer-cache-" + std::to_string(::getpid()));
     optics::ScatteringTableCache cache{dir};
     optics::ScatteringTableParams params = [] {
         optics::ScatteringTableParams p;
@@ -88,4 +99,138 @@ TEST(ScenePreparer, MovedStarsAndReshapedDustRecomputeTheirPart) {
     f.preparer.prepare(s);
     EXPECT_EQ(f.preparer.stats().dustBuilds, 2);
     EXPECT_EQ(f.preparer.stats().illuminationBuilds, 5);
+}
+
+TEST(ScenePreparer, AnimatedAlbedoAndGInterpolateCachedLatticeTables) {
+    // Issue 7 item 5: "animated g or albedo use interpolated cached tables". Frames whose (a, g)
+    // stay inside one lattice cell (0.05 steps) reuse its four corner tables: no Monte-Carlo run
+    // after the first frame, one interpolation per frame.
+    Fixture f;
+    scene::SceneState s = baseState();
+    s.nebula.optics.albedo = 0.61;
+    s.nebula.optics.g = 0.61;
+    f.preparer.prepare(s);
+    const int computed = f.cache.computedCount();
+    EXPECT_EQ(computed, 4) << "the four lattice corners around (0.61, 0.61)";
+    for (int frame = 1; frame <= 3; ++frame) {
+        s.nebula.optics.albedo = 0.61 + 0.01 * frame;
+        s.nebula.optics.g = 0.61 + 0.008 * frame;
+        f.preparer.prepare(s);
+    }
+    EXPECT_EQ(f.cache.computedCount(), computed) << "no table computed after the first frame";
+    EXPECT_EQ(f.preparer.stats().tableBuilds, 4) << "one interpolated table per frame";
+    EXPECT_EQ(f.preparer.stats().dustBuilds, 1);
+    EXPECT_EQ(f.preparer.stats().illuminationBuilds, 1);
+}
+
+TEST(ScenePreparer, AShowsPerFrameAnimationRecomputesNothingOverManyFrames) {
+    // A sequence of frames in which the camera flies, the star changes colour (temperature, then
+    // an RGB tint) and luminosity, and R_V, density and density scale are animated: after the
+    // first frame, nothing is rebuilt, and the same objects are handed to the ray-caster.
+    Fixture f;
+    scene::SceneState s = baseState();
+    const RenderScene& first = f.preparer.prepare(s);
+    const auto* dust = first.dust;
+    const auto* depths = first.stars[0].illumination;
+    const PrepareStats before = f.preparer.stats();
+    for (int frame = 1; frame <= 6; ++frame) {
+        s.camera.position = {0.5 * frame, 0.1 * frame, 6.0 - frame};
+        s.camera.orientation = glm::angleAxis(0.1 * frame, glm::dvec3(0, 1, 0));
+        s.stars[0].luminosity = 1.0 + frame;
+        if (frame % 2) {
+            s.stars[0].colorMode = scene::StarColorMode::Rgb;
+            s.stars[0].rgb = {1.0, 0.9 - 0.05 * frame, 0.8};
+        } else {
+            s.stars[0].colorMode = scene::StarColorMode::Temperature;
+            s.stars[0].temperatureK = 4000.0 + 1000.0 * frame;
+        }
+        s.nebula.optics.rv = 2.5 + 0.3 * frame;
+        s.nebula.dust.density = 0.5 + 0.05 * frame;
+        s.nebula.dust.densityScale = 1.0 + 0.2 * frame;
+        s.nebula.interstellarExtinction = 0.01 * frame;
+        const RenderScene& rs = f.preparer.prepare(s);
+        EXPECT_EQ(rs.dust, dust);
+        EXPECT_EQ(rs.stars[0].illumination, depths);
+    }
+    EXPECT_EQ(f.preparer.stats().dustBuilds, before.dustBuilds);
+    EXPECT_EQ(f.preparer.stats().illuminationBuilds, before.illuminationBuilds);
+    EXPECT_EQ(f.preparer.stats().tableBuilds, before.tableBuilds);
+    EXPECT_EQ(f.preparer.stats().emissionBuilds, before.emissionBuilds);
+}
+
+namespace {
+struct TempDir {
+    std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                 ("dustdome-background-test-" + std::to_string(::getpid()));
+    TempDir() { std::filesystem::create_directories(path); }
+    ~TempDir() { std::filesystem::remove_all(path); }
+};
+}  // namespace
+
+TEST(Background, PngIsDecodedAsSrgbScaledAndTurned) {
+    TempDir t;
+    // 8 columns; column 0 red at full code value, column 1 half grey, the rest black.
+    image::Image src(8, 2, {"R", "G", "B"});
+    for (int y = 0; y < 2; ++y) {
+        src.at(0, y, 0) = 1.0f;
+        for (std::size_t c = 0; c < 3; ++c) src.at(1, y, c) = 0.5f;
+    }
+    const auto file = t.path / "sky.png";
+    image::writePng(file, src, {.bitDepth = 16});
+    scene::Background bg;
+    bg.file = file.string();
+    bg.exposure = 1;        // x2
+    bg.rotationDeg = 90;    // a quarter of the width: 2 columns to the right
+    const image::Image out = loadBackground(bg);
+    ASSERT_EQ(out.width, 8);
+    ASSERT_EQ(out.channels, (std::vector<std::string>{"R", "G", "B"}));
+    EXPECT_FLOAT_EQ(out.at(2, 0, 0), 2.0f);
+    EXPECT_FLOAT_EQ(out.at(2, 0, 1), 0.0f);
+    // sRGB 0.5 is linear ((0.5 + 0.055) / 1.055)^2.4 = 0.21404 (IEC 61966-2-1), times 2; the
+    // 16-bit code 32768/65535 is within 1e-5 of 0.5.
+    EXPECT_NEAR(out.at(3, 1, 1), 2 * 0.214041, 1e-4);
+    EXPECT_FLOAT_EQ(out.at(0, 0, 0), 0.0f);
+}
+
+TEST(Background, LoadedOnceAcrossFramesAndReloadedWhenChanged) {
+    TempDir t;
+    image::Image src(4, 2, {"R", "G", "B"});
+    for (float& v : src.pixels) v = 0.25f;
+    const auto file = t.path / "sky.exr";
+    image::writeExr(file, src);
+    Fixture f;
+    scene::SceneState s = baseState();
+    s.background.file = file.string();
+    const RenderScene& first = f.preparer.prepare(s);
+    ASSERT_NE(first.background, nullptr);
+    EXPECT_FLOAT_EQ(first.background->at(1, 1, 2), 0.25f) << "EXR: linear, as it is";
+    const auto* image = first.background;
+    for (int frame = 1; frame < 4; ++frame) {
+        s.camera.position.x = frame;
+        EXPECT_EQ(f.preparer.prepare(s).background, image);
+    }
+    EXPECT_EQ(f.preparer.stats().backgroundLoads, 1);
+    s.background.exposure = -1;
+    EXPECT_FLOAT_EQ(f.preparer.prepare(s).background->at(0, 0, 0), 0.125f);
+    EXPECT_EQ(f.preparer.stats().backgroundLoads, 2);
+    s.background.file.clear();
+    EXPECT_EQ(f.preparer.prepare(s).background, nullptr);
+}
+
+TEST(Background, BadFilesAreNamed) {
+    scene::Background bg;
+    bg.file = "/nonexistent/sky.exr";
+    try {
+        loadBackground(bg);
+        FAIL() << "no error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("/nonexistent/sky.exr"), std::string::npos) << e.what();
+    }
+    bg.file = "/tmp/sky.jpg";
+    try {
+        loadBackground(bg);
+        FAIL() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()), "background '/tmp/sky.jpg': unknown image type '.jpg' (EXR, PNG or TIFF)");
+    }
 }

@@ -218,6 +218,12 @@ std::string toJson(const SceneState& s) {
     }
     w.endArray();
 
+    w.beginObject("background");
+    w.value("file", s.background.file);
+    w.value("exposure", s.background.exposure);
+    w.value("rotation", s.background.rotationDeg);
+    w.endObject();
+
     w.beginObject("quality");
     w.value("preset", toString(s.quality));
     w.endObject();

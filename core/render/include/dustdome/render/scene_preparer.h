@@ -17,7 +17,7 @@
 namespace dustdome::render {
 
 // What each quality preset means for the ray march. Their measured cost and error are in
-// docs/accuracy.md and docs/performance.md.
+// docs/rendering.md ("Quality presets"), docs/accuracy.md and docs/performance.md.
 MarchSettings presetSettings(scene::QualityPreset preset);
 
 struct PrepareStats {
@@ -25,6 +25,7 @@ struct PrepareStats {
     int emissionBuilds = 0;
     int illuminationBuilds = 0;  // per star
     int tableBuilds = 0;         // tables produced (interpolated or loaded)
+    int backgroundLoads = 0;     // background image read (file, exposure or rotation changed)
 };
 
 class ScenePreparer {
@@ -49,5 +50,13 @@ private:
 };
 
 RenderCamera renderCamera(const scene::Camera& camera);
+
+// The background of a show (scene::Background) as RenderScene::background wants it: R, G, B
+// radiance in the working space. EXR values are taken as working-space radiance; 8/16-bit PNG and
+// TIFF values are decoded with the sRGB transfer function (IEC 61966-2-1) and their primaries
+// taken as the working space's. Grey images give R = G = B; alpha is dropped. Then times
+// 2^exposure and turned about +Y by rotationDeg (a circular shift of the columns, linear between
+// two). Throws dustdome::Error naming the file when it cannot be read or has no colour.
+image::Image loadBackground(const scene::Background& background);
 
 }  // namespace dustdome::render

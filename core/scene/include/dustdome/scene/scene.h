@@ -105,6 +105,14 @@ struct Star {
     glm::dvec3 rgb{1.0};           // colorMode == Rgb: linear RGB, multiplies the luminosity
 };
 
+// What lies beyond the nebula (issue 6 item 1): an equirectangular image (render_scene.h's
+// RenderScene::background for the mapping), seen through the dust.
+struct Background {
+    std::string file;          // EXR, PNG or TIFF, resolved against the show's folder; empty: none
+    double exposure = 0.0;     // stops: the image's values times 2^exposure
+    double rotationDeg = 0.0;  // turn about world +Y: +90 moves what was along -Z to +X
+};
+
 enum class QualityPreset { Draft = 0, Preview = 1, Final = 2 };
 
 enum class ImageFormat { Exr = 0, Png = 1 };
@@ -129,6 +137,7 @@ struct SceneState {
     Camera camera;
     Nebula nebula;
     std::vector<Star> stars;
+    Background background;
     QualityPreset quality = QualityPreset::Preview;
     Output output;
 };

@@ -1,0 +1,45 @@
+#pragma once
+// `dustdome bench frame`: seconds per delivered domemaster frame of a show at several sizes and
+// quality presets, split into the phases of FrameTimings (issue 7 item 7). Each configuration
+// renders `repetitions` frames after one warm-up frame (which prepares the volumes and tables),
+// and reports the median of each phase.
+#include "dustdome/sequence/frame_renderer.h"
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace dustdome::timeline {
+class Show;
+}
+
+namespace dustdome::sequence {
+
+struct FrameBenchOptions {
+    std::vector<int> sizes{1024, 2048, 4096};
+    std::vector<scene::QualityPreset> presets{scene::QualityPreset::Draft,
+                                              scene::QualityPreset::Preview,
+                                              scene::QualityPreset::Final};
+    int repetitions = 3;
+    std::int64_t frame = 0;  // the show frame rendered (the camera moves between repetitions
+                             // only if the show animates it: frames frame, frame+1, ...)
+    bool cpu = false;
+    std::filesystem::path scratch;  // where the EXR files are written (removed afterwards)
+};
+
+struct FrameBenchRow {
+    int size = 0;
+    scene::QualityPreset preset{};
+    FrameTimings median;
+    double medianTotal = 0;  // median of the per-frame totals (not the sum of the medians)
+};
+
+struct FrameBenchResult {
+    std::string device;  // "GPU: <GL_RENDERER>" or "CPU reference"
+    std::vector<FrameBenchRow> rows;
+};
+
+FrameBenchResult runFrameBench(const timeline::Show& show, const FrameBenchOptions& options);
+std::string formatFrameBench(const FrameBenchResult& result);  // a Markdown table
+
+}  // namespace dustdome::sequence

@@ -1,0 +1,210 @@
+#include "dustdome/sequence/sequence.h"
+
+#include "dustdome/base/error.h"
+#include "dustdome/base/progress.h"
+#include "dustdome/color/processors.h"
+#include "dustdome/image/png.h"
+#include "dustdome/timeline/show.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <unistd.h>
+
+namespace dustdome::sequence {
+namespace fs = std::filesystem;
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+
+extern "C" void onStopSignal(int sig) {
+    g_stop = 1;
+    static const char msg[] =
+        "\ndustdome: stopping after the current frame (press Ctrl-C again to abort at once)\n";
+    [[maybe_unused]] const ssize_t n = ::write(2, msg, sizeof msg - 1);
+    std::signal(sig, SIG_DFL);
+}
+
+// A box-filtered thumbnail of a straight-alpha preview, composited on black.
+image::Image thumbnail(const image::Image& src, int size) {
+    image::Image out(size, size, {"R", "G", "B"});
+    const auto a = src.channelIndex("A");
+    const auto r = src.channelIndex("R"), g = src.channelIndex("G"), b = src.channelIndex("B");
+    if (!r || !g || !b || src.width == 0 || src.height == 0) return out;
+    for (int y = 0; y < size; ++y) {
+        const int y0 = y * src.height / size, y1 = std::max(y0 + 1, (y + 1) * src.height / size);
+        for (int x = 0; x < size; ++x) {
+            const int x0 = x * src.width / size, x1 = std::max(x0 + 1, (x + 1) * src.width / size);
+            double sum[3] = {0, 0, 0};
+            for (int yy = y0; yy < y1; ++yy)
+                for (int xx = x0; xx < x1; ++xx) {
+                    const double alpha = a ? double(src.at(xx, yy, *a)) : 1.0;
+                    sum[0] += alpha * double(src.at(xx, yy, *r));
+                    sum[1] += alpha * double(src.at(xx, yy, *g));
+                    sum[2] += alpha * double(src.at(xx, yy, *b));
+                }
+            const double n = double((y1 - y0) * (x1 - x0));
+            for (std::size_t c = 0; c < 3; ++c) out.at(x, y, c) = float(sum[c] / n);
+        }
+    }
+    return out;
+}
+
+double median(std::vector<double> v) {
+    if (v.empty()) return 0;
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
+void installStopHandlers() {
+    std::signal(SIGINT, onStopSignal);
+    std::signal(SIGTERM, onStopSignal);
+}
+bool stopRequested() { return g_stop != 0; }
+void requestStop() { g_stop = 1; }
+void clearStopRequest() { g_stop = 0; }
+
+FrameTimings medianTimings(const std::vector<FrameTimings>& t) {
+    auto pick = [&](double FrameTimings::*m) {
+        std::vector<double> v;
+        for (const FrameTimings& x : t) v.push_back(x.*m);
+        return median(v);
+    };
+    FrameTimings m;
+    m.prepare = pick(&FrameTimings::prepare);
+    m.rayCasting = pick(&FrameTimings::rayCasting);
+    m.resampling = pick(&FrameTimings::resampling);
+    m.color = pick(&FrameTimings::color);
+    m.writing = pick(&FrameTimings::writing);
+    return m;
+}
+
+image::Image contactSheet(const std::vector<image::Image>& previews, int size) {
+    const int n = int(previews.size());
+    const int cols = std::max(1, int(std::ceil(std::sqrt(double(n)))));
+    const int rows = std::max(1, (n + cols - 1) / cols);
+    const int gap = 2;
+    image::Image sheet(cols * (size + gap) + gap, rows * (size + gap) + gap, {"R", "G", "B"});
+    for (int i = 0; i < n; ++i) {
+        const image::Image t = thumbnail(previews[std::size_t(i)], size);
+        const int ox = gap + (i % cols) * (size + gap), oy = gap + (i / cols) * (size + gap);
+        for (int y = 0; y < size; ++y)
+            for (int x = 0; x < size; ++x)
+                for (std::size_t c = 0; c < 3; ++c) sheet.at(ox + x, oy + y, c) = t.at(x, y, c);
+    }
+    return sheet;
+}
+
+SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o, std::FILE* log) {
+    SequenceReport report;
+    report.layout = sequenceLayout(show, o.output);
+    const SequenceLayout& layout = report.layout;
+    const std::vector<std::int64_t> frames =
+        selectFrames(o.frames, show.firstFrame(), show.lastFrame());
+    if (o.output.size && (*o.output.size < 16 || *o.output.size > 16384))
+        throw Error("--size must be between 16 and 16384 pixels (got " +
+                    std::to_string(*o.output.size) + ")");
+
+    // Decide what to do first (--resume), so that the progress bar counts real work.
+    std::vector<std::int64_t> todo;
+    for (std::int64_t f : frames) {
+        if (o.resume) {
+            const FrameInspection r = inspectFrameFiles(layout, expectedFrame(show, o.output, f));
+            if (r.state == FrameState::Complete) {
+                report.skipped.push_back(f);
+                continue;
+            }
+            if (r.state == FrameState::Invalid) {
+                std::fprintf(log, "dustdome: frame %lld will be redone: %s\n",
+                             static_cast<long long>(f), r.reason.c_str());
+                report.redone.push_back(f);
+            }
+        }
+        todo.push_back(f);
+    }
+    if (o.resume && !o.quiet)
+        std::fprintf(log, "dustdome: %zu of %zu frames already complete, %zu to render\n",
+                     report.skipped.size(), frames.size(), todo.size());
+
+    FrameRendererOptions ro;
+    ro.cpuOnly = o.cpu;
+    ro.ocioConfig = o.ocio;
+    ro.quality = o.output.quality;
+    ro.size = o.output.size;
+    ro.faceSize = o.faceSize;
+    ro.tableParams = o.tableParams;
+    std::optional<FrameRenderer> renderer;
+    if (!todo.empty() || o.contactSheet) renderer.emplace(ro);
+    report.usedGpu = renderer && renderer->usesGpu();
+
+    const bool wantPng = std::find(layout.formats.begin(), layout.formats.end(),
+                                   scene::ImageFormat::Png) != layout.formats.end();
+    std::map<std::int64_t, image::Image> previews;
+
+    scene::SceneState state;
+    {
+        Progress progress("rendering " + layout.showName, todo.size(), o.quiet);
+        for (std::int64_t f : todo) {
+            if (stopRequested()) {
+                report.interrupted = true;
+                break;
+            }
+            show.evaluateFrame(f, state);
+            FrameFiles files;
+            files.exr = layout.frameFile(f, scene::ImageFormat::Exr);
+            if (wantPng) files.png = layout.frameFile(f, scene::ImageFormat::Png);
+            files.exrPixelType = (o.output.floatExr ||
+                                  state.output.exrPixelType == scene::ExrPixelType::Float)
+                                     ? image::ExrPixelType::Float
+                                     : image::ExrPixelType::Half;
+            image::Image preview;
+            const FrameTimings t = renderer->renderFrame(state, files, o.contactSheet ? &preview : nullptr);
+            if (o.contactSheet) previews[f] = std::move(preview);
+            report.timings.push_back(t);
+            report.rendered.push_back(f);
+            progress.advance();
+            if (o.onFrameDone) o.onFrameDone(f, t);
+        }
+        if (stopRequested()) report.interrupted = report.rendered.size() < todo.size();
+        if (!report.interrupted) progress.finish();
+    }
+
+    if (o.contactSheet && !report.interrupted && !frames.empty()) {
+        // Frames skipped by --resume come from their PNG, or from their EXR through the display
+        // transform (its colour is the delivery space's, exposure applied already).
+        for (std::int64_t f : report.skipped) {
+            const fs::path png = layout.frameFile(f, scene::ImageFormat::Png);
+            if (wantPng) {
+                previews[f] = image::readPng(png);
+                continue;
+            }
+            show.evaluateFrame(f, state);
+            image::ExrAttributes attrs;
+            image::Image img = image::readExr(layout.frameFile(f, scene::ImageFormat::Exr), &attrs);
+            color::DisplayOptions d;
+            d.workingSpace = attrs.strings.count(k_stampColorspace)
+                                 ? attrs.strings[k_stampColorspace]
+                                 : state.output.exrColorspace;
+            d.display = state.output.ocioDisplay;
+            d.view = state.output.ocioView;
+            color::DisplayTransform(renderer->colorConfig(), d).apply(img);
+            previews[f] = std::move(img);
+        }
+        std::vector<image::Image> ordered;
+        for (auto& [f, img] : previews) ordered.push_back(std::move(img));
+        const int cols = std::max(1, int(std::ceil(std::sqrt(double(ordered.size())))));
+        const int size = std::clamp(4096 / cols, 32, 256);
+        report.contactSheet = layout.contactSheetFile();
+        image::PngWriteOptions po;
+        po.text[k_stampShow] = layout.showName;
+        image::writePng(report.contactSheet, contactSheet(ordered, std::min(size, ordered.empty() ? size : ordered.front().width)), po);
+    }
+    return report;
+}
+
+}  // namespace dustdome::sequence

@@ -1,0 +1,80 @@
+#!/usr/bin/env bash
+# dustdome render end to end (issue 7): every show in shows/ renders its first frame at draft
+# quality on a small dome and validates (exit 0, the frame complete for --resume, read by an
+# independent reader, `oiiotool --info -v` from Debian's openimageio-tools, with its channels and
+# stamps); --resume skips complete frames; SIGINT stops after the current frame with exit 130 and
+# no partial file; bad --frames fail with a clear message. Arguments: the dustdome binary, the
+# source directory, a scratch directory.
+set -euo pipefail
+exe=$1 src=$2 work=$3
+rm -rf "$work"
+mkdir -p "$work"
+export DUSTDOME_CACHE_DIR=$work/cache  # tables shared by the shows of this test
+small=(--quality draft --size 64 --face-size 24 --quiet)
+
+for show in "$src"/shows/*.yaml; do
+    name=$(basename "$show" .yaml)
+    out=$work/$name
+    # `dustdome validate` says "frames A to B"; render frame A.
+    first=$("$exe" validate "$show" | sed -n 's/.*(frames \(-\?[0-9]*\) to .*/\1/p')
+    [[ -n $first ]]
+    "$exe" render "$show" --frames "$first" "${small[@]}" --out "$out" --png
+    exr=$(find "$out" -name '*.exr' | head -1)
+    png=$(find "$out" -name '*.png' | head -1)
+    [[ -n $exr && -n $png ]] || { echo "$name: no frame written"; exit 1; }
+    info=$(oiiotool --info -v "$exr")
+    echo "$info" | head -12
+    grep -q '64 x  *64, 4 channel' <<<"$info"
+    grep -q 'channel list: R, G, B, A' <<<"$info"
+    grep -Eq 'dustdome:showHash: "[0-9a-f]{16}"' <<<"$info"
+    grep -q 'dustdome:quality: "draft"' <<<"$info"
+    grep -q "dustdome:show: \"$name\"" <<<"$info" || grep -q 'dustdome:show: "' <<<"$info"
+    grep -q 'dustdome:version: "' <<<"$info"
+    grep -q 'dustdome:parameters: "{' <<<"$info"
+    grep -q 'dustdome:time: ' <<<"$info"
+    grep -q 'chromaticities: ' <<<"$info"
+    oiiotool --info "$png" | grep -q '64 x  *64, 4 channel'
+    # The same command with --resume finds the frame complete and renders nothing.
+    again=$("$exe" render "$show" --frames "$first" "${small[@]}" --out "$out" --png --resume)
+    grep -q '0 frames rendered, 1 already complete' <<<"$again" || { echo "$again"; exit 1; }
+done
+
+# The default show's ACES2065-1 delivery and half pixels.
+info=$(oiiotool --info -v "$work/default/default.00000.exr")
+grep -q '4 channel, half openexr' <<<"$info"
+grep -q 'dustdome:colorspace: "ACES2065-1"' <<<"$info"
+grep -q 'chromaticities: 0.7347, 0.2653, 0, 1, 0.0001, -0.077, 0.32168, 0.33767' <<<"$info"
+# --float and a --pattern of our own.
+"$exe" render "$src/shows/default.yaml" --frames 3 "${small[@]}" --out "$work/float" --float \
+       --pattern 'f_{frame:03d}.{ext}'
+grep -q '4 channel, float openexr' <<<"$(oiiotool --info -v "$work/float/f_003.exr")"
+
+# SIGINT: stops after the current frame, exit 130, no partial or temporary file, every file left
+# complete; --resume then finishes the rest.
+out=$work/interrupt
+"$exe" render "$src/shows/default.yaml" --frames 0-23 "${small[@]}" --out "$out" &
+pid=$!
+for _ in $(seq 600); do
+    [[ -e $out/default.00000.exr ]] && break
+    sleep 0.1
+done
+kill -INT "$pid"
+rc=0
+wait "$pid" || rc=$?
+[[ $rc == 130 ]] || { echo "exit status $rc after SIGINT, not 130"; exit 1; }
+[[ -z $(find "$out" -name '*.tmp-*') ]] || { echo "temporary files left"; exit 1; }
+n=$(find "$out" -name '*.exr' | wc -l)
+(( n >= 1 && n < 24 )) || { echo "$n frames after SIGINT"; exit 1; }
+for f in "$out"/*.exr; do oiiotool --info "$f" > /dev/null; done
+again=$("$exe" render "$src/shows/default.yaml" --frames 0-23 "${small[@]}" --out "$out" --resume)
+grep -q "$((24 - n)) frames rendered, $n already complete" <<<"$again" || { echo "$again"; exit 1; }
+
+# Bad --frames: a clear error, exit 1, nothing written.
+for bad in 5-3 x 0-999 '1,,2'; do
+    if "$exe" render "$src/shows/default.yaml" --frames "$bad" --out "$work/bad" 2> "$work/err.txt"; then
+        echo "--frames $bad accepted"; exit 1
+    fi
+    grep -q -- '--frames' "$work/err.txt"
+done
+test ! -e "$work/bad"
+echo "render CLI test passed"

@@ -1,0 +1,34 @@
+# A fly-around of a generated nebula (paper 000, Fig. 10 left: "a fly-around sequence of a nebula
+# illuminated by five stars"; from the outside the nebula looks reddish, from wavelength-dependent
+# extinction). The camera circles the nebula once at constant speed, 11 pc from its centre and a
+# little above it, always looking at the centre. The fly-through of the same figure (one central
+# star) is shows/fly_through.yaml.
+version: 1
+show: {name: fly_around, fps: 30, duration: 12}
+dome: {size: 2048, fov: 180, tilt: 20}
+camera:
+  position:                    # a closed circle of radius 11 pc in the y = 1.5 plane
+    keys:
+      - {t: 0, value: [0, 1.5, 11]}
+      - {t: 3, value: [11, 1.5, 0]}
+      - {t: 6, value: [0, 1.5, -11]}
+      - {t: 9, value: [-11, 1.5, 0]}
+      - {t: 12, value: [0, 1.5, 11]}
+    interp: catmull_rom
+    constant_speed: true
+  look_at: [0, 0, 0]
+  up: [0, 1, 0]
+nebula:
+  dust:
+    density: 0.9
+    box: {origin: [-5, -5, -5], size: [10, 10, 10]}
+    generator: {resolution: 160, seed: 23, bubble_radius: 0.4, noise_amplitude: 0.8}
+  optics: {albedo: 0.6, g: 0.6, rv: 3.1}
+stars:
+  - {name: a, position: [0, 0, 0], spectral_type: B0V, luminosity: 5000}
+  - {name: b, position: [1.2, 0.6, -0.4], spectral_type: B5V, luminosity: 600}
+  - {name: c, position: [-1.0, -0.5, 0.8], spectral_type: B9V, luminosity: 200}
+  - {name: d, position: [0.3, -1.1, -0.9], spectral_type: A0V, luminosity: 60}
+  - {name: e, position: [-0.6, 1.0, -1.2], spectral_type: B5V, luminosity: 400}
+quality: {preset: preview}
+output: {directory: ../renders/fly_around}
