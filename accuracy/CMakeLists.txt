@@ -1,0 +1,44 @@
+# dustdome_accuracy: the exact Monte-Carlo reference (a volumetric path tracer), the fast
+# renderer's error measured against it, and the accuracy report (issue 10).
+dustdome_add_library(accuracy src/path_tracer.cpp src/slab.cpp src/report.cpp)
+target_link_libraries(dustdome_accuracy
+  PUBLIC dustdome_base dustdome_image dustdome_optics dustdome_volumes dustdome_render dustdome_color glm::glm
+  PRIVATE TBB::tbb dustdome_warnings dustdome_opt)
+
+if(DUSTDOME_BUILD_TESTS)
+  dustdome_add_test(NAME accuracy_tests SOURCES tests/reference_test.cpp
+                    LIBS dustdome_accuracy dustdome_fisheye TBB::tbb)
+endif()
+
+if(DUSTDOME_BUILD_TESTS)
+  # The extremes suite (issue 10 item 4): one binary per area, small grids, < 60 s each.
+  dustdome_add_test(NAME accuracy_extremes_optics_tests SOURCES tests/extremes_optics.cpp
+                    LIBS dustdome_accuracy)
+  dustdome_add_test(NAME accuracy_extremes_volumes_tests SOURCES tests/extremes_volumes.cpp
+                    LIBS dustdome_accuracy)
+  dustdome_add_test(NAME accuracy_extremes_render_tests SOURCES tests/extremes_render.cpp
+                    LIBS dustdome_accuracy)
+endif()
+
+if(DUSTDOME_BUILD_TESTS)
+  dustdome_add_test(NAME accuracy_extremes_gpu_tests SOURCES tests/extremes_gpu.cpp
+                    LIBS dustdome_accuracy dustdome_gl LABELS gl)
+endif()
+
+if(DUSTDOME_BUILD_TESTS)
+  dustdome_add_test(NAME accuracy_extremes_fisheye_tests SOURCES tests/extremes_fisheye.cpp
+                    LIBS dustdome_fisheye)
+endif()
+
+if(DUSTDOME_BUILD_TESTS)
+  dustdome_add_test(NAME accuracy_extremes_timeline_tests SOURCES tests/extremes_timeline.cpp
+                    LIBS dustdome_timeline)
+endif()
+
+if(DUSTDOME_BUILD_TESTS)
+  # The report generator end to end at its quick sizes (~6 s): docs/accuracy.md stays reproducible.
+  add_test(NAME accuracy_report_quick
+           COMMAND dustdome accuracy report --quick --out ${PROJECT_BINARY_DIR}/accuracy-quick/accuracy.md
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(accuracy_report_quick PROPERTIES LABELS integration)
+endif()

@@ -1,0 +1,70 @@
+#pragma once
+// The exact reference (issue 10 item 1): a Monte-Carlo volumetric path tracer that solves the full
+// radiative transfer equation with multiple scattering in the scenes the fast renderer takes
+// (render::RenderScene), the transport that paper 000 says its method approximates.
+//
+// Scheme (docs/accuracy.md "The reference"): backward paths from the camera, one channel at a
+// time, with next-event estimation to the point stars.
+//  - Point stars cannot be hit by a path, so light from them can only be gathered by connecting
+//    to them (next-event estimation); a forward photon scheme would need a density estimate at the
+//    camera instead (biased). Connecting every real collision to every star is exact.
+//  - Free paths through the trilinear dust grid are sampled by delta tracking against a global
+//    majorant, and the transmittance of each connection by ratio tracking: both unbiased for any
+//    density field, with no step size (the fast renderer's step is one of the things measured).
+//  - Channels are traced separately (σ_ext differs per channel by k_c), so each is a plain
+//    monochromatic estimator; albedo, phase function and the extinction ratios are the scene's.
+// Unbiased except for a cap on scatterings per path (ReferenceSettings::maxScatterings; the
+// number of capped paths is reported). Deterministic for a seed whatever the thread count: each
+// pixel has its own random stream and sums its samples in order.
+//
+// What it renders: the radiance of render::renderCpu with drawStars = false (stars' point images
+// are a separate, exact term both renderers would share), at each pixel's centre like renderCpu:
+// scattered starlight (any number of scatterings), emission (which is scattered too: the fast
+// renderer does not scatter emission, a model difference that is measured), the background seen
+// through and scattered by the dust, and the interstellar extinction exp(−k_c τ_ISM).
+#include "dustdome/image/exr.h"
+#include "dustdome/optics/phase_function.h"
+#include "dustdome/render/render_scene.h"
+#include "dustdome/render/view.h"
+
+#include <cstdint>
+
+namespace dustdome::accuracy {
+
+struct ReferenceSettings {
+    int samplesPerPixel = 64;  // paths per pixel and channel
+    std::uint64_t seed = 1;
+    // A path that has scattered this often ends (the only bias; counted in ReferenceStats).
+    int maxScatterings = 100000;
+    void validate() const;  // throws dustdome::Error naming the field
+};
+
+struct ReferenceStats {
+    std::uint64_t paths = 0;
+    std::uint64_t realCollisions = 0;
+    std::uint64_t cappedPaths = 0;  // paths ended by maxScatterings
+    double seconds = 0.0;
+};
+
+struct ReferenceImage {
+    image::Image radiance;       // channels R, G, B, scene-linear (as renderCpu)
+    image::Image standardError;  // the Monte-Carlo standard error of each value
+    ReferenceStats stats;
+};
+
+// scene: as for renderCpu (dust level 0 is used; stars need positions and luminosities only, their
+// illumination grids are not read); phase: the phase function the scene's table was made with.
+// Throws dustdome::Error for an invalid scene or settings.
+ReferenceImage renderReference(const render::RenderScene& scene, const optics::PhaseFunction& phase,
+                               const render::View& view, const ReferenceSettings& settings);
+
+// The radiance along one ray, averaged over `paths` paths (for tests and probes): mean and
+// standard error per channel.
+struct ReferenceRay {
+    optics::Rgb mean, standardError;
+};
+ReferenceRay traceReferenceRay(const render::RenderScene& scene, const optics::PhaseFunction& phase,
+                               const glm::dvec3& origin, const glm::dvec3& direction, int paths,
+                               std::uint64_t seed, std::uint64_t stream = 0);
+
+}  // namespace dustdome::accuracy

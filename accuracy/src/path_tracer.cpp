@@ -1,0 +1,268 @@
+#include "dustdome/accuracy/path_tracer.h"
+
+#include "dustdome/base/error.h"
+#include "dustdome/base/format.h"
+#include "dustdome/render/cpu_renderer.h"
+#include "transport.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+namespace dustdome::accuracy {
+
+void ReferenceSettings::validate() const {
+    if (samplesPerPixel < 1)
+        throw Error("reference: samplesPerPixel must be >= 1 (got " + std::to_string(samplesPerPixel) + ")");
+    if (maxScatterings < 1)
+        throw Error("reference: maxScatterings must be >= 1 (got " + std::to_string(maxScatterings) + ")");
+}
+
+namespace {
+
+// The albedo below which dust is black and opaque, as in the fast renderer (cpu_renderer.cpp):
+// τ_opt = τ_sct / a would divide by zero at a = 0.
+constexpr double k_minAlbedo = 1e-6;
+
+// Direct-light connections per crossing of the scene's bounds (at most, on average): a cost bound
+// that keeps dense scenes affordable and thin ones well sampled (tracePath).
+constexpr double k_directPerCrossing = 16.0;
+
+bool clipToBox(const volumes::Box& box, const glm::dvec3& o, const glm::dvec3& d, double& t0, double& t1) {
+    t0 = 0.0;
+    t1 = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a) {
+        const double lo = box.origin[a], hi = box.origin[a] + box.size[a];
+        if (d[a] == 0.0) {
+            if (o[a] < lo || o[a] > hi) return false;
+            continue;
+        }
+        double ta = (lo - o[a]) / d[a], tb = (hi - o[a]) / d[a];
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+    }
+    return t0 < t1;
+}
+
+// One channel of the scene as a Medium (transport.h): σ_ext(x) = s_c · dust(x), with
+// s_c = densityScale · k_c / a (DESIGN.md "Channels", "Albedo and depths"), over the union of the
+// dust and emission boxes.
+struct SceneChannel {
+    const render::RenderScene* scene;
+    const volumes::DustGrid* dust;
+    volumes::Box bounds;
+    double scale = 0.0;        // s_c
+    double sigmaMajorant = 0.0;
+    double emissionScale = 0.0;  // emissionScale_c
+    int channel = 0;
+    double albedo = 1.0;
+    double extent = 1.0;  // the bounds' longest edge
+
+    bool clip(const glm::dvec3& o, const glm::dvec3& d, double& t0, double& t1) const {
+        return clipToBox(bounds, o, d, t0, t1);
+    }
+    double majorant() const { return sigmaMajorant; }
+    double sigmaExt(const glm::dvec3& x) const { return scale * double(dust->sample(x)); }
+    double emission(const glm::dvec3& x) const {
+        if (!scene->emission) return 0.0;
+        const glm::vec3 e = scene->emission->sample(x);
+        return emissionScale * double(e[channel]);
+    }
+};
+
+struct Prepared {
+    std::array<SceneChannel, 3> channels;
+    std::array<double, 3> interstellar{};  // exp(−k_c τ_ISM)
+};
+
+double channelOf(const optics::Rgb& v, int c) { return c == 0 ? v.r : (c == 1 ? v.g : v.b); }
+
+Prepared prepare(const render::RenderScene& scene) {
+    scene.validate();
+    const volumes::DustGrid& dust = scene.dust->level(0);
+    float peak = 0.0f;
+    for (std::size_t i = 0; i < dust.values().size(); ++i) {
+        const float v = dust.values()[i];
+        if (!std::isfinite(v) || v < 0.0f)
+            throw Error("reference: dust voxel " + std::to_string(i) + " is " + shortNumber(double(v)) +
+                        "; depths must be finite and >= 0");
+        peak = std::max(peak, v);
+    }
+    const render::RenderOptics& o = scene.optics;
+    if (!(o.densityScale >= 0.0) || !std::isfinite(o.densityScale))
+        throw Error("reference: densityScale must be finite and >= 0 (got " + shortNumber(o.densityScale) + ")");
+    const double a = std::max(o.albedo, k_minAlbedo);
+    volumes::Box bounds = dust.box();
+    if (scene.emission) {
+        const glm::dvec3 lo = glm::min(bounds.origin, scene.emission->box().origin);
+        const glm::dvec3 hi = glm::max(bounds.max(), scene.emission->box().max());
+        bounds = {lo, hi - lo};
+    }
+    Prepared p;
+    for (int c = 0; c < 3; ++c) {
+        SceneChannel& ch = p.channels[std::size_t(c)];
+        ch.scene = &scene;
+        ch.dust = &dust;
+        ch.bounds = bounds;
+        ch.channel = c;
+        ch.extent = std::max({bounds.size.x, bounds.size.y, bounds.size.z});
+        ch.albedo = std::min(1.0, a);
+        ch.scale = o.densityScale * channelOf(o.extinctionRatio, c) / a;
+        ch.emissionScale = channelOf(o.emissionScale, c);
+        // Trilinear samples never exceed the largest voxel (float rounding: a relative 1e-6 more).
+        // Where there is no dust the tentative collisions still estimate emission (j/σ̄), so σ̄
+        // has a floor of k_directPerCrossing per crossing of the bounds (these also gather the
+        // direct light in thin dust, see tracePath).
+        ch.sigmaMajorant = std::max(ch.scale * double(peak) * (1.0 + 1e-6), k_directPerCrossing / ch.extent);
+        p.interstellar[std::size_t(c)] = std::exp(-channelOf(o.extinctionRatio, c) * o.interstellarDepthV);
+    }
+    return p;
+}
+
+struct PathCounters {
+    std::uint64_t collisions = 0, capped = 0;
+};
+
+// One backward path for one channel: the radiance arriving at `origin` from `direction`.
+double tracePath(const SceneChannel& m, const optics::PhaseFunction& phase, glm::dvec3 x, glm::dvec3 d,
+                 int maxScatterings, detail::Rng& rng, PathCounters& counters) {
+    const render::RenderScene& scene = *m.scene;
+    double L = 0.0, throughput = 1.0;
+    auto background = [&](const glm::dvec3& dir) {
+        if (!scene.background) return 0.0;
+        return channelOf(render::sampleBackground(*scene.background, dir), m.channel);
+    };
+    const double invMajorant = 1.0 / m.majorant();
+    // Next-event estimation to every star from x, the path arriving along d: p(μ)/(2π) per
+    // steradian (p normalized over μ, paper 000 eq. 1) times the flux Φ_c/(4πr²) T (paper 000
+    // eq. 2 with the exact transmittance, by ratio tracking).
+    auto direct = [&](const glm::dvec3& x0, const glm::dvec3& dir) {
+        double sum = 0.0;
+        for (const render::RenderStar& star : scene.stars) {
+            const glm::dvec3 v = star.position - x0;
+            const double r2 = glm::dot(v, v);
+            if (!(r2 > 0.0)) continue;
+            const double r = std::sqrt(r2);
+            const glm::dvec3 w = v / r;
+            // μ: starlight's direction of travel (−w) against the direction back along the path
+            // (−dir), DESIGN.md; +1 is forward scattering.
+            const double mu = glm::dot(w, dir);
+            double s0, s1, T = 1.0;
+            if (m.clip(x0, w, s0, s1) && s0 < r) T = detail::ratioTrack(m, x0, w, s0, std::min(s1, r), rng);
+            if (T > 0.0)
+                sum += phase.pdf(mu) / (2.0 * std::numbers::pi) * channelOf(star.luminosity, m.channel) /
+                       (4.0 * std::numbers::pi * r2) * T;
+        }
+        return sum;
+    };
+    for (int scatterings = 0;; ++scatterings) {
+        double t0, t1;
+        if (!m.clip(x, d, t0, t1)) return L + throughput * background(d);
+        // The direct light from the stars is gathered at tentative collisions, not only at real
+        // ones: in the null-collision form of the RTE (Novák et al. 2018 eq. 16) every tentative
+        // collision at x carries (σ_sct(x)/σ̄) L_direct(x) in expectation, so adding that term at
+        // each of them (the expected value of the event choice) and letting the random real
+        // collisions carry only the indirect light is unbiased, and thin dust, where real
+        // collisions are rare, converges at the rate of dense dust. At most about
+        // k_directPerCrossing such connections per crossing of the bounds: each tentative
+        // collision connects with probability P and weight 1/P.
+        const double connectProbability = std::min(1.0, k_directPerCrossing * invMajorant / m.extent);
+        const double t = detail::deltaTrack(m, x, d, t0, t1, rng, [&](const glm::dvec3& p) {
+            // Null-collision emission estimator j/σ̄ (Novák et al. 2018 eq. 16).
+            if (scene.emission) L += throughput * m.emission(p) * invMajorant;
+            if (scene.stars.empty()) return;
+            const double sigma = m.sigmaExt(p);
+            if (!(sigma > 0.0) || rng.uniform() >= connectProbability) return;
+            L += throughput * m.albedo * sigma * invMajorant / connectProbability * direct(p, d);
+        });
+        if (!std::isfinite(t)) return L + throughput * background(d);
+        ++counters.collisions;
+        x += t * d;
+        throughput *= m.albedo;  // σ_sct/σ_ext at a real collision
+        if (scatterings + 1 >= maxScatterings) {
+            ++counters.capped;
+            return L;
+        }
+        if (!detail::roulette(throughput, rng)) return L;
+        d = detail::rotateDirection(d, phase.sampleMu(rng.uniform()), rng.uniform());
+    }
+}
+
+}  // namespace
+
+ReferenceImage renderReference(const render::RenderScene& scene, const optics::PhaseFunction& phase,
+                               const render::View& view, const ReferenceSettings& settings) {
+    settings.validate();
+    const Prepared p = prepare(scene);
+    const auto start = std::chrono::steady_clock::now();
+    ReferenceImage out;
+    out.radiance = image::Image(view.width, view.height, {"R", "G", "B"});
+    out.standardError = image::Image(view.width, view.height, {"R", "G", "B"});
+    std::atomic<std::uint64_t> collisions{0}, capped{0};
+    const image::PixelRect r = view.region;
+    tbb::parallel_for(r.y0, r.y1, [&](int y) {
+        PathCounters counters;
+        for (int x = r.x0; x < r.x1; ++x) {
+            // The pixel's centre, as renderCpu samples it: the comparison measures the model, not
+            // the pixel filter.
+            const double u = 2.0 * (x + 0.5) / view.width - 1.0;
+            const double v = 2.0 * (y + 0.5) / view.height - 1.0;
+            const glm::dvec3 dir = view.direction(u, v);
+            const std::uint64_t pixel = std::uint64_t(y) * std::uint64_t(view.width) + std::uint64_t(x);
+            for (int c = 0; c < 3; ++c) {
+                detail::Rng rng(settings.seed, pixel * 3 + std::uint64_t(c));
+                double sum = 0.0, sum2 = 0.0;
+                for (int s = 0; s < settings.samplesPerPixel; ++s) {
+                    const double L = tracePath(p.channels[std::size_t(c)], phase, view.camera.position, dir,
+                                               settings.maxScatterings, rng, counters);
+                    sum += L;
+                    sum2 += L * L;
+                }
+                const double n = settings.samplesPerPixel;
+                const double mean = sum / n;
+                const double var = n > 1 ? std::max(0.0, (sum2 - n * mean * mean) / (n - 1.0)) : 0.0;
+                const double k = p.interstellar[std::size_t(c)];
+                out.radiance.at(x, y, std::size_t(c)) = float(k * mean);
+                out.standardError.at(x, y, std::size_t(c)) = float(k * std::sqrt(var / n));
+            }
+        }
+        collisions += counters.collisions;
+        capped += counters.capped;
+    });
+    out.stats.paths = std::uint64_t(r.x1 - r.x0) * std::uint64_t(r.y1 - r.y0) * 3 * std::uint64_t(settings.samplesPerPixel);
+    out.stats.realCollisions = collisions;
+    out.stats.cappedPaths = capped;
+    out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return out;
+}
+
+ReferenceRay traceReferenceRay(const render::RenderScene& scene, const optics::PhaseFunction& phase,
+                               const glm::dvec3& origin, const glm::dvec3& direction, int paths,
+                               std::uint64_t seed, std::uint64_t stream) {
+    if (paths < 1) throw Error("reference: paths must be >= 1 (got " + std::to_string(paths) + ")");
+    const Prepared p = prepare(scene);
+    const glm::dvec3 d = glm::normalize(direction);
+    double mean[3], se[3];
+    PathCounters counters;
+    for (int c = 0; c < 3; ++c) {
+        detail::Rng rng(seed, stream * 3 + std::uint64_t(c));
+        double sum = 0.0, sum2 = 0.0;
+        for (int s = 0; s < paths; ++s) {
+            const double L = tracePath(p.channels[std::size_t(c)], phase, origin, d, 100000, rng, counters);
+            sum += L;
+            sum2 += L * L;
+        }
+        const double n = paths, m = sum / n;
+        const double var = n > 1 ? std::max(0.0, (sum2 - n * m * m) / (n - 1.0)) : 0.0;
+        mean[c] = p.interstellar[std::size_t(c)] * m;
+        se[c] = p.interstellar[std::size_t(c)] * std::sqrt(var / n);
+    }
+    return {{mean[0], mean[1], mean[2]}, {se[0], se[1], se[2]}};
+}
+
+}  // namespace dustdome::accuracy
