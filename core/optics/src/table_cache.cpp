@@ -4,10 +4,15 @@
 #include "dustdome/base/error.h"
 #include "dustdome/base/hash.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
 #include <bit>
+#include <cerrno>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <thread>
 
 namespace dustdome::optics {
 
@@ -46,6 +51,48 @@ public:
 private:
     std::string_view m_b;
     std::size_t m_pos = 0;
+};
+
+// An exclusive flock(2) on a lock file beside an entry, held for the object's lifetime. flock
+// locks belong to the open file description, so two objects in one process exclude each other
+// as two processes do (which is what the tests rely on). Linux's NFS client maps flock to NFS
+// byte-range locks; file systems that refuse it (ENOLCK, ENOSYS, EOPNOTSUPP) give no lock.
+class EntryLock {
+public:
+    EntryLock(const std::filesystem::path& lockPath, std::chrono::milliseconds timeout) {
+        std::error_code ec;
+        std::filesystem::create_directories(lockPath.parent_path(), ec);
+        m_fd = ::open(lockPath.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+        if (m_fd < 0) return;
+        const auto deadline = std::chrono::steady_clock::now() + timeout;
+        auto pause = std::chrono::milliseconds(5);
+        for (;;) {
+            if (::flock(m_fd, LOCK_EX | LOCK_NB) == 0) {
+                m_held = true;
+                return;
+            }
+            if (errno != EWOULDBLOCK && errno != EINTR) break;  // no locks on this file system
+            m_waited = true;
+            if (std::chrono::steady_clock::now() >= deadline) break;
+            std::this_thread::sleep_for(pause);
+            pause = std::min(pause * 2, std::chrono::milliseconds(200));
+        }
+        ::close(m_fd);
+        m_fd = -1;
+    }
+    ~EntryLock() {
+        if (m_fd >= 0) ::close(m_fd);  // closing the last descriptor releases the lock
+    }
+    EntryLock(const EntryLock&) = delete;
+    EntryLock& operator=(const EntryLock&) = delete;
+
+    bool held() const { return m_held; }
+    bool waited() const { return m_waited; }
+
+private:
+    int m_fd = -1;
+    bool m_held = false;
+    bool m_waited = false;
 };
 
 std::optional<ScatteringTable> reject(std::string* whyNot, const char* why) {
@@ -151,31 +198,48 @@ std::shared_ptr<const ScatteringTable> ScatteringTableCache::get(
         return it->second;
     }
     const std::filesystem::path path = entryPath(params);
-    CacheOutcome result = CacheOutcome::Computed;
-    std::error_code ec;
-    if (std::filesystem::exists(path, ec)) {
-        std::string why;
+    // The entry if it is on disk and valid; why it is not otherwise (empty when absent).
+    auto load = [&](std::string& why) -> std::shared_ptr<const ScatteringTable> {
+        std::error_code ec;
+        if (!std::filesystem::exists(path, ec)) return nullptr;
         std::optional<ScatteringTable> t;
         try {
             t = decodeTableEntry(readFile(path), key, &why);
         } catch (const Error& e) {
             why = e.what();
         }
-        if (t) {
-            auto shared = std::make_shared<const ScatteringTable>(std::move(*t));
-            m_memory.emplace(key, shared);
+        if (!t) return nullptr;
+        auto shared = std::make_shared<const ScatteringTable>(std::move(*t));
+        m_memory.emplace(key, shared);
+        return shared;
+    };
+    std::string why;
+    if (auto t = load(why)) {
+        if (outcome) *outcome = CacheOutcome::Loaded;
+        return t;
+    }
+    const bool stale = !why.empty();
+    if (stale && whyRecomputed) *whyRecomputed = why;
+    // Compute under the entry's lock; whoever held it before us may have written the entry.
+    std::filesystem::path lockPath = path;
+    lockPath += ".lock";
+    const EntryLock entryLock(lockPath, m_lockTimeout);
+    if (entryLock.held()) {
+        std::string whyAgain;
+        if (auto t = load(whyAgain)) {
+            if (entryLock.waited()) ++m_waited;
             if (outcome) *outcome = CacheOutcome::Loaded;
-            return shared;
+            return t;
         }
-        if (whyRecomputed) *whyRecomputed = why;
-        result = CacheOutcome::Recomputed;
+    } else {
+        ++m_unlocked;
     }
     auto shared =
         std::make_shared<const ScatteringTable>(computeScatteringTable(params, nullptr, progress));
     ++m_computed;
     writeFileAtomically(path, encodeTableEntry(key, *shared));
     m_memory.emplace(key, shared);
-    if (outcome) *outcome = result;
+    if (outcome) *outcome = stale ? CacheOutcome::Recomputed : CacheOutcome::Computed;
     return shared;
 }
 
