@@ -1,0 +1,927 @@
+#include "dustdome/preview/app.h"
+
+#include "dustdome/base/error.h"
+#include "dustdome/base/format.h"
+#include "dustdome/color/config.h"
+#include "dustdome/fisheye/domemaster.h"
+#include "dustdome/image/png.h"
+#include "dustdome/optics/table_cache.h"
+#include "dustdome/preview/display.h"
+#include "dustdome/preview/frame_renderer.h"
+#include "dustdome/preview/show_edit.h"
+#include "dustdome/render/scene_preparer.h"
+#include "dustdome/timeline/show.h"
+
+#include <epoxy/gl.h>
+// After epoxy: GLFW must not include a GL header of its own.
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+
+#include <glm/geometric.hpp>
+#include <glm/gtc/quaternion.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace dustdome::preview_shaders {
+std::span<const EmbeddedFile> embeddedFiles();
+}
+
+namespace dustdome::preview {
+
+namespace fs = std::filesystem;
+
+std::optional<fs::path> defaultShaderDir() {
+#ifdef DUSTDOME_PREVIEW_SOURCE_DIR
+    const fs::path root = DUSTDOME_PREVIEW_SOURCE_DIR;
+    std::error_code ec;
+    if (fs::is_directory(root / "preview" / "shaders", ec)) return root;
+#endif
+    return std::nullopt;
+}
+
+namespace {
+
+constexpr int k_barHeight = 28;       // the timeline bar at the bottom of the window
+constexpr float k_textScale = 2.0f;   // window pixels per font pixel
+constexpr double k_stillAfter = 0.3;  // seconds without input before the refined frame
+
+scene::QualityPreset parseQuality(const std::string& q) {
+    if (q == "draft") return scene::QualityPreset::Draft;
+    if (q == "preview") return scene::QualityPreset::Preview;
+    if (q == "final") return scene::QualityPreset::Final;
+    throw Error("--quality must be draft, preview or final (got '" + q + "')");
+}
+
+std::string fixed(double v, int digits) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+    return buf;
+}
+
+std::optional<fs::file_time_type> mtime(const fs::path& p) {
+    std::error_code ec;
+    const auto t = fs::last_write_time(p, ec);
+    if (ec) return std::nullopt;
+    return t;
+}
+
+struct GlfwSession {
+    GlfwSession() {
+        glfwSetErrorCallback([](int code, const char* what) {
+            std::fprintf(stderr, "dustdome preview: GLFW error %d: %s\n", code, what);
+        });
+        if (!glfwInit())
+            throw Error(
+                "cannot open a window: GLFW could not initialize (is $DISPLAY set and is an X "
+                "server running?)");
+    }
+    ~GlfwSession() { glfwTerminate(); }
+};
+
+}  // namespace
+
+struct PreviewApp::Impl {
+    PreviewOptions options;
+    GlfwSession glfw;
+    GLFWwindow* window = nullptr;
+
+    std::optional<timeline::Show> show;
+    std::optional<fs::file_time_type> showTime;
+    std::vector<std::int64_t> keys;
+    int showGeneration = 0;
+
+    optics::ScatteringTableCache cache;
+    std::unique_ptr<render::ScenePreparer> preparer;
+    color::ColorConfig config = color::ColorConfig::builtin();
+
+    gl::ShaderLibrary library = previewShaderLibrary();
+    std::map<std::string, std::optional<fs::file_time_type>> shaderTimes;
+    std::unique_ptr<DisplayPass> display;
+    std::unique_ptr<Overlay> overlay;
+    std::unique_ptr<FrameRenderer> renderer;
+
+    Playback playback{0, 0, 30.0};
+    ParameterOverrides overrides;
+    int selected = 0;  // the parameter the arrow keys change
+    scene::SceneState state;
+    scene::QualityPreset quality = scene::QualityPreset::Draft;
+
+    struct FreeCamera {
+        glm::dvec3 position;
+        glm::dquat orientation;
+    };
+    std::optional<FreeCamera> freeCamera;
+    double flySpeed = 1.0;  // pc per second
+    bool flying = false, scrubbing = false;
+    double lastX = 0, lastY = 0;
+
+    bool perspective = false;
+    bool haveFrame = false;
+    bool lastCoarse = false;
+    int coarseLevel = 1;
+    int lastLevel = 0;  // the quality ladder's level for frames while things move
+    bool showHelp = false;
+    bool quit = false;
+    std::string error;
+    std::string lastSignature;
+    double lastInteraction = 0.0;
+    double frameSeconds = 0.0;  // the last render's wall time
+    double fps = 0.0;           // smoothed frames per second shown
+
+    explicit Impl(const PreviewOptions& o) : options(o), perspective(o.perspective) {
+        quality = parseQuality(o.quality);
+        config = color::ColorConfig::select(o.ocio);
+        loadShow(true);
+        openWindow();
+        if (options.shaderDir) library.setSourceRoot(*options.shaderDir);
+        buildShaders(true);
+        renderer = std::make_unique<FrameRenderer>();
+        preparer = std::make_unique<render::ScenePreparer>(cache);
+        const scene::SceneState s0 = show->evaluateFrame(show->firstFrame());
+        flySpeed = std::max(1e-3, 0.1 * glm::length(s0.nebula.dust.box.size));
+    }
+
+    ~Impl() {
+        // GL objects go before the context.
+        renderer.reset();
+        display.reset();
+        overlay.reset();
+        if (window) glfwDestroyWindow(window);
+    }
+
+    // ---- show -------------------------------------------------------------------------------
+
+    void loadShow(bool first) {
+        showTime = mtime(options.show);
+        timeline::Show loaded = timeline::Show::load(options.show);
+        std::ifstream in(options.show, std::ios::binary);
+        std::stringstream text;
+        text << in.rdbuf();
+        keys = keyFrames(text.str(), options.show.string(), loaded.info().fps);
+        show.emplace(std::move(loaded));
+        if (first)
+            playback = Playback(show->firstFrame(), show->lastFrame(), show->info().fps);
+        else
+            playback.setRange(show->firstFrame(), show->lastFrame(), show->info().fps);
+        ++showGeneration;
+    }
+
+    // ---- window and shaders -----------------------------------------------------------------
+
+    void openWindow() {
+        glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
+        glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 5);
+        glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+        glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+        glfwWindowHint(GLFW_DOUBLEBUFFER, GLFW_TRUE);
+        GLFWmonitor* monitor = nullptr;
+        int width = options.size, height = options.size + k_barHeight;
+        if (options.fullscreen) {
+            int count = 0;
+            GLFWmonitor** monitors = glfwGetMonitors(&count);
+            if (options.monitor < 0 || options.monitor >= count)
+                throw Error("--monitor " + std::to_string(options.monitor) + ": there are " +
+                            std::to_string(count) + " monitors (0 to " + std::to_string(count - 1) +
+                            ")");
+            monitor = monitors[options.monitor];
+            const GLFWvidmode* mode = glfwGetVideoMode(monitor);
+            width = mode->width;
+            height = mode->height;
+        }
+        const std::string title = "dustdome preview: " + options.show.filename().string();
+        window = glfwCreateWindow(width, height, title.c_str(), monitor, nullptr);
+        if (!window)
+            throw Error(
+                "cannot open an OpenGL 4.5 core window (GLFW); the preview needs GL 4.5 "
+                "(Mesa llvmpipe or a GPU driver)");
+        glfwMakeContextCurrent(window);
+        glfwSwapInterval(0);
+        glfwSetWindowUserPointer(window, this);
+        glfwSetKeyCallback(window, [](GLFWwindow* w, int key, int, int action, int mods) {
+            static_cast<Impl*>(glfwGetWindowUserPointer(w))->onKey(key, action, mods);
+        });
+        glfwSetMouseButtonCallback(window, [](GLFWwindow* w, int button, int action, int) {
+            static_cast<Impl*>(glfwGetWindowUserPointer(w))->onMouseButton(button, action);
+        });
+        glfwSetCursorPosCallback(window, [](GLFWwindow* w, double x, double y) {
+            static_cast<Impl*>(glfwGetWindowUserPointer(w))->onCursor(x, y);
+        });
+        glfwSetScrollCallback(window, [](GLFWwindow* w, double, double dy) {
+            auto* self = static_cast<Impl*>(glfwGetWindowUserPointer(w));
+            self->flySpeed *= std::pow(1.25, dy);
+        });
+        if (epoxy_gl_version() < 45)
+            throw Error("the window's OpenGL is " + std::to_string(epoxy_gl_version()) +
+                        "; the preview needs 4.5 core");
+    }
+
+    // The show's display and view (empty: the config's defaults).
+    std::pair<std::string, std::string> displayRequest() const {
+        const scene::SceneState s = show->evaluateFrame(show->firstFrame());
+        return {s.output.ocioDisplay, s.output.ocioView};
+    }
+    std::pair<std::string, std::string> builtFor;
+
+    std::vector<std::string> shaderPaths() const {
+        std::vector<std::string> out;
+        for (const EmbeddedFile& f : preview_shaders::embeddedFiles()) out.emplace_back(f.path);
+        return out;
+    }
+
+    // Builds the display and overlay programs; on failure keeps the old ones (and the frame on
+    // screen) and shows the error. The first build must succeed.
+    void buildShaders(bool first) {
+        if (options.shaderDir)
+            for (const std::string& p : shaderPaths())
+                shaderTimes[p] = mtime(*options.shaderDir / p);
+        try {
+            const auto request = displayRequest();
+            color::DisplayOptions d;
+            d.display = request.first;
+            d.view = request.second;
+            auto newDisplay = std::make_unique<DisplayPass>(library, config, d);
+            auto newOverlay = std::make_unique<Overlay>(library);
+            display = std::move(newDisplay);
+            overlay = std::move(newOverlay);
+            builtFor = request;
+            if (!first) report("");
+        } catch (const Error& e) {
+            if (first) throw;
+            report(std::string("shader reload failed, keeping the previous shaders:\n") + e.what());
+        }
+    }
+
+    void report(const std::string& message) {
+        if (message == error) return;
+        error = message;
+        if (!message.empty())
+            std::fprintf(stderr, "dustdome preview: %s\n", message.c_str());
+        else
+            std::fprintf(stderr, "dustdome preview: ok again\n");
+    }
+
+    bool pollFiles() {
+        bool changed = false;
+        if (mtime(options.show) != showTime) {
+            changed = true;
+            try {
+                loadShow(false);
+                report("");
+                std::printf("reloaded %s\n", options.show.string().c_str());
+                // A new output.ocio_display or ocio_view needs a new display pass.
+                if (displayRequest() != builtFor) buildShaders(false);
+            } catch (const Error& e) {
+                report(std::string("show reload failed, keeping the last good frame:\n") +
+                       e.what());
+            }
+        }
+        if (options.shaderDir) {
+            for (const std::string& p : shaderPaths())
+                if (mtime(*options.shaderDir / p) != shaderTimes[p]) {
+                    changed = true;
+                    buildShaders(false);
+                    std::printf("reloaded the preview shaders from %s\n",
+                                options.shaderDir->string().c_str());
+                    break;
+                }
+        }
+        return changed;
+    }
+
+    // ---- rendering ----------------------------------------------------------------------------
+
+    struct Layout {
+        int width, height;  // framebuffer
+        int x, y, w, h;     // the image, GL's lower-left origin
+    };
+    Layout layout() const {
+        Layout l{};
+        glfwGetFramebufferSize(window, &l.width, &l.height);
+        const int areaH = std::max(1, l.height - k_barHeight), areaW = std::max(1, l.width);
+        if (perspective) {
+            l.x = 0;
+            l.y = k_barHeight;
+            l.w = areaW;
+            l.h = areaH;
+        } else {
+            const int side = std::min(areaW, areaH);
+            l.x = (areaW - side) / 2;
+            l.y = k_barHeight + (areaH - side) / 2;
+            l.w = l.h = side;
+        }
+        return l;
+    }
+
+    scene::SceneState evaluated() const {
+        scene::SceneState s = show->evaluateFrame(playback.frame());
+        overrides.apply(s);
+        if (freeCamera) {
+            s.camera.position = freeCamera->position;
+            s.camera.orientation = freeCamera->orientation;
+            s.camera.aim = scene::CameraAim::Orientation;
+        }
+        return s;
+    }
+
+    std::string signature() const {
+        std::string s = std::to_string(showGeneration) + "|" + std::to_string(playback.frame()) +
+                        "|" + (perspective ? "p" : "d");
+        for (int i = 0; i < k_parameterCount; ++i) {
+            const auto& v = overrides.get(Parameter(i));
+            s += "|" + (v ? exactNumber(*v) : std::string("-"));
+        }
+        if (freeCamera)
+            s += "|" + exactNumber(freeCamera->position.x) + "," +
+                 exactNumber(freeCamera->position.y) + "," + exactNumber(freeCamera->position.z) +
+                 "," + exactNumber(freeCamera->orientation.w) + "," +
+                 exactNumber(freeCamera->orientation.x) + "," +
+                 exactNumber(freeCamera->orientation.y) + "," +
+                 exactNumber(freeCamera->orientation.z);
+        const Layout l = layout();
+        s += "|" + std::to_string(l.w) + "x" + std::to_string(l.h);
+        return s;
+    }
+
+    render::MarchSettings marchSettings() const {
+        render::MarchSettings m = render::presetSettings(quality);
+        overrides.apply(m);
+        return m;
+    }
+
+    fisheye::DomemasterSpec domeSpec(const scene::SceneState& s) const {
+        return {options.size, s.dome.fovDeg, s.dome.tiltDeg};
+    }
+
+    // Renders the current state; coarse frames use the ladder's current level, which adapts so
+    // that a coarse frame takes about 1/10 s (refined frames use level 0).
+    void renderFrame(bool coarse) {
+        const auto start = std::chrono::steady_clock::now();
+        const int level = coarse ? coarseLevel : 0;
+        try {
+            scene::SceneState s = evaluated();
+            const render::RenderScene& rs = preparer->prepare(s);
+            const render::RenderCamera camera = render::renderCamera(s.camera);
+            if (perspective) {
+                const Layout l = layout();
+                const FrameQuality q = qualityLevel(1, marchSettings(), level);
+                const int div = 1 << level;
+                renderer->renderPerspective(rs, camera, s.camera.perspectiveFovDeg,
+                                            std::max(1, l.w / div), std::max(1, l.h / div),
+                                            q.march);
+            } else {
+                const fisheye::DomemasterSpec dome = domeSpec(s);
+                const FrameQuality q =
+                    qualityLevel(fisheye::fullResolutionFaceSize(dome), marchSettings(), level);
+                renderer->renderDome(rs, camera, dome, q.faceSize, q.march);
+            }
+            state = std::move(s);
+            haveFrame = true;
+            lastCoarse = coarse;
+            if (error.rfind("render", 0) == 0) report("");
+        } catch (const Error& e) {
+            report(std::string("render failed, keeping the last good frame:\n") + e.what());
+        }
+        glFinish();
+        frameSeconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        lastLevel = level;
+        // 10 fps while moving (the issue's target): coarser when slower, finer when much faster.
+        if (coarse && frameSeconds > 0.1 && coarseLevel < k_coarsestLevel)
+            ++coarseLevel;
+        else if (coarse && frameSeconds < 0.1 / 8 && coarseLevel > 1)
+            --coarseLevel;
+        const double instant = frameSeconds > 0 ? 1.0 / frameSeconds : 0.0;
+        fps = fps == 0.0 ? instant : 0.7 * fps + 0.3 * instant;
+    }
+
+    void drawImage() {
+        const Layout l = layout();
+        glViewport(0, 0, l.width, l.height);
+        glClearColor(0.05f, 0.05f, 0.06f, 1.0f);
+        glClear(GL_COLOR_BUFFER_BIT);
+        if (haveFrame)
+            display->draw(renderer->texture(), l.x, l.y, l.w, l.h, state.camera.exposure);
+    }
+
+    std::string readout() const {
+        const double t = double(playback.frame()) / playback.fps();
+        std::string s = "FRAME " + std::to_string(playback.frame()) + " [" +
+                        std::to_string(playback.firstFrame()) + "-" +
+                        std::to_string(playback.lastFrame()) + "]  T " + fixed(t, 3) + " S  " +
+                        fixed(fps, 1) + " FPS  " + std::string(scene::toString(quality)) +
+                        (lastCoarse ? " (COARSE " + std::to_string(lastLevel) + ")" : "") + "  " +
+                        (perspective ? "PERSPECTIVE" : "DOME") +
+                        (playback.playing() ? "  PLAYING" : "") +
+                        (freeCamera ? "  FREE CAMERA" : "");
+        if (playback.loopIn() != playback.firstFrame() ||
+            playback.loopOut() != playback.lastFrame())
+            s += "  LOOP " + std::to_string(playback.loopIn()) + "-" +
+                 std::to_string(playback.loopOut());
+        return s;
+    }
+
+    std::string parameterLine(int i) const {
+        const Parameter p = Parameter(i);
+        const double v = overrides.current(p, state, marchSettings());
+        const bool set = overrides.get(p).has_value();
+        std::string value = p == Parameter::StarTemperature  ? fixed(v, 0) + " K"
+                            : p == Parameter::MultiresLevels ? std::to_string(int(v))
+                                                             : shortNumber(v);
+        return std::to_string(i + 1) + " " + std::string(parameterInfo(p).name) + " " + value +
+               (set ? " *" : "");
+    }
+
+    void drawOverlay() {
+        const Layout l = layout();
+        const float pad = 6.0f;
+        overlay->text(pad, pad, readout(), k_textScale, {1, 1, 1, 1});
+        float y = pad + Overlay::lineHeight(k_textScale) * 1.5f;
+        for (int i = 0; i < k_parameterCount; ++i) {
+            const glm::vec4 color = i == selected ? glm::vec4(1.0f, 0.85f, 0.2f, 1.0f)
+                                                  : glm::vec4(0.8f, 0.8f, 0.8f, 1.0f);
+            y += overlay->text(pad, y, parameterLine(i), k_textScale, color);
+        }
+        if (showHelp)
+            overlay->text(pad, y + 8.0f,
+                          "SPACE PLAY  LEFT/RIGHT STEP  PGUP/PGDN KEYS  HOME/END\n"
+                          "I/O LOOP IN/OUT  L CLEAR LOOP  TAB DOME/PERSPECTIVE\n"
+                          "1-8 PARAMETER  UP/DOWN CHANGE  0 RESET  BACKSPACE RESET ALL\n"
+                          "RIGHT MOUSE + WASD/QE FLY  WHEEL SPEED  K KEY CAMERA  R SHOW CAMERA\n"
+                          "H HELP  ESC QUIT",
+                          k_textScale, {0.6f, 0.9f, 1.0f, 1.0f});
+        if (!error.empty()) {
+            // Wrapped to the window's width, above the timeline bar.
+            const std::size_t perLine = std::size_t(
+                std::max(8.0f, (float(l.width) - 2 * pad) / Overlay::glyphAdvance(k_textScale)));
+            std::string wrapped;
+            int lines = 1;
+            std::size_t col = 0;
+            for (char c : error) {
+                if (c == '\n' || col == perLine) {
+                    wrapped += '\n';
+                    ++lines;
+                    col = 0;
+                    if (c == '\n') continue;
+                }
+                wrapped += c;
+                ++col;
+            }
+            const float h = float(lines) * Overlay::lineHeight(k_textScale);
+            const float top = float(l.height - k_barHeight) - h - pad;
+            overlay->rect(0, top - pad, float(l.width), h + 2 * pad, {0.25f, 0.0f, 0.0f, 0.85f});
+            overlay->text(pad, top, wrapped, k_textScale, {1.0f, 0.45f, 0.4f, 1.0f});
+        }
+        // The timeline bar: the loop range, the keys, the playhead.
+        const float barTop = float(l.height - k_barHeight);
+        overlay->rect(0, barTop, float(l.width), float(k_barHeight), {0.15f, 0.15f, 0.17f, 1.0f});
+        const auto frameX = [&](std::int64_t f) {
+            const double span =
+                double(std::max<std::int64_t>(1, playback.lastFrame() - playback.firstFrame()));
+            return float(double(f - playback.firstFrame()) / span * (l.width - 1));
+        };
+        overlay->rect(frameX(playback.loopIn()), barTop + 4,
+                      frameX(playback.loopOut()) - frameX(playback.loopIn()) + 1,
+                      float(k_barHeight - 8), {0.3f, 0.3f, 0.35f, 1.0f});
+        for (std::int64_t k : keys)
+            overlay->rect(frameX(k) - 1, barTop + 2, 3, 8, {1.0f, 0.8f, 0.2f, 1.0f});
+        overlay->rect(frameX(playback.frame()) - 1, barTop, 3, float(k_barHeight),
+                      {1.0f, 0.25f, 0.2f, 1.0f});
+        overlay->flush(l.width, l.height);
+    }
+
+    void present() {
+        drawImage();
+        drawOverlay();
+        glfwSwapBuffers(window);
+    }
+
+    void renderAndShow() {
+        renderFrame(false);
+        lastSignature = signature();
+        present();
+        status();
+    }
+
+    void status() {
+        if (!options.verbose) return;
+        std::printf("frame %lld  t %.3f s  %.2f fps (%.0f ms)  %s%s\n",
+                    static_cast<long long>(playback.frame()),
+                    double(playback.frame()) / playback.fps(),
+                    frameSeconds > 0 ? 1.0 / frameSeconds : 0.0, frameSeconds * 1e3,
+                    std::string(scene::toString(quality)).c_str(), lastCoarse ? " coarse" : "");
+        std::fflush(stdout);
+    }
+
+    // The image area as shown (before the overlay), or the whole window with the overlay.
+    image::Image screenshot(bool wholeWindow = false) {
+        if (signature() != lastSignature || lastCoarse) renderAndShow();
+        drawImage();
+        if (wholeWindow) drawOverlay();
+        glFinish();
+        const Layout l = layout();
+        const int x0 = wholeWindow ? 0 : l.x, y0 = wholeWindow ? 0 : l.y;
+        const int w = wholeWindow ? l.width : l.w, h = wholeWindow ? l.height : l.h;
+        std::vector<unsigned char> rgba(std::size_t(w) * std::size_t(h) * 4);
+        glReadBuffer(GL_BACK);
+        glPixelStorei(GL_PACK_ALIGNMENT, 1);
+        glReadPixels(x0, y0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+        if (!wholeWindow) drawOverlay();
+        glfwSwapBuffers(window);
+        image::Image img(w, h, {"R", "G", "B"});
+        for (int y = 0; y < h; ++y)  // GL rows run bottom-up
+            for (int x = 0; x < w; ++x)
+                for (std::size_t c = 0; c < 3; ++c)
+                    img.at(x, y, c) =
+                        float(rgba[(std::size_t(h - 1 - y) * std::size_t(w) + std::size_t(x)) * 4 +
+                                   c]) /
+                        255.0f;
+        return img;
+    }
+
+    // ---- camera -------------------------------------------------------------------------------
+
+    FreeCamera& freeCam() {
+        if (!freeCamera) {
+            const scene::SceneState s = evaluated();
+            freeCamera = FreeCamera{s.camera.position, s.camera.orientation};
+        }
+        return *freeCamera;
+    }
+
+    void fly(double forward, double right, double up) {
+        FreeCamera& c = freeCam();
+        c.position += c.orientation * glm::dvec3(right, up, -forward);
+    }
+
+    // Yaw about world +Y (the show's up), pitch about the camera's own x axis, as a DCC viewport.
+    void turn(double yawDeg, double pitchDeg) {
+        FreeCamera& c = freeCam();
+        c.orientation = glm::angleAxis(glm::radians(yawDeg), glm::dvec3(0, 1, 0)) * c.orientation *
+                        glm::angleAxis(glm::radians(pitchDeg), glm::dvec3(1, 0, 0));
+        c.orientation = glm::normalize(c.orientation);
+    }
+
+    void writeKeyframe() {
+        const scene::SceneState showState = show->evaluateFrame(playback.frame());
+        const scene::SceneState s = evaluated();
+        CameraKey key;
+        key.frame = playback.frame();
+        key.position = s.camera.position;
+        key.orientation = s.camera.orientation;
+        // A look-at show keeps aiming at a point: the one on the new view axis at the distance of
+        // its current target.
+        const double distance =
+            showState.camera.aim == scene::CameraAim::LookAt
+                ? glm::length(showState.camera.target - showState.camera.position)
+                : 10.0;
+        key.lookAt =
+            s.camera.position + s.camera.orientation * glm::dvec3(0, 0, -std::max(distance, 1e-6));
+        try {
+            writeCameraKeyframe(options.show, key);
+            loadShow(false);
+            report("");
+            std::printf("wrote a camera key at frame %lld into %s\n",
+                        static_cast<long long>(key.frame), options.show.string().c_str());
+        } catch (const Error& e) {
+            report(std::string("cannot write the camera key:\n") + e.what());
+        }
+    }
+
+    // ---- input --------------------------------------------------------------------------------
+
+    void interacted() { lastInteraction = glfwGetTime(); }
+
+    void onKey(int key, int action, int mods) {
+        if (action != GLFW_PRESS && action != GLFW_REPEAT) return;
+        interacted();
+        const bool shift = (mods & GLFW_MOD_SHIFT) != 0;
+        if (flying && (key == GLFW_KEY_W || key == GLFW_KEY_A || key == GLFW_KEY_S ||
+                       key == GLFW_KEY_D || key == GLFW_KEY_Q || key == GLFW_KEY_E))
+            return;  // held keys move the camera in tick()
+        const scene::SceneState& s = state;
+        switch (key) {
+            case GLFW_KEY_ESCAPE:
+                quit = true;
+                break;
+            case GLFW_KEY_SPACE:
+                playback.togglePlaying();
+                break;
+            case GLFW_KEY_RIGHT:
+                playback.step(shift ? 10 : 1);
+                break;
+            case GLFW_KEY_LEFT:
+                playback.step(shift ? -10 : -1);
+                break;
+            case GLFW_KEY_PAGE_UP:
+                playback.jumpToKey(-1, keys);
+                break;
+            case GLFW_KEY_PAGE_DOWN:
+                playback.jumpToKey(+1, keys);
+                break;
+            case GLFW_KEY_HOME:
+                playback.scrub(playback.loopIn());
+                break;
+            case GLFW_KEY_END:
+                playback.scrub(playback.loopOut());
+                break;
+            case GLFW_KEY_I:
+                playback.setLoopIn(playback.frame());
+                break;
+            case GLFW_KEY_O:
+                playback.setLoopOut(playback.frame());
+                break;
+            case GLFW_KEY_L:
+                playback.clearLoop();
+                break;
+            case GLFW_KEY_TAB:
+                perspective = !perspective;
+                break;
+            case GLFW_KEY_H:
+                showHelp = !showHelp;
+                break;
+            case GLFW_KEY_K:
+                writeKeyframe();
+                break;
+            case GLFW_KEY_R:
+                freeCamera.reset();
+                break;
+            case GLFW_KEY_UP:
+                overrides.nudge(Parameter(selected), +1, s, marchSettings());
+                break;
+            case GLFW_KEY_DOWN:
+                overrides.nudge(Parameter(selected), -1, s, marchSettings());
+                break;
+            case GLFW_KEY_0:
+                overrides.clear(Parameter(selected));
+                break;
+            case GLFW_KEY_BACKSPACE:
+                overrides.clearAll();
+                break;
+            default:
+                if (key >= GLFW_KEY_1 && key < GLFW_KEY_1 + k_parameterCount)
+                    selected = key - GLFW_KEY_1;
+                break;
+        }
+    }
+
+    bool inBar(double y) const {
+        int w = 0, h = 0;
+        glfwGetWindowSize(window, &w, &h);
+        return y >= h - k_barHeight;
+    }
+
+    void scrubTo(double x) {
+        int w = 0, h = 0;
+        glfwGetWindowSize(window, &w, &h);
+        const double f = std::clamp(x / std::max(1, w - 1), 0.0, 1.0);
+        playback.scrub(playback.firstFrame() +
+                       std::llround(f * double(playback.lastFrame() - playback.firstFrame())));
+    }
+
+    void onMouseButton(int button, int action) {
+        interacted();
+        double x = 0, y = 0;
+        glfwGetCursorPos(window, &x, &y);
+        if (button == GLFW_MOUSE_BUTTON_LEFT) {
+            scrubbing = action == GLFW_PRESS && inBar(y);
+            if (scrubbing) scrubTo(x);
+        } else if (button == GLFW_MOUSE_BUTTON_RIGHT) {
+            flying = action == GLFW_PRESS;
+            glfwSetInputMode(window, GLFW_CURSOR,
+                             flying ? GLFW_CURSOR_DISABLED : GLFW_CURSOR_NORMAL);
+            lastX = x;
+            lastY = y;
+            if (flying) freeCam();
+        }
+    }
+
+    void onCursor(double x, double y) {
+        if (scrubbing) {
+            interacted();
+            scrubTo(x);
+        }
+        if (flying) {
+            interacted();
+            constexpr double degreesPerPixel = 0.2;
+            turn(-(x - lastX) * degreesPerPixel, -(y - lastY) * degreesPerPixel);
+        }
+        lastX = x;
+        lastY = y;
+    }
+
+    void tick(double dt) {
+        if (playback.advance(dt)) interacted();
+        if (flying) {
+            const auto held = [&](int k) {
+                return glfwGetKey(window, k) == GLFW_PRESS ? 1.0 : 0.0;
+            };
+            const double speed = flySpeed * dt * (held(GLFW_KEY_LEFT_SHIFT) > 0 ? 5.0 : 1.0);
+            const double f = held(GLFW_KEY_W) - held(GLFW_KEY_S),
+                         r = held(GLFW_KEY_D) - held(GLFW_KEY_A),
+                         u = held(GLFW_KEY_E) - held(GLFW_KEY_Q);
+            if (f != 0 || r != 0 || u != 0) {
+                fly(f * speed, r * speed, u * speed);
+                interacted();
+            }
+        }
+    }
+
+    void run() {
+        double last = glfwGetTime(), lastPoll = last, lastStatus = last;
+        bool renderedSinceStatus = false;
+        renderAndShow();
+        while (!glfwWindowShouldClose(window) && !quit) {
+            const bool busy = playback.playing() || flying || lastCoarse;
+            if (busy)
+                glfwPollEvents();
+            else
+                glfwWaitEventsTimeout(0.1);
+            const double now = glfwGetTime();
+            tick(now - last);
+            last = now;
+            if (now - lastPoll > 0.25) {
+                pollFiles();
+                lastPoll = now;
+            }
+            const bool moving =
+                options.adaptive && (playback.playing() || now - lastInteraction < k_stillAfter);
+            const std::string sig = signature();
+            if (sig != lastSignature || (lastCoarse && !moving)) renderedSinceStatus = true;
+            if (sig != lastSignature) {
+                renderFrame(moving);
+                lastSignature = sig;
+                present();
+            } else if (lastCoarse && !moving) {
+                renderFrame(false);
+                present();
+            } else {
+                present();  // the overlay (fps, errors, help) may have changed
+            }
+            if (now - lastStatus > 1.0 && renderedSinceStatus) {
+                status();
+                renderedSinceStatus = false;
+                lastStatus = now;
+            }
+        }
+    }
+
+    // ---- commands -----------------------------------------------------------------------------
+
+    void command(std::string_view line) {
+        std::istringstream in{std::string(line)};
+        std::string verb;
+        if (!(in >> verb) || verb[0] == '#') return;
+        const auto need = [&](auto& value, const char* what) {
+            if (!(in >> value)) throw Error("'" + verb + "' needs " + what);
+        };
+        if (verb == "frame") {
+            std::int64_t f = 0;
+            need(f, "a frame number");
+            playback.scrub(f);
+        } else if (verb == "step") {
+            int n = 1;
+            in >> n;
+            playback.step(n);
+        } else if (verb == "play") {
+            int n = 1;
+            need(n, "a number of frames");
+            for (int i = 0; i < n; ++i) {
+                playback.step(1);
+                renderAndShow();
+            }
+        } else if (verb == "key") {
+            std::string dir;
+            need(dir, "next or prev");
+            if (dir != "next" && dir != "prev")
+                throw Error("'key' needs next or prev (got '" + dir + "')");
+            playback.jumpToKey(dir == "next" ? 1 : -1, keys);
+        } else if (verb == "loop") {
+            std::int64_t a = 0, b = 0;
+            need(a, "the loop's first and last frames");
+            need(b, "the loop's first and last frames");
+            playback.setLoopIn(a);
+            playback.setLoopOut(b);
+        } else if (verb == "set") {
+            std::string name;
+            double v = 0;
+            need(name, "a parameter and a value");
+            need(v, "a parameter and a value");
+            overrides.set(parameterByName(name), v);
+        } else if (verb == "reset") {
+            std::string name;
+            need(name, "a parameter or 'all'");
+            if (name == "all")
+                overrides.clearAll();
+            else
+                overrides.clear(parameterByName(name));
+        } else if (verb == "view") {
+            std::string v;
+            need(v, "dome or perspective");
+            if (v != "dome" && v != "perspective")
+                throw Error("'view' needs dome or perspective (got '" + v + "')");
+            perspective = v == "perspective";
+        } else if (verb == "fly") {
+            double f = 0, r = 0, u = 0;
+            need(f, "forward, right and up distances (pc)");
+            need(r, "forward, right and up distances (pc)");
+            need(u, "forward, right and up distances (pc)");
+            fly(f, r, u);
+        } else if (verb == "turn") {
+            double yaw = 0, pitch = 0;
+            need(yaw, "yaw and pitch in degrees");
+            need(pitch, "yaw and pitch in degrees");
+            turn(yaw, pitch);
+        } else if (verb == "camera") {
+            std::string what;
+            need(what, "reset");
+            if (what != "reset") throw Error("'camera' needs reset (got '" + what + "')");
+            freeCamera.reset();
+        } else if (verb == "keyframe") {
+            writeKeyframe();
+        } else if (verb == "reload") {
+            pollFiles();
+        } else if (verb == "render") {
+            renderAndShow();
+        } else if (verb == "screenshot") {
+            std::string path, what;
+            need(path, "a PNG path");
+            in >> what;
+            if (!what.empty() && what != "window")
+                throw Error("'screenshot PATH' takes 'window' or nothing after the path (got '" +
+                            what + "')");
+            const image::Image img = screenshot(what == "window");
+            image::writePng(path, img);
+            std::printf("wrote %s (%dx%d)\n", path.c_str(), img.width, img.height);
+        } else if (verb == "help") {
+            showHelp = !showHelp;
+        } else if (verb == "quit") {
+            quit = true;
+        } else {
+            throw Error(
+                "unknown command '" + verb +
+                "' (commands: frame, step, play, key, loop, set, reset, view, fly, turn, camera, "
+                "keyframe, reload, render, screenshot, help, quit)");
+        }
+    }
+};
+
+PreviewApp::PreviewApp(const PreviewOptions& options) : m_impl(std::make_unique<Impl>(options)) {}
+PreviewApp::~PreviewApp() = default;
+
+void PreviewApp::run() {
+    m_impl->run();
+}
+
+void PreviewApp::runScript(const fs::path& script) {
+    std::ifstream in(script);
+    if (!in) throw Error("cannot read the script '" + script.string() + "'");
+    std::string line;
+    int lineNo = 0;
+    m_impl->quit = false;  // each script runs until its own quit
+    while (!m_impl->quit && std::getline(in, line)) {
+        ++lineNo;
+        try {
+            m_impl->command(line);
+        } catch (const InputError&) {
+            throw;
+        } catch (const Error& e) {
+            throw InputError({script.string(), lineNo, 1}, e.what());
+        }
+    }
+}
+
+void PreviewApp::command(std::string_view line) {
+    m_impl->command(line);
+}
+void PreviewApp::renderAndShow() {
+    m_impl->renderAndShow();
+}
+image::Image PreviewApp::screenshot() {
+    return m_impl->screenshot();
+}
+bool PreviewApp::pollFiles() {
+    return m_impl->pollFiles();
+}
+const std::string& PreviewApp::error() const {
+    return m_impl->error;
+}
+const scene::SceneState& PreviewApp::state() const {
+    return m_impl->state;
+}
+Playback& PreviewApp::playback() {
+    return m_impl->playback;
+}
+ParameterOverrides& PreviewApp::overrides() {
+    return m_impl->overrides;
+}
+bool PreviewApp::quitRequested() const {
+    return m_impl->quit;
+}
+
+}  // namespace dustdome::preview

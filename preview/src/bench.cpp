@@ -1,0 +1,120 @@
+#include "dustdome/preview/bench.h"
+
+#include "dustdome/color/config.h"
+#include "dustdome/optics/table_cache.h"
+#include "dustdome/preview/display.h"
+#include "dustdome/render/scene_preparer.h"
+#include "dustdome/timeline/show.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+namespace dustdome::preview {
+
+namespace {
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n == 0 ? 0.0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+using Clock = std::chrono::steady_clock;
+double ms(Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+}
+}  // namespace
+
+PreviewBenchResult runPreviewBench(const PreviewBenchOptions& o) {
+    const timeline::Show show = timeline::Show::load(o.show);
+    scene::QualityPreset preset = scene::QualityPreset::Draft;
+    if (o.quality == "preview")
+        preset = scene::QualityPreset::Preview;
+    else if (o.quality == "final")
+        preset = scene::QualityPreset::Final;
+    optics::ScatteringTableCache cache;
+    render::ScenePreparer preparer(cache);
+    FrameRenderer renderer;
+    const gl::ShaderLibrary library = previewShaderLibrary();
+    const DisplayPass display(library, color::ColorConfig::select(), {});
+
+    // The window's framebuffer, offscreen: 8-bit RGBA as GLFW's default.
+    GLuint target = 0, fbo = 0;
+    glCreateTextures(GL_TEXTURE_2D, 1, &target);
+    glTextureStorage2D(target, 1, GL_RGBA8, o.size, o.size);
+    glCreateFramebuffers(1, &fbo);
+    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT0, target, 0);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+
+    PreviewBenchResult r;
+    r.renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+    struct Times {
+        std::vector<double> frame, prepare, dome, display;
+    };
+    std::array<Times, k_coarsestLevel + 1> times;
+    // The window's frame (app.cpp renderFrame, then the display pass), phase by phase.
+    const auto frameTime = [&](std::int64_t frame, int level) {
+        const auto t0 = Clock::now();
+        const scene::SceneState s = show.evaluateFrame(frame);
+        const fisheye::DomemasterSpec dome{o.size, s.dome.fovDeg, s.dome.tiltDeg};
+        const FrameQuality q = qualityLevel(fisheye::fullResolutionFaceSize(dome),
+                                            render::presetSettings(preset), level);
+        r.levels[std::size_t(level)].faceSize = q.faceSize;
+        r.levels[std::size_t(level)].stepVoxels = q.march.stepVoxels;
+        const render::RenderScene& rs = preparer.prepare(s);
+        const auto t1 = Clock::now();
+        renderer.renderDome(rs, render::renderCamera(s.camera), dome, q.faceSize, q.march);
+        glFinish();
+        const auto t2 = Clock::now();
+        display.draw(renderer.texture(), 0, 0, o.size, o.size, s.camera.exposure);
+        glFinish();
+        const auto t3 = Clock::now();
+        Times& t = times[std::size_t(level)];
+        t.frame.push_back(ms(t0, t3));
+        t.prepare.push_back(ms(t0, t1));
+        t.dome.push_back(ms(t1, t2));
+        t.display.push_back(ms(t2, t3));
+    };
+    frameTime(show.firstFrame(), 0);  // warm-up: volumes, tables, shader compiles
+    times = {};
+    const std::int64_t span = std::max<std::int64_t>(1, show.frameCount());
+    for (int rep = 0; rep < o.repetitions; ++rep)
+        for (int i = 0; i < o.frames; ++i) {
+            const std::int64_t f =
+                show.firstFrame() + (std::int64_t(i) * span / std::max(1, o.frames)) % span;
+            for (int level = 0; level <= k_coarsestLevel; ++level) frameTime(f, level);
+        }
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glDeleteFramebuffers(1, &fbo);
+    glDeleteTextures(1, &target);
+    for (std::size_t l = 0; l < times.size(); ++l) {
+        PreviewBenchLevel& L = r.levels[l];
+        L.frameMs = median(times[l].frame);
+        L.prepareMs = median(times[l].prepare);
+        L.domeMs = median(times[l].dome);
+        L.displayMs = median(times[l].display);
+        L.fps = L.frameMs > 0 ? 1e3 / L.frameMs : 0.0;
+    }
+    return r;
+}
+
+std::string formatPreviewBench(const PreviewBenchOptions& o, const PreviewBenchResult& r) {
+    std::string out = "preview of " + o.show.string() + ", " + std::to_string(o.size) +
+                      "^2 domemaster, " + o.quality + " quality, " + r.renderer +
+                      ", medians over " + std::to_string(o.frames * o.repetitions) + " frames\n";
+    out +=
+        "| level | faces | step (voxels) | fps | frame ms | prepare ms | faces + fisheye ms | "
+        "display ms |\n";
+    out += "|---|---|---|---|---|---|---|---|\n";
+    char buf[256];
+    for (std::size_t l = 0; l < r.levels.size(); ++l) {
+        const PreviewBenchLevel& L = r.levels[l];
+        std::snprintf(buf, sizeof buf, "| %s | %d^2 | %g | %.2f | %.0f | %.1f | %.0f | %.1f |\n",
+                      l == 0 ? "0 (refined)" : std::to_string(l).c_str(), L.faceSize, L.stepVoxels,
+                      L.fps, L.frameMs, L.prepareMs, L.domeMs, L.displayMs);
+        out += buf;
+    }
+    return out;
+}
+
+}  // namespace dustdome::preview

@@ -1,0 +1,234 @@
+// The preview window under Xvfb (run by tests/run_under_xvfb.sh, which CTest starts): it opens
+// and renders; its screenshot matches the batch renderer's GPU path for the same frame, shown
+// through the CPU DisplayTransform, within 8-bit rounding (so OCIO's GPU shader agrees with its
+// CPU processor); scripted input changes the image as it should; the show file reloads.
+#include "dustdome/base/atomic_file.h"
+#include "dustdome/color/processors.h"
+#include "dustdome/fisheye/gpu_resample.h"
+#include "dustdome/optics/table_cache.h"
+#include "dustdome/preview/app.h"
+#include "dustdome/render/cube_render.h"
+#include "dustdome/render/scene_preparer.h"
+#include "dustdome/timeline/show.h"
+
+#include <gtest/gtest.h>
+
+#include <glm/matrix.hpp>
+
+#include <cmath>
+#include <filesystem>
+
+namespace dustdome::preview {
+namespace {
+
+namespace fs = std::filesystem;
+
+PreviewOptions options(const fs::path& show) {
+    PreviewOptions o;
+    o.show = show;
+    o.size = 64;
+    o.quality = "draft";
+    o.adaptive = false;
+    o.verbose = false;
+    return o;
+}
+
+double mean(const image::Image& img) {
+    double s = 0;
+    for (float v : img.pixels) s += double(v);
+    return s / double(img.pixels.size());
+}
+
+double maxDifference(const image::Image& a, const image::Image& b) {
+    EXPECT_EQ(a.width, b.width);
+    EXPECT_EQ(a.height, b.height);
+    double m = 0;
+    for (int y = 0; y < a.height; ++y)
+        for (int x = 0; x < a.width; ++x)
+            for (std::size_t c = 0; c < 3; ++c)
+                m = std::max(m, double(std::abs(a.at(x, y, c) - b.at(x, y, c))));
+    return m;
+}
+
+// The batch path, offscreen in the window's context: the same preparation, GPU cube faces and
+// GPU fisheye resampling, then the CPU view transform of the batch PNG previews, rounded to
+// 8 bits as a PNG stores it.
+image::Image batchFrame(const fs::path& show, std::int64_t frame, int size, double albedo = -1) {
+    const timeline::Show s = timeline::Show::load(show);
+    scene::SceneState state = s.evaluateFrame(frame);
+    if (albedo >= 0) state.nebula.optics.albedo = albedo;
+    optics::ScatteringTableCache cache;
+    render::ScenePreparer preparer(cache);
+    const render::RenderScene& scene = preparer.prepare(state);
+    const fisheye::DomemasterSpec dome{size, state.dome.fovDeg, state.dome.tiltDeg};
+    const int face = fisheye::fullResolutionFaceSize(dome);
+    render::GpuRenderer gpu;
+    const image::CubeMap cube = render::renderCube(
+        scene, render::renderCamera(state.camera), glm::transpose(fisheye::domeFromCamera(dome)),
+        face, fisheye::neededFaceRects(dome.fovDegrees, face),
+        render::presetSettings(state.quality), &gpu);
+    const gl::Texture tex = fisheye::uploadCubeMap(cube);
+    image::Image img = fisheye::GpuResampler().resample(tex.id(), dome);
+    color::DisplayOptions d;
+    d.exposureStops = state.camera.exposure;
+    color::DisplayTransform(color::ColorConfig::builtin(), d).apply(img);
+    for (float& v : img.pixels) v = std::round(std::clamp(v, 0.0f, 1.0f) * 255.0f) / 255.0f;
+    return img;
+}
+
+const fs::path k_show = "preview/tests/data/orbit.yaml";
+
+TEST(PreviewWindow, OpensRendersAndMatchesTheBatchRendererWithin8BitRounding) {
+    PreviewApp app(options(k_show));
+    app.command("frame 7");
+    const image::Image shot = app.screenshot();
+    ASSERT_EQ(shot.width, 64);
+    ASSERT_EQ(shot.height, 64);
+    EXPECT_GT(mean(shot), 0.01);  // the lit nebula, not a black window
+    EXPECT_TRUE(app.error().empty()) << app.error();
+    // The GPU renders are the same computation; what differs is OCIO's GPU shader against its
+    // CPU processor (float math on both) and the rounding to 8 bits: one code value at most.
+    const image::Image batch = batchFrame(k_show, 7, 64);
+    EXPECT_LE(maxDifference(shot, batch), 1.0 / 255.0 + 1e-6);
+}
+
+TEST(PreviewWindow, ScriptedInputChangesTheImageAsExpected) {
+    PreviewApp app(options(k_show));
+    const image::Image first = app.screenshot();
+    app.command("play 2");
+    EXPECT_EQ(app.playback().frame(), 2);
+    app.command("frame 15");
+    const image::Image moved = app.screenshot();
+    EXPECT_GT(maxDifference(first, moved), 0.05);  // another camera position, another image
+
+    // More albedo scatters more of the starlight: brighter everywhere the dust is lit.
+    app.command("set albedo 0.3");
+    const double dim = mean(app.screenshot());
+    app.command("set albedo 0.9");
+    const image::Image bright = app.screenshot();
+    EXPECT_GT(mean(bright), dim * 1.2);
+    EXPECT_DOUBLE_EQ(app.state().nebula.optics.albedo, 0.9);
+    // The override is the batch renderer's frame with that albedo.
+    EXPECT_LE(maxDifference(bright, batchFrame(k_show, 15, 64, 0.9)), 1.0 / 255.0 + 1e-6);
+
+    app.command("reset all");
+    app.command("set exposure -3");
+    EXPECT_LT(mean(app.screenshot()), mean(moved));
+    app.command("reset exposure");
+    app.command("fly 2 0 0");
+    EXPECT_GT(maxDifference(app.screenshot(), moved), 0.05);  // the free camera moved forward
+    app.command("camera reset");
+    EXPECT_LE(maxDifference(app.screenshot(), moved), 0.0);
+    app.command("view perspective");
+    const image::Image persp = app.screenshot();
+    EXPECT_GT(mean(persp), 0.0);
+}
+
+TEST(PreviewWindow, TheShowReloadsAndABrokenEditKeepsTheLastGoodFrame) {
+    const fs::path dir =
+        fs::temp_directory_path() / ("dustdome_preview_window_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    const fs::path file = dir / "orbit.yaml";
+    const std::string text = readFile(k_show);
+    writeFileAtomically(file, text);
+    PreviewApp app(options(file));
+    const image::Image before = app.screenshot();
+
+    std::string brighter = text;
+    brighter.replace(brighter.find("exposure: 1 "), 12, "exposure: 2 ");
+    writeFileAtomically(file, brighter);
+    fs::last_write_time(file, fs::last_write_time(file) + std::chrono::seconds(1));
+    EXPECT_TRUE(app.pollFiles());
+    EXPECT_TRUE(app.error().empty()) << app.error();
+    const image::Image after = app.screenshot();
+    EXPECT_GT(mean(after), mean(before) * 1.2);
+
+    writeFileAtomically(file, "version: 1\nshow: {name: x, fps: -1}\n");
+    fs::last_write_time(file, fs::last_write_time(file) + std::chrono::seconds(2));
+    EXPECT_TRUE(app.pollFiles());
+    EXPECT_NE(app.error().find("show reload failed"), std::string::npos) << app.error();
+    EXPECT_NE(app.error().find("orbit.yaml:2:"), std::string::npos) << app.error();
+    EXPECT_LE(maxDifference(app.screenshot(), after), 0.0);  // the last good frame stays
+    fs::remove_all(dir);
+}
+
+TEST(PreviewWindow, AScriptWritesTheCameraAsAKeyframeIntoTheShow) {
+    const fs::path dir =
+        fs::temp_directory_path() / ("dustdome_preview_script_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    const fs::path file = dir / "orbit.yaml";
+    writeFileAtomically(file, readFile(k_show));
+    writeFileAtomically(dir / "script.txt",
+                        "# fly and key\nframe 10\nfly 1 0 0\nturn 10 0\nkeyframe\nscreenshot " +
+                            (dir / "shot.png").string() + "\nquit\nframe 3\n");
+    PreviewApp app(options(file));
+    app.runScript(dir / "script.txt");
+    EXPECT_TRUE(app.quitRequested());
+    EXPECT_EQ(app.playback().frame(), 10);  // nothing after quit ran
+    EXPECT_TRUE(fs::exists(dir / "shot.png"));
+    const scene::SceneState s = timeline::Show::load(file).evaluateFrame(10);
+    EXPECT_GT(glm::length(s.camera.position -
+                          timeline::Show::load(k_show).evaluateFrame(10).camera.position),
+              0.99);
+    EXPECT_TRUE(app.error().empty()) << app.error();
+
+    writeFileAtomically(dir / "bad.txt", "frame 1\nzoom 3\n");
+    try {
+        app.runScript(dir / "bad.txt");
+        ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(std::string(e.what()),
+                  (dir / "bad.txt").string() +
+                      ":2:1: error: unknown command 'zoom' (commands: frame, step, play, key, "
+                      "loop, set, reset, "
+                      "view, fly, turn, camera, keyframe, reload, render, screenshot, help, quit)");
+    }
+    fs::remove_all(dir);
+}
+
+TEST(PreviewWindow, ShadersReloadFromTheShaderDirAndACompileErrorKeepsThePreviousOnes) {
+    const fs::path root =
+        fs::temp_directory_path() / ("dustdome_preview_shaders_" + std::to_string(::getpid()));
+    const fs::path shaders = root / "preview/shaders/preview";
+    fs::create_directories(shaders);
+    for (const char* f : {"fullscreen.vert", "display.frag", "overlay.vert", "overlay.frag"})
+        fs::copy_file(fs::path("preview/shaders/preview") / f, shaders / f,
+                      fs::copy_options::overwrite_existing);
+    PreviewOptions o = options(k_show);
+    o.shaderDir = root;
+    PreviewApp app(o);
+    const image::Image before = app.screenshot();
+    const std::string display = readFile(shaders / "display.frag");
+    const auto edit = [&](const std::string& text, int seconds) {
+        writeFileAtomically(shaders / "display.frag", text);
+        fs::last_write_time(
+            shaders / "display.frag",
+            fs::last_write_time(shaders / "display.frag") + std::chrono::seconds(seconds));
+    };
+
+    // A compile error: shown with the file's own name and line, the old program stays.
+    std::string broken = display;
+    broken.replace(broken.find("void main() {"), 13, "void main() { undefined_call();");
+    edit(broken, 1);
+    EXPECT_TRUE(app.pollFiles());
+    EXPECT_NE(app.error().find("shader reload failed"), std::string::npos) << app.error();
+    EXPECT_NE(app.error().find("preview/shaders/preview/display.frag:"), std::string::npos)
+        << app.error();
+    EXPECT_LE(maxDifference(app.screenshot(), before), 0.0);
+
+    // A working edit replaces the program: here, the display shows the negative.
+    std::string negative = display;
+    const std::string output = "o_color = vec4(clamp(finite, 0.0, 1.0), 1.0);";
+    negative.replace(negative.find(output), output.size(),
+                     "o_color = vec4(1.0 - clamp(finite, 0.0, 1.0), 1.0);");
+    edit(negative, 2);
+    EXPECT_TRUE(app.pollFiles());
+    EXPECT_TRUE(app.error().empty()) << app.error();
+    const image::Image after = app.screenshot();
+    EXPECT_NEAR(after.at(0, 0, 0), 1.0f, 1e-6f);  // the black corner outside the circle is white
+    EXPECT_NEAR(after.at(32, 32, 1), 1.0f - before.at(32, 32, 1), 1.0f / 255.0f);
+    fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace dustdome::preview
