@@ -1,0 +1,111 @@
+#pragma once
+// The reconstruction (paper 001 sections 3.1 and 3.2): fit the axisymmetric maps of
+// forward_model.h to two images by minimizing the sum of squared differences.
+//
+// Where we differ from the paper (docs/reconstruct.md, "Deviations"): L-BFGS-B with exact adjoint
+// gradients and non-negativity bounds instead of Powell's method; the maps and the global scalars
+// are optimized together; optional total-variation regularization (the paper's suggested cure for
+// its block artifacts); the inclination is refined by a scan and a golden-section search around
+// the best scan point, each trial a short coarse-level reconstruction, and the loss at every
+// trial is reported as the constraint the data put on the angle.
+#include "dustdome/reconstruct/forward_model.h"
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dustdome::reconstruct {
+
+// An image on the working grid, normalized (the inputs module scales its peak to 1), with
+// per-pixel weights (0: masked out, a field star or background).
+struct ObservedImage {
+    int width = 0, height = 0;
+    std::vector<double> values;
+    std::vector<double> weights;  // empty: all 1
+};
+
+enum class Pipeline {
+    Radio,     // paper 001 section 3.2.1: gas from U' (eq. 4), then dust from A (eq. 1)
+    Infrared,  // paper 001 section 3.2.2: dust from I (eq. 5), then gas from A (eq. 1)
+    // Section 6's future work: after the sequential pipeline, both maps and the scalars are
+    // refined together against both images.
+    JointRadio,
+    JointInfrared,
+};
+const char* pipelineName(Pipeline p);
+
+struct ProgressEvent {
+    std::string stage;  // "gas from radio", "dust from visible", "joint", "inclination search"
+    int level = 0;      // 0 finest
+    int levels = 0;
+    int width = 0, height = 0;  // the image at this level
+    int evaluation = 0;
+    double loss = 0.0;
+};
+
+struct ReconstructionSettings {
+    int levels = 3;  // coarse-to-fine levels (paper 001 section 3.1), each halving map and image
+    int maxIterations = 80;    // L-BFGS-B iterations per stage and level
+    int jointIterations = 60;  // the joint refinement at the finest level
+    double tvWeight = 0.0;     // total-variation weight (0: none)
+    double tvEpsilon = 1e-3;   // smooths |∇m| at 0 so the objective stays differentiable
+    ModelOptics optics;
+    MarchOptions march;
+    // Fixed angles; unset: orientation from the image covariance's principal axes and
+    // inclination from 90° (paper 001 section 3.1), then refined.
+    std::optional<double> inclinationDeg, orientationDeg;
+    bool refineAngles = true;
+    double inclinationScanStep = 10.0;  // the scan over [inclinationMin, 90]
+    double inclinationMin = 10.0;
+    double angleTolerance = 1.0;  // golden-section stopping width (degrees)
+    int searchImageSize = 32;     // trials run at the coarse levels up to this image size
+    int searchIterations = 40;    // L-BFGS-B iterations per stage and level in a trial
+    std::function<void(const ProgressEvent&)> progress;
+};
+
+struct ImageFit {
+    double loss = 0.0;  // Σ w r² / 2
+    double rms = 0.0;   // sqrt(Σ w r² / Σ w), in units of the image's peak
+    std::vector<double> rendered;
+};
+
+struct AngleTrial {
+    double inclinationDeg = 0.0, orientationDeg = 0.0;
+    double loss = 0.0;  // the summed loss of both images per pixel after the coarse trial fit
+};
+
+struct Reconstruction {
+    Nebula nebula;           // maps at the finest level, scalars
+    ImageGeometry geometry;  // of the finest level, with the final angles
+    Pipeline pipeline = Pipeline::Radio;
+    ImageFit first;    // the radio (U') or infrared image, emission only
+    ImageFit visible;  // the Hα image, full model
+    // Inclination trials (sorted by angle) and orientation trials: the loss profile.
+    std::vector<AngleTrial> inclinationProfile, orientationProfile;
+    // The inclinations whose trial loss is within twice the best trial's: how tightly the data
+    // constrain the angle (a heuristic interval, not a statistical confidence interval).
+    double inclinationLowDeg = 0.0, inclinationHighDeg = 0.0;
+    double initialOrientationDeg = 0.0;  // from the covariance
+    int evaluations = 0;                 // forward + adjoint evaluations in all
+};
+
+// The orientation of the symmetry axis (volumes::AxisymmetricPlacement convention) from the
+// principal axis of the intensity's second moments about (cx, cy) (paper 001 section 3.1).
+double principalAxisOrientation(const ObservedImage& img, double centerX, double centerY);
+
+// first: U' (radio, already converted by eq. 3) or I (infrared); visible: A. Both on one grid;
+// `pixelSize` in map units (the map spans ±0.5 max(W, H) pixelSize), the star at (cx, cy).
+Reconstruction reconstruct(const ObservedImage& first, const ObservedImage& visible, double centerX,
+                           double centerY, Pipeline pipeline,
+                           const ReconstructionSettings& settings);
+
+// The regularizer of --tv: weight · ∫ sqrt(|∇m|² + ε²) dA / A (forward differences, the mean
+// over the map's area), the smoothness paper 001 section 5.2 suggests against block artifacts.
+// Adds its gradient to *gradient when given.
+double totalVariation(const Map& m, double eps, std::vector<double>* gradient, double weight);
+
+// Paper 001 eq. 3: U' = 6.85e-10 · ν[GHz] · U[Jy], the Hα-equivalent of a radio image.
+double radioToHalpha(double jansky, double frequencyGHz);
+
+}  // namespace dustdome::reconstruct

@@ -1,0 +1,193 @@
+// Reconstructions of a known axisymmetric nebula (dustdome/reconstruct/synthetic.h) by both
+// pipelines of paper 001 and the joint optimization, with and without noise, at known
+// inclinations. Images are 32x32 (levels 8, 16, 32; angle trials at 16) to keep the suite short.
+#include "dustdome/reconstruct/synthetic.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <iostream>
+#include <random>
+
+namespace dustdome::reconstruct {
+namespace {
+
+using synthetic::syntheticPair;
+
+// The paper's image RMS on 128x128 images is 0.0172 and 0.0153 (section 5.2); the target
+// is 0.015 of the peak, which noise-free synthetic data must meet.
+constexpr double k_targetRms = 0.015;
+
+ReconstructionSettings testSettings() {
+    ReconstructionSettings s;
+    s.levels = 3;
+    s.maxIterations = 60;
+    s.searchImageSize = 16;
+    s.searchIterations = 60;  // trials converge further than at 128x128, where 40 suffice
+    return s;
+}
+
+Reconstruction run(const char* what, const synthetic::SyntheticPair& p, Pipeline pipeline,
+                   const ReconstructionSettings& s) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Reconstruction r = reconstruct(p.first, p.visible, p.centerX, p.centerY, pipeline, s);
+    std::cout << "[ " << what << " ] i " << r.geometry.inclinationDeg << " (" << r.inclinationLowDeg
+              << " to " << r.inclinationHighDeg << ") o " << r.geometry.orientationDeg << " rms "
+              << r.first.rms << " / " << r.visible.rms << " gas map error "
+              << synthetic::mapError(r.nebula.gas, synthetic::truthGas) << " dust map error "
+              << synthetic::mapError(r.nebula.dust, synthetic::truthDust) << " evaluations "
+              << r.evaluations << " "
+              << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
+              << " s\n";
+    return r;
+}
+
+TEST(Reconstruct, RadioPipelineAtKnownAngles) {
+    const auto p = syntheticPair(32, 73.0, 20.0, true);
+    ReconstructionSettings s = testSettings();
+    s.inclinationDeg = 73.0;
+    s.orientationDeg = 20.0;
+    const Reconstruction r = run("radio 73", p, Pipeline::Radio, s);
+    EXPECT_LT(r.first.rms, k_targetRms);
+    EXPECT_LT(r.visible.rms, k_targetRms);
+    // The gas is fixed by U' alone (eq. 4): a 16x32 map of the 128x256 truth. Bilinear cells of
+    // 1/16 on shells of width 0.15 misrepresent them by (h/w)²/8·2 ≈ 4% in L2; 0.1 allows the
+    // cells the images do not constrain (near the axis, where the revolved volume is small).
+    EXPECT_LT(synthetic::mapError(r.nebula.gas, synthetic::truthGas), 0.1);
+    // Not asserted: the dust map. With the gas fixed, one visible image constrains the dust
+    // only through the sum of its absorption and scattering along each ray; the fit reaches the
+    // target RMS with a dust map that is 60-70% off the truth (docs/reconstruct.md, "Limits").
+}
+
+TEST(Reconstruct, InfraredPipelineAtKnownAngles) {
+    const auto p = syntheticPair(32, 90.0, -30.0, false);
+    ReconstructionSettings s = testSettings();
+    s.inclinationDeg = 90.0;
+    s.orientationDeg = -30.0;
+    const Reconstruction r = run("infrared 90", p, Pipeline::Infrared, s);
+    EXPECT_LT(r.first.rms, k_targetRms);
+    EXPECT_LT(r.visible.rms, k_targetRms);
+    // The dust from I (eq. 5): as the gas above, with a narrower torus (w = 0.12, ≈ 6%).
+    EXPECT_LT(synthetic::mapError(r.nebula.dust, synthetic::truthDust), 0.1);
+    // The gas from A through the fixed dust: its errors add to the dust's.
+    EXPECT_LT(synthetic::mapError(r.nebula.gas, synthetic::truthGas), 0.3);
+}
+
+TEST(Reconstruct, RadioPipelineFindsTheInclination) {
+    const auto p = syntheticPair(32, 50.0, 20.0, true);
+    const Reconstruction r = run("radio 50 search", p, Pipeline::Radio, testSettings());
+    EXPECT_LT(r.visible.rms, k_targetRms);
+    EXPECT_LT(r.first.rms, k_targetRms);
+    // The truth lies inside the interval the loss profile gives, and the interval constrains it.
+    EXPECT_LE(r.inclinationLowDeg, 50.0);
+    EXPECT_GE(r.inclinationHighDeg, 50.0);
+    EXPECT_LT(r.inclinationHighDeg - r.inclinationLowDeg, 30.0);
+    EXPECT_NEAR(r.geometry.inclinationDeg, 50.0, 10.0);
+    // The covariance's principal axis starts the orientation within the golden search's ±15°.
+    EXPECT_NEAR(r.geometry.orientationDeg, 20.0, 3.0);
+    ASSERT_GE(r.inclinationProfile.size(), 9u);  // the 10° scan from 10° to 90° at least
+}
+
+TEST(Reconstruct, InfraredPipelineWithNoiseFindsTheInclination) {
+    const double noise = 0.01;
+    const auto p = syntheticPair(32, 90.0, 60.0, false, noise, 3);
+    const Reconstruction r = run("infrared 90 noise", p, Pipeline::Infrared, testSettings());
+    // A fit to noisy data cannot do much better than the noise (it has fewer unknowns, 512 map
+    // cells, than pixels, 1024, so at most sqrt(1/2) of it) and must not do much worse.
+    EXPECT_GT(r.visible.rms, 0.5 * noise);
+    EXPECT_LT(r.visible.rms, k_targetRms);
+    EXPECT_LT(r.first.rms, k_targetRms);
+    EXPECT_GE(r.inclinationHighDeg, 85.0);
+    EXPECT_NEAR(r.geometry.inclinationDeg, 90.0, 15.0);
+}
+
+TEST(Reconstruct, JointOptimizationImprovesOnTheSequentialPipeline) {
+    const auto p = syntheticPair(32, 73.0, 20.0, true);
+    ReconstructionSettings s = testSettings();
+    s.inclinationDeg = 73.0;
+    s.orientationDeg = 20.0;
+    const Reconstruction seq = run("radio 73", p, Pipeline::Radio, s);
+    const Reconstruction joint = run("joint radio 73", p, Pipeline::JointRadio, s);
+    // The joint stage starts from the sequential result and keeps the best point it evaluates.
+    EXPECT_LE(joint.first.loss + joint.visible.loss, seq.first.loss + seq.visible.loss);
+    EXPECT_LT(joint.visible.rms, k_targetRms);
+    EXPECT_LT(joint.first.rms, k_targetRms);
+}
+
+TEST(Reconstruct, PrincipalAxisOfAnElongatedImage) {
+    // An ellipse elongated along the axis at o = 30° (axisymmetric.h: the axis (-sin o, cos o)).
+    ObservedImage img{41, 41, std::vector<double>(41 * 41, 0.0), {}};
+    const double o = 30.0 * M_PI / 180.0;
+    for (int y = 0; y < 41; ++y)
+        for (int x = 0; x < 41; ++x) {
+            const double X = x + 0.5 - 20.5, Y = -(y + 0.5 - 20.5);
+            const double along = -std::sin(o) * X + std::cos(o) * Y,
+                         across = std::cos(o) * X + std::sin(o) * Y;
+            img.values[std::size_t(y * 41 + x)] =
+                std::exp(-along * along / 50.0 - across * across / 8.0);
+        }
+    // The 41-px window cuts the long axis (σ = 5) at 4σ, where the Gaussian is e^-8 ≈ 3e-4 of
+    // its peak: the second moments, and the angle, are off by that order (radians).
+    EXPECT_NEAR(principalAxisOrientation(img, 20.5, 20.5), 30.0, 3e-4 * 180.0 / M_PI);
+}
+
+TEST(Reconstruct, RadioToHalphaIsEquationThree) {
+    EXPECT_DOUBLE_EQ(radioToHalpha(2.0, 5.0), 6.85e-10 * 5.0 * 2.0);
+}
+
+}  // namespace
+}  // namespace dustdome::reconstruct
+
+namespace dustdome::reconstruct {
+namespace {
+
+TEST(Reconstruct, TotalVariationGradientMatchesFiniteDifferences) {
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    Map m(5, 8, 1.0, 1.0);
+    for (double& v : m.values) v = u(rng);
+    std::vector<double> g(m.size(), 0.0);
+    const double eps = 1e-2, w = 0.3;
+    totalVariation(m, eps, &g, w);
+    for (std::size_t i = 0; i < m.size(); ++i) {
+        const double h = 1e-6, v0 = m.values[i];
+        m.values[i] = v0 + h;
+        const double plus = totalVariation(m, eps, nullptr, w);
+        m.values[i] = v0 - h;
+        const double minus = totalVariation(m, eps, nullptr, w);
+        m.values[i] = v0;
+        // Central differences: h² |f'''| / 6 with |f'''| ≲ w / (ε² cell²)·area ≈ 1e-8.
+        EXPECT_NEAR(g[i], (plus - minus) / (2.0 * h), 1e-6) << "cell " << i;
+    }
+    // A constant map has only the ε floor: w ε.
+    const Map flat(5, 8, 1.0, 1.0, 0.7);
+    EXPECT_NEAR(totalVariation(flat, eps, nullptr, w), w * eps, 1e-15);
+}
+
+TEST(Reconstruct, TotalVariationSmoothsTheMapFittedToNoisyData) {
+    const auto p = syntheticPair(32, 90.0, 0.0, true, 0.02, 4);
+    ReconstructionSettings s = testSettings();
+    s.inclinationDeg = 90.0;
+    s.orientationDeg = 0.0;
+    const Reconstruction plain =
+        reconstruct(p.first, p.visible, p.centerX, p.centerY, Pipeline::Radio, s);
+    s.tvWeight = 1e-4;
+    const Reconstruction smooth =
+        reconstruct(p.first, p.visible, p.centerX, p.centerY, Pipeline::Radio, s);
+    const double tvPlain = totalVariation(plain.nebula.gas, 1e-3, nullptr, 1.0);
+    const double tvSmooth = totalVariation(smooth.nebula.gas, 1e-3, nullptr, 1.0);
+    std::cout << "[ tv ] gas TV " << tvPlain << " -> " << tvSmooth << ", map error "
+              << synthetic::mapError(plain.nebula.gas, synthetic::truthGas) << " -> "
+              << synthetic::mapError(smooth.nebula.gas, synthetic::truthGas) << ", rms "
+              << plain.first.rms << " -> " << smooth.first.rms << "\n";
+    EXPECT_LT(tvSmooth, tvPlain);
+    // With 2% noise the unregularized gas map follows the noise; TV brings it closer to the
+    // truth (measured 0.127 -> 0.085).
+    EXPECT_LT(synthetic::mapError(smooth.nebula.gas, synthetic::truthGas),
+              synthetic::mapError(plain.nebula.gas, synthetic::truthGas));
+    // The regularized fit still explains the data to about the noise.
+    EXPECT_LT(smooth.first.rms, 1.5 * 0.02);
+}
+
+}  // namespace
+}  // namespace dustdome::reconstruct
