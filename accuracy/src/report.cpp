@@ -366,21 +366,24 @@ std::string writeAccuracyReport(const ReportOptions& options) {
             v += (time ? results[si][ci].ms : results[si][ci].error.display) / double(specs.size());
         return v;
     };
-    md << "### Proposed preset names and descriptions\n\n"
-       << "From this run (mean display error, mean CPU time relative to draft):\n\n"
-       << "| preset | proposed name | description | display error | time |\n|---|---|---|---|---|\n";
+    md << "### What each preset costs and is worth\n\n"
+       << "From this run (mean display error, mean CPU time relative to draft). `dustdome render` renders "
+          "every preset with the automatic multires levels (never more than the preset's): for final that is "
+          "the row \"final, auto levels\"; draft has none to lower and preview's one level is kept or dropped "
+          "by the same rule.\n\n"
+       << "| preset | step (voxels) | multires levels | display error | time |\n|---|---|---|---|---|\n";
     const double draftMs = std::max(meanOf(0, true), 1e-9);
-    const char* names[] = {"quick", "balanced", "fine"};
-    const char* descriptions[] = {
-        "voxel-length steps, no multires: layout and timing checks",
-        "half-voxel steps, one multires level",
-        "quarter-voxel steps; use the automatic multires levels (row \"final, auto levels\"), not a fixed 3"};
-    for (std::size_t ci = 0; ci < 3; ++ci)
-        md << "| " << configs[ci].name << " | " << names[ci] << " | " << descriptions[ci] << " | " << pct(meanOf(ci, false))
-           << " | " << fmt("%.1fx", meanOf(ci, true) / draftMs) << " |\n";
-    md << "| final, auto levels | fine | (as proposed) | " << pct(meanOf(autoIndex, false)) << " | "
+    const scene::QualityPreset presets[] = {scene::QualityPreset::Draft, scene::QualityPreset::Preview,
+                                            scene::QualityPreset::Final};
+    for (std::size_t ci = 0; ci < 3; ++ci) {
+        const render::MarchSettings m = render::presetSettings(presets[ci]);
+        md << "| " << configs[ci].name << " | " << fmt("%g", m.stepVoxels) << " | " << m.multiresLevels << " (fixed) | "
+           << pct(meanOf(ci, false)) << " | " << fmt("%.1fx", meanOf(ci, true) / draftMs) << " |\n";
+    }
+    md << "| final, auto levels | " << fmt("%g", render::presetSettings(scene::QualityPreset::Final).stepVoxels)
+       << " | automatic, at most 3 | " << pct(meanOf(autoIndex, false)) << " | "
        << fmt("%.1fx", meanOf(autoIndex, true) / draftMs) << " |\n\n"
-       << "The fixed 3 levels of today's final preset over-brighten wherever the camera is near a star (inside "
+       << "Fixed 3 levels over-brighten wherever the camera is near a star (inside "
           "scenes): see the per-scene tables. Errors of 10-30% that remain at every setting are the model's "
           "(the voxel table's sphere approximation, the pyramid's averaging, the star's 3/R² voxel), not the "
           "march's: step and termination change them by a point or two.\n\n";
