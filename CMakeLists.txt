@@ -56,11 +56,11 @@ endif()
 add_subdirectory(core)
 add_subdirectory(timeline)
 add_subdirectory(fisheye)
-# subdirectory: sequence
-# subdirectory: accuracy
-# subdirectory: farm
-# subdirectory: preview
-# subdirectory: reconstruct
+add_subdirectory(sequence)
+add_subdirectory(accuracy)
+add_subdirectory(farm)
+add_subdirectory(preview)
+add_subdirectory(reconstruct)
 add_subdirectory(tools)
 if(DUSTDOME_BUILD_TESTS)
   add_subdirectory(tests)

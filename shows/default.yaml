@@ -25,7 +25,7 @@ camera:
     constant_speed: true
   look_at: [0, 0, 0]
   up: [0, 1, 0]
-  exposure: 0.5
+  exposure: -0.5
 nebula:
   dust:
     density: 1.0       # tau_sct per pc at relative density 1
@@ -36,8 +36,11 @@ nebula:
       bubble_radius: 0.28
       falloff_length: 0.35
       cloud_direction: [0.4, 0.3, -1]
-      noise_amplitude: 1.0
-      noise_frequency: 8
+      # The fractal noise is normalized by the sum of its octaves' amplitudes, so its values are
+      # small (a few tenths at most): at amplitude 1 the dust looks smooth, at 5 it breaks into
+      # the clumps and lanes of a reflection nebula (density *= max(0, 1 + amplitude * noise)).
+      noise_amplitude: 5.0
+      noise_frequency: 5
       noise_octaves: 5
       noise_persistence: 0.6
   optics: {albedo: 0.6, g: 0.6, rv: 3.1}

@@ -18,9 +18,9 @@ target_link_libraries(dustdome PRIVATE dustdome_core dustdome_render dustdome_co
 dustdome_embed_files(dustdome NAMESPACE embedded_shows ROOT ${PROJECT_SOURCE_DIR}/shows
   FILES ${PROJECT_SOURCE_DIR}/shows/default.yaml)
 # Each area's library (one line each).
-# link: sequence
-# link: accuracy
-# link: farm
-# link: preview
-# link: reconstruct
+target_link_libraries(dustdome PRIVATE dustdome_sequence)
+target_link_libraries(dustdome PRIVATE dustdome_accuracy)
+target_link_libraries(dustdome PRIVATE dustdome_farm)
+target_link_libraries(dustdome PRIVATE dustdome_preview)
+target_link_libraries(dustdome PRIVATE dustdome_reconstruct)
 install(TARGETS dustdome EXPORT dustdomeTargets)
