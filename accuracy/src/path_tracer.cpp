@@ -32,22 +32,6 @@ constexpr double k_minAlbedo = 1e-6;
 // that keeps dense scenes affordable and thin ones well sampled (tracePath).
 constexpr double k_directPerCrossing = 16.0;
 
-bool clipToBox(const volumes::Box& box, const glm::dvec3& o, const glm::dvec3& d, double& t0, double& t1) {
-    t0 = 0.0;
-    t1 = std::numeric_limits<double>::infinity();
-    for (int a = 0; a < 3; ++a) {
-        const double lo = box.origin[a], hi = box.origin[a] + box.size[a];
-        if (d[a] == 0.0) {
-            if (o[a] < lo || o[a] > hi) return false;
-            continue;
-        }
-        double ta = (lo - o[a]) / d[a], tb = (hi - o[a]) / d[a];
-        if (ta > tb) std::swap(ta, tb);
-        t0 = std::max(t0, ta);
-        t1 = std::min(t1, tb);
-    }
-    return t0 < t1;
-}
 
 // One channel of the scene as a Medium (transport.h): σ_ext(x) = s_c · dust(x), with
 // s_c = densityScale · k_c / a (DESIGN.md "Channels", "Albedo and depths"), over the union of the
@@ -64,7 +48,7 @@ struct SceneChannel {
     double extent = 1.0;  // the bounds' longest edge
 
     bool clip(const glm::dvec3& o, const glm::dvec3& d, double& t0, double& t1) const {
-        return clipToBox(bounds, o, d, t0, t1);
+        return bounds.clipRay(o, d, t0, t1);
     }
     double majorant() const { return sigmaMajorant; }
     double sigmaExt(const glm::dvec3& x) const { return scale * double(dust->sample(x)); }

@@ -25,23 +25,6 @@ Channels toChannels(const optics::Rgb& c) { return {c.r, c.g, c.b}; }
 constexpr double k_minAlbedo = 1e-6;
 
 // The ray's entry and exit distances through a box (slab method), or false if it misses.
-bool clipToBox(const volumes::Box& box, const glm::dvec3& o, const glm::dvec3& d, double& t0,
-               double& t1) {
-    t0 = 0.0;
-    t1 = std::numeric_limits<double>::infinity();
-    for (int a = 0; a < 3; ++a) {
-        const double lo = box.origin[a], hi = box.origin[a] + box.size[a];
-        if (d[a] == 0.0) {
-            if (o[a] < lo || o[a] > hi) return false;
-            continue;
-        }
-        double ta = (lo - o[a]) / d[a], tb = (hi - o[a]) / d[a];
-        if (ta > tb) std::swap(ta, tb);
-        t0 = std::max(t0, ta);
-        t1 = std::min(t1, tb);
-    }
-    return t0 < t1;
-}
 
 }  // namespace
 
@@ -59,7 +42,7 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
 
     double t0, t1;
     const glm::dvec3 d = glm::normalize(direction);
-    if (clipToBox(dust.box(), origin, d, t0, t1)) {
+    if (dust.box().clipRay(origin, d, t0, t1)) {
         t1 = std::min(t1, maxDistance);
         const double l = dust.voxelLength();
         // The voxel sphere of equal volume (DESIGN.md): R = l (3/4π)^{1/3}; the mean of 1/r²

@@ -2,8 +2,11 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <utility>
 
 namespace dustdome::volumes {
 
@@ -58,6 +61,23 @@ double dustContent(const DustGrid& grid) {
     for (float v : grid.values()) sum += static_cast<double>(v);
     const glm::dvec3 e = grid.voxelSize();
     return sum * e.x * e.y * e.z;
+}
+
+bool Box::clipRay(const glm::dvec3& o, const glm::dvec3& d, double& t0, double& t1) const {
+    t0 = 0.0;
+    t1 = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a) {
+        const double lo = origin[a], hi = origin[a] + size[a];
+        if (d[a] == 0.0) {
+            if (o[a] < lo || o[a] > hi) return false;
+            continue;
+        }
+        double ta = (lo - o[a]) / d[a], tb = (hi - o[a]) / d[a];
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+    }
+    return t0 < t1;
 }
 
 }  // namespace dustdome::volumes

@@ -52,6 +52,9 @@ struct Box {
                p.y <= origin.y + size.y && p.z <= origin.z + size.z;
     }
     bool operator==(const Box&) const = default;
+    // The ray o + t d inside the box (slab method): [t0, t1] with t0 >= 0 (o may be inside);
+    // false when the ray misses it. Axis-parallel rays are handled without 0 · Inf.
+    bool clipRay(const glm::dvec3& o, const glm::dvec3& d, double& t0, double& t1) const;
     // Throws dustdome::Error naming `what` when a size is not positive and finite.
     void validate(const std::string& what) const;
 };
