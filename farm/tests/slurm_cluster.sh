@@ -39,7 +39,7 @@ _sc_reap_leftovers() {
   local pid dir
   while read -r pid dir; do
     [[ -n $pid && -n $dir && -r /proc/$pid/cmdline ]] || continue
-    if tr '\0' ' ' <"/proc/$pid/cmdline" | grep -qF -- "$dir"; then
+    if grep -qF -- "$dir" <<<"$(tr '\0' ' ' <"/proc/$pid/cmdline")"; then
       _sc_log "stopping leftover daemon $pid of an earlier run ($dir)"
       kill "$pid" 2>/dev/null || true
     fi
@@ -47,7 +47,7 @@ _sc_reap_leftovers() {
   sleep 1
   while read -r pid dir; do
     [[ -n $pid && -r /proc/$pid/cmdline ]] || continue
-    if tr '\0' ' ' <"/proc/$pid/cmdline" | grep -qF -- "$dir"; then kill -9 "$pid" 2>/dev/null || true; fi
+    if grep -qF -- "$dir" <<<"$(tr '\0' ' ' <"/proc/$pid/cmdline")"; then kill -9 "$pid" 2>/dev/null || true; fi
   done <"$SLURM_CLUSTER_REGISTRY"
   rm -f "$SLURM_CLUSTER_REGISTRY"
 }
@@ -72,10 +72,10 @@ slurm_cluster_stop() {
   local pid
   # Jobs still queued or running (a test that failed or timed out) are cancelled first, so that
   # no slurmstepd or task outlives the cluster.
-  if ((${#_sc_pids[@]} > 1)) && squeue -h -o %i 2>/dev/null | grep -q .; then
+  if ((${#_sc_pids[@]} > 1)) && grep -q . <<<"$(squeue -h -o %i 2>/dev/null)"; then
     scancel --quiet --full --user=root 2>/dev/null || true
     for _ in $(seq 1 25); do
-      squeue -h -o %i 2>/dev/null | grep -q . || break
+      grep -q . <<<"$(squeue -h -o %i 2>/dev/null)" || break
       sleep 0.2
     done
   fi

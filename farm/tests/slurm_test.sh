@@ -34,7 +34,9 @@ fail() {
 # Waits for every task of job $1 to leave the queue, then checks each finished COMPLETED.
 wait_for_job() {
   local id=$1 tasks=$2 t=0
-  while squeue -h -j "$id" -o %i 2>/dev/null | grep -q .; do
+  # Here-strings, not `squeue | grep -q`: under pipefail, grep -q closing the pipe early can
+  # SIGPIPE the writer and end the wait while the job still runs.
+  while grep -q . <<<"$(squeue -h -j "$id" -o %i 2>/dev/null)"; do
     ((t++ < job_timeout * 2)) || fail "job $id still queued or running after ${job_timeout}s: $(squeue -j "$id" 2>&1)"
     sleep 0.5
   done

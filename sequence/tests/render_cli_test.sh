@@ -6,6 +6,8 @@
 # no partial file; bad --frames fail with a clear message. Arguments: the dustdome binary, the
 # source directory, a scratch directory.
 set -euo pipefail
+# Say which command failed (a failing grep or a crash inside $(...) is otherwise silent).
+trap 'echo "render_cli_test.sh:$LINENO: failed (exit $?): $BASH_COMMAND" >&2' ERR
 exe=$1 src=$2 work=$3
 rm -rf "$work"
 mkdir -p "$work"
@@ -23,7 +25,8 @@ for show in "$src"/shows/*.yaml; do
     png=$(find "$out" -name '*.png' | head -1)
     [[ -n $exr && -n $png ]] || { echo "$name: no frame written"; exit 1; }
     info=$(oiiotool --info -v "$exr")
-    echo "$info" | head -12
+    # Not `echo | head`: under pipefail, head closing early would fail the test with SIGPIPE.
+    head -12 <<<"$info"
     grep -q '64 x  *64, 4 channel' <<<"$info"
     grep -q 'channel list: R, G, B, A' <<<"$info"
     grep -Eq 'dustdome:showHash: "[0-9a-f]{16}"' <<<"$info"
@@ -33,7 +36,7 @@ for show in "$src"/shows/*.yaml; do
     grep -q 'dustdome:parameters: "{' <<<"$info"
     grep -q 'dustdome:time: ' <<<"$info"
     grep -q 'chromaticities: ' <<<"$info"
-    oiiotool --info "$png" | grep -q '64 x  *64, 4 channel'
+    grep -q '64 x  *64, 4 channel' <<<"$(oiiotool --info "$png")"
     # The same command with --resume finds the frame complete and renders nothing.
     again=$("$exe" render "$show" --frames "$first" "${small[@]}" --out "$out" --png --resume)
     grep -q '0 frames rendered, 1 already complete' <<<"$again" || { echo "$again"; exit 1; }
