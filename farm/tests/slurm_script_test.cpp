@@ -5,6 +5,7 @@
 #include "dustdome/farm/slurm.h"
 
 #include "dustdome/testing/error_of.h"
+#include "dustdome/testing/scratch.h"
 
 #include <gtest/gtest.h>
 
@@ -20,18 +21,9 @@ namespace {
 namespace fs = std::filesystem;
 using testing::errorOf;
 
-struct Scratch {
-    fs::path dir;
-    explicit Scratch(const std::string& name)
-        : dir(fs::path(DUSTDOME_BINARY_DIR) / "test-scratch" / "farm" /
-              (name + "-" + std::to_string(::getpid()))) {
-        fs::remove_all(dir);
-        fs::create_directories(dir);
-    }
-    ~Scratch() {
-        std::error_code ec;
-        fs::remove_all(dir, ec);
-    }
+// A fresh folder per test (tests/support).
+struct Scratch : testing::Scratch {
+    explicit Scratch(const std::string& name) : testing::Scratch("farm", name) {}
 };
 
 void writeExecutable(const fs::path& p, const std::string& text) {

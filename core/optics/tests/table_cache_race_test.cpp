@@ -5,6 +5,7 @@
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/base/error.h"
 #include "dustdome/optics/table_cache.h"
+#include "dustdome/testing/scratch.h"
 
 #include <gtest/gtest.h>
 
@@ -26,18 +27,9 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-struct Scratch {
-    fs::path dir;
-    explicit Scratch(const std::string& name)
-        : dir(fs::path(DUSTDOME_BINARY_DIR) / "test-scratch" / "optics" /
-              (name + "-" + std::to_string(::getpid()))) {
-        fs::remove_all(dir);
-        fs::create_directories(dir);
-    }
-    ~Scratch() {
-        std::error_code ec;
-        fs::remove_all(dir, ec);
-    }
+// A fresh folder per test (tests/support).
+struct Scratch : testing::Scratch {
+    explicit Scratch(const std::string& name) : testing::Scratch("optics", name) {}
 };
 
 // Big enough that racers overlap (tens of milliseconds), small enough for a unit test.

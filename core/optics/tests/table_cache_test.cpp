@@ -6,6 +6,7 @@
 #include "dustdome/image/exr.h"
 #include "dustdome/optics/animated_tables.h"
 #include "dustdome/optics/table_io.h"
+#include "dustdome/testing/scratch.h"
 
 #include <gtest/gtest.h>
 
@@ -20,19 +21,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A fresh directory per test under the build tree, removed when the test ends.
-struct Scratch {
-    fs::path dir;
-    explicit Scratch(const std::string& name)
-        : dir(fs::path(DUSTDOME_BINARY_DIR) / "test-scratch" / "optics" /
-              (name + "-" + std::to_string(::getpid()))) {
-        fs::remove_all(dir);
-        fs::create_directories(dir);
-    }
-    ~Scratch() {
-        std::error_code ec;
-        fs::remove_all(dir, ec);
-    }
+// A fresh folder per test (tests/support).
+struct Scratch : testing::Scratch {
+    explicit Scratch(const std::string& name) : testing::Scratch("optics", name) {}
 };
 
 ScatteringTableParams smallParams() {
