@@ -9,6 +9,8 @@
 //   bool clip(o, d, t0, t1) const  -- the ray's parameter interval inside the medium's support
 //   double majorant() const        -- σ̄ ≥ σ_ext(x) everywhere in the support (> 0)
 //   double sigmaExt(x) const       -- the extinction coefficient σ_ext = σ_sct / a (1/length)
+#include "dustdome/base/random.h"
+
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
@@ -19,39 +21,13 @@
 
 namespace dustdome::accuracy::detail {
 
-// SplitMix64 (Steele, Lea & Flood 2014) seeds xoshiro256+ (Blackman & Vigna 2018); each pixel or
-// photon block gets its own stream from (seed, stream id), so results never depend on which
-// thread ran what.
-inline std::uint64_t splitMix64(std::uint64_t& state) {
-    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
-
-class Rng {
+// xoshiro256+ (core/base random.h); each pixel or photon block gets its own stream from
+// (seed, stream id), so results never depend on which thread ran what.
+class Rng : public Xoshiro256Plus {
 public:
-    Rng(std::uint64_t seed, std::uint64_t stream) {
-        std::uint64_t s = seed ^ (stream * 0xD1B54A32D192ED03ull);
-        for (auto& v : m_s) v = splitMix64(s);
-    }
-    // Uniform in [0, 1): the top 53 bits of xoshiro256+.
-    double uniform() {
-        const std::uint64_t result = m_s[0] + m_s[3];
-        const std::uint64_t t = m_s[1] << 17;
-        m_s[2] ^= m_s[0];
-        m_s[3] ^= m_s[1];
-        m_s[1] ^= m_s[2];
-        m_s[0] ^= m_s[3];
-        m_s[2] ^= t;
-        m_s[3] = (m_s[3] << 45) | (m_s[3] >> 19);
-        return double(result >> 11) * 0x1.0p-53;
-    }
+    Rng(std::uint64_t seed, std::uint64_t stream) : Xoshiro256Plus(seed ^ (stream * 0xD1B54A32D192ED03ull)) {}
     // An exponential free path of unit rate: −ln(1 − ξ), finite since 1 − ξ ≥ 2^-53.
     double exponential() { return -std::log(1.0 - uniform()); }
-
-private:
-    std::uint64_t m_s[4];
 };
 
 // A unit vector at cosine mu from d with a uniform azimuth (the scattering geometry of paper 000's

@@ -1,52 +1,28 @@
 #pragma once
 // The photon random walk shared by the voxel table (scattering_table.cpp) and the slab used to
 // validate it against published results (tests). Internal header.
+#include "dustdome/base/random.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 
 namespace dustdome::optics::detail {
 
-// SplitMix64 (Steele, Lea & Flood 2014): seeds the per-block streams from (seed, row, block).
-inline std::uint64_t splitMix64(std::uint64_t& state) {
-    std::uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-}
-
-// xoshiro256+ (Blackman & Vigna 2018), for doubles from the top 53 bits.
-class Rng {
+// xoshiro256+ (core/base random.h), seeded per photon block from (seed, row, block).
+class Rng : public Xoshiro256Plus {
 public:
-    explicit Rng(std::uint64_t seed) {
-        std::uint64_t sm = seed;
-        for (auto& w : m_s) w = splitMix64(sm);
-    }
-    Rng(std::uint64_t seed, std::uint64_t stream1, std::uint64_t stream2) {
+    explicit Rng(std::uint64_t seed) : Xoshiro256Plus(seed) {}
+    Rng(std::uint64_t seed, std::uint64_t stream1, std::uint64_t stream2)
+        : Xoshiro256Plus(streamState(seed, stream1, stream2)) {}
+
+private:
+    static std::uint64_t streamState(std::uint64_t seed, std::uint64_t stream1, std::uint64_t stream2) {
         std::uint64_t sm = seed;
         std::uint64_t mixed = splitMix64(sm) ^ stream1;
         mixed = splitMix64(mixed) ^ stream2;
-        std::uint64_t st = splitMix64(mixed);
-        for (auto& w : m_s) w = splitMix64(st);
+        return splitMix64(mixed);
     }
-    std::uint64_t next() {
-        const std::uint64_t result = m_s[0] + m_s[3];
-        const std::uint64_t t = m_s[1] << 17;
-        m_s[2] ^= m_s[0];
-        m_s[3] ^= m_s[1];
-        m_s[1] ^= m_s[2];
-        m_s[0] ^= m_s[3];
-        m_s[2] ^= t;
-        m_s[3] = (m_s[3] << 45) | (m_s[3] >> 19);
-        return result;
-    }
-    // Uniform in [0, 1).
-    double uniform() { return double(next() >> 11) * 0x1.0p-53; }
-    // Uniform in (0, 1], for logarithms.
-    double uniformOpenZero() { return double((next() >> 11) + 1) * 0x1.0p-53; }
-
-private:
-    std::uint64_t m_s[4];
 };
 
 struct Vec3 {
