@@ -20,16 +20,9 @@ using accuracy::testing::allFinite;
 using accuracy::testing::makeScene;
 
 namespace {
-const volumes::Box k_box{{-1, -1, -1}, {2, 2, 2}};
-// τ per voxel from 0 to 1e4 on 8 voxels over 2 pc (voxel 0.25 pc: σ = 4 τ per pc).
-const double k_tauPerVoxel[] = {0.0, 1e-6, 1e-3, 0.1, 1.0, 10.0, 100.0, 1e3, 1e4};
-
-double sum(const image::Image& img, std::size_t c) {
-    double s = 0.0;
-    for (int y = 0; y < img.height; ++y)
-        for (int x = 0; x < img.width; ++x) s += double(img.at(x, y, c));
-    return s;
-}
+const volumes::Box& k_box = accuracy::testing::k_extremesBox;
+using accuracy::testing::k_tauPerVoxel;
+const auto sum = accuracy::testing::channelSum;
 }  // namespace
 
 TEST(ExtremesRenderCpu, DenserDustInFrontOfAStarDimsItMonotonically) {

@@ -1,6 +1,7 @@
 #pragma once
 // Small owned scenes for the extremes suite (the render tests' helpers live in core/render/tests
 // and are not shared; these are independent on purpose).
+#include "dustdome/image/exr.h"
 #include "dustdome/optics/extinction.h"
 #include "dustdome/optics/scattering_table.h"
 #include "dustdome/render/render_scene.h"
@@ -65,6 +66,19 @@ inline bool allFinite(const std::vector<float>& v) {
     for (float x : v)
         if (!std::isfinite(x)) return false;
     return true;
+}
+
+// The 2 pc box of the renderer extremes (CPU and GPU) and its per-voxel optical depths from 0 to
+// 1e4 (on 8 voxels over 2 pc, voxel 0.25 pc: σ = 4 τ per pc).
+inline const volumes::Box k_extremesBox{{-1, -1, -1}, {2, 2, 2}};
+inline constexpr double k_tauPerVoxel[] = {0.0, 1e-6, 1e-3, 0.1, 1.0, 10.0, 100.0, 1e3, 1e4};
+
+// The sum of channel c over an image.
+inline double channelSum(const image::Image& img, std::size_t c) {
+    double s = 0.0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) s += double(img.at(x, y, c));
+    return s;
 }
 
 }  // namespace dustdome::accuracy::testing
