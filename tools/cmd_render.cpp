@@ -227,6 +227,9 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
     b->add_option("--max-stars", options->maxStars, "leave out the configurations with more stars")
         ->check(CLI::Range(1, 5));
     b->add_flag("--quick", options->quick, "a small smoke run (128x128, 48^3, 2 runs)");
+    b->add_option("--shader-root", options->shaderRoot,
+                  "read the ray-caster's shaders from this source tree instead of the built-in copies")
+        ->check(CLI::ExistingDirectory);
     b->callback([options] {
         const auto ctx = gl::HeadlessContext::create();
         const render::RenderBenchResult r = render::runRenderBench(*options);

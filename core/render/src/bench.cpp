@@ -64,12 +64,18 @@ struct BenchScene {
     }
 };
 
+gl::ShaderLibrary libraryAt(const std::filesystem::path& root) {
+    gl::ShaderLibrary library({gl_shaders::embeddedFiles(), render_shaders::embeddedFiles()});
+    if (!root.empty()) library.setSourceRoot(root);
+    return library;
+}
+
 // The trivial one-fetch kernel (shaders/render/trivial_march.comp) over one view's rays.
 class TrivialMarch {
 public:
-    TrivialMarch(const volumes::DustGrid& dust, const View& view, double step)
-        : m_library({gl_shaders::embeddedFiles(), render_shaders::embeddedFiles()}),
-          m_program(m_library, "render/trivial_march.comp"), m_width(view.width), m_height(view.height) {
+    TrivialMarch(const volumes::DustGrid& dust, const View& view, double step,
+                 const std::filesystem::path& shaderRoot)
+        : m_library(libraryAt(shaderRoot)), m_program(m_library, "render/trivial_march.comp"), m_width(view.width), m_height(view.height) {
         GLuint id = 0;
         glCreateTextures(GL_TEXTURE_3D, 1, &id);
         m_dust = gl::Texture(id);
@@ -145,7 +151,8 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
     const RenderCamera camera{{0, 0, 3.2}, glm::dmat3(1.0)};
     const View view = perspectiveView(camera, 40, size, size);
     GpuRenderer renderer;
-    TrivialMarch trivial(bench.dust, view, settings.stepVoxels);
+    if (!options.shaderRoot.empty()) renderer.setShaderSourceRoot(options.shaderRoot);
+    TrivialMarch trivial(bench.dust, view, settings.stepVoxels, options.shaderRoot);
     result.trivial.name = "trivial one-fetch march";
     std::uint32_t samples = 0;
     trivial.run(samples);  // warm-up

@@ -54,7 +54,9 @@ gl::Texture upload3D(const volumes::Grid<T>& grid, GLint filter) {
 }
 
 // The densest voxel of each block of k³ voxels, dilated by one voxel on every side, because
-// trilinear sampling within a block reads the neighbouring block's edge voxels.
+// trilinear sampling within a block reads the neighbouring block's edge voxels; then the densest
+// of each block's 3³ neighbourhood, because march.comp tests a chunk of samples shorter than a
+// block edge at its first sample only.
 volumes::DustGrid occupancy(const volumes::DustGrid& dust, int k) {
     const volumes::GridDims& n = dust.dims();
     const volumes::GridDims b{(n.nx + k - 1) / k, (n.ny + k - 1) / k, (n.nz + k - 1) / k};
@@ -71,10 +73,21 @@ volumes::DustGrid occupancy(const volumes::DustGrid& dust, int k) {
                             m = std::max(m, dust.at(x, y, z));
                 occ.at(bx, by, bz) = m;
             }
-    return occ;
+    volumes::DustGrid dilated = occ;
+    for (int bz = 0; bz < b.nz; ++bz)
+        for (int by = 0; by < b.ny; ++by)
+            for (int bx = 0; bx < b.nx; ++bx) {
+                float m = 0.0f;
+                for (int z = std::max(0, bz - 1); z <= std::min(b.nz - 1, bz + 1); ++z)
+                    for (int y = std::max(0, by - 1); y <= std::min(b.ny - 1, by + 1); ++y)
+                        for (int x = std::max(0, bx - 1); x <= std::min(b.nx - 1, bx + 1); ++x)
+                            m = std::max(m, occ.at(x, y, z));
+                dilated.at(bx, by, bz) = m;
+            }
+    return dilated;
 }
 
-// Interleaves up to four grids of one pyramid level into an RGBA32F texture (missing channels are
+// Interleaves up to four grids of one pyramid level into one float texture (missing channels are
 // zero), so that one trilinear fetch reads all four: trilinear filtering is per channel, so each
 // channel samples exactly as its own R32F texture would.
 gl::Texture uploadPacked(const std::array<const volumes::DustGrid*, 4>& grids) {
@@ -87,17 +100,24 @@ gl::Texture uploadPacked(const std::array<const volumes::DustGrid*, 4>& grids) {
     DD_CHECK(first != nullptr);
     const volumes::GridDims& n = first->dims();
     const std::size_t count = std::size_t(n.nx) * std::size_t(n.ny) * std::size_t(n.nz);
-    std::vector<float> rgba(count * 4, 0.0f);
-    for (std::size_t c = 0; c < 4; ++c) {
+    // Only as many channels as the last grid given: a one-star pass's dust and depth travel as
+    // RG32F, which llvmpipe fetches as fast as R32F (RGBA32F is ~15% slower; docs/performance.md).
+    std::size_t channels = 0;
+    for (std::size_t c = 0; c < 4; ++c)
+        if (grids[c]) channels = c + 1;
+    std::vector<float> texels(count * channels, 0.0f);
+    for (std::size_t c = 0; c < channels; ++c) {
         if (!grids[c]) continue;
         DD_CHECK(grids[c]->dims().nx == n.nx && grids[c]->dims().ny == n.ny && grids[c]->dims().nz == n.nz);
         const float* v = grids[c]->values().data();
-        for (std::size_t i = 0; i < count; ++i) rgba[i * 4 + c] = v[i];
+        for (std::size_t i = 0; i < count; ++i) texels[i * channels + c] = v[i];
     }
+    static constexpr GLenum k_internal[4] = {GL_R32F, GL_RG32F, GL_RGB32F, GL_RGBA32F};
+    static constexpr GLenum k_format[4] = {GL_RED, GL_RG, GL_RGB, GL_RGBA};
     gl::Texture tex = makeTexture(GL_TEXTURE_3D);
-    glTextureStorage3D(tex.id(), 1, GL_RGBA32F, n.nx, n.ny, n.nz);
+    glTextureStorage3D(tex.id(), 1, k_internal[channels - 1], n.nx, n.ny, n.nz);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
-    glTextureSubImage3D(tex.id(), 0, 0, 0, 0, n.nx, n.ny, n.nz, GL_RGBA, GL_FLOAT, rgba.data());
+    glTextureSubImage3D(tex.id(), 0, 0, 0, 0, n.nx, n.ny, n.nz, k_format[channels - 1], GL_FLOAT, texels.data());
     setFilter(tex.id(), GL_LINEAR);
     return tex;
 }
@@ -144,6 +164,35 @@ struct GpuRenderer::Impl {
     float tableStep = 1.0f;      // the source's row spacing in τ
     bool tableZeroNode = false;  // a row at τ = 0 below τ_min
     gl::Texture dummy3D;  // bound to unused sampler units
+
+    // The march's output images per level, sized to the rendered region and kept between renders
+    // (allocating and clearing them cost llvmpipe more than an empty march).
+    struct Target {
+        gl::Texture radiance, transmittance;
+        int width = 0, height = 0;
+    };
+    std::vector<Target> targets;
+    std::vector<float> readback;
+
+    Target& target(int level, int width, int height) {
+        if (int(targets.size()) <= level) targets.resize(std::size_t(level) + 1);
+        Target& t = targets[std::size_t(level)];
+        if (t.width != width || t.height != height) {
+            t.radiance = makeTexture(GL_TEXTURE_2D);
+            glTextureStorage2D(t.radiance.id(), 1, GL_RGBA32F, width, height);
+            t.transmittance = makeTexture(GL_TEXTURE_2D);
+            glTextureStorage2D(t.transmittance.id(), 1, GL_RGBA32F, width, height);
+            t.width = width;
+            t.height = height;
+        }
+        return t;
+    }
+    const std::vector<float>& readBack(const gl::Texture& tex, int width, int height) {
+        readback.resize(std::size_t(width) * std::size_t(height) * 4);
+        glGetTextureSubImage(tex.id(), 0, 0, 0, 0, width, height, 1, GL_RGBA, GL_FLOAT,
+                             GLsizei(readback.size() * sizeof(float)), readback.data());
+        return readback;
+    }
 };
 
 GpuRenderer::GpuRenderer() : m_impl(std::make_unique<Impl>()) {
@@ -154,6 +203,11 @@ GpuRenderer::GpuRenderer() : m_impl(std::make_unique<Impl>()) {
 }
 
 GpuRenderer::~GpuRenderer() = default;
+
+void GpuRenderer::setShaderSourceRoot(const std::filesystem::path& root) {
+    m_impl->library.setSourceRoot(root);
+    m_impl->marchPrograms.clear();
+}
 
 image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                                  const MarchSettings& settings) {
@@ -247,25 +301,32 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         ++m_stats.tableResamples;
     }
 
+    // march.comp carries the camera ray's V-band depth D; channel c's transmittance is
+    // exp(−k_c D / a − k_c τ_interstellar). The ray stops at the D where every channel's is below
+    // settings.minTransmittance: D > (−ln T_min − k_c τ_is) a / k_c for every c.
+    const double invAlbedo = 1.0 / std::max(o.albedo, 1e-6);
+    double terminationDepth = 0.0, interstellar[3];
+    for (int c = 0; c < 3; ++c) {
+        const double kc = c == 0 ? o.extinctionRatio.r : c == 1 ? o.extinctionRatio.g : o.extinctionRatio.b;
+        interstellar[c] = std::exp(-kc * o.interstellarDepthV);
+        terminationDepth = std::max(terminationDepth,
+                                    (-std::log(settings.minTransmittance) - kc * o.interstellarDepthV) / (kc * invAlbedo));
+    }
+    terminationDepth = std::min(terminationDepth, 3.0e38);
     const glm::dvec3 cam = view.camera.position;
     std::vector<image::Image> images;
     image::Image transmittance;
     for (int level = 0; level < levelCount; ++level) {
         const View lv = levelView(view, level);
         const volumes::DustGrid& dust = scene.dust->level(level);
-        gl::Texture out = makeTexture(GL_TEXTURE_2D);
-        glTextureStorage2D(out.id(), 1, GL_RGBA32F, lv.width, lv.height);
-        const float clear[4] = {0, 0, 0, 0};
-        glClearTexImage(out.id(), 0, GL_RGBA, GL_FLOAT, clear);
-        glBindImageTexture(0, out.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
-        gl::Texture transmittanceTex = makeTexture(GL_TEXTURE_2D);
-        glTextureStorage2D(transmittanceTex.id(), 1, GL_RGBA32F, lv.width, lv.height);
-        glClearTexImage(transmittanceTex.id(), 0, GL_RGBA, GL_FLOAT, clear);
-        glBindImageTexture(1, transmittanceTex.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+        const int w = std::max(0, lv.region.x1 - lv.region.x0), h = std::max(0, lv.region.y1 - lv.region.y0);
+        // The march writes every pixel of the region; the images start at zero outside it.
+        Impl::Target& target = m.target(level, std::max(w, 1), std::max(h, 1));
+        glBindImageTexture(0, target.radiance.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+        glBindImageTexture(1, target.transmittance.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
 
         image::Image sum(lv.width, lv.height, {"R", "G", "B"});
-        for (int pass = 0; pass < passCount; ++pass) {
-            const bool emission = pass == 0 && m.emission.id();
+        for (int pass = 0; pass < passCount; ++pass) {            const bool emission = pass == 0 && m.emission.id();
             const int first = pass * k_starsPerPass;
             const int count = std::max(0, std::min(k_starsPerPass, int(scene.stars.size()) - first));
             const gl::ComputeProgram& prog = m.march(count, emission);
@@ -276,9 +337,12 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
             glUniform1f(loc("u_densityScale"), float(o.densityScale));
             glUniform3f(loc("u_emissionScale"), float(o.emissionScale.r), float(o.emissionScale.g),
                         float(o.emissionScale.b));
-            glUniform1f(loc("u_invAlbedo"), float(1.0 / std::max(o.albedo, 1e-6)));
-            glUniform1f(loc("u_minTransmittance"), float(settings.minTransmittance));
+            glUniform1f(loc("u_invAlbedo"), float(invAlbedo));
+            glUniform1f(loc("u_terminationDepth"), float(terminationDepth));
             glUniform3f(loc("u_tableTau"), float(tg.tauMin), m.tableStep, float(tg.tauCount - 1));
+            glUniform1f(loc("u_tableInvStep"), 1.0f / m.tableStep);
+            glUniform3fv(loc("u_invK"), 1, glm::value_ptr(1.0f / k));
+
             glUniform1f(loc("u_tableZeroNode"), m.tableZeroNode ? 1.0f : 0.0f);
             glUniform1i(loc("u_tableRows"), m.tableRows);
             const glm::mat3 basis(lv.rayBasis);
@@ -289,7 +353,9 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
             glUniform3fv(loc("u_boxOrigin"), 1, glm::value_ptr(boxOrigin));
             glUniform3fv(loc("u_boxSize"), 1, glm::value_ptr(glm::vec3(dust.box().size)));
             glUniform1f(loc("u_voxelLength"), float(dust.voxelLength()));
-            glUniform3fv(loc("u_blockSize"), 1, glm::value_ptr(glm::vec3(m.levels[std::size_t(level)].occupancyBlock)));
+            const glm::dvec3 block = m.levels[std::size_t(level)].occupancyBlock;
+            glUniform3fv(loc("u_blockSize"), 1, glm::value_ptr(glm::vec3(block)));
+            glUniform1f(loc("u_minBlockEdge"), float(std::min({block.x, block.y, block.z})));
             glUniform1f(loc("u_step"), float(settings.stepVoxels * dust.voxelLength()));
             const Impl::PassTextures& tex = m.passes.at({level, pass});
             glBindTextureUnit(0, tex.dustDepth.id());
@@ -298,34 +364,37 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
             glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
             glBindTextureUnit(4, tex.depths1.id() ? tex.depths1.id() : m.dummy3D.id());
             glBindTextureUnit(5, tex.depths2.id() ? tex.depths2.id() : m.dummy3D.id());
+
             for (int s = 0; s < count; ++s) {
                 const RenderStar& star = scene.stars[std::size_t(first + s)];
                 const std::string i = "[" + std::to_string(s) + "]";
                 glUniform3fv(loc(("u_starPos" + i).c_str()), 1, glm::value_ptr(glm::vec3(star.position - cam)));
-                // Φ_c / (4π): paper 000 eq. 2's flux without its 1/r² (march.comp).
-                const glm::vec3 flux(float(star.luminosity.r * 0.25 / std::numbers::pi),
-                                     float(star.luminosity.g * 0.25 / std::numbers::pi),
-                                     float(star.luminosity.b * 0.25 / std::numbers::pi));
+                // Φ_c / (4π): paper 000 eq. 2's flux without its 1/r² (march.comp), times the
+                // interstellar extinction in front of the nebula.
+                const glm::vec3 flux(float(star.luminosity.r * 0.25 / std::numbers::pi * interstellar[0]),
+                                     float(star.luminosity.g * 0.25 / std::numbers::pi * interstellar[1]),
+                                     float(star.luminosity.b * 0.25 / std::numbers::pi * interstellar[2]));
                 glUniform3fv(loc(("u_starFlux" + i).c_str()), 1, glm::value_ptr(flux));
             }
-            const int w = lv.region.x1 - lv.region.x0, h = lv.region.y1 - lv.region.y0;
-            if (w > 0 && h > 0) {
-                glDispatchCompute(GLuint((w + 7) / 8), GLuint((h + 7) / 8), 1);
-                ++m_stats.dispatches;
-            }
+            if (w == 0 || h == 0) continue;
+            glDispatchCompute(GLuint((w + 7) / 8), GLuint((h + 7) / 8), 1);
+            ++m_stats.dispatches;
             glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
-            std::vector<float> rgba(std::size_t(lv.width) * std::size_t(lv.height) * 4);
-            glGetTextureImage(out.id(), 0, GL_RGBA, GL_FLOAT, GLsizei(rgba.size() * sizeof(float)), rgba.data());
-            for (std::size_t p = 0; p < std::size_t(lv.width) * std::size_t(lv.height); ++p)
-                for (std::size_t c = 0; c < 3; ++c) sum.pixels[p * 3 + c] += rgba[p * 4 + c];
-            glClearTexImage(out.id(), 0, GL_RGBA, GL_FLOAT, clear);
+            // Only the region comes back (the textures are sized to it), added into the image.
+            const std::vector<float>& rgba = m.readBack(target.radiance, w, h);
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x)
+                    for (std::size_t c = 0; c < 3; ++c)
+                        sum.at(lv.region.x0 + x, lv.region.y0 + y, c) += rgba[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c];
             if (level == 0 && pass == 0 && scene.background) {
-                // Every pass marches the same extinction; read it once.
-                glGetTextureImage(transmittanceTex.id(), 0, GL_RGBA, GL_FLOAT,
-                                  GLsizei(rgba.size() * sizeof(float)), rgba.data());
+                // Every pass marches the same extinction; read it once. Outside the region the
+                // background is not composited (compositeBackground covers the region only).
+                const std::vector<float>& tr = m.readBack(target.transmittance, w, h);
                 transmittance = image::Image(lv.width, lv.height, {"R", "G", "B"});
-                for (std::size_t p = 0; p < std::size_t(lv.width) * std::size_t(lv.height); ++p)
-                    for (std::size_t c = 0; c < 3; ++c) transmittance.pixels[p * 3 + c] = rgba[p * 4 + c];
+                for (int y = 0; y < h; ++y)
+                    for (int x = 0; x < w; ++x)
+                        for (std::size_t c = 0; c < 3; ++c)
+                            transmittance.at(lv.region.x0 + x, lv.region.y0 + y, c) = tr[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c];
             }
         }
         images.push_back(std::move(sum));

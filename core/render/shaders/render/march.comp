@@ -21,7 +21,7 @@
 #define MAX_STARS 8
 
 layout(local_size_x = 8, local_size_y = 8) in;
-layout(rgba32f, binding = 0) uniform writeonly image2D u_out;
+layout(rgba32f, binding = 0) uniform writeonly image2D u_out;  // the region's pixels
 // The transmittance along each ray, for compositing the background after multires.
 layout(rgba32f, binding = 1) uniform writeonly image2D u_transmittanceOut;
 
@@ -32,7 +32,8 @@ layout(binding = 1) uniform sampler3D u_emission;   // RGB radiance per pc
 // rgb: T_c(τ_V, μ) = S(k_c τ_V, μ): x = μ bins, y = rows at every τ_V where a channel's S has a
 // node (gpu_renderer.cpp), so that linear filtering between rows is exact (tableRow).
 layout(binding = 2) uniform sampler2D u_table;
-layout(binding = 3) uniform sampler3D u_occupancy;  // max dust per block (nearest)
+// The densest voxel of each block's 3³ block neighbourhood (nearest).
+layout(binding = 3) uniform sampler3D u_occupancy;
 layout(binding = 4) uniform sampler3D u_depths1;    // r, g, b, a: stars 3, 4, 5, 6
 layout(binding = 5) uniform sampler3D u_depths2;    // r: star 7
 
@@ -43,18 +44,24 @@ uniform vec3 u_boxOrigin;       // camera-relative
 uniform vec3 u_boxSize;
 uniform float u_voxelLength;    // geometric-mean edge (pc)
 uniform vec3 u_blockSize;       // occupancy block edge (pc), per axis
+uniform float u_minBlockEdge;   // the smallest of them
 uniform float u_step;           // march step (pc)
-uniform float u_minTransmittance;
 uniform float u_densityScale;
 uniform float u_invAlbedo;      // 1 / max(a, 1e-6)
 uniform vec3 u_k;               // extinction ratios R, G, B
 uniform vec3 u_interstellar;    // per-channel optical depth before the nebula
 uniform vec3 u_emissionScale;   // strength times tint
 uniform vec3 u_tableTau;        // the source table: τ_min, row spacing h, last row index N − 1
+uniform float u_tableInvStep;   // 1 / h
+uniform vec3 u_invK;            // 1 / u_k
 uniform float u_tableZeroNode;  // 1: the source has a node at τ = 0 below τ_min (τ_min > 0)
 uniform int u_tableRows;        // rows of u_table
 uniform vec3 u_starPos[MAX_STARS];  // camera-relative
-uniform vec3 u_starFlux[MAX_STARS]; // Φ_c / (4π)
+// Φ_c / (4π) exp(−τ_interstellar,c): the interstellar extinction before the nebula included.
+uniform vec3 u_starFlux[MAX_STARS];
+// The depth D beyond which every channel's transmittance exp(−k_c D / a − τ_interstellar,c) is
+// below u_minTransmittance.
+uniform float u_terminationDepth;
 
 // The texture coordinate y of τ_V in u_table. Channel c's S(k_c τ_V) is piecewise linear with
 // nodes at τ_V = τ_i / k_c (τ_i = τ_min + i h, and 0 if τ_min > 0); u_table has one row per node
@@ -63,11 +70,11 @@ uniform vec3 u_starFlux[MAX_STARS]; // Φ_c / (4π)
 // between, so linear interpolation between the two rows is exact. Beyond the last node every
 // channel is saturated (ScatteringTable::lookup's last row).
 float tableRow(float tauV) {
-    vec3 x = (u_k * tauV - u_tableTau.x) / u_tableTau.y;
+    vec3 x = (u_k * tauV - u_tableTau.x) * u_tableInvStep;
     vec3 n = clamp(floor(x), vec3(-1.0), vec3(u_tableTau.z));  // source row at or below
     vec3 prevTau = mix(u_tableTau.x + n * u_tableTau.y, vec3(0.0), lessThan(n, vec3(0.0)));
     vec3 nextTau = mix(u_tableTau.x + (n + 1.0) * u_tableTau.y, vec3(3.0e38), greaterThanEqual(n, vec3(u_tableTau.z)));
-    vec3 prevV = prevTau / u_k, nextV = nextTau / u_k;
+    vec3 prevV = prevTau * u_invK, nextV = nextTau * u_invK;
     float prev = max(max(prevV.x, prevV.y), prevV.z), next = min(min(nextV.x, nextV.y), nextV.z);
     float K = dot(n + 1.0 + u_tableZeroNode, vec3(1.0));
     float row = K - 1.0 + clamp((tauV - prev) / (next - prev), 0.0, 1.0);
@@ -91,12 +98,14 @@ bool clipBox(vec3 d, out float t0, out float t1) {
     return t0 < t1;
 }
 
-// One star's scattered light at the sample, per unit length times l (the caller divides by l):
-// paper 000 eq. 2, F_c = Φ_c / (4π r²) exp(−k_c τ_path / a), times the table T_c(τ_V, μ), μ the
-// cosine between the starlight's direction of travel and the direction to the camera. s is a
-// compile-time constant at every call.
+// One star's scattered light at the sample, per unit length times l (the caller divides by l),
+// dimmed by the dust in front of the sample: paper 000 eq. 2, F_c = Φ_c / (4π r²)
+// exp(−k_c τ_path / a), times the table T_c(τ_V, μ), times the camera ray's transmittance
+// exp(−k_c D_front / a) in front of the voxel sphere. The two extinctions share one exp per
+// channel (and the interstellar extinction is in u_starFlux). μ is the cosine between the
+// starlight's direction of travel and the direction to the camera. s is a compile-time constant.
 vec3 starLight(int s, float depthV, vec3 x, vec3 d, float sigma, float R, float innerInvR2,
-               vec3 kOverA, float tableY) {
+               vec3 kOverA, float frontDepth, float tableY) {
     vec3 toSample = x - u_starPos[s];
     float r2 = dot(toSample, toSample);
     float invR2 = r2 < R * R ? innerInvR2 : 1.0 / r2;
@@ -104,20 +113,26 @@ vec3 starLight(int s, float depthV, vec3 x, vec3 d, float sigma, float R, float 
     // The table's voxel is lit on its surface: the depth stops at the voxel sphere's surface
     // (the sample's own dust over R removed).
     float tauPath = max(0.0, u_densityScale * depthV - sigma * R);
-    vec3 flux = u_starFlux[s] * invR2 * exp(-kOverA * tauPath);
-    vec2 tc = vec2((clamp(mu, -1.0, 1.0) + 1.0) * 0.5, tableY);
+    vec3 flux = u_starFlux[s] * (invR2 * exp(-kOverA * (tauPath + frontDepth)));
+    vec2 tc = vec2(clamp(mu, -1.0, 1.0) * 0.5 + 0.5, tableY);
     return textureLod(u_table, tc, 0.0).rgb * flux;
 }
 
 void main() {
-    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy) + u_region.xy;
+    // The output images cover the region only: texel (0, 0) is the region's corner.
+    ivec2 texel = ivec2(gl_GlobalInvocationID.xy);
+    ivec2 pixel = texel + u_region.xy;
     if (pixel.x >= u_region.z || pixel.y >= u_region.w) return;
     vec2 uv = 2.0 * (vec2(pixel) + 0.5) / vec2(u_size) - 1.0;
     vec3 d = normalize(u_rayBasis * vec3(uv, 1.0));
 
     vec3 radiance = vec3(0.0);
-    vec3 transmittance = exp(-u_interstellar);
-    vec3 entry = transmittance;
+    vec3 kOverA = u_k * u_invAlbedo;
+    // The camera ray's V-band scattering depth through the nebula so far, D = Σ σ ds. Every
+    // channel's extinction is proportional to it (τ_opt,c = k_c D / a, paper 000 section 5), so
+    // one scalar carries all three transmittances, T_c = exp(−k_c D / a − τ_interstellar,c),
+    // and no exp is needed to advance it.
+    float depth = 0.0;
     float t0, t1;
     if (clipBox(d, t0, t1)) {
         // Midpoint steps of at most u_step, evenly dividing [t0, t1] (as the CPU reference).
@@ -125,88 +140,82 @@ void main() {
         float ds = (t1 - t0) / float(steps);
         float R = 0.62035049 * u_voxelLength;  // voxel sphere of equal volume (DESIGN.md)
         float innerInvR2 = 3.0 / (R * R);       // mean of 1/r² over it
-        vec3 kOverA = u_k * u_invAlbedo;
-        int i = 0;
-        ivec3 lastBlock = ivec3(-1);
-        bool blockEmpty = false;
         ivec3 lastOccupancy = textureSize(u_occupancy, 0) - 1;
+        vec3 invBox = 1.0 / u_boxSize;
+        // Empty-space skipping by chunks of samples: one occupancy fetch per chunk, at its first
+        // sample. A chunk spans less than a block edge, so it stays inside the 3³ blocks around
+        // that sample, and u_occupancy holds the densest voxel of those (gpu_renderer.cpp). The
+        // inner loop then has no per-sample test (a per-sample block test cost 25% on llvmpipe).
+        int chunk = clamp(int(u_minBlockEdge / ds), 1, 8);
+        int i = 0;
         while (i < steps) {
-            float t = t0 + (float(i) + 0.5) * ds;
-            vec3 x = d * t;
-            // Empty-space skipping: a block whose densest voxel (dilated by one voxel) is zero
-            // holds no dust; jump to its far side along the ray, keeping the step grid.
-            int advance = 1;
-            // One occupancy fetch per block entered, not per sample.
-            vec3 cell = floor((x - u_boxOrigin) / u_blockSize);
-            ivec3 block = ivec3(cell);
-            if (block != lastBlock) {
-                lastBlock = block;
-                blockEmpty = HAS_EMISSION == 0 &&
-                             texelFetch(u_occupancy, clamp(block, ivec3(0), lastOccupancy), 0).r <= 0.0;
+            int end = min(i + chunk, steps);
+#if HAS_EMISSION == 0
+            vec3 first = d * (t0 + (float(i) + 0.5) * ds);
+            ivec3 block = clamp(ivec3(floor((first - u_boxOrigin) / u_blockSize)), ivec3(0), lastOccupancy);
+            if (texelFetch(u_occupancy, block, 0).r <= 0.0) {
+                i = end;
+                continue;
             }
-            if (blockEmpty) {
-                vec3 exitPlane = (cell + step(vec3(0.0), d)) * u_blockSize + u_boxOrigin;
-                vec3 texit = mix((exitPlane - x) / d, vec3(1e30), equal(d, vec3(0.0)));
-                advance = max(1, int(floor(min(min(texit.x, texit.y), texit.z) / ds)));
-            } else {
-                vec3 uvw = (x - u_boxOrigin) / u_boxSize;  // voxel centres at texel centres
+#endif
+            for (; i < end; ++i) {
+                float t = t0 + (float(i) + 0.5) * ds;
+                vec3 x = d * t;
+                vec3 uvw = (x - u_boxOrigin) * invBox;  // voxel centres at texel centres
                 vec4 dustDepth = textureLod(u_dustDepth, uvw, 0.0);
                 float sigma = u_densityScale * dustDepth.r;
 #if HAS_EMISSION
                 vec3 emitted = u_emissionScale * textureLod(u_emission, uvw, 0.0).rgb;
-#endif
-                vec3 scattered = vec3(0.0);
-#if NUM_STARS > 0
-                if (sigma > 0.0) {
-                    // The table row of this sample's V-band voxel depth τ_V = σ l, shared by
-                    // every star and channel; beyond the last row every channel is saturated.
-                    float tableY = tableRow(sigma * u_voxelLength);
-                    scattered += starLight(0, dustDepth.g, x, d, sigma, R, innerInvR2, kOverA, tableY);
-#if NUM_STARS > 1
-                    scattered += starLight(1, dustDepth.b, x, d, sigma, R, innerInvR2, kOverA, tableY);
-#endif
-#if NUM_STARS > 2
-                    scattered += starLight(2, dustDepth.a, x, d, sigma, R, innerInvR2, kOverA, tableY);
-#endif
-#if NUM_STARS > 3
-                    vec4 depths1 = textureLod(u_depths1, uvw, 0.0);
-                    scattered += starLight(3, depths1.r, x, d, sigma, R, innerInvR2, kOverA, tableY);
-#if NUM_STARS > 4
-                    scattered += starLight(4, depths1.g, x, d, sigma, R, innerInvR2, kOverA, tableY);
-#endif
-#if NUM_STARS > 5
-                    scattered += starLight(5, depths1.b, x, d, sigma, R, innerInvR2, kOverA, tableY);
-#endif
-#if NUM_STARS > 6
-                    scattered += starLight(6, depths1.a, x, d, sigma, R, innerInvR2, kOverA, tableY);
-#endif
-#endif
-#if NUM_STARS > 7
-                    scattered += starLight(7, textureLod(u_depths2, uvw, 0.0).r, x, d, sigma, R, innerInvR2, kOverA, tableY);
-#endif
-                    scattered /= u_voxelLength;  // S per voxel length (DESIGN.md "Table normalization")
-                }
-#endif
                 vec3 kappa = kOverA * sigma;
-                vec3 attenuation = exp(-kappa * ds);
-                // Scattered light is dimmed by the dust in front of the voxel sphere only (the
-                // table includes its self-shielding): the transmittance at t - R, never above
-                // the entry's.
-                float inside = min(R, (float(i) + 0.5) * ds);
-                vec3 front = min(transmittance * exp(kappa * (inside - 0.5 * ds)), entry);
-                radiance += front * scattered * ds;
-#if HAS_EMISSION
+                vec3 transmittance = exp(-(kOverA * depth + u_interstellar));
                 // Emission constant over the step, integrated exactly; ds where κ ds is tiny.
-                vec3 weight = mix((1.0 - attenuation) / max(kappa, vec3(1e-30)), vec3(ds),
+                vec3 weight = mix((1.0 - exp(-kappa * ds)) / max(kappa, vec3(1e-30)), vec3(ds),
                                   lessThan(kappa * ds, vec3(1e-6)));
                 radiance += transmittance * emitted * weight;
 #endif
-                transmittance *= attenuation;
-                if (max(max(transmittance.r, transmittance.g), transmittance.b) < u_minTransmittance) advance = steps;
+#if NUM_STARS > 0
+                if (sigma > 0.0) {
+                    // Scattered light is dimmed by the dust in front of the voxel sphere only (the
+                    // table includes its self-shielding): the depth at t − R, the last R taken at
+                    // the sample's density, never below the entry's (as the CPU reference).
+                    float inside = min(R, (float(i) + 0.5) * ds);
+                    float frontDepth = max(0.0, depth - sigma * (inside - 0.5 * ds));
+                    // The table row of this sample's V-band voxel depth τ_V = σ l, shared by every
+                    // star and channel; beyond the last row every channel is saturated.
+                    float tableY = tableRow(sigma * u_voxelLength);
+                    vec3 scattered = starLight(0, dustDepth.g, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+#if NUM_STARS > 1
+                    scattered += starLight(1, dustDepth.b, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+#endif
+#if NUM_STARS > 2
+                    scattered += starLight(2, dustDepth.a, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+#endif
+#if NUM_STARS > 3
+                    vec4 depths1 = textureLod(u_depths1, uvw, 0.0);
+                    scattered += starLight(3, depths1.r, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+#if NUM_STARS > 4
+                    scattered += starLight(4, depths1.g, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+#endif
+#if NUM_STARS > 5
+                    scattered += starLight(5, depths1.b, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+#endif
+#if NUM_STARS > 6
+                    scattered += starLight(6, depths1.a, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+#endif
+#endif
+#if NUM_STARS > 7
+                    scattered += starLight(7, textureLod(u_depths2, uvw, 0.0).r, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+#endif
+                    radiance += scattered * (ds / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
+                }
+#endif
+                depth += sigma * ds;
+                // Every channel's transmittance is below the threshold (u_terminationDepth).
+                if (depth > u_terminationDepth) i = steps;  // ends both loops
             }
-            i += advance;
         }
     }
-    imageStore(u_out, pixel, vec4(radiance, 1.0));
-    imageStore(u_transmittanceOut, pixel, vec4(transmittance, 1.0));
+    vec3 transmittance = exp(-(kOverA * depth + u_interstellar));
+    imageStore(u_out, texel, vec4(radiance, 1.0));
+    imageStore(u_transmittanceOut, texel, vec4(transmittance, 1.0));
 }

@@ -5,6 +5,7 @@
 // trivial one-fetch ray march of the same rays as the machine's limit.
 // `dustdome bench presets`: each quality preset's error against the CPU reference and its time,
 // and the effect of each quality knob.
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -44,6 +45,8 @@ struct RenderBenchOptions {
     double minTransmittance = 0;  // 0: the draft preset's
     bool quick = false;           // smaller sizes for a smoke run
     int maxStars = 5;             // configurations with more stars are left out
+    // Non-empty: march.comp and trivial_march.comp from this source tree (shader development).
+    std::filesystem::path shaderRoot;
 };
 
 // Needs a current GL context. Prints nothing; the tool formats the result.

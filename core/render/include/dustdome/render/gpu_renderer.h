@@ -5,6 +5,7 @@
 #include "dustdome/render/render_scene.h"
 #include "dustdome/render/view.h"
 
+#include <filesystem>
 #include <memory>
 
 namespace dustdome::render {
@@ -38,6 +39,13 @@ public:
     image::Image render(const RenderScene& scene, const View& view, const MarchSettings& settings);
 
     const GpuRenderStats& stats() const { return m_stats; }
+
+    // Read march.comp and its includes from this source tree (root / "core/render/shaders/...")
+    // instead of the embedded copies, recompiling on the next render: shader development and the
+    // preview's hot reload. An empty path returns to the embedded shaders. A compile error is
+    // thrown (gl::ShaderError) by the render that needs the program; the previous programs are
+    // dropped either way.
+    void setShaderSourceRoot(const std::filesystem::path& root);
 
     // Stars per compute dispatch; more stars take more dispatches, summed (superposition).
     static constexpr int k_starsPerPass = 8;
