@@ -124,6 +124,7 @@ image::Image renderLevel(const RenderScene& scene, const View& view, int level,
         for (int x = r.x0; x < r.x1; ++x) {
             const double u = 2.0 * (x + 0.5) / view.width - 1.0;
             const double v = 2.0 * (y + 0.5) / view.height - 1.0;
+            if (!view.hasRay(u, v)) continue;  // outside a fisheye: black, nothing seen through
             const RaySample s = marchRayCpu(scene, level, view.camera.position, view.direction(u, v),
                                             std::numeric_limits<double>::infinity(), settings);
             img.at(x, y, 0) = float(s.radiance.r);
@@ -273,6 +274,7 @@ void compositeBackground(const RenderScene& scene, const View& view,
         for (int x = r.x0; x < r.x1; ++x) {
             const double u = 2.0 * (x + 0.5) / view.width - 1.0;
             const double v = 2.0 * (y + 0.5) / view.height - 1.0;
+            if (!view.hasRay(u, v)) continue;
             const optics::Rgb b = sampleBackground(*scene.background, view.direction(u, v));
             img.at(x, y, 0) += float(b.r * double(transmittance.at(x, y, 0)));
             img.at(x, y, 1) += float(b.g * double(transmittance.at(x, y, 1)));

@@ -347,6 +347,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
             glUniform1i(loc("u_tableRows"), m.tableRows);
             const glm::mat3 basis(lv.rayBasis);
             glUniformMatrix3fv(loc("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));
+            glUniform1f(loc("u_fisheyeHalfFov"), lv.projection == Projection::Fisheye ? float(lv.fisheyeHalfFov) : 0.0f);
             glUniform2i(loc("u_size"), lv.width, lv.height);
             glUniform4i(loc("u_region"), lv.region.x0, lv.region.y0, lv.region.x1, lv.region.y1);
             const glm::vec3 boxOrigin(dust.box().origin - cam);

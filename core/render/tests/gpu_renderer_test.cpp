@@ -10,6 +10,9 @@
 
 #include <gtest/gtest.h>
 
+#include <numbers>
+#include <tuple>
+
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <cmath>
@@ -187,6 +190,36 @@ TEST_F(GpuRendererTest, BackgroundAgreesWithTheCpuThroughDustAndMultires) {
     s.multiresLevels = 1;
     const View view = perspectiveView({{0.2, 0.1, 2.5}, glm::dmat3(1.0)}, 70, 24, 24);
     expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "background");
+}
+
+TEST_F(GpuRendererTest, FisheyeViewAgreesWithTheCpuAndIsBlackOutsideTheCircle) {
+    // A domemaster rendered directly (render::fisheyeView), tilted 30° about x: from inside the
+    // dust (with a background and a star in view) and from outside, with multires.
+    image::Image bg(48, 24, {"R", "G", "B"});
+    for (int y = 0; y < 24; ++y)
+        for (int x = 0; x < 48; ++x)
+            for (std::size_t c = 0; c < 3; ++c) bg.at(x, y, c) = float(0.4 + 0.01 * x + 0.02 * y + 0.1 * double(c));
+    auto t = makeScene(k_box, {16, 16, 16}, clumpy, {{{0.1, 0.3, -0.2}}, {{-0.3, 0.2, 0.1}}}, 0.6, 0.6, 2);
+    t->scene.background = &bg;
+    const glm::dmat3 tilt(glm::rotate(glm::dmat4(1.0), -30.0 * std::numbers::pi / 180.0, glm::dvec3(1, 0, 0)));
+    MarchSettings s;
+    for (const auto& [camera, fov, levels] : {std::tuple{RenderCamera{{0.05, -0.1, 0.2}, glm::dmat3(1.0)}, 180.0, 0},
+                                              std::tuple{RenderCamera{{0.1, 0.2, 2.5}, glm::dmat3(1.0)}, 220.0, 1}}) {
+        s.multiresLevels = levels;
+        const View view = fisheyeView(camera, tilt, fov, 24);
+        const image::Image g = gpu->render(t->scene, view, s);
+        expectAgreement(compare(g, renderCpu(t->scene, view, s)), fov == 180.0 ? "fisheye inside" : "fisheye outside");
+        double inside = 0.0;
+        for (int y = 0; y < 24; ++y)
+            for (int x = 0; x < 24; ++x) {
+                const double u = (x + 0.5) / 12.0 - 1.0, v = (y + 0.5) / 12.0 - 1.0;
+                for (std::size_t c = 0; c < 3; ++c) {
+                    if (u * u + v * v > 1.0) ASSERT_EQ(g.at(x, y, c), 0.0f) << "outside the circle at " << x << "," << y;
+                    else inside += double(g.at(x, y, c));
+                }
+            }
+        EXPECT_GT(inside, 0.0);
+    }
 }
 
 TEST_F(GpuRendererTest, EveryStarCountVariantAgreesWithTheCpu) {

@@ -37,7 +37,8 @@ layout(binding = 3) uniform sampler3D u_occupancy;
 layout(binding = 4) uniform sampler3D u_depths1;    // r, g, b, a: stars 3, 4, 5, 6
 layout(binding = 5) uniform sampler3D u_depths2;    // r: star 7
 
-uniform mat3 u_rayBasis;        // direction = u_rayBasis * (u, v, 1)
+uniform mat3 u_rayBasis;        // direction = u_rayBasis * (u, v, 1), or the fisheye's rotation
+uniform float u_fisheyeHalfFov; // > 0: a fisheye view of this FOV/2 (radians)
 uniform ivec2 u_size;           // image size at this level
 uniform ivec4 u_region;         // x0, y0, x1, y1
 uniform vec3 u_boxOrigin;       // camera-relative
@@ -124,7 +125,20 @@ void main() {
     ivec2 pixel = texel + u_region.xy;
     if (pixel.x >= u_region.z || pixel.y >= u_region.w) return;
     vec2 uv = 2.0 * (vec2(pixel) + 0.5) / vec2(u_size) - 1.0;
-    vec3 d = normalize(u_rayBasis * vec3(uv, 1.0));
+    vec3 local = vec3(uv, 1.0);
+    if (u_fisheyeHalfFov > 0.0) {
+        // The domemaster's equidistant mapping θ = r FOV/2 (render/view.h, View::direction);
+        // u_rayBasis is the dome-to-world rotation. No ray outside the circle.
+        float r = length(uv);
+        if (r > 1.0) {
+            imageStore(u_out, texel, vec4(0.0));
+            imageStore(u_transmittanceOut, texel, vec4(0.0));
+            return;
+        }
+        float theta = r * u_fisheyeHalfFov;
+        local = r > 0.0 ? vec3(sin(theta) * uv.x / r, cos(theta), -sin(theta) * uv.y / r) : vec3(0.0, 1.0, 0.0);
+    }
+    vec3 d = normalize(u_rayBasis * local);
 
     vec3 radiance = vec3(0.0);
     vec3 kOverA = u_k * u_invAlbedo;
