@@ -19,7 +19,8 @@ target_link_libraries(dustdome_preview
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME preview_tests SOURCES tests/show_edit_test.cpp tests/playback_test.cpp
                     LIBS dustdome_preview)
-  dustdome_add_test(NAME preview_gl_tests SOURCES tests/display_test.cpp LIBS dustdome_preview
+  dustdome_add_test(NAME preview_gl_tests SOURCES tests/display_test.cpp tests/refine_test.cpp
+                    LIBS dustdome_preview
                     LABELS gl)
 endif()
 
@@ -27,7 +28,8 @@ endif()
 if(DUSTDOME_BUILD_TESTS)
   add_executable(preview_window_tests tests/window_test.cpp)
   target_link_libraries(preview_window_tests PRIVATE dustdome_preview dustdome_optics GTest::gtest
-                        GTest::gtest_main dustdome_test_support dustdome_warnings dustdome_opt)
+                        GTest::gtest_main dustdome_test_support PkgConfig::GLFW dustdome_warnings
+                        dustdome_opt)
   # No find_program: without Xvfb the script fails with the shell's "Xvfb: not found" as its log.
   add_test(NAME Preview.WindowUnderXvfb
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tests/run_under_xvfb.sh

@@ -27,7 +27,9 @@ void addPreviewCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     p->add_option("--monitor", o->preview.monitor, "monitor number for --fullscreen (0: primary)");
     p->add_option("--ocio", o->ocio, "a studio's OCIO config instead of $OCIO or the built-in one")
         ->check(CLI::ExistingFile);
-    p->add_option("--shader-dir", o->shaderDir, "source tree to reload the preview's shaders from")
+    p->add_option(
+         "--shader-dir", o->shaderDir,
+         "source tree to read and reload the shaders from (preview, ray-caster, resampler)")
         ->check(CLI::ExistingDirectory);
     p->add_option("--script", o->script, "run these commands instead of the interactive loop")
         ->check(CLI::ExistingFile);
@@ -57,6 +59,11 @@ void addPreviewCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     pb->add_option("--frames", b->frames, "frames per run")->check(CLI::Range(1, 1000));
     pb->add_option("--repetitions", b->repetitions, "runs (medians over all frames)")
         ->check(CLI::Range(1, 100));
+    pb->add_option("--tile", b->tileSize, "refinement tile edge in pixels")
+        ->check(CLI::Range(8, 4096));
+    pb->add_option("--budget", b->refineBudgetSeconds,
+                   "seconds of refinement tiles per loop iteration")
+        ->check(CLI::Range(0.0, 10.0));
     pb->callback([b] {
         const auto ctx = gl::HeadlessContext::create();
         std::fputs(preview::formatPreviewBench(*b, preview::runPreviewBench(*b)).c_str(), stdout);

@@ -46,6 +46,16 @@ gl::Texture uploadCubeMap(const CubeMap& cube) {
 GpuResampler::GpuResampler()
     : m_library({fisheye_shaders::embeddedFiles()}),
       m_program(m_library, "fisheye/resample.comp") {
+    findUniforms();
+}
+
+void GpuResampler::setShaderSourceRoot(const std::filesystem::path& root) {
+    m_library.setSourceRoot(root);
+    m_program = gl::ComputeProgram(m_library, "fisheye/resample.comp");  // throws before the move
+    findUniforms();
+}
+
+void GpuResampler::findUniforms() {
     m_size = m_program.uniform("u_size");
     m_halfFov = m_program.uniform("u_halfFovRadians");
     m_feather = m_program.uniform("u_rimFeather");

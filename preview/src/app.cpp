@@ -31,6 +31,14 @@
 namespace dustdome::preview_shaders {
 std::span<const EmbeddedFile> embeddedFiles();
 }
+// The compute shaders' embedded sets (core/render, core/gl, fisheye): the files watched for the
+// ray-caster's and the resampler's hot reload.
+namespace dustdome::render_shaders {
+std::span<const EmbeddedFile> embeddedFiles();
+}
+namespace dustdome::fisheye_shaders {
+std::span<const EmbeddedFile> embeddedFiles();
+}
 
 namespace dustdome::preview {
 
@@ -47,9 +55,8 @@ std::optional<fs::path> defaultShaderDir() {
 
 namespace {
 
-constexpr int k_barHeight = 28;       // the timeline bar at the bottom of the window
-constexpr float k_textScale = 2.0f;   // window pixels per font pixel
-constexpr double k_stillAfter = 0.3;  // seconds without input before the refined frame
+constexpr int k_barHeight = 28;      // the timeline bar at the bottom of the window
+constexpr float k_textScale = 2.0f;  // window pixels per font pixel
 
 scene::QualityPreset parseQuality(const std::string& q) {
     if (q == "draft") return scene::QualityPreset::Draft;
@@ -101,7 +108,9 @@ struct PreviewApp::Impl {
     color::ColorConfig config = color::ColorConfig::builtin();
 
     gl::ShaderLibrary library = previewShaderLibrary();
-    std::map<std::string, std::optional<fs::file_time_type>> shaderTimes;
+    std::map<std::string, std::optional<fs::file_time_type>> shaderTimes, computeTimes;
+    int shaderGeneration = 0;     // compute shaders reloaded: the frame is rendered again
+    bool computeFromDir = false;  // the compute shaders are read from --shader-dir
     std::unique_ptr<DisplayPass> display;
     std::unique_ptr<Overlay> overlay;
     std::unique_ptr<FrameRenderer> renderer;
@@ -128,8 +137,16 @@ struct PreviewApp::Impl {
     int lastLevel = 0;  // the quality ladder's level for frames while things move
     bool showHelp = false;
     bool quit = false;
+    // Errors on screen by source ("show", "shaders", "resample", "march", "render", "key"),
+    // shown together in this order; `error` is what is on screen.
+    std::vector<std::pair<std::string, std::string>> errors;
     std::string error;
     std::string lastSignature;
+    bool renderFailed = false;  // the last render of lastSignature failed: no refinement
+    // Progressive refinement: wall time spent in tiles, the longest loop iteration while refining
+    // (the worst wait an input sees), refined frames completed.
+    double refineSeconds = 0.0, refineWorstIteration = 0.0;
+    int refinedFrames = 0;
     double lastInteraction = 0.0;
     double frameSeconds = 0.0;  // the last render's wall time
     double fps = 0.0;           // smoothed frames per second shown
@@ -142,6 +159,21 @@ struct PreviewApp::Impl {
         if (options.shaderDir) library.setSourceRoot(*options.shaderDir);
         buildShaders(true);
         renderer = std::make_unique<FrameRenderer>();
+        // The compute shaders are reloaded from --shader-dir when it holds all of them (a source
+        // tree) and one of them changes.
+        computeFromDir = options.shaderDir.has_value();
+        for (const std::string& p : computeShaderPaths())
+            if (computeFromDir && !fs::exists(*options.shaderDir / p)) {
+                std::fprintf(stderr,
+                             "dustdome preview: %s has no %s: the ray-caster and the resampler "
+                             "use their built-in shaders\n",
+                             options.shaderDir->string().c_str(), p.c_str());
+                computeFromDir = false;
+            }
+        // The built-in copies until a file changes: a binary older than the tree it watches
+        // must not start on shaders that its C++ side does not match.
+        if (computeFromDir)
+            for (const std::string& p : computeShaderPaths()) computeTimes[p] = mtime(*options.shaderDir / p);
         preparer = std::make_unique<render::ScenePreparer>(cache);
         const scene::SceneState s0 = show->evaluateFrame(show->firstFrame());
         flySpeed = std::max(1e-3, 0.1 * glm::length(s0.nebula.dust.box.size));
@@ -234,6 +266,33 @@ struct PreviewApp::Impl {
         return out;
     }
 
+    std::vector<std::string> computeShaderPaths() const {
+        std::vector<std::string> out;
+        for (const auto& set : {gl_shaders::embeddedFiles(), render_shaders::embeddedFiles(),
+                                fisheye_shaders::embeddedFiles()})
+            for (const EmbeddedFile& f : set) out.emplace_back(f.path);
+        return out;
+    }
+
+    // The ray-caster's and the resampler's shaders from --shader-dir again: resample.comp is
+    // compiled now (the previous program stays on an error), march.comp by the next render,
+    // which the new shader generation forces.
+    void reloadComputeShaders() {
+        for (const std::string& p : computeShaderPaths())
+            computeTimes[p] = mtime(*options.shaderDir / p);
+        ++shaderGeneration;
+        try {
+            renderer->setShaderSourceRoot(*options.shaderDir);
+            setError("resample", "");
+        } catch (const Error& e) {
+            setError(
+                "resample",
+                std::string("shader reload failed, keeping the previous resampler:\n") + e.what());
+        }
+        setError("march", "");  // the next render tells
+        std::printf("reloaded the compute shaders from %s\n", options.shaderDir->string().c_str());
+    }
+
     // Builds the display and overlay programs; on failure keeps the old ones (and the frame on
     // screen) and shows the error. The first build must succeed.
     void buildShaders(bool first) {
@@ -250,19 +309,40 @@ struct PreviewApp::Impl {
             display = std::move(newDisplay);
             overlay = std::move(newOverlay);
             builtFor = request;
-            if (!first) report("");
+            if (!first) setError("shaders", "");
         } catch (const Error& e) {
             if (first) throw;
-            report(std::string("shader reload failed, keeping the previous shaders:\n") + e.what());
+            setError(
+                "shaders",
+                std::string("shader reload failed, keeping the previous shaders:\n") + e.what());
         }
     }
 
-    void report(const std::string& message) {
-        if (message == error) return;
-        error = message;
+    // The error of one source (empty: none); printed on the terminal when it changes.
+    void setError(const std::string& source, const std::string& message) {
+        auto it = std::find_if(errors.begin(), errors.end(),
+                               [&](const auto& e) { return e.first == source; });
+        const std::string before = it == errors.end() ? std::string() : it->second;
+        if (message == before) return;
+        if (it == errors.end()) {
+            static const std::vector<std::string> k_order = {"show",  "shaders", "resample",
+                                                             "march", "render",  "key"};
+            errors.emplace_back(source, message);
+            std::sort(errors.begin(), errors.end(), [](const auto& a, const auto& b) {
+                const auto rank = [](const std::string& n) {
+                    return std::find(k_order.begin(), k_order.end(), n) - k_order.begin();
+                };
+                return rank(a.first) < rank(b.first);
+            });
+        } else {
+            it->second = message;
+        }
+        error.clear();
+        for (const auto& [name, text] : errors)
+            if (!text.empty()) error += (error.empty() ? "" : "\n") + text;
         if (!message.empty())
             std::fprintf(stderr, "dustdome preview: %s\n", message.c_str());
-        else
+        else if (error.empty())
             std::fprintf(stderr, "dustdome preview: ok again\n");
     }
 
@@ -272,13 +352,13 @@ struct PreviewApp::Impl {
             changed = true;
             try {
                 loadShow(false);
-                report("");
+                setError("show", "");
                 std::printf("reloaded %s\n", options.show.string().c_str());
                 // A new output.ocio_display or ocio_view needs a new display pass.
                 if (displayRequest() != builtFor) buildShaders(false);
             } catch (const Error& e) {
-                report(std::string("show reload failed, keeping the last good frame:\n") +
-                       e.what());
+                setError("show", std::string("show reload failed, keeping the last good frame:\n") +
+                                     e.what());
             }
         }
         if (options.shaderDir) {
@@ -288,6 +368,12 @@ struct PreviewApp::Impl {
                     buildShaders(false);
                     std::printf("reloaded the preview shaders from %s\n",
                                 options.shaderDir->string().c_str());
+                    break;
+                }
+            for (const std::string& p : computeShaderPaths())
+                if (computeFromDir && mtime(*options.shaderDir / p) != computeTimes[p]) {
+                    changed = true;
+                    reloadComputeShaders();
                     break;
                 }
         }
@@ -330,8 +416,8 @@ struct PreviewApp::Impl {
     }
 
     std::string signature() const {
-        std::string s = std::to_string(showGeneration) + "|" + std::to_string(playback.frame()) +
-                        "|" + (perspective ? "p" : "d");
+        std::string s = std::to_string(showGeneration) + "|" + std::to_string(shaderGeneration) +
+                        "|" + std::to_string(playback.frame()) + "|" + (perspective ? "p" : "d");
         for (int i = 0; i < k_parameterCount; ++i) {
             const auto& v = overrides.get(Parameter(i));
             s += "|" + (v ? exactNumber(*v) : std::string("-"));
@@ -358,9 +444,27 @@ struct PreviewApp::Impl {
         return {options.size, s.dome.fovDeg, s.dome.tiltDeg};
     }
 
+    // A failed render keeps the last good frame on screen; a compile error of march.comp
+    // (hot reload) is reported as such.
+    void renderError(const Error& e) {
+        renderFailed = true;
+        if (dynamic_cast<const gl::ShaderError*>(&e))
+            setError("march", std::string("shader compile failed, keeping the last good frame:\n") +
+                                  e.what());
+        else
+            setError("render",
+                     std::string("render failed, keeping the last good frame:\n") + e.what());
+    }
+    void renderSucceeded() {
+        renderFailed = false;
+        setError("march", "");
+        setError("render", "");
+    }
+
     // Renders the current state; coarse frames use the ladder's current level, which adapts so
-    // that a coarse frame takes about 1/10 s (refined frames use level 0).
+    // that a coarse frame takes about 1/10 s (refined frames use level 0). Abandons a refinement.
     void renderFrame(bool coarse) {
+        renderer->abandon();
         const auto start = std::chrono::steady_clock::now();
         const int level = coarse ? coarseLevel : 0;
         try {
@@ -383,9 +487,10 @@ struct PreviewApp::Impl {
             state = std::move(s);
             haveFrame = true;
             lastCoarse = coarse;
-            if (error.rfind("render", 0) == 0) report("");
+            refineSeconds = refineWorstIteration = 0.0;
+            renderSucceeded();
         } catch (const Error& e) {
-            report(std::string("render failed, keeping the last good frame:\n") + e.what());
+            renderError(e);
         }
         glFinish();
         frameSeconds =
@@ -400,6 +505,51 @@ struct PreviewApp::Impl {
         fps = fps == 0.0 ? instant : 0.7 * fps + 0.3 * instant;
     }
 
+    // The refined frame of the coarse one on screen, a few tiles per loop iteration
+    // (FrameRenderer::refine); the coarse frame stays until the last tile is done.
+    scene::SceneState refineState;
+    void beginRefinement() {
+        try {
+            scene::SceneState s = evaluated();
+            const render::RenderScene& rs = preparer->prepare(s);
+            const render::RenderCamera camera = render::renderCamera(s.camera);
+            if (perspective) {
+                const Layout l = layout();
+                renderer->beginPerspective(rs, camera, s.camera.perspectiveFovDeg, l.w, l.h,
+                                           marchSettings(), options.tileSize);
+            } else {
+                const fisheye::DomemasterSpec dome = domeSpec(s);
+                renderer->beginDome(rs, camera, dome, fisheye::fullResolutionFaceSize(dome),
+                                    marchSettings(), options.tileSize);
+            }
+            refineState = std::move(s);
+            refineSeconds = refineWorstIteration = 0.0;
+        } catch (const Error& e) {
+            renderError(e);
+        }
+    }
+    // One iteration's tiles; true when the refined frame is complete and shown.
+    bool refineStep() {
+        const auto start = std::chrono::steady_clock::now();
+        bool done = false;
+        try {
+            done = renderer->refine(options.refineBudgetSeconds);
+        } catch (const Error& e) {
+            renderError(e);
+            return false;
+        }
+        refineSeconds +=
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (!done) return false;
+        state = std::move(refineState);
+        lastCoarse = false;
+        lastLevel = 0;
+        frameSeconds = refineSeconds;
+        ++refinedFrames;
+        renderSucceeded();
+        return true;
+    }
+
     void drawImage() {
         const Layout l = layout();
         glViewport(0, 0, l.width, l.height);
@@ -411,19 +561,26 @@ struct PreviewApp::Impl {
 
     std::string readout() const {
         const double t = double(playback.frame()) / playback.fps();
-        std::string s = "FRAME " + std::to_string(playback.frame()) + " [" +
-                        std::to_string(playback.firstFrame()) + "-" +
-                        std::to_string(playback.lastFrame()) + "]  T " + fixed(t, 3) + " S  " +
-                        fixed(fps, 1) + " FPS  " + std::string(scene::toString(quality)) +
-                        (lastCoarse ? " (COARSE " + std::to_string(lastLevel) + ")" : "") + "  " +
-                        (perspective ? "PERSPECTIVE" : "DOME") +
-                        (playback.playing() ? "  PLAYING" : "") +
-                        (freeCamera ? "  FREE CAMERA" : "");
+        std::string s =
+            "FRAME " + std::to_string(playback.frame()) + " [" +
+            std::to_string(playback.firstFrame()) + "-" + std::to_string(playback.lastFrame()) +
+            "]  T " + fixed(t, 3) + " S  " + fixed(fps, 1) + " FPS  " +
+            std::string(scene::toString(quality)) +
+            (lastCoarse ? " (COARSE " + std::to_string(lastLevel) + refining() + ")" : "") + "  " +
+            (perspective ? "PERSPECTIVE" : "DOME") + (playback.playing() ? "  PLAYING" : "") +
+            (freeCamera ? "  FREE CAMERA" : "");
         if (playback.loopIn() != playback.firstFrame() ||
             playback.loopOut() != playback.lastFrame())
             s += "  LOOP " + std::to_string(playback.loopIn()) + "-" +
                  std::to_string(playback.loopOut());
         return s;
+    }
+
+    std::string refining() const {
+        if (!renderer->refining()) return "";
+        return ", REFINING " +
+               std::to_string(100 * renderer->tilesDone() / std::max(1, renderer->tileCount())) +
+               "%";
     }
 
     std::string parameterLine(int i) const {
@@ -510,11 +667,19 @@ struct PreviewApp::Impl {
 
     void status() {
         if (!options.verbose) return;
-        std::printf("frame %lld  t %.3f s  %.2f fps (%.0f ms)  %s%s\n",
+        std::string refined;
+        if (!lastCoarse && refineSeconds > 0) {
+            char buf[128];
+            std::snprintf(buf, sizeof buf, "  refined in tiles, longest wait for input %.0f ms",
+                          refineWorstIteration * 1e3);
+            refined = buf;
+        }
+        std::printf("frame %lld  t %.3f s  %.2f fps (%.0f ms)  %s%s%s\n",
                     static_cast<long long>(playback.frame()),
                     double(playback.frame()) / playback.fps(),
                     frameSeconds > 0 ? 1.0 / frameSeconds : 0.0, frameSeconds * 1e3,
-                    std::string(scene::toString(quality)).c_str(), lastCoarse ? " coarse" : "");
+                    std::string(scene::toString(quality)).c_str(), lastCoarse ? " coarse" : "",
+                    refined.c_str());
         std::fflush(stdout);
     }
 
@@ -585,17 +750,19 @@ struct PreviewApp::Impl {
         try {
             writeCameraKeyframe(options.show, key);
             loadShow(false);
-            report("");
+            setError("key", "");
             std::printf("wrote a camera key at frame %lld into %s\n",
                         static_cast<long long>(key.frame), options.show.string().c_str());
         } catch (const Error& e) {
-            report(std::string("cannot write the camera key:\n") + e.what());
+            setError("key", std::string("cannot write the camera key:\n") + e.what());
         }
     }
 
     // ---- input --------------------------------------------------------------------------------
 
     void interacted() { lastInteraction = glfwGetTime(); }
+
+    void pressKey(int key, int mods) { onKey(key, GLFW_PRESS, mods); }
 
     void onKey(int key, int action, int mods) {
         if (action != GLFW_PRESS && action != GLFW_REPEAT) return;
@@ -732,43 +899,63 @@ struct PreviewApp::Impl {
         }
     }
 
-    void run() {
-        double last = glfwGetTime(), lastPoll = last, lastStatus = last;
-        bool renderedSinceStatus = false;
-        renderAndShow();
-        while (!glfwWindowShouldClose(window) && !quit) {
-            const bool busy = playback.playing() || flying || lastCoarse;
-            if (busy)
-                glfwPollEvents();
-            else
-                glfwWaitEventsTimeout(0.1);
-            const double now = glfwGetTime();
-            tick(now - last);
-            last = now;
-            if (now - lastPoll > 0.25) {
-                pollFiles();
-                lastPoll = now;
-            }
-            const bool moving =
-                options.adaptive && (playback.playing() || now - lastInteraction < k_stillAfter);
-            const std::string sig = signature();
-            if (sig != lastSignature || (lastCoarse && !moving)) renderedSinceStatus = true;
-            if (sig != lastSignature) {
-                renderFrame(moving);
-                lastSignature = sig;
-                present();
-            } else if (lastCoarse && !moving) {
-                renderFrame(false);
-                present();
-            } else {
-                present();  // the overlay (fps, errors, help) may have changed
-            }
-            if (now - lastStatus > 1.0 && renderedSinceStatus) {
-                status();
-                renderedSinceStatus = false;
-                lastStatus = now;
+    // One iteration of the interactive loop: events, playback and flying, file checks, then a
+    // new frame (coarse while things move), a few tiles of the refined frame once all is still,
+    // or just the overlay.
+    double lastTick = -1.0, lastPoll = 0.0, lastStatus = 0.0, lastPresent = 0.0;
+    bool renderedSinceStatus = false, refinedThisIteration = false;
+    void iterate() {
+        if (lastTick < 0) lastTick = lastPoll = lastStatus = glfwGetTime();
+        const bool busy =
+            playback.playing() || flying || (lastCoarse && !renderFailed) || renderer->refining();
+        if (busy)
+            glfwPollEvents();
+        else
+            glfwWaitEventsTimeout(0.1);
+        const double now = glfwGetTime();
+        refinedThisIteration = false;
+        tick(now - lastTick);
+        lastTick = now;
+        if (now - lastPoll > 0.25) {
+            pollFiles();
+            lastPoll = now;
+        }
+        const bool moving = options.adaptive &&
+                            (playback.playing() || now - lastInteraction < options.stillSeconds);
+        const std::string sig = signature();
+        if (sig != lastSignature) {
+            // Anything changed: a coarse frame at once (the refinement of the old state, if
+            // any, is abandoned); the refined one follows in tiles once all is still.
+            renderFrame(options.adaptive);
+            lastSignature = sig;
+            renderedSinceStatus = true;
+        } else if (lastCoarse && !moving && !renderFailed) {
+            if (!renderer->refining()) beginRefinement();
+            if (renderer->refining()) {
+                refinedThisIteration = true;
+                if (refineStep()) renderedSinceStatus = true;
             }
         }
+        // The frame, or the overlay (fps, errors, help); while refining, the progress four
+        // times a second (a present costs the display pass, ~13 ms at 512² on llvmpipe).
+        if (!refinedThisIteration || !renderer->refining() || now - lastPresent > 0.25) {
+            present();
+            lastPresent = now;
+        }
+        // While refining, an input waits at most for the work between two event polls: this
+        // iteration's (a wait for events ends when one arrives).
+        if (refinedThisIteration)
+            refineWorstIteration = std::max(refineWorstIteration, glfwGetTime() - now);
+        if (now - lastStatus > 1.0 && renderedSinceStatus) {
+            status();
+            renderedSinceStatus = false;
+            lastStatus = now;
+        }
+    }
+
+    void run() {
+        if (!options.adaptive) renderAndShow();
+        while (!glfwWindowShouldClose(window) && !quit) iterate();
     }
 
     // ---- commands -----------------------------------------------------------------------------
@@ -876,6 +1063,23 @@ PreviewApp::~PreviewApp() = default;
 
 void PreviewApp::run() {
     m_impl->run();
+}
+void PreviewApp::iterate() {
+    m_impl->iterate();
+}
+void PreviewApp::pressKey(int glfwKey, int mods) {
+    m_impl->pressKey(glfwKey, mods);
+}
+PreviewApp::Refinement PreviewApp::refinement() const {
+    const Impl& m = *m_impl;
+    Refinement r;
+    r.active = m.renderer->refining();
+    r.tilesDone = m.renderer->tilesDone();
+    r.tileCount = m.renderer->tileCount();
+    r.coarseShown = m.lastCoarse;
+    r.refinedFrames = m.refinedFrames;
+    r.worstIterationSeconds = m.refineWorstIteration;
+    return r;
 }
 
 void PreviewApp::runScript(const fs::path& script) {

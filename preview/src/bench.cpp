@@ -75,6 +75,35 @@ PreviewBenchResult runPreviewBench(const PreviewBenchOptions& o) {
         t.dome.push_back(ms(t1, t2));
         t.display.push_back(ms(t2, t3));
     };
+    // The window's refinement (app.cpp iterate): tiles for about the budget, then the display
+    // pass, per loop iteration, until the refined frame is complete.
+    std::vector<double> refineFrames, iterations;
+    const auto refineTime = [&](std::int64_t frame) {
+        const scene::SceneState s = show.evaluateFrame(frame);
+        const fisheye::DomemasterSpec dome{o.size, s.dome.fovDeg, s.dome.tiltDeg};
+        const render::RenderScene& rs = preparer.prepare(s);
+        const auto t0 = Clock::now();
+        renderer.beginDome(rs, render::renderCamera(s.camera), dome,
+                           fisheye::fullResolutionFaceSize(dome), render::presetSettings(preset),
+                           o.tileSize);
+        r.refine.tiles = renderer.tileCount();
+        bool done = false;
+        auto shown = t0;
+        while (!done) {
+            const auto i0 = Clock::now();
+            done = renderer.refine(o.refineBudgetSeconds);
+            // As the window: the progress is shown four times a second, the frame when done.
+            if (done || ms(shown, i0) > 250.0) {
+                display.draw(renderer.texture(), 0, 0, o.size, o.size, s.camera.exposure);
+                shown = i0;
+            }
+            glFinish();
+            const double t = ms(i0, Clock::now());
+            iterations.push_back(t);
+            r.refine.worstIterationMs = std::max(r.refine.worstIterationMs, t);
+        }
+        refineFrames.push_back(ms(t0, Clock::now()));
+    };
     frameTime(show.firstFrame(), 0);  // warm-up: volumes, tables, shader compiles
     times = {};
     const std::int64_t span = std::max<std::int64_t>(1, show.frameCount());
@@ -83,7 +112,16 @@ PreviewBenchResult runPreviewBench(const PreviewBenchOptions& o) {
             const std::int64_t f =
                 show.firstFrame() + (std::int64_t(i) * span / std::max(1, o.frames)) % span;
             for (int level = 0; level <= k_coarsestLevel; ++level) frameTime(f, level);
+            refineTime(f);
         }
+    r.refine.frameMs = median(refineFrames);
+    r.refine.iterations = iterations.size();
+    r.refine.iterationMs = median(iterations);
+    if (!iterations.empty()) {
+        std::sort(iterations.begin(), iterations.end());
+        r.refine.p95IterationMs = iterations[std::min(
+            iterations.size() - 1, std::size_t(0.95 * double(iterations.size() - 1) + 0.5))];
+    }
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     glDeleteFramebuffers(1, &fbo);
     glDeleteTextures(1, &target);
@@ -114,6 +152,14 @@ std::string formatPreviewBench(const PreviewBenchOptions& o, const PreviewBenchR
                       L.fps, L.frameMs, L.prepareMs, L.domeMs, L.displayMs);
         out += buf;
     }
+    std::snprintf(buf, sizeof buf,
+                  "refined frame in %d tiles of %d^2 (budget %.0f ms per loop iteration): "
+                  "%.0f ms to the refined frame (median); %zu loop iterations: %.1f ms median, "
+                  "%.1f ms 95th percentile, %.1f ms longest (the worst wait of an input)\n",
+                  r.refine.tiles, o.tileSize, o.refineBudgetSeconds * 1e3, r.refine.frameMs,
+                  r.refine.iterations, r.refine.iterationMs, r.refine.p95IterationMs,
+                  r.refine.worstIterationMs);
+    out += buf;
     return out;
 }
 

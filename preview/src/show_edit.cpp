@@ -198,12 +198,21 @@ private:
 
     void addField(yaml_node_t* camera, std::string_view name, const std::string& value,
                   const std::string& defaultValue) {
-        if (!Document::isBlock(camera))
-            throw InputError(m_d.where(camera),
-                             "camera: a flow-style section cannot get a new "
-                             "line for '" +
-                                 std::string(name) + "'; write it as a block");
         const auto ps = m_d.pairs(camera);
+        if (!Document::isBlock(camera)) {
+            // A flow-style section `camera: {...}` gets a new pair after its last one, on the
+            // same line, so that the rest of the text (a closing brace on its own line, a
+            // comment after it) stays as it was.
+            std::string pair = ", " + std::string(name) + ": ";
+            if (m_frame == m_info.firstFrame) {
+                pair += value;
+            } else {
+                const auto [a, b] = twoKeys(defaultValue, value);
+                pair += "{keys: [" + a + ", " + b + "]}";
+            }
+            m_edits.push_back({m_d.contentEnd(ps.back().value), 0, pair});
+            return;
+        }
         const std::size_t keyStart = m_d.offset(ps.front().key->start_mark);
         const std::string indent(
             m_d.text().substr(m_d.lineStart(keyStart), keyStart - m_d.lineStart(keyStart)));

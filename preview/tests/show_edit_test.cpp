@@ -124,14 +124,55 @@ TEST(ShowEdit, ALookAtShowGetsALookAtKeyAndAKeyAtTheFirstFrameReplacesAConstant)
     EXPECT_EQ(s.camera.target, glm::dvec3(0, 0, -1));
 }
 
-TEST(ShowEdit, AFlowStyleCameraCannotGetNewLines) {
+TEST(ShowEdit, AFlowStyleCameraGetsFlowKeysAndNewPairsInPlace) {
     const std::string text = fixture("flow_camera.yaml");
     const timeline::Show show = parse(text);
-    EXPECT_EQ(testing::errorOf([&] {
-                  insertCameraKey(text, "flow_camera.yaml", show.info(), key(4, {1, 1, 1}));
-              }),
-              "flow_camera.yaml:3:9: error: camera: a flow-style section cannot get a new line for "
-              "'orientation'; write it as a block");
+    const glm::dquat q = glm::angleAxis(glm::radians(90.0), glm::dvec3(0, 1, 0));
+    // A key after the first frame: the constant and the missing orientation become key lists.
+    const std::string out =
+        insertCameraKey(text, "flow_camera.yaml", show.info(), key(4, {1, 1, 1}, q));
+    EXPECT_EQ(out, replaced(text, "camera: {position: [0, 0, 9]}\n",
+                            "camera: {position: {keys: [{frame: 0, value: [0, 0, 9]}, {frame: 4, "
+                            "value: [1, 1, 1]}]}, orientation: {keys: [{frame: 0, value: {w: 1, "
+                            "x: 0, y: 0, z: 0}}, {frame: 4, value: {w: 0.7071068, x: 0, y: "
+                            "0.7071068, z: 0}}]}}\n"));
+    const timeline::Show edited = parse(out);
+    EXPECT_EQ(edited.evaluateFrame(4).camera.position, glm::dvec3(1, 1, 1));
+    EXPECT_NEAR(std::abs(glm::dot(edited.evaluateFrame(4).camera.orientation, q)), 1.0, 1e-6);
+    EXPECT_EQ(edited.evaluateFrame(0).camera.position, glm::dvec3(0, 0, 9));
+
+    // At the first frame: the constant is replaced, the orientation a new constant pair.
+    const std::string first =
+        insertCameraKey(text, "flow_camera.yaml", show.info(), key(0, {1, 1, 1}, q));
+    EXPECT_EQ(first, replaced(text, "camera: {position: [0, 0, 9]}\n",
+                              "camera: {position: [1, 1, 1], orientation: {w: 0.7071068, x: 0, "
+                              "y: 0.7071068, z: 0}}\n"));
+    EXPECT_EQ(parse(first).evaluateFrame(0).camera.position, glm::dvec3(1, 1, 1));
+}
+
+TEST(ShowEdit, AFlowCameraOverSeveralLinesKeepsItsLayoutAndComments) {
+    const std::string text = fixture("flow_camera_lines.yaml");
+    const timeline::Show show = parse(text);
+    CameraKey k = key(5, {2, 0, 9});
+    k.lookAt = {1, 0, 0};
+    const std::string out = insertCameraKey(text, "flow_camera_lines.yaml", show.info(), k);
+    std::string expected =
+        replaced(text, "{t: 1, value: [1, 0, 9]}]},   # a flow key list\n",
+                 "{frame: 5, value: [2, 0, 9]}, {t: 1, value: [1, 0, 9]}]},   # a flow key list\n");
+    expected = replaced(expected, "  look_at: [0, 0, 0],   # the nebula's centre\n",
+                        "  look_at: {keys: [{frame: 0, value: [0, 0, 0]}, {frame: 5, value: [1, "
+                        "0, 0]}]},   # the nebula's centre\n");
+    EXPECT_EQ(out, expected);
+    const scene::SceneState s = parse(out).evaluateFrame(5);
+    EXPECT_EQ(s.camera.position, glm::dvec3(2, 0, 9));
+    EXPECT_EQ(s.camera.target, glm::dvec3(1, 0, 0));
+    // A key at an existing key's time replaces it, in the flow list.
+    const std::string again =
+        insertCameraKey(out, "flow_camera_lines.yaml", parse(out).info(), key(10, {3, 0, 9}));
+    EXPECT_NE(again.find("{frame: 5, value: [2, 0, 9]}, {frame: 10, value: [3, 0, 9]}]},   #"),
+              std::string::npos)
+        << again;
+    EXPECT_EQ(parse(again).evaluateFrame(10).camera.position, glm::dvec3(3, 0, 9));
 }
 
 TEST(ShowEdit, KeyFramesListsEveryAnimatedParametersKeysInFrames) {

@@ -1,7 +1,9 @@
 // The preview window under Xvfb (run by tests/run_under_xvfb.sh, which CTest starts): it opens
 // and renders; its screenshot matches the batch renderer's GPU path for the same frame, shown
 // through the CPU DisplayTransform, within 8-bit rounding (so OCIO's GPU shader agrees with its
-// CPU processor); scripted input changes the image as it should; the show file reloads.
+// CPU processor); scripted input changes the image as it should; the show file and the shaders
+// (the preview's, the ray-caster's, the resampler's) reload, a compile error keeping the frame;
+// an input during a progressive refinement is handled before the refinement completes.
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/color/processors.h"
 #include "dustdome/fisheye/gpu_resample.h"
@@ -13,10 +15,15 @@
 
 #include <gtest/gtest.h>
 
+// Key codes only (PreviewApp::pressKey takes GLFW's).
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+
 #include <glm/matrix.hpp>
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 namespace dustdome::preview {
 namespace {
@@ -228,6 +235,129 @@ TEST(PreviewWindow, ShadersReloadFromTheShaderDirAndACompileErrorKeepsThePreviou
     EXPECT_NEAR(after.at(0, 0, 0), 1.0f, 1e-6f);  // the black corner outside the circle is white
     EXPECT_NEAR(after.at(32, 32, 1), 1.0f - before.at(32, 32, 1), 1.0f / 255.0f);
     fs::remove_all(root);
+}
+
+// The text with `line` inserted after the file's #version line (the first line a GLSL file may
+// have before anything else).
+std::string afterVersion(const std::string& text, const std::string& line) {
+    const std::size_t v = text.find("#version");
+    const std::size_t eol = text.find('\n', v);
+    EXPECT_NE(v, std::string::npos);
+    return text.substr(0, eol + 1) + line + "\n" + text.substr(eol + 1);
+}
+
+TEST(PreviewWindow, TheRayCastersAndResamplersShadersReloadAndACompileErrorKeepsTheFrame) {
+    // A copy of every shader tree the preview compiles, as --shader-dir sees a source tree.
+    const fs::path root =
+        fs::temp_directory_path() / ("dustdome_preview_compute_" + std::to_string(::getpid()));
+    for (const char* dir :
+         {"core/gl/shaders", "core/render/shaders", "fisheye/shaders", "preview/shaders"}) {
+        fs::create_directories(root / dir);
+        fs::copy(dir, root / dir,
+                 fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+    }
+    const fs::path march = root / "core/render/shaders/render/march.comp";
+    const fs::path resample = root / "fisheye/shaders/fisheye/resample.comp";
+    const std::string marchText = readFile(march), resampleText = readFile(resample);
+    int seconds = 0;
+    const auto edit = [&](const fs::path& file, const std::string& text) {
+        writeFileAtomically(file, text);
+        fs::last_write_time(file, fs::last_write_time(file) + std::chrono::seconds(++seconds));
+    };
+    PreviewOptions o = options(k_show);
+    o.shaderDir = root;
+    PreviewApp app(o);
+    app.command("frame 7");
+    const image::Image before = app.screenshot();
+    EXPECT_GT(mean(before), 0.01);
+
+    // march.comp broken: the error names the file and line; the last good frame stays.
+    edit(march, afterVersion(marchText, "this is not glsl;"));
+    EXPECT_TRUE(app.pollFiles());
+    const image::Image broken = app.screenshot();
+    EXPECT_NE(app.error().find("shader compile failed"), std::string::npos) << app.error();
+    EXPECT_NE(app.error().find("core/render/shaders/render/march.comp:2"), std::string::npos)
+        << app.error();
+    EXPECT_EQ(maxDifference(broken, before), 0.0);
+    app.command("frame 8");  // other frames fail as well, and keep the frame shown
+    EXPECT_EQ(maxDifference(app.screenshot(), before), 0.0);
+    EXPECT_FALSE(app.error().empty());
+    app.command("frame 7");
+
+    // Fixed: it renders again, the same image.
+    edit(march, marchText);
+    EXPECT_TRUE(app.pollFiles());
+    EXPECT_EQ(maxDifference(app.screenshot(), before), 0.0);
+    EXPECT_TRUE(app.error().empty()) << app.error();
+
+    // A visible change: every value march.comp stores at half its value; a darker dome.
+    edit(march, afterVersion(marchText, "#define imageStore(i, p, v) imageStore(i, p, 0.5 * (v))"));
+    EXPECT_TRUE(app.pollFiles());
+    const image::Image darker = app.screenshot();
+    EXPECT_TRUE(app.error().empty()) << app.error();
+    EXPECT_LT(mean(darker), 0.95 * mean(before));
+
+    // resample.comp broken: the previous resampler stays in use, the error names the file.
+    edit(resample, afterVersion(resampleText, "this is not glsl;"));
+    EXPECT_TRUE(app.pollFiles());
+    EXPECT_EQ(maxDifference(app.screenshot(), darker), 0.0);
+    EXPECT_NE(app.error().find("fisheye/shaders/fisheye/resample.comp:2"), std::string::npos)
+        << app.error();
+    // Fixed, and march.comp back as it was: the original image.
+    edit(resample, resampleText);
+    edit(march, marchText);
+    EXPECT_TRUE(app.pollFiles());
+    EXPECT_EQ(maxDifference(app.screenshot(), before), 0.0);
+    EXPECT_TRUE(app.error().empty()) << app.error();
+    fs::remove_all(root);
+}
+
+TEST(PreviewWindow, AnInputDuringRefinementIsHandledBeforeTheRefinementCompletes) {
+    // The interactive loop, one iteration at a time: a change shows a coarse frame, then the
+    // refined frame follows one 16² tile per iteration (a zero budget) while all is still.
+    PreviewOptions o = options(k_show);
+    o.adaptive = true;
+    o.stillSeconds = 0.0;
+    o.refineBudgetSeconds = 0.0;
+    o.tileSize = 16;
+    PreviewApp app(o);
+    app.iterate();
+    EXPECT_TRUE(app.refinement().coarseShown);
+    EXPECT_FALSE(app.refinement().active);
+    app.iterate();
+    app.iterate();
+    PreviewApp::Refinement r = app.refinement();
+    ASSERT_TRUE(r.active);
+    EXPECT_EQ(r.tilesDone, 2);
+    EXPECT_GT(r.tileCount, 4);
+    EXPECT_EQ(r.refinedFrames, 0);
+
+    // A key press in the middle: the next iteration shows frame 1 (coarse), and the refinement
+    // of frame 0 is abandoned, never completed.
+    app.pressKey(GLFW_KEY_RIGHT);
+    app.iterate();
+    EXPECT_EQ(app.playback().frame(), 1);
+    r = app.refinement();
+    EXPECT_TRUE(r.coarseShown);
+    EXPECT_FALSE(r.active);
+    EXPECT_EQ(r.refinedFrames, 0);
+
+    // Left alone, frame 1 refines in one iteration per tile and one to show it, and is the batch
+    // renderer's frame.
+    app.iterate();
+    const int tiles = app.refinement().tileCount;
+    EXPECT_EQ(app.refinement().tilesDone, 1);
+    int iterations = 1;
+    while (app.refinement().refinedFrames == 0 && iterations < 10000) {
+        app.iterate();
+        ++iterations;
+    }
+    r = app.refinement();
+    EXPECT_EQ(r.refinedFrames, 1);
+    EXPECT_EQ(iterations, tiles + 1);
+    EXPECT_FALSE(r.coarseShown);
+    EXPECT_GT(r.worstIterationSeconds, 0.0);
+    EXPECT_LE(maxDifference(app.screenshot(), batchFrame(k_show, 1, 64)), 1.0 / 255.0 + 1e-6);
 }
 
 }  // namespace

@@ -14,6 +14,8 @@
 
 #include <epoxy/gl.h>
 
+#include <filesystem>
+
 namespace dustdome::fisheye {
 
 // Uploads a cube map as a GL_RGBA32F cube-map texture without mipmaps: face k of the CubeMap to
@@ -38,7 +40,15 @@ public:
     image::Image resample(GLuint cubeTexture, const DomemasterSpec& spec,
                           const ResampleOptions& options = {}) const;
 
+    // Read resample.comp and its includes from this source tree (root / "fisheye/shaders/...")
+    // instead of the embedded copies, and recompile now: shader development and the preview's
+    // hot reload. An empty path returns to the embedded shaders. On a compile error this throws
+    // gl::ShaderError and keeps the previous program (the new root stays set, so calling again
+    // after fixing the file recompiles).
+    void setShaderSourceRoot(const std::filesystem::path& root);
+
 private:
+    void findUniforms();
     gl::ShaderLibrary m_library;
     gl::ComputeProgram m_program;
     GLint m_size, m_halfFov, m_feather, m_supersample;

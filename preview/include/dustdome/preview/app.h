@@ -2,7 +2,8 @@
 // The live dome preview (docs/preview.md): a GLFW window (OpenGL 4.5 core) showing the show's
 // current frame as a domemaster or a perspective view, rendered by the batch renderer's GPU path
 // and shown through OCIO's GPU shader; transport, parameter overrides, a free camera whose pose
-// is written into the show as keys, hot reload of the show file and of the preview's shaders.
+// is written into the show as keys, hot reload of the show file and of the shaders (the preview's,
+// the ray-caster's and the fisheye resampler's), refined frames rendered in tiles between events.
 // Driven by the keyboard and mouse (run()) or deterministically by commands (command(), the
 // --script file), which the tests use.
 #include "dustdome/image/exr.h"
@@ -26,7 +27,12 @@ struct PreviewOptions {
     int monitor = 0;
     std::optional<std::filesystem::path> ocio;       // else $OCIO or the built-in config
     std::optional<std::filesystem::path> shaderDir;  // a source tree to reload shaders from
-    bool adaptive = true;  // coarser frames while things move (scripts render refined frames)
+    bool adaptive = true;       // coarser frames while things move (scripts render refined frames)
+    double stillSeconds = 0.3;  // without input this long, the refined frame follows
+    // The refined frame is rendered in tiles of tileSize² pixels, about this much wall time of
+    // tiles per loop iteration (at least one tile), so that input waits at most about that long.
+    double refineBudgetSeconds = 1.0 / 30.0;
+    int tileSize = 64;
     bool perspective = false;
     bool verbose = true;  // a status line on stdout
 };
@@ -45,6 +51,19 @@ public:
 
     // The interactive loop, until the window closes or Esc.
     void run();
+    // One iteration of it: events, file checks, a coarse frame after a change, or some tiles of
+    // the refined frame once all is still (docs/preview.md "Adaptive quality").
+    void iterate();
+    // A key press as the window's key callback receives it (GLFW key and modifier codes).
+    void pressKey(int glfwKey, int mods = 0);
+    struct Refinement {
+        bool active = false;  // a refined frame is being rendered in tiles
+        int tilesDone = 0, tileCount = 0;
+        bool coarseShown = false;          // the frame on screen is a coarse one
+        int refinedFrames = 0;             // refinements completed
+        double worstIterationSeconds = 0;  // the longest loop iteration of the last refinement
+    };
+    Refinement refinement() const;
     // Runs a script: one command per line ('#' starts a comment), then returns. Errors name the
     // file and line.
     void runScript(const std::filesystem::path& script);

@@ -6,6 +6,7 @@
 #include "dustdome/preview/frame_renderer.h"
 
 #include <array>
+#include <cstddef>
 #include <filesystem>
 #include <string>
 
@@ -17,6 +18,9 @@ struct PreviewBenchOptions {
     std::string quality = "draft";  // the refined frame's preset
     int frames = 8;                 // frames played per run (the camera moves every frame)
     int repetitions = 3;            // runs; medians over all frames of all runs
+    // The refined frame in tiles, as the window renders it once all is still (PreviewOptions).
+    int tileSize = 64;
+    double refineBudgetSeconds = 1.0 / 30.0;
 };
 
 struct PreviewBenchLevel {
@@ -27,9 +31,21 @@ struct PreviewBenchLevel {
     double domeMs = 0, displayMs = 0;   // ray-cast + resample; OCIO display pass
 };
 
+// The refined frame rendered progressively: loop iterations of refine(budget) and the display
+// pass; an input waits at most one iteration.
+struct PreviewBenchRefine {
+    int tiles = 0;
+    std::size_t iterations = 0;   // over all frames
+    double frameMs = 0;           // median: all iterations of a frame (refined frame to screen)
+    double iterationMs = 0;       // median iteration
+    double p95IterationMs = 0;    // 95th percentile of the iterations
+    double worstIterationMs = 0;  // the longest iteration of all: the worst input latency
+};
+
 struct PreviewBenchResult {
     std::array<PreviewBenchLevel, k_coarsestLevel + 1> levels;  // level 0: refined
-    std::string renderer;                                       // GL_RENDERER
+    PreviewBenchRefine refine;
+    std::string renderer;  // GL_RENDERER
 };
 
 PreviewBenchResult runPreviewBench(const PreviewBenchOptions& options);

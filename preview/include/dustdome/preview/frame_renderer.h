@@ -12,7 +12,10 @@
 #include "dustdome/render/render_scene.h"
 #include "dustdome/render/view.h"
 
+#include <array>
+#include <filesystem>
 #include <memory>
+#include <vector>
 
 namespace dustdome::preview {
 
@@ -39,6 +42,36 @@ public:
                            double fovYDegrees, int width, int height,
                            const render::MarchSettings& settings);
 
+    // Progressive refinement (docs/preview.md "Adaptive quality"): the same frames as
+    // renderDome / renderPerspective, rendered a tile at a time by refine(), so that the window
+    // stays responsive. texture() keeps the previous frame until the last tile is done. `scene`
+    // must stay alive and unchanged until the refinement completes or is abandoned (the preview
+    // abandons it whenever it prepares another frame). Tiles are tileSize² pixels of a cube face
+    // (or of the image), rendered with a margin where multires levels need neighbours, so that
+    // the result is the blocking render's, pixel for pixel. renderDome and renderPerspective
+    // abandon a refinement in progress.
+    void beginDome(const render::RenderScene& scene, const render::RenderCamera& camera,
+                   const fisheye::DomemasterSpec& dome, int faceSize,
+                   const render::MarchSettings& settings, int tileSize = k_defaultTileSize);
+    void beginPerspective(const render::RenderScene& scene, const render::RenderCamera& camera,
+                          double fovYDegrees, int width, int height,
+                          const render::MarchSettings& settings, int tileSize = k_defaultTileSize);
+    // Renders tiles until `budgetSeconds` of wall time have passed (at least one tile); the call
+    // after the last tile resamples the faces (a dome), the frame replaces texture() and this
+    // returns true. Throws what the renderer throws (the refinement is abandoned then).
+    bool refine(double budgetSeconds);
+    void abandon() { m_job.reset(); }
+    bool refining() const { return m_job != nullptr; }
+    int tilesDone() const;
+    int tileCount() const;
+    static constexpr int k_defaultTileSize = 64;
+
+    // Read the ray-caster's and the resampler's compute shaders from this source tree (hot
+    // reload; render::GpuRenderer::setShaderSourceRoot, fisheye::GpuResampler's). Throws
+    // gl::ShaderError when resample.comp does not compile; march.comp is compiled by the next
+    // render, which throws then.
+    void setShaderSourceRoot(const std::filesystem::path& root);
+
     // The last frame: an RGBA32F texture, scene-linear working space, premultiplied alpha
     // (alpha 0 outside the dome circle, 1 for perspective images), row 0 the top row.
     GLuint texture() const { return m_texture.id(); }
@@ -47,7 +80,28 @@ public:
     image::Image readBack() const;  // channels R, G, B, A
 
 private:
+    struct Tile {
+        int view;                   // index into Job::views
+        image::PixelRect keep;      // the pixels this tile delivers
+        image::PixelRect rendered;  // keep with the margin, inside the view's needed region
+    };
+    struct Job {
+        const render::RenderScene* scene = nullptr;
+        render::MarchSettings settings;   // the tiles' (no stars: drawn once per view)
+        bool drawStars = false;           // the caller's settings.drawStars
+        std::vector<render::View> views;  // cube faces (indexed by CubeFace) or one image
+        std::vector<image::Image> images;
+        std::vector<int> tilesLeft;  // per view
+        std::vector<Tile> tiles;
+        std::size_t next = 0;
+        bool dome = false;
+        fisheye::DomemasterSpec spec;
+    };
+    void planTiles(Job& job, const std::vector<image::PixelRect>& regions, int tileSize) const;
+    void finishDome(const image::CubeMap& cube, const fisheye::DomemasterSpec& dome);
+    void finishPerspective(const image::Image& img);
     void ensureTexture(int width, int height);
+    std::unique_ptr<Job> m_job;
     render::GpuRenderer m_renderer;
     fisheye::GpuResampler m_resampler;
     gl::Texture m_texture;

@@ -31,9 +31,11 @@ struct CameraKey {
 //   replaced;
 // - a constant becomes a keyed list with the constant at the show's first frame and the new key
 //   (just the new value when the key is at the first frame);
-// - a missing orientation becomes such a list, from the default (looking along world -Z).
+// - a missing orientation becomes such a list, from the default (looking along world -Z);
+// - in a flow-style section `camera: {...}`, constants become `{keys: [A, B]}` in place and a
+//   missing field a new `, name: ...` pair after the last one.
 // Keys are written as {frame: F, value: ...}. Throws InputError (file:line:col) where the text
-// cannot be edited this way (a flow-style camera section, a block-style constant).
+// cannot be edited this way (a constant written over several lines).
 std::string insertCameraKey(std::string_view text, const std::string& fileName,
                             const scene::ShowInfo& info, const CameraKey& key);
 
