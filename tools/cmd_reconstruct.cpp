@@ -34,7 +34,8 @@ struct ReconstructOptions {
     int iterations = 80;
     double albedo = 0.6, g = 0.6;
     double inclination = -1.0, orientation = -1000.0;
-    std::string gasMask, visibleMask;
+    std::string gasMask, visibleMask, backgroundMask;
+    bool noBackground = false, gridCenter = false, symmetric = false;
     int volumeResolution = 128;
     double parsecsPerUnit = 0.1;
     bool quiet = false;
@@ -76,11 +77,17 @@ void runReconstruct(const ReconstructOptions& o) {
         gasMask = std::make_unique<reconstruct::SkyImage>(reconstruct::readMask(o.gasMask));
     if (!o.visibleMask.empty())
         visibleMask = std::make_unique<reconstruct::SkyImage>(reconstruct::readMask(o.visibleMask));
+    std::unique_ptr<reconstruct::SkyImage> backgroundMask;
+    if (!o.backgroundMask.empty())
+        backgroundMask =
+            std::make_unique<reconstruct::SkyImage>(reconstruct::readMask(o.backgroundMask));
     reconstruct::AlignmentOptions align;
     align.size = o.size;
+    align.subtractBackground = !o.noBackground;
+    align.estimateCenter = !o.gridCenter;
     if (radio) align.radioFrequencyGHz = o.frequencyGHz;
-    const reconstruct::AlignedPair pair =
-        reconstruct::alignImages(gas, visible, align, gasMask.get(), visibleMask.get());
+    const reconstruct::AlignedPair pair = reconstruct::alignImages(
+        gas, visible, align, gasMask.get(), visibleMask.get(), backgroundMask.get());
     std::printf("aligned on %dx%d (%s), overlap %.1f%%\n", o.size, o.size,
                 gas.wcs && visible.wcs ? "WCS" : "same field, no WCS in both",
                 100.0 * pair.overlap);
@@ -88,12 +95,17 @@ void runReconstruct(const ReconstructOptions& o) {
     s.levels = o.levels;
     s.maxIterations = o.iterations;
     s.tvWeight = o.tv;
+    s.equatorialSymmetry = o.symmetric;
     s.optics = {.albedo = o.albedo, .g = o.g};
     if (o.inclination >= 0.0) s.inclinationDeg = o.inclination;
     if (o.orientation > -999.0) s.orientationDeg = o.orientation;
     s.progress = printer(o.quiet);
-    const reconstruct::Reconstruction r =
+    reconstruct::Reconstruction r =
         reconstruct::reconstruct(pair.first, pair.visible, pair.centerX, pair.centerY, pipeline, s);
+    r.firstBackground = pair.firstBackground;
+    r.visibleBackground = pair.visibleBackground;
+    r.backgroundSubtracted = align.subtractBackground;
+    r.centerEstimated = align.estimateCenter;
     const std::string report = reconstruct::writeOutputs(
         o.out, r, {.volumeResolution = o.volumeResolution, .parsecsPerUnit = o.parsecsPerUnit});
     std::printf("%s", report.c_str());
@@ -224,6 +236,14 @@ void addReconstructCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
                     "fix the orientation (deg) instead of searching");
     cmd->add_option("--gas-mask", o->gasMask, "mask for GAS_IMAGE (0: excluded)");
     cmd->add_option("--visible-mask", o->visibleMask, "mask for VISIBLE_IMAGE (0: excluded)");
+    cmd->add_option("--background-mask", o->backgroundMask,
+                    "sky pixels (> 0) of VISIBLE_IMAGE's grid for the background (default: the "
+                    "corners outside the inscribed circle)");
+    cmd->add_flag("--symmetric", o->symmetric,
+                  "constrain both maps to be symmetric about the equatorial plane");
+    cmd->add_flag("--no-background", o->noBackground, "do not subtract the sky background");
+    cmd->add_flag("--grid-center", o->gridCenter,
+                  "the star at the grid's centre instead of the first image's centroid");
     cmd->add_option("--volume-resolution", o->volumeResolution,
                     "voxels along the volume's longest edge")
         ->capture_default_str();

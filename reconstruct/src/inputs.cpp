@@ -229,7 +229,7 @@ SkyImage readMask(const std::filesystem::path& file) {
 
 AlignedPair alignImages(const SkyImage& first, const SkyImage& visible,
                         const AlignmentOptions& options, const SkyImage* firstMask,
-                        const SkyImage* visibleMask) {
+                        const SkyImage* visibleMask, const SkyImage* backgroundMask) {
     if (options.size < 4)
         throw Error("reconstruct: the working grid must be at least 4 pixels (--size)");
     for (const auto& [mask, img] : {std::pair{firstMask, &first}, std::pair{visibleMask, &visible}})
@@ -270,6 +270,15 @@ AlignedPair alignImages(const SkyImage& first, const SkyImage& visible,
                  std::vector<double>(std::size_t(n) * n, 0.0)};
     out.visible = out.first;
     out.centerX = out.centerY = n / 2.0;
+    if (backgroundMask &&
+        (backgroundMask->width != visible.width || backgroundMask->height != visible.height))
+        fail(backgroundMask->file,
+             "the background mask is " + std::to_string(backgroundMask->width) + "x" +
+                 std::to_string(backgroundMask->height) + " but the visible image " +
+                 visible.file.string() + " is " + std::to_string(visible.width) + "x" +
+                 std::to_string(visible.height));
+    std::vector<double> background;  // on the working grid: 1 where all sub-samples are sky
+    if (backgroundMask) background.assign(std::size_t(n) * n, 0.0);
     std::size_t both = 0;
     for (int y = 0; y < n; ++y)
         for (int x = 0; x < n; ++x) {
@@ -280,6 +289,12 @@ AlignedPair alignImages(const SkyImage& first, const SkyImage& visible,
                     const double v = oy + (y + (sy + 0.5) / sub) * scaleVis;
                     bool in = false;
                     const double a = sampleBilinear(visible, u, v, in);
+                    if (backgroundMask) {
+                        bool bin = false;
+                        const double bm = sampleBilinear(*backgroundMask, u, v, bin);
+                        background[std::size_t(y) * std::size_t(n) + std::size_t(x)] +=
+                            bin && bm > 0.5 ? 1.0 / (double(sub) * sub) : 0.0;
+                    }
                     double m = in ? 1.0 : 0.0;
                     if (in && visibleMask)
                         m = sampleBilinear(*visibleMask, u, v, in) > 0.5 ? 1.0 : 0.0;
@@ -308,7 +323,13 @@ AlignedPair alignImages(const SkyImage& first, const SkyImage& visible,
                              (sky ? " on the sky (their WCS place them apart)" : ""));
     if (options.radioFrequencyGHz)
         for (double& v : out.first.values) v = radioToHalpha(v, *options.radioFrequencyGHz);
+    if (backgroundMask)
+        for (double& b : background) b = b > 0.999 ? 1.0 : 0.0;
     for (auto* img : {&out.first, &out.visible}) {
+        BackgroundEstimate bg = estimateBackground(*img, backgroundMask ? &background : nullptr);
+        if (options.subtractBackground)
+            for (double& v : img->values) v -= bg.level;
+        (img == &out.first ? out.firstBackground : out.visibleBackground) = bg;
         double peak = 0.0;
         for (std::size_t i = 0; i < img->values.size(); ++i)
             if (img->weights[i] > 0.0) peak = std::max(peak, img->values[i]);
@@ -317,6 +338,21 @@ AlignedPair alignImages(const SkyImage& first, const SkyImage& visible,
             fail(file, "the image is empty where it is used (no unmasked pixel above zero)");
         for (double& v : img->values) v /= peak;
         (img == &out.first ? out.firstPeak : out.visiblePeak) = peak;
+        BackgroundEstimate& b = img == &out.first ? out.firstBackground : out.visibleBackground;
+        b.level /= peak;
+        b.sigma /= peak;
+    }
+    if (options.estimateCenter) {
+        BackgroundEstimate b = out.firstBackground;
+        if (options.subtractBackground) b.level = 0.0;
+        try {
+            estimateCenter(out.first, b, out.centerX, out.centerY);
+        } catch (const Error&) {
+            fail(first.file, "no pixel stands 3 sigma above the background (" +
+                                 std::to_string(b.level) + " +- " + std::to_string(b.sigma) +
+                                 " of the peak) to find the star; place it at the grid's centre "
+                                 "instead (--grid-center)");
+        }
     }
     if (visible.wcs) out.pixelScaleArcsec = visible.wcs->pixelScaleDeg() * 3600.0 * scaleVis;
     return out;

@@ -60,7 +60,8 @@ ObservedImage downsample(const ObservedImage& in) {
 }
 
 std::vector<Level> buildLevels(const ObservedImage& first, const ObservedImage& visible, double cx,
-                               double cy, int levels, double inclination, double orientation) {
+                               double cy, int levels, double inclination, double orientation,
+                               int mapCellsPerPixel) {
     std::vector<Level> out(static_cast<std::size_t>(levels));
     const int size = std::max(first.width, first.height);
     for (int l = 0; l < levels; ++l) {
@@ -77,7 +78,7 @@ std::vector<Level> buildLevels(const ObservedImage& first, const ObservedImage& 
                        .orientationDeg = orientation};
         // The finest map: one cell per pixel along z (paper 001 section 3.1: the map's
         // resolution up to that of the images), half as many along r ∈ [0, 1].
-        lv.nz = std::max(4, size >> l);
+        lv.nz = std::max(4, (size * mapCellsPerPixel) >> l);
         lv.nr = std::max(2, lv.nz / 2);
     }
     return out;
@@ -111,13 +112,47 @@ public:
           m_evaluations(evaluations),
           m_pixels(double(level.geometry.width) * double(level.geometry.height)) {}
 
+    // With equatorial symmetry (settings.equatorialSymmetry) a map's free variables are its
+    // cells with z > 0 (iz >= nz/2), each mirrored onto iz' = nz - 1 - iz.
+    bool symmetric(const Map& m) const { return m_settings.equatorialSymmetry && m.nz % 2 == 0; }
+    Eigen::Index mapVariables(const Map& m) const {
+        return Eigen::Index(symmetric(m) ? m.size() / 2 : m.size());
+    }
+    void packMap(const Map& m, Eigen::VectorXd& x, Eigen::Index& k) const {
+        if (!symmetric(m)) {
+            for (double v : m.values) x[k++] = v;
+            return;
+        }
+        for (int iz = m.nz / 2; iz < m.nz; ++iz)
+            for (int ir = 0; ir < m.nr; ++ir)
+                x[k++] = 0.5 * (m.at(ir, iz) + m.at(ir, m.nz - 1 - iz));
+    }
+    void unpackMap(Map& m, const Eigen::VectorXd& x, Eigen::Index& k) const {
+        if (!symmetric(m)) {
+            for (double& v : m.values) v = x[k++];
+            return;
+        }
+        for (int iz = m.nz / 2; iz < m.nz; ++iz)
+            for (int ir = 0; ir < m.nr; ++ir) m.at(ir, iz) = m.at(ir, m.nz - 1 - iz) = x[k++];
+    }
+    // The chain rule through the mirror: a variable's gradient sums its two cells'.
+    void packGradient(const Map& m, const std::vector<double>& g, Eigen::VectorXd& x,
+                      Eigen::Index& k) const {
+        if (!symmetric(m)) {
+            for (double v : g) x[k++] = v;
+            return;
+        }
+        for (int iz = m.nz / 2; iz < m.nz; ++iz)
+            for (int ir = 0; ir < m.nr; ++ir)
+                x[k++] = g[std::size_t(ir) + std::size_t(m.nr) * std::size_t(iz)] +
+                         g[std::size_t(ir) + std::size_t(m.nr) * std::size_t(m.nz - 1 - iz)];
+    }
+
     Eigen::VectorXd pack() const {
         Eigen::VectorXd x(size());
         Eigen::Index k = 0;
-        if (m_stage.freeGas)
-            for (double v : m_neb.gas.values) x[k++] = v;
-        if (m_stage.freeDust)
-            for (double v : m_neb.dust.values) x[k++] = v;
+        if (m_stage.freeGas) packMap(m_neb.gas, x, k);
+        if (m_stage.freeDust) packMap(m_neb.dust, x, k);
         if (m_stage.freeEmissionScale) x[k++] = m_neb.scalars.emissionScale;
         if (m_stage.freeDustScale) x[k++] = m_neb.scalars.dustScale;
         if (m_stage.freeStar) x[k++] = m_neb.scalars.starLuminosity / k_starReference;
@@ -125,18 +160,16 @@ public:
     }
     void unpack(const Eigen::VectorXd& x) {
         Eigen::Index k = 0;
-        if (m_stage.freeGas)
-            for (double& v : m_neb.gas.values) v = x[k++];
-        if (m_stage.freeDust)
-            for (double& v : m_neb.dust.values) v = x[k++];
+        if (m_stage.freeGas) unpackMap(m_neb.gas, x, k);
+        if (m_stage.freeDust) unpackMap(m_neb.dust, x, k);
         if (m_stage.freeEmissionScale) m_neb.scalars.emissionScale = x[k++];
         if (m_stage.freeDustScale) m_neb.scalars.dustScale = x[k++];
         if (m_stage.freeStar) m_neb.scalars.starLuminosity = x[k++] * k_starReference;
     }
     Eigen::Index size() const {
         Eigen::Index n = 0;
-        if (m_stage.freeGas) n += Eigen::Index(m_neb.gas.size());
-        if (m_stage.freeDust) n += Eigen::Index(m_neb.dust.size());
+        if (m_stage.freeGas) n += mapVariables(m_neb.gas);
+        if (m_stage.freeDust) n += mapVariables(m_neb.dust);
         n += m_stage.freeEmissionScale + m_stage.freeDustScale + m_stage.freeStar;
         return n;
     }
@@ -191,15 +224,18 @@ public:
         }
         grad.resize(size());
         Eigen::Index k = 0;
-        if (m_stage.freeGas)
-            for (double v : gGas) grad[k++] = v;
-        if (m_stage.freeDust)
-            for (double v : gDust) grad[k++] = v;
+        if (m_stage.freeGas) packGradient(m_neb.gas, gGas, grad, k);
+        if (m_stage.freeDust) packGradient(m_neb.dust, gDust, grad, k);
         if (m_stage.freeEmissionScale) grad[k++] = gE;
         if (m_stage.freeDustScale) grad[k++] = gD;
         if (m_stage.freeStar) grad[k++] = gS * k_starReference;
         ++m_evaluations;
         ++m_stageEvaluations;
+        // The solver sees f / f_ref with f_ref = 1e-6 of the stage's first objective, so that
+        // LBFGSpp's delta test |f_{k-past} - f_k| < delta max(1, |f|) is relative to f down to a
+        // millionth of where the stage began (per-pixel losses of 1e-7 would otherwise stop it
+        // at 1e-8 absolute, a percent of the loss).
+        if (m_fScale == 0.0) m_fScale = f > 0.0 ? 1.0 / (1e-6 * f) : 1.0;
         if (f < m_best.objective || m_bestX.size() == 0) {
             r.objective = f;
             m_best = r;
@@ -208,7 +244,8 @@ public:
         if (m_settings.progress)
             m_settings.progress({m_stage.name, m_levelIndex, m_levels, m_level.geometry.width,
                                  m_level.geometry.height, m_stageEvaluations, f});
-        return f;
+        grad *= m_fScale;
+        return f * m_fScale;
     }
 
     StageResult run(int maxIterations) {
@@ -245,6 +282,7 @@ private:
     int& m_evaluations;
     int m_stageEvaluations = 0;
     double m_pixels;
+    double m_fScale = 0.0;
     StageResult m_best{std::numeric_limits<double>::infinity(), 0.0, 0.0};
     Eigen::VectorXd m_bestX;
 };
@@ -432,6 +470,68 @@ double radioToHalpha(double jansky, double frequencyGHz) {
     return 6.85e-10 * frequencyGHz * jansky;  // paper 001 eq. 3 ([LK05])
 }
 
+BackgroundEstimate estimateBackground(const ObservedImage& img,
+                                      const std::vector<double>* backgroundMask) {
+    if (backgroundMask && backgroundMask->size() != img.values.size())
+        throw Error("reconstruct: the background mask has " +
+                    std::to_string(backgroundMask->size()) + " values for an image of " +
+                    std::to_string(img.values.size()));
+    std::vector<double> v;
+    const double cx = 0.5 * img.width, cy = 0.5 * img.height;
+    const double r2 =
+        0.25 * double(std::min(img.width, img.height)) * std::min(img.width, img.height);
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const std::size_t i = std::size_t(y) * std::size_t(img.width) + std::size_t(x);
+            if (!img.weights.empty() && !(img.weights[i] > 0.0)) continue;
+            const double dx = x + 0.5 - cx, dy = y + 0.5 - cy;
+            const bool outside =
+                backgroundMask ? (*backgroundMask)[i] > 0.0 : dx * dx + dy * dy > r2;
+            if (outside) v.push_back(img.values[i]);
+        }
+    BackgroundEstimate b;
+    const auto median = [](std::vector<double> a) {
+        const auto mid = a.begin() + std::ptrdiff_t(a.size() / 2);
+        std::nth_element(a.begin(), mid, a.end());
+        double m = *mid;
+        if (a.size() % 2 == 0) m = 0.5 * (m + *std::max_element(a.begin(), mid));
+        return m;
+    };
+    // Sigma clipping (e.g. astropy's sigma_clipped_stats): the median and 1.4826 MAD (the
+    // Gaussian σ of the median absolute deviation) of the values within 3σ, until none changes.
+    for (int iteration = 0; iteration < 20 && !v.empty(); ++iteration) {
+        b.level = median(v);
+        std::vector<double> dev(v.size());
+        for (std::size_t k = 0; k < v.size(); ++k) dev[k] = std::abs(v[k] - b.level);
+        b.sigma = 1.4826 * median(dev);
+        std::vector<double> kept;
+        for (double x : v)
+            if (std::abs(x - b.level) <= 3.0 * b.sigma) kept.push_back(x);
+        if (kept.size() == v.size() || kept.empty()) break;
+        v = std::move(kept);
+    }
+    b.pixels = int(v.size());
+    return b;
+}
+
+void estimateCenter(const ObservedImage& img, const BackgroundEstimate& bg, double& cx,
+                    double& cy) {
+    double sx = 0.0, sy = 0.0, sw = 0.0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const std::size_t i = std::size_t(y) * std::size_t(img.width) + std::size_t(x);
+            const double w = img.weights.empty() ? 1.0 : img.weights[i];
+            const double v = img.values[i] - bg.level;
+            if (!(w > 0.0) || v <= 3.0 * bg.sigma) continue;
+            sx += w * v * (x + 0.5);
+            sy += w * v * (y + 0.5);
+            sw += w * v;
+        }
+    if (!(sw > 0.0)) throw Error("reconstruct: no pixel above the background to find the centre");
+    cx = sx / sw;
+    cy = sy / sw;
+}
+
 double principalAxisOrientation(const ObservedImage& img, double cx, double cy) {
     double sxx = 0.0, syy = 0.0, sxy = 0.0, sw = 0.0;
     for (int y = 0; y < img.height; ++y)
@@ -466,10 +566,12 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
     Reconstruction out;
     out.pipeline = pipeline;
     out.initialOrientationDeg = principalAxisOrientation(withWeights(visibleIn), cx, cy);
+    out.backgroundNoiseFirst = estimateBackground(firstIn).sigma;
+    out.backgroundNoiseVisible = estimateBackground(visibleIn).sigma;
     double inclination = s.inclinationDeg.value_or(90.0);
     double orientation = s.orientationDeg.value_or(out.initialOrientationDeg);
-    std::vector<Level> levels =
-        buildLevels(firstIn, visibleIn, cx, cy, levelCount, inclination, orientation);
+    std::vector<Level> levels = buildLevels(firstIn, visibleIn, cx, cy, levelCount, inclination,
+                                            orientation, s.mapCellsPerPixel);
 
     // The angle trials: the sequential pipeline at the coarse levels up to searchImageSize.
     int searchFinest = levelCount - 1;
@@ -477,9 +579,11 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
            std::max(levels[std::size_t(searchFinest - 1)].geometry.width,
                     levels[std::size_t(searchFinest - 1)].geometry.height) <= s.searchImageSize)
         --searchFinest;
-    std::map<std::pair<double, double>, double> trials;  // each (inclination, orientation) once
+    // each (inclination, orientation) once: (first, visible) loss per pixel
+    std::map<std::pair<double, double>, std::pair<double, double>> trials;
     const auto trial = [&](double inc, double ori) {
-        if (const auto it = trials.find({inc, ori}); it != trials.end()) return it->second;
+        if (const auto it = trials.find({inc, ori}); it != trials.end())
+            return it->second.first + it->second.second;
         for (Level& lv : levels) {
             lv.geometry.inclinationDeg = inc;
             lv.geometry.orientationDeg = ori;
@@ -496,7 +600,7 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
                             " o=" + std::to_string(ori).substr(0, 6),
                         searchFinest, levelCount, levels[std::size_t(searchFinest)].geometry.width,
                         levels[std::size_t(searchFinest)].geometry.height, 0, loss});
-        trials[{inc, ori}] = loss;
+        trials[{inc, ori}] = {r.firstLoss, r.visibleLoss};
         return loss;
     };
     const auto golden = [&](double lo, double hi, const std::function<double(double)>& f,
@@ -579,14 +683,62 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
                   [](const AngleTrial& a, const AngleTrial& b) {
                       return a.inclinationDeg < b.inclinationDeg;
                   });
-        double bestLoss = std::numeric_limits<double>::infinity();
-        for (const AngleTrial& t : out.inclinationProfile) bestLoss = std::min(bestLoss, t.loss);
+        // The profile likelihood in χ² (maps and scalars profiled out by each trial's fit):
+        // χ² = Σ_images Σ w r² / σ², with σ the background noise at the search level (2x2 means
+        // divide it by 2 per level), floored by the smallest residual variance any trial reached
+        // (Σ w r² / Σ w), so that noise-free data count the model's own error as their noise.
+        const Level& sl = levels[std::size_t(searchFinest)];
+        const double pixels = double(sl.geometry.width) * double(sl.geometry.height);
+        const double down = std::pow(0.25, searchFinest);  // σ² scale at the search level
+        double wFirst = 0.0, wVisible = 0.0;
+        for (double w : sl.first.weights) wFirst += w;
+        for (double w : sl.visible.weights) wVisible += w;
+        double minFirst = std::numeric_limits<double>::infinity(), minVisible = minFirst;
+        for (AngleTrial& t : out.inclinationProfile) {
+            const auto& l = trials.at({t.inclinationDeg, t.orientationDeg});
+            t.firstLoss = l.first;
+            t.visibleLoss = l.second;
+            minFirst = std::min(minFirst, 2.0 * l.first * pixels / wFirst);
+            minVisible = std::min(minVisible, 2.0 * l.second * pixels / wVisible);
+        }
+        const double varFirst =
+            std::max({out.backgroundNoiseFirst * out.backgroundNoiseFirst * down, minFirst, 1e-30});
+        const double varVisible = std::max(
+            {out.backgroundNoiseVisible * out.backgroundNoiseVisible * down, minVisible, 1e-30});
+        out.noiseFirst = std::sqrt(varFirst / down);
+        out.noiseVisible = std::sqrt(varVisible / down);
+        double bestChi2 = std::numeric_limits<double>::infinity();
+        for (AngleTrial& t : out.inclinationProfile) {
+            t.deltaChi2 = 2.0 * pixels * (t.firstLoss / varFirst + t.visibleLoss / varVisible);
+            if (t.deltaChi2 < bestChi2) {
+                bestChi2 = t.deltaChi2;
+                inclination = t.inclinationDeg;
+            }
+        }
+        // The trials' own scatter: each trial's fit stops short of its minimum by a random
+        // amount, seen as the differences of χ² between trials less than 2° apart (the golden
+        // section's last points, where the true profile changes by far less). With s their RMS
+        // over √2 (the scatter of one trial), a difference of two trials is uncertain by √2 s;
+        // the threshold adds twice that to the noise's Δχ².
+        double scatter2 = 0.0;
+        int pairs = 0;
+        for (std::size_t k = 1; k < out.inclinationProfile.size(); ++k) {
+            const AngleTrial &a = out.inclinationProfile[k - 1], &b = out.inclinationProfile[k];
+            if (b.inclinationDeg - a.inclinationDeg < 2.0) {
+                scatter2 += (b.deltaChi2 - a.deltaChi2) * (b.deltaChi2 - a.deltaChi2);
+                ++pairs;
+            }
+        }
+        out.chi2Scatter = pairs > 0 ? std::sqrt(scatter2 / pairs / 2.0) : 0.0;
+        out.chi2Threshold = s.chi2Threshold + 2.0 * std::sqrt(2.0) * out.chi2Scatter;
         out.inclinationLowDeg = out.inclinationHighDeg = inclination;
-        for (const AngleTrial& t : out.inclinationProfile)
-            if (t.loss <= 2.0 * bestLoss) {
+        for (AngleTrial& t : out.inclinationProfile) {
+            t.deltaChi2 -= bestChi2;
+            if (t.deltaChi2 <= out.chi2Threshold) {
                 out.inclinationLowDeg = std::min(out.inclinationLowDeg, t.inclinationDeg);
                 out.inclinationHighDeg = std::max(out.inclinationHighDeg, t.inclinationDeg);
             }
+        }
         std::sort(out.orientationProfile.begin(), out.orientationProfile.end(),
                   [](const AngleTrial& a, const AngleTrial& b) {
                       return a.orientationDeg < b.orientationDeg;

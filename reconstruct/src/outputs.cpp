@@ -81,9 +81,20 @@ std::string reportText(const Reconstruction& r) {
     s << "pipeline: " << pipelineName(r.pipeline) << "\n";
     s << "image: " << r.geometry.width << "x" << r.geometry.height << ", map " << r.nebula.gas.nr
       << "x" << r.nebula.gas.nz << " (r x z)\n";
-    s << "inclination: " << r.geometry.inclinationDeg
-      << " deg (trials within twice the best loss: " << r.inclinationLowDeg << " to "
-      << r.inclinationHighDeg << ")\n";
+    s << "star (centre): pixel " << r.geometry.centerX << ", " << r.geometry.centerY
+      << (r.centerEstimated ? " (centroid of the first image)" : " (given)") << "\n";
+    for (const auto& [name, b] :
+         {std::pair{"first", &r.firstBackground}, std::pair{"visible", &r.visibleBackground}})
+        s << name << " image background: level " << b->level << ", noise " << b->sigma
+          << " per pixel (units of the peak; " << b->pixels << " pixels, sigma-clipped)"
+          << (r.backgroundSubtracted ? ", subtracted" : ", not subtracted") << "\n";
+    s << "inclination: " << r.geometry.inclinationDeg;
+    if (r.inclinationProfile.empty())
+        s << " deg (given)\n";
+    else
+        s << " deg (trials within delta chi2 <= " << r.chi2Threshold << ": " << r.inclinationLowDeg
+          << " to " << r.inclinationHighDeg << "; noise " << r.noiseFirst << " / " << r.noiseVisible
+          << ", trial scatter " << r.chi2Scatter << ")\n";
     s << "orientation: " << r.geometry.orientationDeg << " deg (covariance estimate "
       << r.initialOrientationDeg << ")\n";
     s << "emission scale k_e: " << r.nebula.scalars.emissionScale << "\n";
@@ -93,9 +104,11 @@ std::string reportText(const Reconstruction& r) {
     s << "visible image: loss " << r.visible.loss << ", rms " << r.visible.rms << "\n";
     s << "evaluations: " << r.evaluations << "\n";
     if (!r.inclinationProfile.empty()) {
-        s << "inclination profile (deg, loss per pixel at the search level):\n";
+        s << "inclination profile (deg, loss per pixel at the search level, first, visible, "
+             "delta chi2):\n";
         for (const AngleTrial& t : r.inclinationProfile)
-            s << "  " << t.inclinationDeg << " " << t.loss << "\n";
+            s << "  " << t.inclinationDeg << " " << t.loss << " " << t.firstLoss << " "
+              << t.visibleLoss << " " << t.deltaChi2 << "\n";
     }
     if (!r.orientationProfile.empty()) {
         s << "orientation profile (deg, loss per pixel at the search level):\n";

@@ -181,7 +181,12 @@ TEST(ReconstructInputs, ExrAndPngWithoutWcsCoverTheSameFieldAndMasksExcludePixel
     image::writeExr(dir / "gas.exr", gas, f);
     const SkyImage v = readSkyImage(dir / "vis.exr"), g = readSkyImage(dir / "gas.exr");
     const SkyImage m = readMask(dir / "mask.png");
-    const AlignedPair p = alignImages(g, v, {.size = 16, .radioFrequencyGHz = 5.0}, nullptr, &m);
+    const AlignedPair p = alignImages(g, v,
+                                      {.size = 16,
+                                       .radioFrequencyGHz = 5.0,
+                                       .subtractBackground = false,  // ramps: no sky to find
+                                       .estimateCenter = false},
+                                      nullptr, &m);
     // 4x4 visible pixels per working pixel, masked where x < 8 (the first two columns).
     EXPECT_EQ(p.visible.weights[0], 0.0);
     EXPECT_EQ(p.visible.weights[1], 0.0);

@@ -42,12 +42,20 @@ struct AlignmentOptions {
     int size = 128;  // the working grid, size x size
     // Paper 001 eq. 3 for radio images (GHz): the first image is U [Jy] and becomes U'.
     std::optional<double> radioFrequencyGHz;
+    // Subtract each image's sky background (estimateBackground on the working grid: the
+    // sigma-clipped median outside the inscribed circle, or where the background mask is > 0).
+    bool subtractBackground = true;
+    // Place the star at the first image's centroid (estimateCenter) instead of the grid's centre.
+    bool estimateCenter = true;
 };
 
 struct AlignedPair {
     ObservedImage first, visible;         // each normalized to its peak over the unmasked pixels
-    double centerX = 0.0, centerY = 0.0;  // the working grid's centre
+    double centerX = 0.0, centerY = 0.0;  // the star: estimated, or the working grid's centre
     double firstPeak = 0.0, visiblePeak = 0.0;  // the scale divided out (U' after eq. 3)
+    // The backgrounds found (and subtracted when asked), in units of the image's peak: level and
+    // noise per working pixel.
+    BackgroundEstimate firstBackground, visibleBackground;
     double overlap = 0.0;           // fraction of the working grid that both images cover
     double pixelScaleArcsec = 0.0;  // of the working grid, where the visible image has a WCS
 };
@@ -57,8 +65,11 @@ struct AlignedPair {
 // taken to cover the same field. Each working pixel averages its source pixels (supersampled).
 // Pixels outside an image, or masked, get weight 0. Throws dustdome::InputError naming the first
 // image when the two do not overlap.
+// Background masks (> 0: sky without nebula or stars), when given, are resampled like the images
+// and used instead of the corners.
 AlignedPair alignImages(const SkyImage& first, const SkyImage& visible,
                         const AlignmentOptions& options, const SkyImage* firstMask = nullptr,
-                        const SkyImage* visibleMask = nullptr);
+                        const SkyImage* visibleMask = nullptr,
+                        const SkyImage* backgroundMask = nullptr);
 
 }  // namespace dustdome::reconstruct

@@ -46,6 +46,11 @@ struct ProgressEvent {
 
 struct ReconstructionSettings {
     int levels = 3;  // coarse-to-fine levels (paper 001 section 3.1), each halving map and image
+    // Constrain both maps to be symmetric about the equatorial plane, m(r, z) = m(r, -z), as
+    // the bipolar nebulae of paper 001 section 2 are: half the unknowns.
+    bool equatorialSymmetry = false;
+    // Map cells along z per image pixel at each level (r gets half as many over half the extent).
+    int mapCellsPerPixel = 1;
     int maxIterations = 80;    // L-BFGS-B iterations per stage and level
     int jointIterations = 60;  // the joint refinement at the finest level
     double tvWeight = 0.0;     // total-variation weight (0: none)
@@ -61,6 +66,9 @@ struct ReconstructionSettings {
     double angleTolerance = 1.0;  // golden-section stopping width (degrees)
     int searchImageSize = 32;     // trials run at the coarse levels up to this image size
     int searchIterations = 40;    // L-BFGS-B iterations per stage and level in a trial
+    // The inclination interval: trials with χ² − χ²_min ≤ this (4: 95% for one parameter by
+    // Wilks' theorem on the profile likelihood).
+    double chi2Threshold = 4.0;
     std::function<void(const ProgressEvent&)> progress;
 };
 
@@ -73,6 +81,15 @@ struct ImageFit {
 struct AngleTrial {
     double inclinationDeg = 0.0, orientationDeg = 0.0;
     double loss = 0.0;  // the summed loss of both images per pixel after the coarse trial fit
+    double firstLoss = 0.0, visibleLoss = 0.0;  // each image's part of it
+    double deltaChi2 = 0.0;  // χ²(angle) − χ²(best trial), with the noise of noiseFirst/Visible
+};
+
+// An image's sky background (estimateBackground): level and noise per pixel, and from how many
+// pixels (0: none, level = sigma = 0).
+struct BackgroundEstimate {
+    double level = 0.0, sigma = 0.0;
+    int pixels = 0;
 };
 
 struct Reconstruction {
@@ -83,12 +100,39 @@ struct Reconstruction {
     ImageFit visible;  // the Hα image, full model
     // Inclination trials (sorted by angle) and orientation trials: the loss profile.
     std::vector<AngleTrial> inclinationProfile, orientationProfile;
-    // The inclinations whose trial loss is within twice the best trial's: how tightly the data
-    // constrain the angle (a heuristic interval, not a statistical confidence interval).
+    // The inclinations whose trials lie within Δχ² ≤ chi2Threshold of the best (the profile
+    // likelihood interval, maps and scalars profiled out; docs/reconstruct.md "Angles").
     double inclinationLowDeg = 0.0, inclinationHighDeg = 0.0;
+    // The Δχ² threshold used: settings' chi2Threshold + 2√2 chi2Scatter, where chi2Scatter is
+    // the trials' own scatter of χ² (incomplete convergence), from trials less than 2° apart.
+    double chi2Threshold = 4.0, chi2Scatter = 0.0;
+    // The per-pixel noise (units of the image's peak, at the full resolution) used for χ²: the
+    // background's (estimateBackground), floored by the best trial's residual RMS scaled to the
+    // full resolution (model error counted as noise where the data are cleaner than the model).
+    double noiseFirst = 0.0, noiseVisible = 0.0;
+    double backgroundNoiseFirst = 0.0, backgroundNoiseVisible = 0.0;
     double initialOrientationDeg = 0.0;  // from the covariance
-    int evaluations = 0;                 // forward + adjoint evaluations in all
+    // Filled by the caller that prepared the images (alignImages): the backgrounds subtracted
+    // (units of each image's peak) and whether the star's position was estimated.
+    BackgroundEstimate firstBackground, visibleBackground;
+    bool backgroundSubtracted = false, centerEstimated = false;
+    int evaluations = 0;  // forward + adjoint evaluations in all
 };
+
+// The sky background of an image: the sigma-clipped median and robust standard deviation
+// (1.4826 MAD, clipped at 3σ until stable) of the used pixels outside the circle inscribed in the
+// grid (the corners, 21% of a square grid), or of the pixels where `backgroundMask` > 0 when
+// given (same size as the image).
+BackgroundEstimate estimateBackground(const ObservedImage& img,
+                                      const std::vector<double>* backgroundMask = nullptr);
+
+// The nebula's centre (the central star's pixel position, continuous): the intensity centroid
+// of the used pixels more than 3σ above the background. The projection of a nebula that is
+// symmetric about its equatorial plane is point-symmetric about the star at any inclination and
+// orientation (the revolved map at -x equals the one at x), so its centroid is the star; use the
+// emission-only image (radio or infrared), which scattering does not skew.
+void estimateCenter(const ObservedImage& img, const BackgroundEstimate& background, double& cx,
+                    double& cy);
 
 // The orientation of the symmetry axis (volumes::AxisymmetricPlacement convention) from the
 // principal axis of the intensity's second moments about (cx, cy) (paper 001 section 3.1).

@@ -51,15 +51,17 @@ inline ObservedImage normalized(std::vector<double> v, int size, double noise, s
     return {size, size, std::move(v), {}};
 }
 
-// radio: the first image is the gas' emission (U'); otherwise the dust's (I).
+// radio: the first image is the gas' emission (U'); otherwise the dust's (I). The star (the
+// nebula's centre) at the grid's centre shifted by (shiftX, shiftY) pixels.
 inline SyntheticPair syntheticPair(int size, double inclination, double orientation, bool radio,
-                                   double noise = 0.0, unsigned seed = 1) {
+                                   double noise = 0.0, unsigned seed = 1, double shiftX = 0.0,
+                                   double shiftY = 0.0) {
     const Nebula truth = truthNebula();
     const ImageGeometry geo{.width = size,
                             .height = size,
                             .pixelSize = 2.0 / size,
-                            .centerX = size / 2.0,
-                            .centerY = size / 2.0,
+                            .centerX = size / 2.0 + shiftX,
+                            .centerY = size / 2.0 + shiftY,
                             .inclinationDeg = inclination,
                             .orientationDeg = orientation};
     Nebula emissive;
@@ -68,7 +70,8 @@ inline SyntheticPair syntheticPair(int size, double inclination, double orientat
     SyntheticPair p;
     p.first = normalized(renderImage(emissive, geo, ModelTerms::EmissionOnly), size, noise, rng);
     p.visible = normalized(renderImage(truth, geo, ModelTerms::Full), size, noise, rng);
-    p.centerX = p.centerY = size / 2.0;
+    p.centerX = geo.centerX;
+    p.centerY = geo.centerY;
     return p;
 }
 
