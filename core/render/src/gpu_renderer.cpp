@@ -100,11 +100,13 @@ gl::Texture uploadPacked(const std::array<const volumes::DustGrid*, 4>& grids) {
     DD_CHECK(first != nullptr);
     const volumes::GridDims& n = first->dims();
     const std::size_t count = std::size_t(n.nx) * std::size_t(n.ny) * std::size_t(n.nz);
-    // Only as many channels as the last grid given: a one-star pass's dust and depth travel as
-    // RG32F, which llvmpipe fetches as fast as R32F (RGBA32F is ~15% slower; docs/performance.md).
+    // Only as many channels as the last grid given, as R32F, RG32F or RGBA32F (a one-star pass's
+    // dust and depth are RG32F, half the memory). Not RGB32F: its 12-byte texels made the
+    // two-star kernel 12% slower on llvmpipe than RGBA32F (docs/performance.md "Render").
     std::size_t channels = 0;
     for (std::size_t c = 0; c < 4; ++c)
         if (grids[c]) channels = c + 1;
+    if (channels == 3) channels = 4;
     std::vector<float> texels(count * channels, 0.0f);
     for (std::size_t c = 0; c < channels; ++c) {
         if (!grids[c]) continue;
