@@ -34,6 +34,8 @@ void addPreviewCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     p->add_option("--script", o->script, "run these commands instead of the interactive loop")
         ->check(CLI::ExistingFile);
     p->add_flag("--perspective", o->preview.perspective, "start in the perspective view");
+    p->add_flag("--direct", o->preview.directDome,
+                "ray-cast the domemaster directly (faster; not through the batch renderer's cube faces)");
     p->add_flag("--no-adaptive", o->noAdaptive, "always render refined frames");
     p->callback([o] {
         preview::PreviewOptions opts = o->preview;
@@ -64,6 +66,8 @@ void addPreviewCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     pb->add_option("--budget", b->refineBudgetSeconds,
                    "seconds of refinement tiles per loop iteration")
         ->check(CLI::Range(0.0, 10.0));
+    pb->add_flag("--direct", b->direct,
+                 "ray-cast the domemaster directly instead of through cube faces (preview --direct)");
     pb->callback([b] {
         const auto ctx = gl::HeadlessContext::create();
         std::fputs(preview::formatPreviewBench(*b, preview::runPreviewBench(*b)).c_str(), stdout);

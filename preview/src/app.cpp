@@ -159,6 +159,7 @@ struct PreviewApp::Impl {
         if (options.shaderDir) library.setSourceRoot(*options.shaderDir);
         buildShaders(true);
         renderer = std::make_unique<FrameRenderer>();
+        if (options.directDome) renderer->setDomePath(DomePath::Direct);
         // The compute shaders are reloaded from --shader-dir when it holds all of them (a source
         // tree) and one of them changes.
         computeFromDir = options.shaderDir.has_value();

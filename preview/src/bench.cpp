@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <vector>
 
@@ -104,6 +105,31 @@ PreviewBenchResult runPreviewBench(const PreviewBenchOptions& o) {
         }
         refineFrames.push_back(ms(t0, Clock::now()));
     };
+    if (o.direct) {
+        // The direct path's difference from the batch path, on the first frame's refined render.
+        const scene::SceneState s = show.evaluateFrame(show.firstFrame());
+        const fisheye::DomemasterSpec dome{o.size, s.dome.fovDeg, s.dome.tiltDeg};
+        const render::RenderScene& rs = preparer.prepare(s);
+        // Without the stars: their footprints are drawn on the faces or in the fisheye, at
+        // different pixel scales, and their peaks would dominate the sum.
+        render::MarchSettings refined = render::presetSettings(preset);
+        refined.drawStars = false;
+        renderer.renderDome(rs, render::renderCamera(s.camera), dome, fisheye::fullResolutionFaceSize(dome), refined);
+        const image::Image cube = renderer.readBack();
+        renderer.setDomePath(DomePath::Direct);
+        renderer.renderDome(rs, render::renderCamera(s.camera), dome, fisheye::fullResolutionFaceSize(dome), refined);
+        const image::Image direct = renderer.readBack();
+        double diff2 = 0, ref2 = 0;
+        for (std::size_t i = 0; i < cube.pixels.size() / 4; ++i) {
+            if (cube.pixels[4 * i + 3] < 1.0f || direct.pixels[4 * i + 3] < 1.0f) continue;
+            for (std::size_t c = 0; c < 3; ++c) {
+                const double d = double(direct.pixels[4 * i + c]) - double(cube.pixels[4 * i + c]);
+                diff2 += d * d;
+                ref2 += double(cube.pixels[4 * i + c]) * double(cube.pixels[4 * i + c]);
+            }
+        }
+        r.directVsCubeRms = ref2 > 0 ? std::sqrt(diff2 / ref2) : 0.0;
+    }
     frameTime(show.firstFrame(), 0);  // warm-up: volumes, tables, shader compiles
     times = {};
     const std::int64_t span = std::max<std::int64_t>(1, show.frameCount());
@@ -140,6 +166,14 @@ std::string formatPreviewBench(const PreviewBenchOptions& o, const PreviewBenchR
     std::string out = "preview of " + o.show.string() + ", " + std::to_string(o.size) +
                       "^2 domemaster, " + o.quality + " quality, " + r.renderer +
                       ", medians over " + std::to_string(o.frames * o.repetitions) + " frames\n";
+    if (o.direct) {
+        char line[200];
+        std::snprintf(line, sizeof line,
+                      "dome path: direct fisheye ray-casting (faces: the equivalent cube-face size); "
+                      "refined frame vs the cube-face path (stars left out): %.2f%% relative RMS\n",
+                      100.0 * r.directVsCubeRms);
+        out += line;
+    }
     out +=
         "| level | faces | step (voxels) | fps | frame ms | prepare ms | faces + fisheye ms | "
         "display ms |\n";

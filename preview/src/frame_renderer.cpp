@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 
 namespace dustdome::preview {
 
@@ -57,6 +58,36 @@ void FrameRenderer::finishDome(const image::CubeMap& cube, const fisheye::Domema
     glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
     glTextureSubImage2D(m_texture.id(), 0, 0, 0, dome.size, dome.size, GL_RGBA, GL_FLOAT, nullptr);
     glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+}
+
+fisheye::DomemasterSpec FrameRenderer::directSpec(const fisheye::DomemasterSpec& dome, int faceSize) {
+    fisheye::DomemasterSpec spec = dome;
+    const double scale = double(faceSize) / double(fisheye::fullResolutionFaceSize(dome));
+    spec.size = std::max(16, std::min(dome.size, int(std::lround(dome.size * scale))));
+    spec.rimFeather = dome.rimFeather * double(spec.size) / double(dome.size);
+    return spec;
+}
+
+render::View FrameRenderer::directView(const render::RenderCamera& camera, const fisheye::DomemasterSpec& spec) {
+    // Dome space turned to the camera by the tilt (fisheye/domemaster.h: dome = domeFromCamera * camera).
+    return render::fisheyeView(camera, glm::transpose(fisheye::domeFromCamera(spec)), spec.fovDegrees, spec.size);
+}
+
+void FrameRenderer::finishDirect(const image::Image& img, const fisheye::DomemasterSpec& dome) {
+    // As the resampler's output: premultiplied RGBA, alpha the circle's coverage of the pixel
+    // (fisheye::rimAlpha); the ray through the pixel centre gives the colour.
+    const int n = dome.size;
+    std::vector<float> rgba(std::size_t(n) * std::size_t(n) * 4, 0.0f);
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+            const float a = float(fisheye::rimAlpha(dome, {x + 0.5, y + 0.5}));
+            const std::size_t i = std::size_t(y) * std::size_t(n) + std::size_t(x);
+            for (std::size_t c = 0; c < 3; ++c) rgba[4 * i + c] = a * img.at(x, y, c);
+            rgba[4 * i + 3] = a;
+        }
+    ensureTexture(n, n);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glTextureSubImage2D(m_texture.id(), 0, 0, 0, n, n, GL_RGBA, GL_FLOAT, rgba.data());
 }
 
 void FrameRenderer::finishPerspective(const image::Image& img) {
@@ -116,6 +147,15 @@ void FrameRenderer::beginDome(const render::RenderScene& scene, const render::Re
     job->settings = settings;
     job->settings.drawStars = false;
     job->drawStars = settings.drawStars;
+    if (m_domePath == DomePath::Direct) {
+        job->direct = true;
+        job->spec = directSpec(dome, faceSize);
+        job->views.push_back(directView(camera, job->spec));
+        job->images.emplace_back(job->spec.size, job->spec.size, std::vector<std::string>{"R", "G", "B"});
+        planTiles(*job, {job->views[0].region}, tileSize);
+        m_job = std::move(job);
+        return;
+    }
     job->dome = true;
     job->spec = dome;
     // As renderDome: the cube in dome space, each face limited to what the dome samples.
@@ -167,6 +207,8 @@ bool FrameRenderer::refine(double budgetSeconds) {
                 cube.size = job.images[0].width;
                 for (std::size_t f = 0; f < 6; ++f) cube.faces[f] = std::move(job.images[f]);
                 finishDome(cube, job.spec);
+            } else if (job.direct) {
+                finishDirect(job.images[0], job.spec);
             } else {
                 finishPerspective(job.images[0]);
             }
@@ -203,6 +245,11 @@ void FrameRenderer::renderDome(const render::RenderScene& scene, const render::R
                                const render::MarchSettings& settings) {
     m_job.reset();
     dome.validate();
+    if (m_domePath == DomePath::Direct) {
+        const fisheye::DomemasterSpec spec = directSpec(dome, faceSize);
+        finishDirect(m_renderer.render(scene, directView(camera, spec), settings), spec);
+        return;
+    }
     // As `dustdome still --view dome`: the cube is in dome space, turned by the tilt
     // (fisheye/domemaster.h: dome = domeFromCamera * camera).
     const glm::dmat3 cubeToCamera = glm::transpose(fisheye::domeFromCamera(dome));

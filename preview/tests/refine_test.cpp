@@ -5,10 +5,14 @@
 #include "dustdome/gl/context.h"
 #include "dustdome/optics/table_cache.h"
 #include "dustdome/preview/frame_renderer.h"
+#include "dustdome/render/gpu_renderer.h"
 #include "dustdome/render/scene_preparer.h"
+#include "dustdome/render/view.h"
 #include "dustdome/timeline/show.h"
 
 #include <gtest/gtest.h>
+
+#include <glm/matrix.hpp>
 
 #include <cmath>
 #include <memory>
@@ -111,6 +115,47 @@ TEST(PreviewRefine, TiledPerspectiveFramesAreTheBlockingRendersAndCanBeAbandoned
     EXPECT_EQ(tiled.tilesDone(), tiled.tileCount());
     EXPECT_TRUE(tiled.refine(0.0));
     EXPECT_EQ(maxDifference(tiled.readBack(), expected), 0.0);
+}
+
+TEST(PreviewRefine, DirectDomeFramesAreTheFisheyeRayCastWithTheRimAlphaAndTileExactly) {
+    // DomePath::Direct: the domemaster ray-cast through render::fisheyeView, premultiplied by the
+    // circle's coverage (fisheye::rimAlpha), black with alpha 0 outside; tiled as blocking.
+    Fixture f;
+    const render::RenderScene& scene = f.preparer.prepare(f.state);
+    const render::RenderCamera camera = render::renderCamera(f.state.camera);
+    const fisheye::DomemasterSpec dome{48, f.state.dome.fovDeg, 20.0};
+    const int face = fisheye::fullResolutionFaceSize(dome);
+    render::MarchSettings settings = render::presetSettings(scene::QualityPreset::Draft);
+    settings.multiresLevels = 1;
+    FrameRenderer blocking, tiled;
+    blocking.setDomePath(DomePath::Direct);
+    tiled.setDomePath(DomePath::Direct);
+    blocking.renderDome(scene, camera, dome, face, settings);
+    const image::Image got = blocking.readBack();
+    ASSERT_EQ(got.width, 48);
+
+    render::GpuRenderer gpu;
+    const render::View view =
+        render::fisheyeView(camera, glm::transpose(fisheye::domeFromCamera(dome)), dome.fovDegrees, 48);
+    const image::Image ray = gpu.render(scene, view, settings);
+    double inside = 0;
+    for (int y = 0; y < 48; ++y)
+        for (int x = 0; x < 48; ++x) {
+            const float a = float(fisheye::rimAlpha(dome, {x + 0.5, y + 0.5}));
+            ASSERT_EQ(got.at(x, y, 3), a) << x << "," << y;
+            for (std::size_t c = 0; c < 3; ++c) ASSERT_EQ(got.at(x, y, c), a * ray.at(x, y, c)) << x << "," << y;
+            inside += double(got.at(x, y, 1));
+        }
+    EXPECT_GT(inside, 1.0);
+
+    tiled.beginDome(scene, camera, dome, face, settings, 16);
+    EXPECT_EQ(tiled.tileCount(), 3 * 3);  // 48² in 16² tiles
+    refineToTheEnd(tiled);
+    EXPECT_EQ(maxDifference(tiled.readBack(), got), 0.0);
+    // The ladder: a coarser face size scales the domemaster (N · faceSize / full face size).
+    blocking.renderDome(scene, camera, dome, face / 2, settings);
+    EXPECT_EQ(blocking.width(), int(std::lround(48.0 * (face / 2) / face)));
+    EXPECT_LT(blocking.width(), 48);
 }
 
 }  // namespace

@@ -34,6 +34,9 @@ struct PreviewOptions {
     double refineBudgetSeconds = 1.0 / 30.0;
     int tileSize = 64;
     bool perspective = false;
+    // Dome frames by DomePath::Direct (one ray per domemaster pixel) instead of the batch
+    // renderer's cube faces: about 1.5 times fewer rays for a 180° dome, no resampling.
+    bool directDome = false;
     bool verbose = true;  // a status line on stdout
 };
 

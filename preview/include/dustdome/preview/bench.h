@@ -21,6 +21,7 @@ struct PreviewBenchOptions {
     // The refined frame in tiles, as the window renders it once all is still (PreviewOptions).
     int tileSize = 64;
     double refineBudgetSeconds = 1.0 / 30.0;
+    bool direct = false;  // DomePath::Direct instead of the batch renderer's cube faces
 };
 
 struct PreviewBenchLevel {
@@ -46,6 +47,10 @@ struct PreviewBenchResult {
     std::array<PreviewBenchLevel, k_coarsestLevel + 1> levels;  // level 0: refined
     PreviewBenchRefine refine;
     std::string renderer;  // GL_RENDERER
+    // With direct: the refined direct frame against the cube-face frame of the same state,
+    // sqrt(Σ (direct − cube)² / Σ cube²) over the RGB of the pixels fully inside the circle,
+    // for the first frame (the trade of DomePath::Direct, measured).
+    double directVsCubeRms = 0;
 };
 
 PreviewBenchResult runPreviewBench(const PreviewBenchOptions& options);

@@ -29,9 +29,20 @@ struct FrameQuality {
 };
 FrameQuality qualityLevel(int fullFaceSize, const render::MarchSettings& refined, int level);
 
+// How a dome frame is made. CubeFaces is the batch renderer's path (`dustdome render`): cube
+// faces of faceSize, resampled. Direct ray-casts the domemaster itself (render::fisheyeView),
+// one ray per pixel centre inside the circle: for a 180° dome π/4 N² rays instead of 3 (2N/π)²,
+// and no resampling; it differs from the batch frame by the resampling's interpolation (and the
+// stars' footprints are drawn in the fisheye instead of the faces). faceSize then scales the
+// domemaster: N · faceSize / fullResolutionFaceSize (so the quality ladder works alike).
+enum class DomePath { CubeFaces, Direct };
+
 class FrameRenderer {
 public:
     FrameRenderer();
+
+    void setDomePath(DomePath path) { m_domePath = path; }
+    DomePath domePath() const { return m_domePath; }
 
     // A size² domemaster from cube faces of faceSize (only the texels the dome samples).
     void renderDome(const render::RenderScene& scene, const render::RenderCamera& camera,
@@ -94,14 +105,21 @@ private:
         std::vector<int> tilesLeft;  // per view
         std::vector<Tile> tiles;
         std::size_t next = 0;
-        bool dome = false;
+        bool dome = false;    // cube faces to resample
+        bool direct = false;  // one fisheye image (DomePath::Direct)
         fisheye::DomemasterSpec spec;
     };
     void planTiles(Job& job, const std::vector<image::PixelRect>& regions, int tileSize) const;
     void finishDome(const image::CubeMap& cube, const fisheye::DomemasterSpec& dome);
+    // Direct: the fisheye image with the dome's rim alpha (premultiplied) into the texture.
+    void finishDirect(const image::Image& img, const fisheye::DomemasterSpec& dome);
+    // Direct: the domemaster at the size that faceSize asks for, and its view.
+    static fisheye::DomemasterSpec directSpec(const fisheye::DomemasterSpec& dome, int faceSize);
+    static render::View directView(const render::RenderCamera& camera, const fisheye::DomemasterSpec& spec);
     void finishPerspective(const image::Image& img);
     void ensureTexture(int width, int height);
     std::unique_ptr<Job> m_job;
+    DomePath m_domePath = DomePath::CubeFaces;
     render::GpuRenderer m_renderer;
     fisheye::GpuResampler m_resampler;
     gl::Texture m_texture;
