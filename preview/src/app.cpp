@@ -462,6 +462,19 @@ struct PreviewApp::Impl {
         setError("render", "");
     }
 
+    // The current state, evaluated and prepared for the ray-caster, and its camera.
+    struct Prepared {
+        scene::SceneState state;
+        const render::RenderScene& scene;
+        render::RenderCamera camera;
+    };
+    Prepared prepareCurrent() {
+        scene::SceneState s = evaluated();
+        const render::RenderScene& rs = preparer->prepare(s);
+        const render::RenderCamera camera = render::renderCamera(s.camera);
+        return {std::move(s), rs, camera};
+    }
+
     // Renders the current state; coarse frames use the ladder's current level, which adapts so
     // that a coarse frame takes about 1/10 s (refined frames use level 0). Abandons a refinement.
     void renderFrame(bool coarse) {
@@ -469,9 +482,7 @@ struct PreviewApp::Impl {
         const auto start = std::chrono::steady_clock::now();
         const int level = coarse ? coarseLevel : 0;
         try {
-            scene::SceneState s = evaluated();
-            const render::RenderScene& rs = preparer->prepare(s);
-            const render::RenderCamera camera = render::renderCamera(s.camera);
+            auto [s, rs, camera] = prepareCurrent();
             if (perspective) {
                 const Layout l = layout();
                 const FrameQuality q = qualityLevel(1, marchSettings(), level);
@@ -511,9 +522,7 @@ struct PreviewApp::Impl {
     scene::SceneState refineState;
     void beginRefinement() {
         try {
-            scene::SceneState s = evaluated();
-            const render::RenderScene& rs = preparer->prepare(s);
-            const render::RenderCamera camera = render::renderCamera(s.camera);
+            auto [s, rs, camera] = prepareCurrent();
             if (perspective) {
                 const Layout l = layout();
                 renderer->beginPerspective(rs, camera, s.camera.perspectiveFovDeg, l.w, l.h,
