@@ -4,6 +4,8 @@
 #include "dustdome/base/version.h"
 #include "dustdome/image/exr.h"
 
+#include <malloc.h>
+
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -15,6 +17,13 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
 
     dustdome::image::setExrThreadCount(0);  // one EXR thread per hardware thread
+    // Keep freed memory for the next frame instead of returning it to the kernel: glibc maps
+    // blocks above a few MB afresh and unmaps them on free, so each frame's faces, read-backs
+    // and staging buffers page-faulted in again. On the development VM a page fault is costly
+    // (15% of a 2K frame's time in exc_page_fault); this made a 2K draft frame 5.2 s → 4.0 s
+    // (docs/performance.md "Sequence"). RSS stays at its peak, which the frame reaches anyway.
+    mallopt(M_MMAP_THRESHOLD, 1 << 30);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
 
     CommandContext ctx;
     CLI::App* bench = app.add_subcommand("bench", "Benchmarks; record their figures in docs/performance.md");
