@@ -5,6 +5,7 @@
 #include "dustdome/reconstruct/synthetic.h"
 
 #include "dustdome/image/exr.h"
+#include "dustdome/testing/error_of.h"
 
 #include <gtest/gtest.h>
 
@@ -146,6 +147,37 @@ TEST(Background, IsSubtractedByTheAlignmentAndReported) {
     EXPECT_NE(report.find("visible image background: level"), std::string::npos) << report;
     EXPECT_NE(report.find("subtracted"), std::string::npos);
     EXPECT_NE(report.find("centroid of the first image"), std::string::npos);
+}
+
+TEST(Center, ANebulaLostInTheNoiseIsAClearError) {
+    // The first image: a sky of -1, 0, +1 in turn (median 0, MAD 1, so σ = 1.48) with a bump of
+    // height 1 at the centre: no pixel reaches 3σ, so there is no star to find. The error names
+    // the file and says what to do; with the star placed at the grid's centre the pair aligns.
+    const std::filesystem::path dir =
+        std::filesystem::temp_directory_path() / "dustdome_reconstruct_faint";
+    std::filesystem::create_directories(dir);
+    const int n = 32;
+    image::Image faint(n, n, {"Y"}), visible(n, n, {"Y"});
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+            const double r2 = (x + 0.5 - 16.0) * (x + 0.5 - 16.0) + (y + 0.5 - 16.0) * (y + 0.5 - 16.0);
+            faint.at(x, y, 0) = float(double((x + y) % 3 - 1) + std::exp(-r2 / 50.0));
+            visible.at(x, y, 0) = float(std::exp(-r2 / 30.0));
+        }
+    image::ExrWriteOptions w;
+    w.pixelType = image::ExrPixelType::Float;
+    image::writeExr(dir / "faint.exr", faint, w);
+    image::writeExr(dir / "visible.exr", visible, w);
+    const std::string error = dustdome::testing::errorOf([&] {
+        alignImages(readSkyImage(dir / "faint.exr"), readSkyImage(dir / "visible.exr"), {.size = n});
+    });
+    EXPECT_EQ(error.rfind((dir / "faint.exr").string() + ": error: no pixel stands 3 sigma above the background (", 0), 0u)
+        << error;
+    EXPECT_NE(error.find("--grid-center"), std::string::npos) << error;
+    const AlignedPair a = alignImages(readSkyImage(dir / "faint.exr"), readSkyImage(dir / "visible.exr"),
+                                      {.size = n, .estimateCenter = false});
+    EXPECT_DOUBLE_EQ(a.centerX, 16.0);
+    EXPECT_DOUBLE_EQ(a.centerY, 16.0);
 }
 
 }  // namespace
