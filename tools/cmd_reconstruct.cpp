@@ -100,6 +100,9 @@ void runReconstruct(const ReconstructOptions& o) {
     if (o.inclination >= 0.0) s.inclinationDeg = o.inclination;
     if (o.orientation > -999.0) s.orientationDeg = o.orientation;
     s.progress = printer(o.quiet);
+    // The χ² noise as the alignment measured it (with the background mask, if any).
+    s.backgroundNoiseFirst = pair.firstBackground.sigma;
+    s.backgroundNoiseVisible = pair.visibleBackground.sigma;
     reconstruct::Reconstruction r =
         reconstruct::reconstruct(pair.first, pair.visible, pair.centerX, pair.centerY, pipeline, s);
     r.firstBackground = pair.firstBackground;

@@ -566,8 +566,8 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
     Reconstruction out;
     out.pipeline = pipeline;
     out.initialOrientationDeg = principalAxisOrientation(withWeights(visibleIn), cx, cy);
-    out.backgroundNoiseFirst = estimateBackground(firstIn).sigma;
-    out.backgroundNoiseVisible = estimateBackground(visibleIn).sigma;
+    out.backgroundNoiseFirst = s.backgroundNoiseFirst ? *s.backgroundNoiseFirst : estimateBackground(firstIn).sigma;
+    out.backgroundNoiseVisible = s.backgroundNoiseVisible ? *s.backgroundNoiseVisible : estimateBackground(visibleIn).sigma;
     double inclination = s.inclinationDeg.value_or(90.0);
     double orientation = s.orientationDeg.value_or(out.initialOrientationDeg);
     std::vector<Level> levels = buildLevels(firstIn, visibleIn, cx, cy, levelCount, inclination,

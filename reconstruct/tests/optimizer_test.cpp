@@ -225,6 +225,26 @@ TEST(Reconstruct, PrincipalAxisOfAnElongatedImage) {
     EXPECT_NEAR(principalAxisOrientation(img, 20.5, 20.5), 30.0, 3e-4 * 180.0 / M_PI);
 }
 
+TEST(Reconstruct, TheCallersBackgroundNoiseIsTheChiSquaredNoise) {
+    // dustdome reconstruct passes the alignment's noise (measured with the background mask);
+    // unset, reconstruct() measures the images' corners. 2% noise on a 16x16 pair, fixed angles
+    // (the angle search then floors the χ² noise by the fit's residual: covered above).
+    const auto p = syntheticPair(16, 73.0, 20.0, true, 0.02, 5);
+    ReconstructionSettings s = testSettings();
+    s.levels = 1;
+    s.maxIterations = 5;
+    s.inclinationDeg = 73.0;
+    s.orientationDeg = 20.0;
+    const Reconstruction measured = reconstruct(p.first, p.visible, p.centerX, p.centerY, Pipeline::Radio, s);
+    EXPECT_DOUBLE_EQ(measured.backgroundNoiseFirst, estimateBackground(p.first).sigma);
+    EXPECT_DOUBLE_EQ(measured.backgroundNoiseVisible, estimateBackground(p.visible).sigma);
+    s.backgroundNoiseFirst = 0.03;
+    s.backgroundNoiseVisible = 0.05;
+    const Reconstruction given = reconstruct(p.first, p.visible, p.centerX, p.centerY, Pipeline::Radio, s);
+    EXPECT_DOUBLE_EQ(given.backgroundNoiseFirst, 0.03);
+    EXPECT_DOUBLE_EQ(given.backgroundNoiseVisible, 0.05);
+}
+
 TEST(Reconstruct, RadioToHalphaIsEquationThree) {
     EXPECT_DOUBLE_EQ(radioToHalpha(2.0, 5.0), 6.85e-10 * 5.0 * 2.0);
 }

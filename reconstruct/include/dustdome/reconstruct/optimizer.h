@@ -69,6 +69,10 @@ struct ReconstructionSettings {
     // The inclination interval: trials with χ² − χ²_min ≤ this (4: 95% for one parameter by
     // Wilks' theorem on the profile likelihood).
     double chi2Threshold = 4.0;
+    // The images' per-pixel background noise (units of each image's peak), as alignImages
+    // measured it (AlignedPair::firstBackground.sigma, with the background mask when one was
+    // given); unset: measured here on the images' corners (estimateBackground).
+    std::optional<double> backgroundNoiseFirst, backgroundNoiseVisible;
     std::function<void(const ProgressEvent&)> progress;
 };
 
