@@ -120,6 +120,9 @@ TEST(Reconstruct, InfraredPipelineAtKnownAngles) {
 struct InclinationCase {
     double inclination, noise;
 };
+void PrintTo(const InclinationCase& c, std::ostream* os) {
+    *os << "truth " << c.inclination << " deg, noise " << 100.0 * c.noise << "%";
+}
 class InclinationSearch : public ::testing::TestWithParam<InclinationCase> {};
 
 TEST_P(InclinationSearch, ReportsAChiSquaredIntervalFromTheNoise) {
@@ -181,7 +184,14 @@ INSTANTIATE_TEST_SUITE_P(Reconstruct, InclinationSearch,
                          ::testing::Values(InclinationCase{50.0, 0.0}, InclinationCase{50.0, 0.01},
                                            InclinationCase{73.0, 0.0}, InclinationCase{73.0, 0.01},
                                            InclinationCase{90.0, 0.0},
-                                           InclinationCase{90.0, 0.01}));
+                                           InclinationCase{90.0, 0.01}),
+                         [](const ::testing::TestParamInfo<InclinationCase>& param) {
+                             // Test names such as "Truth73Noise1Percent" (CTest lists them).
+                             return "Truth" + std::to_string(int(param.param.inclination)) +
+                                    (param.param.noise > 0.0
+                                         ? "Noise" + std::to_string(int(std::lround(100.0 * param.param.noise))) + "Percent"
+                                         : std::string("NoiseFree"));
+                         });
 
 TEST(Reconstruct, InfraredPipelineWithNoiseSearchesTheInclination) {
     const double noise = 0.01;
