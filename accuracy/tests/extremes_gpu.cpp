@@ -4,6 +4,7 @@
 // (core/render/tests/gpu_renderer_test.cpp checks finiteness at a few extremes; the sweeps are new.)
 #include "dustdome/gl/context.h"
 #include "dustdome/render/cpu_renderer.h"
+#include "dustdome/render/channel_table.h"
 #include "dustdome/render/gpu_renderer.h"
 
 #include "extremes_scenes.h"
@@ -38,21 +39,27 @@ protected:
 TEST_F(ExtremesGpu, DensitySweepIsFiniteAndAgreesWithTheCpu) {
     // Agreement: the CPU and GPU march the same model; float32 against double and the texture
     // filter's weights differ (docs/rendering.md: ~1e-6 of the peak on llvmpipe; hardware keeps
-    // 8-bit filter weights, up to 2% of the peak). The sum over the image is compared.
+    // 8-bit filter weights, up to 2% of the peak). The sum over the image is compared. The CPU
+    // reads the GPU's resampled table (RenderOptics::channelTable), so that this is the kernel's
+    // bound; the resampling's is tested in channel_table_test.cpp.
     MarchSettings s;
     s.drawStars = false;
     s.multiresLevels = 1;
     const View view = perspectiveView({{0.2, 0.1, 3.5}, glm::dmat3(1.0)}, 40, 12, 12);
     for (double tau : k_tauPerVoxel) {
         auto t = makeScene(k_box, {8, 8, 8}, [&](glm::dvec3 p) { return 4.0 * tau * (1.0 + 0.5 * std::sin(3 * p.x)); }, {{0.1, 0.0, 0.0}}, 0.6, 0.6, 2);
-        const image::Image g = gpu->render(t->scene, view, s), c = renderCpu(t->scene, view, s);
+        const image::Image g = gpu->render(t->scene, view, s);
+        RenderScene withGpuTable = t->scene;
+        withGpuTable.optics.channelTable = gpu->channelTable();
+        const image::Image c = renderCpu(withGpuTable, view, s);
         ASSERT_TRUE(allFinite(g.pixels)) << tau;
         // In nearly empty dust the GPU's table lookup is limited by its float32 texture
         // coordinate: τ enters as a fraction of a row beside the texel-centre offset of half a row,
         // resolved to 2^-24 · 0.5 rows, a relative error of up to 2^-24 · 0.5 · Δτ_row / τ
         // (0.75% at τ = 1e-6 per voxel with rows 0.25 apart; measured 0.36% on llvmpipe). Physically
-        // irrelevant (the light is 1e-6 of the dense case) but part of the bound.
-        const double rowSpacing = t->scene.optics.table->grid().tau(1) - t->scene.optics.table->grid().tau(0);
+        // irrelevant (the light is 1e-6 of the dense case) but part of the bound. The rows are the
+        // GPU table's, in τ_V.
+        const double rowSpacing = gpu->channelTable()->step;
         const double texcoord = tau > 0.0 ? std::ldexp(0.5, -24) * rowSpacing / tau : 0.0;
         for (std::size_t ch = 0; ch < 3; ++ch) {
             const double tol = ((software ? 1e-4 : 0.02) + texcoord) * sum(c, ch) + 1e-30;

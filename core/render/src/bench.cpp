@@ -185,6 +185,8 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
         row.vsTrivial = median(ratios);
         result.rows.push_back(row);
     }
+    result.tableError = renderer.stats().tableError;
+    result.tableErrorInStandardErrors = renderer.stats().tableErrorInStandardErrors;
     result.trivial.samplesPerSecond = samples / median(result.trivial.seconds);
     result.trivial.vsTrivial = 1.0;
     return result;
@@ -201,6 +203,11 @@ std::string formatRenderBench(const RenderBenchResult& r) {
     s += line;
     std::snprintf(line, sizeof line, "setup (generate, illuminate 5 stars x 4 levels, table): %.2f s\n",
                   r.setupSeconds);
+    s += line;
+    std::snprintf(line, sizeof line,
+                  "the GPU's table: interpolation error at most %.1e of its largest value, %.2f Monte-Carlo "
+                  "standard errors\n",
+                  r.tableError, r.tableErrorInStandardErrors);
     s += line;
     std::snprintf(line, sizeof line, "%-28s %9s %9s %14s %10s\n", "configuration", "fps", "paper",
                   "Msamples/s", "vs trivial");

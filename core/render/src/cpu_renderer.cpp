@@ -1,5 +1,7 @@
 #include "dustdome/render/cpu_renderer.h"
 
+#include "dustdome/render/channel_table.h"
+
 #include "dustdome/base/check.h"
 #include "dustdome/base/error.h"
 
@@ -80,7 +82,9 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
                         const double flux = phi[c] * invR2 / (4.0 * std::numbers::pi) *
                                             std::exp(-k[c] * tauPath / a);
                         // S(τ_c, μ) per voxel length (DESIGN.md "Table normalization").
-                        scattered[c] += o.table->lookup(k[c] * sigma * l, mu) / l * flux;
+                        const double S = o.channelTable ? o.channelTable->lookup(sigma * l, mu, int(c))
+                                                        : o.table->lookup(k[c] * sigma * l, mu);
+                        scattered[c] += S / l * flux;
                     }
                 }
             }

@@ -4,6 +4,7 @@
 #include "dustdome/base/error.h"
 #include "dustdome/gl/buffer.h"
 #include "dustdome/gl/shader.h"
+#include "dustdome/render/channel_table.h"
 #include "dustdome/render/cpu_renderer.h"
 
 #include <glm/gtc/type_ptr.hpp>
@@ -162,9 +163,9 @@ struct GpuRenderer::Impl {
     // T_c(τ_V, μ) = S(k_c τ_V, μ), RGBA32F, for the extinction ratios tableK.
     gl::Texture table;
     glm::vec3 tableK{0.0f};
+    std::shared_ptr<const ChannelTable> channelTable;  // what table holds
     int tableRows = 0;
-    float tableStep = 1.0f;      // the source's row spacing in τ
-    bool tableZeroNode = false;  // a row at τ = 0 below τ_min
+    float tableInvStep = 1.0f;  // rows per unit τ_V
     gl::Texture dummy3D;  // bound to unused sampler units
 
     // The march's output images per level, sized to the rendered region and kept between renders
@@ -205,6 +206,8 @@ GpuRenderer::GpuRenderer() : m_impl(std::make_unique<Impl>()) {
 }
 
 GpuRenderer::~GpuRenderer() = default;
+
+const ChannelTable* GpuRenderer::channelTable() const { return m_impl->channelTable.get(); }
 
 void GpuRenderer::setShaderSourceRoot(const std::filesystem::path& root) {
     m_impl->library.setSourceRoot(root);
@@ -263,43 +266,30 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
     }
     const RenderOptics& o = scene.optics;
     const glm::vec3 k(float(o.extinctionRatio.r), float(o.extinctionRatio.g), float(o.extinctionRatio.b));
-    const optics::TableGrid& tg = o.table->grid();
     if (m.tableSource != scene.optics.table) {
         m.tableSource = scene.optics.table;
         m.table.reset();
         ++m_stats.tableUploads;
     }
     if (!m.table.id() || k != m.tableK) {
-        // T_c(τ_V, μ) = S(k_c τ_V, μ) with one row at every τ_V where any channel's S has a
-        // node: τ_V = τ_i / k_c for each source row τ_i (and τ = 0 below τ_min), sorted. Between
-        // two adjacent rows every channel is linear in τ_V, so the GPU's linear filtering between
-        // them reproduces ScatteringTable::lookup exactly (march.comp finds the row pair from the
-        // node counts). Computed here in double precision with lookup itself: 3 rows per source
-        // row, ~650k lookups for the default table.
-        const bool zeroNode = tg.tauMin > 0.0;
-        const double h = tg.tauCount > 1 ? (tg.tauMax - tg.tauMin) / (tg.tauCount - 1) : 1.0;
-        const double kc[3] = {double(k.x), double(k.y), double(k.z)};
-        std::vector<double> nodes;
-        for (double kk : kc) {
-            DD_CHECK(kk > 0.0);
-            if (zeroNode) nodes.push_back(0.0);
-            for (int i = 0; i < tg.tauCount; ++i) nodes.push_back((tg.tauMin + i * h) / kk);
-        }
-        std::sort(nodes.begin(), nodes.end());
-        m.tableRows = int(nodes.size());
-        std::vector<float> rgba(std::size_t(m.tableRows) * std::size_t(tg.muBins) * 4, 0.0f);
-        for (int j = 0; j < m.tableRows; ++j)
-            for (int b = 0; b < tg.muBins; ++b)
-                for (std::size_t c = 0; c < 3; ++c)
-                    rgba[(std::size_t(j) * std::size_t(tg.muBins) + std::size_t(b)) * 4 + c] =
-                        float(o.table->lookup(kc[c] * nodes[std::size_t(j)], tg.muCentre(b)));
+        // T_c(τ_V, μ) = S(k_c τ_V, μ) on one uniform grid in τ_V (channel_table.h), so that
+        // march.comp finds a sample's row with one multiply. The exact row search it replaced
+        // (every channel's nodes merged) cost 27% of the kernel on llvmpipe; the grid's
+        // interpolation error is measured exactly and kept in the stats.
+        GLint maxSize = 0;
+        glGetIntegerv(GL_MAX_TEXTURE_SIZE, &maxSize);
+        const std::array<double, 3> kc{double(k.x), double(k.y), double(k.z)};
+        m.channelTable = std::make_shared<const ChannelTable>(makeChannelTable(*o.table, kc, std::max(2, int(maxSize))));
+        const ChannelTable& ct = *m.channelTable;
+        m.tableRows = ct.rows;
+        m.tableInvStep = float(1.0 / ct.step);
+        m_stats.tableError = ct.maxError;
+        m_stats.tableErrorInStandardErrors = ct.maxErrorInStandardErrors;
         m.table = makeTexture(GL_TEXTURE_2D);
-        glTextureStorage2D(m.table.id(), 1, GL_RGBA32F, tg.muBins, m.tableRows);
-        glTextureSubImage2D(m.table.id(), 0, 0, 0, tg.muBins, m.tableRows, GL_RGBA, GL_FLOAT, rgba.data());
+        glTextureStorage2D(m.table.id(), 1, GL_RGBA32F, ct.muBins, ct.rows);
+        glTextureSubImage2D(m.table.id(), 0, 0, 0, ct.muBins, ct.rows, GL_RGBA, GL_FLOAT, ct.rgba.data());
         setFilter(m.table.id(), GL_LINEAR);
         m.tableK = k;
-        m.tableStep = float(h);
-        m.tableZeroNode = zeroNode;
         ++m_stats.tableResamples;
     }
 
@@ -341,12 +331,9 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                         float(o.emissionScale.b));
             glUniform1f(loc("u_invAlbedo"), float(invAlbedo));
             glUniform1f(loc("u_terminationDepth"), float(terminationDepth));
-            glUniform3f(loc("u_tableTau"), float(tg.tauMin), m.tableStep, float(tg.tauCount - 1));
-            glUniform1f(loc("u_tableInvStep"), 1.0f / m.tableStep);
-            glUniform3fv(loc("u_invK"), 1, glm::value_ptr(1.0f / k));
-
-            glUniform1f(loc("u_tableZeroNode"), m.tableZeroNode ? 1.0f : 0.0f);
-            glUniform1i(loc("u_tableRows"), m.tableRows);
+            glUniform1f(loc("u_tableInvStep"), m.tableInvStep);
+            glUniform1f(loc("u_tableLastRow"), float(m.tableRows - 1));
+            glUniform1f(loc("u_tableInvRows"), 1.0f / float(m.tableRows));
             const glm::mat3 basis(lv.rayBasis);
             glUniformMatrix3fv(loc("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));
             glUniform1f(loc("u_fisheyeHalfFov"), lv.projection == Projection::Fisheye ? float(lv.fisheyeHalfFov) : 0.0f);

@@ -3,6 +3,7 @@
 // cube faces, and the extremes.
 #include "dustdome/gl/context.h"
 #include "dustdome/optics/extinction.h"
+#include "dustdome/render/channel_table.h"
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/gpu_renderer.h"
 
@@ -67,6 +68,20 @@ void expectAgreement(const Diff& d, const char* what) {
     EXPECT_LT(d.maxAbs, worst * d.maxRef) << what << ": worst pixel, relative to the peak";
 }
 
+// The CPU reference with the GPU's resampled table (RenderOptics::channelTable), so that the
+// bound above is the kernel's; the resampling's own error is bounded apart (channel_table_test.cpp
+// and GpuRendererTest.AgreesWithTheExactTableWithinTheTablesStandardErrors).
+image::Image cpuWithGpuTable(const GpuRenderer& gpu, RenderScene scene, const View& view, const MarchSettings& s) {
+    EXPECT_NE(gpu.channelTable(), nullptr);
+    scene.optics.channelTable = gpu.channelTable();
+    return renderCpu(scene, view, s);
+}
+// The GPU first: its render makes the table the CPU then reads.
+Diff gpuAgainstCpu(GpuRenderer& gpu, const RenderScene& scene, const View& view, const MarchSettings& s) {
+    const image::Image g = gpu.render(scene, view, s);
+    return compare(g, cpuWithGpuTable(gpu, scene, view, s));
+}
+
 class GpuRendererTest : public ::testing::Test {
 protected:
     void SetUp() override {
@@ -86,8 +101,39 @@ TEST_F(GpuRendererTest, AgreesWithTheCpuReferenceOutsideAndInside) {
     const RenderCamera outside{{0.4, 0.3, 3.0}, glm::dmat3(1.0)};
     const RenderCamera inside{{0.1, -0.2, 0.3}, glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.7, glm::dvec3(0, 1, 0)))};
     const View out = perspectiveView(outside, 60, 40, 30), in = perspectiveView(inside, 60, 40, 30);
-    expectAgreement(compare(gpu->render(t->scene, out, s), renderCpu(t->scene, out, s)), "outside");
-    expectAgreement(compare(gpu->render(t->scene, in, s), renderCpu(t->scene, in, s)), "inside");
+    expectAgreement(gpuAgainstCpu(*gpu, t->scene, out, s), "outside");
+    expectAgreement(gpuAgainstCpu(*gpu, t->scene, in, s), "inside");
+}
+
+TEST_F(GpuRendererTest, AgreesWithTheExactTableWithinTheTablesStandardErrors) {
+    // End to end against the exact per-channel lookups: the GPU's resampled table differs from
+    // them by at most c standard errors at every (τ_V, μ) (c: tableErrorInStandardErrors,
+    // channel_table.h), and a pixel is a positive sum over samples, linear in the table, so its
+    // difference is at most c times the image rendered with the table of standard errors, plus
+    // the kernel's float bound. Multires is off: its positive-part differences are not linear.
+    auto t = makeScene(k_box, {32, 32, 32}, clumpy, {{{0.05, 0.0, 0.02}, {1.0, 0.9, 0.7}}}, 0.6, 0.6);
+    MarchSettings s;
+    s.drawStars = false;
+    s.multiresLevels = 0;
+    const optics::ScatteringTable sigmaTable = standardErrorTable(*t->scene.optics.table);
+    RenderScene sigmaScene = t->scene;
+    sigmaScene.optics.table = &sigmaTable;
+    for (const RenderCamera& cam : {RenderCamera{{0.4, 0.3, 3.0}, glm::dmat3(1.0)}, RenderCamera{{0.1, -0.2, 0.3}, glm::dmat3(1.0)}}) {
+        const View view = perspectiveView(cam, 50, 24, 24);
+        const image::Image g = gpu->render(t->scene, view, s);
+        const image::Image exact = renderCpu(t->scene, view, s), sigma = renderCpu(sigmaScene, view, s);
+        const double c = gpu->stats().tableErrorInStandardErrors;
+        ASSERT_TRUE(std::isfinite(c));
+        double peak = 0.0, worst = 0.0;
+        for (float v : exact.pixels) peak = std::max(peak, double(v));
+        const double floatBound = (g_softwareGl ? 1e-4 : 0.02) * peak;
+        for (std::size_t i = 0; i < exact.pixels.size(); ++i) {
+            const double e = std::abs(double(g.pixels[i]) - double(exact.pixels[i]));
+            EXPECT_LE(e, floatBound + c * double(sigma.pixels[i])) << i;
+            worst = std::max(worst, e / peak);
+        }
+        ::testing::Test::RecordProperty("worst / peak", std::to_string(worst));
+    }
 }
 
 TEST_F(GpuRendererTest, ManyStarsEmissionAndMultires) {
@@ -109,9 +155,9 @@ TEST_F(GpuRendererTest, ManyStarsEmissionAndMultires) {
     MarchSettings s;
     s.drawStars = false;
     const View view = perspectiveView({{0.2, 0.1, 3.0}, glm::dmat3(1.0)}, 55, 32, 32);
-    expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "10 stars + emission");
+    expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), "10 stars + emission");
     s.multiresLevels = 2;
-    expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "multires 2");
+    expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), "multires 2");
 }
 
 TEST_F(GpuRendererTest, CubeFacesRenderOnlyTheirRegion) {
@@ -122,7 +168,7 @@ TEST_F(GpuRendererTest, CubeFacesRenderOnlyTheirRegion) {
         View view = cubeFaceView(cam, glm::dmat3(1.0), f, 24);
         view.region = {0, 0, 24, 13};  // the upper half and a margin, as a 180° dome needs
         const image::Image g = gpu->render(t->scene, view, s);
-        expectAgreement(compare(g, renderCpu(t->scene, view, s)), image::cubeFaceName(f));
+        expectAgreement(compare(g, cpuWithGpuTable(*gpu, t->scene, view, s)), image::cubeFaceName(f));
         for (int y = 13; y < 24; ++y)
             for (int x = 0; x < 24; ++x) ASSERT_EQ(g.at(x, y, 1), 0.0f) << "outside the region";
     }
@@ -175,7 +221,7 @@ TEST_F(GpuRendererTest, EmptySpaceSkippingIsExactOnSizesThatAreNotMultiplesOfThe
     for (const RenderCamera& cam : {RenderCamera{{0.0, 0.0, 3.0}, glm::dmat3(1.0)},
                                     RenderCamera{{0.5, 0.4, 0.95}, glm::dmat3(1.0)}}) {  // inside the box
         const View view = perspectiveView(cam, 70, 32, 32);
-        expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "odd-size skipping");
+        expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), "odd-size skipping");
     }
 }
 
@@ -189,7 +235,7 @@ TEST_F(GpuRendererTest, BackgroundAgreesWithTheCpuThroughDustAndMultires) {
     MarchSettings s;
     s.multiresLevels = 1;
     const View view = perspectiveView({{0.2, 0.1, 2.5}, glm::dmat3(1.0)}, 70, 24, 24);
-    expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "background");
+    expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), "background");
 }
 
 TEST_F(GpuRendererTest, FisheyeViewAgreesWithTheCpuAndIsBlackOutsideTheCircle) {
@@ -208,7 +254,7 @@ TEST_F(GpuRendererTest, FisheyeViewAgreesWithTheCpuAndIsBlackOutsideTheCircle) {
         s.multiresLevels = levels;
         const View view = fisheyeView(camera, tilt, fov, 24);
         const image::Image g = gpu->render(t->scene, view, s);
-        expectAgreement(compare(g, renderCpu(t->scene, view, s)), fov == 180.0 ? "fisheye inside" : "fisheye outside");
+        expectAgreement(compare(g, cpuWithGpuTable(*gpu, t->scene, view, s)), fov == 180.0 ? "fisheye inside" : "fisheye outside");
         double inside = 0.0;
         for (int y = 0; y < 24; ++y)
             for (int x = 0; x < 24; ++x) {
@@ -236,7 +282,7 @@ TEST_F(GpuRendererTest, EveryStarCountVariantAgreesWithTheCpu) {
     for (std::size_t n = 1; n <= all.size(); ++n) {
         auto t = makeScene(k_box, {16, 16, 16}, clumpy, {all.begin(), all.begin() + std::ptrdiff_t(n)}, 0.6, 0.6);
         const std::string what = std::to_string(n) + " stars";
-        expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), what.c_str());
+        expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), what.c_str());
     }
     auto t = makeScene(k_box, {16, 16, 16}, clumpy, {}, 0.6, 0.6);
     volumes::EmissionGrid emission({8, 8, 8}, k_box, volumes::MemoryBudget::system(), "emission");
@@ -244,7 +290,7 @@ TEST_F(GpuRendererTest, EveryStarCountVariantAgreesWithTheCpu) {
         for (int j = 0; j < 8; ++j)
             for (int i = 0; i < 8; ++i) emission.at(i, j, k) = glm::vec3(0.1f * float(i), 0.05f * float(j), 0.02f * float(k + 1));
     t->scene.emission = &emission;
-    expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "emission, no stars");
+    expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), "emission, no stars");
 }
 
 TEST_F(GpuRendererTest, PerChannelTableIsRecomputedOnlyWhenTableOrExtinctionRatiosChange) {
@@ -259,7 +305,7 @@ TEST_F(GpuRendererTest, PerChannelTableIsRecomputedOnlyWhenTableOrExtinctionRati
     EXPECT_EQ(gpu->stats().tableResamples, 1);
     // A new R_V: the per-channel table T_c(τ_V, μ) = S(k_c τ_V, μ) follows, and still agrees.
     t->scene.optics.extinctionRatio = optics::channelExtinctionRatios(5.0);
-    expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "R_V = 5");
+    expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), "R_V = 5");
     EXPECT_EQ(gpu->stats().tableResamples, 2);
     EXPECT_EQ(gpu->stats().tableUploads, 1);
 }
@@ -284,7 +330,7 @@ TEST_F(GpuRendererTest, ExtremesAgreeWithTheCpuAndStayFinite) {
                            {{{0.0, 0.0, 0.0}}, {{0.125, 0.125, 0.125}}, {{0.6, 0.3, -0.2}}}, c.albedo, c.g, 2, 10.0, 2000);
         for (const RenderCamera& cam : {RenderCamera{{0.3, 0.2, 4}, glm::dmat3(1.0)}, RenderCamera{{0.1, 0.1, 0.5}, glm::dmat3(1.0)}}) {
             const View view = perspectiveView(cam, 60, 16, 16);
-            const image::Image g = gpu->render(t->scene, view, s), r = renderCpu(t->scene, view, s);
+            const image::Image g = gpu->render(t->scene, view, s), r = cpuWithGpuTable(*gpu, t->scene, view, s);
             std::ostringstream what;
             what << "sigma " << c.sigmaPerPc << " albedo " << c.albedo << " g " << c.g << " ball " << c.denseBall;
             for (float v : g.pixels) ASSERT_TRUE(std::isfinite(v)) << what.str();
@@ -313,7 +359,7 @@ TEST_F(GpuRendererTest, DegenerateVolumesAndGrazingRays) {
         const View view = perspectiveView(cam, 90, 16, 16);
         const image::Image g = gpu->render(thin->scene, view, s);
         for (float v : g.pixels) ASSERT_TRUE(std::isfinite(v));
-        expectAgreement(compare(g, renderCpu(thin->scene, view, s)), "one voxel thick");
+        expectAgreement(compare(g, cpuWithGpuTable(*gpu, thin->scene, view, s)), "one voxel thick");
     }
     auto t = makeScene(k_box, {16, 16, 16}, clumpy, {{{0.1, 0, 0}}}, 0.6, 0.6);
     for (const RenderCamera& cam : {RenderCamera{{0.2, 1.0, 4}, glm::dmat3(1.0)},     // top face's plane
@@ -321,7 +367,7 @@ TEST_F(GpuRendererTest, DegenerateVolumesAndGrazingRays) {
         const View view = perspectiveView(cam, 40, 15, 15);
         const image::Image g = gpu->render(t->scene, view, s);
         for (float v : g.pixels) ASSERT_TRUE(std::isfinite(v));
-        expectAgreement(compare(g, renderCpu(t->scene, view, s)), "grazing");
+        expectAgreement(compare(g, cpuWithGpuTable(*gpu, t->scene, view, s)), "grazing");
     }
     // An empty volume: no light at all but the stars' own images.
     auto empty = makeScene(k_box, {8, 8, 8}, [](glm::dvec3) { return 0.0; }, {{{0, 0, 0}}}, 0.6, 0.6);
@@ -421,7 +467,7 @@ TEST_F(GpuRendererTest, CameraPassingThroughAStar) {
     for (const glm::dvec3& p : {glm::dvec3(0.1, 0.05, 0.2), glm::dvec3(0.1, 0.05, 0.2 + 1e-4)}) {
         const View view = perspectiveView({p, glm::dmat3(1.0)}, 90, 16, 16);
         s.drawStars = false;
-        expectAgreement(compare(gpu->render(t->scene, view, s), renderCpu(t->scene, view, s)), "at a star");
+        expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), "at a star");
         s.drawStars = true;
         for (float v : gpu->render(t->scene, view, s).pixels) ASSERT_TRUE(std::isfinite(v));
     }

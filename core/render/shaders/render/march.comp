@@ -29,8 +29,8 @@ layout(rgba32f, binding = 1) uniform writeonly image2D u_transmittanceOut;
 // the pass. One trilinear fetch gives a sample's dust and its first three stars' depths.
 layout(binding = 0) uniform sampler3D u_dustDepth;
 layout(binding = 1) uniform sampler3D u_emission;   // RGB radiance per pc
-// rgb: T_c(τ_V, μ) = S(k_c τ_V, μ): x = μ bins, y = rows at every τ_V where a channel's S has a
-// node (gpu_renderer.cpp), so that linear filtering between rows is exact (tableRow).
+// rgb: T_c(τ_V, μ) = S(k_c τ_V, μ): x = μ bins, y = rows on a uniform grid in τ_V
+// (channel_table.h), the last row every channel's saturation.
 layout(binding = 2) uniform sampler2D u_table;
 // The densest voxel of each block's 3³ block neighbourhood (nearest).
 layout(binding = 3) uniform sampler3D u_occupancy;
@@ -52,11 +52,9 @@ uniform float u_invAlbedo;      // 1 / max(a, 1e-6)
 uniform vec3 u_k;               // extinction ratios R, G, B
 uniform vec3 u_interstellar;    // per-channel optical depth before the nebula
 uniform vec3 u_emissionScale;   // strength times tint
-uniform vec3 u_tableTau;        // the source table: τ_min, row spacing h, last row index N − 1
-uniform float u_tableInvStep;   // 1 / h
-uniform vec3 u_invK;            // 1 / u_k
-uniform float u_tableZeroNode;  // 1: the source has a node at τ = 0 below τ_min (τ_min > 0)
-uniform int u_tableRows;        // rows of u_table
+uniform float u_tableInvStep;   // table rows per unit τ_V
+uniform float u_tableLastRow;   // rows − 1
+uniform float u_tableInvRows;   // 1 / rows
 uniform vec3 u_starPos[MAX_STARS];  // camera-relative
 // Φ_c / (4π) exp(−τ_interstellar,c): the interstellar extinction before the nebula included.
 uniform vec3 u_starFlux[MAX_STARS];
@@ -64,22 +62,9 @@ uniform vec3 u_starFlux[MAX_STARS];
 // below u_minTransmittance.
 uniform float u_terminationDepth;
 
-// The texture coordinate y of τ_V in u_table. Channel c's S(k_c τ_V) is piecewise linear with
-// nodes at τ_V = τ_i / k_c (τ_i = τ_min + i h, and 0 if τ_min > 0); u_table has one row per node
-// of every channel, sorted. With K nodes at or below τ_V, the last of them (row K − 1) is the
-// largest channel's previous node and row K the smallest next node; no channel has a node in
-// between, so linear interpolation between the two rows is exact. Beyond the last node every
-// channel is saturated (ScatteringTable::lookup's last row).
+// The texture coordinate y of τ_V in u_table: row τ_V / step at texel centres, the last row beyond.
 float tableRow(float tauV) {
-    vec3 x = (u_k * tauV - u_tableTau.x) * u_tableInvStep;
-    vec3 n = clamp(floor(x), vec3(-1.0), vec3(u_tableTau.z));  // source row at or below
-    vec3 prevTau = mix(u_tableTau.x + n * u_tableTau.y, vec3(0.0), lessThan(n, vec3(0.0)));
-    vec3 nextTau = mix(u_tableTau.x + (n + 1.0) * u_tableTau.y, vec3(3.0e38), greaterThanEqual(n, vec3(u_tableTau.z)));
-    vec3 prevV = prevTau * u_invK, nextV = nextTau * u_invK;
-    float prev = max(max(prevV.x, prevV.y), prevV.z), next = min(min(nextV.x, nextV.y), nextV.z);
-    float K = dot(n + 1.0 + u_tableZeroNode, vec3(1.0));
-    float row = K - 1.0 + clamp((tauV - prev) / (next - prev), 0.0, 1.0);
-    return (min(row, float(u_tableRows - 1)) + 0.5) / float(u_tableRows);
+    return (min(tauV * u_tableInvStep, u_tableLastRow) + 0.5) * u_tableInvRows;
 }
 
 // The box's entry and exit along the ray (slab method); t0 >= 0 (the camera may be inside).

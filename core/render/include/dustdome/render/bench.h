@@ -32,6 +32,8 @@ struct RenderBenchResult {
     double stepVoxels = 0;    // the march step of every row, in voxels
     double minTransmittance = 0;
     int size = 0, resolution = 0, repetitions = 0;
+    // GpuRenderStats::tableError and tableErrorInStandardErrors of the rendered table.
+    double tableError = 0, tableErrorInStandardErrors = 0;
     double samplesPerFrame = 0;  // steps of the level-0 rays (without skipping or termination)
 };
 

@@ -16,6 +16,8 @@
 
 namespace dustdome::render {
 
+struct ChannelTable;
+
 struct RenderStar {
     glm::dvec3 position{0.0};  // world, pc
     // Φ_c: the star's luminosity per channel (optics::starChannelLuminosity), so that the flux at
@@ -38,6 +40,11 @@ struct RenderOptics {
     optics::Rgb emissionScale{1.0, 1.0, 1.0};
     // The table S(τ_sct, μ) for this albedo and phase function.
     const optics::ScatteringTable* table = nullptr;
+    // For tests: the CPU reference reads S(k_c τ_V, μ) from this resampled table (the GPU's,
+    // GpuRenderer::channelTable) instead of table->lookup, so that a GPU/CPU comparison checks
+    // the kernel apart from the GPU's table resampling, whose error is bounded on its own
+    // (ChannelTable::maxError). Null: the exact table. The GPU ignores it.
+    const ChannelTable* channelTable = nullptr;
 };
 
 struct RenderScene {
