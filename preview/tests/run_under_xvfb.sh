@@ -1,13 +1,15 @@
 #!/bin/sh
 # Runs a command under a private Xvfb server (Debian's xvfb): picks a free display number,
-# starts `Xvfb :N -screen 0 1280x1024x24`, waits until it accepts clients, runs the command with
+# starts `Xvfb :N -screen 0 1280x1024x24 -noreset` (without -noreset the server resets when its
+# last client disconnects, and a test opening the next window during the reset cannot connect),
+# waits until it accepts clients, runs the command with
 # DISPLAY=:N and stops the server on exit. If Xvfb cannot start, fails with its log.
 set -u
 log=$(mktemp "${TMPDIR:-/tmp}/dustdome-xvfb.XXXXXX")
 # Start from a number derived from our pid, so that concurrent runs rarely race for one.
 n=$((100 + $$ % 400))
 while [ -e "/tmp/.X$n-lock" ] || [ -e "/tmp/.X11-unix/X$n" ]; do n=$((n + 1)); done
-Xvfb ":$n" -screen 0 1280x1024x24 -nolisten tcp >"$log" 2>&1 &
+Xvfb ":$n" -screen 0 1280x1024x24 -nolisten tcp -noreset >"$log" 2>&1 &
 xvfb=$!
 cleanup() { kill "$xvfb" 2>/dev/null; wait "$xvfb" 2>/dev/null; rm -f "$log"; }
 trap cleanup EXIT INT TERM
