@@ -2,6 +2,8 @@
 
 #include "dustdome/base/error.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -67,17 +69,20 @@ ChannelTable makeChannelTable(const optics::ScatteringTable& table, const std::a
     out.rows = int(std::clamp(wanted + 1.0, 2.0, double(maxRows)));
     out.step = top > 0.0 ? top / (out.rows - 1) : 1.0;
     out.rgba.assign(std::size_t(out.rows) * std::size_t(g.muBins) * 4, 0.0f);
-    double largest = 0.0;
-    for (int j = 0; j < out.rows; ++j)
+    // Rows in parallel (about 1.5 million lookups for the default table: the preview rebuilds it
+    // whenever R_V changes).
+    tbb::parallel_for(0, out.rows, [&](int j) {
         for (int b = 0; b < g.muBins; ++b)
             for (std::size_t c = 0; c < 3; ++c) {
                 // The last row is the saturation, lookup's last row (above τ_max, so that rounding
                 // or a one-row table cannot land in the thin-limit branch).
                 const double tau = j == out.rows - 1 ? std::max(g.tauMax, g.tauMin) + 1.0 : k[c] * j * out.step;
-                const double s = table.lookup(tau, g.muCentre(b));
-                out.rgba[(std::size_t(j) * std::size_t(g.muBins) + std::size_t(b)) * 4 + c] = float(s);
-                largest = std::max(largest, std::abs(s));
+                out.rgba[(std::size_t(j) * std::size_t(g.muBins) + std::size_t(b)) * 4 + c] =
+                    float(table.lookup(tau, g.muCentre(b)));
             }
+    });
+    double largest = 0.0;
+    for (float v : table.values()) largest = std::max(largest, std::abs(double(v)));
     // The error's extremes are at the source's nodes (see the header).
     const optics::ScatteringTable sigma = standardErrorTable(table);
     for (std::size_t c = 0; c < 3; ++c)
