@@ -63,7 +63,7 @@ uniform vec3 u_starFlux[MAX_STARS];
 uniform float u_terminationDepth;
 
 // The texture coordinate y of τ_V in u_table: row τ_V / step at texel centres, the last row beyond.
-float tableRow(float tauV) {
+float tableCoordinate(float tauV) {
     return (min(tauV * u_tableInvStep, u_tableLastRow) + 0.5) * u_tableInvRows;
 }
 
@@ -181,7 +181,7 @@ void main() {
                     float frontDepth = max(0.0, depth - sigma * (inside - 0.5 * ds));
                     // The table row of this sample's V-band voxel depth τ_V = σ l, shared by every
                     // star and channel; beyond the last row every channel is saturated.
-                    float tableY = tableRow(sigma * u_voxelLength);
+                    float tableY = tableCoordinate(sigma * u_voxelLength);
                     vec3 scattered = starLight(0, dustDepth.g, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
 #if NUM_STARS > 1
                     scattered += starLight(1, dustDepth.b, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
