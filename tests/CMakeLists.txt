@@ -10,3 +10,9 @@ add_test(NAME Still.RendersEveryViewOfTheDefaultShow
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/still_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/still_test)
 set_tests_properties(Still.RendersEveryViewOfTheDefaultShow PROPERTIES LABELS "integration;gl" TIMEOUT 900)
+
+# dustdome bench render --quick: the paper's table, with the two reference kernels, each row
+# with a positive frame rate.
+add_test(NAME Bench.RenderQuickPrintsThePapersTableAndBothReferenceKernels
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_render_test.sh $<TARGET_FILE:dustdome>)
+set_tests_properties(Bench.RenderQuickPrintsThePapersTableAndBothReferenceKernels PROPERTIES LABELS "integration;gl" TIMEOUT 300)

@@ -5,6 +5,7 @@
 #include "dustdome/gl/shader.h"
 #include "dustdome/optics/extinction.h"
 #include "dustdome/optics/table_cache.h"
+#include "dustdome/render/channel_table.h"
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/gpu_renderer.h"
 #include "dustdome/render/scene_preparer.h"
@@ -70,20 +71,40 @@ gl::ShaderLibrary libraryAt(const std::filesystem::path& root) {
     return library;
 }
 
-// The trivial one-fetch kernel (shaders/render/trivial_march.comp) over one view's rays.
+// The trivial one-fetch kernel (shaders/render/trivial_march.comp) over one view's rays, or with
+// a table (TABLE_FETCH) the two-fetch floor of the paper's algorithm, reading the GPU's table.
 class TrivialMarch {
 public:
     TrivialMarch(const volumes::DustGrid& dust, const View& view, double step,
-                 const std::filesystem::path& shaderRoot)
-        : m_library(libraryAt(shaderRoot)), m_program(m_library, "render/trivial_march.comp"), m_width(view.width), m_height(view.height) {
+                 const std::filesystem::path& shaderRoot, const ChannelTable* table = nullptr)
+        : m_library(libraryAt(shaderRoot)),
+          m_program(m_library, "render/trivial_march.comp", {{"TABLE_FETCH", table ? "1" : "0"}}),
+          m_width(view.width), m_height(view.height) {
         GLuint id = 0;
         glCreateTextures(GL_TEXTURE_3D, 1, &id);
         m_dust = gl::Texture(id);
-        glTextureStorage3D(id, 1, GL_R32F, dust.dims().nx, dust.dims().ny, dust.dims().nz);
-        glTextureSubImage3D(id, 0, 0, 0, 0, dust.dims().nx, dust.dims().ny, dust.dims().nz, GL_RED,
-                            GL_FLOAT, dust.values().data());
+        const auto n = dust.dims();
+        if (table) {
+            // RG32F, as march.comp's one-star pass: the dust twice (the fetch's cost, not its use).
+            std::vector<float> rg;
+            rg.reserve(dust.values().size() * 2);
+            for (float v : dust.values()) rg.insert(rg.end(), {v, v});
+            glTextureStorage3D(id, 1, GL_RG32F, n.nx, n.ny, n.nz);
+            glTextureSubImage3D(id, 0, 0, 0, 0, n.nx, n.ny, n.nz, GL_RG, GL_FLOAT, rg.data());
+        } else {
+            glTextureStorage3D(id, 1, GL_R32F, n.nx, n.ny, n.nz);
+            glTextureSubImage3D(id, 0, 0, 0, 0, n.nx, n.ny, n.nz, GL_RED, GL_FLOAT, dust.values().data());
+        }
         glTextureParameteri(id, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
         glTextureParameteri(id, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        if (table) {
+            glCreateTextures(GL_TEXTURE_2D, 1, &id);
+            m_table = gl::Texture(id);
+            glTextureStorage2D(id, 1, GL_RGBA32F, table->muBins, table->rows);
+            glTextureSubImage2D(id, 0, 0, 0, table->muBins, table->rows, GL_RGBA, GL_FLOAT, table->rgba.data());
+            for (GLenum p : {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER}) glTextureParameteri(id, p, GL_LINEAR);
+            for (GLenum p : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T}) glTextureParameteri(id, p, GL_CLAMP_TO_EDGE);
+        }
         glCreateTextures(GL_TEXTURE_2D, 1, &id);
         m_out = gl::Texture(id);
         glTextureStorage2D(id, 1, GL_RGBA32F, m_width, m_height);
@@ -95,12 +116,19 @@ public:
         glUniform3fv(m_program.uniform("u_boxOrigin"), 1, glm::value_ptr(glm::vec3(dust.box().origin - view.camera.position)));
         glUniform3fv(m_program.uniform("u_boxSize"), 1, glm::value_ptr(glm::vec3(dust.box().size)));
         glUniform1f(m_program.uniform("u_step"), float(step * dust.voxelLength()));
+        if (table) {
+            glUniform1f(m_program.uniform("u_tableInvStep"), float(1.0 / table->step));
+            glUniform1f(m_program.uniform("u_tableLastRow"), float(table->rows - 1));
+            glUniform1f(m_program.uniform("u_tableInvRows"), 1.0f / float(table->rows));
+            glUniform1f(m_program.uniform("u_voxelLength"), float(dust.voxelLength()));
+        }
     }
     // One dispatch, waited for; returns seconds. samples: the steps marched.
     double run(std::uint32_t& samples) {
         const std::uint32_t zero = 0;
         m_program.use();
         glBindTextureUnit(0, m_dust.id());
+        if (m_table.id()) glBindTextureUnit(1, m_table.id());
         glBindImageTexture(0, m_out.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
         m_counter.bindStorage(0);
         glNamedBufferSubData(m_counter.id(), 0, sizeof zero, &zero);
@@ -114,7 +142,7 @@ public:
 private:
     gl::ShaderLibrary m_library;
     gl::ComputeProgram m_program;
-    gl::Texture m_dust, m_out;
+    gl::Texture m_dust, m_table, m_out;
     gl::Buffer m_counter;
     int m_width, m_height;
 };
@@ -185,6 +213,22 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
         row.vsTrivial = median(ratios);
         result.rows.push_back(row);
     }
+    // The floor of the paper's algorithm: its two fetches per step (the dust and the GPU's own
+    // table), no physics; paired with the trivial kernel as the rows are.
+    if (const ChannelTable* ct = renderer.channelTable()) {
+        TrivialMarch floor(bench.dust, view, settings.stepVoxels, options.shaderRoot, ct);
+        result.floor.name = "two-fetch floor (no physics)";
+        floor.run(samples);  // warm-up
+        std::vector<double> ratios;
+        for (int r = 0; r < reps; ++r) {
+            const double tt = trivial.run(samples);
+            result.trivial.seconds.push_back(tt);
+            result.floor.seconds.push_back(floor.run(samples));
+            ratios.push_back(tt / result.floor.seconds.back());
+        }
+        result.floor.samplesPerSecond = samples / median(result.floor.seconds);
+        result.floor.vsTrivial = median(ratios);
+    }
     result.tableError = renderer.stats().tableError;
     result.tableErrorInStandardErrors = renderer.stats().tableErrorInStandardErrors;
     result.trivial.samplesPerSecond = samples / median(result.trivial.seconds);
@@ -217,11 +261,18 @@ std::string formatRenderBench(const RenderBenchResult& r) {
                       row.medianFps(), row.paperFps, row.samplesPerSecond / 1e6, 100.0 * row.vsTrivial);
         s += line;
     }
+    if (!r.floor.seconds.empty()) {
+        std::snprintf(line, sizeof line, "%-28s %9.2f %9s %14.1f %9.1f%%\n", r.floor.name.c_str(),
+                      r.floor.medianFps(), "-", r.floor.samplesPerSecond / 1e6, 100.0 * r.floor.vsTrivial);
+        s += line;
+    }
     std::snprintf(line, sizeof line, "%-28s %9.2f %9s %14.1f %9.1f%%\n", r.trivial.name.c_str(),
                   r.trivial.medianFps(), "-", r.trivial.samplesPerSecond / 1e6, 100.0);
     s += line;
     s += "(vs trivial: median over repetitions of the trivial kernel's time over the row's, each "
-         "pair timed back to back; Msamples/s counts the level-0 steps without skipping)\n";
+         "pair timed back to back; Msamples/s counts the level-0 steps without skipping; the "
+         "two-fetch floor is the paper's per-step texture fetches alone, dust and table, the most "
+         "any kernel of its algorithm can reach)\n";
     return s;
 }
 

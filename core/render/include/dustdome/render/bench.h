@@ -28,6 +28,9 @@ struct RenderBenchResult {
     std::string renderer;  // GL_RENDERER
     std::vector<RenderBenchRow> rows;
     RenderBenchRow trivial;  // the one-fetch kernel
+    // The paper's two fetches per step alone (trivial_march.comp with TABLE_FETCH): the most a
+    // kernel of its algorithm can reach on this machine.
+    RenderBenchRow floor;
     double setupSeconds = 0;  // generating the nebula, its illumination and the table
     double stepVoxels = 0;    // the march step of every row, in voxels
     double minTransmittance = 0;
