@@ -68,6 +68,16 @@ void expectAgreement(const Diff& d, const char* what) {
     EXPECT_LT(d.maxAbs, worst * d.maxRef) << what << ": worst pixel, relative to the peak";
 }
 
+// A 48 × 24 equirectangular background, a smooth gradient distinct per channel.
+image::Image gradientBackground(double base, double perColumn, double perRow) {
+    image::Image bg(48, 24, {"R", "G", "B"});
+    for (int y = 0; y < 24; ++y)
+        for (int x = 0; x < 48; ++x)
+            for (std::size_t c = 0; c < 3; ++c)
+                bg.at(x, y, c) = float(base + perColumn * x + perRow * y + 0.1 * double(c));
+    return bg;
+}
+
 // The CPU reference with the GPU's resampled table (RenderOptics::channelTable), so that the
 // bound above is the kernel's; the resampling's own error is bounded apart (channel_table_test.cpp
 // and GpuRendererTest.AgreesWithTheExactTableWithinTheTablesStandardErrors).
@@ -226,10 +236,7 @@ TEST_F(GpuRendererTest, EmptySpaceSkippingIsExactOnSizesThatAreNotMultiplesOfThe
 }
 
 TEST_F(GpuRendererTest, BackgroundAgreesWithTheCpuThroughDustAndMultires) {
-    image::Image bg(48, 24, {"R", "G", "B"});
-    for (int y = 0; y < 24; ++y)
-        for (int x = 0; x < 48; ++x)
-            for (std::size_t c = 0; c < 3; ++c) bg.at(x, y, c) = float(0.5 + 0.02 * x + 0.03 * y + 0.1 * double(c));
+    const image::Image bg = gradientBackground(0.5, 0.02, 0.03);
     auto t = makeScene(k_box, {16, 16, 16}, clumpy, {{{0.1, 0, 0}}, {{-0.3, 0.2, 0.1}}}, 0.6, 0.6, 2);
     t->scene.background = &bg;
     MarchSettings s;
@@ -241,10 +248,7 @@ TEST_F(GpuRendererTest, BackgroundAgreesWithTheCpuThroughDustAndMultires) {
 TEST_F(GpuRendererTest, FisheyeViewAgreesWithTheCpuAndIsBlackOutsideTheCircle) {
     // A domemaster rendered directly (render::fisheyeView), tilted 30° about x: from inside the
     // dust (with a background and a star in view) and from outside, with multires.
-    image::Image bg(48, 24, {"R", "G", "B"});
-    for (int y = 0; y < 24; ++y)
-        for (int x = 0; x < 48; ++x)
-            for (std::size_t c = 0; c < 3; ++c) bg.at(x, y, c) = float(0.4 + 0.01 * x + 0.02 * y + 0.1 * double(c));
+    const image::Image bg = gradientBackground(0.4, 0.01, 0.02);
     auto t = makeScene(k_box, {16, 16, 16}, clumpy, {{{0.1, 0.3, -0.2}}, {{-0.3, 0.2, 0.1}}}, 0.6, 0.6, 2);
     t->scene.background = &bg;
     const glm::dmat3 tilt(glm::rotate(glm::dmat4(1.0), -30.0 * std::numbers::pi / 180.0, glm::dvec3(1, 0, 0)));
