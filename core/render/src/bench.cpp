@@ -229,8 +229,10 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
         result.floor.samplesPerSecond = samples / median(result.floor.seconds);
         result.floor.vsTrivial = median(ratios);
     }
-    result.tableError = renderer.stats().tableError;
-    result.tableErrorInStandardErrors = renderer.stats().tableErrorInStandardErrors;
+    if (const ChannelTable* ct = renderer.channelTable()) {
+        result.tableError = ct->maxError;
+        result.tableErrorInStandardErrors = ct->maxErrorInStandardErrors;
+    }
     result.trivial.samplesPerSecond = samples / median(result.trivial.seconds);
     result.trivial.vsTrivial = 1.0;
     return result;

@@ -164,8 +164,6 @@ struct GpuRenderer::Impl {
     gl::Texture table;
     glm::vec3 tableK{0.0f};
     std::shared_ptr<const ChannelTable> channelTable;  // what table holds
-    int tableRows = 0;
-    float tableInvStep = 1.0f;  // rows per unit τ_V
     gl::Texture dummy3D;  // bound to unused sampler units
 
     // The march's output images per level, sized to the rendered region and kept between renders
@@ -281,10 +279,6 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         const std::array<double, 3> kc{double(k.x), double(k.y), double(k.z)};
         m.channelTable = std::make_shared<const ChannelTable>(makeChannelTable(*o.table, kc, std::max(2, int(maxSize))));
         const ChannelTable& ct = *m.channelTable;
-        m.tableRows = ct.rows;
-        m.tableInvStep = float(1.0 / ct.step);
-        m_stats.tableError = ct.maxError;
-        m_stats.tableErrorInStandardErrors = ct.maxErrorInStandardErrors;
         m.table = makeTexture(GL_TEXTURE_2D);
         glTextureStorage2D(m.table.id(), 1, GL_RGBA32F, ct.muBins, ct.rows);
         glTextureSubImage2D(m.table.id(), 0, 0, 0, ct.muBins, ct.rows, GL_RGBA, GL_FLOAT, ct.rgba.data());
@@ -331,9 +325,9 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                         float(o.emissionScale.b));
             glUniform1f(loc("u_invAlbedo"), float(invAlbedo));
             glUniform1f(loc("u_terminationDepth"), float(terminationDepth));
-            glUniform1f(loc("u_tableInvStep"), m.tableInvStep);
-            glUniform1f(loc("u_tableLastRow"), float(m.tableRows - 1));
-            glUniform1f(loc("u_tableInvRows"), 1.0f / float(m.tableRows));
+            glUniform1f(loc("u_tableInvStep"), float(1.0 / m.channelTable->step));
+            glUniform1f(loc("u_tableLastRow"), float(m.channelTable->rows - 1));
+            glUniform1f(loc("u_tableInvRows"), 1.0f / float(m.channelTable->rows));
             const glm::mat3 basis(lv.rayBasis);
             glUniformMatrix3fv(loc("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));
             glUniform1f(loc("u_fisheyeHalfFov"), lv.projection == Projection::Fisheye ? float(lv.fisheyeHalfFov) : 0.0f);

@@ -117,7 +117,7 @@ TEST_F(GpuRendererTest, AgreesWithTheCpuReferenceOutsideAndInside) {
 
 TEST_F(GpuRendererTest, AgreesWithTheExactTableWithinTheTablesStandardErrors) {
     // End to end against the exact per-channel lookups: the GPU's resampled table differs from
-    // them by at most c standard errors at every (τ_V, μ) (c: tableErrorInStandardErrors,
+    // them by at most c standard errors at every (τ_V, μ) (c: maxErrorInStandardErrors,
     // channel_table.h), and a pixel is a positive sum over samples, linear in the table, so its
     // difference is at most c times the image rendered with the table of standard errors, plus
     // the kernel's float bound. Multires is off: its positive-part differences are not linear.
@@ -132,7 +132,7 @@ TEST_F(GpuRendererTest, AgreesWithTheExactTableWithinTheTablesStandardErrors) {
         const View view = perspectiveView(cam, 50, 24, 24);
         const image::Image g = gpu->render(t->scene, view, s);
         const image::Image exact = renderCpu(t->scene, view, s), sigma = renderCpu(sigmaScene, view, s);
-        const double c = gpu->stats().tableErrorInStandardErrors;
+        const double c = gpu->channelTable()->maxErrorInStandardErrors;
         ASSERT_TRUE(std::isfinite(c));
         double peak = 0.0, worst = 0.0;
         for (float v : exact.pixels) peak = std::max(peak, double(v));

@@ -35,7 +35,7 @@ struct RenderBenchResult {
     double stepVoxels = 0;    // the march step of every row, in voxels
     double minTransmittance = 0;
     int size = 0, resolution = 0, repetitions = 0;
-    // GpuRenderStats::tableError and tableErrorInStandardErrors of the rendered table.
+    // The GPU table's ChannelTable::maxError and maxErrorInStandardErrors.
     double tableError = 0, tableErrorInStandardErrors = 0;
     double samplesPerFrame = 0;  // steps of the level-0 rays (without skipping or termination)
 };

@@ -21,10 +21,6 @@ struct GpuRenderStats {
     // Per-channel tables T_c(τ_V, μ) = S(k_c τ_V, μ) computed on the CPU (channel_table.h) and
     // uploaded, when the table or the extinction ratios (R_V) change.
     int tableResamples = 0;
-    // The last one's interpolation error against ScatteringTable::lookup (ChannelTable's
-    // maxError and maxErrorInStandardErrors).
-    double tableError = 0.0;
-    double tableErrorInStandardErrors = 0.0;
     int dispatches = 0;     // compute dispatches (per level and star batch)
 };
 
@@ -43,8 +39,8 @@ public:
     image::Image render(const RenderScene& scene, const View& view, const MarchSettings& settings);
 
     const GpuRenderStats& stats() const { return m_stats; }
-    // The per-channel table of the last render (channel_table.h), null before the first: for
-    // tests, which give it to the CPU reference (RenderOptics::channelTable).
+    // The per-channel table of the last render (channel_table.h), with its measured interpolation
+    // error; null before the first. Tests give it to the CPU reference (RenderOptics::channelTable).
     const ChannelTable* channelTable() const;
 
     // Read march.comp and its includes from this source tree (root / "core/render/shaders/...")
