@@ -246,6 +246,9 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
     p->add_option("--reference-step", presetOptions->referenceStep, "the CPU reference's step in voxels")
         ->check(CLI::Range(0.01, 1.0));
     p->add_flag("--quick", presetOptions->quick, "a small smoke run");
+    p->add_option("--shader-root", presetOptions->shaderRoot,
+                  "read the ray-caster's shaders from this source tree instead of the built-in copies")
+        ->check(CLI::ExistingDirectory);
     p->callback([presetOptions] {
         const auto ctx = gl::HeadlessContext::create();
         const render::PresetBenchResult r = render::runPresetBench(*presetOptions);

@@ -333,6 +333,7 @@ PresetBenchResult runPresetBench(const PresetBenchOptions& options) {
                                       perspectiveView(inside, 70, o.errorSize, o.errorSize)};
     const View timeView = perspectiveView(outside, 40, o.timeSize, o.timeSize);
     GpuRenderer gpu;
+    if (!o.shaderRoot.empty()) gpu.setShaderSourceRoot(o.shaderRoot);
 
     // The reference: the CPU renderer in double precision, fine steps, no termination to speak
     // of, at the multires level count of the settings it is compared with.

@@ -67,6 +67,8 @@ struct PresetBenchOptions {
     int repetitions = 3;     // timed runs per preset (median)
     double referenceStep = 0.125;  // the CPU reference's step, in voxels
     bool quick = false;
+    // Non-empty: march.comp from this source tree (shader development: a variant's error and time).
+    std::filesystem::path shaderRoot;
 };
 
 struct PresetBenchRow {
