@@ -1,4 +1,5 @@
 #include "dustdome/render/auto_quality.h"
+#include "dustdome/render/scene_preparer.h"
 
 #include <algorithm>
 #include <cmath>
@@ -47,6 +48,11 @@ MarchSettings autoMarchSettings(const MarchSettings& preset, const RenderScene& 
     MarchSettings s = preset;
     s.multiresLevels = std::min(preset.multiresLevels, recommendedMultiresLevels(scene, camera, preset.multiresLevels));
     return s;
+}
+
+MarchSettings frameMarchSettings(scene::QualityPreset preset, const RenderScene& scene,
+                                 const glm::dvec3& camera) {
+    return autoMarchSettings(presetSettings(preset), scene, camera);
 }
 
 long long multiresRayCount(int width, int height, int levels) {

@@ -18,6 +18,7 @@
 // 80-130%, at every density, while level 1 (0.125 pc) helps or is neutral. So a level is kept only
 // while the camera is at least k_multiresStarClearance of the level's voxel edges from every star.
 #include "dustdome/render/render_scene.h"
+#include "dustdome/scene/scene.h"
 
 #include <glm/vec3.hpp>
 
@@ -55,6 +56,12 @@ int recommendedMultiresLevels(const RenderScene& scene, const glm::dvec3& camera
 // (never raised).
 MarchSettings autoMarchSettings(const MarchSettings& preset, const RenderScene& scene,
                                 const glm::dvec3& camera);
+
+// The march settings of a frame: the preset's (presetSettings) with the automatic multires rule
+// above applied for this scene and camera. The one place that decides a frame's settings: the
+// frame pipeline (sequence::FrameRenderer), the accuracy report and the benches call it.
+MarchSettings frameMarchSettings(scene::QualityPreset preset, const RenderScene& scene,
+                                 const glm::dvec3& camera);
 
 // Rays a frame casts for a view of width x height with `levels` multires levels: the level
 // images are ceil(W/2^i) x ceil(H/2^i) (combineMultires). The saving of a lower level count.
