@@ -12,7 +12,7 @@ endif()
 configure_file(src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
 
 dustdome_add_library(base
-  src/atomic_file.cpp src/error.cpp src/format.cpp src/hash.cpp src/progress.cpp src/suggest.cpp
+  src/atomic_file.cpp src/error.cpp src/generation.cpp src/format.cpp src/hash.cpp src/progress.cpp src/suggest.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 target_link_libraries(dustdome_base PRIVATE dustdome_warnings dustdome_opt PUBLIC Threads::Threads)
 

@@ -1,5 +1,6 @@
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/base/error.h"
+#include "dustdome/base/generation.h"
 #include "dustdome/base/hash.h"
 #include "dustdome/base/suggest.h"
 
@@ -7,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -80,4 +82,31 @@ TEST_F(AtomicFileTest, ReadingAMissingFileNamesIt) {
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("missing.bin"), std::string::npos) << e.what();
     }
+}
+
+TEST(Generation, EveryObjectCopyAndAssignmentGetsANewNumber) {
+    struct Holder {
+        int content = 0;
+        Generation generation;
+    };
+    Holder a;
+    const std::uint64_t first = a.generation.value();
+    EXPECT_NE(first, 0u);
+    Holder b = a;  // a copy may be changed apart from its original
+    EXPECT_NE(b.generation.value(), first);
+    Holder c;
+    c = a;
+    EXPECT_NE(c.generation.value(), first);
+    EXPECT_NE(c.generation.value(), b.generation.value());
+    EXPECT_EQ(a.generation.value(), first);  // the source keeps its number
+    a.generation.bump();
+    EXPECT_NE(a.generation.value(), first);
+    // An object built where a destroyed one lived (the address reused) is new as well.
+    alignas(Holder) unsigned char storage[sizeof(Holder)];
+    Holder* p = new (storage) Holder;
+    const std::uint64_t before = p->generation.value();
+    p->~Holder();
+    p = new (storage) Holder;
+    EXPECT_NE(p->generation.value(), before);
+    p->~Holder();
 }

@@ -142,24 +142,25 @@ struct GpuRenderer::Impl {
         return it->second;
     }
 
+    // Every upload is keyed by the content generation of what it holds (base/generation.h), never
+    // by an address: a grid freed and another allocated in its place is a new grid.
     struct LevelTextures {
+        std::uint64_t dust = 0;  // the level's dust generation
         gl::Texture occupancy;
         glm::dvec3 occupancyBlock{1.0};
     };
     // The dust and the depths of one pass's stars at one level (march.comp's u_dustDepth,
-    // u_depths1, u_depths2), re-packed when the pass's stars change.
+    // u_depths1, u_depths2), re-packed when the dust or the pass's stars change.
     struct PassTextures {
-        // By object and position: a star that moved has new depths even if a freed depth
-        // object's address is reused for them.
-        std::vector<std::pair<const volumes::StarIllumination*, glm::dvec3>> stars;
+        std::uint64_t dust = 0;
+        std::vector<std::uint64_t> stars;  // the depth grids' generations
         gl::Texture dustDepth, depths1, depths2;
     };
-    const volumes::DustPyramid* pyramid = nullptr;
     std::vector<LevelTextures> levels;
     std::map<std::pair<int, int>, PassTextures> passes;  // by (level, pass)
-    const volumes::EmissionGrid* emissionGrid = nullptr;
+    std::uint64_t emissionGeneration = 0;
     gl::Texture emission;
-    const optics::ScatteringTable* tableSource = nullptr;
+    std::uint64_t tableGeneration = 0;
     // T_c(τ_V, μ) = S(k_c τ_V, μ), RGBA32F, for the extinction ratios tableK.
     gl::Texture table;
     glm::vec3 tableK{0.0f};
@@ -222,50 +223,50 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                     " multires levels asked for, but the dust pyramid has only " +
                     std::to_string(scene.dust->levelCount() - 1) + " coarser levels");
 
-    // Uploads, only for objects not seen before.
-    if (m.pyramid != scene.dust) {
-        m.levels.clear();
-        m.passes.clear();
-        m.pyramid = scene.dust;
-    }
-    for (int i = int(m.levels.size()); i < levelCount; ++i) {
+    // Uploads, only for content not seen before.
+    if (int(m.levels.size()) < levelCount) m.levels.resize(std::size_t(levelCount));
+    for (int i = 0; i < levelCount; ++i) {
         const volumes::DustGrid& dust = scene.dust->level(i);
-        Impl::LevelTextures t;
+        Impl::LevelTextures& t = m.levels[std::size_t(i)];
+        if (t.dust == dust.generation()) continue;
         const volumes::DustGrid occ = occupancy(dust, k_occupancyBlock);
         t.occupancy = upload3D(occ, GL_NEAREST);
         t.occupancyBlock = dust.voxelSize() * double(k_occupancyBlock);
-        m.levels.push_back(std::move(t));
+        t.dust = dust.generation();
     }
     const int passCount = std::max(1, int(scene.stars.size() + k_starsPerPass - 1) / k_starsPerPass);
     for (int level = 0; level < levelCount; ++level)
         for (int pass = 0; pass < passCount; ++pass) {
             const std::size_t first = std::size_t(pass * k_starsPerPass);
             const std::size_t count = std::min(std::size_t(k_starsPerPass), scene.stars.size() - std::min(first, scene.stars.size()));
-            std::vector<std::pair<const volumes::StarIllumination*, glm::dvec3>> stars;
+            const volumes::DustGrid& dust = scene.dust->level(level);
+            std::vector<std::uint64_t> stars;
             for (std::size_t s = 0; s < count; ++s)
-                stars.push_back({scene.stars[first + s].illumination, scene.stars[first + s].position});
+                stars.push_back(scene.stars[first + s].illumination->level(level).generation());
             Impl::PassTextures& p = m.passes[{level, pass}];
-            if (p.dustDepth.id() && p.stars == stars) continue;
+            if (p.dustDepth.id() && p.dust == dust.generation() && p.stars == stars) continue;
             auto depth = [&](std::size_t s) -> const volumes::DustGrid* {
-                return s < count ? &stars[s].first->level(level) : nullptr;
+                return s < count ? &scene.stars[first + s].illumination->level(level) : nullptr;
             };
             // The dust is uploaded again with each pass's depths (counted as a volume upload).
-            p.dustDepth = uploadPacked({&scene.dust->level(level), depth(0), depth(1), depth(2)});
+            p.dustDepth = uploadPacked({&dust, depth(0), depth(1), depth(2)});
             p.depths1 = count > 3 ? uploadPacked({depth(3), depth(4), depth(5), depth(6)}) : gl::Texture();
             p.depths2 = count > 7 ? uploadPacked({depth(7), nullptr, nullptr, nullptr}) : gl::Texture();
+            p.dust = dust.generation();
             p.stars = std::move(stars);
             ++m_stats.volumeUploads;
             m_stats.depthUploads += int(count);
         }
-    if (m.emissionGrid != scene.emission) {
-        m.emissionGrid = scene.emission;
+    const std::uint64_t emissionGeneration = scene.emission ? scene.emission->generation() : 0;
+    if (m.emissionGeneration != emissionGeneration) {
+        m.emissionGeneration = emissionGeneration;
         m.emission = scene.emission ? upload3D(*scene.emission, GL_LINEAR) : gl::Texture();
         if (scene.emission) ++m_stats.volumeUploads;
     }
     const RenderOptics& o = scene.optics;
     const glm::vec3 k(float(o.extinctionRatio.r), float(o.extinctionRatio.g), float(o.extinctionRatio.b));
-    if (m.tableSource != scene.optics.table) {
-        m.tableSource = scene.optics.table;
+    if (m.tableGeneration != scene.optics.table->generation()) {
+        m.tableGeneration = scene.optics.table->generation();
         m.table.reset();
         ++m_stats.tableUploads;
     }

@@ -181,9 +181,13 @@ const RenderScene& ScenePreparer::prepare(const scene::SceneState& state) {
     }
 
     // Emission: read when its file, grid or box change; strength and colour are uniforms.
-    const std::string ekey = neb.emission.kind == scene::VolumeSourceKind::File
-                                 ? neb.emission.file + "|" + neb.emission.grid
-                                 : std::string();
+    std::string ekey;
+    if (neb.emission.kind == scene::VolumeSourceKind::File) {
+        StableHash h;
+        h.add(neb.emission.file).add(neb.emission.grid);
+        addBox(h, neb.emission.box);  // the same file in another box is another grid
+        ekey = h.hex();
+    }
     if (ekey != m.emissionKey) {
         m.emission.reset();
         if (!ekey.empty()) {

@@ -18,6 +18,7 @@
 
 #include <cmath>
 #include <functional>
+#include <new>
 #include <sstream>
 
 using namespace dustdome;
@@ -203,6 +204,52 @@ TEST_F(GpuRendererTest, UploadsOnlyWhatChanged) {
     EXPECT_EQ(gpu->stats().volumeUploads, first.volumeUploads);
     EXPECT_EQ(gpu->stats().depthUploads, first.depthUploads);
     EXPECT_EQ(gpu->stats().tableUploads, first.tableUploads);
+}
+
+TEST_F(GpuRendererTest, NewContentAtAReusedAddressIsUploadedAgain) {
+    // Issue 17 item 3: the GPU cached its uploads by address, and the scene preparer frees a grid
+    // before it allocates the next, so a new grid at a reused address showed the old texture.
+    // Here the dust pyramid is destroyed and a denser one built at the same address, a star's
+    // depths are assigned anew in place, and the emission is rewritten in place (touch()): each
+    // next frame must be what a fresh renderer makes of the new content, pixel for pixel.
+    const volumes::MemoryBudget budget = volumes::MemoryBudget::system();
+    auto t = makeScene(k_box, {16, 16, 16}, clumpy, {{{0.1, 0, 0}}}, 0.6, 0.6, 2);
+    volumes::EmissionGrid emission({8, 8, 8}, k_box, budget, "test emission");
+    for (glm::vec3& e : emission.values()) e = glm::vec3(0.02f, 0.01f, 0.005f);
+    t->scene.emission = &emission;
+    MarchSettings s;
+    s.multiresLevels = 1;
+    const View view = perspectiveView({{0.2, 0.1, 3.0}, glm::dmat3(1.0)}, 50, 24, 24);
+    auto fresh = [&] {
+        GpuRenderer other;
+        return other.render(t->scene, view, s);
+    };
+    auto maxDiff = [](const image::Image& a, const image::Image& b) {
+        double m = 0;
+        for (std::size_t i = 0; i < a.pixels.size(); ++i)
+            m = std::max(m, double(std::abs(a.pixels[i] - b.pixels[i])));
+        return m;
+    };
+    const image::Image before = gpu->render(t->scene, view, s);
+    ASSERT_EQ(maxDiff(before, fresh()), 0.0);
+
+    // The dust: three times denser, built where the old pyramid was.
+    const auto denser = makeScene(k_box, {16, 16, 16}, [](glm::dvec3 p) { return 3.0 * clumpy(p); }, {}, 0.6, 0.6, 2);
+    volumes::DustPyramid* at = t->pyramid.get();
+    at->~DustPyramid();
+    new (at) volumes::DustPyramid(denser->pyramid->level(0), 2, budget);
+    ASSERT_EQ(t->scene.dust, at);
+    *t->illumination[0] = volumes::StarIllumination(*t->pyramid, {0.1, 0, 0}, budget);
+    const image::Image dustChanged = gpu->render(t->scene, view, s);
+    EXPECT_GT(maxDiff(dustChanged, before), 1e-3 * maxDiff(before, image::Image(24, 24, {"R", "G", "B"})));
+    EXPECT_EQ(maxDiff(dustChanged, fresh()), 0.0) << "the old dust or depths stayed on the GPU";
+
+    // The emission rewritten in place.
+    for (glm::vec3& e : emission.values()) e = glm::vec3(0.2f, 0.1f, 0.05f);
+    emission.touch();
+    const image::Image emissionChanged = gpu->render(t->scene, view, s);
+    EXPECT_GT(maxDiff(emissionChanged, dustChanged), 0.0);
+    EXPECT_EQ(maxDiff(emissionChanged, fresh()), 0.0) << "the old emission stayed on the GPU";
 }
 
 TEST_F(GpuRendererTest, ExtremesStayFiniteOnTheGpu) {

@@ -4,6 +4,7 @@
 #include "dustdome/base/error.h"
 #include "dustdome/image/exr.h"
 #include "dustdome/image/png.h"
+#include "dustdome/volumes/volume_io.h"
 
 #include <glm/gtc/quaternion.hpp>
 #include <gtest/gtest.h>
@@ -233,4 +234,31 @@ TEST(Background, BadFilesAreNamed) {
     } catch (const Error& e) {
         EXPECT_EQ(std::string(e.what()), "background '/tmp/sky.jpg': unknown image type '.jpg' (EXR, PNG or TIFF)");
     }
+}
+
+TEST(ScenePreparer, AnEmissionFileMovedToAnotherBoxIsReadAgain) {
+    // Issue 17 item 3: the emission key held the file and grid but not the box, so moving the
+    // emission kept the grid of the old box (and its texture on the GPU).
+    Fixture f;
+    std::filesystem::create_directories(f.dir);
+    const std::filesystem::path file = f.dir / "glow.json";
+    volumes::Volume v;
+    const volumes::Box box{{-1, -1, -1}, {2, 2, 2}};
+    v.dust = volumes::DustGrid({4, 4, 4}, box, volumes::MemoryBudget::system());
+    v.emission = volumes::EmissionGrid({4, 4, 4}, box, volumes::MemoryBudget::system());
+    for (glm::vec3& e : v.emission->values()) e = glm::vec3(1.0f);
+    volumes::writeVolume(file, v);
+    scene::SceneState s = baseState();
+    s.nebula.emission.kind = scene::VolumeSourceKind::File;
+    s.nebula.emission.file = file.string();
+    s.nebula.emission.box = {{-1, -1, -1}, {2, 2, 2}};
+    const RenderScene& first = f.preparer.prepare(s);
+    ASSERT_NE(first.emission, nullptr);
+    EXPECT_EQ(first.emission->box().origin.x, -1.0);
+    EXPECT_EQ(f.preparer.stats().emissionBuilds, 1);
+    s.nebula.emission.box = {{0, -1, -1}, {1, 2, 2}};
+    const RenderScene& moved = f.preparer.prepare(s);
+    EXPECT_EQ(f.preparer.stats().emissionBuilds, 2);
+    EXPECT_EQ(moved.emission->box().origin.x, 0.0);
+    EXPECT_EQ(moved.emission->box().size.x, 1.0);
 }

@@ -11,6 +11,7 @@
 // whose optically thin limit is single scattering, S → τ p(μ)/(2π).
 // τ is the voxel's scattering depth per voxel length l (σ_sct l); the optical depth along the full
 // chord 2R is (τ/a)(2R/l).
+#include "dustdome/base/generation.h"
 #include "dustdome/optics/phase_function.h"
 
 #include <cstdint>
@@ -84,6 +85,9 @@ public:
     // The total fraction of the incident light scattered out in row i, Σ_k B[k] = Σ_k S 2πΔμ 2R/l.
     double scatteredFraction(int row) const;
 
+    // Changes with every new table, copy or assignment (base/generation.h): the GPU's key.
+    std::uint64_t generation() const { return m_generation.value(); }
+
 private:
     std::size_t index(int row, int bin) const {
         return std::size_t(row) * std::size_t(m_grid.muBins) + std::size_t(bin);
@@ -93,6 +97,7 @@ private:
     TableGrid m_grid;
     std::vector<float> m_values;
     std::vector<float> m_stdErr;
+    Generation m_generation;
 };
 
 struct ScatteringTableStats {

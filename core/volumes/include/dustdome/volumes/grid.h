@@ -15,6 +15,7 @@
 // 3D texture with CLAMP_TO_EDGE does) and zero outside the box: dust and emission exist only in
 // their box.
 #include "dustdome/base/error.h"
+#include "dustdome/base/generation.h"
 
 #include <glm/vec3.hpp>
 
@@ -155,6 +156,12 @@ public:
 
     std::uint64_t bytes() const { return m_values.size() * sizeof(T); }
 
+    // A number that changes whenever this grid may hold other values: a new grid, a copy, an
+    // assignment (base/generation.h). The GPU caches its uploads by it, not by the address.
+    // Code that writes values of a grid that was already rendered calls touch().
+    std::uint64_t generation() const { return m_generation.value(); }
+    void touch() { m_generation.bump(); }
+
 private:
     static const char* typeName() {
         if constexpr (std::is_same_v<T, float>)
@@ -166,6 +173,7 @@ private:
     GridDims m_dims;
     Box m_box;
     std::vector<T> m_values;
+    Generation m_generation;
 };
 
 // V-band scattering depth per parsec (tau_sct/pc).
