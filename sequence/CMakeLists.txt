@@ -9,7 +9,7 @@ target_link_libraries(dustdome_sequence
   PRIVATE OpenEXR::OpenEXR dustdome_gl dustdome_warnings dustdome_opt)
 
 if(DUSTDOME_BUILD_TESTS)
-  dustdome_add_test(NAME sequence_tests SOURCES tests/frames_test.cpp tests/fisheye_view_test.cpp
+  dustdome_add_test(NAME sequence_tests SOURCES tests/frames_test.cpp
                     LIBS dustdome_sequence)
   dustdome_add_test(NAME sequence_gl_tests SOURCES tests/pipeline_test.cpp LIBS dustdome_sequence
                     LABELS gl)

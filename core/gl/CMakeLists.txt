@@ -2,7 +2,7 @@
 # and RAII GL objects. libepoxy loads both EGL and GL.
 dustdome_add_library(gl src/context.cpp src/shader.cpp)
 dustdome_embed_files(dustdome_gl NAMESPACE gl_shaders ROOT shaders
-  FILES shaders/common/constants.glsl shaders/gl/smoke.comp)
+  FILES shaders/common/constants.glsl shaders/common/shared.glsl shaders/gl/smoke.comp)
 target_link_libraries(dustdome_gl PUBLIC dustdome_base PkgConfig::EPOXY
                       PRIVATE dustdome_warnings dustdome_opt)
 

@@ -3,14 +3,25 @@
 dustdome_add_library(render src/render_scene.cpp src/view.cpp src/cpu_renderer.cpp src/channel_table.cpp
   src/gpu_renderer.cpp src/bench.cpp src/scene_preparer.cpp src/cube_render.cpp src/auto_quality.cpp)
 dustdome_embed_files(dustdome_render NAMESPACE render_shaders ROOT shaders
-  FILES shaders/render/march.comp shaders/render/trivial_march.comp)
+  FILES shaders/render/march.comp shaders/render/march_shared.glsl shaders/render/rays.glsl
+        shaders/render/trivial_march.comp)
 target_link_libraries(dustdome_render
   PUBLIC dustdome_base dustdome_image dustdome_gl dustdome_optics dustdome_volumes dustdome_scene glm::glm
   PRIVATE TBB::tbb dustdome_warnings dustdome_opt)
+# What the CPU reference shares with march.comp is GLSL that the C++ compiles too
+# (shaders/render/march_shared.glsl).
+target_include_directories(dustdome_render PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/shaders
+                           ${PROJECT_SOURCE_DIR}/core/gl/shaders)
 
 if(DUSTDOME_BUILD_TESTS)
+  # Small scenes and the GPU/CPU agreement bound, for the ray-caster's tests here and for the
+  # domemaster views' in fisheye/.
+  add_library(dustdome_render_testing STATIC tests/test_scenes.cpp tests/gpu_agreement.cpp)
+  target_include_directories(dustdome_render_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  target_link_libraries(dustdome_render_testing PUBLIC dustdome_render GTest::gtest
+                        PRIVATE dustdome_warnings dustdome_opt)
   dustdome_add_test(NAME render_tests
-    SOURCES tests/test_scenes.cpp tests/cpu_renderer_test.cpp tests/gpu_renderer_test.cpp tests/channel_table_test.cpp
+    SOURCES tests/cpu_renderer_test.cpp tests/gpu_renderer_test.cpp tests/channel_table_test.cpp
             tests/scene_preparer_test.cpp
-    LIBS dustdome_render TBB::tbb LABELS gl)
+    LIBS dustdome_render dustdome_render_testing TBB::tbb LABELS gl)
 endif()

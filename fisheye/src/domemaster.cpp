@@ -3,16 +3,28 @@
 #include "dustdome/base/error.h"
 
 #include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
+// The mapping itself, shared with the GPU (fisheye/shaders/fisheye/domemaster_mapping.glsl).
+namespace dustdome::fisheye::mapping {
+using std::clamp;
+using std::cos;
+using std::sin;
+using std::sqrt;
+#include "fisheye/domemaster_mapping.glsl"
+}  // namespace dustdome::fisheye::mapping
+
 namespace dustdome::fisheye {
 
 namespace {
 constexpr double k_degree = std::numbers::pi / 180.0;
-}
+double halfFov(const DomemasterSpec& spec) { return 0.5 * spec.fovDegrees * k_degree; }
+}  // namespace
 
 void DomemasterSpec::validate() const {
     if (size <= 0) throw Error("dome.size must be positive (got " + std::to_string(size) + ")");
@@ -25,34 +37,18 @@ void DomemasterSpec::validate() const {
 }
 
 std::optional<glm::dvec3> imageToDome(const DomemasterSpec& spec, glm::dvec2 p) {
-    // Normalized coordinates: u to the right, v up, the circle of radius 1 touching the edges.
-    const double half = 0.5 * spec.size;
-    const double u = (p.x - half) / half;
-    const double v = (half - p.y) / half;
-    const double r = std::sqrt(u * u + v * v);
-    if (r > 1.0) return std::nullopt;
-    const double theta = r * 0.5 * spec.fovDegrees * k_degree;  // equidistant: θ = r · FOV/2
-    const double s = std::sin(theta);
-    // Right is +x, the front (bottom of the image, v < 0) is -z: in-plane direction (u, 0, v)/r.
-    if (r == 0.0) return glm::dvec3(0.0, 1.0, 0.0);
-    return glm::dvec3(s * u / r, std::cos(theta), s * v / r);
+    glm::dvec3 d;
+    if (!mapping::domeDirection(mapping::domeNormalizedPoint(p, spec.size), halfFov(spec), d))
+        return std::nullopt;
+    return d;
 }
 
 std::optional<glm::dvec2> domeToImage(const DomemasterSpec& spec, glm::dvec3 d) {
     const double len = glm::length(d);
     if (!(len > 0.0)) return std::nullopt;
-    d /= len;
-    const double planar = std::hypot(d.x, d.z);
-    const double theta = std::atan2(planar, d.y);  // angle from the zenith, stable everywhere
-    const double r = theta / (0.5 * spec.fovDegrees * k_degree);
-    if (r > 1.0 + 1e-12) return std::nullopt;
-    double u = 0.0, v = -r;  // the nadir (planar = 0, θ = π) goes to the bottom point
-    if (planar > 0.0) {
-        u = r * d.x / planar;
-        v = r * d.z / planar;
-    }
-    const double half = 0.5 * spec.size;
-    return glm::dvec2(half + u * half, half - v * half);
+    glm::dvec2 uv;
+    if (!mapping::domePoint(d / len, halfFov(spec), uv)) return std::nullopt;
+    return mapping::domeImagePoint(uv, spec.size);
 }
 
 glm::dmat3 domeFromCamera(const DomemasterSpec& spec) {
@@ -65,13 +61,19 @@ glm::dmat3 domeFromCamera(const DomemasterSpec& spec) {
 }
 
 double rimAlpha(const DomemasterSpec& spec, glm::dvec2 p) {
-    const double half = 0.5 * spec.size;
-    const double distance = glm::length(p - glm::dvec2(half));  // pixels from the centre
-    if (distance > half) return 0.0;
-    if (spec.rimFeather <= 0.0) return 1.0;
-    // A smoothstep from the rim inward over rimFeather pixels.
-    const double x = std::clamp((half - distance) / spec.rimFeather, 0.0, 1.0);
-    return x * x * (3.0 - 2.0 * x);
+    return mapping::domeRimAlpha(p, spec.size, spec.rimFeather);
+}
+
+double domeSolidAngleDensity(const DomemasterSpec& spec, glm::dvec2 uv) {
+    return mapping::domeSolidAngleDensity(glm::length(uv), halfFov(spec));
+}
+
+bool domeDirection(const DomemasterSpec& spec, glm::dvec2 uv, glm::dvec3& direction) {
+    return mapping::domeDirection(uv, halfFov(spec), direction);
+}
+
+bool domePoint(const DomemasterSpec& spec, const glm::dvec3& direction, glm::dvec2& uv) {
+    return mapping::domePoint(glm::normalize(direction), halfFov(spec), uv);
 }
 
 int fullResolutionFaceSize(const DomemasterSpec& spec) {

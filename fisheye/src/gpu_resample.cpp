@@ -44,7 +44,7 @@ gl::Texture uploadCubeMap(const CubeMap& cube) {
 }
 
 GpuResampler::GpuResampler()
-    : m_library({fisheye_shaders::embeddedFiles()}),
+    : m_library({gl_shaders::embeddedFiles(), fisheye_shaders::embeddedFiles()}),
       m_program(m_library, "fisheye/resample.comp") {
     findUniforms();
 }

@@ -2,6 +2,7 @@
 
 #include "dustdome/base/check.h"
 #include "dustdome/fisheye/cube.h"
+#include "dustdome/fisheye/domemaster_rays.h"
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/cube_render.h"
 
@@ -70,7 +71,7 @@ fisheye::DomemasterSpec FrameRenderer::directSpec(const fisheye::DomemasterSpec&
 
 render::View FrameRenderer::directView(const render::RenderCamera& camera, const fisheye::DomemasterSpec& spec) {
     // Dome space turned to the camera by the tilt (fisheye/domemaster.h: dome = domeFromCamera * camera).
-    return render::fisheyeView(camera, glm::transpose(fisheye::domeFromCamera(spec)), spec.fovDegrees, spec.size);
+    return fisheye::domemasterView(camera, spec);
 }
 
 void FrameRenderer::finishDirect(const image::Image& img, const fisheye::DomemasterSpec& dome) {

@@ -2,6 +2,7 @@
 // blocking renders, on a headless context: rendering a frame tile by tile, with the margin that
 // multires needs, must give the blocking render's pixels exactly (each pixel is the same GPU
 // computation), and the previous frame must stay in the texture until the last tile is done.
+#include "dustdome/fisheye/domemaster_rays.h"
 #include "dustdome/gl/context.h"
 #include "dustdome/optics/table_cache.h"
 #include "dustdome/preview/frame_renderer.h"
@@ -135,8 +136,7 @@ TEST(PreviewRefine, DirectDomeFramesAreTheFisheyeRayCastWithTheRimAlphaAndTileEx
     ASSERT_EQ(got.width, 48);
 
     render::GpuRenderer gpu;
-    const render::View view =
-        render::fisheyeView(camera, glm::transpose(fisheye::domeFromCamera(dome)), dome.fovDegrees, 48);
+    const render::View view = fisheye::domemasterView(camera, dome);
     const image::Image ray = gpu.render(scene, view, settings);
     double inside = 0;
     for (int y = 0; y < 48; ++y)

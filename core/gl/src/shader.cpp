@@ -13,6 +13,12 @@ namespace dustdome::gl {
 ShaderLibrary::ShaderLibrary(std::vector<std::span<const EmbeddedShader>> sets)
     : m_sets(std::move(sets)) {}
 
+void ShaderLibrary::addSet(std::span<const EmbeddedShader> set) {
+    for (const auto& s : m_sets)
+        if (s.data() == set.data() && s.size() == set.size()) return;
+    m_sets.push_back(set);
+}
+
 const EmbeddedShader* ShaderLibrary::find(std::string_view name) const {
     for (const auto& set : m_sets)
         if (const EmbeddedShader* s = findEmbeddedFile(set, name)) return s;
@@ -41,7 +47,7 @@ bool isVersion(const std::string& line) {
 
 void ShaderLibrary::append(const EmbeddedShader& s, AssembledShader& out,
                            std::vector<std::string>& seen, const ShaderDefines* defines,
-                           int depth) const {
+                           const ShaderAliases& aliases, int depth) const {
     if (depth > 32) throw ShaderError(std::string(s.path) + ": #include nested too deeply");
     const int id = int(out.files.size());
     out.files.push_back(s.path);
@@ -64,13 +70,15 @@ void ShaderLibrary::append(const EmbeddedShader& s, AssembledShader& out,
             for (const auto& [k, v] : *defines) out.text += "#define " + k + " " + v + "\n";
             resume(lineNo + 1);
         } else if (parseInclude(line, included)) {
+            for (const auto& [from, to] : aliases)
+                if (included == from) included = to;
             const EmbeddedShader* inc = find(included);
             if (!inc)
                 throw ShaderError(std::string(s.path) + ":" + std::to_string(lineNo) +
                                   ": error: cannot find included shader \"" + included + "\"");
             if (std::find(seen.begin(), seen.end(), included) == seen.end()) {
                 out.text += "#line 1 " + std::to_string(out.files.size()) + "\n";
-                append(*inc, out, seen, nullptr, depth + 1);
+                append(*inc, out, seen, nullptr, aliases, depth + 1);
             }
             resume(lineNo + 1);
         } else {
@@ -81,12 +89,13 @@ void ShaderLibrary::append(const EmbeddedShader& s, AssembledShader& out,
         throw ShaderError(std::string(s.path) + ":1: error: the first line must be #version");
 }
 
-AssembledShader ShaderLibrary::assemble(std::string_view name, const ShaderDefines& defines) const {
+AssembledShader ShaderLibrary::assemble(std::string_view name, const ShaderDefines& defines,
+                                        const ShaderAliases& aliases) const {
     const EmbeddedShader* s = find(name);
     if (!s) throw ShaderError("no shader named \"" + std::string(name) + "\" is embedded");
     AssembledShader out;
     std::vector<std::string> seen;
-    append(*s, out, seen, &defines, 0);
+    append(*s, out, seen, &defines, aliases, 0);
     return out;
 }
 
@@ -134,8 +143,8 @@ std::string infoLog(GLuint object, bool program) {
 }  // namespace
 
 ComputeProgram::ComputeProgram(const ShaderLibrary& library, std::string_view name,
-                               const ShaderDefines& defines) {
-    const AssembledShader src = library.assemble(name, defines);
+                               const ShaderDefines& defines, const ShaderAliases& aliases) {
+    const AssembledShader src = library.assemble(name, defines, aliases);
     const GLuint shader = glCreateShader(GL_COMPUTE_SHADER);
     const char* text = src.text.c_str();
     glShaderSource(shader, 1, &text, nullptr);

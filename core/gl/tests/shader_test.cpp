@@ -64,6 +64,24 @@ TEST(ShaderAssembly, MissingIncludeAndVersionAreErrors) {
     EXPECT_THROW(lib.assemble("c.comp"), ShaderError);
 }
 
+TEST(ShaderAssembly, AnAliasPastesAnotherFileAndAnAddedSetIsSearched) {
+    // How the ray-caster receives a projection it does not know (render/view.h RayGenerator).
+    const EmbeddedShader core[] = {
+        {"main.comp", "x/main.comp", "#version 450\n#include \"rays.glsl\"\nvoid main() {}\n"},
+        {"rays.glsl", "x/rays.glsl", "// linear\n"},
+    };
+    const EmbeddedShader other[] = {{"fish/rays.glsl", "y/fish/rays.glsl", "// fisheye\n"}};
+    ShaderLibrary lib({core});
+    EXPECT_NE(lib.assemble("main.comp").text.find("// linear"), std::string::npos);
+    EXPECT_THROW(lib.assemble("main.comp", {}, {{"rays.glsl", "fish/rays.glsl"}}), ShaderError);
+    lib.addSet(other);
+    lib.addSet(other);  // once
+    const AssembledShader s = lib.assemble("main.comp", {}, {{"rays.glsl", "fish/rays.glsl"}});
+    EXPECT_NE(s.text.find("// fisheye"), std::string::npos);
+    EXPECT_EQ(s.text.find("// linear"), std::string::npos);
+    EXPECT_EQ(s.files, (std::vector<std::string>{"x/main.comp", "y/fish/rays.glsl"}));
+}
+
 TEST(ShaderLog, TranslatesEveryDriverFormat) {
     const std::vector<std::string> files = {"core/a.comp", "core/b.glsl"};
     EXPECT_EQ(translateShaderLog("0:12(5): error: `x' undeclared\n", files),

@@ -1,6 +1,7 @@
 #include "dustdome/render/cpu_renderer.h"
 
 #include "dustdome/render/channel_table.h"
+#include "march_shared.h"
 
 #include "dustdome/base/check.h"
 #include "dustdome/base/error.h"
@@ -22,11 +23,8 @@ using Channels = std::array<double, 3>;  // R, G, B = Johnson R, V, B
 
 Channels toChannels(const optics::Rgb& c) { return {c.r, c.g, c.b}; }
 
-// The albedo below which dust is treated as a pure absorber: τ_opt = τ_sct / a would divide by
-// zero at a = 0 (the dust is then black and opaque, the finite limit).
-constexpr double k_minAlbedo = 1e-6;
-
-// The ray's entry and exit distances through a box (slab method), or false if it misses.
+static_assert(march::k_voxelSphereRadius == optics::k_voxelSphereRadius,
+              "march_shared.glsl's voxel sphere must be the scattering table's");
 
 }  // namespace
 
@@ -36,7 +34,12 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
     const volumes::DustGrid& dust = scene.dust->level(level);
     const RenderOptics& o = scene.optics;
     const Channels k = toChannels(o.extinctionRatio);
-    const double a = std::max(o.albedo, k_minAlbedo);
+    const double a = std::max(o.albedo, march::k_minAlbedo);
+    // The march stops once every channel's transmittance is below settings.minTransmittance, at
+    // this V-band depth along the ray (march_shared.glsl, as the GPU).
+    const double stopDepth = march::terminationDepth(
+        settings.minTransmittance, glm::dvec3(k[0], k[1], k[2]), o.albedo, o.interstellarDepthV);
+    double depth = 0.0;
     RaySample out;
     Channels radiance{}, transmittance{};
     for (int c = 0; c < 3; ++c) transmittance[std::size_t(c)] = std::exp(-k[std::size_t(c)] * o.interstellarDepthV);
@@ -49,8 +52,7 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
         const double l = dust.voxelLength();
         // The voxel sphere of equal volume (DESIGN.md): R = l (3/4π)^{1/3}; the mean of 1/r²
         // over it, 3/R², is the flux factor for the voxel containing a star.
-        const double R = optics::k_voxelSphereRadius * l;
-        const double innerInvR2 = 3.0 / (R * R);
+        const double R = march::k_voxelSphereRadius * l;
         const int steps = std::max(1, int(std::ceil((t1 - t0) / (settings.stepVoxels * l))));
         const double ds = (t1 - t0) / steps;
         for (int i = 0; i < steps; ++i) {
@@ -66,7 +68,7 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
                 for (const RenderStar& star : scene.stars) {
                     const glm::dvec3 toSample = x - star.position;
                     const double r2 = glm::dot(toSample, toSample);
-                    const double invR2 = r2 < R * R ? innerInvR2 : 1.0 / r2;
+                    const double invR2 = march::starInverseSquare(r2, R);
                     // μ: starlight's direction of travel (star → sample) against the direction
                     // from the sample to the camera (DESIGN.md); +1 is forward scattering.
                     const double mu = r2 > 0.0 ? glm::dot(toSample, -d) / std::sqrt(r2) : 0.0;
@@ -93,7 +95,6 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
             // transmittance at t − R, the last R taken at the sample's density (exact for uniform
             // dust), never more than at the box's entry. Emission is a plain emissivity.
             const double inside = std::min(R, (i + 0.5) * ds);
-            double tmax = 0.0;
             for (std::size_t c = 0; c < 3; ++c) {
                 const double kappa = k[c] * sigma / a;  // extinction per pc, τ_opt = τ_sct/a
                 const double attenuation = std::exp(-kappa * ds);
@@ -101,12 +102,12 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
                 const double front = transmittance[c] > 0.0
                     ? std::min(transmittance[c] * std::exp(kappa * (inside - 0.5 * ds)), entry[c]) : 0.0;
                 // Emission constant over the step, integrated exactly: ∫ e^{-κs} ds.
-                const double weight = kappa * ds > 1e-8 ? (1.0 - attenuation) / kappa : ds;
+                const double weight = march::emissionStepWeight(kappa, ds);
                 radiance[c] += front * scattered[c] * ds + transmittance[c] * emitted[c] * weight;
                 transmittance[c] *= attenuation;
-                tmax = std::max(tmax, transmittance[c]);
             }
-            if (tmax < settings.minTransmittance) {
+            depth += sigma * ds;
+            if (depth > stopDepth) {
                 transmittance = {0.0, 0.0, 0.0};
                 break;
             }

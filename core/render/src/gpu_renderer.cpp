@@ -6,6 +6,7 @@
 #include "dustdome/gl/shader.h"
 #include "dustdome/render/channel_table.h"
 #include "dustdome/render/cpu_renderer.h"
+#include "march_shared.h"
 
 #include <glm/gtc/type_ptr.hpp>
 #include <glm/mat3x3.hpp>
@@ -16,6 +17,7 @@
 #include <map>
 #include <numbers>
 #include <string>
+#include <tuple>
 
 namespace dustdome::render_shaders {
 std::span<const EmbeddedFile> embeddedFiles();
@@ -129,15 +131,23 @@ gl::Texture uploadPacked(const std::array<const volumes::DustGrid*, 4>& grids) {
 
 struct GpuRenderer::Impl {
     gl::ShaderLibrary library{{gl_shaders::embeddedFiles(), render_shaders::embeddedFiles()}};
-    // One march program per (stars in the pass, emission), compiled when first needed.
-    std::map<std::pair<int, bool>, gl::ComputeProgram> marchPrograms;
+    // One march program per (stars in the pass, emission, the view's ray generator's shader),
+    // compiled when first needed.
+    std::map<std::tuple<int, bool, std::string>, gl::ComputeProgram> marchPrograms;
 
-    const gl::ComputeProgram& march(int stars, bool withEmission) {
-        auto it = marchPrograms.find({stars, withEmission});
+    const gl::ComputeProgram& marchProgram(int stars, bool withEmission, const RayGenerator* rays) {
+        const std::string raysFile = rays ? std::string(rays->shaderName()) : std::string();
+        const auto key = std::tuple{stars, withEmission, raysFile};
+        auto it = marchPrograms.find(key);
         if (it == marchPrograms.end()) {
             const gl::ShaderDefines defines{{"NUM_STARS", std::to_string(stars)},
                                             {"HAS_EMISSION", withEmission ? "1" : "0"}};
-            it = marchPrograms.emplace(std::pair{stars, withEmission}, gl::ComputeProgram(library, "render/march.comp", defines)).first;
+            gl::ShaderAliases aliases;
+            if (rays) {
+                library.addSet(rays->shaderFiles());
+                aliases.push_back({"render/rays.glsl", raysFile});
+            }
+            it = marchPrograms.emplace(key, gl::ComputeProgram(library, "render/march.comp", defines, aliases)).first;
         }
         return it->second;
     }
@@ -291,15 +301,12 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
     // march.comp carries the camera ray's V-band depth D; channel c's transmittance is
     // exp(−k_c D / a − k_c τ_interstellar). The ray stops at the D where every channel's is below
     // settings.minTransmittance: D > (−ln T_min − k_c τ_is) a / k_c for every c.
-    const double invAlbedo = 1.0 / std::max(o.albedo, 1e-6);
-    double terminationDepth = 0.0, interstellar[3];
-    for (int c = 0; c < 3; ++c) {
-        const double kc = c == 0 ? o.extinctionRatio.r : c == 1 ? o.extinctionRatio.g : o.extinctionRatio.b;
-        interstellar[c] = std::exp(-kc * o.interstellarDepthV);
-        terminationDepth = std::max(terminationDepth,
-                                    (-std::log(settings.minTransmittance) - kc * o.interstellarDepthV) / (kc * invAlbedo));
-    }
-    terminationDepth = std::min(terminationDepth, 3.0e38);
+    const double invAlbedo = 1.0 / std::max(o.albedo, march::k_minAlbedo);
+    const glm::dvec3 kd(o.extinctionRatio.r, o.extinctionRatio.g, o.extinctionRatio.b);
+    const double terminationDepth =
+        march::terminationDepth(settings.minTransmittance, kd, o.albedo, o.interstellarDepthV);
+    double interstellar[3];
+    for (int c = 0; c < 3; ++c) interstellar[c] = std::exp(-kd[c] * o.interstellarDepthV);
     const glm::dvec3 cam = view.camera.position;
     std::vector<image::Image> images;
     image::Image transmittance;
@@ -316,7 +323,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         for (int pass = 0; pass < passCount; ++pass) {            const bool emission = pass == 0 && m.emission.id();
             const int first = pass * k_starsPerPass;
             const int count = std::max(0, std::min(k_starsPerPass, int(scene.stars.size()) - first));
-            const gl::ComputeProgram& prog = m.march(count, emission);
+            const gl::ComputeProgram& prog = m.marchProgram(count, emission, lv.rays.get());
             prog.use();
             auto loc = [&](const char* name) { return prog.uniform(name); };
             glUniform3fv(loc("u_k"), 1, glm::value_ptr(k));
@@ -331,7 +338,8 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
             glUniform1f(loc("u_tableInvRows"), 1.0f / float(m.channelTable->rows));
             const glm::mat3 basis(lv.rayBasis);
             glUniformMatrix3fv(loc("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));
-            glUniform1f(loc("u_fisheyeHalfFov"), lv.projection == Projection::Fisheye ? float(lv.fisheyeHalfFov) : 0.0f);
+            const glm::vec4 rayParameters = lv.rays ? lv.rays->shaderParameters() : glm::vec4(0.0f);
+            glUniform4fv(loc("u_rayParameters"), 1, glm::value_ptr(rayParameters));
             glUniform2i(loc("u_size"), lv.width, lv.height);
             glUniform4i(loc("u_region"), lv.region.x0, lv.region.y0, lv.region.x1, lv.region.y1);
             const glm::vec3 boxOrigin(dust.box().origin - cam);

@@ -9,45 +9,30 @@
 namespace dustdome::render {
 
 bool View::hasRay(double u, double v) const {
-    return projection == Projection::Linear || u * u + v * v <= 1.0;
+    glm::dvec3 local;
+    return !rays || rays->direction(u, v, local);
 }
 
 glm::dvec3 View::direction(double u, double v) const {
-    if (projection == Projection::Fisheye) {
-        // The domemaster's equidistant mapping θ = r · FOV/2 (DESIGN.md "Conventions";
-        // fisheye::imageToDome with v pointing down).
-        const double r = std::sqrt(u * u + v * v);
-        if (r == 0.0) return glm::normalize(rayBasis * glm::dvec3(0.0, 1.0, 0.0));
-        const double theta = r * fisheyeHalfFov, s = std::sin(theta);
-        return glm::normalize(rayBasis * glm::dvec3(s * u / r, std::cos(theta), -s * v / r));
+    if (rays) {
+        glm::dvec3 local(0.0, 0.0, -1.0);
+        rays->direction(u, v, local);
+        return glm::normalize(rayBasis * local);
     }
     return glm::normalize(rayBasis * glm::dvec3(u, v, 1.0));
 }
 
 double View::pixelSolidAngle(int x, int y) const {
     const double u = 2.0 * (x + 0.5) / width - 1.0, v = 2.0 * (y + 0.5) / height - 1.0;
-    if (projection == Projection::Fisheye) {
-        // Equidistant: dΩ = sin θ dθ dφ with θ = F r, and du dv = r dr dφ, so
-        // dΩ = F sin(F r) / r du dv (F² at the centre).
-        const double r = std::sqrt(u * u + v * v), F = fisheyeHalfFov;
-        const double density = r > 0.0 ? F * std::sin(F * r) / r : F * F;
-        return density * (2.0 / width) * (2.0 / height);
-    }
+    const double pixelArea = (2.0 / width) * (2.0 / height);  // in normalized units
+    if (rays) return rays->solidAngleDensity(u, v) * pixelArea;
     // For directions r(u, v) = M (u, v, 1): dΩ = |det M| du dv / |M (u, v, 1)|³.
     const double len = glm::length(rayBasis * glm::dvec3(u, v, 1.0));
-    return std::abs(glm::determinant(rayBasis)) * (2.0 / width) * (2.0 / height) / (len * len * len);
+    return std::abs(glm::determinant(rayBasis)) * pixelArea / (len * len * len);
 }
 
 bool View::project(const glm::dvec3& worldDir, double& u, double& v) const {
-    if (projection == Projection::Fisheye) {
-        const glm::dvec3 d = glm::transpose(rayBasis) * worldDir;  // dome space (a rotation)
-        const double planar = std::hypot(d.x, d.z);
-        const double r = std::atan2(planar, d.y) / fisheyeHalfFov;
-        if (!(r <= 1.0)) return false;
-        u = planar > 0.0 ? r * d.x / planar : 0.0;
-        v = planar > 0.0 ? -r * d.z / planar : r;  // the nadir of a 360° dome: the bottom point
-        return true;
-    }
+    if (rays) return rays->project(glm::transpose(rayBasis) * worldDir, u, v);  // a rotation
     const glm::dvec3 q = glm::inverse(rayBasis) * worldDir;
     if (!(q.z > 0.0)) return false;
     u = q.x / q.z;
@@ -78,17 +63,6 @@ View cubeFaceView(const RenderCamera& camera, const glm::dmat3& cubeToCamera, im
     View view;
     view.camera = camera;
     view.rayBasis = camera.orientation * cubeToCamera * glm::dmat3(a, b, c);
-    view.width = view.height = size;
-    view.region = {0, 0, size, size};
-    return view;
-}
-
-View fisheyeView(const RenderCamera& camera, const glm::dmat3& cameraFromDome, double fovDegrees, int size) {
-    View view;
-    view.camera = camera;
-    view.projection = Projection::Fisheye;
-    view.rayBasis = camera.orientation * cameraFromDome;
-    view.fisheyeHalfFov = 0.5 * fovDegrees * std::numbers::pi / 180.0;
     view.width = view.height = size;
     view.region = {0, 0, size, size};
     return view;

@@ -7,6 +7,7 @@
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/gpu_renderer.h"
 
+#include "gpu_agreement.h"
 #include "test_scenes.h"
 
 #include <gtest/gtest.h>
@@ -26,78 +27,11 @@ using namespace dustdome::render;
 using namespace dustdome::render::testing;
 
 namespace {
-const volumes::Box k_box{{-1, -1, -1}, {2, 2, 2}};
-
-// A clumpy nebula: a shell with angular structure, so every texture is non-trivial.
-double clumpy(glm::dvec3 p) {
-    const double r = glm::length(p);
-    const double shell = std::exp(-std::pow((r - 0.55) / 0.15, 2));
-    return 3.0 * shell * (1.0 + 0.8 * std::sin(7 * p.x) * std::cos(5 * p.y + 1.0)) + 0.05;
-}
-
-struct Diff {
-    double maxAbs = 0, maxRef = 0, sumAbs = 0, sumRef = 0;
-};
-Diff compare(const image::Image& gpu, const image::Image& cpu) {
-    Diff d;
-    EXPECT_EQ(gpu.width, cpu.width);
-    EXPECT_EQ(gpu.height, cpu.height);
-    for (std::size_t i = 0; i < cpu.pixels.size(); ++i) {
-        EXPECT_TRUE(std::isfinite(gpu.pixels[i])) << i;
-        const double e = std::abs(double(gpu.pixels[i]) - double(cpu.pixels[i]));
-        d.maxAbs = std::max(d.maxAbs, e);
-        d.maxRef = std::max(d.maxRef, double(cpu.pixels[i]));
-        d.sumAbs += e;
-        d.sumRef += std::abs(double(cpu.pixels[i]));
-    }
-    return d;
-}
-
-// The agreement bound. Both paths march the same steps with the same model; they differ by
-// float32 against double arithmetic and by the GPU's texture filtering. On llvmpipe (CI) the
-// filter weights are float, and ~100-step float32 sums agree to ~1e-6 (measured: worst pixel
-// 7e-6 of the peak); allow 1e-4. Hardware GPUs keep trilinear weights to 8 bits (NVIDIA; the
-// GL spec lets them be that coarse), an error of up to 1/256 of the local texel-to-texel change:
-// there 1% on average and 2% of the peak at worst.
-bool g_softwareGl = true;
-void expectAgreement(const Diff& d, const char* what) {
-    ::testing::Test::RecordProperty(std::string(what) + " mean relative", std::to_string(d.sumAbs / d.sumRef));
-    ::testing::Test::RecordProperty(std::string(what) + " worst / peak", std::to_string(d.maxAbs / d.maxRef));
-    const double mean = g_softwareGl ? 1e-4 : 0.01, worst = g_softwareGl ? 1e-4 : 0.02;
-    EXPECT_GT(d.maxRef, 0.0) << what;
-    EXPECT_LT(d.sumAbs / d.sumRef, mean) << what << ": mean relative difference";
-    EXPECT_LT(d.maxAbs, worst * d.maxRef) << what << ": worst pixel, relative to the peak";
-}
-
-// A 48 × 24 equirectangular background, a smooth gradient distinct per channel.
-image::Image gradientBackground(double base, double perColumn, double perRow) {
-    image::Image bg(48, 24, {"R", "G", "B"});
-    for (int y = 0; y < 24; ++y)
-        for (int x = 0; x < 48; ++x)
-            for (std::size_t c = 0; c < 3; ++c)
-                bg.at(x, y, c) = float(base + perColumn * x + perRow * y + 0.1 * double(c));
-    return bg;
-}
-
-// The CPU reference with the GPU's resampled table (RenderOptics::channelTable), so that the
-// bound above is the kernel's; the resampling's own error is bounded apart (channel_table_test.cpp
-// and GpuRendererTest.AgreesWithTheExactTableWithinTheTablesStandardErrors).
-image::Image cpuWithGpuTable(const GpuRenderer& gpu, RenderScene scene, const View& view, const MarchSettings& s) {
-    EXPECT_NE(gpu.channelTable(), nullptr);
-    scene.optics.channelTable = gpu.channelTable();
-    return renderCpu(scene, view, s);
-}
-// The GPU first: its render makes the table the CPU then reads.
-Diff gpuAgainstCpu(GpuRenderer& gpu, const RenderScene& scene, const View& view, const MarchSettings& s) {
-    const image::Image g = gpu.render(scene, view, s);
-    return compare(g, cpuWithGpuTable(gpu, scene, view, s));
-}
-
 class GpuRendererTest : public ::testing::Test {
 protected:
     void SetUp() override {
         ctx = gl::HeadlessContext::create();
-        g_softwareGl = ctx->info().software;
+        setSoftwareGl(ctx->info().software);
         gpu = std::make_unique<GpuRenderer>();
     }
     std::unique_ptr<gl::HeadlessContext> ctx;
@@ -137,7 +71,7 @@ TEST_F(GpuRendererTest, AgreesWithTheExactTableWithinTheTablesStandardErrors) {
         ASSERT_TRUE(std::isfinite(c));
         double peak = 0.0, worst = 0.0;
         for (float v : exact.pixels) peak = std::max(peak, double(v));
-        const double floatBound = (g_softwareGl ? 1e-4 : 0.02) * peak;
+        const double floatBound = worstAgreement() * peak;
         for (std::size_t i = 0; i < exact.pixels.size(); ++i) {
             const double e = std::abs(double(g.pixels[i]) - double(exact.pixels[i]));
             EXPECT_LE(e, floatBound + c * double(sigma.pixels[i])) << i;
@@ -290,33 +224,6 @@ TEST_F(GpuRendererTest, BackgroundAgreesWithTheCpuThroughDustAndMultires) {
     s.multiresLevels = 1;
     const View view = perspectiveView({{0.2, 0.1, 2.5}, glm::dmat3(1.0)}, 70, 24, 24);
     expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), "background");
-}
-
-TEST_F(GpuRendererTest, FisheyeViewAgreesWithTheCpuAndIsBlackOutsideTheCircle) {
-    // A domemaster rendered directly (render::fisheyeView), tilted 30° about x: from inside the
-    // dust (with a background and a star in view) and from outside, with multires.
-    const image::Image bg = gradientBackground(0.4, 0.01, 0.02);
-    auto t = makeScene(k_box, {16, 16, 16}, clumpy, {{{0.1, 0.3, -0.2}}, {{-0.3, 0.2, 0.1}}}, 0.6, 0.6, 2);
-    t->scene.background = &bg;
-    const glm::dmat3 tilt(glm::rotate(glm::dmat4(1.0), -30.0 * std::numbers::pi / 180.0, glm::dvec3(1, 0, 0)));
-    MarchSettings s;
-    for (const auto& [camera, fov, levels] : {std::tuple{RenderCamera{{0.05, -0.1, 0.2}, glm::dmat3(1.0)}, 180.0, 0},
-                                              std::tuple{RenderCamera{{0.1, 0.2, 2.5}, glm::dmat3(1.0)}, 220.0, 1}}) {
-        s.multiresLevels = levels;
-        const View view = fisheyeView(camera, tilt, fov, 24);
-        const image::Image g = gpu->render(t->scene, view, s);
-        expectAgreement(compare(g, cpuWithGpuTable(*gpu, t->scene, view, s)), fov == 180.0 ? "fisheye inside" : "fisheye outside");
-        double inside = 0.0;
-        for (int y = 0; y < 24; ++y)
-            for (int x = 0; x < 24; ++x) {
-                const double u = (x + 0.5) / 12.0 - 1.0, v = (y + 0.5) / 12.0 - 1.0;
-                for (std::size_t c = 0; c < 3; ++c) {
-                    if (u * u + v * v > 1.0) ASSERT_EQ(g.at(x, y, c), 0.0f) << "outside the circle at " << x << "," << y;
-                    else inside += double(g.at(x, y, c));
-                }
-            }
-        EXPECT_GT(inside, 0.0);
-    }
 }
 
 TEST_F(GpuRendererTest, EveryStarCountVariantAgreesWithTheCpu) {

@@ -25,10 +25,10 @@ void main() {
     for (int b = 0; b < n; ++b)
         for (int a = 0; a < n; ++a) {
             vec2 p = vec2(xy) + (vec2(a, b) + 0.5) / float(n);
-            float alpha = rimAlpha(p, size, u_rimFeather);
+            float alpha = domeRimAlpha(p, size, u_rimFeather);
             if (alpha <= 0.0) continue;
             vec3 dir;
-            if (!imageToDome(p, size, u_halfFovRadians, dir)) continue;
+            if (!domeDirection(domeNormalizedPoint(p, size), u_halfFovRadians, dir)) continue;
             vec3 c = texture(u_cube, dir).rgb;
             c = mix(c, vec3(0.0), nonFinite(c));
             sum += alpha * vec4(c, 1.0);

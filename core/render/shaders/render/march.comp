@@ -11,6 +11,10 @@
 // fixed at compile time: on llvmpipe a runtime star loop and a sampler chosen by a runtime index
 // (an if-chain over eight samplers) ran 5-10 times slower (docs/performance.md "Render").
 #include "common/constants.glsl"
+#include "render/march_shared.glsl"
+// The view's rays: linear (perspective, cube faces) unless the view's RayGenerator pastes its own
+// file here (render/view.h; the domemaster's is fisheye/domemaster_rays.glsl).
+#include "render/rays.glsl"
 
 #ifndef NUM_STARS
 #error "NUM_STARS must be defined (0 to 8)"
@@ -37,8 +41,8 @@ layout(binding = 3) uniform sampler3D u_occupancy;
 layout(binding = 4) uniform sampler3D u_depths1;    // r, g, b, a: stars 3, 4, 5, 6
 layout(binding = 5) uniform sampler3D u_depths2;    // r: star 7
 
-uniform mat3 u_rayBasis;        // direction = u_rayBasis * (u, v, 1), or the fisheye's rotation
-uniform float u_fisheyeHalfFov; // > 0: a fisheye view of this FOV/2 (radians)
+uniform mat3 u_rayBasis;        // direction = u_rayBasis * generateRay(u, v)
+uniform vec4 u_rayParameters;   // the ray generator's (RayGenerator::shaderParameters)
 uniform ivec2 u_size;           // image size at this level
 uniform ivec4 u_region;         // x0, y0, x1, y1
 uniform vec3 u_boxOrigin;       // camera-relative
@@ -90,11 +94,11 @@ bool clipBox(vec3 d, out float t0, out float t1) {
 // exp(−k_c D_front / a) in front of the voxel sphere. The two extinctions share one exp per
 // channel (and the interstellar extinction is in u_starFlux). μ is the cosine between the
 // starlight's direction of travel and the direction to the camera. s is a compile-time constant.
-vec3 starLight(int s, float depthV, vec3 x, vec3 d, float sigma, float R, float innerInvR2,
+vec3 starLight(int s, float depthV, vec3 x, vec3 d, float sigma, float R,
                vec3 kOverA, float frontDepth, float tableY) {
     vec3 toSample = x - u_starPos[s];
     float r2 = dot(toSample, toSample);
-    float invR2 = r2 < R * R ? innerInvR2 : 1.0 / r2;
+    float invR2 = starInverseSquare(r2, R);
     float mu = r2 > 0.0 ? dot(toSample, -d) * inversesqrt(r2) : 0.0;
     // The table's voxel is lit on its surface: the depth stops at the voxel sphere's surface
     // (the sample's own dust over R removed).
@@ -110,18 +114,12 @@ void main() {
     ivec2 pixel = texel + u_region.xy;
     if (pixel.x >= u_region.z || pixel.y >= u_region.w) return;
     vec2 uv = 2.0 * (vec2(pixel) + 0.5) / vec2(u_size) - 1.0;
-    vec3 local = vec3(uv, 1.0);
-    if (u_fisheyeHalfFov > 0.0) {
-        // The domemaster's equidistant mapping θ = r FOV/2 (render/view.h, View::direction);
-        // u_rayBasis is the dome-to-world rotation. No ray outside the circle.
-        float r = length(uv);
-        if (r > 1.0) {
-            imageStore(u_out, texel, vec4(0.0));
-            imageStore(u_transmittanceOut, texel, vec4(0.0));
-            return;
-        }
-        float theta = r * u_fisheyeHalfFov;
-        local = r > 0.0 ? vec3(sin(theta) * uv.x / r, cos(theta), -sin(theta) * uv.y / r) : vec3(0.0, 1.0, 0.0);
+    vec3 local;
+    if (!generateRay(uv, u_rayParameters, local)) {
+        // No ray here (outside a fisheye's circle): black, and nothing seen through.
+        imageStore(u_out, texel, vec4(0.0));
+        imageStore(u_transmittanceOut, texel, vec4(0.0));
+        return;
     }
     vec3 d = normalize(u_rayBasis * local);
 
@@ -137,8 +135,7 @@ void main() {
         // Midpoint steps of at most u_step, evenly dividing [t0, t1] (as the CPU reference).
         int steps = max(1, int(ceil((t1 - t0) / u_step)));
         float ds = (t1 - t0) / float(steps);
-        float R = 0.62035049 * u_voxelLength;  // voxel sphere of equal volume (DESIGN.md)
-        float innerInvR2 = 3.0 / (R * R);       // mean of 1/r² over it
+        float R = k_voxelSphereRadius * u_voxelLength;  // voxel sphere of equal volume (DESIGN.md)
         ivec3 lastOccupancy = textureSize(u_occupancy, 0) - 1;
         vec3 invBox = 1.0 / u_boxSize;
         // Empty-space skipping by chunks of samples: one occupancy fetch per chunk, at its first
@@ -167,9 +164,9 @@ void main() {
                 vec3 emitted = u_emissionScale * textureLod(u_emission, uvw, 0.0).rgb;
                 vec3 kappa = kOverA * sigma;
                 vec3 transmittance = exp(-(kOverA * depth + u_interstellar));
-                // Emission constant over the step, integrated exactly; ds where κ ds is tiny.
-                vec3 weight = mix((1.0 - exp(-kappa * ds)) / max(kappa, vec3(1e-30)), vec3(ds),
-                                  lessThan(kappa * ds, vec3(1e-6)));
+                // Emission constant over the step, integrated exactly (march_shared.glsl).
+                vec3 weight = vec3(emissionStepWeight(kappa.r, ds), emissionStepWeight(kappa.g, ds),
+                                   emissionStepWeight(kappa.b, ds));
                 radiance += transmittance * emitted * weight;
 #endif
 #if NUM_STARS > 0
@@ -182,28 +179,28 @@ void main() {
                     // The table row of this sample's V-band voxel depth τ_V = σ l, shared by every
                     // star and channel; beyond the last row every channel is saturated.
                     float tableY = tableCoordinate(sigma * u_voxelLength);
-                    vec3 scattered = starLight(0, dustDepth.g, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+                    vec3 scattered = starLight(0, dustDepth.g, x, d, sigma, R, kOverA, frontDepth, tableY);
 #if NUM_STARS > 1
-                    scattered += starLight(1, dustDepth.b, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+                    scattered += starLight(1, dustDepth.b, x, d, sigma, R, kOverA, frontDepth, tableY);
 #endif
 #if NUM_STARS > 2
-                    scattered += starLight(2, dustDepth.a, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+                    scattered += starLight(2, dustDepth.a, x, d, sigma, R, kOverA, frontDepth, tableY);
 #endif
 #if NUM_STARS > 3
                     vec4 depths1 = textureLod(u_depths1, uvw, 0.0);
-                    scattered += starLight(3, depths1.r, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+                    scattered += starLight(3, depths1.r, x, d, sigma, R, kOverA, frontDepth, tableY);
 #if NUM_STARS > 4
-                    scattered += starLight(4, depths1.g, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+                    scattered += starLight(4, depths1.g, x, d, sigma, R, kOverA, frontDepth, tableY);
 #endif
 #if NUM_STARS > 5
-                    scattered += starLight(5, depths1.b, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+                    scattered += starLight(5, depths1.b, x, d, sigma, R, kOverA, frontDepth, tableY);
 #endif
 #if NUM_STARS > 6
-                    scattered += starLight(6, depths1.a, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+                    scattered += starLight(6, depths1.a, x, d, sigma, R, kOverA, frontDepth, tableY);
 #endif
 #endif
 #if NUM_STARS > 7
-                    scattered += starLight(7, textureLod(u_depths2, uvw, 0.0).r, x, d, sigma, R, innerInvR2, kOverA, frontDepth, tableY);
+                    scattered += starLight(7, textureLod(u_depths2, uvw, 0.0).r, x, d, sigma, R, kOverA, frontDepth, tableY);
 #endif
                     radiance += scattered * (ds / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
                 }

@@ -27,6 +27,8 @@ struct DomemasterSpec {
     void validate() const;  // throws dustdome::Error naming the bad field
 };
 
+// The mapping is written once for the CPU and the GPU: fisheye/shaders/fisheye/domemaster_mapping.glsl.
+//
 // Image coordinates are continuous: (0,0) is the top-left corner of the frame, (size,size) the
 // bottom-right; pixel (i,j) covers [i,i+1) x [j,j+1), so its centre is (i+0.5, j+0.5).
 
@@ -36,6 +38,14 @@ std::optional<glm::dvec3> imageToDome(const DomemasterSpec& spec, glm::dvec2 p);
 // The image point where a dome-space direction appears, or nothing when it lies beyond FOV/2
 // from the zenith. For FOV 360 the nadir maps to the whole rim; it returns the bottom point.
 std::optional<glm::dvec2> domeToImage(const DomemasterSpec& spec, glm::dvec3 direction);
+
+// The same mapping in normalized coordinates uv (u right, v up, the circle of radius 1), as the
+// ray-caster's domemaster views use it (fisheye/domemaster_rays.h): the dome-space direction at
+// uv (false outside the circle), its inverse for any non-zero direction (false beyond FOV/2), and
+// the solid angle per unit of normalized area, dΩ / (du dv).
+bool domeDirection(const DomemasterSpec& spec, glm::dvec2 uv, glm::dvec3& direction);
+bool domePoint(const DomemasterSpec& spec, const glm::dvec3& direction, glm::dvec2& uv);
+double domeSolidAngleDensity(const DomemasterSpec& spec, glm::dvec2 uv);
 
 // Camera-local ↔ dome space for the spec's tilt: dome = domeFromCamera(spec) * camera.
 glm::dmat3 domeFromCamera(const DomemasterSpec& spec);

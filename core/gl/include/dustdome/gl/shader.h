@@ -28,6 +28,11 @@ struct AssembledShader {
 };
 
 using ShaderDefines = std::vector<std::pair<std::string, std::string>>;
+// Include names that resolve to another file of the library: {"render/rays.glsl",
+// "fisheye/domemaster_rays.glsl"} makes `#include "render/rays.glsl"` paste the second. How a
+// caller hands a shader a function it does not know (the ray-caster's ray generators,
+// render/view.h).
+using ShaderAliases = std::vector<std::pair<std::string, std::string>>;
 
 class ShaderLibrary {
 public:
@@ -36,16 +41,19 @@ public:
     // Read shader files from this source tree instead of the embedded copies (hot reload in the
     // preview): a file is read from root / its project-relative path.
     void setSourceRoot(std::filesystem::path root) { m_sourceRoot = std::move(root); }
+    // Another set of files, searched after the others (nothing when it is there already).
+    void addSet(std::span<const EmbeddedShader> set);
 
     // The root file must start with #version; defines are inserted after it. Each file is
     // included at most once (like #pragma once). Throws ShaderError for a missing include.
-    AssembledShader assemble(std::string_view name, const ShaderDefines& defines = {}) const;
+    AssembledShader assemble(std::string_view name, const ShaderDefines& defines = {},
+                             const ShaderAliases& aliases = {}) const;
 
 private:
     const EmbeddedShader* find(std::string_view name) const;
     std::string load(const EmbeddedShader& s) const;
     void append(const EmbeddedShader& s, AssembledShader& out, std::vector<std::string>& seen,
-                const ShaderDefines* defines, int depth) const;
+                const ShaderDefines* defines, const ShaderAliases& aliases, int depth) const;
 
     std::vector<std::span<const EmbeddedShader>> m_sets;
     std::filesystem::path m_sourceRoot;
@@ -59,7 +67,7 @@ std::string translateShaderLog(std::string_view log, const std::vector<std::stri
 class ComputeProgram {
 public:
     ComputeProgram(const ShaderLibrary& library, std::string_view name,
-                   const ShaderDefines& defines = {});
+                   const ShaderDefines& defines = {}, const ShaderAliases& aliases = {});
     ~ComputeProgram();
     ComputeProgram(ComputeProgram&& o) noexcept : m_program(std::exchange(o.m_program, 0)) {}
     ComputeProgram& operator=(ComputeProgram&& o) noexcept;

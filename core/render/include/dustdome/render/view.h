@@ -2,14 +2,20 @@
 // Where rays go: a camera and an image. Perspective images and cube-map faces are both linear in
 // the pixel's normalized coordinates: the direction through normalized image point
 // (u, v) ∈ [−1, 1]² (u right, v down, pixel centres at (2(x + 0.5)/W − 1, 2(y + 0.5)/H − 1)) is
-// rayBasis · (u, v, 1), so the GPU and CPU paths share one ray generation. A fisheye view (the
-// domemaster's equidistant mapping, rendered directly instead of through cube faces) maps (u, v)
-// at r = |(u, v)| ≤ 1 to θ = r · FOV/2 from the zenith: rayBasis · (sin θ u/r, cos θ, −sin θ v/r),
-// with rayBasis the dome-to-world rotation; outside the circle there is no ray.
+// rayBasis · (u, v, 1), so the GPU and CPU paths share one ray generation. A view whose rays are
+// not linear in (u, v), the domemaster's fisheye, carries a RayGenerator: the projection is
+// written where it belongs (fisheye/domemaster_rays.h, DESIGN.md "Data flow") and handed to the
+// ray-caster, for the CPU and in GLSL; core/render does not know it.
+#include "dustdome/base/embedded_file.h"
 #include "dustdome/image/cube_map.h"
 
 #include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include <memory>
+#include <span>
+#include <string_view>
 
 namespace dustdome::render {
 
@@ -18,15 +24,34 @@ struct RenderCamera {
     glm::dmat3 orientation{1.0};         // camera-local to world: columns are right, up, back
 };
 
-enum class Projection { Linear, Fisheye };
+// The rays of a view that are not linear in the image's normalized coordinates (u, v): a
+// direction in the view's basis frame (View::rayBasis turns it to the world; it must be a
+// rotation then) per point, on the CPU and, for the GPU, as GLSL.
+class RayGenerator {
+public:
+    virtual ~RayGenerator() = default;
+    // The unit direction, in the basis frame, through normalized point (u, v) (u right, v down);
+    // false where the image has no ray (outside a fisheye's circle).
+    virtual bool direction(double u, double v, glm::dvec3& local) const = 0;
+    // Where a basis-frame direction (any length > 0) lands, or false where it is not shown.
+    virtual bool project(const glm::dvec3& local, double& u, double& v) const = 0;
+    // The solid angle per unit of normalized image area, dΩ / (du dv), at (u, v).
+    virtual double solidAngleDensity(double u, double v) const = 0;
+    // The GPU's twin: a file of shaderFiles() that defines
+    //     bool generateRay(vec2 uv, vec4 parameters, out vec3 local)
+    // with the same meaning as direction() (uv = (u, v)), and this view's parameters. The
+    // ray-caster pastes it where march.comp includes "render/rays.glsl" (the linear default).
+    virtual std::string_view shaderName() const = 0;
+    virtual std::span<const EmbeddedFile> shaderFiles() const = 0;
+    virtual glm::vec4 shaderParameters() const = 0;
+};
 
 struct View {
     RenderCamera camera;
-    Projection projection = Projection::Linear;
-    // Linear: world direction = rayBasis * (u, v, 1), unnormalized. Fisheye: the dome-to-world
-    // rotation (dome space: x right, y zenith, −z the front of the dome).
+    // Linear views (no generator): world direction = rayBasis * (u, v, 1), unnormalized. With a
+    // generator: world direction = rayBasis * generator's direction, rayBasis a rotation.
     glm::dmat3 rayBasis{1.0};
-    double fisheyeHalfFov = 0.0;  // FOV/2 in radians (Fisheye)
+    std::shared_ptr<const RayGenerator> rays;  // null: linear
     int width = 0, height = 0;
     // The pixels to render, [x0, x1) x [y0, y1); others stay black. Whole image by default.
     image::PixelRect region;
@@ -48,12 +73,6 @@ View perspectiveView(const RenderCamera& camera, double fovYDegrees, int width, 
 // a dome's tilt turns it), then to world by the camera orientation.
 View cubeFaceView(const RenderCamera& camera, const glm::dmat3& cubeToCamera, image::CubeFace face,
                   int size);
-
-// A domemaster rendered directly: a size² fisheye of fovDegrees (up to 360) whose dome space is
-// turned to the camera-local frame by cameraFromDome (the inverse of fisheye::domeFromCamera for
-// the dome's tilt), then to world by the camera orientation. Its pixels are those of
-// fisheye::imageToDome (test FisheyeView.MatchesTheDomemasterMapping).
-View fisheyeView(const RenderCamera& camera, const glm::dmat3& cameraFromDome, double fovDegrees, int size);
 
 // The same view at multires level `level`: dimensions ceil(W / 2^level), region scaled to cover.
 View levelView(const View& view, int level);
