@@ -1,11 +1,11 @@
 # dustdome_preview: the live dome preview (issue [preview]): a GLFW window showing the frame
-# rendered by the batch renderer's GPU path, through OCIO's GPU shader; transport, parameter
+# rendered by the frame pipeline (sequence::FrameRenderer) on the GPU, through OCIO's GPU shader; transport, parameter
 # overrides, a free camera whose keys are written into the show file, hot reload.
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
 pkg_check_modules(LIBYAML REQUIRED IMPORTED_TARGET yaml-0.1)
 
 dustdome_add_library(preview src/show_edit.cpp src/parameters.cpp src/playback.cpp
-  src/frame_renderer.cpp src/display.cpp src/app.cpp src/bench.cpp)
+  src/display.cpp src/app.cpp src/bench.cpp)
 # The default --shader-dir: this source tree, when it is there (hot reload while developing).
 target_compile_definitions(dustdome_preview PRIVATE DUSTDOME_PREVIEW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 dustdome_embed_files(dustdome_preview NAMESPACE preview_shaders ROOT shaders
@@ -13,13 +13,13 @@ dustdome_embed_files(dustdome_preview NAMESPACE preview_shaders ROOT shaders
         shaders/preview/overlay.vert shaders/preview/overlay.frag)
 target_link_libraries(dustdome_preview
   PUBLIC dustdome_base dustdome_gl dustdome_render dustdome_fisheye dustdome_color dustdome_timeline
-         dustdome_scene dustdome_image glm::glm
+         dustdome_scene dustdome_image dustdome_sequence glm::glm
   PRIVATE PkgConfig::GLFW PkgConfig::LIBYAML PkgConfig::OCIO dustdome_warnings dustdome_opt)
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME preview_tests SOURCES tests/show_edit_test.cpp tests/playback_test.cpp
                     LIBS dustdome_preview)
-  dustdome_add_test(NAME preview_gl_tests SOURCES tests/display_test.cpp tests/refine_test.cpp
+  dustdome_add_test(NAME preview_gl_tests SOURCES tests/display_test.cpp
                     LIBS dustdome_preview
                     LABELS gl)
 endif()

@@ -11,7 +11,8 @@ target_link_libraries(dustdome_sequence
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME sequence_tests SOURCES tests/frames_test.cpp
                     LIBS dustdome_sequence)
-  dustdome_add_test(NAME sequence_gl_tests SOURCES tests/pipeline_test.cpp LIBS dustdome_sequence
+  dustdome_add_test(NAME sequence_gl_tests SOURCES tests/pipeline_test.cpp tests/refine_test.cpp
+                    LIBS dustdome_sequence
                     LABELS gl)
 endif()
 

@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
 # dustdome still end to end on a show of shows/: a domemaster EXR that an independent reader
-# (exrheader, Debian's openexr) reads with its attributes, and a PNG preview. Arguments: the
-# dustdome binary, the source directory, a scratch directory.
+# (exrheader, Debian's openexr) reads with its attributes, and a PNG preview; the perspective and
+# cube views; each image's pixels checked by oiiotool (finite, non-negative, lit, and for the
+# domemaster black with alpha 0 outside the circle). Arguments: the dustdome binary, the source
+# directory, a scratch directory.
 set -euo pipefail
+trap 'echo "still_test.sh:$LINENO: failed (exit $?): $BASH_COMMAND" >&2' ERR
 exe=$1 src=$2 work=$3
+source "$src/tests/support/scripts/frame_checks.sh"
 rm -rf "$work"
 mkdir -p "$work"
 export DUSTDOME_CACHE_DIR=$work/cache
@@ -18,10 +22,17 @@ grep -q 'white (0.32168 0.33767)' <<<"$header"
 for c in R G B A; do grep -q "^    $c, 32-bit floating-point" <<<"$header"; done
 # A PNG signature (89 50 4E 47) and the perspective and cube views.
 [[ $(head -c 4 "$work/dome.png" | od -An -tx1 | tr -d ' \n') == 89504e47 ]]
+check_domemaster "$work/dome.exr"
+check_domemaster "$work/dome.png"
 "$exe" still "$src/shows/default.yaml" --view perspective --width 64 --height 36 --quality draft --out "$work/p.exr"
 grep -q '(0 0) - (63 35)' <<<"$(exrheader "$work/p.exr")"
+grep -q 'dustdome:view (type string): "perspective"' <<<"$(exrheader "$work/p.exr")"
+check_lit_image "$work/p.exr"
 "$exe" still "$src/shows/default.yaml" --view cube --face-size 16 --quality draft --out "$work/c.exr"
-grep -q '(0 0) - (95 15)' <<<"$(exrheader "$work/c.exr")"
+header=$(exrheader "$work/c.exr")
+grep -q '(0 0) - (95 15)' <<<"$header"
+grep -q 'dustdome:cubeFaces (type string): "+x -x +y -y +z -z, left to right, in dome space' <<<"$header"
+check_lit_image "$work/c.exr"
 # Bad input: a clear error and no output file.
 if "$exe" still "$src/shows/default.yaml" --view fisheye --out "$work/bad.exr" 2> "$work/err.txt"; then exit 1; fi
 grep -q "fisheye" "$work/err.txt"

@@ -25,7 +25,7 @@ namespace fs = std::filesystem;
 struct RenderFlags {
     std::string out, pattern, quality, ocio;
     int size = 0, faceSize = 0;
-    bool floatExr = false, png = false, cpu = false;
+    bool floatExr = false, png = false, cpu = false, allowCpuFallback = false;
 
     void add(CLI::App* c, bool renderOnly) {
         c->add_option("--out", out, "output folder (default: the show's output.directory)");
@@ -42,6 +42,8 @@ struct RenderFlags {
         c->add_option("--ocio", ocio, "a studio's OCIO config, passed to dustdome render")
             ->check(CLI::ExistingFile);
         c->add_flag("--cpu", cpu, "render on the CPU (nodes without GL)");
+        c->add_flag("--allow-cpu-fallback", allowCpuFallback,
+                    "render on the CPU on nodes where no GPU context can be made");
     }
     farm::RenderSettings settings() const {
         farm::RenderSettings s;
@@ -54,6 +56,7 @@ struct RenderFlags {
         s.output.floatExr = floatExr;
         s.output.png = png;
         s.cpu = cpu;
+        s.allowCpuFallback = allowCpuFallback;
         s.faceSize = faceSize;
         s.ocio = ocio;
         return s;

@@ -3,22 +3,12 @@
 #include "dustdome/base/check.h"
 #include "dustdome/base/embedded_file.h"
 #include "dustdome/base/error.h"
-#include "dustdome/base/version.h"
-#include "dustdome/color/config.h"
-#include "dustdome/color/processors.h"
-#include "dustdome/fisheye/cube.h"
-#include "dustdome/fisheye/resample.h"
 #include "dustdome/gl/context.h"
 #include "dustdome/image/exr.h"
-#include "dustdome/image/png.h"
 #include "dustdome/render/bench.h"
-#include "dustdome/render/cube_render.h"
-#include "dustdome/render/scene_preparer.h"
 #include "dustdome/sequence/frame_renderer.h"
 #include "dustdome/sequence/sequence.h"
 #include "dustdome/timeline/show.h"
-
-#include <glm/matrix.hpp>
 
 #include <cstdio>
 #include <memory>
@@ -43,7 +33,8 @@ struct StillOptions {
     std::string quality;  // empty: the show's
     int width = 1024, height = 576;
     int faceSize = 0;  // 0: from the dome size
-    bool cpu = false;
+    int size = 0;      // 0: the show's dome.size
+    bool cpu = false, allowCpuFallback = false;
 };
 
 scene::QualityPreset parseQuality(const std::string& q) {
@@ -53,111 +44,47 @@ scene::QualityPreset parseQuality(const std::string& q) {
     throw Error("--quality must be draft, preview or final (got '" + q + "')");
 }
 
-// The GPU when a context can be made, else the CPU reference (with a note on stderr).
-struct Renderer {
-    std::unique_ptr<gl::HeadlessContext> context;
-    std::unique_ptr<render::GpuRenderer> gpu;
-    explicit Renderer(bool cpuOnly) {
-        if (cpuOnly) return;
-        try {
-            context = gl::HeadlessContext::create();
-            gpu = std::make_unique<render::GpuRenderer>();
-        } catch (const Error& e) {
-            std::fprintf(stderr, "dustdome: no GL context, rendering on the CPU: %s\n", e.what());
-        }
-    }
-};
+sequence::FrameView parseView(const std::string& v) {
+    if (v == "dome") return sequence::FrameView::Dome;
+    if (v == "perspective") return sequence::FrameView::Perspective;
+    if (v == "cube") return sequence::FrameView::Cube;
+    throw Error("--view must be perspective, cube or dome (got '" + v + "')");
+}
 
-// A domemaster still through the sequence pipeline (sequence::FrameRenderer), so that a still
-// and a frame of `dustdome render` are the same image.
-void renderDomeStill(const scene::SceneState& state, const StillOptions& o) {
+// Every view through the frame pipeline (sequence::FrameRenderer), so that a still and a frame
+// of `dustdome render` are the same image.
+void runStill(const StillOptions& o) {
+    const timeline::Show show = timeline::Show::load(o.show);
+    const scene::SceneState state = o.time ? show.evaluateTime(*o.time) : show.evaluateFrame(o.frame);
     sequence::FrameRendererOptions ro;
     ro.cpuOnly = o.cpu;
+    ro.allowCpuFallback = o.allowCpuFallback;
     if (!o.ocio.empty()) ro.ocioConfig = o.ocio;
     if (!o.quality.empty()) ro.quality = parseQuality(o.quality);
     ro.faceSize = o.faceSize;
+    if (o.size > 0) ro.size = o.size;
     sequence::FrameRenderer renderer(ro);
+    sequence::FrameRequest request;
+    request.view = parseView(o.view);
+    request.width = o.width;
+    request.height = o.height;
     sequence::FrameFiles files;
     files.exr = o.out;
     files.png = o.png;
     files.exrPixelType = image::ExrPixelType::Float;
-    renderer.renderFrame(state, files);
-    std::printf("wrote %s (%dx%d, dome, frame %lld)\n", o.out.c_str(), renderer.domeSize(state),
-                renderer.domeSize(state), static_cast<long long>(state.time.frame));
+    renderer.renderFrame(state, files, nullptr, request);
+    const render::MarchSettings& m = renderer.marchSettings();
+    std::printf("wrote %s (%dx%d, %s, frame %lld; %s: step %g voxels, %d multires levels, %s)\n",
+                o.out.c_str(), renderer.width(), renderer.height(), o.view.c_str(),
+                static_cast<long long>(state.time.frame),
+                std::string(scene::toString(renderer.quality(state))).c_str(), m.stepVoxels,
+                m.multiresLevels, renderer.rendererName().c_str());
 }
-
-void renderStill(const timeline::Show& show, const StillOptions& o) {
-    const scene::SceneState state = o.time ? show.evaluateTime(*o.time) : show.evaluateFrame(o.frame);
-    if (o.view == "dome") return renderDomeStill(state, o);
-    optics::ScatteringTableCache cache;
-    render::ScenePreparer preparer(cache);
-    const render::RenderScene& scene = preparer.prepare(state);
-    const scene::QualityPreset quality = o.quality.empty() ? state.quality : parseQuality(o.quality);
-    const render::MarchSettings settings = render::presetSettings(quality);
-    const render::RenderCamera camera = render::renderCamera(state.camera);
-    Renderer renderer(o.cpu);
-
-    image::ExrWriteOptions exr;
-    exr.pixelType = image::ExrPixelType::Float;
-    exr.attributes.strings["dustdome:show"] = state.show.name;
-    exr.attributes.strings["dustdome:version"] = std::string(versionString());
-    exr.attributes.strings["dustdome:view"] = o.view;
-    exr.attributes.ints["dustdome:frame"] = int(state.time.frame);
-    exr.attributes.floats["dustdome:time"] = float(state.time.seconds);
-
-    image::Image img;
-    if (o.view == "perspective") {
-        const render::View view = render::perspectiveView(camera, state.camera.perspectiveFovDeg, o.width, o.height);
-        img = renderer.gpu ? renderer.gpu->render(scene, view, settings) : render::renderCpu(scene, view, settings);
-    } else if (o.view == "cube") {
-        const fisheye::DomemasterSpec dome{state.dome.size, state.dome.fovDeg, state.dome.tiltDeg};
-        dome.validate();
-        const int face = o.faceSize > 0 ? o.faceSize : fisheye::fullResolutionFaceSize(dome);
-        const glm::dmat3 cubeToCamera = glm::transpose(fisheye::domeFromCamera(dome));
-        std::array<image::PixelRect, 6> regions;
-        regions.fill({0, 0, face, face});
-        const image::CubeMap cube = render::renderCube(scene, camera, cubeToCamera, face, regions, settings, renderer.gpu.get());
-        // A horizontal strip of the six faces in GL order.
-        img = image::Image(6 * face, face, {"R", "G", "B"});
-        for (int f = 0; f < 6; ++f)
-            for (int y = 0; y < face; ++y)
-                for (int x = 0; x < face; ++x)
-                    for (std::size_t c = 0; c < 3; ++c)
-                        img.at(f * face + x, y, c) = cube.faces[std::size_t(f)].at(x, y, c);
-        exr.attributes.strings["dustdome:cubeFaces"] = "+x -x +y -y +z -z, left to right";
-    } else {
-        throw Error("--view must be perspective, cube or dome (got '" + o.view + "')");
-    }
-    // Delivery: scene-linear in the show's EXR space (ACES2065-1 by default), exposure applied;
-    // the preview PNG through the show's display and view.
-    const color::ColorConfig config = color::ColorConfig::select(
-        o.ocio.empty() ? std::nullopt : std::optional<std::filesystem::path>(o.ocio));
-    if (!o.png.empty()) {
-        image::Image preview = img;
-        color::DisplayOptions d;
-        d.display = state.output.ocioDisplay;
-        d.view = state.output.ocioView;
-        d.exposureStops = state.camera.exposure;
-        color::DisplayTransform(config, d).apply(preview);
-        image::writePng(o.png, preview);
-    }
-    color::SceneLinearOptions lin;
-    lin.space = state.output.exrColorspace;
-    lin.exposureStops = state.camera.exposure;
-    const color::SceneLinearTransform toDelivery(config, lin);
-    toDelivery.apply(img);
-    exr.attributes.strings["dustdome:colorspace"] = toDelivery.space();
-    exr.attributes.chromaticities = toDelivery.chromaticities();
-    image::writeExr(o.out, img, exr);
-    std::printf("wrote %s (%dx%d, %s, frame %lld)\n", o.out.c_str(), img.width, img.height,
-                o.view.c_str(), static_cast<long long>(state.time.frame));
-}
-
-void runStill(const StillOptions& o) { renderStill(timeline::Show::load(o.show), o); }
 
 // The README's main job: the whole embedded default show (shows/default.yaml) as a domemaster
 // EXR sequence with PNG previews and a contact sheet, through `dustdome render`'s pipeline.
-void runDemo(const std::string& dir, const std::string& quality, bool cpu, CommandContext& ctx) {
+void runDemo(const std::string& dir, const std::string& quality, bool cpu, bool allowCpuFallback,
+             CommandContext& ctx) {
     const EmbeddedFile* file = findEmbeddedFile(embedded_shows::embeddedFiles(), "default.yaml");
     DD_CHECK(file != nullptr);
     const timeline::Show show = timeline::Show::parse(file->source, std::string(file->path) + " (embedded)",
@@ -168,6 +95,7 @@ void runDemo(const std::string& dir, const std::string& quality, bool cpu, Comma
     if (!quality.empty()) o.output.quality = parseQuality(quality);
     o.contactSheet = true;
     o.cpu = cpu;
+    o.allowCpuFallback = allowCpuFallback;
     sequence::installStopHandlers();
     const sequence::SequenceReport r = sequence::renderSequence(show, o);
     const sequence::FrameTimings m = sequence::medianTimings(r.timings);
@@ -199,20 +127,28 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
         ->check(CLI::IsMember({"draft", "preview", "final"}));
     s->add_option("--width", still->width, "perspective image width")->check(CLI::Range(1, 16384));
     s->add_option("--height", still->height, "perspective image height")->check(CLI::Range(1, 16384));
+    s->add_option("--size", still->size, "domemaster edge in pixels (default: the show's dome.size)")
+        ->check(CLI::Range(16, 16384));
     s->add_option("--face-size", still->faceSize, "cube face size (default: full resolution for the dome)")
         ->check(CLI::Range(1, 16384));
     s->add_flag("--cpu", still->cpu, "render with the CPU reference instead of the GPU");
+    s->add_flag("--allow-cpu-fallback", still->allowCpuFallback,
+                "render on the CPU when no GPU context can be made (default: an error)");
     s->callback([still] { runStill(*still); });
 
     auto* demo = app.add_subcommand("demo", "The main job: the embedded default show as an EXR sequence, PNG previews and a contact sheet");
     auto demoDir = std::make_shared<std::string>("out/demo");
     auto demoQuality = std::make_shared<std::string>();
-    auto demoCpu = std::make_shared<bool>(false);
+    auto demoCpu = std::make_shared<bool>(false), demoFallback = std::make_shared<bool>(false);
     demo->add_option("--out", *demoDir, "output folder");
     demo->add_option("--quality", *demoQuality, "draft, preview or final (default: the show's)")
         ->check(CLI::IsMember({"draft", "preview", "final"}));
     demo->add_flag("--cpu", *demoCpu, "render with the CPU reference instead of the GPU");
-    demo->callback([demoDir, demoQuality, demoCpu, &context] { runDemo(*demoDir, *demoQuality, *demoCpu, context); });
+    demo->add_flag("--allow-cpu-fallback", *demoFallback,
+                   "render on the CPU when no GPU context can be made (default: an error)");
+    demo->callback([demoDir, demoQuality, demoCpu, demoFallback, &context] {
+        runDemo(*demoDir, *demoQuality, *demoCpu, *demoFallback, context);
+    });
 
     auto* b = bench.add_subcommand(
         "render", "The paper's headline table: fps at 512x512 from a 128^3 generated nebula");

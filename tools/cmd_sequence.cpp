@@ -39,7 +39,7 @@ struct RenderArgs {
     int size = 0;
     int faceSize = 0;
     bool resume = false, floatExr = false, png = false, contactSheet = false, cpu = false,
-         quiet = false;
+         allowCpuFallback = false, quiet = false;
 };
 
 void runRender(const RenderArgs& a, CommandContext& ctx) {
@@ -55,6 +55,7 @@ void runRender(const RenderArgs& a, CommandContext& ctx) {
     o.resume = a.resume;
     o.contactSheet = a.contactSheet;
     o.cpu = a.cpu;
+    o.allowCpuFallback = a.allowCpuFallback;
     o.quiet = a.quiet;
     o.faceSize = a.faceSize;
     if (!a.ocio.empty()) o.ocio = a.ocio;
@@ -103,6 +104,8 @@ void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
     r->add_option("--ocio", a->ocio, "a studio's OCIO config instead of $OCIO or the built-in one")
         ->check(CLI::ExistingFile);
     r->add_flag("--cpu", a->cpu, "the CPU ray-caster and resampler instead of the GPU");
+    r->add_flag("--allow-cpu-fallback", a->allowCpuFallback,
+                "render on the CPU when no GPU context can be made (default: an error)");
     r->add_flag("--quiet", a->quiet, "no progress output");
     r->callback([a, &ctx] { runRender(*a, ctx); });
 

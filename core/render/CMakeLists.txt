@@ -1,7 +1,7 @@
 # dustdome_render: the ray-caster of paper 000 sections 4-5. A CPU reference in double precision
 # (the truth for the tests, and the fallback without GL) and the GPU path on OpenGL 4.5 compute.
 dustdome_add_library(render src/render_scene.cpp src/view.cpp src/cpu_renderer.cpp src/channel_table.cpp
-  src/gpu_renderer.cpp src/bench.cpp src/scene_preparer.cpp src/cube_render.cpp src/auto_quality.cpp)
+  src/gpu_renderer.cpp src/bench.cpp src/scene_preparer.cpp src/auto_quality.cpp)
 dustdome_embed_files(dustdome_render NAMESPACE render_shaders ROOT shaders
   FILES shaders/render/march.comp shaders/render/march_shared.glsl shaders/render/rays.glsl
         shaders/render/trivial_march.comp)

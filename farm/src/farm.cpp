@@ -22,6 +22,7 @@ std::vector<std::string> renderArguments(const RenderSettings& s) {
     if (s.output.floatExr) a.push_back("--float");
     if (s.output.png) a.push_back("--png");
     if (s.cpu) a.push_back("--cpu");
+    if (s.allowCpuFallback) a.push_back("--allow-cpu-fallback");
     if (s.faceSize > 0) a.insert(a.end(), {"--face-size", std::to_string(s.faceSize)});
     if (!s.ocio.empty())
         a.insert(a.end(), {"--ocio", fs::absolute(s.ocio).lexically_normal().string()});

@@ -5,11 +5,9 @@
 #include "dustdome/color/config.h"
 #include "dustdome/fisheye/domemaster.h"
 #include "dustdome/image/png.h"
-#include "dustdome/optics/table_cache.h"
 #include "dustdome/preview/display.h"
-#include "dustdome/preview/frame_renderer.h"
 #include "dustdome/preview/show_edit.h"
-#include "dustdome/render/scene_preparer.h"
+#include "dustdome/sequence/frame_renderer.h"
 #include "dustdome/timeline/show.h"
 
 #include <epoxy/gl.h>
@@ -103,8 +101,6 @@ struct PreviewApp::Impl {
     std::vector<std::int64_t> keys;
     int showGeneration = 0;
 
-    optics::ScatteringTableCache cache;
-    std::unique_ptr<render::ScenePreparer> preparer;
     color::ColorConfig config = color::ColorConfig::builtin();
 
     gl::ShaderLibrary library = previewShaderLibrary();
@@ -113,7 +109,7 @@ struct PreviewApp::Impl {
     bool computeFromDir = false;  // the compute shaders are read from --shader-dir
     std::unique_ptr<DisplayPass> display;
     std::unique_ptr<Overlay> overlay;
-    std::unique_ptr<FrameRenderer> renderer;
+    std::unique_ptr<sequence::FrameRenderer> renderer;  // the frame pipeline, in the window's context
 
     Playback playback{0, 0, 30.0};
     ParameterOverrides overrides;
@@ -158,8 +154,13 @@ struct PreviewApp::Impl {
         openWindow();
         if (options.shaderDir) library.setSourceRoot(*options.shaderDir);
         buildShaders(true);
-        renderer = std::make_unique<FrameRenderer>();
-        if (options.directDome) renderer->setDomePath(DomePath::Direct);
+        sequence::FrameRendererOptions ro;
+        ro.useCurrentContext = true;
+        ro.quality = quality;
+        ro.size = options.size;
+        ro.domePath = options.directDome ? sequence::DomePath::Direct : sequence::DomePath::CubeFaces;
+        ro.ocioConfig = options.ocio;
+        renderer = std::make_unique<sequence::FrameRenderer>(ro);
         // The compute shaders are reloaded from --shader-dir when it holds all of them (a source
         // tree) and one of them changes.
         computeFromDir = options.shaderDir.has_value();
@@ -175,7 +176,6 @@ struct PreviewApp::Impl {
         // must not start on shaders that its C++ side does not match.
         if (computeFromDir)
             for (const std::string& p : computeShaderPaths()) computeTimes[p] = mtime(*options.shaderDir / p);
-        preparer = std::make_unique<render::ScenePreparer>(cache);
         const scene::SceneState s0 = show->evaluateFrame(show->firstFrame());
         flySpeed = std::max(1e-3, 0.1 * glm::length(s0.nebula.dust.box.size));
     }
@@ -435,14 +435,21 @@ struct PreviewApp::Impl {
         return s;
     }
 
-    render::MarchSettings marchSettings() const {
-        render::MarchSettings m = render::presetSettings(quality);
-        overrides.apply(m);
-        return m;
-    }
+    // The settings of the frame on screen (the frame pipeline decides them).
+    const render::MarchSettings& marchSettings() const { return renderer->marchSettings(); }
 
-    fisheye::DomemasterSpec domeSpec(const scene::SceneState& s) const {
-        return {options.size, s.dome.fovDeg, s.dome.tiltDeg};
+    // The frame the pipeline renders: the dome (or perspective) at the window's size, the
+    // multires levels of an override, the quality ladder's level.
+    sequence::FrameRequest frameRequest(int level) const {
+        sequence::FrameRequest r;
+        r.view = perspective ? sequence::FrameView::Perspective : sequence::FrameView::Dome;
+        const Layout l = layout();
+        r.width = l.w;
+        r.height = l.h;
+        r.coarseLevel = level;
+        r.multiresLevels = overrides.multiresLevels();
+        r.tileSize = options.tileSize;
+        return r;
     }
 
     // A failed render keeps the last good frame on screen; a compile error of march.comp
@@ -462,19 +469,6 @@ struct PreviewApp::Impl {
         setError("render", "");
     }
 
-    // The current state, evaluated and prepared for the ray-caster, and its camera.
-    struct Prepared {
-        scene::SceneState state;
-        const render::RenderScene& scene;
-        render::RenderCamera camera;
-    };
-    Prepared prepareCurrent() {
-        scene::SceneState s = evaluated();
-        const render::RenderScene& rs = preparer->prepare(s);
-        const render::RenderCamera camera = render::renderCamera(s.camera);
-        return {std::move(s), rs, camera};
-    }
-
     // Renders the current state; coarse frames use the ladder's current level, which adapts so
     // that a coarse frame takes about 1/10 s (refined frames use level 0). Abandons a refinement.
     void renderFrame(bool coarse) {
@@ -482,20 +476,8 @@ struct PreviewApp::Impl {
         const auto start = std::chrono::steady_clock::now();
         const int level = coarse ? coarseLevel : 0;
         try {
-            auto [s, rs, camera] = prepareCurrent();
-            if (perspective) {
-                const Layout l = layout();
-                const FrameQuality q = qualityLevel(1, marchSettings(), level);
-                const int div = 1 << level;
-                renderer->renderPerspective(rs, camera, s.camera.perspectiveFovDeg,
-                                            std::max(1, l.w / div), std::max(1, l.h / div),
-                                            q.march);
-            } else {
-                const fisheye::DomemasterSpec dome = domeSpec(s);
-                const FrameQuality q =
-                    qualityLevel(fisheye::fullResolutionFaceSize(dome), marchSettings(), level);
-                renderer->renderDome(rs, camera, dome, q.faceSize, q.march);
-            }
+            scene::SceneState s = evaluated();
+            renderer->renderInPlace(s, frameRequest(level));
             state = std::move(s);
             haveFrame = true;
             lastCoarse = coarse;
@@ -522,16 +504,8 @@ struct PreviewApp::Impl {
     scene::SceneState refineState;
     void beginRefinement() {
         try {
-            auto [s, rs, camera] = prepareCurrent();
-            if (perspective) {
-                const Layout l = layout();
-                renderer->beginPerspective(rs, camera, s.camera.perspectiveFovDeg, l.w, l.h,
-                                           marchSettings(), options.tileSize);
-            } else {
-                const fisheye::DomemasterSpec dome = domeSpec(s);
-                renderer->beginDome(rs, camera, dome, fisheye::fullResolutionFaceSize(dome),
-                                    marchSettings(), options.tileSize);
-            }
+            scene::SceneState s = evaluated();
+            renderer->begin(s, frameRequest(0));
             refineState = std::move(s);
             refineSeconds = refineWorstIteration = 0.0;
         } catch (const Error& e) {

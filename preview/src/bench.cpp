@@ -1,9 +1,9 @@
 #include "dustdome/preview/bench.h"
 
 #include "dustdome/color/config.h"
-#include "dustdome/optics/table_cache.h"
 #include "dustdome/preview/display.h"
-#include "dustdome/render/scene_preparer.h"
+#include "dustdome/fisheye/domemaster.h"
+#include "dustdome/sequence/frame_renderer.h"
 #include "dustdome/timeline/show.h"
 
 #include <algorithm>
@@ -33,9 +33,13 @@ PreviewBenchResult runPreviewBench(const PreviewBenchOptions& o) {
         preset = scene::QualityPreset::Preview;
     else if (o.quality == "final")
         preset = scene::QualityPreset::Final;
-    optics::ScatteringTableCache cache;
-    render::ScenePreparer preparer(cache);
-    FrameRenderer renderer;
+    // The window's frame pipeline (app.cpp), in this context.
+    sequence::FrameRendererOptions ro;
+    ro.useCurrentContext = true;
+    ro.quality = preset;
+    ro.size = o.size;
+    ro.domePath = o.direct ? sequence::DomePath::Direct : sequence::DomePath::CubeFaces;
+    sequence::FrameRenderer renderer(ro);
     const gl::ShaderLibrary library = previewShaderLibrary();
     const DisplayPass display(library, color::ColorConfig::select(), {});
 
@@ -57,36 +61,33 @@ PreviewBenchResult runPreviewBench(const PreviewBenchOptions& o) {
     const auto frameTime = [&](std::int64_t frame, int level) {
         const auto t0 = Clock::now();
         const scene::SceneState s = show.evaluateFrame(frame);
-        const fisheye::DomemasterSpec dome{o.size, s.dome.fovDeg, s.dome.tiltDeg};
-        const FrameQuality q = qualityLevel(fisheye::fullResolutionFaceSize(dome),
-                                            render::presetSettings(preset), level);
-        r.levels[std::size_t(level)].faceSize = q.faceSize;
-        r.levels[std::size_t(level)].stepVoxels = q.march.stepVoxels;
-        const render::RenderScene& rs = preparer.prepare(s);
-        const auto t1 = Clock::now();
-        renderer.renderDome(rs, render::renderCamera(s.camera), dome, q.faceSize, q.march);
+        sequence::FrameRequest request;
+        request.coarseLevel = level;
+        sequence::FrameTimings t;
+        renderer.renderInPlace(s, request, &t);
         glFinish();
         const auto t2 = Clock::now();
+        const fisheye::DomemasterSpec dome{o.size, s.dome.fovDeg, s.dome.tiltDeg};
+        r.levels[std::size_t(level)].faceSize = std::max(16, fisheye::fullResolutionFaceSize(dome) >> level);
+        r.levels[std::size_t(level)].stepVoxels = renderer.marchSettings().stepVoxels;
         display.draw(renderer.texture(), 0, 0, o.size, o.size, s.camera.exposure);
         glFinish();
         const auto t3 = Clock::now();
-        Times& t = times[std::size_t(level)];
-        t.frame.push_back(ms(t0, t3));
-        t.prepare.push_back(ms(t0, t1));
-        t.dome.push_back(ms(t1, t2));
-        t.display.push_back(ms(t2, t3));
+        Times& tm = times[std::size_t(level)];
+        tm.frame.push_back(ms(t0, t3));
+        tm.prepare.push_back(1e3 * t.prepare);
+        tm.dome.push_back(ms(t0, t2) - 1e3 * t.prepare);
+        tm.display.push_back(ms(t2, t3));
     };
     // The window's refinement (app.cpp iterate): tiles for about the budget, then the display
     // pass, per loop iteration, until the refined frame is complete.
     std::vector<double> refineFrames, iterations;
     const auto refineTime = [&](std::int64_t frame) {
         const scene::SceneState s = show.evaluateFrame(frame);
-        const fisheye::DomemasterSpec dome{o.size, s.dome.fovDeg, s.dome.tiltDeg};
-        const render::RenderScene& rs = preparer.prepare(s);
         const auto t0 = Clock::now();
-        renderer.beginDome(rs, render::renderCamera(s.camera), dome,
-                           fisheye::fullResolutionFaceSize(dome), render::presetSettings(preset),
-                           o.tileSize);
+        sequence::FrameRequest request;
+        request.tileSize = o.tileSize;
+        renderer.begin(s, request);
         r.refine.tiles = renderer.tileCount();
         bool done = false;
         auto shown = t0;
@@ -108,17 +109,14 @@ PreviewBenchResult runPreviewBench(const PreviewBenchOptions& o) {
     if (o.direct) {
         // The direct path's difference from the batch path, on the first frame's refined render.
         const scene::SceneState s = show.evaluateFrame(show.firstFrame());
-        const fisheye::DomemasterSpec dome{o.size, s.dome.fovDeg, s.dome.tiltDeg};
-        const render::RenderScene& rs = preparer.prepare(s);
         // Without the stars: their footprints are drawn on the faces or in the fisheye, at
         // different pixel scales, and their peaks would dominate the sum.
-        render::MarchSettings refined = render::presetSettings(preset);
-        refined.drawStars = false;
-        renderer.renderDome(rs, render::renderCamera(s.camera), dome, fisheye::fullResolutionFaceSize(dome), refined);
-        const image::Image cube = renderer.readBack();
-        renderer.setDomePath(DomePath::Direct);
-        renderer.renderDome(rs, render::renderCamera(s.camera), dome, fisheye::fullResolutionFaceSize(dome), refined);
-        const image::Image direct = renderer.readBack();
+        sequence::FrameRequest dustOnly;
+        dustOnly.drawStars = false;
+        sequence::FrameRendererOptions co = ro;
+        co.domePath = sequence::DomePath::CubeFaces;
+        const image::Image cube = sequence::FrameRenderer(co).render(s, dustOnly);
+        const image::Image direct = renderer.render(s, dustOnly);
         double diff2 = 0, ref2 = 0;
         for (std::size_t i = 0; i < cube.pixels.size() / 4; ++i) {
             if (cube.pixels[4 * i + 3] < 1.0f || direct.pixels[4 * i + 3] < 1.0f) continue;

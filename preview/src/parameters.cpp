@@ -91,8 +91,9 @@ void ParameterOverrides::apply(scene::SceneState& s) const {
     if (const auto& v = get(Parameter::Exposure)) s.camera.exposure = *v;
 }
 
-void ParameterOverrides::apply(render::MarchSettings& m) const {
-    if (const auto& v = get(Parameter::MultiresLevels)) m.multiresLevels = int(*v);
+std::optional<int> ParameterOverrides::multiresLevels() const {
+    if (const auto& v = get(Parameter::MultiresLevels)) return int(*v);
+    return std::nullopt;
 }
 
 bool ParameterOverrides::empty() const {

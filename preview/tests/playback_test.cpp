@@ -1,6 +1,5 @@
 // The transport and the parameter overrides: pure logic, no window.
 #include "dustdome/preview/playback.h"
-#include "dustdome/preview/frame_renderer.h"
 #include "dustdome/preview/parameters.h"
 #include "dustdome/testing/error_of.h"
 
@@ -67,30 +66,15 @@ TEST(Parameters, OverridesApplyToTheEvaluatedStateAndClampToTheirRanges) {
     o.set(Parameter::StarBrightness, 2.0);
     o.set(Parameter::MultiresLevels, 2.4);
     o.apply(s);
-    o.apply(m);
     EXPECT_DOUBLE_EQ(s.nebula.optics.albedo, 0.65);
     EXPECT_DOUBLE_EQ(s.nebula.optics.g, 0.95);
     EXPECT_EQ(s.stars[1].colorMode, scene::StarColorMode::Temperature);
     EXPECT_DOUBLE_EQ(s.stars[1].temperatureK, 15700);
     EXPECT_DOUBLE_EQ(s.stars[0].luminosity, 200);
-    EXPECT_EQ(m.multiresLevels, 2);
+    EXPECT_EQ(o.multiresLevels(), 2);
     EXPECT_EQ(testing::errorOf([] { parameterByName("gamma"); }),
               "unknown parameter 'gamma' (parameters: albedo, g, rv, star_temperature, "
               "star_brightness, density_scale, exposure, multires)");
-}
-
-TEST(QualityLadder, EachLevelHalvesTheFacesAndDoublesTheStep) {
-    render::MarchSettings draft;
-    draft.stepVoxels = 1.0;
-    draft.multiresLevels = 2;
-    const FrameQuality refined = qualityLevel(326, draft, 0);
-    EXPECT_EQ(refined.faceSize, 326);
-    EXPECT_DOUBLE_EQ(refined.march.stepVoxels, 1.0);
-    const FrameQuality q2 = qualityLevel(326, draft, 2);
-    EXPECT_EQ(q2.faceSize, 81);
-    EXPECT_DOUBLE_EQ(q2.march.stepVoxels, 4.0);
-    EXPECT_EQ(q2.march.multiresLevels, 2);  // the look stays: only resolution and step change
-    EXPECT_EQ(qualityLevel(40, draft, k_coarsestLevel).faceSize, 16);  // never below 16 texels
 }
 
 }  // namespace

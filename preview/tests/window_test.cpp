@@ -1,16 +1,13 @@
 // The preview window under Xvfb (run by tests/run_under_xvfb.sh, which CTest starts): it opens
-// and renders; its screenshot matches the batch renderer's GPU path for the same frame, shown
+// and renders; its screenshot matches the frame pipeline's batch frame (sequence::FrameRenderer,
+// as `dustdome render` makes it) for the same frame, shown
 // through the CPU DisplayTransform, within 8-bit rounding (so OCIO's GPU shader agrees with its
 // CPU processor); scripted input changes the image as it should; the show file and the shaders
 // (the preview's, the ray-caster's, the resampler's) reload, a compile error keeping the frame;
 // an input during a progressive refinement is handled before the refinement completes.
 #include "dustdome/base/atomic_file.h"
-#include "dustdome/color/processors.h"
-#include "dustdome/fisheye/gpu_resample.h"
-#include "dustdome/optics/table_cache.h"
 #include "dustdome/preview/app.h"
-#include "dustdome/render/cube_render.h"
-#include "dustdome/render/scene_preparer.h"
+#include "dustdome/sequence/frame_renderer.h"
 #include "dustdome/timeline/show.h"
 
 #include <gtest/gtest.h>
@@ -18,8 +15,6 @@
 // Key codes only (PreviewApp::pressKey takes GLFW's).
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
-
-#include <glm/matrix.hpp>
 
 #include <cmath>
 #include <filesystem>
@@ -57,28 +52,22 @@ double maxDifference(const image::Image& a, const image::Image& b) {
     return m;
 }
 
-// The batch path, offscreen in the window's context: the same preparation, GPU cube faces and
-// GPU fisheye resampling, then the CPU view transform of the batch PNG previews, rounded to
-// 8 bits as a PNG stores it.
-image::Image batchFrame(const fs::path& show, std::int64_t frame, int size, double albedo = -1) {
-    const timeline::Show s = timeline::Show::load(show);
-    scene::SceneState state = s.evaluateFrame(frame);
+// The batch frame: the frame pipeline of `dustdome render` (sequence::FrameRenderer, the
+// object the preview renders with, but a separate one with the batch's options), in the window's
+// context, shown through the CPU view transform of the batch PNG previews and rounded to 8 bits
+// as a PNG stores it. `quality` overrides the show's as the preview's --quality does.
+image::Image batchFrame(const fs::path& show, std::int64_t frame, int size, double albedo = -1,
+                        std::optional<scene::QualityPreset> quality = std::nullopt,
+                        int* multiresLevels = nullptr) {
+    scene::SceneState state = timeline::Show::load(show).evaluateFrame(frame);
     if (albedo >= 0) state.nebula.optics.albedo = albedo;
-    optics::ScatteringTableCache cache;
-    render::ScenePreparer preparer(cache);
-    const render::RenderScene& scene = preparer.prepare(state);
-    const fisheye::DomemasterSpec dome{size, state.dome.fovDeg, state.dome.tiltDeg};
-    const int face = fisheye::fullResolutionFaceSize(dome);
-    render::GpuRenderer gpu;
-    const image::CubeMap cube = render::renderCube(
-        scene, render::renderCamera(state.camera), glm::transpose(fisheye::domeFromCamera(dome)),
-        face, fisheye::neededFaceRects(dome.fovDegrees, face),
-        render::presetSettings(state.quality), &gpu);
-    const gl::Texture tex = fisheye::uploadCubeMap(cube);
-    image::Image img = fisheye::GpuResampler().resample(tex.id(), dome);
-    color::DisplayOptions d;
-    d.exposureStops = state.camera.exposure;
-    color::DisplayTransform(color::ColorConfig::builtin(), d).apply(img);
+    sequence::FrameRendererOptions o;
+    o.useCurrentContext = true;
+    o.size = size;
+    o.quality = quality;
+    sequence::FrameRenderer renderer(o);
+    image::Image img = renderer.preview(state, renderer.render(state));
+    if (multiresLevels) *multiresLevels = renderer.marchSettings().multiresLevels;
     for (float& v : img.pixels) v = std::round(std::clamp(v, 0.0f, 1.0f) * 255.0f) / 255.0f;
     return img;
 }
@@ -96,6 +85,28 @@ TEST(PreviewWindow, OpensRendersAndMatchesTheBatchRendererWithin8BitRounding) {
     // The GPU renders are the same computation; what differs is OCIO's GPU shader against its
     // CPU processor (float math on both) and the rounding to 8 bits: one code value at most.
     const image::Image batch = batchFrame(k_show, 7, 64);
+    EXPECT_LE(maxDifference(shot, batch), 1.0 / 255.0 + 1e-6);
+}
+
+TEST(PreviewWindow, AtFinalWithMultiresTheRefinedFrameIsTheBatchFrame) {
+    // Issue 17: the preview once applied the preset's fixed multires levels while `dustdome
+    // render` applied the automatic rule, and a test against a private copy of the pipeline at
+    // draft hid it. At final, with multires levels on (the rule keeps 2 of 3 here), the
+    // preview's refined frame is the batch frame within 8-bit rounding.
+    const fs::path show = "preview/tests/data/dense.yaml";
+    PreviewOptions o = options(show);
+    o.quality = "final";
+    PreviewApp app(o);
+    app.command("frame 4");
+    const image::Image shot = app.screenshot();
+    EXPECT_TRUE(app.error().empty()) << app.error();
+    int levels = 0;
+    const image::Image batch = batchFrame(show, 4, 64, -1, scene::QualityPreset::Final, &levels);
+    // The rule keeps some levels but fewer than the preset's 3, so that a preview that used the
+    // preset's levels (as it once did) would differ.
+    EXPECT_GE(levels, 1) << "the rule dropped every multires level: the test would not test them";
+    EXPECT_LT(levels, 3) << "the rule kept the preset's levels: the test would not tell them apart";
+    EXPECT_GT(mean(shot), 0.01);
     EXPECT_LE(maxDifference(shot, batch), 1.0 / 255.0 + 1e-6);
 }
 

@@ -1,28 +1,45 @@
 #include "dustdome/sequence/frame_renderer.h"
 
+#include "dustdome/base/check.h"
 #include "dustdome/base/error.h"
 #include "dustdome/base/hash.h"
 #include "dustdome/base/version.h"
 #include "dustdome/color/processors.h"
 #include "dustdome/fisheye/cube.h"
 #include "dustdome/fisheye/domemaster.h"
+#include "dustdome/fisheye/domemaster_rays.h"
 #include "dustdome/fisheye/gpu_resample.h"
 #include "dustdome/fisheye/resample.h"
+#include "dustdome/gl/buffer.h"
 #include "dustdome/gl/context.h"
 #include "dustdome/image/png.h"
 #include "dustdome/optics/table_cache.h"
 #include "dustdome/render/auto_quality.h"
-#include "dustdome/render/cube_render.h"
+#include "dustdome/render/cpu_renderer.h"
+#include "dustdome/render/view.h"
 #include "dustdome/scene/scene_json.h"
 #include "dustdome/sequence/frames.h"
 
 #include <glm/matrix.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cinttypes>
+#include <cmath>
 #include <cstdio>
+#include <limits>
+#include <mutex>
 
 namespace dustdome::sequence {
+
+std::string_view toString(FrameView view) {
+    switch (view) {
+        case FrameView::Dome: return "dome";
+        case FrameView::Perspective: return "perspective";
+        case FrameView::Cube: return "cube";
+    }
+    return "dome";
+}
 
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -34,6 +51,71 @@ std::string hex16(std::uint64_t v) {
     std::snprintf(buf, sizeof buf, "%016" PRIx64, v);
     return buf;
 }
+
+std::string glString(GLenum name) {
+    const GLubyte* s = glGetString(name);
+    return s ? reinterpret_cast<const char*>(s) : "";
+}
+
+// A tile of a view: the pixels it delivers (keep) and the rectangle it is ray-cast over.
+struct Tile {
+    int view = 0;
+    image::PixelRect keep;
+    image::PixelRect rendered;
+};
+
+// The tiles that cover each view's kept pixels. combineMultires (cpu_renderer.cpp; paper 000
+// section 4.2) mixes level j's pixels with their neighbours: a 2x2 box down and a bilinear up per
+// level, so a pixel's value depends on level-0 pixels up to 2^L - 1 away for L levels. A tile
+// rendered over its kept pixels widened by a 2^L margin and aligned outward to 2^L (inside the
+// view's image, not only its kept region) therefore gives exactly the pixels of the whole image
+// rendered at once; without multires every pixel is independent and the margin is 0. The same
+// holds for one tile per view: the cube faces' needed rectangles are the whole faces' pixels.
+std::vector<Tile> planTiles(const std::vector<render::View>& views,
+                            const std::vector<image::PixelRect>& keep, int levels, int tileSize) {
+    const int align = 1 << levels;
+    const int margin = levels > 0 ? align : 0;
+    std::vector<Tile> tiles;
+    for (std::size_t v = 0; v < views.size(); ++v) {
+        const image::PixelRect& r = keep[v];
+        if (r.empty()) continue;
+        const int stepX = tileSize > 0 ? std::max(align, (tileSize + align - 1) / align * align)
+                                       : std::numeric_limits<int>::max() / 2;
+        const int stepY = stepX;
+        const int w = views[v].width, h = views[v].height;
+        for (int y = tileSize > 0 ? r.y0 / stepY * stepY : r.y0; y < r.y1; y += stepY)
+            for (int x = tileSize > 0 ? r.x0 / stepX * stepX : r.x0; x < r.x1; x += stepX) {
+                Tile t;
+                t.view = int(v);
+                t.keep = {std::max(x, r.x0), std::max(y, r.y0), int(std::min<long>(long(x) + stepX, r.x1)),
+                          int(std::min<long>(long(y) + stepY, r.y1))};
+                // Widened by the margin, aligned outward, clipped to the image.
+                t.rendered = {std::max(0, (t.keep.x0 - margin) / align * align),
+                              std::max(0, (t.keep.y0 - margin) / align * align),
+                              std::min(w, (t.keep.x1 + margin + align - 1) / align * align),
+                              std::min(h, (t.keep.y1 + margin + align - 1) / align * align)};
+                tiles.push_back(t);
+            }
+    }
+    return tiles;
+}
+
+// One headless context per process, shared by every FrameRenderer, each making it current
+// before it renders: two contexts on one EGL display would end together (eglTerminate), and the
+// GL objects of one are not names in the other.
+std::shared_ptr<gl::HeadlessContext> sharedContext() {
+    static std::mutex mutex;
+    static std::weak_ptr<gl::HeadlessContext> shared;
+    std::lock_guard lock(mutex);
+    if (std::shared_ptr<gl::HeadlessContext> c = shared.lock()) {
+        c->makeCurrent();
+        return c;
+    }
+    std::shared_ptr<gl::HeadlessContext> c(gl::HeadlessContext::create());
+    shared = c;
+    return c;
+}
+
 }  // namespace
 
 struct FrameRenderer::Impl {
@@ -41,9 +123,40 @@ struct FrameRenderer::Impl {
     color::ColorConfig config;
     optics::ScatteringTableCache cache;
     render::ScenePreparer preparer;
-    std::unique_ptr<gl::HeadlessContext> context;
+    std::shared_ptr<gl::HeadlessContext> context;  // none with useCurrentContext or the CPU
     std::unique_ptr<render::GpuRenderer> gpu;
     std::unique_ptr<fisheye::GpuResampler> resampler;
+    std::string rendererName = "cpu";
+
+    // The frame being made.
+    struct Job {
+        const render::RenderScene* scene = nullptr;  // the preparer's, until the next prepare
+        render::MarchSettings settings;              // the frame's (the tiles draw no stars)
+        FrameView view = FrameView::Dome;
+        bool direct = false;                // a domemaster ray-cast directly
+        fisheye::DomemasterSpec spec;       // the domemaster (Dome)
+        std::vector<render::View> views;    // cube faces in CubeFace order, or one image
+        std::vector<image::PixelRect> keep;  // the pixels of each view the frame uses
+        std::vector<image::Image> images;
+        std::vector<int> tilesLeft;  // per view
+        std::vector<Tile> tiles;
+        std::size_t next = 0;
+        FrameTimings timings;
+    };
+    std::unique_ptr<Job> job;
+
+    // The last complete frame: on the CPU in `frame`, or on the GPU in `pixels` (the resampler's
+    // buffer, row-major RGBA float, top row first).
+    image::Image frame;
+    bool frameOnGpu = false;
+    gl::Buffer pixels;
+    std::size_t pixelBytes = 0;
+    int frameWidth = 0, frameHeight = 0;
+    gl::Texture texture;
+    int textureWidth = 0, textureHeight = 0;
+    bool textureCurrent = false;
+    render::MarchSettings settings;
+    FrameTimings timings;
 
     explicit Impl(const FrameRendererOptions& o)
         : options(o), config(color::ColorConfig::select(o.ocioConfig)),
@@ -51,22 +164,136 @@ struct FrameRenderer::Impl {
           preparer(cache, 4, o.tableParams) {
         if (o.cpuOnly) return;
         try {
-            context = gl::HeadlessContext::create();
+            if (!o.useCurrentContext) context = sharedContext();
             gpu = std::make_unique<render::GpuRenderer>();
             resampler = std::make_unique<fisheye::GpuResampler>();
+            rendererName = glString(GL_VENDOR) + " " + glString(GL_RENDERER);
         } catch (const Error& e) {
             resampler.reset();
             gpu.reset();
             context.reset();
+            // The GPU is used or the user is told so (issue 17 item 4).
+            if (!o.allowCpuFallback || o.useCurrentContext)
+                throw Error(std::string(e.what()) +
+                            "\nrender on the CPU instead with --cpu (or --allow-cpu-fallback to "
+                            "fall back when no GPU context can be made)");
             if (!o.quietFallback)
                 std::fprintf(stderr, "dustdome: no GL context, rendering on the CPU: %s\n", e.what());
         }
     }
 
-    fisheye::DomemasterSpec spec(const scene::SceneState& s) const {
+    ~Impl() {
+        if (context) context->makeCurrent();  // the GL objects below go in their context
+    }
+    void makeCurrent() const {
+        if (context) context->makeCurrent();
+    }
+
+    scene::QualityPreset quality(const scene::SceneState& s) const {
+        return options.quality.value_or(s.quality);
+    }
+
+    fisheye::DomemasterSpec domeSpec(const scene::SceneState& s) const {
         fisheye::DomemasterSpec d{options.size.value_or(s.dome.size), s.dome.fovDeg, s.dome.tiltDeg};
         d.validate();
         return d;
+    }
+
+    image::Image renderTile(const render::View& view, const render::MarchSettings& s) {
+        return gpu ? gpu->render(*job->scene, view, s) : render::renderCpu(*job->scene, view, s);
+    }
+
+    // The views of the frame and the pixels of each that it uses.
+    void planViews(Job& j, const scene::SceneState& state, const FrameRequest& request) {
+        const render::RenderCamera camera = render::renderCamera(state.camera);
+        const int level = request.coarseLevel;
+        if (j.view == FrameView::Perspective) {
+            const int w = std::max(1, request.width >> level), h = std::max(1, request.height >> level);
+            j.views.push_back(render::perspectiveView(camera, state.camera.perspectiveFovDeg, w, h));
+            j.keep.push_back(j.views.back().region);
+            return;
+        }
+        j.spec = domeSpec(state);
+        const int fullFace = options.faceSize > 0 ? options.faceSize : fisheye::fullResolutionFaceSize(j.spec);
+        const int face = std::max(16, fullFace >> level);
+        if (j.direct) {
+            // The domemaster at the size that the face size asks for (the quality ladder).
+            fisheye::DomemasterSpec spec = j.spec;
+            const double scale = double(face) / double(fisheye::fullResolutionFaceSize(j.spec));
+            spec.size = std::max(16, std::min(j.spec.size, int(std::lround(j.spec.size * scale))));
+            spec.rimFeather = j.spec.rimFeather * double(spec.size) / double(j.spec.size);
+            j.spec = spec;
+            j.views.push_back(fisheye::domemasterView(camera, spec));
+            j.keep.push_back(j.views.back().region);
+            return;
+        }
+        // The cube in dome space: cube = domeFromCamera · camera (fisheye/domemaster.h), each
+        // face limited to what the dome samples (all of every face for a cube image).
+        const glm::dmat3 cubeToCamera = glm::transpose(fisheye::domeFromCamera(j.spec));
+        const auto needed = fisheye::neededFaceRects(j.spec.fovDegrees, face);
+        for (image::CubeFace f : image::k_cubeFaces) {
+            j.views.push_back(render::cubeFaceView(camera, cubeToCamera, f, face));
+            j.keep.push_back(j.view == FrameView::Cube ? j.views.back().region : needed[std::size_t(f)]);
+        }
+    }
+
+    void finish(Job& j) {
+        const auto t0 = Clock::now();
+        frameOnGpu = false;
+        textureCurrent = false;
+        if (j.view == FrameView::Dome && !j.direct) {
+            image::CubeMap cube;
+            cube.size = j.images[0].width;
+            for (std::size_t f = 0; f < 6; ++f) cube.faces[f] = std::move(j.images[f]);
+            const fisheye::ResampleOptions ro{.supersample = options.supersample};
+            if (resampler) {
+                const gl::Texture tex = fisheye::uploadCubeMap(cube);
+                const std::size_t bytes = std::size_t(j.spec.size) * std::size_t(j.spec.size) * 4 * sizeof(float);
+                if (bytes != pixelBytes) {
+                    pixels = gl::Buffer::ofSize(bytes, GL_DYNAMIC_COPY);
+                    pixelBytes = bytes;
+                }
+                resampler->dispatch(tex.id(), j.spec, ro, pixels);
+                frameOnGpu = true;
+            } else {
+                frame = fisheye::resampleToDomemaster(cube, j.spec, ro);
+            }
+            frameWidth = frameHeight = j.spec.size;
+        } else if (j.view == FrameView::Dome) {
+            // As the resampler's output: premultiplied RGBA, alpha the circle's coverage of the
+            // pixel (fisheye::rimAlpha); the ray through the pixel centre gives the colour.
+            const image::Image& img = j.images[0];
+            const int n = j.spec.size;
+            frame = image::Image(n, n, {"R", "G", "B", "A"});
+            for (int y = 0; y < n; ++y)
+                for (int x = 0; x < n; ++x) {
+                    const float a = float(fisheye::rimAlpha(j.spec, {x + 0.5, y + 0.5}));
+                    for (std::size_t c = 0; c < 3; ++c) frame.at(x, y, c) = a * img.at(x, y, c);
+                    frame.at(x, y, 3) = a;
+                }
+            frameWidth = frameHeight = n;
+        } else {
+            // Perspective, or the six faces side by side in CubeFace (GL) order; alpha 1.
+            const int w = j.images[0].width, h = j.images[0].height;
+            const int count = int(j.images.size());
+            frame = image::Image(count * w, h, {"R", "G", "B", "A"});
+            for (int v = 0; v < count; ++v)
+                for (int y = 0; y < h; ++y)
+                    for (int x = 0; x < w; ++x) {
+                        for (std::size_t c = 0; c < 3; ++c)
+                            frame.at(v * w + x, y, c) = j.images[std::size_t(v)].at(x, y, c);
+                        frame.at(v * w + x, y, 3) = 1.0f;
+                    }
+            frameWidth = count * w;
+            frameHeight = h;
+        }
+        if (gpu) {
+            if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+                throw Error("OpenGL error 0x" + std::to_string(e) + " while finishing a frame");
+        }
+        j.timings.resampling = since(t0);
+        settings = j.settings;
+        timings = j.timings;
     }
 };
 
@@ -75,62 +302,173 @@ FrameRenderer::FrameRenderer(const FrameRendererOptions& options)
 FrameRenderer::~FrameRenderer() = default;
 
 scene::QualityPreset FrameRenderer::quality(const scene::SceneState& s) const {
-    return m_impl->options.quality.value_or(s.quality);
+    return m_impl->quality(s);
 }
 int FrameRenderer::domeSize(const scene::SceneState& s) const {
     return m_impl->options.size.value_or(s.dome.size);
 }
 bool FrameRenderer::usesGpu() const { return m_impl->gpu != nullptr; }
+const std::string& FrameRenderer::rendererName() const { return m_impl->rendererName; }
 const color::ColorConfig& FrameRenderer::colorConfig() const { return m_impl->config; }
 const render::PrepareStats& FrameRenderer::prepareStats() const { return m_impl->preparer.stats(); }
 std::optional<render::GpuRenderStats> FrameRenderer::gpuStats() const {
     if (!m_impl->gpu) return std::nullopt;
     return m_impl->gpu->stats();
 }
+const render::MarchSettings& FrameRenderer::marchSettings() const { return m_impl->settings; }
+int FrameRenderer::width() const { return m_impl->frameWidth; }
+int FrameRenderer::height() const { return m_impl->frameHeight; }
 
-image::Image FrameRenderer::renderDome(const scene::SceneState& state, FrameTimings* timings) {
+void FrameRenderer::setShaderSourceRoot(const std::filesystem::path& root) {
+    m_impl->makeCurrent();
+    if (m_impl->gpu) m_impl->gpu->setShaderSourceRoot(root);
+    if (m_impl->resampler) m_impl->resampler->setShaderSourceRoot(root);
+}
+
+void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& request) {
     Impl& m = *m_impl;
-    FrameTimings t;
-    auto t0 = Clock::now();
-    const render::RenderScene& scene = m.preparer.prepare(state);
-    t.prepare = since(t0);
+    m.makeCurrent();
+    m.job.reset();
+    if (request.coarseLevel < 0 || request.coarseLevel > 8)
+        throw Error("coarse level must be in [0, 8] (got " + std::to_string(request.coarseLevel) + ")");
+    auto job = std::make_unique<Impl::Job>();
+    const auto t0 = Clock::now();
+    job->scene = &m.preparer.prepare(state);
+    job->timings.prepare = since(t0);
+    job->view = request.view;
+    job->direct = request.view == FrameView::Dome && m.options.domePath == DomePath::Direct;
 
-    const fisheye::DomemasterSpec dome = m.spec(state);
-    const int face = m.options.faceSize > 0 ? m.options.faceSize : fisheye::fullResolutionFaceSize(dome);
-    // The faces are rendered in dome space: cube = domeFromCamera · camera (fisheye/domemaster.h).
-    const glm::dmat3 cubeToCamera = glm::transpose(fisheye::domeFromCamera(dome));
-    const render::RenderCamera camera = render::renderCamera(state.camera);
-    // The preset's multires levels lowered to what this scene and camera need (issue 10 item 3;
-    // docs/accuracy.md "Automatic multires levels"): one camera position for all faces.
-    const render::MarchSettings settings =
-        render::autoMarchSettings(render::presetSettings(quality(state)), scene, camera.position);
+    // The one decision of the march settings (render/auto_quality.h); the coarse level and an
+    // explicit multires choice on top.
+    render::MarchSettings s = render::frameMarchSettings(m.quality(state), *job->scene, state.camera.position);
+    if (request.multiresLevels) s.multiresLevels = *request.multiresLevels;
+    s.stepVoxels *= double(1 << request.coarseLevel);
+    s.drawStars = request.drawStars;
+    job->settings = s;
 
-    t0 = Clock::now();
-    const image::CubeMap cube = render::renderCube(scene, camera, cubeToCamera, face,
-                                                   fisheye::neededFaceRects(dome.fovDegrees, face),
-                                                   settings, m.gpu.get());
-    t.rayCasting = since(t0);
+    m.planViews(*job, state, request);
+    for (const render::View& v : job->views)
+        job->images.emplace_back(v.width, v.height, std::vector<std::string>{"R", "G", "B"});
+    job->tiles = planTiles(job->views, job->keep, s.multiresLevels, request.tileSize);
+    job->tilesLeft.assign(job->views.size(), 0);
+    for (const Tile& t : job->tiles) ++job->tilesLeft[std::size_t(t.view)];
+    m.job = std::move(job);
+}
 
-    t0 = Clock::now();
-    const fisheye::ResampleOptions ro{.supersample = m.options.supersample};
-    image::Image img;
-    if (m.resampler) {
-        const gl::Texture tex = fisheye::uploadCubeMap(cube);
-        img = m.resampler->resample(tex.id(), dome, ro);
-    } else {
-        img = fisheye::resampleToDomemaster(cube, dome, ro);
+bool FrameRenderer::refine(double budgetSeconds) {
+    Impl& m = *m_impl;
+    DD_CHECK(m.job);
+    Impl::Job& job = *m.job;
+    m.makeCurrent();
+    const auto start = Clock::now();
+    try {
+        if (job.next == job.tiles.size()) {
+            // All tiles done: the frame, in a call of its own, so that one call costs about the
+            // budget or the finish (upload and resample), not both.
+            m.finish(job);
+            m.job.reset();
+            return true;
+        }
+        render::MarchSettings tileSettings = job.settings;
+        tileSettings.drawStars = false;
+        do {
+            const Tile& t = job.tiles[job.next];
+            render::View view = job.views[std::size_t(t.view)];
+            view.region = t.rendered;
+            const image::Image part = m.renderTile(view, tileSettings);
+            image::Image& out = job.images[std::size_t(t.view)];
+            for (int y = t.keep.y0; y < t.keep.y1; ++y)
+                for (int x = t.keep.x0; x < t.keep.x1; ++x)
+                    for (std::size_t c = 0; c < 3; ++c) out.at(x, y, c) = part.at(x, y, c);
+            // A star's footprint spans tiles, and finding its transmittance is a CPU march: the
+            // stars are added once the view's last tile is in, over the pixels the frame uses,
+            // after the march (as GpuRenderer::render and renderCpu do within one call).
+            if (--job.tilesLeft[std::size_t(t.view)] == 0 && job.settings.drawStars) {
+                render::View whole = job.views[std::size_t(t.view)];
+                whole.region = job.keep[std::size_t(t.view)];
+                render::drawStarsCpu(*job.scene, whole, job.settings, out);
+            }
+            ++job.next;
+        } while (job.next < job.tiles.size() && since(start) < budgetSeconds);
+    } catch (...) {
+        m.job.reset();
+        throw;
     }
-    t.resampling = since(t0);
+    job.timings.rayCasting += since(start);
+    return false;
+}
+
+void FrameRenderer::abandon() { m_impl->job.reset(); }
+bool FrameRenderer::refining() const { return m_impl->job != nullptr; }
+int FrameRenderer::tilesDone() const { return m_impl->job ? int(m_impl->job->next) : 0; }
+int FrameRenderer::tileCount() const { return m_impl->job ? int(m_impl->job->tiles.size()) : 0; }
+
+image::Image FrameRenderer::render(const scene::SceneState& state, const FrameRequest& request,
+                                   FrameTimings* timings) {
+    renderInPlace(state, request, timings);
+    return lastFrame();
+}
+
+void FrameRenderer::renderInPlace(const scene::SceneState& state, const FrameRequest& request,
+                                  FrameTimings* timings) {
+    FrameRequest whole = request;
+    whole.tileSize = 0;  // one tile per view
+    begin(state, whole);
+    while (!refine(std::numeric_limits<double>::infinity())) {
+    }
     if (timings) {
-        timings->prepare = t.prepare;
-        timings->rayCasting = t.rayCasting;
-        timings->resampling = t.resampling;
+        timings->prepare = m_impl->timings.prepare;
+        timings->rayCasting = m_impl->timings.rayCasting;
+        timings->resampling = m_impl->timings.resampling;
     }
+}
+
+image::Image FrameRenderer::lastFrame() const {
+    const Impl& m = *m_impl;
+    if (!m.frameOnGpu) return m.frame;
+    m.makeCurrent();
+    image::Image img(m.frameWidth, m.frameHeight, {"R", "G", "B", "A"});
+    glGetNamedBufferSubData(m.pixels.id(), 0, GLsizeiptr(img.pixels.size() * sizeof(float)), img.pixels.data());
+    if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+        throw Error("OpenGL error 0x" + std::to_string(e) + " while reading a frame back");
     return img;
 }
 
-image::Image FrameRenderer::preview(const scene::SceneState& state, const image::Image& dome) const {
-    image::Image p = dome;
+GLuint FrameRenderer::texture() {
+    Impl& m = *m_impl;
+    if (!m.gpu || m.frameWidth == 0) return 0;
+    if (m.textureCurrent) return m.texture.id();
+    m.makeCurrent();
+    if (!m.texture.id() || m.textureWidth != m.frameWidth || m.textureHeight != m.frameHeight) {
+        GLuint id = 0;
+        glCreateTextures(GL_TEXTURE_2D, 1, &id);
+        glTextureStorage2D(id, 1, GL_RGBA32F, m.frameWidth, m.frameHeight);
+        glTextureParameteri(id, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTextureParameteri(id, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTextureParameteri(id, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTextureParameteri(id, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        m.texture = gl::Texture(id);
+        m.textureWidth = m.frameWidth;
+        m.textureHeight = m.frameHeight;
+    }
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    if (m.frameOnGpu) {
+        // The resampler's buffer becomes the texture through a pixel-unpack copy, without leaving
+        // the GPU.
+        glMemoryBarrier(GL_PIXEL_BUFFER_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT);
+        glBindBuffer(GL_PIXEL_UNPACK_BUFFER, m.pixels.id());
+        glTextureSubImage2D(m.texture.id(), 0, 0, 0, m.frameWidth, m.frameHeight, GL_RGBA, GL_FLOAT, nullptr);
+        glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+    } else {
+        glTextureSubImage2D(m.texture.id(), 0, 0, 0, m.frameWidth, m.frameHeight, GL_RGBA, GL_FLOAT,
+                            m.frame.pixels.data());
+    }
+    m.textureCurrent = true;
+    return m.texture.id();
+}
+
+image::Image FrameRenderer::preview(const scene::SceneState& state, const image::Image& frame) const {
+    image::Image p = frame;
     color::DisplayOptions d;
     d.display = state.output.ocioDisplay;
     d.view = state.output.ocioView;
@@ -139,9 +477,9 @@ image::Image FrameRenderer::preview(const scene::SceneState& state, const image:
     return p;
 }
 
-void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& dome,
+void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& frame,
                             const FrameFiles& files, FrameTimings* timings,
-                            image::Image* previewOut) {
+                            image::Image* previewOut, FrameView view) {
     Impl& m = *m_impl;
     double colorTime = 0, writeTime = 0;
 
@@ -151,11 +489,15 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
     stamps[k_stampVersion] = std::string(versionString());
     stamps[k_stampShowHash] = hex16(state.show.sourceHash);
     stamps[k_stampQuality] = std::string(scene::toString(quality(state)));
+    stamps[k_stampRenderer] = m.rendererName;
+    stamps[k_stampView] = std::string(toString(view));
+    if (view == FrameView::Cube)
+        stamps["dustdome:cubeFaces"] = "+x -x +y -y +z -z, left to right, in dome space (the tilt applied)";
 
     // The display-referred preview: the show's display and view, exposure before the view.
     if (!files.png.empty() || previewOut) {
         auto t0 = Clock::now();
-        image::Image p = preview(state, dome);
+        image::Image p = preview(state, frame);
         colorTime += since(t0);
         if (!files.png.empty()) {
             t0 = Clock::now();
@@ -175,7 +517,7 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
     // Delivery: scene-linear in the show's EXR space (ACES2065-1 by default), exposure applied.
     if (!files.exr.empty()) {
         auto t0 = Clock::now();
-        image::Image img = dome;
+        image::Image img = frame;
         color::SceneLinearOptions lin;
         lin.space = state.output.exrColorspace;
         lin.exposureStops = state.camera.exposure;
@@ -188,7 +530,6 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
         exr.pixelType = files.exrPixelType;
         exr.attributes.strings = stamps;
         exr.attributes.strings[k_stampColorspace] = toDelivery.space();
-        exr.attributes.strings["dustdome:view"] = "dome";
         exr.attributes.ints[k_stampFrame] = int(state.time.frame);
         exr.attributes.floats[k_stampTime] = float(state.time.seconds);
         exr.attributes.chromaticities = toDelivery.chromaticities();
@@ -202,10 +543,10 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
 }
 
 FrameTimings FrameRenderer::renderFrame(const scene::SceneState& state, const FrameFiles& files,
-                                        image::Image* previewOut) {
+                                        image::Image* previewOut, const FrameRequest& request) {
     FrameTimings t;
-    const image::Image dome = renderDome(state, &t);
-    deliver(state, dome, files, &t, previewOut);
+    const image::Image frame = render(state, request, &t);
+    deliver(state, frame, files, &t, previewOut, request.view);
     return t;
 }
 

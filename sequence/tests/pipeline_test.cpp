@@ -6,6 +6,9 @@
 #include "dustdome/sequence/sequence.h"
 
 #include "dustdome/color/processors.h"
+#include "dustdome/fisheye/domemaster.h"
+#include "dustdome/fisheye/gpu_resample.h"
+#include "dustdome/render/scene_preparer.h"
 #include "dustdome/image/exr.h"
 #include "dustdome/image/png.h"
 #include "dustdome/timeline/show.h"
@@ -13,6 +16,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
+
+#include <glm/geometric.hpp>
+#include <glm/matrix.hpp>
 #include <cstdlib>
 #include <filesystem>
 
@@ -101,12 +108,12 @@ TEST_F(Pipeline, OnlyRaysAreRecomputedWhenPerFrameParametersChange) {
     FrameRenderer r(ro);
     scene::SceneState state;
     s.evaluateFrame(0, state);
-    r.renderDome(state);
+    r.render(state);
     const render::PrepareStats prep = r.prepareStats();
     const std::optional<render::GpuRenderStats> gpu = r.gpuStats();
     for (std::int64_t f = 1; f <= 3; ++f) {
         s.evaluateFrame(f, state);
-        r.renderDome(state);
+        r.render(state);
     }
     EXPECT_EQ(r.prepareStats().dustBuilds, prep.dustBuilds);
     EXPECT_EQ(r.prepareStats().illuminationBuilds, prep.illuminationBuilds);
@@ -126,7 +133,7 @@ TEST_F(Pipeline, TheExrIsTheDomeInTheDeliverySpaceWithExposureAndStamps) {
     ro.tableParams = smallTables();
     FrameRenderer r(ro);
     const scene::SceneState state = s.evaluateFrame(2);
-    const image::Image dome = r.renderDome(state);
+    const image::Image dome = r.render(state);
     ASSERT_EQ(dome.width, 32);
     FrameFiles files;
     files.exr = dir / "f.exr";
@@ -157,11 +164,138 @@ TEST_F(Pipeline, TheExrIsTheDomeInTheDeliverySpaceWithExposureAndStamps) {
     EXPECT_FLOAT_EQ(a.floats[k_stampTime], 0.2f);
     EXPECT_EQ(a.strings[k_stampQuality], "draft");
     EXPECT_EQ(a.strings[k_stampColorspace], "ACES2065-1");
+    EXPECT_EQ(a.strings[k_stampView], "dome");
+    ASSERT_TRUE(r.usesGpu()) << "a GL test: the GPU must have rendered it";
+    EXPECT_EQ(a.strings[k_stampRenderer], r.rendererName());
+    EXPECT_NE(a.strings[k_stampRenderer], "cpu");
     EXPECT_EQ(a.strings[k_stampShowHash].size(), 16u);
     EXPECT_NE(a.strings[k_stampParameters].find("\"frame\": 2"), std::string::npos)
         << a.strings[k_stampParameters];
     ASSERT_TRUE(a.chromaticities);
     EXPECT_NEAR(a.chromaticities->white[0], 0.32168, 1e-5);  // ACES white point (SMPTE ST 2065-1)
+}
+
+// Largest absolute difference and the largest value of `a`, over R, G, B (A too when both have it).
+struct Difference {
+    double max = 0, peak = 0;
+};
+Difference difference(const image::Image& a, const image::Image& b) {
+    EXPECT_EQ(a.width, b.width);
+    EXPECT_EQ(a.height, b.height);
+    Difference d;
+    const std::size_t channels = std::min(a.channelCount(), b.channelCount());
+    for (int y = 0; y < std::min(a.height, b.height); ++y)
+        for (int x = 0; x < std::min(a.width, b.width); ++x)
+            for (std::size_t c = 0; c < channels; ++c) {
+                d.max = std::max(d.max, std::abs(double(a.at(x, y, c)) - double(b.at(x, y, c))));
+                d.peak = std::max(d.peak, std::abs(double(a.at(x, y, c))));
+            }
+    return d;
+}
+
+TEST_F(Pipeline, EveryViewShowsTheSamePixelsAtFinalWithMultires) {
+    // Issue 17: `still --view perspective|cube` once used the preset's fixed multires levels
+    // while the dome path applied the automatic rule, and the dome's faces were rendered only
+    // over the texels the dome samples, so that the multires filters read zeros at their edges.
+    // One frame of a dense nebula at final, where the rule keeps 2 of the preset's 3 levels:
+    //  - the domemaster is the resampling of the cube view's whole faces, exactly;
+    //  - a 90° square perspective image is the cube's front face (-z, mirrored left to right by
+    //    GL's cube-map convention) to float rounding.
+    scene::SceneState state =
+        timeline::Show::load(fs::path(DUSTDOME_SOURCE_DIR) / "preview/tests/data/dense.yaml").evaluateFrame(4);
+    state.dome.tiltDeg = 0.0;  // the front face looks where the camera looks
+    state.camera.perspectiveFovDeg = 90.0;
+    FrameRendererOptions ro;
+    ro.faceSize = 64;
+    ro.tableParams = smallTables();
+    FrameRenderer r(ro);
+    ASSERT_EQ(r.quality(state), scene::QualityPreset::Final);
+    const image::Image dome = r.render(state);
+    const int levels = r.marchSettings().multiresLevels;
+    EXPECT_EQ(levels, 2) << "the test needs the rule to keep some but not all of final's levels";
+    FrameRequest cubeView;
+    cubeView.view = FrameView::Cube;
+    const image::Image strip = r.render(state, cubeView);
+    EXPECT_EQ(r.marchSettings().multiresLevels, levels);
+    ASSERT_EQ(strip.width, 6 * 64);
+    FrameRequest perspectiveView;
+    perspectiveView.view = FrameView::Perspective;
+    perspectiveView.width = perspectiveView.height = 64;
+    const image::Image perspective = r.render(state, perspectiveView);
+    EXPECT_EQ(r.marchSettings().multiresLevels, levels);
+
+    image::CubeMap cube(64, {"R", "G", "B", "A"});
+    for (int f = 0; f < 6; ++f)
+        for (int y = 0; y < 64; ++y)
+            for (int x = 0; x < 64; ++x)
+                for (std::size_t c = 0; c < 4; ++c) cube.faces[std::size_t(f)].at(x, y, c) = strip.at(64 * f + x, y, c);
+    const fisheye::DomemasterSpec spec{state.dome.size, state.dome.fovDeg, 0.0};
+    const gl::Texture texture = fisheye::uploadCubeMap(cube);
+    const image::Image resampled = fisheye::GpuResampler().resample(texture.id(), spec);
+    const Difference d = difference(dome, resampled);
+    EXPECT_GT(d.peak, 0.01);
+    EXPECT_EQ(d.max, 0.0) << "the dome is not the resampled cube view (peak " << d.peak << ")";
+
+    image::Image front(64, 64, {"R", "G", "B"});
+    const image::Image& minusZ = cube.face(image::CubeFace::NegZ);
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x)
+            for (std::size_t c = 0; c < 3; ++c) front.at(x, y, c) = minusZ.at(63 - x, y, c);
+    const Difference p = difference(perspective, front);
+    EXPECT_GT(p.peak, 0.01);
+    // The same rays up to the last bit of their directions (two matrices that are one in exact
+    // arithmetic), each march a sum of ~10³ float steps: 1e-5 of the peak.
+    EXPECT_LE(p.max, 1e-5 * p.peak) << "the perspective image is not the cube's front face";
+}
+
+TEST_F(Pipeline, TheStarIsDrawnWhereTheDomemasterGeometryPutsIt) {
+    // The star's image on the delivered frame: the brightest pixel of a 96² domemaster lies
+    // within a pixel of where fisheye::domeToImage puts the star's direction (camera-local, then
+    // dome space by the tilt), away from the frame's centre.
+    const timeline::Show s = show();
+    scene::SceneState state = s.evaluateFrame(0);
+    state.dome.size = 96;
+    state.stars[0].luminosity = 1e4;  // its point image outshines the dust it lights
+    FrameRendererOptions ro;
+    ro.tableParams = smallTables();
+    FrameRenderer r(ro);
+    const image::Image dome = r.render(state);
+    const render::RenderCamera camera = render::renderCamera(state.camera);
+    const fisheye::DomemasterSpec spec{96, state.dome.fovDeg, state.dome.tiltDeg};
+    const glm::dvec3 local = glm::transpose(camera.orientation) * (state.stars[0].position - camera.position);
+    const std::optional<glm::dvec2> p = fisheye::domeToImage(spec, fisheye::domeFromCamera(spec) * local);
+    ASSERT_TRUE(p.has_value());
+    EXPECT_GT(glm::length(*p - glm::dvec2(48.0)), 10.0) << "the star should not sit at the zenith";
+    int bx = 0, by = 0;
+    float best = -1.0f;
+    for (int y = 0; y < 96; ++y)
+        for (int x = 0; x < 96; ++x)
+            if (dome.at(x, y, 1) > best) {
+                best = dome.at(x, y, 1);
+                bx = x;
+                by = y;
+            }
+    EXPECT_LE(std::abs(bx + 0.5 - p->x), 1.0) << "star at " << p->x << ", " << p->y;
+    EXPECT_LE(std::abs(by + 0.5 - p->y), 1.0) << "star at " << p->x << ", " << p->y;
+}
+
+TEST_F(Pipeline, NewDustInPlaceOfTheOldIsWhatTheNextFrameShows) {
+    // Issue 17 item 3, end to end: the preparer frees the old dust before it builds the next, so
+    // the allocator may put the new grids where the old were; the GPU must not show the old
+    // textures. A, B, A: the third frame is the first, pixel for pixel, and B differs.
+    const timeline::Show s = show();
+    FrameRendererOptions ro;
+    ro.faceSize = 16;
+    ro.tableParams = smallTables();
+    FrameRenderer r(ro);
+    scene::SceneState a = s.evaluateFrame(1), b = a;
+    b.nebula.dust.generator.seed = a.nebula.dust.generator.seed + 1;
+    const image::Image first = r.render(a);
+    const image::Image other = r.render(b);
+    const image::Image again = r.render(a);
+    EXPECT_GT(difference(first, other).max, 1e-4 * difference(first, other).peak);
+    EXPECT_EQ(difference(first, again).max, 0.0);
+    EXPECT_EQ(r.prepareStats().dustBuilds, 3);
 }
 
 TEST_F(Pipeline, ResumeRedoesOnlyMissingAndBrokenFrames) {

@@ -243,7 +243,7 @@ std::string formatRenderBench(const RenderBenchResult& r) {
     char line[256];
     std::snprintf(line, sizeof line,
                   "%dx%d from a %d^3 nebula, step %.3g voxel, min transmittance %.3g (draft preset unless "
-                  "set), %.1f M samples per frame, median of %d\n",
+                  "set), %.4g M samples per frame, median of %d\n",
                   r.size, r.size, r.resolution, r.stepVoxels, r.minTransmittance, r.samplesPerFrame / 1e6,
                   r.repetitions);
     s += line;

@@ -25,6 +25,7 @@ namespace dustdome::farm {
 struct RenderSettings {
     sequence::OutputSettings output;  // --out --pattern --quality --size --float --png
     bool cpu = false;                 // --cpu
+    bool allowCpuFallback = false;    // --allow-cpu-fallback
     int faceSize = 0;                 // --face-size; 0: the render's default
     std::filesystem::path ocio;       // --ocio; empty: $OCIO or the built-in config
 };

@@ -19,6 +19,11 @@
 
 namespace dustdome::preview {
 
+// The adaptive quality ladder (issue [preview] item 1: coarser while things move): level 0 is the
+// refined frame; level k renders 1/2^k of the pixels per axis with a march step 2^k times longer
+// (sequence::FrameRequest::coarseLevel), about 8^k times fewer samples.
+inline constexpr int k_coarsestLevel = 3;
+
 struct PreviewOptions {
     std::filesystem::path show;
     int size = 512;                 // domemaster edge in pixels

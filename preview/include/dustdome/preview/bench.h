@@ -1,9 +1,10 @@
 #pragma once
-// `dustdome bench preview`: the preview's frame rate on the code path of its window (evaluate,
-// prepare, GPU cube faces, GPU fisheye, OCIO GPU display pass), drawn into an offscreen
+// `dustdome bench preview`: the preview's frame rate on the code path of its window (the frame
+// pipeline in the window's context: evaluate, prepare, GPU cube faces, GPU fisheye; then the OCIO
+// GPU display pass), drawn into an offscreen
 // framebuffer instead of a window, at each level of the adaptive quality ladder. Needs a current
 // GL 4.5 context.
-#include "dustdome/preview/frame_renderer.h"
+#include "dustdome/preview/app.h"
 
 #include <array>
 #include <cstddef>

@@ -54,7 +54,9 @@ public:
                    const render::MarchSettings& settings) const;
 
     void apply(scene::SceneState& state) const;
-    void apply(render::MarchSettings& settings) const;
+    // The multires levels asked for (the frame pipeline's FrameRequest::multiresLevels), or
+    // nothing: the automatic rule's.
+    std::optional<int> multiresLevels() const;
 
     bool empty() const;
 

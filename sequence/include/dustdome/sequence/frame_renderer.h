@@ -1,15 +1,26 @@
 #pragma once
-// One delivered domemaster frame from an evaluated scene (issue 7): ScenePreparer → the cube
-// faces the dome needs (render::renderCube, GPU ray-caster when there is a GL context) → cube to
-// fisheye (fisheye::GpuResampler with a context, the CPU resampler otherwise) → exposure and the
-// OCIO transforms (scene-linear EXR space, display/view for PNG previews) → atomic writes.
-// One GL context, one ray-caster, one resampler and one ScenePreparer live across frames, so
-// between frames only what changed is recomputed (ScenePreparer, GpuRenderer stats).
+// The frame pipeline (DESIGN.md "Data flow", issue 17): one object from an evaluated scene to a
+// finished, stamped frame, and the only one. `dustdome render`, `still` (every view), `demo`, the
+// farm's tasks, the live preview and the tests all render through it:
+//
+//   ScenePreparer (only what changed) → the march settings (render::frameMarchSettings: the
+//   quality preset and the automatic multires rule; an explicit multires choice of the preview
+//   overrides the rule) → the views the frame needs, ray-cast tile by tile (the cube faces a
+//   domemaster samples, or the domemaster itself, or a perspective image, or all six faces) →
+//   the stars' images → cube to fisheye (GPU resampler, or the CPU's) → exposure and OCIO →
+//   stamps → atomic writes.
+//
+// A blocking frame and a progressively refined one (the preview's) are the same computation:
+// render() is begin() and refine() until the frame is complete, so a refined preview frame is
+// the delivered frame pixel for pixel. One GL context, ray-caster, resampler and preparer live
+// across frames, so that between frames only what changed is recomputed.
 #include "dustdome/color/config.h"
 #include "dustdome/image/exr.h"
 #include "dustdome/render/gpu_renderer.h"
 #include "dustdome/render/scene_preparer.h"
 #include "dustdome/scene/scene.h"
+
+#include <epoxy/gl.h>
 
 #include <filesystem>
 #include <map>
@@ -19,25 +30,65 @@
 
 namespace dustdome::sequence {
 
+// What a frame shows.
+enum class FrameView {
+    Dome,         // the domemaster (DESIGN.md "Conventions")
+    Perspective,  // the camera's perspective image (camera.perspective_fov)
+    Cube,         // the six cube faces in dome space (the tilt applied), side by side
+};
+
+// How a domemaster is made. CubeFaces (the default, the batch renderer's): the cube faces the
+// dome samples, resampled. Direct: the domemaster ray-cast itself (fisheye::domemasterView), one
+// ray per pixel centre inside the circle, for a 180° dome π/4 N² rays instead of 3 (2N/π)², and
+// no resampling; it differs from the cube-face frame by the resampling's interpolation (the
+// stars' footprints are drawn in the fisheye instead of the faces). The face size then scales the
+// domemaster: N · faceSize / fullResolutionFaceSize (so that the quality ladder works alike).
+enum class DomePath { CubeFaces, Direct };
+
 struct FrameRendererOptions {
-    bool cpuOnly = false;                            // never try a GL context
-    std::optional<std::filesystem::path> ocioConfig; // --ocio; else $OCIO, else the built-in one
-    std::optional<scene::QualityPreset> quality;     // overrides the show's
-    std::optional<int> size;                         // overrides the show's domemaster size
-    int faceSize = 0;                                // 0: fisheye::fullResolutionFaceSize
-    int supersample = 2;                             // stratified n x n per domemaster pixel
+    // Where the frame is ray-cast. By default on the GPU in a headless GL context made here; when
+    // none can be made the constructor throws, listing each EGL attempt, unless
+    // allowCpuFallback (then the CPU reference, with a note on stderr). cpuOnly: the CPU
+    // reference ray-caster and resampler, no GL at all. useCurrentContext: the caller's current
+    // GL 4.5 context (the preview's window, tests).
+    bool cpuOnly = false;
+    bool allowCpuFallback = false;
+    bool useCurrentContext = false;
     bool quietFallback = false;  // no stderr note when falling back to the CPU
+    std::optional<std::filesystem::path> ocioConfig;  // --ocio; else $OCIO, else the built-in one
+    std::optional<scene::QualityPreset> quality;      // overrides the show's
+    std::optional<int> size;                          // overrides the show's domemaster size
+    int faceSize = 0;                                 // 0: fisheye::fullResolutionFaceSize
+    int supersample = 2;                              // stratified n x n per domemaster pixel
+    DomePath domePath = DomePath::CubeFaces;
     // The scattering tables' grid, photons and seed (tests use small ones); the cache folder
     // is $DUSTDOME_CACHE_DIR or the default (optics/table_cache.h) unless set.
     optics::ScatteringTableParams tableParams;
     std::filesystem::path cacheDirectory;
 };
 
+// One frame to render of an evaluated scene.
+struct FrameRequest {
+    FrameView view = FrameView::Dome;
+    int width = 1024, height = 576;  // Perspective: the image (before the coarse level)
+    // The preview's adaptive quality while things move: level k renders 1/2^k of the pixels per
+    // axis (cube faces, the direct domemaster or the perspective image; a domemaster keeps its
+    // size) with a march step 2^k times longer, about 8^k times fewer samples. 0: the frame as
+    // delivered.
+    int coarseLevel = 0;
+    // An explicit number of multires levels (the preview's `multires` key) instead of the
+    // automatic rule's.
+    std::optional<int> multiresLevels;
+    bool drawStars = true;  // false only for measurements of the dust alone (bench preview)
+    // begin(): tiles of tileSize² pixels of each view (0: one tile per view, as render()).
+    int tileSize = 0;
+};
+
 // Wall-clock seconds per phase of one frame.
 struct FrameTimings {
     double prepare = 0;     // ScenePreparer (volumes, depths, tables when they changed)
-    double rayCasting = 0;  // the cube faces
-    double resampling = 0;  // cube to fisheye
+    double rayCasting = 0;  // the views (cube faces, fisheye or perspective) and the stars
+    double resampling = 0;  // cube to fisheye (and the frame's assembly)
     double color = 0;       // exposure + OCIO (delivery and preview)
     double writing = 0;     // EXR (and PNG) encoding and the atomic writes
     double total() const { return prepare + rayCasting + resampling + color + writing; }
@@ -49,44 +100,89 @@ struct FrameFiles {
     std::filesystem::path png;
     image::ExrPixelType exrPixelType = image::ExrPixelType::Half;
     // Extra stamps (EXR string attributes and PNG tEXt chunks); the standard ones of frames.h
-    // (show, frame, time, parameters, version, show hash, quality, colour space) are always set.
+    // (show, frame, time, parameters, version, show hash, quality, renderer, view, colour space)
+    // are always set.
     std::map<std::string, std::string> extraStamps;
 };
 
 class FrameRenderer {
 public:
+    // Throws dustdome::Error when no GL context can be made (see FrameRendererOptions).
     explicit FrameRenderer(const FrameRendererOptions& options = {});
     ~FrameRenderer();
     FrameRenderer(const FrameRenderer&) = delete;
     FrameRenderer& operator=(const FrameRenderer&) = delete;
 
-    // The domemaster in the working space (scene-linear, premultiplied RGBA, no exposure).
-    image::Image renderDome(const scene::SceneState& state, FrameTimings* timings = nullptr);
+    // The frame in the working space: scene-linear, premultiplied RGBA (alpha the circle's
+    // coverage for a domemaster, 1 for perspective and cube images), no exposure. Abandons a
+    // refinement in progress.
+    image::Image render(const scene::SceneState& state, const FrameRequest& request = {},
+                        FrameTimings* timings = nullptr);
+    // The same frame, kept where it was made (texture(), lastFrame()): no read-back from the GPU
+    // (the preview shows the texture).
+    void renderInPlace(const scene::SceneState& state, const FrameRequest& request = {},
+                       FrameTimings* timings = nullptr);
 
-    // Colour-converts `dome` (from renderDome for `state`) and writes the files. When
-    // previewOut is given it receives the display-referred preview (straight alpha) even when
-    // no PNG is written.
-    void deliver(const scene::SceneState& state, const image::Image& dome, const FrameFiles& files,
-                 FrameTimings* timings = nullptr, image::Image* previewOut = nullptr);
+    // Progressive refinement (the preview's; docs/preview.md "Adaptive quality"): the frame of
+    // render(state, request), a tile at a time, so that a window stays responsive. The state is
+    // prepared now; the last frame stays (texture(), lastFrame()) until the new one is
+    // complete. Tiles are rendered with the margin that multires levels need, so the result is
+    // render()'s pixel for pixel.
+    void begin(const scene::SceneState& state, const FrameRequest& request);
+    // Renders tiles until `budgetSeconds` of wall time have passed (at least one tile); the call
+    // after the last tile assembles the frame (resampling a domemaster), which becomes the last
+    // frame, and returns true. Throws what the renderer throws (the refinement is abandoned).
+    bool refine(double budgetSeconds);
+    void abandon();
+    bool refining() const;
+    int tilesDone() const;
+    int tileCount() const;
 
-    // renderDome + deliver.
+    // The last complete frame (render() or a finished refinement), channels R, G, B, A.
+    image::Image lastFrame() const;
+    // The same as an RGBA32F texture, row 0 the top row, without leaving the GPU where the frame
+    // was made there; 0 on the CPU. Valid until the next frame completes.
+    GLuint texture();
+    int width() const;  // of the last frame
+    int height() const;
+    // The settings the last frame was marched with (begin() sets them).
+    const render::MarchSettings& marchSettings() const;
+
+    // Colour-converts `frame` (from render() for `state`) and writes the files. When previewOut
+    // is given it receives the display-referred preview (straight alpha) even when no PNG is
+    // written. `view` is what the frame shows (stamped).
+    void deliver(const scene::SceneState& state, const image::Image& frame, const FrameFiles& files,
+                 FrameTimings* timings = nullptr, image::Image* previewOut = nullptr,
+                 FrameView view = FrameView::Dome);
+
+    // render() + deliver().
     FrameTimings renderFrame(const scene::SceneState& state, const FrameFiles& files,
-                             image::Image* previewOut = nullptr);
+                             image::Image* previewOut = nullptr, const FrameRequest& request = {});
 
     // The preview of a working-space image through the show's display/view and exposure.
-    image::Image preview(const scene::SceneState& state, const image::Image& dome) const;
+    image::Image preview(const scene::SceneState& state, const image::Image& frame) const;
 
     scene::QualityPreset quality(const scene::SceneState& state) const;
     int domeSize(const scene::SceneState& state) const;
     bool usesGpu() const;
+    // What ray-casts: the GL vendor and renderer ("Mesa llvmpipe (LLVM 15.0.6, 256 bits)"), or
+    // "cpu". Stamped in every frame (k_stampRenderer).
+    const std::string& rendererName() const;
     const color::ColorConfig& colorConfig() const;
     const render::PrepareStats& prepareStats() const;
     // The ray-caster's upload counts, or nothing on the CPU.
     std::optional<render::GpuRenderStats> gpuStats() const;
+    // Read the ray-caster's and the resampler's compute shaders from this source tree (the
+    // preview's hot reload; render::GpuRenderer::setShaderSourceRoot, fisheye::GpuResampler's).
+    // Throws gl::ShaderError when resample.comp does not compile; march.comp is compiled by the
+    // next render, which throws then.
+    void setShaderSourceRoot(const std::filesystem::path& root);
 
 private:
     struct Impl;
     std::unique_ptr<Impl> m_impl;
 };
+
+std::string_view toString(FrameView view);  // "dome", "perspective", "cube"
 
 }  // namespace dustdome::sequence

@@ -36,6 +36,9 @@ inline constexpr const char* k_stampVersion = "dustdome:version";        // stri
 inline constexpr const char* k_stampShowHash = "dustdome:showHash";      // string: 16 hex digits
 inline constexpr const char* k_stampQuality = "dustdome:quality";        // draft|preview|final
 inline constexpr const char* k_stampColorspace = "dustdome:colorspace";  // EXR only
+// What ray-cast the frame: the GL vendor and renderer, or "cpu" (issue 17 item 4).
+inline constexpr const char* k_stampRenderer = "dustdome:renderer";
+inline constexpr const char* k_stampView = "dustdome:view";  // dome|perspective|cube
 
 // One inclusive range of frames.
 struct FrameRange {

@@ -26,6 +26,7 @@ struct RenderOptions {
     bool resume = false;             // skip frames whose files are complete and valid
     bool contactSheet = false;       // also write layout.contactSheetFile()
     bool cpu = false;                // CPU ray-caster and resampler
+    bool allowCpuFallback = false;   // the CPU when no GL context can be made (else an error)
     bool quiet = false;              // no progress output
     std::optional<std::filesystem::path> ocio;
     int faceSize = 0;  // 0: full resolution for the dome
