@@ -31,6 +31,7 @@ void printInfo() {
         const gl::ContextInfo& g = ctx->info();
         std::printf("EGL: %s (%s, EGL %s)\n", g.platform.c_str(), g.eglVendor.c_str(),
                     g.eglVersion.c_str());
+        if (!g.deviceChoice.empty()) std::printf("EGL device: %s\n", g.deviceChoice.c_str());
         std::printf("GL vendor: %s\nGL renderer: %s%s\nGL version: %s\nGLSL version: %s\n",
                     g.vendor.c_str(), g.renderer.c_str(), g.software ? " (software)" : "",
                     g.version.c_str(), g.glslVersion.c_str());

@@ -5,6 +5,7 @@
 #include <epoxy/egl.h>
 #include <epoxy/gl.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <string_view>
@@ -50,6 +51,7 @@ struct Attempt {
     std::string platform;
     EGLDisplay display = EGL_NO_DISPLAY;
     std::string failure;
+    std::string choice;  // why this device was tried first (ContextInfo::deviceChoice)
 };
 
 // Tries to initialise display and create a current GL 4.5 core context on it.
@@ -113,6 +115,44 @@ std::string str(const GLubyte* s) { return s ? reinterpret_cast<const char*>(s) 
 
 }  // namespace
 
+std::vector<int> eglDeviceOrder(const std::vector<EglDeviceFacts>& devices,
+                                const char* cudaVisibleDevices, std::string* why) {
+    std::vector<int> order;
+    for (int i = 0; i < int(devices.size()); ++i)
+        if (!devices[std::size_t(i)].software) order.push_back(i);
+    const int count = int(order.size());
+    auto describe = [&](int device, const std::string& reason) {
+        if (why)
+            *why = "EGL device " + std::to_string(device) + " of " + std::to_string(devices.size()) +
+                   (reason.empty() ? "" : ": " + reason);
+    };
+    if (order.empty()) {
+        if (why) why->clear();
+        return order;
+    }
+    if (cudaVisibleDevices && *cudaVisibleDevices) {
+        // CUDA numbers the visible devices from 0 in the order of the list, and
+        // EGL_CUDA_DEVICE_NV gives a device's CUDA number in this process (NVIDIA's
+        // EGL_NV_device_cuda): the first of the list is the device numbered 0.
+        const auto it = std::find_if(order.begin(), order.end(), [&](int i) {
+            return devices[std::size_t(i)].cudaDevice == 0;
+        });
+        if (it != order.end()) {
+            const int chosen = *it;
+            order.erase(it);
+            order.insert(order.begin(), chosen);
+            describe(chosen, "CUDA device 0, the first of CUDA_VISIBLE_DEVICES=" +
+                                 std::string(cudaVisibleDevices));
+            return order;
+        }
+        describe(order.front(), "the first (no device is CUDA device 0 of CUDA_VISIBLE_DEVICES=" +
+                                    std::string(cudaVisibleDevices) + ")");
+        return order;
+    }
+    describe(order.front(), count > 1 ? "the first of " + std::to_string(count) + " GPUs" : "");
+    return order;
+}
+
 std::unique_ptr<HeadlessContext> HeadlessContext::create() {
     const char* forced = std::getenv("DUSTDOME_EGL_PLATFORM");
     const std::string want = forced ? forced : "";
@@ -139,16 +179,31 @@ std::unique_ptr<HeadlessContext> HeadlessContext::create() {
                 a.failure = "no EGL devices";
                 attempts.push_back(a);
             }
+            std::vector<EglDeviceFacts> facts(std::size_t(std::max(count, 0)));
             for (EGLint i = 0; i < count; ++i) {
                 const char* devExts = eglQueryDeviceStringEXT(devices[i], EGL_EXTENSIONS);
+                EglDeviceFacts& f = facts[std::size_t(i)];
+                f.software = hasExtension(devExts, "EGL_MESA_device_software");
+                EGLAttrib cuda = 0;
+                if (hasExtension(devExts, "EGL_NV_device_cuda") &&
+                    eglQueryDeviceAttribEXT(devices[i], EGL_CUDA_DEVICE_NV, &cuda))
+                    f.cudaDevice = int(cuda);
+                if (f.software) {
+                    Attempt d{"device " + std::to_string(i) + " (software)", EGL_NO_DISPLAY, {}};
+                    d.display = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr);
+                    software.push_back(d);
+                }
+            }
+            std::string why;
+            const std::vector<int> order = eglDeviceOrder(facts, std::getenv("CUDA_VISIBLE_DEVICES"), &why);
+            for (const int i : order) {
                 Attempt d{"device " + std::to_string(i), EGL_NO_DISPLAY, {}};
                 d.display = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr);
-                if (hasExtension(devExts, "EGL_MESA_device_software")) {
-                    d.platform += " (software)";
-                    software.push_back(d);
-                } else {
-                    attempts.push_back(d);
-                }
+                d.choice = i == order.front()
+                               ? why
+                               : "EGL device " + std::to_string(i) + " of " + std::to_string(count) +
+                                     ", after the one preferred (" + why + ") failed";
+                attempts.push_back(d);
             }
         }
     }
@@ -184,6 +239,7 @@ std::unique_ptr<HeadlessContext> HeadlessContext::create() {
         }
         ContextInfo& info = ctx->m_info;
         info.platform = a.platform;
+        info.deviceChoice = a.choice;
         info.eglVendor = eglQueryString(a.display, EGL_VENDOR);
         info.eglVersion = eglQueryString(a.display, EGL_VERSION);
         info.vendor = str(glGetString(GL_VENDOR));

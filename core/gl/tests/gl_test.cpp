@@ -9,6 +9,9 @@
 #include <glm/vec4.hpp>
 
 #include <cmath>
+#include <optional>
+#include <string>
+#include <vector>
 #include <cstdlib>
 #include <numbers>
 
@@ -47,6 +50,31 @@ TEST(HeadlessContext, SurfacelessPlatformWorksWhenForced) {
     auto ctx = HeadlessContext::create();
     unsetenv("DUSTDOME_EGL_PLATFORM");
     EXPECT_NE(ctx->info().platform.find("surfaceless"), std::string::npos);
+}
+
+TEST(EglDeviceChoice, TheDeviceCudaNumbersZeroComesFirstWhenCudaVisibleDevicesIsSet) {
+    // Stubbed device lists (issue 17 item 7): four GPUs as a Slurm node shows them, CUDA seeing
+    // only physical GPU 2 (CUDA_VISIBLE_DEVICES=2), which EGL_NV_device_cuda then numbers 0;
+    // llvmpipe as a software device is never among the hardware devices.
+    const std::vector<EglDeviceFacts> node = {{false, std::nullopt}, {false, std::nullopt}, {false, 0},
+                                              {false, std::nullopt}, {true, std::nullopt}};
+    std::string why;
+    EXPECT_EQ(eglDeviceOrder(node, "2", &why), (std::vector<int>{2, 0, 1, 3}));
+    EXPECT_EQ(why, "EGL device 2 of 5: CUDA device 0, the first of CUDA_VISIBLE_DEVICES=2");
+    // Two visible, in the list's order: CUDA numbers the first one 0.
+    const std::vector<EglDeviceFacts> two = {{false, 1}, {false, 0}};
+    EXPECT_EQ(eglDeviceOrder(two, "3,1", &why), (std::vector<int>{1, 0}));
+    // Without the variable: EGL's order, the first.
+    EXPECT_EQ(eglDeviceOrder(node, nullptr, &why), (std::vector<int>{0, 1, 2, 3}));
+    EXPECT_EQ(why, "EGL device 0 of 5: the first of 4 GPUs");
+    EXPECT_EQ(eglDeviceOrder(node, "", &why), (std::vector<int>{0, 1, 2, 3}));
+    // Set, but no device has a CUDA number (no NVIDIA driver): the first, saying so.
+    const std::vector<EglDeviceFacts> mesa = {{false, std::nullopt}, {false, std::nullopt}};
+    EXPECT_EQ(eglDeviceOrder(mesa, "0", &why), (std::vector<int>{0, 1}));
+    EXPECT_EQ(why, "EGL device 0 of 2: the first (no device is CUDA device 0 of CUDA_VISIBLE_DEVICES=0)");
+    // Only software devices: none to try here.
+    EXPECT_TRUE(eglDeviceOrder({{true, std::nullopt}}, "0", &why).empty());
+    EXPECT_TRUE(why.empty());
 }
 
 TEST(ComputeSmoke, ShaderResultsMatchTheCpu) {

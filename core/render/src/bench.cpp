@@ -1,5 +1,7 @@
 #include "dustdome/render/bench.h"
 
+#include "dustdome/render/auto_quality.h"
+
 #include "dustdome/base/check.h"
 #include "dustdome/gl/buffer.h"
 #include "dustdome/gl/shader.h"
@@ -387,8 +389,16 @@ PresetBenchResult runPresetBench(const PresetBenchOptions& options) {
         {"draft", scene::QualityPreset::Draft}, {"preview", scene::QualityPreset::Preview},
         {"final", scene::QualityPreset::Final}};
     for (const auto& [name, preset] : presets) {
-        const MarchSettings s = presetSettings(preset);
-        add("preset", name, s, s.multiresLevels);
+        // As a frame gets them (frameMarchSettings: the automatic multires rule per camera),
+        // each view against the reference at its own level count.
+        RmsSums sums;
+        for (std::size_t i = 0; i < views.size(); ++i) {
+            MarchSettings s = frameMarchSettings(preset, scene, views[i].camera.position);
+            s.drawStars = false;
+            sums.add(gpu.render(scene, views[i], s), reference(s.multiresLevels)[i]);
+        }
+        const MarchSettings timed = frameMarchSettings(preset, scene, timeView.camera.position);
+        result.rows.push_back({name, "preset", sums.relative(), time(scene, timed, timeView)});
     }
     MarchSettings base;  // step 0.5, min transmittance 1e-4, multires 0
     for (double step : {2.0, 1.0, 0.5, 0.25}) {
