@@ -66,6 +66,15 @@ optics::ScatteringTableParams smallTables() {
     return p;
 }
 
+// The GPU pipeline (a GL test: no CPU fallback) with small tables and faces of faceSize texels
+// (0: full resolution for the dome).
+FrameRendererOptions rendererOptions(int faceSize) {
+    FrameRendererOptions o;
+    o.faceSize = faceSize;
+    o.tableParams = smallTables();
+    return o;
+}
+
 class Pipeline : public ::testing::Test {
 protected:
     void SetUp() override {
@@ -101,11 +110,7 @@ protected:
 
 TEST_F(Pipeline, OnlyRaysAreRecomputedWhenPerFrameParametersChange) {
     const timeline::Show s = show();
-    FrameRendererOptions ro;
-    ro.faceSize = 16;
-    ro.quietFallback = true;
-    ro.tableParams = smallTables();
-    FrameRenderer r(ro);
+    FrameRenderer r(rendererOptions(16));
     scene::SceneState state;
     s.evaluateFrame(0, state);
     r.render(state);
@@ -127,11 +132,7 @@ TEST_F(Pipeline, OnlyRaysAreRecomputedWhenPerFrameParametersChange) {
 
 TEST_F(Pipeline, TheExrIsTheDomeInTheDeliverySpaceWithExposureAndStamps) {
     const timeline::Show s = show();
-    FrameRendererOptions ro;
-    ro.faceSize = 16;
-    ro.quietFallback = true;
-    ro.tableParams = smallTables();
-    FrameRenderer r(ro);
+    FrameRenderer r(rendererOptions(16));
     const scene::SceneState state = s.evaluateFrame(2);
     const image::Image dome = r.render(state);
     ASSERT_EQ(dome.width, 32);
@@ -205,10 +206,7 @@ TEST_F(Pipeline, EveryViewShowsTheSamePixelsAtFinalWithMultires) {
         timeline::Show::load(fs::path(DUSTDOME_SOURCE_DIR) / "preview/tests/data/dense.yaml").evaluateFrame(4);
     state.dome.tiltDeg = 0.0;  // the front face looks where the camera looks
     state.camera.perspectiveFovDeg = 90.0;
-    FrameRendererOptions ro;
-    ro.faceSize = 64;
-    ro.tableParams = smallTables();
-    FrameRenderer r(ro);
+    FrameRenderer r(rendererOptions(64));
     ASSERT_EQ(r.quality(state), scene::QualityPreset::Final);
     const image::Image dome = r.render(state);
     const int levels = r.marchSettings().multiresLevels;
@@ -256,9 +254,7 @@ TEST_F(Pipeline, TheStarIsDrawnWhereTheDomemasterGeometryPutsIt) {
     scene::SceneState state = s.evaluateFrame(0);
     state.dome.size = 96;
     state.stars[0].luminosity = 1e4;  // its point image outshines the dust it lights
-    FrameRendererOptions ro;
-    ro.tableParams = smallTables();
-    FrameRenderer r(ro);
+    FrameRenderer r(rendererOptions(0));
     const image::Image dome = r.render(state);
     const render::RenderCamera camera = render::renderCamera(state.camera);
     const fisheye::DomemasterSpec spec{96, state.dome.fovDeg, state.dome.tiltDeg};
@@ -284,10 +280,7 @@ TEST_F(Pipeline, NewDustInPlaceOfTheOldIsWhatTheNextFrameShows) {
     // the allocator may put the new grids where the old were; the GPU must not show the old
     // textures. A, B, A: the third frame is the first, pixel for pixel, and B differs.
     const timeline::Show s = show();
-    FrameRendererOptions ro;
-    ro.faceSize = 16;
-    ro.tableParams = smallTables();
-    FrameRenderer r(ro);
+    FrameRenderer r(rendererOptions(16));
     scene::SceneState a = s.evaluateFrame(1), b = a;
     b.nebula.dust.generator.seed = a.nebula.dust.generator.seed + 1;
     const image::Image first = r.render(a);
