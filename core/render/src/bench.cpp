@@ -192,27 +192,51 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
         const char* name;
         int stars, multires;
         double paper;
+        bool exact;
     };
-    const Config configs[] = {{"1 star", 1, 0, 7.5},  {"1 star, 3 multires levels", 1, 3, 6.1},
-                              {"2 stars", 2, 0, 4.7}, {"3 stars", 3, 0, 3.6},
-                              {"4 stars", 4, 0, 2.5}, {"5 stars", 5, 0, 1.9}};
+    const Config configs[] = {{"1 star", 1, 0, 7.5, false},
+                              {"1 star, 3 multires levels", 1, 3, 6.1, false},
+                              {"2 stars", 2, 0, 4.7, false},
+                              {"3 stars", 3, 0, 3.6, false},
+                              {"4 stars", 4, 0, 2.5, false},
+                              {"5 stars", 5, 0, 1.9, false},
+                              {"1 star, exact source", 1, 0, 7.5, true},
+                              {"5 stars, exact source", 5, 0, 1.9, true}};
     for (const Config& c : configs) {
         if (c.stars > options.maxStars) continue;
-        RenderBenchRow row{c.name, c.stars, c.multires, c.paper, {}, 0, 0};
+        RenderBenchRow row{c.name, c.stars, c.multires, c.exact, c.paper, {}, 0, 0, 0, {}};
         const RenderScene scene = bench.scene(c.stars, *table);
         settings.multiresLevels = c.multires;
-        renderer.render(scene, view, settings);  // warm-up: uploads, compilation
-        std::vector<double> ratios;
+        settings.exactSource = c.exact;
+        const image::Image image = renderer.render(scene, view, settings);  // warm-up: uploads, compilation
+        if (!c.exact) {
+            MarchSettings exact = settings;
+            exact.exactSource = true;
+            const image::Image ex = renderer.render(scene, view, exact);
+            row.errorVsExact = imageError(image, ex);
+            if (std::getenv("DD_DEBUG_LIT")) { image::writeExr("/tmp/lit_" + std::to_string(c.stars) + ".exr", image); image::writeExr("/tmp/exact_" + std::to_string(c.stars) + ".exr", ex); }
+        }
+        // Every timed frame from a camera moved by a hair (1e-9 pc), as in a fly-through: the lit
+        // volume is baked again each time (the bake is part of the frame).
+        View moved = view;
+        std::vector<double> ratios, shares;
         for (int r = 0; r < reps; ++r) {
             const double tt = trivial.run(samples);
             result.trivial.seconds.push_back(tt);
-            const auto t = Clock::now();
-            renderer.render(scene, view, settings);
+            moved.camera.position.x = view.camera.position.x + 1e-9 * (r + 1);
+            auto t = Clock::now();
+            renderer.render(scene, moved, settings);
             row.seconds.push_back(since(t));
             ratios.push_back(tt / row.seconds.back());
+            if (!c.exact) {
+                t = Clock::now();
+                renderer.render(scene, moved, settings);  // the same camera: no bake
+                shares.push_back(1.0 - since(t) / row.seconds.back());
+            }
         }
         row.samplesPerSecond = samples / median(row.seconds);
         row.vsTrivial = median(ratios);
+        if (!shares.empty()) row.bakeShare = median(shares);
         result.rows.push_back(row);
     }
     // The floor of the paper's algorithm: its two fetches per step (the dust and the GPU's own
@@ -240,9 +264,38 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
     return result;
 }
 
+ImageError imageError(const image::Image& image, const image::Image& reference, int blockSize) {
+    DD_CHECK(image.width == reference.width && image.height == reference.height);
+    const std::size_t channels = std::min<std::size_t>(3, std::min(image.channelCount(), reference.channelCount()));
+    double diff = 0.0, ref = 0.0;
+    struct Block {
+        double diff = 0.0, ref = 0.0;
+    };
+    const int bw = (image.width + blockSize - 1) / blockSize, bh = (image.height + blockSize - 1) / blockSize;
+    std::vector<Block> blocks(std::size_t(bw) * std::size_t(bh));
+    for (int y = 0; y < image.height; ++y)
+        for (int x = 0; x < image.width; ++x)
+            for (std::size_t c = 0; c < channels; ++c) {
+                const double b = double(reference.at(x, y, c)), d = double(image.at(x, y, c)) - b;
+                Block& k = blocks[std::size_t(y / blockSize) * std::size_t(bw) + std::size_t(x / blockSize)];
+                k.diff += d * d;
+                k.ref += b * b;
+                diff += d * d;
+                ref += b * b;
+            }
+    ImageError e;
+    e.rms = ref > 0.0 ? std::sqrt(diff / ref) : (diff > 0.0 ? 1.0 : 0.0);
+    double brightest = 0.0;
+    for (const Block& k : blocks) brightest = std::max(brightest, k.ref);
+    for (const Block& k : blocks)
+        if (k.ref > 0.0 && k.ref >= k_errorBlockFloor * brightest)
+            e.worstBlock = std::max(e.worstBlock, std::sqrt(k.diff / k.ref));
+    return e;
+}
+
 std::string formatRenderBench(const RenderBenchResult& r) {
     std::string s = "renderer: " + r.renderer + "\n";
-    char line[256];
+    char line[320];
     std::snprintf(line, sizeof line,
                   "%dx%d from a %d^3 nebula, step %.3g voxel, min transmittance %.3g (draft preset unless "
                   "set), %.4g M samples per frame, median of %d\n",
@@ -257,26 +310,31 @@ std::string formatRenderBench(const RenderBenchResult& r) {
                   "standard errors\n",
                   r.tableError, r.tableErrorInStandardErrors);
     s += line;
-    std::snprintf(line, sizeof line, "%-28s %9s %9s %14s %10s\n", "configuration", "fps", "paper",
-                  "Msamples/s", "vs trivial");
+    std::snprintf(line, sizeof line, "%-28s %9s %9s %14s %10s %8s %10s %11s\n", "configuration", "fps",
+                  "paper", "Msamples/s", "vs trivial", "bake", "vs exact", "worst 8x8");
     s += line;
-    for (const RenderBenchRow& row : r.rows) {
-        std::snprintf(line, sizeof line, "%-28s %9.2f %9.1f %14.1f %9.1f%%\n", row.name.c_str(),
-                      row.medianFps(), row.paperFps, row.samplesPerSecond / 1e6, 100.0 * row.vsTrivial);
+    auto row = [&](const RenderBenchRow& w, bool lit, bool paper, double vsTrivial) {
+        char bake[16] = "-", rms[16] = "-", block[16] = "-", fps[16] = "-";
+        if (lit) {
+            std::snprintf(bake, sizeof bake, "%.1f%%", 100.0 * w.bakeShare);
+            std::snprintf(rms, sizeof rms, "%.2f%%", 100.0 * w.errorVsExact.rms);
+            std::snprintf(block, sizeof block, "%.2f%%", 100.0 * w.errorVsExact.worstBlock);
+        }
+        if (paper) std::snprintf(fps, sizeof fps, "%.1f", w.paperFps);
+        std::snprintf(line, sizeof line, "%-28s %9.2f %9s %14.1f %9.1f%% %8s %10s %11s\n", w.name.c_str(),
+                      w.medianFps(), fps, w.samplesPerSecond / 1e6, 100.0 * vsTrivial, bake, rms, block);
         s += line;
-    }
-    if (!r.floor.seconds.empty()) {
-        std::snprintf(line, sizeof line, "%-28s %9.2f %9s %14.1f %9.1f%%\n", r.floor.name.c_str(),
-                      r.floor.medianFps(), "-", r.floor.samplesPerSecond / 1e6, 100.0 * r.floor.vsTrivial);
-        s += line;
-    }
-    std::snprintf(line, sizeof line, "%-28s %9.2f %9s %14.1f %9.1f%%\n", r.trivial.name.c_str(),
-                  r.trivial.medianFps(), "-", r.trivial.samplesPerSecond / 1e6, 100.0);
-    s += line;
+    };
+    for (const RenderBenchRow& w : r.rows) row(w, !w.exactSource, true, w.vsTrivial);
+    if (!r.floor.seconds.empty()) row(r.floor, false, false, r.floor.vsTrivial);
+    row(r.trivial, false, false, 1.0);
     s += "(vs trivial: median over repetitions of the trivial kernel's time over the row's, each "
-         "pair timed back to back; Msamples/s counts the level-0 steps without skipping; the "
-         "two-fetch floor is the paper's per-step texture fetches alone, dust and table, the most "
-         "any kernel of its algorithm can reach)\n";
+         "pair timed back to back; every frame from a moved camera, so the lit volume's bake is in "
+         "it; bake: its share of the frame; vs exact, worst 8x8: the image's relative RMS error "
+         "against the exact per-sample source (exact source rows, the paper's kernel), over the "
+         "image and in its worst 8x8 block; Msamples/s counts the level-0 steps without skipping; "
+         "the two-fetch floor is the paper's per-step texture fetches alone, dust and table, the "
+         "most any kernel of its algorithm can reach)\n";
     return s;
 }
 

@@ -2,10 +2,12 @@
 
 #include "dustdome/base/check.h"
 #include "dustdome/base/error.h"
+#include "dustdome/base/hash.h"
 #include "dustdome/gl/buffer.h"
 #include "dustdome/gl/shader.h"
 #include "dustdome/render/channel_table.h"
 #include "dustdome/render/cpu_renderer.h"
+#include "lit_volume.h"
 #include "march_shared.h"
 
 #include <glm/gtc/type_ptr.hpp>
@@ -131,17 +133,19 @@ gl::Texture uploadPacked(const std::array<const volumes::DustGrid*, 4>& grids) {
 
 struct GpuRenderer::Impl {
     gl::ShaderLibrary library{{gl_shaders::embeddedFiles(), render_shaders::embeddedFiles()}};
-    // One march program per (stars in the pass, emission, the view's ray generator's shader),
-    // compiled when first needed.
-    std::map<std::tuple<int, bool, std::string>, gl::ComputeProgram> marchPrograms;
+    // One march program per (stars in the pass, emission, exact source, the view's ray
+    // generator's shader), compiled when first needed; one bake program per star count.
+    std::map<std::tuple<int, bool, bool, std::string>, gl::ComputeProgram> marchPrograms;
+    std::map<int, gl::ComputeProgram> bakePrograms;
 
-    const gl::ComputeProgram& marchProgram(int stars, bool withEmission, const RayGenerator* rays) {
+    const gl::ComputeProgram& marchProgram(int stars, bool withEmission, bool exact, const RayGenerator* rays) {
         const std::string raysFile = rays ? std::string(rays->shaderName()) : std::string();
-        const auto key = std::tuple{stars, withEmission, raysFile};
+        const auto key = std::tuple{stars, withEmission, exact, raysFile};
         auto it = marchPrograms.find(key);
         if (it == marchPrograms.end()) {
             const gl::ShaderDefines defines{{"NUM_STARS", std::to_string(stars)},
-                                            {"HAS_EMISSION", withEmission ? "1" : "0"}};
+                                            {"HAS_EMISSION", withEmission ? "1" : "0"},
+                                            {"EXACT_SOURCE", exact ? "1" : "0"}};
             gl::ShaderAliases aliases;
             if (rays) {
                 library.addSet(rays->shaderFiles());
@@ -151,14 +155,33 @@ struct GpuRenderer::Impl {
         }
         return it->second;
     }
+    const gl::ComputeProgram& bakeProgram(int stars) {
+        auto it = bakePrograms.find(stars);
+        if (it == bakePrograms.end())
+            it = bakePrograms.emplace(stars, gl::ComputeProgram(library, "render/bake.comp",
+                                                                {{"NUM_STARS", std::to_string(stars)}})).first;
+        return it->second;
+    }
 
     // Every upload is keyed by the content generation of what it holds (base/generation.h), never
     // by an address: a grid freed and another allocated in its place is a new grid.
     struct LevelTextures {
         std::uint64_t dust = 0;  // the level's dust generation
-        gl::Texture occupancy;
+        volumes::DustGrid density;  // r of the occupancy: the densest voxel around each block
+        double maxDust = 0.0;       // the level's densest voxel
+        std::uint64_t zones = 0;    // the stars' positions the g channel (exact zones) is for
+        gl::Texture occupancy;      // RG32F
         glm::dvec3 occupancyBlock{1.0};
     };
+    // The lit volume of one level and pass (bake.comp), baked again when what it depends on
+    // changes: the camera's position, the pass's stars, the dust, the optics, the table.
+    struct LitTextures {
+        std::uint64_t key = 0;
+        gl::Texture texture;  // RGBA16F
+        LitScales scales;
+    };
+    std::map<std::pair<int, int>, LitTextures> lits;  // by (level, pass)
+    double tableRatio = 0.0;  // the channel table's largest T / τ_V
     // The dust and the depths of one pass's stars at one level (march.comp's u_dustDepth,
     // u_depths1, u_depths2), re-packed when the dust or the pass's stars change.
     struct PassTextures {
@@ -235,14 +258,38 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
 
     // Uploads, only for content not seen before.
     if (int(m.levels.size()) < levelCount) m.levels.resize(std::size_t(levelCount));
+    // The stars' positions, for the exact zones of the occupancy's g channel.
+    StableHash zoneHash;
+    for (const RenderStar& s : scene.stars) zoneHash.add(s.position.x).add(s.position.y).add(s.position.z);
+    const std::uint64_t zones = zoneHash.value();
     for (int i = 0; i < levelCount; ++i) {
         const volumes::DustGrid& dust = scene.dust->level(i);
         Impl::LevelTextures& t = m.levels[std::size_t(i)];
-        if (t.dust == dust.generation()) continue;
-        const volumes::DustGrid occ = occupancy(dust, k_occupancyBlock);
-        t.occupancy = upload3D(occ, GL_NEAREST);
-        t.occupancyBlock = dust.voxelSize() * double(k_occupancyBlock);
-        t.dust = dust.generation();
+        if (t.dust != dust.generation()) {
+            t.density = occupancy(dust, k_occupancyBlock);
+            t.maxDust = 0.0;
+            for (float v : dust.values()) t.maxDust = std::max(t.maxDust, double(v));
+            t.occupancyBlock = dust.voxelSize() * double(k_occupancyBlock);
+            t.dust = dust.generation();
+            t.zones = zones + 1;  // upload below
+        }
+        if (t.zones != zones) {
+            const std::vector<std::uint32_t> bits = exactZoneBlocks(dust, k_occupancyBlock, scene.stars, k_starsPerPass);
+            const std::vector<float>& r = t.density.values();
+            DD_CHECK(bits.size() == r.size());
+            std::vector<float> rg(2 * r.size());
+            for (std::size_t v = 0; v < r.size(); ++v) {
+                rg[2 * v] = r[v];
+                rg[2 * v + 1] = float(bits[v]);  // exact up to 2^24 (litPassBit)
+            }
+            const volumes::GridDims& n = t.density.dims();
+            t.occupancy = makeTexture(GL_TEXTURE_3D);
+            glTextureStorage3D(t.occupancy.id(), 1, GL_RG32F, n.nx, n.ny, n.nz);
+            glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+            glTextureSubImage3D(t.occupancy.id(), 0, 0, 0, 0, n.nx, n.ny, n.nz, GL_RG, GL_FLOAT, rg.data());
+            setFilter(t.occupancy.id(), GL_NEAREST);
+            t.zones = zones;
+        }
     }
     const int passCount = std::max(1, int(scene.stars.size() + k_starsPerPass - 1) / k_starsPerPass);
     for (int level = 0; level < levelCount; ++level)
@@ -290,6 +337,13 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         const std::array<double, 3> kc{double(k.x), double(k.y), double(k.z)};
         m.channelTable = std::make_shared<const ChannelTable>(makeChannelTable(*o.table, kc, std::max(2, int(maxSize))));
         const ChannelTable& ct = *m.channelTable;
+        // The largest T/τ_V, for the lit volume's scale: rows from 1 (row 0 is τ_V = 0), and the
+        // first row's ratio stands for the thin limit below half a row (bake.comp).
+        m.tableRatio = 0.0;
+        for (int row = 1; row < ct.rows; ++row)
+            for (int bin = 0; bin < ct.muBins; ++bin)
+                for (int c = 0; c < 3; ++c)
+                    m.tableRatio = std::max(m.tableRatio, double(ct.rgba[(std::size_t(row) * std::size_t(ct.muBins) + std::size_t(bin)) * 4 + std::size_t(c)]) / (row * ct.step));
         m.table = makeTexture(GL_TEXTURE_2D);
         glTextureStorage2D(m.table.id(), 1, GL_RGBA32F, ct.muBins, ct.rows);
         glTextureSubImage2D(m.table.id(), 0, 0, 0, ct.muBins, ct.rows, GL_RGBA, GL_FLOAT, ct.rgba.data());
@@ -320,55 +374,114 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         glBindImageTexture(1, target.transmittance.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
 
         image::Image sum(lv.width, lv.height, {"R", "G", "B"});
-        for (int pass = 0; pass < passCount; ++pass) {            const bool emission = pass == 0 && m.emission.id();
+        for (int pass = 0; pass < passCount; ++pass) {
+            const bool emission = pass == 0 && m.emission.id();
             const int first = pass * k_starsPerPass;
             const int count = std::max(0, std::min(k_starsPerPass, int(scene.stars.size()) - first));
-            const gl::ComputeProgram& prog = m.marchProgram(count, emission, lv.rays.get());
+            // The lit volume, unless the exact per-sample source is asked for (or there are no
+            // stars to light it).
+            const bool exact = settings.exactSource || count == 0;
+            const Impl::PassTextures& tex = m.passes.at({level, pass});
+            // What the march (and the bake) read of the optics, the table and the pass's stars.
+            auto setSource = [&](const gl::ComputeProgram& prog) {
+                auto loc = [&](const char* name) { return prog.uniform(name); };
+                glUniform3fv(loc("u_k"), 1, glm::value_ptr(k));
+                glUniform1f(loc("u_densityScale"), float(o.densityScale));
+                glUniform1f(loc("u_invAlbedo"), float(invAlbedo));
+                glUniform1f(loc("u_tableInvStep"), float(1.0 / m.channelTable->step));
+                glUniform1f(loc("u_tableLastRow"), float(m.channelTable->rows - 1));
+                glUniform1f(loc("u_tableInvRows"), 1.0f / float(m.channelTable->rows));
+                const glm::vec3 boxOrigin(dust.box().origin - cam);
+                glUniform3fv(loc("u_boxOrigin"), 1, glm::value_ptr(boxOrigin));
+                glUniform1f(loc("u_voxelLength"), float(dust.voxelLength()));
+                for (int s = 0; s < count; ++s) {
+                    const RenderStar& star = scene.stars[std::size_t(first + s)];
+                    const std::string i = "[" + std::to_string(s) + "]";
+                    glUniform3fv(loc(("u_starPos" + i).c_str()), 1, glm::value_ptr(glm::vec3(star.position - cam)));
+                    // Φ_c / (4π): paper 000 eq. 2's flux without its 1/r² (star_light.glsl),
+                    // times the interstellar extinction in front of the nebula.
+                    const glm::vec3 flux(float(star.luminosity.r * 0.25 / std::numbers::pi * interstellar[0]),
+                                         float(star.luminosity.g * 0.25 / std::numbers::pi * interstellar[1]),
+                                         float(star.luminosity.b * 0.25 / std::numbers::pi * interstellar[2]));
+                    glUniform3fv(loc(("u_starFlux" + i).c_str()), 1, glm::value_ptr(flux));
+                }
+                glBindTextureUnit(0, tex.dustDepth.id());
+                glBindTextureUnit(2, m.table.id());
+                glBindTextureUnit(4, tex.depths1.id() ? tex.depths1.id() : m.dummy3D.id());
+                glBindTextureUnit(5, tex.depths2.id() ? tex.depths2.id() : m.dummy3D.id());
+            };
+            Impl::LitTextures* lit = nullptr;
+            if (!exact) {
+                // Baked once per camera position (every face and tile of a frame shares it),
+                // and again when anything it holds changes.
+                StableHash key;
+                key.add(cam.x).add(cam.y).add(cam.z).add(dust.generation());
+                for (int s = first; s < first + count; ++s) {
+                    const RenderStar& star = scene.stars[std::size_t(s)];
+                    key.add(star.position.x).add(star.position.y).add(star.position.z)
+                        .add(star.luminosity.r).add(star.luminosity.g).add(star.luminosity.b)
+                        .add(star.illumination->level(level).generation());
+                }
+                key.add(o.densityScale).add(o.albedo).add(o.interstellarDepthV)
+                    .add(o.extinctionRatio.r).add(o.extinctionRatio.g).add(o.extinctionRatio.b)
+                    .add(m.tableGeneration);
+                lit = &m.lits[{level, pass}];
+                if (!lit->texture.id() || lit->key != key.value()) {
+                    const volumes::GridDims& n = dust.dims();
+                    if (!lit->texture.id()) {
+                        lit->texture = makeTexture(GL_TEXTURE_3D);
+                        glTextureStorage3D(lit->texture.id(), 1, GL_RGBA16F, n.nx, n.ny, n.nz);
+                        setFilter(lit->texture.id(), GL_LINEAR);
+                    }
+                    lit->scales = litScales(scene, level, {first, count}, m.tableRatio,
+                                            m.levels[std::size_t(level)].maxDust);
+                    const gl::ComputeProgram& bake = m.bakeProgram(count);
+                    bake.use();
+                    setSource(bake);
+                    glUniform3i(bake.uniform("u_dims"), n.nx, n.ny, n.nz);
+                    glUniform3fv(bake.uniform("u_voxelSize"), 1, glm::value_ptr(glm::vec3(dust.voxelSize())));
+                    glUniform1f(bake.uniform("u_logScale"), lit->scales.logScale);
+                    glUniform1f(bake.uniform("u_invSigmaScale"), 1.0f / lit->scales.sigma);
+                    glBindImageTexture(0, lit->texture.id(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA16F);
+                    glDispatchCompute(GLuint((n.nx + 3) / 4), GLuint((n.ny + 3) / 4), GLuint((n.nz + 3) / 4));
+                    glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
+                    lit->key = key.value();
+                    ++m_stats.litBakes;
+                    // The march's outputs again in image units 0 and 1.
+                    glBindImageTexture(0, target.radiance.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+                    glBindImageTexture(1, target.transmittance.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+                }
+            }
+            const gl::ComputeProgram& prog = m.marchProgram(count, emission, exact, lv.rays.get());
             prog.use();
+            setSource(prog);
             auto loc = [&](const char* name) { return prog.uniform(name); };
-            glUniform3fv(loc("u_k"), 1, glm::value_ptr(k));
             glUniform3fv(loc("u_interstellar"), 1, glm::value_ptr(k * float(o.interstellarDepthV)));
-            glUniform1f(loc("u_densityScale"), float(o.densityScale));
             glUniform3f(loc("u_emissionScale"), float(o.emissionScale.r), float(o.emissionScale.g),
                         float(o.emissionScale.b));
-            glUniform1f(loc("u_invAlbedo"), float(invAlbedo));
             glUniform1f(loc("u_terminationDepth"), float(terminationDepth));
-            glUniform1f(loc("u_tableInvStep"), float(1.0 / m.channelTable->step));
-            glUniform1f(loc("u_tableLastRow"), float(m.channelTable->rows - 1));
-            glUniform1f(loc("u_tableInvRows"), 1.0f / float(m.channelTable->rows));
+            if (lit) {
+                glUniform1f(loc("u_logScale"), lit->scales.logScale);
+                glUniform1f(loc("u_sigmaScale"), lit->scales.sigma);
+                const double zone = litStarZone(dust);
+                glUniform1f(loc("u_starZone2"), float(zone * zone));
+                glUniform1f(loc("u_cameraZone"), float(litCameraZone(dust)));
+                glUniform1i(loc("u_passBit"), int(litPassBit(pass)));
+            }
             const glm::mat3 basis(lv.rayBasis);
             glUniformMatrix3fv(loc("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));
             const glm::vec4 rayParameters = lv.rays ? lv.rays->shaderParameters() : glm::vec4(0.0f);
             glUniform4fv(loc("u_rayParameters"), 1, glm::value_ptr(rayParameters));
             glUniform2i(loc("u_size"), lv.width, lv.height);
             glUniform4i(loc("u_region"), lv.region.x0, lv.region.y0, lv.region.x1, lv.region.y1);
-            const glm::vec3 boxOrigin(dust.box().origin - cam);
-            glUniform3fv(loc("u_boxOrigin"), 1, glm::value_ptr(boxOrigin));
             glUniform3fv(loc("u_boxSize"), 1, glm::value_ptr(glm::vec3(dust.box().size)));
-            glUniform1f(loc("u_voxelLength"), float(dust.voxelLength()));
             const glm::dvec3 block = m.levels[std::size_t(level)].occupancyBlock;
             glUniform3fv(loc("u_blockSize"), 1, glm::value_ptr(glm::vec3(block)));
             glUniform1f(loc("u_minBlockEdge"), float(std::min({block.x, block.y, block.z})));
             glUniform1f(loc("u_step"), float(settings.stepVoxels * dust.voxelLength()));
-            const Impl::PassTextures& tex = m.passes.at({level, pass});
-            glBindTextureUnit(0, tex.dustDepth.id());
             glBindTextureUnit(1, emission ? m.emission.id() : m.dummy3D.id());
-            glBindTextureUnit(2, m.table.id());
             glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
-            glBindTextureUnit(4, tex.depths1.id() ? tex.depths1.id() : m.dummy3D.id());
-            glBindTextureUnit(5, tex.depths2.id() ? tex.depths2.id() : m.dummy3D.id());
-
-            for (int s = 0; s < count; ++s) {
-                const RenderStar& star = scene.stars[std::size_t(first + s)];
-                const std::string i = "[" + std::to_string(s) + "]";
-                glUniform3fv(loc(("u_starPos" + i).c_str()), 1, glm::value_ptr(glm::vec3(star.position - cam)));
-                // Φ_c / (4π): paper 000 eq. 2's flux without its 1/r² (march.comp), times the
-                // interstellar extinction in front of the nebula.
-                const glm::vec3 flux(float(star.luminosity.r * 0.25 / std::numbers::pi * interstellar[0]),
-                                     float(star.luminosity.g * 0.25 / std::numbers::pi * interstellar[1]),
-                                     float(star.luminosity.b * 0.25 / std::numbers::pi * interstellar[2]));
-                glUniform3fv(loc(("u_starFlux" + i).c_str()), 1, glm::value_ptr(flux));
-            }
+            glBindTextureUnit(6, lit ? lit->texture.id() : m.dummy3D.id());
             if (w == 0 || h == 0) continue;
             glDispatchCompute(GLuint((w + 7) / 8), GLuint((h + 7) / 8), 1);
             ++m_stats.dispatches;

@@ -1,15 +1,22 @@
 #version 450
 // The GPU ray-caster (paper 000 section 5; DESIGN.md "Physics notes"). One invocation per pixel:
-// front-to-back through the dust box, per sample the dust depth, each star's depth-to-voxel,
-// emission and the scattering table at the scattering angle; per channel depths from the
-// extinction ratios; τ_opt = τ_sct / a. Mirrors src/cpu_renderer.cpp (the reference).
+// front-to-back through the dust box. Mirrors src/cpu_renderer.cpp (the reference).
 // World positions are relative to the camera (the CPU subtracts in double precision), so
 // coordinates far from the origin keep float precision near the camera.
 //
+// Two ways of evaluating the single-scattered source (DESIGN.md "Where the model is evaluated"):
+// EXACT_SOURCE 1, per sample: the dust depth, each star's depth-to-voxel and the scattering table
+// at the scattering angle; EXACT_SOURCE 0, the lit volume (bake.comp): σ and the source J at the
+// voxel centres for this camera position, one fetch per sample, with the exact term where the
+// bake interpolates badly, within k_litStarZoneVoxels of a star of the pass (the chunk's
+// occupancy texel says whether that can happen) and within k_litCameraZoneVoxels of the camera.
+// Per channel depths from the extinction ratios; τ_opt = τ_sct / a.
+//
 // Program variants (gpu_renderer.cpp compiles one per combination): NUM_STARS, 0 to 8, the stars
-// of this pass, and HAS_EMISSION, 0 or 1. With both constant, every star's code and texture are
-// fixed at compile time: on llvmpipe a runtime star loop and a sampler chosen by a runtime index
-// (an if-chain over eight samplers) ran 5-10 times slower (docs/performance.md "Render").
+// of this pass, HAS_EMISSION, 0 or 1, and EXACT_SOURCE. With these constant, every star's code and
+// texture are fixed at compile time: on llvmpipe a runtime star loop and a sampler chosen by a
+// runtime index (an if-chain over eight samplers) ran 5-10 times slower (docs/performance.md
+// "Render").
 #include "common/constants.glsl"
 #include "render/march_shared.glsl"
 // The view's rays: linear (perspective, cube faces) unless the view's RayGenerator pastes its own
@@ -22,7 +29,10 @@
 #ifndef HAS_EMISSION
 #error "HAS_EMISSION must be defined (0 or 1)"
 #endif
-#define MAX_STARS 8
+#ifndef EXACT_SOURCE
+#error "EXACT_SOURCE must be defined (0 or 1)"
+#endif
+#include "render/star_light.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(rgba32f, binding = 0) uniform writeonly image2D u_out;  // the region's pixels
@@ -33,13 +43,13 @@ layout(rgba32f, binding = 1) uniform writeonly image2D u_transmittanceOut;
 // the pass. One trilinear fetch gives a sample's dust and its first three stars' depths.
 layout(binding = 0) uniform sampler3D u_dustDepth;
 layout(binding = 1) uniform sampler3D u_emission;   // RGB radiance per pc
-// rgb: T_c(τ_V, μ) = S(k_c τ_V, μ): x = μ bins, y = rows on a uniform grid in τ_V
-// (channel_table.h), the last row every channel's saturation.
-layout(binding = 2) uniform sampler2D u_table;
-// The densest voxel of each block's 3³ block neighbourhood (nearest).
+// r: the densest voxel of each block's 3³ block neighbourhood; g: a bit per pass whose stars'
+// exact zones reach that neighbourhood (nearest).
 layout(binding = 3) uniform sampler3D u_occupancy;
 layout(binding = 4) uniform sampler3D u_depths1;    // r, g, b, a: stars 3, 4, 5, 6
 layout(binding = 5) uniform sampler3D u_depths2;    // r: star 7
+// The lit volume of this level and pass: rgb J / u_litScale, a σ / u_sigmaScale (bake.comp).
+layout(binding = 6) uniform sampler3D u_lit;
 
 uniform mat3 u_rayBasis;        // direction = u_rayBasis * generateRay(u, v)
 uniform vec4 u_rayParameters;   // the ray generator's (RayGenerator::shaderParameters)
@@ -51,25 +61,18 @@ uniform float u_voxelLength;    // geometric-mean edge (pc)
 uniform vec3 u_blockSize;       // occupancy block edge (pc), per axis
 uniform float u_minBlockEdge;   // the smallest of them
 uniform float u_step;           // march step (pc)
-uniform float u_densityScale;
-uniform float u_invAlbedo;      // 1 / max(a, 1e-6)
+uniform float u_invAlbedo;      // 1 / max(a, k_minAlbedo)
 uniform vec3 u_k;               // extinction ratios R, G, B
 uniform vec3 u_interstellar;    // per-channel optical depth before the nebula
 uniform vec3 u_emissionScale;   // strength times tint
-uniform float u_tableInvStep;   // table rows per unit τ_V
-uniform float u_tableLastRow;   // rows − 1
-uniform float u_tableInvRows;   // 1 / rows
-uniform vec3 u_starPos[MAX_STARS];  // camera-relative
-// Φ_c / (4π) exp(−τ_interstellar,c): the interstellar extinction before the nebula included.
-uniform vec3 u_starFlux[MAX_STARS];
 // The depth D beyond which every channel's transmittance exp(−k_c D / a − τ_interstellar,c) is
 // below u_minTransmittance.
 uniform float u_terminationDepth;
-
-// The texture coordinate y of τ_V in u_table: row τ_V / step at texel centres, the last row beyond.
-float tableCoordinate(float tauV) {
-    return (min(tauV * u_tableInvStep, u_tableLastRow) + 0.5) * u_tableInvRows;
-}
+uniform float u_logScale;        // Ĵ = exp(lit.rgb + u_logScale) (bake.comp)
+uniform float u_sigmaScale;      // σ = lit.a * u_sigmaScale (density scale included)
+uniform float u_starZone2;       // (k_litStarZoneVoxels · l)², pc²
+uniform float u_cameraZone;      // k_litCameraZoneVoxels · l, pc
+uniform int u_passBit;           // this pass's bit in the occupancy's g channel
 
 // The box's entry and exit along the ray (slab method); t0 >= 0 (the camera may be inside).
 // A direction component of exactly zero (a ray along a face) would give 0 · ∞ = NaN: that slab
@@ -88,25 +91,20 @@ bool clipBox(vec3 d, out float t0, out float t1) {
     return t0 < t1;
 }
 
-// One star's scattered light at the sample, per unit length times l (the caller divides by l),
-// dimmed by the dust in front of the sample: paper 000 eq. 2, F_c = Φ_c / (4π r²)
-// exp(−k_c τ_path / a), times the table T_c(τ_V, μ), times the camera ray's transmittance
-// exp(−k_c D_front / a) in front of the voxel sphere. The two extinctions share one exp per
-// channel (and the interstellar extinction is in u_starFlux). μ is the cosine between the
-// starlight's direction of travel and the direction to the camera. s is a compile-time constant.
-vec3 starLight(int s, float depthV, vec3 x, vec3 d, float sigma, float R,
-               vec3 kOverA, float frontDepth, float tableY) {
-    vec3 toSample = x - u_starPos[s];
-    float r2 = dot(toSample, toSample);
-    float invR2 = starInverseSquare(r2, R);
-    float mu = r2 > 0.0 ? dot(toSample, -d) * inversesqrt(r2) : 0.0;
-    // The table's voxel is lit on its surface: the depth stops at the voxel sphere's surface
-    // (the sample's own dust over R removed).
-    float tauPath = max(0.0, u_densityScale * depthV - sigma * R);
-    vec3 flux = u_starFlux[s] * (invR2 * exp(-kOverA * (tauPath + frontDepth)));
-    vec2 tc = vec2(clamp(mu, -1.0, 1.0) * 0.5 + 0.5, tableY);
-    return textureLod(u_table, tc, 0.0).rgb * flux;
+#if EXACT_SOURCE == 0
+// Whether the sample at x (t from the camera) takes the exact term: within the star zone of one
+// of the pass's stars, or within the camera zone (march_shared.glsl, as the CPU reference).
+bool inExactZone(vec3 x, float t) {
+    bool inside = t < u_cameraZone;
+#if NUM_STARS > 0
+    for (int s = 0; s < NUM_STARS; ++s) {
+        vec3 r = x - u_starPos[s];
+        inside = inside || dot(r, r) < u_starZone2;
+    }
+#endif
+    return inside;
 }
+#endif
 
 void main() {
     // The output images cover the region only: texel (0, 0) is the region's corner.
@@ -146,20 +144,36 @@ void main() {
         int i = 0;
         while (i < steps) {
             int end = min(i + chunk, steps);
-#if HAS_EMISSION == 0
             vec3 first = d * (t0 + (float(i) + 0.5) * ds);
             ivec3 block = clamp(ivec3(floor((first - u_boxOrigin) / u_blockSize)), ivec3(0), lastOccupancy);
-            if (texelFetch(u_occupancy, block, 0).r <= 0.0) {
+            vec2 occupancy = texelFetch(u_occupancy, block, 0).rg;
+#if HAS_EMISSION == 0
+            if (occupancy.r <= 0.0) {
                 i = end;
                 continue;
             }
+#endif
+#if EXACT_SOURCE == 0
+            // Whether a sample of this chunk may lie in an exact zone (then each sample is tested).
+            bool mayBeExact = (int(occupancy.g) & u_passBit) != 0 || t0 + float(i) * ds < u_cameraZone;
 #endif
             for (; i < end; ++i) {
                 float t = t0 + (float(i) + 0.5) * ds;
                 vec3 x = d * t;
                 vec3 uvw = (x - u_boxOrigin) * invBox;  // voxel centres at texel centres
+#if EXACT_SOURCE
                 vec4 dustDepth = textureLod(u_dustDepth, uvw, 0.0);
                 float sigma = u_densityScale * dustDepth.r;
+#else
+                vec4 lit = textureLod(u_lit, uvw, 0.0);
+                float sigma = u_sigmaScale * lit.a;
+                vec4 dustDepth = vec4(0.0);
+                bool exact = mayBeExact && inExactZone(x, t);
+                if (exact) {
+                    dustDepth = textureLod(u_dustDepth, uvw, 0.0);
+                    sigma = u_densityScale * dustDepth.r;
+                }
+#endif
 #if HAS_EMISSION
                 vec3 emitted = u_emissionScale * textureLod(u_emission, uvw, 0.0).rgb;
                 vec3 kappa = kOverA * sigma;
@@ -176,33 +190,30 @@ void main() {
                     // the sample's density, never below the entry's (as the CPU reference).
                     float inside = min(R, (float(i) + 0.5) * ds);
                     float frontDepth = max(0.0, depth - sigma * (inside - 0.5 * ds));
-                    // The table row of this sample's V-band voxel depth τ_V = σ l, shared by every
-                    // star and channel; beyond the last row every channel is saturated.
-                    float tableY = tableCoordinate(sigma * u_voxelLength);
-                    vec3 scattered = starLight(0, dustDepth.g, x, d, sigma, R, kOverA, frontDepth, tableY);
-#if NUM_STARS > 1
-                    scattered += starLight(1, dustDepth.b, x, d, sigma, R, kOverA, frontDepth, tableY);
+                    vec4 depths1 = vec4(0.0);
+                    float depths2 = 0.0;
+#if EXACT_SOURCE == 0
+                    if (!exact) {
+                        // J = σ Ĵ, Ĵ from its interpolated logarithm (bake.comp); the front
+                        // transmittance in the same exp: three per sample, whatever the number of
+                        // stars.
+                        radiance += sigma * ds * exp(lit.rgb + u_logScale - kOverA * frontDepth);
+                    } else
 #endif
-#if NUM_STARS > 2
-                    scattered += starLight(2, dustDepth.a, x, d, sigma, R, kOverA, frontDepth, tableY);
-#endif
+                    {
 #if NUM_STARS > 3
-                    vec4 depths1 = textureLod(u_depths1, uvw, 0.0);
-                    scattered += starLight(3, depths1.r, x, d, sigma, R, kOverA, frontDepth, tableY);
-#if NUM_STARS > 4
-                    scattered += starLight(4, depths1.g, x, d, sigma, R, kOverA, frontDepth, tableY);
-#endif
-#if NUM_STARS > 5
-                    scattered += starLight(5, depths1.b, x, d, sigma, R, kOverA, frontDepth, tableY);
-#endif
-#if NUM_STARS > 6
-                    scattered += starLight(6, depths1.a, x, d, sigma, R, kOverA, frontDepth, tableY);
-#endif
+                        depths1 = textureLod(u_depths1, uvw, 0.0);
 #endif
 #if NUM_STARS > 7
-                    scattered += starLight(7, textureLod(u_depths2, uvw, 0.0).r, x, d, sigma, R, kOverA, frontDepth, tableY);
+                        depths2 = textureLod(u_depths2, uvw, 0.0).r;
 #endif
-                    radiance += scattered * (ds / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
+                        // The table row of this sample's V-band voxel depth τ_V = σ l, shared by
+                        // every star and channel; beyond the last row every channel is saturated.
+                        // The front transmittance inside each star's exp (one per channel).
+                        vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, sigma, R, kOverA,
+                                                   frontDepth, tableCoordinate(sigma * u_voxelLength));
+                        radiance += scattered * (ds / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
+                    }
                 }
 #endif
                 depth += sigma * ds;

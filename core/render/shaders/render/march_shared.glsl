@@ -45,4 +45,17 @@ DD_FUNC DD_REAL terminationDepth(DD_REAL minTransmittance, DD_VEC3 k, DD_REAL al
     d = max(d, (-log(minTransmittance) - k.z * interstellarV) * a / k.z);
     return min(d, 3.0e38);
 }
+
+// The lit volume (issue 19; DESIGN.md "Where the model is evaluated"): the source baked at the
+// voxel centres is interpolated trilinearly, which a star's 1/r² and its own voxel (3/R²) do not
+// survive; samples closer than this many voxel edges (of the level) to a star of the pass take the
+// exact per-sample term instead (measured: docs/rendering.md "The lit volume").
+DD_CONST k_litStarZoneVoxels = 2.0;
+// Likewise near the camera, where the scattering angle changes fastest along a ray.
+DD_CONST k_litCameraZoneVoxels = 0.0;
+// The baked σ is a half float scaled so that the densest voxel is this (half floats reach 65504).
+DD_CONST k_litHalfRange = 16384.0;
+// The baked log Ĵ (bake.comp) is stored relative to its bound, and no lower than this: e^−60 of
+// the brightest source the bake can produce is black in any exposure.
+DD_CONST k_litLogFloor = -60.0;
 #endif

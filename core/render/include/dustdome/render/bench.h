@@ -5,16 +5,30 @@
 // trivial one-fetch ray march of the same rays as the machine's limit.
 // `dustdome bench presets`: each quality preset's error against the CPU reference and its time,
 // and the effect of each quality knob.
+#include "dustdome/image/exr.h"
+
 #include <filesystem>
 #include <string>
 #include <vector>
 
 namespace dustdome::render {
 
+// How far an image is from a reference: sqrt(Σ (a − b)² / Σ b²) over every pixel and channel,
+// and the same within each blockSize² block, the worst of the blocks that hold at least
+// k_errorBlockFloor of the brightest block's Σ b² (a block of almost nothing has no visible
+// error; docs/rendering.md "The lit volume").
+struct ImageError {
+    double rms = 0.0;
+    double worstBlock = 0.0;
+};
+inline constexpr double k_errorBlockFloor = 1e-3;
+ImageError imageError(const image::Image& image, const image::Image& reference, int blockSize = 8);
+
 struct RenderBenchRow {
     std::string name;
     int stars = 1;
     int multires = 0;
+    bool exactSource = false;  // the per-sample kernel instead of the lit volume
     double paperFps = 0;          // the paper's figure on its GPU
     std::vector<double> seconds;  // one entry per repetition
     double medianFps() const;
@@ -22,6 +36,11 @@ struct RenderBenchRow {
     // The trivial kernel's time over this configuration's time, each repetition timed right
     // after a trivial run (so that a shared machine's load changes cancel); the median.
     double vsTrivial = 0;
+    // The lit volume's rows: the bake's share of the frame's time (a frame whose camera moved
+    // against one whose did not, the median of the pairs), and the image's error against the
+    // exact per-sample kernel's.
+    double bakeShare = 0;
+    ImageError errorVsExact;
 };
 
 struct RenderBenchResult {

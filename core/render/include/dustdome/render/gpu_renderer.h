@@ -22,6 +22,9 @@ struct GpuRenderStats {
     // uploaded, when the table or the extinction ratios (R_V) change.
     int tableResamples = 0;
     int dispatches = 0;     // compute dispatches (per level and star batch)
+    // Lit volumes baked (per level and star batch): once per camera position, and again when
+    // the stars, the dust, the optics or the table change.
+    int litBakes = 0;
 };
 
 class GpuRenderer {

@@ -70,6 +70,10 @@ struct MarchSettings {
     double minTransmittance = 1e-4;
     int multiresLevels = 0;  // wide-range multiple scattering levels (paper 000 section 4.2); 0: off
     bool drawStars = true;   // stars as point sources with a footprint of about a pixel
+    // The single-scattered source per ray sample (paper 000 section 5's kernel) instead of the
+    // lit volume baked at the voxel centres for the camera's position (DESIGN.md "Where the model
+    // is evaluated"; docs/rendering.md "The lit volume"): the reference of the lit volume's error.
+    bool exactSource = false;
     // A floor on a star's distance when the camera passes through it (pc), so its flux stays
     // finite: 1e-3 pc is about 200 au.
     double minStarDistance = 1e-3;

@@ -1,0 +1,65 @@
+#version 450
+// The lit volume (issue 19; DESIGN.md "Where the model is evaluated"): the single-scattered
+// source J_c = Σ_stars Φ_c/(4π r²) · exp(−k_c τ_path/a) · T_c(τ_V, μ) / l at every voxel centre of
+// one pyramid level, for one pass's stars and the current camera position (μ depends on the
+// camera through its position only), and the voxel's V-band τ_sct per pc. The march then reads
+// both with one fetch per sample (march.comp, EXACT_SOURCE 0). The same starLight as the march's
+// exact term (star_light.glsl), at the voxel's centre with no dust in front.
+//
+// What is stored is not J but the source per unit of dust, Ĵ_c = J_c / σ = Σ F_c T_c(τ_V, μ)/τ_V,
+// as its logarithm: the march interpolates log Ĵ and σ trilinearly and takes J = σ exp(log Ĵ).
+// Interpolated linearly, J itself was up to 50% too bright in dense dust (the bench nebula):
+// the starlight's extinction exp(−k τ_path/a) falls by a large factor between neighbouring
+// voxel centres, and a straight line between two points of an exponential lies above it. Its
+// logarithm is linear in τ_path, which the exact term interpolates linearly too, and 1/r² and
+// T/τ are smooth in it. Ĵ is finite where there is no dust (T/τ → its thin limit), so voxels at
+// the edge of the dust interpolate as well as those inside.
+#include "common/constants.glsl"
+#include "render/march_shared.glsl"
+#include "render/star_light.glsl"
+
+#ifndef NUM_STARS
+#error "NUM_STARS must be defined (1 to 8)"
+#endif
+
+layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
+// rgb: log(Ĵ) − u_logScale (at least k_litLogFloor), a: σ / u_sigmaScale (half floats).
+layout(rgba16f, binding = 0) uniform writeonly image3D u_litOut;
+
+layout(binding = 0) uniform sampler3D u_dustDepth;  // r: dust, g, b, a: stars 0-2's depths
+layout(binding = 4) uniform sampler3D u_depths1;    // stars 3-6
+layout(binding = 5) uniform sampler3D u_depths2;    // star 7
+
+uniform ivec3 u_dims;
+uniform vec3 u_boxOrigin;   // camera-relative
+uniform vec3 u_voxelSize;   // per axis (pc)
+uniform float u_voxelLength;
+uniform vec3 u_k;
+uniform float u_invAlbedo;
+uniform float u_logScale;
+uniform float u_invSigmaScale;
+
+void main() {
+    ivec3 v = ivec3(gl_GlobalInvocationID);
+    if (any(greaterThanEqual(v, u_dims))) return;
+    vec4 depths0 = texelFetch(u_dustDepth, v, 0);
+    float sigma = u_densityScale * depths0.r;
+    vec3 x = u_boxOrigin + (vec3(v) + 0.5) * u_voxelSize;
+    float len = length(x);
+    vec3 d = len > 0.0 ? x / len : vec3(0.0, 0.0, -1.0);  // at the camera any direction will do
+    float R = k_voxelSphereRadius * u_voxelLength;
+    vec4 depths1 = vec4(0.0);
+    float depths2 = 0.0;
+#if NUM_STARS > 3
+    depths1 = texelFetch(u_depths1, v, 0);
+#endif
+#if NUM_STARS > 7
+    depths2 = texelFetch(u_depths2, v, 0).r;
+#endif
+    // T/τ at the voxel's τ_V, or its thin limit (the first table row's slope) below half a row.
+    float tau = max(sigma * u_voxelLength, 0.5 / u_tableInvStep);
+    vec3 perDust = passLight(depths0, depths1, depths2, x, d, sigma, R, u_k * u_invAlbedo, 0.0,
+                             tableCoordinate(tau)) / tau;
+    vec3 logged = max(log(max(perDust, vec3(1e-38))) - u_logScale, vec3(k_litLogFloor));
+    imageStore(u_litOut, v, vec4(logged, sigma * u_invSigmaScale));
+}

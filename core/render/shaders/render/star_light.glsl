@@ -1,0 +1,74 @@
+// A star's single-scattered light at a point (paper 000 eq. 2 with the voxel table; DESIGN.md
+// "Illumination"), shared by the march's exact per-sample term (march.comp) and the lit volume's
+// bake (bake.comp), so that both evaluate the model with the same code. The stars are those of
+// one pass (at most MAX_STARS); their positions are camera-relative.
+#define MAX_STARS 8
+
+// rgb: T_c(τ_V, μ) = S(k_c τ_V, μ): x = μ bins, y = rows on a uniform grid in τ_V
+// (channel_table.h), the last row every channel's saturation.
+layout(binding = 2) uniform sampler2D u_table;
+uniform float u_densityScale;
+uniform float u_tableInvStep;   // table rows per unit τ_V
+uniform float u_tableLastRow;   // rows − 1
+uniform float u_tableInvRows;   // 1 / rows
+uniform vec3 u_starPos[MAX_STARS];  // camera-relative
+// Φ_c / (4π) exp(−τ_interstellar,c): the interstellar extinction before the nebula included.
+uniform vec3 u_starFlux[MAX_STARS];
+
+// The texture coordinate y of τ_V in u_table: row τ_V / step at texel centres, the last row beyond.
+float tableCoordinate(float tauV) {
+    return (min(tauV * u_tableInvStep, u_tableLastRow) + 0.5) * u_tableInvRows;
+}
+
+// One star's scattered light at x, per unit length times l (the caller divides by l), dimmed by
+// the dust in front of x: paper 000 eq. 2, F_c = Φ_c / (4π r²) exp(−k_c τ_path / a), times the
+// table T_c(τ_V, μ), times the camera ray's transmittance exp(−k_c D_front / a) in front of the
+// voxel sphere (frontDepth 0: none). The two extinctions share one exp per channel (and the
+// interstellar extinction is in u_starFlux). d is the unit direction from the camera to x; μ the
+// cosine between the starlight's direction of travel and the direction to the camera. s is a
+// compile-time constant.
+vec3 starLight(int s, float depthV, vec3 x, vec3 d, float sigma, float R,
+               vec3 kOverA, float frontDepth, float tableY) {
+    vec3 toSample = x - u_starPos[s];
+    float r2 = dot(toSample, toSample);
+    float invR2 = starInverseSquare(r2, R);
+    float mu = r2 > 0.0 ? dot(toSample, -d) * inversesqrt(r2) : 0.0;
+    // The table's voxel is lit on its surface: the depth stops at the voxel sphere's surface
+    // (the sample's own dust over R removed).
+    float tauPath = max(0.0, u_densityScale * depthV - sigma * R);
+    vec3 flux = u_starFlux[s] * (invR2 * exp(-kOverA * (tauPath + frontDepth)));
+    vec2 tc = vec2(clamp(mu, -1.0, 1.0) * 0.5 + 0.5, tableY);
+    return textureLod(u_table, tc, 0.0).rgb * flux;
+}
+
+// The sum of starLight over the pass's NUM_STARS stars at x, whose V-band depths are
+// depths0.gba (stars 0-2; r is the dust), depths1 (stars 3-6) and depths2 (star 7).
+vec3 passLight(vec4 depths0, vec4 depths1, float depths2, vec3 x, vec3 d, float sigma, float R,
+               vec3 kOverA, float frontDepth, float tableY) {
+    vec3 light = vec3(0.0);
+#if NUM_STARS > 0
+    light += starLight(0, depths0.g, x, d, sigma, R, kOverA, frontDepth, tableY);
+#endif
+#if NUM_STARS > 1
+    light += starLight(1, depths0.b, x, d, sigma, R, kOverA, frontDepth, tableY);
+#endif
+#if NUM_STARS > 2
+    light += starLight(2, depths0.a, x, d, sigma, R, kOverA, frontDepth, tableY);
+#endif
+#if NUM_STARS > 3
+    light += starLight(3, depths1.r, x, d, sigma, R, kOverA, frontDepth, tableY);
+#endif
+#if NUM_STARS > 4
+    light += starLight(4, depths1.g, x, d, sigma, R, kOverA, frontDepth, tableY);
+#endif
+#if NUM_STARS > 5
+    light += starLight(5, depths1.b, x, d, sigma, R, kOverA, frontDepth, tableY);
+#endif
+#if NUM_STARS > 6
+    light += starLight(6, depths1.a, x, d, sigma, R, kOverA, frontDepth, tableY);
+#endif
+#if NUM_STARS > 7
+    light += starLight(7, depths2, x, d, sigma, R, kOverA, frontDepth, tableY);
+#endif
+    return light;
+}

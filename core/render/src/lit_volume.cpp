@@ -1,0 +1,86 @@
+#include "lit_volume.h"
+
+#include "march_shared.h"
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+namespace dustdome::render {
+
+LitScales litScales(const RenderScene& scene, int level, StarPass pass, double maxTableRatio, double maxDust) {
+    const volumes::DustGrid& dust = scene.dust->level(level);
+    const RenderOptics& o = scene.optics;
+    const double R = march::k_voxelSphereRadius * dust.voxelLength();
+    // Ĵ ≤ Σ Φ_c/(4π) · max(1/r²) · max(T/τ), with max(1/r²) = 3/R² (starInverseSquare) and the
+    // extinctions at most 1.
+    double flux = 0.0;
+    for (int s = pass.first; s < pass.first + pass.count; ++s) {
+        const optics::Rgb& phi = scene.stars[std::size_t(s)].luminosity;
+        flux += std::max({phi.r, phi.g, phi.b}) / (4.0 * std::numbers::pi);
+    }
+    const double bound = flux * march::starInverseSquare(0.0, R) * maxTableRatio;
+    const double sigmaBound = maxDust * o.densityScale;
+    LitScales s;
+    if (bound > 0.0 && std::isfinite(bound)) s.logScale = float(std::log(bound));
+    if (sigmaBound > 0.0 && std::isfinite(sigmaBound))
+        s.sigma = std::max(float(sigmaBound / march::k_litHalfRange), 1e-30f);
+    return s;
+}
+
+double litStarZone(const volumes::DustGrid& level) {
+    return march::k_litStarZoneVoxels * level.voxelLength();
+}
+double litCameraZone(const volumes::DustGrid& level) {
+    return march::k_litCameraZoneVoxels * level.voxelLength();
+}
+
+float toHalfPrecision(float v) {
+    if (!std::isfinite(v) || v == 0.0f) return v;
+    const float a = std::abs(v);
+    if (a >= 65520.0f) return std::copysign(65504.0f, v);  // beyond the largest half (rounds up)
+    // The half's quantum at this magnitude: 2^(e − 10) for normal halves (e ≥ −14), 2^−24 below.
+    int e = 0;
+    std::frexp(a, &e);  // a = m · 2^e, m in [0.5, 1): the leading bit is 2^(e − 1)
+    const int exponent = std::max(e - 1, -14);
+    const float quantum = std::ldexp(1.0f, exponent - 10);
+    const float q = std::nearbyint(a / quantum) * quantum;  // ties to even (the default rounding)
+    return std::copysign(q, v);
+}
+
+std::vector<std::uint32_t> exactZoneBlocks(const volumes::DustGrid& level, int blockEdge,
+                                           const std::vector<RenderStar>& stars, int starsPerPass) {
+    const volumes::GridDims& n = level.dims();
+    const int bx = (n.nx + blockEdge - 1) / blockEdge, by = (n.ny + blockEdge - 1) / blockEdge,
+              bz = (n.nz + blockEdge - 1) / blockEdge;
+    std::vector<std::uint32_t> bits(std::size_t(bx) * std::size_t(by) * std::size_t(bz), 0u);
+    const glm::dvec3 block = level.voxelSize() * double(blockEdge);
+    const glm::dvec3 origin = level.box().origin;
+    // A little more than the zone: the march's float positions may be off by an ulp.
+    const double zone = litStarZone(level) * (1.0 + 1e-4) + 1e-9;
+    for (std::size_t s = 0; s < stars.size(); ++s) {
+        const std::uint32_t bit = litPassBit(int(s) / starsPerPass);
+        const glm::dvec3 p = stars[s].position;
+        // The blocks whose 3³ neighbourhood the zone's sphere reaches: within one block of the
+        // blocks it touches.
+        const glm::ivec3 lo = glm::ivec3(glm::floor((p - zone - origin) / block)) - 1;
+        const glm::ivec3 hi = glm::ivec3(glm::floor((p + zone - origin) / block)) + 1;
+        for (int z = std::max(lo.z, 0); z <= std::min(hi.z, bz - 1); ++z)
+            for (int y = std::max(lo.y, 0); y <= std::min(hi.y, by - 1); ++y)
+                for (int x = std::max(lo.x, 0); x <= std::min(hi.x, bx - 1); ++x) {
+                    // The neighbourhood's box against the sphere.
+                    const glm::dvec3 a = origin + glm::dvec3(x - 1, y - 1, z - 1) * block;
+                    const glm::dvec3 b = origin + glm::dvec3(x + 2, y + 2, z + 2) * block;
+                    const glm::dvec3 nearest = glm::clamp(p, a, b);
+                    if (glm::length(nearest - p) <= zone)
+                        bits[std::size_t(x) + std::size_t(bx) * (std::size_t(y) + std::size_t(by) * std::size_t(z))] |= bit;
+                }
+    }
+    return bits;
+}
+
+}  // namespace dustdome::render
