@@ -441,6 +441,8 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                     glUniform3i(bake.uniform("u_dims"), n.nx, n.ny, n.nz);
                     glUniform3fv(bake.uniform("u_voxelSize"), 1, glm::value_ptr(glm::vec3(dust.voxelSize())));
                     glUniform1f(bake.uniform("u_logScale"), lit->scales.logScale);
+                    glUniform1i(bake.uniform("u_blockEdge"), k_occupancyBlock);
+                    glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
                     glUniform1f(bake.uniform("u_invSigmaScale"), 1.0f / lit->scales.sigma);
                     glBindImageTexture(0, lit->texture.id(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA16F);
                     glDispatchCompute(GLuint((n.nx + 3) / 4), GLuint((n.ny + 3) / 4), GLuint((n.nz + 3) / 4));

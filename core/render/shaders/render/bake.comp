@@ -29,6 +29,9 @@ layout(rgba16f, binding = 0) uniform writeonly image3D u_litOut;
 layout(binding = 0) uniform sampler3D u_dustDepth;  // r: dust, g, b, a: stars 0-2's depths
 layout(binding = 4) uniform sampler3D u_depths1;    // stars 3-6
 layout(binding = 5) uniform sampler3D u_depths2;    // star 7
+// r: the densest voxel of each block's 3³ block neighbourhood (march.comp's occupancy).
+layout(binding = 3) uniform sampler3D u_occupancy;
+uniform int u_blockEdge;  // voxels per occupancy block
 
 uniform ivec3 u_dims;
 uniform vec3 u_boxOrigin;   // camera-relative
@@ -42,6 +45,12 @@ uniform float u_invSigmaScale;
 void main() {
     ivec3 v = ivec3(gl_GlobalInvocationID);
     if (any(greaterThanEqual(v, u_dims))) return;
+    // Only voxels that a sample with dust interpolates from need the source: those within a
+    // voxel of dust, inside blocks whose neighbourhood holds some (the march skips the others).
+    if (texelFetch(u_occupancy, v / u_blockEdge, 0).r <= 0.0) {
+        imageStore(u_litOut, v, vec4(vec3(k_litLogFloor), 0.0));
+        return;
+    }
     vec4 depths0 = texelFetch(u_dustDepth, v, 0);
     float sigma = u_densityScale * depths0.r;
     vec3 x = u_boxOrigin + (vec3(v) + 0.5) * u_voxelSize;

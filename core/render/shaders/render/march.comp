@@ -106,6 +106,76 @@ bool inExactZone(vec3 x, float t) {
 }
 #endif
 
+// One sample of the march, number i of the ray's steps (t = t0 + (i + 1/2) ds along the unit
+// direction d): its emission and scattered light added to radiance, its dust to depth.
+// mayBeExact is a constant at each call (march.comp inlines it): with false, the lit volume's
+// sample has no exact branch at all. This matters on llvmpipe, which runs both sides of a
+// branch for every SIMD lane and skips only loops that no lane enters: the exact branch of every
+// sample cost the whole per-sample kernel, so chunks that can reach an exact zone run a loop of
+// their own.
+void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 kOverA,
+                 bool mayBeExact, inout vec3 radiance, inout float depth) {
+    float t = t0 + (float(i) + 0.5) * ds;
+    vec3 x = d * t;
+    vec3 uvw = (x - u_boxOrigin) * invBox;  // voxel centres at texel centres
+#if EXACT_SOURCE
+    vec4 dustDepth = textureLod(u_dustDepth, uvw, 0.0);
+    float sigma = u_densityScale * dustDepth.r;
+    const bool exact = true;
+#else
+    vec4 lit = textureLod(u_lit, uvw, 0.0);
+    float sigma = u_sigmaScale * lit.a;
+    vec4 dustDepth = vec4(0.0);
+    bool exact = mayBeExact && inExactZone(x, t);
+    if (exact) {
+        dustDepth = textureLod(u_dustDepth, uvw, 0.0);
+        sigma = u_densityScale * dustDepth.r;
+    }
+#endif
+#if HAS_EMISSION
+    vec3 emitted = u_emissionScale * textureLod(u_emission, uvw, 0.0).rgb;
+    vec3 kappa = kOverA * sigma;
+    vec3 transmittance = exp(-(kOverA * depth + u_interstellar));
+    // Emission constant over the step, integrated exactly (march_shared.glsl).
+    vec3 weight = vec3(emissionStepWeight(kappa.r, ds), emissionStepWeight(kappa.g, ds),
+                       emissionStepWeight(kappa.b, ds));
+    radiance += transmittance * emitted * weight;
+#endif
+#if NUM_STARS > 0
+    if (sigma > 0.0) {
+        // Scattered light is dimmed by the dust in front of the voxel sphere only (the table
+        // includes its self-shielding): the depth at t − R, the last R taken at the sample's
+        // density, never below the entry's (as the CPU reference).
+        float inside = min(R, (float(i) + 0.5) * ds);
+        float frontDepth = max(0.0, depth - sigma * (inside - 0.5 * ds));
+        if (exact) {
+            vec4 depths1 = vec4(0.0);
+            float depths2 = 0.0;
+#if NUM_STARS > 3
+            depths1 = textureLod(u_depths1, uvw, 0.0);
+#endif
+#if NUM_STARS > 7
+            depths2 = textureLod(u_depths2, uvw, 0.0).r;
+#endif
+            // The table row of this sample's V-band voxel depth τ_V = σ l, shared by every star
+            // and channel; beyond the last row every channel is saturated. The front
+            // transmittance inside each star's exp (one per channel).
+            vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, sigma, R, kOverA,
+                                       frontDepth, tableCoordinate(sigma * u_voxelLength));
+            radiance += scattered * (ds / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
+        }
+#if EXACT_SOURCE == 0
+        else {
+            // J = σ Ĵ, Ĵ from its interpolated logarithm (bake.comp); the front transmittance in
+            // the same exp: three per sample, whatever the number of stars.
+            radiance += sigma * ds * exp(lit.rgb + u_logScale - kOverA * frontDepth);
+        }
+#endif
+    }
+#endif
+    depth += sigma * ds;
+}
+
 void main() {
     // The output images cover the region only: texel (0, 0) is the region's corner.
     ivec2 texel = ivec2(gl_GlobalInvocationID.xy);
@@ -154,69 +224,15 @@ void main() {
             }
 #endif
 #if EXACT_SOURCE == 0
-            // Whether a sample of this chunk may lie in an exact zone (then each sample is tested).
+            // Chunks that may reach an exact zone test each sample, in a loop of their own.
             bool mayBeExact = (int(occupancy.g) & u_passBit) != 0 || t0 + float(i) * ds < u_cameraZone;
+            for (; mayBeExact && i < end; ++i) {
+                marchSample(i, t0, ds, d, R, invBox, kOverA, true, radiance, depth);
+                if (depth > u_terminationDepth) i = steps;  // every channel is below the threshold
+            }
 #endif
             for (; i < end; ++i) {
-                float t = t0 + (float(i) + 0.5) * ds;
-                vec3 x = d * t;
-                vec3 uvw = (x - u_boxOrigin) * invBox;  // voxel centres at texel centres
-#if EXACT_SOURCE
-                vec4 dustDepth = textureLod(u_dustDepth, uvw, 0.0);
-                float sigma = u_densityScale * dustDepth.r;
-#else
-                vec4 lit = textureLod(u_lit, uvw, 0.0);
-                float sigma = u_sigmaScale * lit.a;
-                vec4 dustDepth = vec4(0.0);
-                bool exact = mayBeExact && inExactZone(x, t);
-                if (exact) {
-                    dustDepth = textureLod(u_dustDepth, uvw, 0.0);
-                    sigma = u_densityScale * dustDepth.r;
-                }
-#endif
-#if HAS_EMISSION
-                vec3 emitted = u_emissionScale * textureLod(u_emission, uvw, 0.0).rgb;
-                vec3 kappa = kOverA * sigma;
-                vec3 transmittance = exp(-(kOverA * depth + u_interstellar));
-                // Emission constant over the step, integrated exactly (march_shared.glsl).
-                vec3 weight = vec3(emissionStepWeight(kappa.r, ds), emissionStepWeight(kappa.g, ds),
-                                   emissionStepWeight(kappa.b, ds));
-                radiance += transmittance * emitted * weight;
-#endif
-#if NUM_STARS > 0
-                if (sigma > 0.0) {
-                    // Scattered light is dimmed by the dust in front of the voxel sphere only (the
-                    // table includes its self-shielding): the depth at t − R, the last R taken at
-                    // the sample's density, never below the entry's (as the CPU reference).
-                    float inside = min(R, (float(i) + 0.5) * ds);
-                    float frontDepth = max(0.0, depth - sigma * (inside - 0.5 * ds));
-                    vec4 depths1 = vec4(0.0);
-                    float depths2 = 0.0;
-#if EXACT_SOURCE == 0
-                    if (!exact) {
-                        // J = σ Ĵ, Ĵ from its interpolated logarithm (bake.comp); the front
-                        // transmittance in the same exp: three per sample, whatever the number of
-                        // stars.
-                        radiance += sigma * ds * exp(lit.rgb + u_logScale - kOverA * frontDepth);
-                    } else
-#endif
-                    {
-#if NUM_STARS > 3
-                        depths1 = textureLod(u_depths1, uvw, 0.0);
-#endif
-#if NUM_STARS > 7
-                        depths2 = textureLod(u_depths2, uvw, 0.0).r;
-#endif
-                        // The table row of this sample's V-band voxel depth τ_V = σ l, shared by
-                        // every star and channel; beyond the last row every channel is saturated.
-                        // The front transmittance inside each star's exp (one per channel).
-                        vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, sigma, R, kOverA,
-                                                   frontDepth, tableCoordinate(sigma * u_voxelLength));
-                        radiance += scattered * (ds / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
-                    }
-                }
-#endif
-                depth += sigma * ds;
+                marchSample(i, t0, ds, d, R, invBox, kOverA, false, radiance, depth);
                 // Every channel's transmittance is below the threshold (u_terminationDepth).
                 if (depth > u_terminationDepth) i = steps;  // ends both loops
             }
