@@ -1,6 +1,8 @@
 #include "dustdome/render/cpu_renderer.h"
 
 #include "dustdome/render/channel_table.h"
+#include "dustdome/render/gpu_renderer.h"
+#include "lit_volume.h"
 #include "march_shared.h"
 
 #include "dustdome/base/check.h"
@@ -14,6 +16,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 namespace dustdome::render {
 
@@ -28,9 +31,124 @@ static_assert(march::k_voxelSphereRadius == optics::k_voxelSphereRadius,
 
 }  // namespace
 
-RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& origin,
-                      const glm::dvec3& direction, double maxDistance,
-                      const MarchSettings& settings) {
+namespace {
+
+// The lit volume of one level and pass on the CPU: bake.comp's twin, in double, each value then
+// rounded to the half float the GPU stores. rgb: log Ĵ − logScale, a: σ / sigma.
+struct LitGrid {
+    volumes::Grid<glm::vec4> values;
+    LitScales scales;
+};
+
+// T_c(τ_V, μ), the table the march reads: the GPU's resampled one when the scene carries it
+// (tests), else the exact one.
+double tableValue(const RenderOptics& o, const Channels& k, double tauV, double mu, std::size_t c) {
+    return o.channelTable ? o.channelTable->lookup(tauV, mu, int(c)) : o.table->lookup(k[c] * tauV, mu);
+}
+
+// Half a row of the GPU's table, below which T/τ_V is its thin limit (bake.comp); with the exact
+// table the first row's linear part gives the same limit at any small τ.
+double thinTau(const RenderOptics& o) { return o.channelTable ? 0.5 * o.channelTable->step : 1e-9; }
+
+// The largest T/τ_V of the table, for the lit volume's scale (as GpuRenderer: rows from 1).
+double maxSourceRatio(const RenderOptics& o, const Channels& k) {
+    double ratio = 0.0;
+    if (o.channelTable) {
+        const ChannelTable& ct = *o.channelTable;
+        for (int row = 1; row < ct.rows; ++row)
+            for (int bin = 0; bin < ct.muBins; ++bin)
+                for (std::size_t c = 0; c < 3; ++c)
+                    ratio = std::max(ratio, double(ct.rgba[(std::size_t(row) * std::size_t(ct.muBins) + std::size_t(bin)) * 4 + c]) / (row * ct.step));
+        return ratio;
+    }
+    const optics::ScatteringTable& t = *o.table;
+    for (int row = 0; row < t.grid().tauCount; ++row) {
+        const double tau = t.grid().tau(row);
+        if (!(tau > 0.0)) continue;
+        for (int bin = 0; bin < t.grid().muBins; ++bin)
+            ratio = std::max(ratio, t.value(row, bin) / tau * std::max({k[0], k[1], k[2]}));
+    }
+    return ratio;
+}
+
+// One star's single-scattered light at x per unit length (DESIGN.md "Illumination"; the CPU
+// twin of star_light.glsl without the front transmittance): S(τ, μ)/l · Φ_c/(4π r²) ·
+// exp(−k_c τ_path / a), with the table row at tableTau (the sample's σ l, or bake.comp's floor)
+// and the star's depth cut at the voxel sphere's surface by sigma.
+Channels starSource(const RenderScene& scene, const RenderStar& star, int level, const glm::dvec3& x,
+                    const glm::dvec3& d, double sigma, double tableTau, double R, double l,
+                    const Channels& k, double a) {
+    const RenderOptics& o = scene.optics;
+    const glm::dvec3 toSample = x - star.position;
+    const double r2 = glm::dot(toSample, toSample);
+    const double invR2 = march::starInverseSquare(r2, R);
+    // μ: starlight's direction of travel (star → sample) against the direction from the sample
+    // to the camera (DESIGN.md); +1 is forward scattering.
+    const double mu = r2 > 0.0 ? glm::dot(toSample, -d) / std::sqrt(r2) : 0.0;
+    // The table's voxel is lit on its surface (paper 000 appendix), so the depth that dims its
+    // light stops at the voxel sphere's surface: the grid's depth to the centre, less the
+    // sample's own dust over the radius R.
+    const double tauPath =
+        std::max(0.0, o.densityScale * double(star.illumination->level(level).sample(x)) - sigma * R);
+    const Channels phi = toChannels(star.luminosity);
+    Channels out{};
+    for (std::size_t c = 0; c < 3; ++c) {
+        // Paper 000 eq. 2, DESIGN.md: F_c = Φ_c/(4π r²) exp(−k_c τ_path / a).
+        const double flux = phi[c] * invR2 / (4.0 * std::numbers::pi) * std::exp(-k[c] * tauPath / a);
+        // S(τ_c, μ) per voxel length (DESIGN.md "Table normalization").
+        out[c] = tableValue(o, k, tableTau, mu, c) / l * flux;
+    }
+    return out;
+}
+
+LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const glm::dvec3& camera) {
+    const volumes::DustGrid& dust = scene.dust->level(level);
+    const RenderOptics& o = scene.optics;
+    const Channels k = toChannels(o.extinctionRatio);
+    const double a = std::max(o.albedo, march::k_minAlbedo);
+    double maxDust = 0.0;
+    for (float v : dust.values()) maxDust = std::max(maxDust, double(v));
+    LitGrid g{volumes::Grid<glm::vec4>(dust.dims(), dust.box(), volumes::MemoryBudget::system(), "lit volume"),
+              litScales(scene, level, pass, maxSourceRatio(o, k), maxDust)};
+    const double l = dust.voxelLength(), R = march::k_voxelSphereRadius * l;
+    // The interstellar extinction in front of the nebula is in the GPU's star flux (u_starFlux),
+    // hence in its bake: the same here.
+    const Channels interstellar{std::exp(-k[0] * o.interstellarDepthV), std::exp(-k[1] * o.interstellarDepthV),
+                                std::exp(-k[2] * o.interstellarDepthV)};
+    const volumes::GridDims& n = dust.dims();
+    tbb::parallel_for(0, n.nz, [&](int kz) {
+        for (int j = 0; j < n.ny; ++j)
+            for (int i = 0; i < n.nx; ++i) {
+                const double sigma = o.densityScale * double(dust.at(i, j, kz));
+                const glm::dvec3 x = dust.voxelCenter(i, j, kz);
+                const double len = glm::length(x - camera);
+                const glm::dvec3 d = len > 0.0 ? (x - camera) / len : glm::dvec3(0.0, 0.0, -1.0);
+                // T/τ at the voxel's τ_V, or its thin limit below half a row (bake.comp).
+                const double tau = std::max(sigma * l, thinTau(o));
+                Channels perDust{};
+                for (int s = pass.first; s < pass.first + pass.count; ++s) {
+                    const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, sigma, tau, R, l, k, a);
+                    for (std::size_t ch = 0; ch < 3; ++ch) perDust[ch] += c[ch] * l / tau * interstellar[ch];
+                }
+                glm::vec4 v;
+                // In float, as the GPU computes, then rounded to halves as bake.comp does.
+                for (int ch = 0; ch < 3; ++ch)
+                    v[ch] = float(march::halfPrecision(double(float(std::max(
+                        std::log(std::max(perDust[std::size_t(ch)], 1e-300)) - double(g.scales.logScale),
+                        march::k_litLogFloor)))));
+                v[3] = float(march::halfPrecision(double(float(sigma / double(g.scales.sigma)))));
+                g.values.at(i, j, kz) = v;
+            }
+    });
+    return g;
+}
+
+// One march along a ray through level `level` (the reference of march.comp), for the stars of
+// `pass` (and the emission when `emission`): their source exact per sample, or from the lit
+// volume `lit` outside the exact zones.
+RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origin,
+                    const glm::dvec3& direction, double maxDistance, const MarchSettings& settings,
+                    StarPass pass, bool emission, const LitGrid* lit) {
     const volumes::DustGrid& dust = scene.dust->level(level);
     const RenderOptics& o = scene.optics;
     const Channels k = toChannels(o.extinctionRatio);
@@ -53,41 +171,39 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
         // The voxel sphere of equal volume (DESIGN.md): R = l (3/4π)^{1/3}; the mean of 1/r²
         // over it, 3/R², is the flux factor for the voxel containing a star.
         const double R = march::k_voxelSphereRadius * l;
+        const double starZone = litStarZone(dust), cameraZone = litCameraZone(dust);
         const int steps = std::max(1, int(std::ceil((t1 - t0) / (settings.stepVoxels * l))));
         const double ds = (t1 - t0) / steps;
         for (int i = 0; i < steps; ++i) {
-            const glm::dvec3 x = origin + d * (t0 + (i + 0.5) * ds);
-            const double sigma = o.densityScale * double(dust.sample(x));  // V-band τ_sct per pc
+            const double t = t0 + (i + 0.5) * ds;
+            const glm::dvec3 x = origin + d * t;
+            // The exact term unless the lit volume serves this sample: outside every exact zone
+            // of the pass's stars and the camera's (march_shared.glsl, as march.comp).
+            bool exact = lit == nullptr || t < cameraZone;
+            for (int s = pass.first; !exact && s < pass.first + pass.count; ++s)
+                exact = glm::dot(x - scene.stars[std::size_t(s)].position, x - scene.stars[std::size_t(s)].position) <
+                        starZone * starZone;
+            glm::vec4 litSample(0.0f);
+            if (!exact) litSample = lit->values.sample(x);
+            const double sigma = exact ? o.densityScale * double(dust.sample(x))  // V-band τ_sct per pc
+                                       : double(lit->scales.sigma) * double(litSample.a);
             Channels emitted{}, scattered{};
-            if (scene.emission) {
+            if (emission && scene.emission) {
                 const glm::vec3 e = scene.emission->sample(x);
                 emitted = {o.emissionScale.r * double(e.x), o.emissionScale.g * double(e.y),
                            o.emissionScale.b * double(e.z)};
             }
             if (sigma > 0.0) {
-                for (const RenderStar& star : scene.stars) {
-                    const glm::dvec3 toSample = x - star.position;
-                    const double r2 = glm::dot(toSample, toSample);
-                    const double invR2 = march::starInverseSquare(r2, R);
-                    // μ: starlight's direction of travel (star → sample) against the direction
-                    // from the sample to the camera (DESIGN.md); +1 is forward scattering.
-                    const double mu = r2 > 0.0 ? glm::dot(toSample, -d) / std::sqrt(r2) : 0.0;
-                    // The table's voxel is lit on its surface (paper 000 appendix), so the depth
-                    // that dims its light stops at the voxel sphere's surface: the grid's depth
-                    // to the centre, less the sample's own dust over the radius R.
-                    const double tauPath = std::max(
-                        0.0, o.densityScale * double(star.illumination->level(level).sample(x)) -
-                                 sigma * R);
-                    const Channels phi = toChannels(star.luminosity);
-                    for (std::size_t c = 0; c < 3; ++c) {
-                        // Paper 000 eq. 2, DESIGN.md: F_c = Φ_c/(4π r²) exp(−k_c τ_path / a).
-                        const double flux = phi[c] * invR2 / (4.0 * std::numbers::pi) *
-                                            std::exp(-k[c] * tauPath / a);
-                        // S(τ_c, μ) per voxel length (DESIGN.md "Table normalization").
-                        const double S = o.channelTable ? o.channelTable->lookup(sigma * l, mu, int(c))
-                                                        : o.table->lookup(k[c] * sigma * l, mu);
-                        scattered[c] += S / l * flux;
+                if (exact) {
+                    for (int s = pass.first; s < pass.first + pass.count; ++s) {
+                        const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, sigma, sigma * l, R, l, k, a);
+                        for (std::size_t ch = 0; ch < 3; ++ch) scattered[ch] += c[ch];
                     }
+                } else {
+                    // J = σ Ĵ (bake.comp), its interstellar factor divided out here: this march
+                    // applies it with the transmittance in front.
+                    for (std::size_t ch = 0; ch < 3; ++ch)
+                        scattered[ch] = sigma * std::exp(double(litSample[int(ch)]) + double(lit->scales.logScale)) / entry[ch];
                 }
             }
             // The table's S already includes the voxel's self-shielding on the way out, so the
@@ -118,27 +234,57 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
     return out;
 }
 
+}  // namespace
+
+RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& origin,
+                      const glm::dvec3& direction, double maxDistance,
+                      const MarchSettings& settings) {
+    return marchPass(scene, level, origin, direction, maxDistance, settings,
+                     {0, int(scene.stars.size())}, true, nullptr);
+}
+
 namespace {
 
 image::Image renderLevel(const RenderScene& scene, const View& view, int level,
                          const MarchSettings& settings, image::Image* transmittance) {
     image::Image img(view.width, view.height, {"R", "G", "B"});
     if (transmittance) *transmittance = image::Image(view.width, view.height, {"R", "G", "B"});
+    // The passes of the GPU (GpuRenderer::k_starsPerPass stars each), each with its lit volume
+    // for this camera position unless the exact source is asked for; a pass with no stars (the
+    // emission alone) is exact. Without the lit volume one march serves every star at once.
+    std::vector<StarPass> passes;
+    std::vector<std::optional<LitGrid>> lits;
+    if (settings.exactSource || scene.stars.empty()) {
+        passes.push_back({0, int(scene.stars.size())});
+        lits.emplace_back();
+    } else {
+        for (int first = 0; first < int(scene.stars.size()); first += GpuRenderer::k_starsPerPass) {
+            passes.push_back({first, std::min(GpuRenderer::k_starsPerPass, int(scene.stars.size()) - first)});
+            lits.emplace_back(bakeLitVolume(scene, level, passes.back(), view.camera.position));
+        }
+    }
     const image::PixelRect r = view.region;
     tbb::parallel_for(r.y0, r.y1, [&](int y) {
         for (int x = r.x0; x < r.x1; ++x) {
             const double u = 2.0 * (x + 0.5) / view.width - 1.0;
             const double v = 2.0 * (y + 0.5) / view.height - 1.0;
             if (!view.hasRay(u, v)) continue;  // outside a fisheye: black, nothing seen through
-            const RaySample s = marchRayCpu(scene, level, view.camera.position, view.direction(u, v),
-                                            std::numeric_limits<double>::infinity(), settings);
-            img.at(x, y, 0) = float(s.radiance.r);
-            img.at(x, y, 1) = float(s.radiance.g);
-            img.at(x, y, 2) = float(s.radiance.b);
+            optics::Rgb radiance{0.0, 0.0, 0.0};
+            RaySample first;
+            for (std::size_t p = 0; p < passes.size(); ++p) {
+                const RaySample s = marchPass(scene, level, view.camera.position, view.direction(u, v),
+                                              std::numeric_limits<double>::infinity(), settings,
+                                              passes[p], p == 0, lits[p] ? &*lits[p] : nullptr);
+                radiance = {radiance.r + s.radiance.r, radiance.g + s.radiance.g, radiance.b + s.radiance.b};
+                if (p == 0) first = s;  // the transmittance of the first pass (as the GPU)
+            }
+            img.at(x, y, 0) = float(radiance.r);
+            img.at(x, y, 1) = float(radiance.g);
+            img.at(x, y, 2) = float(radiance.b);
             if (transmittance) {
-                transmittance->at(x, y, 0) = float(s.transmittance.r);
-                transmittance->at(x, y, 1) = float(s.transmittance.g);
-                transmittance->at(x, y, 2) = float(s.transmittance.b);
+                transmittance->at(x, y, 0) = float(first.transmittance.r);
+                transmittance->at(x, y, 1) = float(first.transmittance.g);
+                transmittance->at(x, y, 2) = float(first.transmittance.b);
             }
         }
     });

@@ -178,6 +178,7 @@ struct GpuRenderer::Impl {
     struct LitTextures {
         std::uint64_t key = 0;
         gl::Texture texture;  // RGBA16F
+        volumes::GridDims dims;
         LitScales scales;
     };
     std::map<std::pair<int, int>, LitTextures> lits;  // by (level, pass)
@@ -428,10 +429,11 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                 lit = &m.lits[{level, pass}];
                 if (!lit->texture.id() || lit->key != key.value()) {
                     const volumes::GridDims& n = dust.dims();
-                    if (!lit->texture.id()) {
+                    if (!lit->texture.id() || !(lit->dims == n)) {
                         lit->texture = makeTexture(GL_TEXTURE_3D);
                         glTextureStorage3D(lit->texture.id(), 1, GL_RGBA16F, n.nx, n.ny, n.nz);
                         setFilter(lit->texture.id(), GL_LINEAR);
+                        lit->dims = n;
                     }
                     lit->scales = litScales(scene, level, {first, count}, m.tableRatio,
                                             m.levels[std::size_t(level)].maxDust);

@@ -39,19 +39,6 @@ double litCameraZone(const volumes::DustGrid& level) {
     return march::k_litCameraZoneVoxels * level.voxelLength();
 }
 
-float toHalfPrecision(float v) {
-    if (!std::isfinite(v) || v == 0.0f) return v;
-    const float a = std::abs(v);
-    if (a >= 65520.0f) return std::copysign(65504.0f, v);  // beyond the largest half (rounds up)
-    // The half's quantum at this magnitude: 2^(e − 10) for normal halves (e ≥ −14), 2^−24 below.
-    int e = 0;
-    std::frexp(a, &e);  // a = m · 2^e, m in [0.5, 1): the leading bit is 2^(e − 1)
-    const int exponent = std::max(e - 1, -14);
-    const float quantum = std::ldexp(1.0f, exponent - 10);
-    const float q = std::nearbyint(a / quantum) * quantum;  // ties to even (the default rounding)
-    return std::copysign(q, v);
-}
-
 std::vector<std::uint32_t> exactZoneBlocks(const volumes::DustGrid& level, int blockEdge,
                                            const std::vector<RenderStar>& stars, int starsPerPass) {
     const volumes::GridDims& n = level.dims();

@@ -32,10 +32,6 @@ LitScales litScales(const RenderScene& scene, int level, StarPass pass, double m
 double litStarZone(const volumes::DustGrid& level);
 double litCameraZone(const volumes::DustGrid& level);
 
-// Rounds to the nearest half float (ties to even), as a GPU stores an RGBA16F texel; finite
-// values beyond the half range become ±65504 (the scales keep the bake below it).
-float toHalfPrecision(float v);
-
 // A pass's bit in exactZoneBlocks (march.comp's u_passBit). The bits travel in a float texel, exact
 // up to 2^24: passes from 23 on share bit 23 (they then test their samples more often than needed,
 // never less).

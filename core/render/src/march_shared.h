@@ -7,9 +7,12 @@
 #include <cmath>
 
 namespace dustdome::render::march {
+using std::abs;
 using std::exp;
 using std::log;
 using std::max;
 using std::min;
+// GLSL's roundEven: the default floating-point rounding, to nearest with ties to even.
+inline double roundEven(double x) { return std::nearbyint(x); }
 #include "render/march_shared.glsl"
 }  // namespace dustdome::render::march

@@ -70,5 +70,8 @@ void main() {
     vec3 perDust = passLight(depths0, depths1, depths2, x, d, sigma, R, u_k * u_invAlbedo, 0.0,
                              tableCoordinate(tau)) / tau;
     vec3 logged = max(log(max(perDust, vec3(1e-38))) - u_logScale, vec3(k_litLogFloor));
-    imageStore(u_litOut, v, vec4(logged, sigma * u_invSigmaScale));
+    // Rounded to half floats here, the same on every driver and on the CPU (march_shared.glsl).
+    vec4 stored = vec4(logged, sigma * u_invSigmaScale);
+    imageStore(u_litOut, v, vec4(halfPrecision(stored.r), halfPrecision(stored.g), halfPrecision(stored.b),
+                                 halfPrecision(stored.a)));
 }
