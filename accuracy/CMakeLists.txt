@@ -1,13 +1,20 @@
 # dustdome_accuracy: the exact Monte-Carlo reference (a volumetric path tracer), the fast
 # renderer's error measured against it, and the accuracy report (issue 10).
-dustdome_add_library(accuracy src/path_tracer.cpp src/slab.cpp src/report.cpp)
+dustdome_add_library(accuracy src/path_tracer.cpp src/slab.cpp src/image_error.cpp src/measure.cpp src/gate.cpp
+                      src/report.cpp)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
 target_link_libraries(dustdome_accuracy
-  PUBLIC dustdome_base dustdome_image dustdome_optics dustdome_volumes dustdome_render dustdome_color glm::glm
-  PRIVATE TBB::tbb dustdome_warnings dustdome_opt)
+  PUBLIC dustdome_base dustdome_image dustdome_optics dustdome_volumes dustdome_render dustdome_color dustdome_scene glm::glm
+  PRIVATE TBB::tbb nlohmann_json::nlohmann_json dustdome_warnings dustdome_opt)
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME accuracy_tests SOURCES tests/reference_test.cpp
                     LIBS dustdome_accuracy dustdome_fisheye TBB::tbb)
+endif()
+
+if(DUSTDOME_BUILD_TESTS)
+  # The gate's bound, its baseline file, and perturbed renderers that it must catch (~1 min).
+  dustdome_add_test(NAME accuracy_gate_tests SOURCES tests/gate_test.cpp LIBS dustdome_accuracy)
 endif()
 
 if(DUSTDOME_BUILD_TESTS)
@@ -36,9 +43,12 @@ if(DUSTDOME_BUILD_TESTS)
 endif()
 
 if(DUSTDOME_BUILD_TESTS)
-  # The report generator end to end at its quick sizes (~6 s): docs/accuracy.md stays reproducible.
-  add_test(NAME accuracy_report_quick
-           COMMAND dustdome accuracy report --quick --out ${PROJECT_BINARY_DIR}/accuracy-quick/accuracy.md
+  # The accuracy gate (issue 17 item 6, docs/accuracy.md "The gate"): the report at its quick sizes
+  # compared with the committed baseline; fails when an error grows beyond the reference's noise or
+  # when one of the deliberate renderer faults would pass (30 s on 2 quiet cores, 60 s loaded).
+  add_test(NAME accuracy_gate
+           COMMAND dustdome accuracy report --quick --check accuracy/baseline/quick.json
+                   --out ${PROJECT_BINARY_DIR}/accuracy-quick/accuracy.md
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(accuracy_report_quick PROPERTIES LABELS integration)
+  set_tests_properties(accuracy_gate PROPERTIES LABELS integration TIMEOUT 900)
 endif()

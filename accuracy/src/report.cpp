@@ -1,8 +1,10 @@
 #include "dustdome/accuracy/report.h"
 
+#include "dustdome/accuracy/gate.h"
 #include "dustdome/accuracy/slab.h"
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/base/error.h"
+#include "dustdome/base/format.h"
 #include "dustdome/color/config.h"
 #include "dustdome/optics/extinction.h"
 #include "dustdome/render/auto_quality.h"
@@ -17,6 +19,7 @@
 #include <cstdio>
 #include <ctime>
 #include <numeric>
+#include <set>
 #include <sstream>
 
 namespace dustdome::accuracy {
@@ -33,109 +36,9 @@ __attribute__((format(printf, 1, 0))) std::string vfmt(const char* f, ...) {
     return buf;
 }
 #define fmt(f, v) vfmt(f, double(v))
-std::string pct(double v) { return fmt(v < 0.001 ? "%.3f%%" : "%.2f%%", 100.0 * v); }
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[v.size() / 2];
+std::string pct(double v) {
+    return fmt(v < 0.001 ? "%.3f%%" : "%.2f%%", 100.0 * v);
 }
-
-}  // namespace
-
-ImageError compareToReference(const image::Image& fast, const ReferenceImage& ref,
-                              const color::DisplayTransform& display) {
-    if (fast.width != ref.radiance.width || fast.height != ref.radiance.height || fast.channelCount() < 3)
-        throw Error("accuracy: the fast image is " + std::to_string(fast.width) + "x" + std::to_string(fast.height) +
-                    ", the reference " + std::to_string(ref.radiance.width) + "x" + std::to_string(ref.radiance.height));
-    ImageError e;
-    double num[3] = {}, den[3] = {}, noise[3] = {}, meanG = 0.0;
-    const std::size_t n = std::size_t(fast.width) * std::size_t(fast.height);
-    for (std::size_t p = 0; p < n; ++p)
-        for (std::size_t c = 0; c < 3; ++c) {
-            const double f = fast.pixels[p * fast.channelCount() + c], r = ref.radiance.pixels[p * 3 + c];
-            const double s = ref.standardError.pixels[p * 3 + c];
-            num[c] += (f - r) * (f - r);
-            den[c] += r * r;
-            noise[c] += s * s;
-            if (c == 1) meanG += r / double(n);
-        }
-    for (int c = 0; c < 3; ++c) {
-        e.channel[c] = den[c] > 0 ? std::sqrt(num[c] / den[c]) : 0.0;
-        e.noise[c] = den[c] > 0 ? std::sqrt(noise[c] / den[c]) : 0.0;
-    }
-    // Display: the same exposure for both, chosen from the reference (mean V radiance → 0.18).
-    image::Image a(fast.width, fast.height, {"R", "G", "B"}), b = ref.radiance;
-    for (std::size_t p = 0; p < n; ++p)
-        for (std::size_t c = 0; c < 3; ++c) a.pixels[p * 3 + c] = fast.pixels[p * fast.channelCount() + c];
-    const float gain = meanG > 0 ? float(0.18 / meanG) : 1.0f;
-    for (float& v : a.pixels) v *= gain;
-    for (float& v : b.pixels) v *= gain;
-    display.apply(a);
-    display.apply(b);
-    double dn = 0.0, dd = 0.0;
-    for (std::size_t i = 0; i < a.pixels.size(); ++i) {
-        dn += double(a.pixels[i] - b.pixels[i]) * double(a.pixels[i] - b.pixels[i]);
-        dd += double(b.pixels[i]) * double(b.pixels[i]);
-    }
-    e.display = dd > 0 ? std::sqrt(dn / dd) : 0.0;
-    return e;
-}
-
-std::string AccuracySceneSpec::name() const {
-    return "tau " + fmt("%g", tauAcross) + (clumpy ? " clumpy" : " smooth") + (inside ? " inside" : " outside");
-}
-
-std::unique_ptr<AccuracyScene> makeAccuracyScene(const AccuracySceneSpec& spec, const optics::ScatteringTable& table,
-                                                 int gridResolution, int imageSize) {
-    const volumes::MemoryBudget budget = volumes::MemoryBudget::system();
-    const volumes::Box box{{-1, -1, -1}, {2, 2, 2}};
-    scene::DustGeneratorRecipe recipe;
-    recipe.resolution = gridResolution;
-    recipe.seed = 3;
-    recipe.noiseAmplitude = spec.clumpy ? 0.9 : 0.0;
-    recipe.noiseFrequency = 5.0;
-    volumes::DustGrid grid = volumes::generateNebula(recipe, box, 1.0, budget);
-    constexpr double albedo = 0.6;
-    // Scale to the asked τ across: mean σ_sct / a · edge (DESIGN.md: τ_opt = τ_sct / a).
-    double mean = 0.0;
-    for (float v : grid.values()) mean += double(v);
-    mean /= double(grid.values().size());
-    const double scale = spec.tauAcross * albedo / (mean * box.size.x);
-    for (float& v : grid.values()) v = float(double(v) * scale);
-    auto s = std::make_unique<AccuracyScene>();
-    s->spec = spec;
-    s->pyramid = std::make_unique<volumes::DustPyramid>(std::move(grid), 4, budget);
-    const glm::dvec3 star{0.0, 0.0, 0.0};
-    s->illumination = std::make_unique<volumes::StarIllumination>(*s->pyramid, star, budget);
-    s->scene.dust = s->pyramid.get();
-    // A B5V-like colour: bluer than white, so that reddening shows in the channels.
-    s->scene.stars.push_back({star, {0.8, 1.0, 1.3}, s->illumination.get()});
-    s->scene.optics.albedo = albedo;
-    s->scene.optics.extinctionRatio = optics::channelExtinctionRatios(3.1);
-    s->scene.optics.table = &table;
-    if (spec.inside) {
-        // Inside the bubble (radius 0.35 pc), 0.2 pc from the star, looking past it at the cloud:
-        // the −z cube face, as a dome frame renders it.
-        s->view = render::cubeFaceView({{0.05, 0.08, 0.2}, glm::dmat3(1.0)}, glm::dmat3(1.0), image::CubeFace::NegZ, imageSize);
-    } else {
-        s->view = render::perspectiveView({{0.0, 0.0, 3.6}, glm::dmat3(1.0)}, 42.0, imageSize, imageSize);
-    }
-    return s;
-}
-
-namespace {
-
-struct Config {
-    std::string name;
-    render::MarchSettings settings;
-    bool preset = false;  // a quality preset (plotted and summarised)
-};
-
-struct Measurement {
-    ImageError error;
-    double ms = 0.0;
-    int levels = 0;
-};
 
 std::string slabSection(bool quick, const std::function<void(const std::string&)>& log) {
     struct Row {
@@ -150,22 +53,30 @@ std::string slabSection(bool quick, const std::function<void(const std::string&)
                         {"isotropic, semi-infinite", 0.0, 0.9, 200.0, 1.0, 0.41495, -1}};
     const std::uint64_t photons = quick ? (1u << 17) : (1u << 23);
     std::ostringstream md;
-    md << "| phase | a | τ | μ0 | R (MC ± σ) | R ref | R dev | T diffuse (MC ± σ) | T ref | T dev | R+T+T_direct | s |\n"
+    md << "| phase | a | τ | μ0 | R (MC ± σ) | R ref | R dev | T diffuse (MC ± σ) | T ref | T dev "
+          "| R+T+T_direct | s |\n"
        << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const Row& r : rows) {
         const optics::HenyeyGreenstein phase(r.g);
-        const SlabResult s = simulateSlab({.opticalDepth = r.tau, .albedo = r.a, .phase = &phase, .mu0 = r.mu0}, photons, 1);
-        if (log) log("slab " + std::string(r.phase) + " tau " + fmt("%g", r.tau) + ": " + fmt("%.1f s", s.seconds));
-        md << "| " << r.phase << " | " << r.a << " | " << r.tau << " | " << r.mu0 << " | " << fmt("%.6f", s.reflected)
-           << " ± " << fmt("%.6f", s.reflectedError) << " | " << r.R << " | " << pct(s.reflected / r.R - 1.0) << " | ";
+        const SlabResult s = simulateSlab(
+            {.opticalDepth = r.tau, .albedo = r.a, .phase = &phase, .mu0 = r.mu0}, photons, 1);
+        if (log)
+            log("slab " + std::string(r.phase) + " tau " + fmt("%g", r.tau) + ": " +
+                fmt("%.1f s", s.seconds));
+        md << "| " << r.phase << " | " << r.a << " | " << r.tau << " | " << r.mu0 << " | "
+           << fmt("%.6f", s.reflected) << " ± " << fmt("%.6f", s.reflectedError) << " | " << r.R
+           << " | " << pct(s.reflected / r.R - 1.0) << " | ";
         if (r.T >= 0)
-            md << fmt("%.6f", s.transmittedDiffuse) << " ± " << fmt("%.6f", s.transmittedDiffuseError) << " | " << r.T
-               << " | " << pct(s.transmittedDiffuse / r.T - 1.0) << " | ";
+            md << fmt("%.6f", s.transmittedDiffuse) << " ± "
+               << fmt("%.6f", s.transmittedDiffuseError) << " | " << r.T << " | "
+               << pct(s.transmittedDiffuse / r.T - 1.0) << " | ";
         else
             md << fmt("%.6f", s.transmittedDiffuse) << " | — | — | ";
-        md << fmt("%.6f", s.reflected + s.transmittedDiffuse + s.transmittedDirect) << " | " << fmt("%.1f", s.seconds) << " |\n";
+        md << fmt("%.6f", s.reflected + s.transmittedDiffuse + s.transmittedDirect) << " | "
+           << fmt("%.1f", s.seconds) << " |\n";
     }
-    md << "\n" << photons << " photons per problem (" << (quick ? "the quick count" : "the full count")
+    md << "\n"
+       << photons << " photons per problem (" << (quick ? "the quick count" : "the full count")
        << "); dev = MC / reference − 1. At a = 1 R + T + T_direct = 1 photon by photon.\n";
     return md.str();
 }
@@ -179,248 +90,690 @@ std::string svgPlot(const std::vector<std::pair<std::string, std::pair<double, d
             xmin = std::min(xmin, p.first), xmax = std::max(xmax, p.first);
             ymin = std::min(ymin, p.second), ymax = std::max(ymax, p.second);
         }
-    const double lx0 = std::floor(std::log10(std::max(xmin, 1e-3))), lx1 = std::ceil(std::log10(std::max(xmax, 1e-3)) + 1e-9);
-    const double ly0 = std::floor(std::log10(std::max(ymin, 1e-5)) - 0.3), ly1 = std::ceil(std::log10(std::max(ymax, 1e-5)) + 1e-9);
+    const double lx0 = std::floor(std::log10(std::max(xmin, 1e-3))),
+                 lx1 = std::ceil(std::log10(std::max(xmax, 1e-3)) + 1e-9);
+    const double ly0 = std::floor(std::log10(std::max(ymin, 1e-5)) - 0.3),
+                 ly1 = std::ceil(std::log10(std::max(ymax, 1e-5)) + 1e-9);
     const double W = 640, H = 420, L = 70, R = 20, T = 30, B = 50;
-    auto X = [&](double v) { return L + (std::log10(std::max(v, 1e-3)) - lx0) / std::max(lx1 - lx0, 1.0) * (W - L - R); };
-    auto Y = [&](double v) { return H - B - (std::log10(std::max(v, 1e-5)) - ly0) / std::max(ly1 - ly0, 1.0) * (H - T - B); };
+    auto X = [&](double v) {
+        return L + (std::log10(std::max(v, 1e-3)) - lx0) / std::max(lx1 - lx0, 1.0) * (W - L - R);
+    };
+    auto Y = [&](double v) {
+        return H - B -
+               (std::log10(std::max(v, 1e-5)) - ly0) / std::max(ly1 - ly0, 1.0) * (H - T - B);
+    };
     std::ostringstream s;
-    s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
+    s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H
+      << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
     s << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-    s << "<text x=\"" << W / 2 << "\" y=\"18\" text-anchor=\"middle\">Fast renderer: display-image error vs CPU time per frame (mean over scenes)</text>\n";
+    s << "<text x=\"" << W / 2
+      << "\" y=\"18\" text-anchor=\"middle\">Fast renderer: display-image error vs CPU time per "
+         "frame (mean over scenes)</text>\n";
     for (double e = lx0; e <= lx1; e += 1) {
-        s << "<line x1=\"" << X(std::pow(10, e)) << "\" y1=\"" << T << "\" x2=\"" << X(std::pow(10, e)) << "\" y2=\"" << H - B << "\" stroke=\"#ddd\"/>\n";
-        s << "<text x=\"" << X(std::pow(10, e)) << "\" y=\"" << H - B + 16 << "\" text-anchor=\"middle\">" << fmt("%g", std::pow(10, e)) << "</text>\n";
+        s << "<line x1=\"" << X(std::pow(10, e)) << "\" y1=\"" << T << "\" x2=\""
+          << X(std::pow(10, e)) << "\" y2=\"" << H - B << "\" stroke=\"#ddd\"/>\n";
+        s << "<text x=\"" << X(std::pow(10, e)) << "\" y=\"" << H - B + 16
+          << "\" text-anchor=\"middle\">" << fmt("%g", std::pow(10, e)) << "</text>\n";
     }
     for (double e = ly0; e <= ly1; e += 1) {
-        s << "<line x1=\"" << L << "\" y1=\"" << Y(std::pow(10, e)) << "\" x2=\"" << W - R << "\" y2=\"" << Y(std::pow(10, e)) << "\" stroke=\"#ddd\"/>\n";
-        s << "<text x=\"" << L - 6 << "\" y=\"" << Y(std::pow(10, e)) + 4 << "\" text-anchor=\"end\">" << fmt("%g", 100 * std::pow(10, e)) << "%</text>\n";
+        s << "<line x1=\"" << L << "\" y1=\"" << Y(std::pow(10, e)) << "\" x2=\"" << W - R
+          << "\" y2=\"" << Y(std::pow(10, e)) << "\" stroke=\"#ddd\"/>\n";
+        s << "<text x=\"" << L - 6 << "\" y=\"" << Y(std::pow(10, e)) + 4
+          << "\" text-anchor=\"end\">" << fmt("%g", 100 * std::pow(10, e)) << "%</text>\n";
     }
-    s << "<text x=\"" << W / 2 << "\" y=\"" << H - 12 << "\" text-anchor=\"middle\">time per frame (ms, CPU renderer, report resolution)</text>\n";
-    s << "<text x=\"16\" y=\"" << H / 2 << "\" transform=\"rotate(-90 16 " << H / 2 << ")\" text-anchor=\"middle\">relative RMS error (display)</text>\n";
-    for (const auto& [name, p] : sweep) {
-        const bool automatic = name.find("auto") != std::string::npos;  // the proposal: blue
-        s << "<circle cx=\"" << X(p.first) << "\" cy=\"" << Y(p.second) << "\" r=\"" << (automatic ? 5 : 3) << "\" fill=\""
-          << (automatic ? "#36c" : "#999") << "\"/><text x=\"" << X(p.first) + 5 << "\" y=\"" << Y(p.second) + 14 << "\" fill=\""
-          << (automatic ? "#236" : "#777") << "\" font-size=\"10\">" << name << "</text>\n";
-    }
+    s << "<text x=\"" << W / 2 << "\" y=\"" << H - 12
+      << "\" text-anchor=\"middle\">time per frame (ms, CPU renderer, report resolution)</text>\n";
+    s << "<text x=\"16\" y=\"" << H / 2 << "\" transform=\"rotate(-90 16 " << H / 2
+      << ")\" text-anchor=\"middle\">relative RMS error (display)</text>\n";
+    // The knob rows grey and small, the presets (what users get) red.
+    for (const auto& [name, p] : sweep)
+        s << "<circle cx=\"" << X(p.first) << "\" cy=\"" << Y(p.second)
+          << "\" r=\"3\" fill=\"#999\"/><text x=\"" << X(p.first) + 5 << "\" y=\""
+          << Y(p.second) + 14 << "\" fill=\"#777\" font-size=\"10\">" << name << "</text>\n";
     for (const auto& [name, p] : points)
-        s << "<circle cx=\"" << X(p.first) << "\" cy=\"" << Y(p.second) << "\" r=\"5\" fill=\"#c33\"/><text x=\"" << X(p.first) + 7
-          << "\" y=\"" << Y(p.second) - 6 << "\" fill=\"#a22\">" << name << "</text>\n";
+        s << "<circle cx=\"" << X(p.first) << "\" cy=\"" << Y(p.second)
+          << "\" r=\"5\" fill=\"#c33\"/><text x=\"" << X(p.first) + 7 << "\" y=\""
+          << Y(p.second) - 6 << "\" fill=\"#a22\">" << name << "</text>\n";
     s << "</svg>\n";
     return s.str();
 }
 
 }  // namespace
 
-std::string writeAccuracyReport(const ReportOptions& options) {
+namespace {
+
+const char* const k_metricNames[4] = {"R", "V", "B", "display"};
+
+std::string gateSection(const AccuracyMeasurements& run, const std::optional<GateResult>& gate,
+                        const std::vector<std::pair<std::string, GateResult>>& faults) {
+    std::ostringstream md;
+    md << "## The gate\n\n"
+       << "`dustdome accuracy report --check BASELINE` compares every error of this run (every "
+          "scene × configuration, the "
+          "R, V, B and display errors) with a committed baseline and fails (exit status 1) when "
+          "one grows by more than the "
+          "reference's noise allows. CI runs it at the quick sizes against "
+          "`accuracy/baseline/quick.json` (the CTest "
+          "`accuracy_gate`); this page is regenerated against `accuracy/baseline/full.json`. The "
+          "code is "
+          "accuracy/include/dustdome/accuracy/gate.h.\n\n"
+       << "**What moves a measured error.** The fast renderer is deterministic; the reference r = "
+          "t + n is the truth t "
+          "plus Monte-Carlo noise n, independent between pixels and channels (a random stream "
+          "each) with the standard "
+          "error σ_p the reference reports per pixel. The measured error E = sqrt(Σ(f − r)²/Σr²) "
+          "is a smooth function of "
+          "the reference values, so to first order (the delta method: Casella & Berger, "
+          "*Statistical Inference*, 2nd ed., "
+          "theorem 5.5.24) its standard deviation is\n\n"
+          "    sd(E)² = Σ_p (∂E/∂r_p)² σ_p²,   ∂E/∂r_p = −[(f_p − r_p) + E² r_p] / (E · Σ_q "
+          "r_q²)\n\n"
+          "(differentiate E² = N/D, N = Σ(f − r)², D = Σr²: ∂E²/∂r_p = −2(f_p − r_p)/D − 2N "
+          "r_p/D², and ∂E = ∂E²/(2E)). "
+          "Using the measured residual f − r for the true one f − t overestimates the first term "
+          "by Σσ² in "
+          "expectation, which covers the second-order term of Gaussian noise, Var(Σ n²) = 2Σσ⁴ "
+          "(the residual gives 4Σσ⁴), so the "
+          "formula is not optimistic when the error is near the noise. The display error gets the "
+          "same treatment through "
+          "the display transform: its slope per pixel and input channel is the secant of the OCIO "
+          "transform over the "
+          "reference's ±1σ, plus the path through the exposure (0.18 / mean V of the reference). "
+          "`ImageError::channelSd` and `displaySd` (accuracy/src/image_error.cpp) compute it per "
+          "row.\n\n"
+          "**The bound.** A row fails when E_now − E_baseline > k · sqrt(sd_now² + sd_baseline²): "
+          "the two runs' "
+          "references are independent draws when the seed differs (a reseed, or a change in the "
+          "reference's code), "
+          "so their difference has the variance sum. k is the one-sided normal quantile at α/n "
+          "with α = 1% and n "
+          "the number of compared errors (Bonferroni): a run with an unchanged renderer and a "
+          "redrawn reference fails "
+          "anywhere with probability at most 1%. With the baseline's own seed the reference is the "
+          "same image bit "
+          "for bit (deterministic whatever the thread count, path_tracer.h) and an unchanged "
+          "renderer reproduces "
+          "every error exactly, so the bound then only decides which renderer changes are "
+          "resolved: a change whose "
+          "effect on an error is within the reference's noise passes, whichever direction it goes. "
+          "A decrease "
+          "beyond the bound is reported as an improvement, not a failure: regenerate the baseline "
+          "to keep it. No "
+          "absolute floor is needed: the smallest bound of this run is "
+       << "FLOOR_PLACEHOLDER"
+       << ".\n\n";
+    if (gate) {
+        md << "**This run** against `" << gate->baselinePath.generic_string() << "` (made "
+           << gate->baselineDate << ", seed " << gate->baselineSeed << "; this run seed "
+           << run.seed << "): " << gate->rows.size()
+           << " errors compared, k = " << fmt("%.2f", gate->k) << ", **"
+           << (gate->passed() ? "passed" : "failed") << "**: " << gate->regressions()
+           << " regressions, " << gate->improvements() << " improvements";
+        if (!gate->unmatched.empty()) md << ", " << gate->unmatched.size() << " rows unmatched";
+        md << ".\n\n";
+        std::vector<const GateRow*> sorted;
+        for (const GateRow& r : gate->rows) sorted.push_back(&r);
+        std::sort(sorted.begin(), sorted.end(), [](const GateRow* a, const GateRow* b) {
+            return std::abs(a->z()) > std::abs(b->z());
+        });
+        md << "The largest changes (in standard deviations):\n\n| scene | configuration | error | "
+              "baseline | now | bound | z | verdict |\n|---|---|---|---|---|---|---|---|\n";
+        for (std::size_t i = 0; i < sorted.size(); ++i) {
+            const GateRow& r = *sorted[i];
+            if (i >= 5 && r.verdict == GateVerdict::Within) continue;
+            md << "| " << r.scene << " | " << r.config << " | " << r.metric << " | "
+               << pct(r.baseline) << " | " << pct(r.now) << " | +" << pct(r.bound) << " | "
+               << fmt("%.2f", r.z()) << " | "
+               << (r.verdict == GateVerdict::Regression    ? "**regression**"
+                   : r.verdict == GateVerdict::Improvement ? "improvement"
+                                                           : "within")
+               << " |\n";
+        }
+        for (const std::string& u : gate->unmatched)
+            md << "| " << u << " | | | | | | | **unmatched** |\n";
+        md << "\n";
+    } else {
+        md << "**This run** was not compared with a baseline.\n\n";
+    }
+    md << "**Regenerate the baselines** after a change that moves the errors on purpose (one "
+          "command each; the "
+          "second also rewrites this page):\n\n"
+          "    build/bin/dustdome accuracy report --quick --out build/accuracy-quick/accuracy.md "
+          "--write-baseline accuracy/baseline/quick.json\n"
+          "    build/bin/dustdome accuracy report --check accuracy/baseline/full.json "
+          "--write-baseline accuracy/baseline/full.json\n\n"
+          "The second compares with the old baseline before it replaces it, so this page then "
+          "records what the change did.\n\n";
+    md << "### What the gate catches\n\n"
+          "Each of these deliberate faults is applied to this run's fast renderer (its scene or "
+          "settings, the "
+          "references unchanged: `MeasureOptions::perturbFast`) and the result checked against "
+          "this run with the "
+          "bound above (`accuracy::gateFaults`, accuracy/src/gate.cpp). With `--check` the run "
+          "fails when one of "
+          "them is not caught: the gate could then not have failed on it.\n\n"
+          "| fault | errors beyond the bound | rows (scene × configuration) | largest growth "
+          "|\n|---|---|---|---|\n";
+    for (const auto& [name, g] : faults) {
+        std::set<std::string> rows;
+        const GateRow* worst = nullptr;
+        for (const GateRow& r : g.rows) {
+            if (r.verdict == GateVerdict::Regression) rows.insert(r.scene + ", " + r.config);
+            if (!worst || r.z() > worst->z()) worst = &r;
+        }
+        md << "| " << name << " | " << g.regressions() << " of " << g.rows.size() << " | "
+           << rows.size() << " of " << run.scenes.size() * run.configs.size() << " | ";
+        if (worst)
+            md << worst->scene << ", " << worst->config << ", " << worst->metric << ": "
+               << pct(worst->baseline) << " → " << pct(worst->now)
+               << " (z = " << fmt("%.1f", worst->z()) << ")";
+        md << " |\n";
+    }
+    md << "\n";
+    return md.str();
+}
+
+// The reseed check of the gate's bound (docs/accuracy.md "The bound, checked"): the same fast
+// images against `seeds` references drawn with other seeds, at small sizes (16 paths per pixel:
+// the regime where a first-order formula is least safe).
+std::string reseedSection(int seeds, const std::function<void(const std::string&)>& log) {
+    AccuracySizes small;
+    small.gridResolution = 16;
+    small.imageSize = 24;
+    small.samplesPerPixel = 16;
+    small.tablePhotons = 10000;
+    small.tableTauRows = 200;
+    MeasureCache cache;
+    std::vector<AccuracyMeasurements> runs;
+    for (int k = 0; k < seeds; ++k) {
+        cache.references.clear();
+        MeasureOptions o;
+        o.sizes = small;
+        o.seed = 1000 * std::uint64_t(k + 1);
+        o.cache = &cache;
+        runs.push_back(measureAccuracy(o));
+    }
+    if (log) log("reseed check: " + std::to_string(seeds) + " seeds");
+    // Per row and error: the spread of the error over the seeds against the predicted sd (the
+    // root mean square of the runs' sds).
+    std::vector<double> ratios[4];
+    for (std::size_t si = 0; si < runs[0].scenes.size(); ++si)
+        for (std::size_t ci = 0; ci < runs[0].configs.size(); ++ci)
+            for (int m = 0; m < 4; ++m) {
+                double sum = 0, sum2 = 0, pred = 0;
+                for (const AccuracyMeasurements& r : runs) {
+                    const ImageError& e = r.results[si][ci].error;
+                    const double v = m < 3 ? e.channel[m] : e.display,
+                                 sd = m < 3 ? e.channelSd[m] : e.displaySd;
+                    sum += v, sum2 += v * v, pred += sd * sd;
+                }
+                const double n = double(runs.size()), mean = sum / n;
+                const double observed =
+                    std::sqrt(std::max(0.0, (sum2 - n * mean * mean) / (n - 1)));
+                pred = std::sqrt(pred / n);
+                if (pred > 0) ratios[m].push_back(observed / pred);
+            }
+    int failures = 0;
+    double largest = 0.0;
+    std::size_t compared = 0;
+    for (std::size_t k = 1; k < runs.size(); ++k) {
+        const GateResult g = checkAgainstBaseline(runs[k], runs[0]);
+        failures += g.passed() ? 0 : 1;
+        compared = g.rows.size();
+        for (const GateRow& r : g.rows) largest = std::max(largest, std::abs(r.z()));
+    }
+    std::ostringstream md;
+    md << "### The bound, checked by reseeding\n\n"
+       << "The same fast images against " << seeds
+       << " references drawn with other seeds, at small sizes (" << small.describe()
+       << "): with 16 paths per pixel the noise is least Gaussian and a first-order formula least "
+          "safe, so this is the hard case for the larger runs. Per row and error, the spread of "
+          "the measured error over "
+          "the seeds (sample sd) against the predicted sd (root mean square of the runs' sds):\n\n"
+       << "| error | rows | observed / predicted sd: 10th percentile | median | 90th percentile | "
+          "largest |\n|---|---|---|---|---|---|\n";
+    for (int m = 0; m < 4; ++m) {
+        std::vector<double> r = ratios[m];
+        std::sort(r.begin(), r.end());
+        if (r.empty()) continue;
+        auto q = [&](double p) {
+            return r[std::min(r.size() - 1, std::size_t(p * double(r.size())))];
+        };
+        md << "| " << k_metricNames[m] << " | " << r.size() << " | " << fmt("%.2f", q(0.1)) << " | "
+           << fmt("%.2f", q(0.5)) << " | " << fmt("%.2f", q(0.9)) << " | " << fmt("%.2f", r.back())
+           << " |\n";
+    }
+    md << "\nA ratio below 1 means the formula is conservative (the measured residual stands in "
+          "for the true one, "
+          "which adds the noise once more). Checked with the gate itself, each reseeded run "
+          "against the first: "
+       << failures << " of " << (runs.size() - 1)
+       << " runs failed (at most 1% expected), largest |z| " << fmt("%.2f", largest) << " over "
+       << compared << " errors per run.\n\n";
+    return md.str();
+}
+
+// The star's own voxel in the inside views (docs/accuracy.md "The camera inside").
+std::string insideSection(const AccuracyMeasurements& run,
+                          const std::vector<AccuracyConfig>& configs,
+                          const std::vector<AccuracySceneSpec>& specs,
+                          const std::string& finerGrid) {
+    std::ostringstream md;
+    // The ranges the text quotes, from this run: inside scenes, the presets draft and final.
+    double vLo = INFINITY, vHi = 0, nLo = INFINITY, nHi = 0, dLo = INFINITY, dHi = 0,
+           pLo = INFINITY, pHi = 0;
+    for (std::size_t si = 0; si < specs.size(); ++si)
+        for (std::size_t ci = 0; ci < configs.size(); ++ci) {
+            if (!specs[si].inside || !configs[ci].preset) continue;
+            const AccuracyMeasurement& m = run.results[si][ci];
+            vLo = std::min(vLo, m.error.channel[1]), vHi = std::max(vHi, m.error.channel[1]);
+            nLo = std::min(nLo, m.error.noise[1]), nHi = std::max(nHi, m.error.noise[1]);
+            dLo = std::min(dLo, m.error.display), dHi = std::max(dHi, m.error.display);
+            pLo = std::min(pLo, m.starDisc.peakRatio), pHi = std::max(pHi, m.starDisc.peakRatio);
+        }
+    md << "## The camera inside: the star's own voxel\n\n"
+       << "Seen from inside, the presets' V errors read " << pct(vLo) << " to " << pct(vHi)
+       << " against a reference noise of " << pct(nLo) << " to " << pct(nHi)
+       << ", while the display error of the same images is " << pct(dLo) << " to " << pct(dHi)
+       << ". The per-channel error is a relative RMS, dominated by "
+          "the brightest pixels; from inside these are the few pixels whose ray passes the star "
+          "within the radius R = "
+          "0.62 voxel of its voxel sphere. There the reference has the line integral of the point "
+          "source's 1/r², "
+          "about π/b for a ray passing at distance b (exact: 2/b · atan(√(R² − b²)/b) through the "
+          "sphere), while the "
+          "fast renderer uses the mean of 1/r² over the voxel sphere, 3/R², for every sample "
+          "inside it (DESIGN.md "
+          "\"Illumination\", cpu_renderer.cpp and march.comp): a plateau of 6√(R² − b²)/R² instead "
+          "of the peak. At "
+          "the brightest pixel the fast renderer gives "
+       << fmt("%.2f", pLo) << " to " << fmt("%.2f", pHi)
+       << " of the reference. This is the model's approximation of the star's voxel, not a defect "
+          "of the march, and "
+          "the table shows it:\n\n"
+       << "| scene | configuration | V error | pixels within R | their share of Σ(f − r)² (V) | V "
+          "error, other pixels | noise, other pixels | share of Σ(f − r)² under the star's image "
+          "|\n"
+          "|---|---|---|---|---|---|---|---|\n";
+    for (std::size_t si = 0; si < specs.size(); ++si) {
+        if (!specs[si].inside) continue;
+        for (std::size_t ci = 0; ci < configs.size(); ++ci) {
+            if (!configs[ci].preset || *configs[ci].preset == scene::QualityPreset::Preview)
+                continue;
+            const AccuracyMeasurement& m = run.results[si][ci];
+            const StarDiscError& d = m.starDisc;
+            md << "| " << specs[si].name() << " | " << configs[ci].name << " | "
+               << pct(m.error.channel[1]) << " ± " << pct(m.error.channelSd[1]) << " | " << d.pixels
+               << " of " << run.sizes.imageSize * run.sizes.imageSize << " | "
+               << fmt("%.0f%%", 100 * d.shareOfSquaredError) << " | " << pct(d.errorElsewhere)
+               << " | " << pct(d.noiseElsewhere) << " | "
+               << fmt("%.0f%%", 100 * d.shareUnderStarImage) << " |\n";
+        }
+    }
+    md << "\nThe last column: the part of the squared V error in pixels where the star's own point "
+          "image "
+          "(`drawStars`, on in every preset; off in these measurements, an exact term both "
+          "renderers share) is at "
+          "least 10 times the scattered light, so that a frame shows the star there.\n\n"
+       << finerGrid
+       << "Reading it: in thin dust (τ 0.1) the other pixels' error is about their noise, so all "
+          "that the "
+          "per-channel error resolves is the star's voxel, and nearly all of it lies under the "
+          "star's image in a "
+          "frame; the display error, which weighs the frame as seen, is small for the same reason. "
+          "In thicker dust "
+          "the scattered light near the star outshines the wings of the star's image, the star's "
+          "voxel still holds "
+          "most of the squared error, and a model error remains elsewhere too (the multiple "
+          "scattering that draft "
+          "leaves out and final's levels recover only in part, issue 21). What would remove the "
+          "star's term is a "
+          "renderer change, not a test change: sub-steps within about 2R of a star with 1/r² "
+          "evaluated exactly there "
+          "(the plateau shrunk to the sub-step's own sphere). It is proposed in issue 17 with its "
+          "measurement; "
+          "DESIGN.md's 3/R² rule would change with it.\n\n";
+    return md.str();
+}
+
+}  // namespace
+
+ReportResult writeAccuracyReport(const ReportOptions& options) {
     const bool quick = options.quick;
     auto log = [&](const std::string& s) {
         if (options.log) options.log(s);
     };
-    const int gridResolution = quick ? 16 : 32, imageSize = quick ? 24 : 48, spp = quick ? 16 : 256;
-    const int timingRuns = quick ? 1 : 3;
     const auto started = std::chrono::steady_clock::now();
+    // Read the baseline first: a missing or foreign file fails before minutes of measurement.
+    MeasureOptions mo;
+    mo.sizes = quick ? AccuracySizes::quick() : AccuracySizes::full();
+    std::optional<AccuracyMeasurements> baseline;
+    if (!options.checkBaseline.empty()) {
+        baseline = readBaseline(options.checkBaseline);
+        requireComparableSizes(mo.sizes, baseline->sizes);
+    }
+
+    const std::string slabs = slabSection(quick, log);
+    mo.seed = options.seed;
+    mo.timingRuns = quick ? 1 : 3;
+    mo.log = options.log;
+    MeasureCache cache;
+    mo.cache = &cache;
+    const AccuracyMeasurements run = measureAccuracy(mo);
+    // What the gate catches: each deliberate fault against this run, on the same references.
+    std::vector<std::pair<std::string, GateResult>> faults;
+    for (const RendererFault& fault : gateFaults()) {
+        MeasureOptions fo = mo;
+        fo.timingRuns = 1;
+        fo.log = nullptr;
+        fo.perturbFast = fault.apply;
+        faults.emplace_back(fault.name, checkAgainstBaseline(measureAccuracy(fo), run));
+        log("fault \"" + fault.name + "\": " + std::to_string(faults.back().second.regressions()) +
+            " regressions");
+    }
+    const std::vector<AccuracyConfig> configs = accuracyConfigs();
+    const std::vector<AccuracySceneSpec> specs = accuracyScenes();
+    const AccuracySizes& sizes = run.sizes;
+
+    // The resolution trend of the star's voxel term: the thin inside scene at twice the grid.
+    std::string finerGrid;
+    {
+        const AccuracySceneSpec spec{0.1, false, true};
+        auto scene =
+            makeAccuracyScene(spec, *cache.table, 2 * sizes.gridResolution, sizes.imageSize);
+        const optics::HenyeyGreenstein phase(0.6);
+        const ReferenceImage ref =
+            renderReference(scene->scene, phase, scene->view,
+                            {.samplesPerPixel = sizes.samplesPerPixel, .seed = options.seed + 100});
+        const color::DisplayTransform display(color::ColorConfig::builtin(),
+                                              {.premultipliedAlpha = false});
+        render::MarchSettings draft = render::frameMarchSettings(
+            scene::QualityPreset::Draft, scene->scene, scene->view.camera.position);
+        draft.drawStars = false;
+        const image::Image img = render::renderCpu(scene->scene, scene->view, draft);
+        const ImageError e = compareToReference(img, ref, display);
+        const StarDiscError d = starDiscError(img, ref, scene->scene, scene->view);
+        std::size_t si = 0;
+        while (si < specs.size() && specs[si].name() != spec.name()) ++si;
+        finerGrid =
+            "Halving the voxel (" + spec.name() + " at " +
+            std::to_string(2 * sizes.gridResolution) + "³ instead of " +
+            std::to_string(sizes.gridResolution) +
+            "³, draft, the same image and reference "
+            "sizes) halves R, so the plateau resolves more of the peak: the V error goes from " +
+            pct(run.results[si][0].error.channel[1]) + " to " + pct(e.channel[1]) + " ± " +
+            pct(e.channelSd[1]) + ", and the pixels within R, now " + std::to_string(d.pixels) +
+            ", hold " + fmt("%.0f%%", 100 * d.shareOfSquaredError) +
+            " of its squared error; the other pixels' error is " + pct(d.errorElsewhere) +
+            " against their noise of " + pct(d.noiseElsewhere) + ".\n\n";
+        log("finer grid: " + shortNumber(ref.stats.seconds) + " s");
+    }
+    const std::string reseed = quick ? std::string() : reseedSection(16, log);
+
+    std::optional<GateResult> gate;
+    if (baseline) {
+        gate = checkAgainstBaseline(run, *baseline);
+        gate->baselinePath = options.checkBaseline;
+    }
 
     std::ostringstream md;
     md << "# Accuracy: the fast renderer against an exact reference\n\n"
-       << "Generated by `dustdome accuracy report" << (quick ? " --quick" : "") << "` (accuracy/src/report.cpp); "
-       << "do not edit by hand. Issue 10.\n\n";
-    char date[64];
-    const std::time_t now = std::time(nullptr);
-    std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
-    md << "Run: " << date << (quick ? ", quick sizes (CI smoke run: the numbers are noisy)" : ", full sizes") << ".\n\n";
+       << "Generated by `dustdome accuracy report" << (quick ? " --quick" : "")
+       << (options.checkBaseline.empty() ? ""
+                                         : " --check " + options.checkBaseline.generic_string())
+       << "` (accuracy/src/report.cpp); do not edit by hand. Issues 10 and 17.\n\n";
+    md << "Run: " << run.date
+       << (quick ? ", quick sizes (the CI gate's: noisy numbers)" : ", full sizes") << ": "
+       << sizes.describe() << ", reference seed " << run.seed << ".";
+    if (gate)
+        md << " Checked against `" << options.checkBaseline.generic_string() << "`: **"
+           << (gate->passed() ? "passed" : "failed") << "** (\"The gate\").";
+    md << "\n\n";
 
     md << "## The reference\n\n"
-       << "`accuracy::renderReference` (accuracy/include/dustdome/accuracy/path_tracer.h) is a CPU Monte-Carlo "
-          "volumetric path tracer that solves the full radiative transfer equation in the scenes the fast renderer "
-          "takes (`render::RenderScene`): backward paths from the camera per channel, delta tracking through the "
-          "trilinear dust grid against a global majorant, next-event estimation to every point star at the tentative "
-          "collisions with ratio-tracked transmittance, phase sampling by the scene's phase function, Russian roulette. "
-          "Point stars can only be reached by connecting to them, which is why the scheme is backward with "
-          "next-event estimation rather than forward photons (which would need a biased density estimate at the "
-          "camera). It has no step size, no voxel table, no pyramid: the fast renderer's approximations are what "
-          "it measures. Deterministic for a seed whatever the thread count (a random stream per pixel and channel). "
+       << "`accuracy::renderReference` (accuracy/include/dustdome/accuracy/path_tracer.h) is a CPU "
+          "Monte-Carlo "
+          "volumetric path tracer that solves the full radiative transfer equation in the scenes "
+          "the fast renderer "
+          "takes (`render::RenderScene`): backward paths from the camera per channel, delta "
+          "tracking through the "
+          "trilinear dust grid against a global majorant, next-event estimation to every point "
+          "star at the tentative "
+          "collisions with ratio-tracked transmittance, phase sampling by the scene's phase "
+          "function, Russian roulette. "
+          "Point stars can only be reached by connecting to them, which is why the scheme is "
+          "backward with "
+          "next-event estimation rather than forward photons (which would need a biased density "
+          "estimate at the "
+          "camera). It has no step size, no voxel table, no pyramid: the fast renderer's "
+          "approximations are what "
+          "it measures. Deterministic for a seed whatever the thread count (a random stream per "
+          "pixel and channel). "
           "The scheme is argued in the header, path_tracer.h.\n\n";
 
     md << "## Validation: plane-parallel slabs\n\n"
-       << "The same transport kernels (accuracy/src/transport.h) against shared/DESIGN.md's van de Hulst / DISORT "
-          "values. CI (`accuracy_tests`, ReferenceSlab.*) runs 2^18-2^19 photons with 4σ tolerances.\n\n";
-    md << slabSection(quick, log) << "\n";
-
-    // The table the fast renderer uses: the scene preparer's grid (1000 τ rows to 10, 72 μ bins).
-    optics::ScatteringTableParams tp;
-    tp.albedo = 0.6;
-    tp.phase = std::make_shared<optics::HenyeyGreenstein>(0.6);
-    tp.photons = quick ? 10000 : 100000;
-    if (quick) tp.grid.tauCount = 200;
-    log("scattering table");
-    const optics::ScatteringTable table = optics::computeScatteringTable(tp);
-
-    std::vector<Config> configs;
-    for (auto [name, p] : {std::pair{"draft", scene::QualityPreset::Draft}, std::pair{"preview", scene::QualityPreset::Preview},
-                           std::pair{"final", scene::QualityPreset::Final}}) {
-        render::MarchSettings s = render::presetSettings(p);
-        s.drawStars = false;
-        configs.push_back({name, s, true});
-    }
-    for (int levels = 0; levels <= 3; ++levels) {
-        render::MarchSettings s = render::presetSettings(scene::QualityPreset::Final);
-        s.drawStars = false;
-        s.multiresLevels = levels;
-        configs.push_back({"final, multires " + std::to_string(levels), s, false});
-    }
-    const std::size_t autoIndex = configs.size();
-    {
-        render::MarchSettings s = render::presetSettings(scene::QualityPreset::Final);
-        s.drawStars = false;
-        configs.push_back({"final, auto levels", s, false});
-    }
-
-    const color::DisplayTransform display(color::ColorConfig::builtin(), {.premultipliedAlpha = false});
-    std::vector<AccuracySceneSpec> specs;
-    for (double tau : {0.1, 1.0, 10.0})
-        for (bool clumpy : {false, true})
-            for (bool inside : {false, true}) specs.push_back({tau, clumpy, inside});
-
-    std::vector<std::vector<Measurement>> results(specs.size(), std::vector<Measurement>(configs.size()));
-    std::vector<ReferenceImage> references;
-    double referenceSeconds = 0.0;
-    std::ostringstream depthTable;
-    depthTable << "| scene | weighted voxel τ_sct (B) level 0 / 1 / 2 / 3 | auto levels |\n|---|---|---|\n";
-    for (std::size_t si = 0; si < specs.size(); ++si) {
-        auto scene = makeAccuracyScene(specs[si], table, gridResolution, imageSize);
-        const ReferenceImage ref = renderReference(scene->scene, *tp.phase, scene->view, {.samplesPerPixel = spp, .seed = 1 + si});
-        referenceSeconds += ref.stats.seconds;
-        log(specs[si].name() + ": reference " + fmt("%.1f s", ref.stats.seconds));
-        depthTable << "| " << specs[si].name() << " | ";
-        for (int l = 0; l < 4; ++l)
-            depthTable << (l ? " / " : "") << fmt("%.3g", render::levelDepthStats(scene->pyramid->level(l), scene->scene.optics).weightedVoxelDepth);
-        for (std::size_t ci = 0; ci < configs.size(); ++ci) {
-            render::MarchSettings s = configs[ci].settings;
-            if (ci == autoIndex) s = render::autoMarchSettings(s, scene->scene, scene->view.camera.position);
-            std::vector<double> times;
-            image::Image img;
-            for (int run = 0; run < timingRuns; ++run) {
-                const auto t0 = std::chrono::steady_clock::now();
-                img = render::renderCpu(scene->scene, scene->view, s);
-                times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-            }
-            results[si][ci] = {compareToReference(img, ref, display), median(times), s.multiresLevels};
-        }
-        depthTable << " | " << results[si][autoIndex].levels << " |\n";
-    }
+       << "The same transport kernels (accuracy/src/transport.h) against shared/DESIGN.md's van de "
+          "Hulst / DISORT "
+          "values. CI (`accuracy_tests`, ReferenceSlab.*) runs 2^18-2^19 photons with 4σ "
+          "tolerances.\n\n";
+    md << slabs << "\n";
 
     md << "## Scenes and method\n\n"
-       << "Generated nebulae (paper 000 section 4.3, `volumes::generateNebula`, the default recipe) in a 2 pc box, "
-       << gridResolution << "³ voxels, 4 pyramid levels, one star (Φ = (0.8, 1, 1.3)) at the bubble's centre, albedo 0.6, "
-          "HG g = 0.6, R_V = 3.1. τ across: the mean V-band extinction optical depth along the box's edge (mean σ_sct/a · 2 pc): "
-          "0.1, 1, 10. Smooth: no noise; clumpy: Perlin amplitude 0.9, 5 cycles per box. Outside: perspective 42° from "
+       << "Generated nebulae (paper 000 section 4.3, `volumes::generateNebula`, the default "
+          "recipe) in a 2 pc box, "
+       << sizes.gridResolution
+       << "³ voxels, 4 pyramid levels, one star (Φ = (0.8, 1, 1.3)) at the bubble's centre, albedo "
+          "0.6, "
+          "HG g = 0.6, R_V = 3.1. τ across: the mean V-band extinction optical depth along the "
+          "box's edge (mean σ_sct/a · 2 pc): "
+          "0.1, 1, 10. Smooth: no noise; clumpy: Perlin amplitude 0.9, 5 cycles per box. Outside: "
+          "perspective 42° from "
           "3.6 pc; inside: the −z cube face from inside the bubble, 0.2 pc from the star. Images "
-       << imageSize << "² pixels; reference " << spp << " paths per pixel and channel (" << fmt("%.0f", referenceSeconds)
-       << " s for all scenes). Stars' point images are off in both (an exact term the renderers share). The fast renderer "
-          "is `render::renderCpu` (the GPU path agrees with it to ~1e-6 on llvmpipe, docs/rendering.md) with the "
-          "scene preparer's table grid (1000 τ rows to τ = 10, 72 μ bins, "
-       << tp.photons << " photons per row).\n\n"
-       << "Error: relative RMS over the pixels, sqrt(Σ(fast − ref)²/Σ ref²), per channel (R, V, B bands) and of the "
-          "display images (built-in OCIO config, default display and view, the same exposure for both: the "
-          "reference's mean V radiance at 0.18). noise: the reference's own standard error on the same scale "
-          "(an error near it is not resolved). Time: `renderCpu` wall time per frame at this size, median of "
-       << timingRuns << " runs, on the shared 2-core machine (noisy; compare ratios within this table).\n\n";
+       << sizes.imageSize << "² pixels; reference " << sizes.samplesPerPixel
+       << " paths per pixel and channel (" << fmt("%.0f", run.referenceSeconds)
+       << " s for all scenes). Stars' point images are off in both (an exact term the renderers "
+          "share). The fast renderer "
+          "is `render::renderCpu` (the GPU path's kernel agrees with it to ~1e-6 on llvmpipe; its "
+          "resampled table adds at "
+          "most about one Monte-Carlo standard error of the table, docs/rendering.md) with the "
+          "scene preparer's table grid ("
+       << sizes.tableTauRows << " τ rows to τ = 10, 72 μ bins, " << sizes.tablePhotons
+       << " photons per row).\n\n"
+       << "Configurations. The rows named after a preset (draft, preview, final) render what users "
+          "get: "
+          "`render::frameMarchSettings(preset, scene, camera)` "
+          "(core/render/include/dustdome/render/auto_quality.h), "
+          "the preset's settings with the automatic multires rule, the one function that decides a "
+          "frame's settings. "
+          "The rows \"final step, fixed multires N\" vary one knob: final's step and termination "
+          "with N multires "
+          "levels forced, whatever the rule would choose.\n\n"
+       << "Error: relative RMS over the pixels, sqrt(Σ(fast − ref)²/Σ ref²), per channel (R, V, B "
+          "bands) and of the "
+          "display images (built-in OCIO config, default display and view, the same exposure for "
+          "both: the "
+          "reference's mean V radiance at 0.18). noise: the reference's own standard error on the "
+          "same scale, "
+          "sqrt(Σσ²/Σ ref²); the measured error is about sqrt(model error² + noise²), so an error "
+          "near it is not "
+          "resolved. ± : the standard deviation of the measured error itself under a redrawn "
+          "reference (\"The gate\"). "
+          "Time: `renderCpu` wall time per frame at this size, median of "
+       << mo.timingRuns
+       << " runs, on the shared 2-core machine (noisy; compare ratios within this table).\n\n";
+
+    // The smallest bound (for the gate section's claim that no floor is needed).
+    double smallestSd = INFINITY;
+    for (const auto& row : run.results)
+        for (const AccuracyMeasurement& m : row) {
+            for (double sd : m.error.channelSd) smallestSd = std::min(smallestSd, sd);
+            smallestSd = std::min(smallestSd, m.error.displaySd);
+        }
+    std::string gateText = gateSection(run, gate, faults);
+    {
+        const double k =
+            gate ? gate->k : normalQuantileAbove(0.01 / double(4 * specs.size() * configs.size()));
+        const std::string floorText = pct(k * std::sqrt(2.0) * smallestSd) +
+                                      " (k · √2 · the smallest sd, " + pct(smallestSd) +
+                                      "), against errors that are reproduced exactly";
+        gateText.replace(gateText.find("FLOOR_PLACEHOLDER"),
+                         std::string("FLOOR_PLACEHOLDER").size(), floorText);
+    }
+    md << gateText << reseed;
 
     // Per-scene tables.
     md << "## Error per scene and configuration\n\n";
     for (std::size_t si = 0; si < specs.size(); ++si) {
-        md << "### " << specs[si].name() << "\n\n| configuration | R | V | B | display | noise (V) | ms/frame |\n|---|---|---|---|---|---|---|\n";
+        md << "### " << specs[si].name()
+           << "\n\n| configuration | levels | R | V | B | display | noise (V) | ms/frame "
+              "|\n|---|---|---|---|---|---|---|---|\n";
         for (std::size_t ci = 0; ci < configs.size(); ++ci) {
-            const Measurement& m = results[si][ci];
-            md << "| " << configs[ci].name << (ci == autoIndex ? " (" + std::to_string(m.levels) + ")" : "") << " | "
-               << pct(m.error.channel[0]) << " | " << pct(m.error.channel[1]) << " | " << pct(m.error.channel[2]) << " | "
-               << pct(m.error.display) << " | " << pct(m.error.noise[1]) << " | " << fmt("%.1f", m.ms) << " |\n";
+            const AccuracyMeasurement& m = run.results[si][ci];
+            md << "| " << configs[ci].name << " | " << m.levels << " | " << pct(m.error.channel[0])
+               << " ± " << pct(m.error.channelSd[0]) << " | " << pct(m.error.channel[1]) << " ± "
+               << pct(m.error.channelSd[1]) << " | " << pct(m.error.channel[2]) << " ± "
+               << pct(m.error.channelSd[2]) << " | " << pct(m.error.display) << " ± "
+               << pct(m.error.displaySd) << " | " << pct(m.error.noise[1]) << " | "
+               << fmt("%.1f", m.ms) << " |\n";
         }
         md << "\n";
     }
 
     // Summary per configuration: mean over scenes.
-    md << "## Summary: what each preset costs and is worth\n\n| configuration | mean R | mean V | mean B | mean display | worst display | mean ms/frame |\n|---|---|---|---|---|---|---|\n";
+    md << "## Summary: what each preset costs and is worth\n\n| configuration | mean R | mean V | "
+          "mean B | mean display | worst display | mean ms/frame "
+          "|\n|---|---|---|---|---|---|---|\n";
     std::vector<std::pair<std::string, std::pair<double, double>>> points, sweep;
-    for (std::size_t ci = 0; ci < configs.size(); ++ci) {
-        double c[3] = {}, d = 0, worst = 0, ms = 0;
-        for (std::size_t si = 0; si < specs.size(); ++si) {
-            const Measurement& m = results[si][ci];
-            for (int k = 0; k < 3; ++k) c[k] += m.error.channel[k] / double(specs.size());
-            d += m.error.display / double(specs.size());
-            worst = std::max(worst, m.error.display);
-            ms += m.ms / double(specs.size());
-        }
-        md << "| " << configs[ci].name << " | " << pct(c[0]) << " | " << pct(c[1]) << " | " << pct(c[2]) << " | " << pct(d)
-           << " | " << pct(worst) << " | " << fmt("%.1f", ms) << " |\n";
-        (configs[ci].preset ? points : sweep).push_back({configs[ci].name, {ms, d}});
-    }
-    md << "\n![error against time per frame](" << "accuracy-plot.svg" << ")\n\n";
-
-    // What the presets cost and are worth, from this run's means (the lead decides the names).
     auto meanOf = [&](std::size_t ci, bool time) {
         double v = 0;
         for (std::size_t si = 0; si < specs.size(); ++si)
-            v += (time ? results[si][ci].ms : results[si][ci].error.display) / double(specs.size());
+            v += (time ? run.results[si][ci].ms : run.results[si][ci].error.display) /
+                 double(specs.size());
         return v;
     };
-    md << "### What each preset costs and is worth\n\n"
-       << "From this run (mean display error, mean CPU time relative to draft). `dustdome render` renders "
-          "every preset with the automatic multires levels (never more than the preset's): for final that is "
-          "the row \"final, auto levels\"; draft has none to lower and preview's one level is kept or dropped "
-          "by the same rule.\n\n"
-       << "| preset | step (voxels) | multires levels | display error | time |\n|---|---|---|---|---|\n";
-    const double draftMs = std::max(meanOf(0, true), 1e-9);
-    const scene::QualityPreset presets[] = {scene::QualityPreset::Draft, scene::QualityPreset::Preview,
-                                            scene::QualityPreset::Final};
-    for (std::size_t ci = 0; ci < 3; ++ci) {
-        const render::MarchSettings m = render::presetSettings(presets[ci]);
-        md << "| " << configs[ci].name << " | " << fmt("%g", m.stepVoxels) << " | " << m.multiresLevels << " (fixed) | "
-           << pct(meanOf(ci, false)) << " | " << fmt("%.1fx", meanOf(ci, true) / draftMs) << " |\n";
+    for (std::size_t ci = 0; ci < configs.size(); ++ci) {
+        double c[3] = {}, worst = 0;
+        for (std::size_t si = 0; si < specs.size(); ++si) {
+            const AccuracyMeasurement& m = run.results[si][ci];
+            for (int k = 0; k < 3; ++k) c[k] += m.error.channel[k] / double(specs.size());
+            worst = std::max(worst, m.error.display);
+        }
+        md << "| " << configs[ci].name << " | " << pct(c[0]) << " | " << pct(c[1]) << " | "
+           << pct(c[2]) << " | " << pct(meanOf(ci, false)) << " | " << pct(worst) << " | "
+           << fmt("%.1f", meanOf(ci, true)) << " |\n";
+        (configs[ci].preset ? points : sweep)
+            .push_back({configs[ci].name, {meanOf(ci, true), meanOf(ci, false)}});
     }
-    md << "| final, auto levels | " << fmt("%g", render::presetSettings(scene::QualityPreset::Final).stepVoxels)
-       << " | automatic, at most 3 | " << pct(meanOf(autoIndex, false)) << " | "
-       << fmt("%.1fx", meanOf(autoIndex, true) / draftMs) << " |\n\n"
-       << "Fixed 3 levels over-brighten wherever the camera is near a star (inside "
-          "scenes): see the per-scene tables. Errors of 10-30% that remain at every setting are the model's "
-          "(the voxel table's sphere approximation, the pyramid's averaging, the star's 3/R² voxel), not the "
-          "march's: step and termination change them by a point or two.\n\n";
+    md << "\n![error against time per frame](accuracy-plot.svg)\n\n";
+
+    md << "### What each preset costs and is worth\n\n"
+       << "From this run (mean display error, mean CPU time relative to draft), each preset as "
+          "`dustdome render` "
+          "renders it (`render::frameMarchSettings`: never more multires levels than the "
+          "preset's).\n\n"
+       << "| preset | step (voxels) | min transmittance | multires levels | display error | time "
+          "|\n|---|---|---|---|---|---|\n";
+    const double draftMs = std::max(meanOf(0, true), 1e-9);
+    for (std::size_t ci = 0; ci < configs.size(); ++ci) {
+        if (!configs[ci].preset) continue;
+        const render::MarchSettings m = render::presetSettings(*configs[ci].preset);
+        md << "| " << configs[ci].name << " | " << fmt("%g", m.stepVoxels) << " | "
+           << fmt("%g", m.minTransmittance) << " | "
+           << (m.multiresLevels == 0 ? std::string("0")
+                                     : "automatic, at most " + std::to_string(m.multiresLevels))
+           << " | " << pct(meanOf(ci, false)) << " | " << fmt("%.1fx", meanOf(ci, true) / draftMs)
+           << " |\n";
+    }
+    md << "\nFixed multires levels over-brighten wherever the camera is near a star (the inside "
+          "scenes, rows \"final "
+          "step, fixed multires 2, 3\"): that is why final's levels are automatic. Errors of "
+          "10-30% that remain at every "
+          "setting are the model's (the voxel table's sphere approximation, the pyramid's "
+          "averaging, the star's 3/R² "
+          "voxel), not the march's: step and termination change them by a point or two.\n\n";
 
     md << "## Automatic multires levels\n\n"
-       << "`render::autoMarchSettings` (core/render/include/dustdome/render/auto_quality.h) keeps multires level i only "
-          "where the level's weighted voxel scattering depth in the bluest channel (Σ τ²/Σ τ over the voxels) reaches "
+       << "`render::autoMarchSettings` (core/render/include/dustdome/render/auto_quality.h) keeps "
+          "multires level i only "
+          "where the level's weighted voxel scattering depth in the bluest channel (Σ τ²/Σ τ over "
+          "the voxels) reaches "
        << render::k_multiresDepthThreshold
-       << ": below it the voxel table is linear in τ, a coarse voxel scatters what its fine voxels do, and the level "
+       << ": below it the voxel table is linear in τ, a coarse voxel scatters what its fine voxels "
+          "do, and the level "
           "adds only rectified resampling differences; and only while the camera is at least "
        << render::k_multiresStarClearance
-       << " of the level's voxel edges from every star: closer, the level spreads the star's flux over voxels as large as "
-          "the camera's distance to it, the spurious brightening paper 000 section 4.2 warns of (the inside scenes show "
-          "it at every density). The row \"final, auto levels\" above is the result; per scene:\n\n"
-       << depthTable.str() << "\n";
+       << " of the level's voxel edges from every star: closer, the level spreads the star's flux "
+          "over voxels as large as "
+          "the camera's distance to it, the spurious brightening paper 000 section 4.2 warns of "
+          "(the inside scenes show "
+          "it at every density). The row \"final\" above is the result; per scene:\n\n"
+       << "| scene | weighted voxel τ_sct (B) level 0 / 1 / 2 / 3 | final's levels "
+          "|\n|---|---|---|\n";
+    std::size_t finalIndex = 0;
+    for (std::size_t ci = 0; ci < configs.size(); ++ci)
+        if (configs[ci].preset == scene::QualityPreset::Final) finalIndex = ci;
+    for (std::size_t si = 0; si < specs.size(); ++si) {
+        md << "| " << specs[si].name() << " | ";
+        for (std::size_t l = 0; l < 4; ++l)
+            md << (l ? " / " : "") << fmt("%.3g", run.levelDepth[si][l]);
+        md << " | " << run.results[si][finalIndex].levels << " |\n";
+    }
+    md << "\n";
+
+    md << insideSection(run, configs, specs, finerGrid);
 
     md << "## Notes\n\n"
-       << "- Reading the errors: the per-channel relative RMS is dominated by the brightest pixels (forward-scattered "
-          "light next to the star in the inside views), where the reference's own noise is largest too (the 1/r² of a "
-          "point source); the display error weighs the whole frame as a viewer sees it. An error close to the noise "
-          "column is not resolved: subtract in quadrature for an estimate of the model error alone.\n"
-       << "- Times are the CPU renderer's; the GPU path computes the same images (docs/rendering.md) and its time per "
+       << "- Reading the errors: the per-channel relative RMS is dominated by the brightest pixels "
+          "(forward-scattered "
+          "light next to the star in the inside views), where the reference's own noise is largest "
+          "too (the 1/r² of a "
+          "point source); the display error weighs the whole frame as a viewer sees it. An error "
+          "close to the noise "
+          "column is not resolved: subtract in quadrature for an estimate of the model error "
+          "alone.\n"
+       << "- Times are the CPU renderer's; the GPU path computes the same images "
+          "(docs/rendering.md) and its time per "
           "frame is in docs/performance.md. The ratios between presets are what carries over.\n"
-       << "- The star clearance of the automatic levels was calibrated on these scenes only (camera 0.22 pc from the "
-          "star: 1.8 level-1 edges kept the level's benefit, 0.9 level-2 edges did not); other geometries may want "
+       << "- The star clearance of the automatic levels was calibrated on these scenes only "
+          "(camera 0.22 pc from the "
+          "star: 1.8 level-1 edges kept the level's benefit, 0.9 level-2 edges did not); other "
+          "geometries may want "
           "another value.\n"
-       << "- Sizes: " << gridResolution << "³ grids and " << imageSize << "² images keep the full report under ~15 minutes on "
-          "2 shared cores; errors of the step and table terms scale with the voxel size, not the grid's count, so they carry "
-          "over to larger grids of the same nebula, while the multires terms depend on the pyramid's depth.\n"
+       << "- Sizes: " << sizes.gridResolution << "³ grids and " << sizes.imageSize
+       << "² images keep the full report to a few "
+          "minutes on 2 shared cores; errors of the step and table terms scale with the voxel "
+          "size, not the grid's count, so they carry "
+          "over to larger grids of the same nebula, while the multires terms depend on the "
+          "pyramid's depth.\n"
        << "- Report wall time: "
-       << fmt("%.0f s", std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()) << ".\n";
+       << fmt("%.0f s",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count())
+       << ".\n";
 
-    const std::string text = md.str();
-    const std::filesystem::path svgPath = options.svg.empty() ? options.markdown.parent_path() / "accuracy-plot.svg" : options.svg;
+    ReportResult result;
+    result.markdown = md.str();
+    const std::filesystem::path svgPath =
+        options.svg.empty() ? options.markdown.parent_path() / "accuracy-plot.svg" : options.svg;
+    if (!options.markdown.parent_path().empty())
+        std::filesystem::create_directories(options.markdown.parent_path());
     writeFileAtomically(svgPath, svgPlot(points, sweep));
-    writeFileAtomically(options.markdown, text);
-    return text;
+    writeFileAtomically(options.markdown, result.markdown);
+    if (!options.writeBaseline.empty()) {
+        writeBaseline(options.writeBaseline, run);
+        log("wrote the baseline " + options.writeBaseline.string());
+    }
+    if (gate) {
+        result.checked = true;
+        result.passed = gate->passed();
+        result.gateSummary = gate->summary();
+        for (const auto& [name, g] : faults)
+            if (g.passed()) {
+                result.passed = false;
+                result.gateSummary +=
+                    "  the gate cannot fail: the fault \"" + name + "\" passes it\n";
+            }
+    }
+    return result;
 }
 
 }  // namespace dustdome::accuracy

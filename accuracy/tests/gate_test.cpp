@@ -1,0 +1,205 @@
+// The accuracy gate (issue 17 item 6, accuracy/include/dustdome/accuracy/gate.h): its bound, its
+// baseline file, and that it fails when the fast renderer is made wrong (docs/accuracy.md "The
+// gate"). The perturbation runs are at the CI gate's own sizes (AccuracySizes::quick) and share
+// one set of references, so what they show is what `accuracy_gate` can catch.
+#include "dustdome/accuracy/gate.h"
+#include "dustdome/testing/error_of.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+using namespace dustdome;
+using namespace dustdome::accuracy;
+
+TEST(AccuracyGate, NormalQuantile) {
+    // Values of the inverse normal CDF (Python's statistics.NormalDist().inv_cdf(1 − p)).
+    EXPECT_NEAR(normalQuantileAbove(0.025), 1.9599639845400536, 1e-9);
+    EXPECT_NEAR(normalQuantileAbove(1e-3), 3.090232306167813, 1e-9);
+    EXPECT_NEAR(normalQuantileAbove(0.01 / 336), 4.014690664898838, 1e-9);
+    EXPECT_NEAR(normalQuantileAbove(0.5), 0.0, 1e-12);
+    EXPECT_EQ(dustdome::testing::errorOf([] { normalQuantileAbove(0.0); }),
+              "normalQuantileAbove: p must be in (0, 1) (got 0)");
+}
+
+namespace {
+
+// A hand-made run: two scenes × two configurations with given V errors and sds.
+AccuracyMeasurements syntheticRun(double v00, double sd00) {
+    AccuracyMeasurements run;
+    run.sizes = AccuracySizes::quick();
+    run.seed = 7;
+    run.date = "2026-12-17 00:00 UTC";
+    run.scenes = {"a", "b"};
+    run.configs = {"draft", "final"};
+    run.results.assign(2, std::vector<AccuracyMeasurement>(2));
+    for (std::size_t s = 0; s < 2; ++s)
+        for (std::size_t c = 0; c < 2; ++c) {
+            ImageError& e = run.results[s][c].error;
+            for (int k = 0; k < 3; ++k) {
+                e.channel[k] = 0.1 + 0.01 * double(s + 2 * c + k);
+                e.channelSd[k] = 0.01;
+                e.noise[k] = 0.05;
+            }
+            e.display = 0.05;
+            e.displaySd = 0.001;
+            run.results[s][c].levels = int(c);
+        }
+    run.results[0][0].error.channel[1] = v00;
+    run.results[0][0].error.channelSd[1] = sd00;
+    return run;
+}
+
+}  // namespace
+
+TEST(AccuracyGate, BoundIsKTimesTheCombinedSd) {
+    // 2 scenes × 2 configurations × 4 errors = 16 comparisons: k = z(0.01/16) = 3.2272.
+    const AccuracyMeasurements base = syntheticRun(0.20, 0.01);
+    const double k = normalQuantileAbove(0.01 / 16);
+    const double bound = k * std::hypot(0.01, 0.02);
+    // Just inside and just outside the bound, with the run's own sd 0.02.
+    const GateResult inside = checkAgainstBaseline(syntheticRun(0.20 + 0.999 * bound, 0.02), base);
+    EXPECT_TRUE(inside.passed()) << inside.summary();
+    EXPECT_NEAR(inside.k, k, 1e-12);
+    EXPECT_EQ(inside.rows.size(), 16u);
+    const GateResult outside = checkAgainstBaseline(syntheticRun(0.20 + 1.001 * bound, 0.02), base);
+    EXPECT_FALSE(outside.passed());
+    ASSERT_EQ(outside.regressions(), 1);
+    for (const GateRow& r : outside.rows)
+        if (r.verdict == GateVerdict::Regression) {
+            EXPECT_EQ(r.scene, "a");
+            EXPECT_EQ(r.config, "draft");
+            EXPECT_EQ(r.metric, "V");
+            EXPECT_NEAR(r.bound, bound, 1e-12);
+            EXPECT_NEAR(r.z(), 1.001 * k, 1e-9);
+        }
+    // A decrease beyond the bound is an improvement: reported, not a failure.
+    const GateResult better = checkAgainstBaseline(syntheticRun(0.20 - 1.001 * bound, 0.02), base);
+    EXPECT_TRUE(better.passed());
+    EXPECT_EQ(better.improvements(), 1);
+}
+
+TEST(AccuracyGate, EveryRowMustBeCompared) {
+    const AccuracyMeasurements base = syntheticRun(0.2, 0.01);
+    AccuracyMeasurements fewer = base;
+    fewer.configs.pop_back();
+    for (auto& row : fewer.results) row.pop_back();
+    const GateResult g = checkAgainstBaseline(fewer, base);
+    EXPECT_FALSE(g.passed());
+    EXPECT_EQ(g.unmatched,
+              (std::vector<std::string>{"a, final: in the baseline, not in this run",
+                                        "b, final: in the baseline, not in this run"}));
+    const GateResult h = checkAgainstBaseline(base, fewer);
+    EXPECT_FALSE(h.passed());
+    EXPECT_EQ(h.unmatched.size(), 2u);
+    AccuracyMeasurements full = base;
+    full.sizes = AccuracySizes::full();
+    EXPECT_EQ(dustdome::testing::errorOf([&] { checkAgainstBaseline(full, base); }),
+              "accuracy gate: the baseline was measured at " + AccuracySizes::quick().describe() +
+                  ", this run at " + AccuracySizes::full().describe() +
+                  "; compare a run with the baseline of its own sizes");
+}
+
+TEST(AccuracyGate, BaselineFileRoundTrips) {
+    const AccuracyMeasurements run = syntheticRun(0.123456789012345678, 0.0123456789);
+    const AccuracyMeasurements back = parseBaseline(baselineJson(run), "test.json");
+    EXPECT_TRUE(back.sizes == run.sizes);
+    EXPECT_EQ(back.seed, run.seed);
+    EXPECT_EQ(back.date, run.date);
+    EXPECT_EQ(back.scenes, run.scenes);
+    EXPECT_EQ(back.configs, run.configs);
+    for (std::size_t s = 0; s < 2; ++s)
+        for (std::size_t c = 0; c < 2; ++c) {
+            const ImageError &a = run.results[s][c].error, &b = back.results[s][c].error;
+            for (int k = 0; k < 3; ++k) {
+                EXPECT_EQ(a.channel[k], b.channel[k]);
+                EXPECT_EQ(a.channelSd[k], b.channelSd[k]);
+                EXPECT_EQ(a.noise[k], b.noise[k]);
+            }
+            EXPECT_EQ(a.display, b.display);
+            EXPECT_EQ(a.displaySd, b.displaySd);
+            EXPECT_EQ(run.results[s][c].levels, back.results[s][c].levels);
+        }
+    EXPECT_TRUE(checkAgainstBaseline(back, run).passed());
+    EXPECT_EQ(dustdome::testing::errorOf(
+                  [] { parseBaseline("{\"format\": \"something else\"}", "x.json"); }),
+              "x.json: not a baseline of format \"dustdome accuracy baseline 1\"");
+    EXPECT_EQ(dustdome::testing::errorOf([] { readBaseline("/nonexistent/baseline.json"); }),
+              "cannot read '/nonexistent/baseline.json': No such file or directory");
+}
+
+namespace {
+
+// Small sizes, so that this runs in seconds. The CI gate's own sizes are checked by the report
+// itself: every run applies gateFaults() to its fast images, and `accuracy_gate` fails when one of
+// them passes. At these sizes the reference is 4 times noisier and the faults below are larger.
+AccuracySizes smallSizes() {
+    AccuracySizes s;
+    s.gridResolution = 16;
+    s.imageSize = 24;
+    s.samplesPerPixel = 16;
+    s.tablePhotons = 10000;
+    s.tableTauRows = 200;
+    return s;
+}
+
+}  // namespace
+
+TEST(AccuracyGate, FailsOnAFaultyRendererButNotOnAnUnchangedOne) {
+    MeasureCache cache;
+    MeasureOptions o;
+    o.sizes = smallSizes();
+    o.cache = &cache;
+    const AccuracyMeasurements baseline = measureAccuracy(o);
+    {
+        SCOPED_TRACE("unchanged, the same seed");
+        const GateResult g = checkAgainstBaseline(measureAccuracy(o), baseline);
+        EXPECT_TRUE(g.passed()) << g.summary();
+        for (const GateRow& r : g.rows)
+            ASSERT_EQ(r.now, r.baseline) << r.scene << ", " << r.config << ", " << r.metric;
+        // The bound is never zero: every row has light and so reference noise.
+        for (const GateRow& r : g.rows)
+            ASSERT_GT(r.bound, 0.0) << r.scene << ", " << r.config << ", " << r.metric;
+    }
+    {
+        SCOPED_TRACE("unchanged, another seed");
+        // A redrawn reference: every error moves, within the bound (a false alarm has probability
+        // at most 1% by construction; these seeds are fixed, so the outcome is too).
+        MeasureCache other{cache.table, {}};
+        MeasureOptions p = o;
+        p.seed = 2;
+        p.cache = &other;
+        const GateResult g = checkAgainstBaseline(measureAccuracy(p), baseline);
+        EXPECT_TRUE(g.passed()) << g.summary();
+        int moved = 0;
+        for (const GateRow& r : g.rows) moved += r.now != r.baseline ? 1 : 0;
+        EXPECT_GT(moved, int(g.rows.size()) * 9 / 10);
+    }
+    const std::vector<RendererFault> faults = {
+        {"star luminosity x 1.1",
+         [](render::RenderScene& s, render::MarchSettings&) {
+             for (render::RenderStar& star : s.stars)
+                 star.luminosity = {1.1 * star.luminosity.r, 1.1 * star.luminosity.g,
+                                    1.1 * star.luminosity.b};
+         }},
+        {"step x 4", [](render::RenderScene&, render::MarchSettings& m) { m.stepVoxels *= 4.0; }},
+        {"albedo x 0.8",
+         [](render::RenderScene& s, render::MarchSettings&) { s.optics.albedo *= 0.8; }},
+        {"one multires level more",
+         [](render::RenderScene&, render::MarchSettings& m) {
+             m.multiresLevels = std::min(3, m.multiresLevels + 1);
+         }},
+    };
+    for (const RendererFault& fault : faults) {
+        SCOPED_TRACE(fault.name);
+        MeasureOptions p = o;
+        p.perturbFast = fault.apply;
+        const AccuracyMeasurements run = measureAccuracy(p);
+        const GateResult g = checkAgainstBaseline(run, baseline);
+        EXPECT_FALSE(g.passed()) << g.summary();
+        // The fault reached the fast renderer only: the reference noise is the baseline's.
+        for (std::size_t si = 0; si < run.scenes.size(); ++si)
+            ASSERT_EQ(run.results[si][0].error.noise[1], baseline.results[si][0].error.noise[1]);
+    }
+}
