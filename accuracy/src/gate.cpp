@@ -146,17 +146,22 @@ GateResult checkAgainstBaseline(const AccuracyMeasurements& now,
     return g;
 }
 
-std::vector<RendererFault> gateFaults() {
+std::vector<RendererFault> gateFaults(double severity) {
+    const double gain = 1.0 + 0.05 * severity, step = std::exp2(severity),
+                 albedo = 1.0 - 0.1 * severity;
     return {
-        {"star luminosity × 1.05 (a flux or table normalization off by 5%)",
-         [](render::RenderScene& s, render::MarchSettings&) {
+        {"star luminosity × " + shortNumber(gain) + " (a flux or table normalization off by " +
+             shortNumber(100 * (gain - 1)) + "%)",
+         [gain](render::RenderScene& s, render::MarchSettings&) {
              for (render::RenderStar& star : s.stars)
-                 star.luminosity = {1.05 * star.luminosity.r, 1.05 * star.luminosity.g,
-                                    1.05 * star.luminosity.b};
+                 star.luminosity = {gain * star.luminosity.r, gain * star.luminosity.g,
+                                    gain * star.luminosity.b};
          }},
-        {"step × 2", [](render::RenderScene&, render::MarchSettings& m) { m.stepVoxels *= 2.0; }},
-        {"albedo × 0.9 in the march (extinction τ_sct/a off by 11%)",
-         [](render::RenderScene& s, render::MarchSettings&) { s.optics.albedo *= 0.9; }},
+        {"step × " + shortNumber(step),
+         [step](render::RenderScene&, render::MarchSettings& m) { m.stepVoxels *= step; }},
+        {"albedo × " + shortNumber(albedo) + " in the march (its extinction τ_sct/a off by " +
+             shortNumber(std::round(100 * (1 / albedo - 1))) + "%)",
+         [albedo](render::RenderScene& s, render::MarchSettings&) { s.optics.albedo *= albedo; }},
         {"one multires level more (at most 3)",
          [](render::RenderScene&, render::MarchSettings& m) {
              m.multiresLevels = std::min(3, m.multiresLevels + 1);

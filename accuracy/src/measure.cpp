@@ -29,6 +29,16 @@ AccuracySizes AccuracySizes::quick() {
     return s;
 }
 
+AccuracySizes AccuracySizes::small() {
+    AccuracySizes s;
+    s.gridResolution = 16;
+    s.imageSize = 24;
+    s.samplesPerPixel = 16;
+    s.tablePhotons = 10000;
+    s.tableTauRows = 200;
+    return s;
+}
+
 std::string AccuracySizes::describe() const {
     return std::to_string(gridResolution) + "³ voxels, " + std::to_string(imageSize) +
            "² pixels, " + std::to_string(samplesPerPixel) +

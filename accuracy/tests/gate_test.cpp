@@ -129,27 +129,13 @@ TEST(AccuracyGate, BaselineFileRoundTrips) {
               "cannot read '/nonexistent/baseline.json': No such file or directory");
 }
 
-namespace {
-
-// Small sizes, so that this runs in seconds. The CI gate's own sizes are checked by the report
-// itself: every run applies gateFaults() to its fast images, and `accuracy_gate` fails when one of
-// them passes. At these sizes the reference is 4 times noisier and the faults below are larger.
-AccuracySizes smallSizes() {
-    AccuracySizes s;
-    s.gridResolution = 16;
-    s.imageSize = 24;
-    s.samplesPerPixel = 16;
-    s.tablePhotons = 10000;
-    s.tableTauRows = 200;
-    return s;
-}
-
-}  // namespace
-
 TEST(AccuracyGate, FailsOnAFaultyRendererButNotOnAnUnchangedOne) {
     MeasureCache cache;
     MeasureOptions o;
-    o.sizes = smallSizes();
+    // Small sizes, so that this runs in seconds. The CI gate's own sizes are checked by the report
+    // itself: every run applies gateFaults() to its fast images, and `accuracy_gate` fails when one
+    // of them passes. Here the reference is 4 times noisier, so the faults are twice as large.
+    o.sizes = AccuracySizes::small();
     o.cache = &cache;
     const AccuracyMeasurements baseline = measureAccuracy(o);
     {
@@ -176,22 +162,7 @@ TEST(AccuracyGate, FailsOnAFaultyRendererButNotOnAnUnchangedOne) {
         for (const GateRow& r : g.rows) moved += r.now != r.baseline ? 1 : 0;
         EXPECT_GT(moved, int(g.rows.size()) * 9 / 10);
     }
-    const std::vector<RendererFault> faults = {
-        {"star luminosity x 1.1",
-         [](render::RenderScene& s, render::MarchSettings&) {
-             for (render::RenderStar& star : s.stars)
-                 star.luminosity = {1.1 * star.luminosity.r, 1.1 * star.luminosity.g,
-                                    1.1 * star.luminosity.b};
-         }},
-        {"step x 4", [](render::RenderScene&, render::MarchSettings& m) { m.stepVoxels *= 4.0; }},
-        {"albedo x 0.8",
-         [](render::RenderScene& s, render::MarchSettings&) { s.optics.albedo *= 0.8; }},
-        {"one multires level more",
-         [](render::RenderScene&, render::MarchSettings& m) {
-             m.multiresLevels = std::min(3, m.multiresLevels + 1);
-         }},
-    };
-    for (const RendererFault& fault : faults) {
+    for (const RendererFault& fault : gateFaults(2.0)) {
         SCOPED_TRACE(fault.name);
         MeasureOptions p = o;
         p.perturbFast = fault.apply;

@@ -68,12 +68,14 @@ GateResult checkAgainstBaseline(const AccuracyMeasurements& now,
 // Deliberate errors of the fast renderer that the gate must catch: each run of the report applies
 // them to its own fast images (the references unchanged) and checks the result against the
 // unperturbed run (docs/accuracy.md "What the gate catches"); a check with --check fails when one
-// of them passes, since the gate could then not have failed on it.
+// of them passes, since the gate could then not have failed on it. severity scales them (the unit
+// tests use larger faults at smaller sizes): the star's luminosity × (1 + 0.05 severity), the step
+// × 2^severity, the albedo × (1 − 0.1 severity), and one multires level more.
 struct RendererFault {
     std::string name;
     std::function<void(render::RenderScene&, render::MarchSettings&)> apply;
 };
-std::vector<RendererFault> gateFaults();
+std::vector<RendererFault> gateFaults(double severity = 1.0);
 
 // The baseline file: JSON holding the sizes, the seed and every row's errors and their sds.
 std::string baselineJson(const AccuracyMeasurements& run);

@@ -72,6 +72,8 @@ struct AccuracySizes {
     int tableTauRows = 1000;    // the scene preparer's grid: τ rows to 10, 72 μ bins
     static AccuracySizes full() { return {}; }
     static AccuracySizes quick();  // the CI gate's sizes
+    // 16³, 24², 16 paths, a 200 × 10000 table: seconds, for the reseed check and unit tests.
+    static AccuracySizes small();
     bool operator==(const AccuracySizes&) const = default;
     std::string describe() const;  // "32³ voxels, 48² pixels, 256 paths per pixel and channel, ..."
 };
