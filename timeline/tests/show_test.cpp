@@ -9,6 +9,10 @@
 #include <filesystem>
 
 #include <gtest/gtest.h>
+
+#include <sstream>
+
+#include <algorithm>
 #include <glm/geometric.hpp>
 
 namespace dustdome::timeline {
@@ -46,11 +50,52 @@ TEST(Show, DefaultsComeFromTheDeclarations) {
     EXPECT_EQ(s.output.pattern, "{show}.{frame:05d}.{ext}");
     EXPECT_EQ(s.output.directory, "renders");
     EXPECT_TRUE(s.stars.empty());
-    // Every declared default parses and lies in its declared range (checked while applying).
-    for (const ParamDecl& p : parameters())
+    // A required parameter has no default; every numeric default lies in its declared range
+    // (each component of a vector's), and an enum's default is one of its choices.
+    int checked = 0;
+    for (const ParamDecl& p : parameters()) {
         if (p.required) {
             EXPECT_TRUE(p.defaultValue.empty()) << p.path();
+            continue;
         }
+        const std::string text(p.defaultValue);
+        switch (p.type) {
+            case ParamType::Number:
+            case ParamType::Integer: {
+                if (text.empty()) break;
+                const double v = std::stod(text);
+                EXPECT_TRUE(p.range.contains(v)) << p.path() << " default " << text << " not " << p.range.describe();
+                ++checked;
+                break;
+            }
+            case ParamType::Vec3:
+            case ParamType::Color: {
+                if (text.empty()) break;
+                // "[x, y, z]"
+                std::string inner = text.substr(text.find('[') + 1, text.rfind(']') - text.find('[') - 1);
+                std::replace(inner.begin(), inner.end(), ',', ' ');
+                std::istringstream in(inner);
+                double v = 0;
+                int n = 0;
+                while (in >> v) {
+                    EXPECT_TRUE(p.range.contains(v)) << p.path() << " default " << text << " not " << p.range.describe();
+                    ++n;
+                }
+                EXPECT_EQ(n, 3) << p.path() << " default " << text;
+                ++checked;
+                break;
+            }
+            case ParamType::Enum:
+                if (text.empty()) break;
+                EXPECT_NE(std::find(p.choices.begin(), p.choices.end(), text), p.choices.end())
+                    << p.path() << " default " << text;
+                ++checked;
+                break;
+            default:
+                break;
+        }
+    }
+    EXPECT_GT(checked, 20) << "the loop must reach the declared defaults";
 }
 
 // scene.h's member initializers are for C++ users; show files get the declared defaults. The
