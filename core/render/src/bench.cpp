@@ -232,6 +232,15 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
                 t = Clock::now();
                 renderer.render(scene, moved, settings);  // the same camera: no bake
                 shares.push_back(1.0 - since(t) / row.seconds.back());
+                if (std::getenv("DD_DEBUG_BAKE")) {
+                    renderer.setTimeBakes(true);
+                    const double before = renderer.stats().bakeSeconds;
+                    moved.camera.position.y += 1e-9;
+                    const auto tb = Clock::now();
+                    renderer.render(scene, moved, settings);
+                    std::fprintf(stderr, "%s: bake %.3f s of %.3f s\n", c.name, renderer.stats().bakeSeconds - before, since(tb));
+                    renderer.setTimeBakes(false);
+                }
             }
         }
         row.samplesPerSecond = samples / median(row.seconds);

@@ -38,6 +38,8 @@ namespace {
 struct LitGrid {
     volumes::Grid<glm::vec4> values;
     LitScales scales;
+    volumes::DustGrid occupancy;  // occupancyGrid, for the chunks the march takes exact
+    double denseDust = 0.0;       // litDenseDust
 };
 
 // T_c(τ_V, μ), the table the march reads: the GPU's resampled one when the scene carries it
@@ -109,7 +111,8 @@ LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const 
     double maxDust = 0.0;
     for (float v : dust.values()) maxDust = std::max(maxDust, double(v));
     LitGrid g{volumes::Grid<glm::vec4>(dust.dims(), dust.box(), volumes::MemoryBudget::system(), "lit volume"),
-              litScales(scene, level, pass, maxSourceRatio(o, k), maxDust)};
+              litScales(scene, level, pass, maxSourceRatio(o, k), maxDust),
+              occupancyGrid(dust, GpuRenderer::k_occupancyBlock), litDenseDust(scene, level)};
     const double l = dust.voxelLength(), R = march::k_voxelSphereRadius * l;
     // The interstellar extinction in front of the nebula is in the GPU's star flux (u_starFlux),
     // hence in its bake: the same here.
@@ -174,12 +177,24 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
         const double starZone = litStarZone(dust), cameraZone = litCameraZone(dust);
         const int steps = std::max(1, int(std::ceil((t1 - t0) / (settings.stepVoxels * l))));
         const double ds = (t1 - t0) / steps;
+        // march.comp's chunks of samples, each starting in an occupancy block: a chunk in dense
+        // dust is exact throughout.
+        const glm::dvec3 block = dust.voxelSize() * double(GpuRenderer::k_occupancyBlock);
+        const int chunk = std::clamp(int(std::min({block.x, block.y, block.z}) / ds), 1, 8);
+        bool denseChunk = false;
         for (int i = 0; i < steps; ++i) {
             const double t = t0 + (i + 0.5) * ds;
             const glm::dvec3 x = origin + d * t;
-            // The exact term unless the lit volume serves this sample: outside every exact zone
-            // of the pass's stars and the camera's (march_shared.glsl, as march.comp).
-            bool exact = lit == nullptr || t < cameraZone;
+            if (lit && i % chunk == 0) {
+                const volumes::GridDims& b = lit->occupancy.dims();
+                const glm::ivec3 at = glm::clamp(glm::ivec3(glm::floor((x - dust.box().origin) / block)),
+                                                 glm::ivec3(0), glm::ivec3(b.nx - 1, b.ny - 1, b.nz - 1));
+                denseChunk = double(lit->occupancy.at(at.x, at.y, at.z)) > lit->denseDust;
+            }
+            // The exact term unless the lit volume serves this sample: outside dense chunks and
+            // every exact zone of the pass's stars and the camera's (march_shared.glsl, as
+            // march.comp).
+            bool exact = lit == nullptr || denseChunk || t < cameraZone;
             for (int s = pass.first; !exact && s < pass.first + pass.count; ++s)
                 exact = glm::dot(x - scene.stars[std::size_t(s)].position, x - scene.stars[std::size_t(s)].position) <
                         starZone * starZone;
@@ -203,7 +218,8 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
                     // J = σ Ĵ (bake.comp), its interstellar factor divided out here: this march
                     // applies it with the transmittance in front.
                     for (std::size_t ch = 0; ch < 3; ++ch)
-                        scattered[ch] = sigma * std::exp(double(litSample[int(ch)]) + double(lit->scales.logScale)) / entry[ch];
+                        if (double(litSample[int(ch)]) > march::k_litLogFloor)  // the floor: no source
+                            scattered[ch] = sigma * std::exp(double(litSample[int(ch)]) + double(lit->scales.logScale)) / entry[ch];
                 }
             }
             // The table's S already includes the voxel's self-shielding on the way out, so the
@@ -254,7 +270,7 @@ image::Image renderLevel(const RenderScene& scene, const View& view, int level,
     // emission alone) is exact. Without the lit volume one march serves every star at once.
     std::vector<StarPass> passes;
     std::vector<std::optional<LitGrid>> lits;
-    if (settings.exactSource || scene.stars.empty()) {
+    if (settings.exactSource || scene.stars.empty() || level > 0) {  // as GpuRenderer::render
         passes.push_back({0, int(scene.stars.size())});
         lits.emplace_back();
     } else {

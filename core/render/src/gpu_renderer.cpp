@@ -14,6 +14,7 @@
 #include <glm/mat3x3.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <array>
 #include <map>
@@ -56,40 +57,6 @@ gl::Texture upload3D(const volumes::Grid<T>& grid, GLint filter) {
                         grid.values().data());
     setFilter(tex.id(), filter);
     return tex;
-}
-
-// The densest voxel of each block of k³ voxels, dilated by one voxel on every side, because
-// trilinear sampling within a block reads the neighbouring block's edge voxels; then the densest
-// of each block's 3³ neighbourhood, because march.comp tests a chunk of samples shorter than a
-// block edge at its first sample only.
-volumes::DustGrid occupancy(const volumes::DustGrid& dust, int k) {
-    const volumes::GridDims& n = dust.dims();
-    const volumes::GridDims b{(n.nx + k - 1) / k, (n.ny + k - 1) / k, (n.nz + k - 1) / k};
-    volumes::Box box = dust.box();
-    box.size = dust.voxelSize() * glm::dvec3(b.nx * k, b.ny * k, b.nz * k);
-    volumes::DustGrid occ(b, box, volumes::MemoryBudget::system(), "occupancy");
-    for (int bz = 0; bz < b.nz; ++bz)
-        for (int by = 0; by < b.ny; ++by)
-            for (int bx = 0; bx < b.nx; ++bx) {
-                float m = 0.0f;
-                for (int z = std::max(0, bz * k - 1); z < std::min(n.nz, bz * k + k + 1); ++z)
-                    for (int y = std::max(0, by * k - 1); y < std::min(n.ny, by * k + k + 1); ++y)
-                        for (int x = std::max(0, bx * k - 1); x < std::min(n.nx, bx * k + k + 1); ++x)
-                            m = std::max(m, dust.at(x, y, z));
-                occ.at(bx, by, bz) = m;
-            }
-    volumes::DustGrid dilated = occ;
-    for (int bz = 0; bz < b.nz; ++bz)
-        for (int by = 0; by < b.ny; ++by)
-            for (int bx = 0; bx < b.nx; ++bx) {
-                float m = 0.0f;
-                for (int z = std::max(0, bz - 1); z <= std::min(b.nz - 1, bz + 1); ++z)
-                    for (int y = std::max(0, by - 1); y <= std::min(b.ny - 1, by + 1); ++y)
-                        for (int x = std::max(0, bx - 1); x <= std::min(b.nx - 1, bx + 1); ++x)
-                            m = std::max(m, occ.at(x, y, z));
-                dilated.at(bx, by, bz) = m;
-            }
-    return dilated;
 }
 
 // Interleaves up to four grids of one pyramid level into one float texture (missing channels are
@@ -183,6 +150,7 @@ struct GpuRenderer::Impl {
     };
     std::map<std::pair<int, int>, LitTextures> lits;  // by (level, pass)
     double tableRatio = 0.0;  // the channel table's largest T / τ_V
+    bool timeBakes = false;   // setTimeBakes
     // The dust and the depths of one pass's stars at one level (march.comp's u_dustDepth,
     // u_depths1, u_depths2), re-packed when the dust or the pass's stars change.
     struct PassTextures {
@@ -241,6 +209,7 @@ GpuRenderer::GpuRenderer() : m_impl(std::make_unique<Impl>()) {
 GpuRenderer::~GpuRenderer() = default;
 
 const ChannelTable* GpuRenderer::channelTable() const { return m_impl->channelTable.get(); }
+void GpuRenderer::setTimeBakes(bool on) { m_impl->timeBakes = on; }
 
 void GpuRenderer::setShaderSourceRoot(const std::filesystem::path& root) {
     m_impl->library.setSourceRoot(root);
@@ -267,7 +236,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         const volumes::DustGrid& dust = scene.dust->level(i);
         Impl::LevelTextures& t = m.levels[std::size_t(i)];
         if (t.dust != dust.generation()) {
-            t.density = occupancy(dust, k_occupancyBlock);
+            t.density = occupancyGrid(dust, k_occupancyBlock);
             t.maxDust = 0.0;
             for (float v : dust.values()) t.maxDust = std::max(t.maxDust, double(v));
             t.occupancyBlock = dust.voxelSize() * double(k_occupancyBlock);
@@ -379,9 +348,13 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
             const bool emission = pass == 0 && m.emission.id();
             const int first = pass * k_starsPerPass;
             const int count = std::max(0, std::min(k_starsPerPass, int(scene.stars.size()) - first));
-            // The lit volume, unless the exact per-sample source is asked for (or there are no
-            // stars to light it).
-            const bool exact = settings.exactSource || count == 0;
+            // The lit volume at level 0, unless the exact per-sample source is asked for (or there
+            // are no stars to light it). The multires levels march the exact source: their
+            // images enter the combination as differences of nearly equal images
+            // (combineMultires), which the lit volume's error would dominate (docs/rendering.md
+            // "The lit volume"), and at a quarter of the pixels and half the samples per level
+            // they cost an eighth of level 0 or less.
+            const bool exact = settings.exactSource || count == 0 || level > 0;
             const Impl::PassTextures& tex = m.passes.at({level, pass});
             // What the march (and the bake) read of the optics, the table and the pass's stars.
             auto setSource = [&](const gl::ComputeProgram& prog) {
@@ -447,8 +420,13 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                     glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
                     glUniform1f(bake.uniform("u_invSigmaScale"), 1.0f / lit->scales.sigma);
                     glBindImageTexture(0, lit->texture.id(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA16F);
-                    glDispatchCompute(GLuint((n.nx + 3) / 4), GLuint((n.ny + 3) / 4), GLuint((n.nz + 3) / 4));
+                    const auto bakeStart = std::chrono::steady_clock::now();
+                    glDispatchCompute(GLuint((n.nx + 127) / 128), GLuint((n.ny + 1) / 2), GLuint((n.nz + 1) / 2));
                     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
+                    if (m.timeBakes) {
+                        glFinish();
+                        m_stats.bakeSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - bakeStart).count();
+                    }
                     lit->key = key.value();
                     ++m_stats.litBakes;
                     // The march's outputs again in image units 0 and 1.
@@ -471,6 +449,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                 glUniform1f(loc("u_starZone2"), float(zone * zone));
                 glUniform1f(loc("u_cameraZone"), float(litCameraZone(dust)));
                 glUniform1i(loc("u_passBit"), int(litPassBit(pass)));
+                glUniform1f(loc("u_denseDust"), float(litDenseDust(scene, level)));
             }
             const glm::mat3 basis(lv.rayBasis);
             glUniformMatrix3fv(loc("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));

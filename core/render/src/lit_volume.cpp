@@ -8,6 +8,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <numbers>
 
 namespace dustdome::render {
@@ -32,11 +33,46 @@ LitScales litScales(const RenderScene& scene, int level, StarPass pass, double m
     return s;
 }
 
+volumes::DustGrid occupancyGrid(const volumes::DustGrid& dust, int k) {
+    const volumes::GridDims& n = dust.dims();
+    const volumes::GridDims b{(n.nx + k - 1) / k, (n.ny + k - 1) / k, (n.nz + k - 1) / k};
+    volumes::Box box = dust.box();
+    box.size = dust.voxelSize() * glm::dvec3(b.nx * k, b.ny * k, b.nz * k);
+    volumes::DustGrid occ(b, box, volumes::MemoryBudget::system(), "occupancy");
+    for (int bz = 0; bz < b.nz; ++bz)
+        for (int by = 0; by < b.ny; ++by)
+            for (int bx = 0; bx < b.nx; ++bx) {
+                float m = 0.0f;
+                for (int z = std::max(0, bz * k - 1); z < std::min(n.nz, bz * k + k + 1); ++z)
+                    for (int y = std::max(0, by * k - 1); y < std::min(n.ny, by * k + k + 1); ++y)
+                        for (int x = std::max(0, bx * k - 1); x < std::min(n.nx, bx * k + k + 1); ++x)
+                            m = std::max(m, dust.at(x, y, z));
+                occ.at(bx, by, bz) = m;
+            }
+    volumes::DustGrid dilated = occ;
+    for (int bz = 0; bz < b.nz; ++bz)
+        for (int by = 0; by < b.ny; ++by)
+            for (int bx = 0; bx < b.nx; ++bx) {
+                float m = 0.0f;
+                for (int z = std::max(0, bz - 1); z <= std::min(b.nz - 1, bz + 1); ++z)
+                    for (int y = std::max(0, by - 1); y <= std::min(b.ny - 1, by + 1); ++y)
+                        for (int x = std::max(0, bx - 1); x <= std::min(b.nx - 1, bx + 1); ++x)
+                            m = std::max(m, occ.at(x, y, z));
+                dilated.at(bx, by, bz) = m;
+            }
+    return dilated;
+}
+
 double litStarZone(const volumes::DustGrid& level) {
     return march::k_litStarZoneVoxels * level.voxelLength();
 }
 double litCameraZone(const volumes::DustGrid& level) {
     return march::k_litCameraZoneVoxels * level.voxelLength();
+}
+
+double litDenseDust(const RenderScene& scene, int level) {
+    const double perDust = scene.optics.densityScale * scene.dust->level(level).voxelLength();
+    return perDust > 0.0 ? march::k_litDenseVoxelDepth / perDust : std::numeric_limits<double>::infinity();
 }
 
 std::vector<std::uint32_t> exactZoneBlocks(const volumes::DustGrid& level, int blockEdge,

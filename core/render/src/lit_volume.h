@@ -28,9 +28,20 @@ struct LitScales {
 // row); maxDust: the level's densest voxel (grid values, before the density scale).
 LitScales litScales(const RenderScene& scene, int level, StarPass pass, double maxTableRatio, double maxDust);
 
+// The march's occupancy (r of march.comp's u_occupancy): the densest voxel of each block of k³
+// voxels, dilated by one voxel on every side, because trilinear sampling within a block reads the
+// neighbouring block's edge voxels; then the densest of each block's 3³ neighbourhood, because
+// the march tests a chunk of samples shorter than a block edge at its first sample only. A chunk
+// whose block is 0 here has no dust; one whose block is denser than k_litDenseVoxelDepth a voxel
+// takes the exact term (march.comp, and the CPU reference likewise).
+volumes::DustGrid occupancyGrid(const volumes::DustGrid& dust, int k);
+
 // The radius of a star's exact zone at a level, and the camera's (pc).
 double litStarZone(const volumes::DustGrid& level);
 double litCameraZone(const volumes::DustGrid& level);
+// The occupancy (grid values, before the density scale) above which a chunk of samples is exact:
+// k_litDenseVoxelDepth as a V-band τ_sct per voxel of the level.
+double litDenseDust(const RenderScene& scene, int level);
 
 // A pass's bit in exactZoneBlocks (march.comp's u_passBit). The bits travel in a float texel, exact
 // up to 2^24: passes from 23 on share bit 23 (they then test their samples more often than needed,

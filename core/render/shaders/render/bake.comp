@@ -22,7 +22,7 @@
 #error "NUM_STARS must be defined (1 to 8)"
 #endif
 
-layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
+layout(local_size_x = 128, local_size_y = 2, local_size_z = 2) in;
 // rgb: log(Ĵ) − u_logScale (at least k_litLogFloor), a: σ / u_sigmaScale (half floats).
 layout(rgba16f, binding = 0) uniform writeonly image3D u_litOut;
 

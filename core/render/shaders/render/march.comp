@@ -73,6 +73,7 @@ uniform float u_sigmaScale;      // σ = lit.a * u_sigmaScale (density scale inc
 uniform float u_starZone2;       // (k_litStarZoneVoxels · l)², pc²
 uniform float u_cameraZone;      // k_litCameraZoneVoxels · l, pc
 uniform int u_passBit;           // this pass's bit in the occupancy's g channel
+uniform float u_denseDust;       // the occupancy above which a chunk is exact (k_litDenseVoxelDepth)
 
 // The box's entry and exit along the ray (slab method); t0 >= 0 (the camera may be inside).
 // A direction component of exactly zero (a ray along a face) would give 0 · ∞ = NaN: that slab
@@ -114,7 +115,7 @@ bool inExactZone(vec3 x, float t) {
 // sample cost the whole per-sample kernel, so chunks that can reach an exact zone run a loop of
 // their own.
 void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 kOverA,
-                 bool mayBeExact, inout vec3 radiance, inout float depth) {
+                 bool mayBeExact, bool allExact, inout vec3 radiance, inout float depth) {
     float t = t0 + (float(i) + 0.5) * ds;
     vec3 x = d * t;
     vec3 uvw = (x - u_boxOrigin) * invBox;  // voxel centres at texel centres
@@ -126,7 +127,7 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
     vec4 lit = textureLod(u_lit, uvw, 0.0);
     float sigma = u_sigmaScale * lit.a;
     vec4 dustDepth = vec4(0.0);
-    bool exact = mayBeExact && inExactZone(x, t);
+    bool exact = allExact || (mayBeExact && inExactZone(x, t));
     if (exact) {
         dustDepth = textureLod(u_dustDepth, uvw, 0.0);
         sigma = u_densityScale * dustDepth.r;
@@ -167,8 +168,10 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
 #if EXACT_SOURCE == 0
         else {
             // J = σ Ĵ, Ĵ from its interpolated logarithm (bake.comp); the front transmittance in
-            // the same exp: three per sample, whatever the number of stars.
-            radiance += sigma * ds * exp(lit.rgb + u_logScale - kOverA * frontDepth);
+            // the same exp: three per sample, whatever the number of stars. Where every voxel
+            // around holds the floor the source is none (starlight lost to opaque dust).
+            vec3 source = exp(lit.rgb + u_logScale - kOverA * frontDepth);
+            radiance += sigma * ds * mix(source, vec3(0.0), lessThanEqual(lit.rgb, vec3(k_litLogFloor)));
         }
 #endif
     }
@@ -224,15 +227,21 @@ void main() {
             }
 #endif
 #if EXACT_SOURCE == 0
-            // Chunks that may reach an exact zone test each sample, in a loop of their own.
+            // Chunks in dense dust take the exact term; chunks that may reach an exact zone test
+            // each sample; each in a loop of its own.
+            bool dense = occupancy.r > u_denseDust;
             bool mayBeExact = (int(occupancy.g) & u_passBit) != 0 || t0 + float(i) * ds < u_cameraZone;
-            for (; mayBeExact && i < end; ++i) {
-                marchSample(i, t0, ds, d, R, invBox, kOverA, true, radiance, depth);
+            for (; dense && i < end; ++i) {
+                marchSample(i, t0, ds, d, R, invBox, kOverA, false, true, radiance, depth);
                 if (depth > u_terminationDepth) i = steps;  // every channel is below the threshold
+            }
+            for (; mayBeExact && i < end; ++i) {
+                marchSample(i, t0, ds, d, R, invBox, kOverA, true, false, radiance, depth);
+                if (depth > u_terminationDepth) i = steps;
             }
 #endif
             for (; i < end; ++i) {
-                marchSample(i, t0, ds, d, R, invBox, kOverA, false, radiance, depth);
+                marchSample(i, t0, ds, d, R, invBox, kOverA, false, false, radiance, depth);
                 // Every channel's transmittance is below the threshold (u_terminationDepth).
                 if (depth > u_terminationDepth) i = steps;  // ends both loops
             }

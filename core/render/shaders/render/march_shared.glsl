@@ -50,9 +50,15 @@ DD_FUNC DD_REAL terminationDepth(DD_REAL minTransmittance, DD_VEC3 k, DD_REAL al
 // voxel centres is interpolated trilinearly, which a star's 1/r² and its own voxel (3/R²) do not
 // survive; samples closer than this many voxel edges (of the level) to a star of the pass take the
 // exact per-sample term instead (measured: docs/rendering.md "The lit volume").
-DD_CONST k_litStarZoneVoxels = 2.0;
+DD_CONST k_litStarZoneVoxels = 8.0;
 // Likewise near the camera, where the scattering angle changes fastest along a ray.
-DD_CONST k_litCameraZoneVoxels = 0.0;
+DD_CONST k_litCameraZoneVoxels = 4.0;
+// And in dust denser than this V-band τ_sct per voxel: T(τ, μ)/τ falls steeply where the voxel
+// table saturates, and across a wall of such dust its logarithm is no longer near a straight line
+// between voxel centres (a wall of τ 19 a voxel behind a star came out bluer than the star,
+// B/R 1.31 against 1.1). The march takes the exact term in every chunk of samples whose block
+// neighbourhood holds a voxel this dense (measured: docs/rendering.md "The lit volume").
+DD_CONST k_litDenseVoxelDepth = 2.0;
 // The baked σ is a half float scaled so that the densest voxel is this (half floats reach 65504).
 DD_CONST k_litHalfRange = 16384.0;
 // v rounded to the nearest half float (ties to even), for finite v within the half range: what
