@@ -38,8 +38,7 @@ namespace {
 struct LitGrid {
     volumes::Grid<glm::vec4> values;
     LitScales scales;
-    volumes::DustGrid occupancy;  // occupancyGrid, for the chunks the march takes exact
-    double denseDust = 0.0;       // litDenseDust
+    Channels saturation{};  // β k_c l per unit σ (litSaturation)
 };
 
 // T_c(τ_V, μ), the table the march reads: the GPU's resampled one when the scene carries it
@@ -52,25 +51,9 @@ double tableValue(const RenderOptics& o, const Channels& k, double tauV, double 
 // table the first row's linear part gives the same limit at any small τ.
 double thinTau(const RenderOptics& o) { return o.channelTable ? 0.5 * o.channelTable->step : 1e-9; }
 
-// The largest T/τ_V of the table, for the lit volume's scale (as GpuRenderer: rows from 1).
-double maxSourceRatio(const RenderOptics& o, const Channels& k) {
-    double ratio = 0.0;
-    if (o.channelTable) {
-        const ChannelTable& ct = *o.channelTable;
-        for (int row = 1; row < ct.rows; ++row)
-            for (int bin = 0; bin < ct.muBins; ++bin)
-                for (std::size_t c = 0; c < 3; ++c)
-                    ratio = std::max(ratio, double(ct.rgba[(std::size_t(row) * std::size_t(ct.muBins) + std::size_t(bin)) * 4 + c]) / (row * ct.step));
-        return ratio;
-    }
-    const optics::ScatteringTable& t = *o.table;
-    for (int row = 0; row < t.grid().tauCount; ++row) {
-        const double tau = t.grid().tau(row);
-        if (!(tau > 0.0)) continue;
-        for (int bin = 0; bin < t.grid().muBins; ++bin)
-            ratio = std::max(ratio, t.value(row, bin) / tau * std::max({k[0], k[1], k[2]}));
-    }
-    return ratio;
+// The largest value the bake stores before its scale, as GpuRenderer computes it (litScales).
+double storedRatio(const RenderOptics& o, const Channels& k, double beta) {
+    return o.channelTable ? maxStoredRatio(*o.channelTable, beta, k) : maxStoredRatio(*o.table, beta, k);
 }
 
 // One star's single-scattered light at x per unit length (DESIGN.md "Illumination"; the CPU
@@ -110,10 +93,11 @@ LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const 
     const double a = std::max(o.albedo, march::k_minAlbedo);
     double maxDust = 0.0;
     for (float v : dust.values()) maxDust = std::max(maxDust, double(v));
-    LitGrid g{volumes::Grid<glm::vec4>(dust.dims(), dust.box(), volumes::MemoryBudget::system(), "lit volume"),
-              litScales(scene, level, pass, maxSourceRatio(o, k), maxDust),
-              occupancyGrid(dust, GpuRenderer::k_occupancyBlock), litDenseDust(scene, level)};
     const double l = dust.voxelLength(), R = march::k_voxelSphereRadius * l;
+    const double beta = litSaturationSlope(*o.table);
+    LitGrid g{volumes::Grid<glm::vec4>(dust.dims(), dust.box(), volumes::MemoryBudget::system(), "lit volume"),
+              litScales(scene, level, pass, storedRatio(o, k, beta), maxDust),
+              {beta * k[0] * l, beta * k[1] * l, beta * k[2] * l}};
     // The interstellar extinction in front of the nebula is in the GPU's star flux (u_starFlux),
     // hence in its bake: the same here.
     const Channels interstellar{std::exp(-k[0] * o.interstellarDepthV), std::exp(-k[1] * o.interstellarDepthV),
@@ -133,6 +117,8 @@ LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const 
                     const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, sigma, tau, R, l, k, a);
                     for (std::size_t ch = 0; ch < 3; ++ch) perDust[ch] += c[ch] * l / tau * interstellar[ch];
                 }
+                // The table's saturation taken out at the voxel's σ (march_shared.glsl).
+                for (std::size_t ch = 0; ch < 3; ++ch) perDust[ch] /= march::litSaturation(1.0, g.saturation[ch] * sigma);
                 glm::vec4 v;
                 // In float, as the GPU computes, then rounded to halves as bake.comp does.
                 for (int ch = 0; ch < 3; ++ch)
@@ -174,30 +160,16 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
         // The voxel sphere of equal volume (DESIGN.md): R = l (3/4π)^{1/3}; the mean of 1/r²
         // over it, 3/R², is the flux factor for the voxel containing a star.
         const double R = march::k_voxelSphereRadius * l;
-        const double starZone = litStarZone(dust), cameraZone = litCameraZone(dust);
         const int steps = std::max(1, int(std::ceil((t1 - t0) / (settings.stepVoxels * l))));
         const double ds = (t1 - t0) / steps;
-        // march.comp's chunks of samples, each starting in an occupancy block: a chunk in dense
-        // dust is exact throughout.
-        const glm::dvec3 block = dust.voxelSize() * double(GpuRenderer::k_occupancyBlock);
-        const int chunk = std::clamp(int(std::min({block.x, block.y, block.z}) / ds), 1, 8);
-        bool denseChunk = false;
+        // The lit volume's rays, unless this one meets an exact zone of the pass's stars: then
+        // the exact term (march_shared.glsl, as march.comp's u_zoneSplit).
+        bool exact = lit == nullptr;
+        for (int s = pass.first; !exact && s < pass.first + pass.count; ++s)
+            exact = march::rayMeetsBall(d, t0, t1, scene.stars[std::size_t(s)].position - origin, litStarZone(dust));
         for (int i = 0; i < steps; ++i) {
             const double t = t0 + (i + 0.5) * ds;
             const glm::dvec3 x = origin + d * t;
-            if (lit && i % chunk == 0) {
-                const volumes::GridDims& b = lit->occupancy.dims();
-                const glm::ivec3 at = glm::clamp(glm::ivec3(glm::floor((x - dust.box().origin) / block)),
-                                                 glm::ivec3(0), glm::ivec3(b.nx - 1, b.ny - 1, b.nz - 1));
-                denseChunk = double(lit->occupancy.at(at.x, at.y, at.z)) > lit->denseDust;
-            }
-            // The exact term unless the lit volume serves this sample: outside dense chunks and
-            // every exact zone of the pass's stars and the camera's (march_shared.glsl, as
-            // march.comp).
-            bool exact = lit == nullptr || denseChunk || t < cameraZone;
-            for (int s = pass.first; !exact && s < pass.first + pass.count; ++s)
-                exact = glm::dot(x - scene.stars[std::size_t(s)].position, x - scene.stars[std::size_t(s)].position) <
-                        starZone * starZone;
             glm::vec4 litSample(0.0f);
             if (!exact) litSample = lit->values.sample(x);
             const double sigma = exact ? o.densityScale * double(dust.sample(x))  // V-band τ_sct per pc
@@ -219,7 +191,8 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
                     // applies it with the transmittance in front.
                     for (std::size_t ch = 0; ch < 3; ++ch)
                         if (double(litSample[int(ch)]) > march::k_litLogFloor)  // the floor: no source
-                            scattered[ch] = sigma * std::exp(double(litSample[int(ch)]) + double(lit->scales.logScale)) / entry[ch];
+                            scattered[ch] = sigma * std::exp(double(litSample[int(ch)]) + double(lit->scales.logScale)) *
+                                            march::litSaturation(1.0, lit->saturation[ch] * sigma) / entry[ch];
                 }
             }
             // The table's S already includes the voxel's self-shielding on the way out, so the

@@ -134,10 +134,8 @@ struct GpuRenderer::Impl {
     // by an address: a grid freed and another allocated in its place is a new grid.
     struct LevelTextures {
         std::uint64_t dust = 0;  // the level's dust generation
-        volumes::DustGrid density;  // r of the occupancy: the densest voxel around each block
-        double maxDust = 0.0;       // the level's densest voxel
-        std::uint64_t zones = 0;    // the stars' positions the g channel (exact zones) is for
-        gl::Texture occupancy;      // RG32F
+        double maxDust = 0.0;    // the level's densest voxel
+        gl::Texture occupancy;
         glm::dvec3 occupancyBlock{1.0};
     };
     // The lit volume of one level and pass (bake.comp), baked again when what it depends on
@@ -149,7 +147,8 @@ struct GpuRenderer::Impl {
         LitScales scales;
     };
     std::map<std::pair<int, int>, LitTextures> lits;  // by (level, pass)
-    double tableRatio = 0.0;  // the channel table's largest T / τ_V
+    double storedRatio = 0.0;     // the channel table's largest T/τ_V (1 + β k_c τ_V)
+    double saturationSlope = 0.0;  // β of the table (litSaturationSlope)
     bool timeBakes = false;   // setTimeBakes
     // The dust and the depths of one pass's stars at one level (march.comp's u_dustDepth,
     // u_depths1, u_depths2), re-packed when the dust or the pass's stars change.
@@ -228,38 +227,15 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
 
     // Uploads, only for content not seen before.
     if (int(m.levels.size()) < levelCount) m.levels.resize(std::size_t(levelCount));
-    // The stars' positions, for the exact zones of the occupancy's g channel.
-    StableHash zoneHash;
-    for (const RenderStar& s : scene.stars) zoneHash.add(s.position.x).add(s.position.y).add(s.position.z);
-    const std::uint64_t zones = zoneHash.value();
     for (int i = 0; i < levelCount; ++i) {
         const volumes::DustGrid& dust = scene.dust->level(i);
         Impl::LevelTextures& t = m.levels[std::size_t(i)];
-        if (t.dust != dust.generation()) {
-            t.density = occupancyGrid(dust, k_occupancyBlock);
-            t.maxDust = 0.0;
-            for (float v : dust.values()) t.maxDust = std::max(t.maxDust, double(v));
-            t.occupancyBlock = dust.voxelSize() * double(k_occupancyBlock);
-            t.dust = dust.generation();
-            t.zones = zones + 1;  // upload below
-        }
-        if (t.zones != zones) {
-            const std::vector<std::uint32_t> bits = exactZoneBlocks(dust, k_occupancyBlock, scene.stars, k_starsPerPass);
-            const std::vector<float>& r = t.density.values();
-            DD_CHECK(bits.size() == r.size());
-            std::vector<float> rg(2 * r.size());
-            for (std::size_t v = 0; v < r.size(); ++v) {
-                rg[2 * v] = r[v];
-                rg[2 * v + 1] = float(bits[v]);  // exact up to 2^24 (litPassBit)
-            }
-            const volumes::GridDims& n = t.density.dims();
-            t.occupancy = makeTexture(GL_TEXTURE_3D);
-            glTextureStorage3D(t.occupancy.id(), 1, GL_RG32F, n.nx, n.ny, n.nz);
-            glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
-            glTextureSubImage3D(t.occupancy.id(), 0, 0, 0, 0, n.nx, n.ny, n.nz, GL_RG, GL_FLOAT, rg.data());
-            setFilter(t.occupancy.id(), GL_NEAREST);
-            t.zones = zones;
-        }
+        if (t.dust == dust.generation()) continue;
+        t.occupancy = upload3D(occupancyGrid(dust, k_occupancyBlock), GL_NEAREST);
+        t.maxDust = 0.0;
+        for (float v : dust.values()) t.maxDust = std::max(t.maxDust, double(v));
+        t.occupancyBlock = dust.voxelSize() * double(k_occupancyBlock);
+        t.dust = dust.generation();
     }
     const int passCount = std::max(1, int(scene.stars.size() + k_starsPerPass - 1) / k_starsPerPass);
     for (int level = 0; level < levelCount; ++level)
@@ -307,13 +283,9 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         const std::array<double, 3> kc{double(k.x), double(k.y), double(k.z)};
         m.channelTable = std::make_shared<const ChannelTable>(makeChannelTable(*o.table, kc, std::max(2, int(maxSize))));
         const ChannelTable& ct = *m.channelTable;
-        // The largest T/τ_V, for the lit volume's scale: rows from 1 (row 0 is τ_V = 0), and the
-        // first row's ratio stands for the thin limit below half a row (bake.comp).
-        m.tableRatio = 0.0;
-        for (int row = 1; row < ct.rows; ++row)
-            for (int bin = 0; bin < ct.muBins; ++bin)
-                for (int c = 0; c < 3; ++c)
-                    m.tableRatio = std::max(m.tableRatio, double(ct.rgba[(std::size_t(row) * std::size_t(ct.muBins) + std::size_t(bin)) * 4 + std::size_t(c)]) / (row * ct.step));
+        // The largest value the lit volume's bake can store before its scale (litScales).
+        m.saturationSlope = litSaturationSlope(*o.table);
+        m.storedRatio = maxStoredRatio(ct, m.saturationSlope, kc);
         m.table = makeTexture(GL_TEXTURE_2D);
         glTextureStorage2D(m.table.id(), 1, GL_RGBA32F, ct.muBins, ct.rows);
         glTextureSubImage2D(m.table.id(), 0, 0, 0, ct.muBins, ct.rows, GL_RGBA, GL_FLOAT, ct.rgba.data());
@@ -408,7 +380,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                         setFilter(lit->texture.id(), GL_LINEAR);
                         lit->dims = n;
                     }
-                    lit->scales = litScales(scene, level, {first, count}, m.tableRatio,
+                    lit->scales = litScales(scene, level, {first, count}, m.storedRatio,
                                             m.levels[std::size_t(level)].maxDust);
                     const gl::ComputeProgram& bake = m.bakeProgram(count);
                     bake.use();
@@ -416,6 +388,8 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                     glUniform3i(bake.uniform("u_dims"), n.nx, n.ny, n.nz);
                     glUniform3fv(bake.uniform("u_voxelSize"), 1, glm::value_ptr(glm::vec3(dust.voxelSize())));
                     glUniform1f(bake.uniform("u_logScale"), lit->scales.logScale);
+                    const glm::vec3 saturation = glm::vec3(m.saturationSlope * dust.voxelLength()) * k;
+                    glUniform3fv(bake.uniform("u_saturation"), 1, glm::value_ptr(saturation));
                     glUniform1i(bake.uniform("u_blockEdge"), k_occupancyBlock);
                     glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
                     glUniform1f(bake.uniform("u_invSigmaScale"), 1.0f / lit->scales.sigma);
@@ -434,40 +408,51 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                     glBindImageTexture(1, target.transmittance.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
                 }
             }
-            const gl::ComputeProgram& prog = m.marchProgram(count, emission, exact, lv.rays.get());
-            prog.use();
-            setSource(prog);
-            auto loc = [&](const char* name) { return prog.uniform(name); };
-            glUniform3fv(loc("u_interstellar"), 1, glm::value_ptr(k * float(o.interstellarDepthV)));
-            glUniform3f(loc("u_emissionScale"), float(o.emissionScale.r), float(o.emissionScale.g),
-                        float(o.emissionScale.b));
-            glUniform1f(loc("u_terminationDepth"), float(terminationDepth));
-            if (lit) {
-                glUniform1f(loc("u_logScale"), lit->scales.logScale);
-                glUniform1f(loc("u_sigmaScale"), lit->scales.sigma);
-                const double zone = litStarZone(dust);
-                glUniform1f(loc("u_starZone2"), float(zone * zone));
-                glUniform1f(loc("u_cameraZone"), float(litCameraZone(dust)));
-                glUniform1i(loc("u_passBit"), int(litPassBit(pass)));
-                glUniform1f(loc("u_denseDust"), float(litDenseDust(scene, level)));
-            }
-            const glm::mat3 basis(lv.rayBasis);
-            glUniformMatrix3fv(loc("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));
-            const glm::vec4 rayParameters = lv.rays ? lv.rays->shaderParameters() : glm::vec4(0.0f);
-            glUniform4fv(loc("u_rayParameters"), 1, glm::value_ptr(rayParameters));
-            glUniform2i(loc("u_size"), lv.width, lv.height);
-            glUniform4i(loc("u_region"), lv.region.x0, lv.region.y0, lv.region.x1, lv.region.y1);
-            glUniform3fv(loc("u_boxSize"), 1, glm::value_ptr(glm::vec3(dust.box().size)));
-            const glm::dvec3 block = m.levels[std::size_t(level)].occupancyBlock;
-            glUniform3fv(loc("u_blockSize"), 1, glm::value_ptr(glm::vec3(block)));
-            glUniform1f(loc("u_minBlockEdge"), float(std::min({block.x, block.y, block.z})));
-            glUniform1f(loc("u_step"), float(settings.stepVoxels * dust.voxelLength()));
-            glBindTextureUnit(1, emission ? m.emission.id() : m.dummy3D.id());
-            glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
-            glBindTextureUnit(6, lit ? lit->texture.id() : m.dummy3D.id());
             if (w == 0 || h == 0) continue;
-            glDispatchCompute(GLuint((w + 7) / 8), GLuint((h + 7) / 8), 1);
-            ++m_stats.dispatches;
+            // One march program over the region; zoneSplit as march.comp's u_zoneSplit.
+            auto march = [&](bool exactProgram, int zoneSplit) {
+                const gl::ComputeProgram& prog = m.marchProgram(count, emission, exactProgram, lv.rays.get());
+                prog.use();
+                setSource(prog);
+                auto loc = [&](const char* name) { return prog.uniform(name); };
+                glUniform3fv(loc("u_interstellar"), 1, glm::value_ptr(k * float(o.interstellarDepthV)));
+                glUniform3f(loc("u_emissionScale"), float(o.emissionScale.r), float(o.emissionScale.g),
+                            float(o.emissionScale.b));
+                glUniform1f(loc("u_terminationDepth"), float(terminationDepth));
+                glUniform1i(loc("u_zoneSplit"), zoneSplit);
+                glUniform1f(loc("u_starZone"), float(litStarZone(dust)));
+                glUniform1i(loc("u_zoneStars"), count);
+                if (lit) {
+                    glUniform1f(loc("u_logScale"), lit->scales.logScale);
+                    glUniform1f(loc("u_sigmaScale"), lit->scales.sigma);
+                    const glm::vec3 saturation = glm::vec3(m.saturationSlope * dust.voxelLength()) * k;
+                    glUniform3fv(loc("u_saturation"), 1, glm::value_ptr(saturation));
+                }
+                const glm::mat3 basis(lv.rayBasis);
+                glUniformMatrix3fv(loc("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));
+                const glm::vec4 rayParameters = lv.rays ? lv.rays->shaderParameters() : glm::vec4(0.0f);
+                glUniform4fv(loc("u_rayParameters"), 1, glm::value_ptr(rayParameters));
+                glUniform2i(loc("u_size"), lv.width, lv.height);
+                glUniform4i(loc("u_region"), lv.region.x0, lv.region.y0, lv.region.x1, lv.region.y1);
+                glUniform3fv(loc("u_boxSize"), 1, glm::value_ptr(glm::vec3(dust.box().size)));
+                const glm::dvec3 block = m.levels[std::size_t(level)].occupancyBlock;
+                glUniform3fv(loc("u_blockSize"), 1, glm::value_ptr(glm::vec3(block)));
+                glUniform1f(loc("u_minBlockEdge"), float(std::min({block.x, block.y, block.z})));
+                glUniform1f(loc("u_step"), float(settings.stepVoxels * dust.voxelLength()));
+                glBindTextureUnit(1, emission ? m.emission.id() : m.dummy3D.id());
+                glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
+                glBindTextureUnit(6, lit ? lit->texture.id() : m.dummy3D.id());
+                glDispatchCompute(GLuint((w + 7) / 8), GLuint((h + 7) / 8), 1);
+                ++m_stats.dispatches;
+            };
+            if (lit) {
+                // The lit volume's pixels, then the exact zones' (each pixel is one program's).
+                march(false, 1);
+                glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
+                march(true, 2);
+            } else {
+                march(true, 0);
+            }
             glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
             // Only the region comes back (the textures are sized to it), added into the image.
             const std::vector<float>& rgba = m.readBack(target.radiance, w, h);

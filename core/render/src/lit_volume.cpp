@@ -2,6 +2,8 @@
 
 #include "march_shared.h"
 
+#include "dustdome/render/channel_table.h"
+
 #include <glm/geometric.hpp>
 
 #include <algorithm>
@@ -13,18 +15,18 @@
 
 namespace dustdome::render {
 
-LitScales litScales(const RenderScene& scene, int level, StarPass pass, double maxTableRatio, double maxDust) {
+LitScales litScales(const RenderScene& scene, int level, StarPass pass, double maxStoredRatio, double maxDust) {
     const volumes::DustGrid& dust = scene.dust->level(level);
     const RenderOptics& o = scene.optics;
     const double R = march::k_voxelSphereRadius * dust.voxelLength();
-    // Ĵ ≤ Σ Φ_c/(4π) · max(1/r²) · max(T/τ), with max(1/r²) = 3/R² (starInverseSquare) and the
+    // Ĵ' ≤ Σ Φ_c/(4π) · max(1/r²) · max(T/τ (1 + β k τ)), with max(1/r²) = 3/R² (starInverseSquare) and the
     // extinctions at most 1.
     double flux = 0.0;
     for (int s = pass.first; s < pass.first + pass.count; ++s) {
         const optics::Rgb& phi = scene.stars[std::size_t(s)].luminosity;
         flux += std::max({phi.r, phi.g, phi.b}) / (4.0 * std::numbers::pi);
     }
-    const double bound = flux * march::starInverseSquare(0.0, R) * maxTableRatio;
+    const double bound = flux * march::starInverseSquare(0.0, R) * maxStoredRatio;
     const double sigmaBound = maxDust * o.densityScale;
     LitScales s;
     if (bound > 0.0 && std::isfinite(bound)) s.logScale = float(std::log(bound));
@@ -63,47 +65,74 @@ volumes::DustGrid occupancyGrid(const volumes::DustGrid& dust, int k) {
     return dilated;
 }
 
+double maxStoredRatio(const ChannelTable& ct, double beta, const std::array<double, 3>& k) {
+    double ratio = 0.0;
+    for (int row = 1; row < ct.rows; ++row) {  // row 0 is τ_V = 0; row 1 also stands for the thin limit
+        const double tauV = row * ct.step;
+        for (int bin = 0; bin < ct.muBins; ++bin)
+            for (std::size_t c = 0; c < 3; ++c)
+                ratio = std::max(ratio, double(ct.rgba[(std::size_t(row) * std::size_t(ct.muBins) + std::size_t(bin)) * 4 + c]) /
+                                            tauV * (1.0 + beta * k[c] * tauV));
+    }
+    return ratio;
+}
+
+double maxStoredRatio(const optics::ScatteringTable& table, double beta, const std::array<double, 3>& k) {
+    // T_c(τ_V)/τ_V = k_c S(τ)/τ at the table's τ = k_c τ_V, and β k_c τ_V = β τ.
+    const double kMax = std::max({k[0], k[1], k[2]});
+    double ratio = 0.0;
+    for (int row = 0; row < table.grid().tauCount; ++row) {
+        const double tau = table.grid().tau(row);
+        if (!(tau > 0.0)) continue;
+        for (int bin = 0; bin < table.grid().muBins; ++bin)
+            ratio = std::max(ratio, kMax * table.value(row, bin) / tau * (1.0 + beta * tau));
+    }
+    return ratio;
+}
+
 double litStarZone(const volumes::DustGrid& level) {
     return march::k_litStarZoneVoxels * level.voxelLength();
 }
-double litCameraZone(const volumes::DustGrid& level) {
-    return march::k_litCameraZoneVoxels * level.voxelLength();
-}
 
-double litDenseDust(const RenderScene& scene, int level) {
-    const double perDust = scene.optics.densityScale * scene.dust->level(level).voxelLength();
-    return perDust > 0.0 ? march::k_litDenseVoxelDepth / perDust : std::numeric_limits<double>::infinity();
-}
-
-std::vector<std::uint32_t> exactZoneBlocks(const volumes::DustGrid& level, int blockEdge,
-                                           const std::vector<RenderStar>& stars, int starsPerPass) {
-    const volumes::GridDims& n = level.dims();
-    const int bx = (n.nx + blockEdge - 1) / blockEdge, by = (n.ny + blockEdge - 1) / blockEdge,
-              bz = (n.nz + blockEdge - 1) / blockEdge;
-    std::vector<std::uint32_t> bits(std::size_t(bx) * std::size_t(by) * std::size_t(bz), 0u);
-    const glm::dvec3 block = level.voxelSize() * double(blockEdge);
-    const glm::dvec3 origin = level.box().origin;
-    // A little more than the zone: the march's float positions may be off by an ulp.
-    const double zone = litStarZone(level) * (1.0 + 1e-4) + 1e-9;
-    for (std::size_t s = 0; s < stars.size(); ++s) {
-        const std::uint32_t bit = litPassBit(int(s) / starsPerPass);
-        const glm::dvec3 p = stars[s].position;
-        // The blocks whose 3³ neighbourhood the zone's sphere reaches: within one block of the
-        // blocks it touches.
-        const glm::ivec3 lo = glm::ivec3(glm::floor((p - zone - origin) / block)) - 1;
-        const glm::ivec3 hi = glm::ivec3(glm::floor((p + zone - origin) / block)) + 1;
-        for (int z = std::max(lo.z, 0); z <= std::min(hi.z, bz - 1); ++z)
-            for (int y = std::max(lo.y, 0); y <= std::min(hi.y, by - 1); ++y)
-                for (int x = std::max(lo.x, 0); x <= std::min(hi.x, bx - 1); ++x) {
-                    // The neighbourhood's box against the sphere.
-                    const glm::dvec3 a = origin + glm::dvec3(x - 1, y - 1, z - 1) * block;
-                    const glm::dvec3 b = origin + glm::dvec3(x + 2, y + 2, z + 2) * block;
-                    const glm::dvec3 nearest = glm::clamp(p, a, b);
-                    if (glm::length(nearest - p) <= zone)
-                        bits[std::size_t(x) + std::size_t(bx) * (std::size_t(y) + std::size_t(by) * std::size_t(z))] |= bit;
-                }
+double litSaturationSlope(const optics::ScatteringTable& table) {
+    // f(τ) = scattered fraction / τ at the rows with τ > 0; f_0 its thin limit (the first such
+    // row). The residual of log f − log f_0 + log(1 + β τ) in least squares, minimized over
+    // β ≥ 0 by golden-section search (it is unimodal in β for a saturating f).
+    std::vector<std::pair<double, double>> rows;  // (τ, log f)
+    for (int row = 0; row < table.grid().tauCount; ++row) {
+        const double tau = table.grid().tau(row), f = table.scatteredFraction(row);
+        if (tau > 0.0 && f > 0.0) rows.emplace_back(tau, std::log(f / tau));
     }
-    return bits;
+    if (rows.size() < 2) return 0.0;
+    const double f0 = rows.front().second;
+    auto residual = [&](double beta) {
+        double r = 0.0;
+        for (const auto& [tau, logf] : rows) {
+            const double e = logf - f0 + std::log1p(beta * tau);
+            r += e * e;
+        }
+        return r;
+    };
+    double lo = 0.0, hi = 100.0;
+    constexpr double golden = 0.6180339887498949;
+    double a = hi - golden * (hi - lo), b = lo + golden * (hi - lo);
+    double fa = residual(a), fb = residual(b);
+    for (int it = 0; it < 100; ++it) {
+        if (fa < fb) {
+            hi = b;
+            b = a;
+            fb = fa;
+            a = hi - golden * (hi - lo);
+            fa = residual(a);
+        } else {
+            lo = a;
+            a = b;
+            fa = fb;
+            b = lo + golden * (hi - lo);
+            fb = residual(b);
+        }
+    }
+    return 0.5 * (lo + hi);
 }
 
 }  // namespace dustdome::render

@@ -3,6 +3,7 @@
 // cube faces, and the extremes.
 #include "dustdome/gl/context.h"
 #include "dustdome/optics/extinction.h"
+#include "dustdome/render/bench.h"
 #include "dustdome/render/channel_table.h"
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/gpu_renderer.h"
@@ -46,8 +47,13 @@ TEST_F(GpuRendererTest, AgreesWithTheCpuReferenceOutsideAndInside) {
     const RenderCamera outside{{0.4, 0.3, 3.0}, glm::dmat3(1.0)};
     const RenderCamera inside{{0.1, -0.2, 0.3}, glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.7, glm::dvec3(0, 1, 0)))};
     const View out = perspectiveView(outside, 60, 40, 30), in = perspectiveView(inside, 60, 40, 30);
-    expectAgreement(gpuAgainstCpu(*gpu, t->scene, out, s), "outside");
-    expectAgreement(gpuAgainstCpu(*gpu, t->scene, in, s), "inside");
+    // Both sources (DESIGN.md "Where the model is evaluated"): the lit volume, and the exact
+    // per-sample term (MarchSettings::exactSource), each against its CPU twin.
+    for (const bool exact : {false, true}) {
+        s.exactSource = exact;
+        expectAgreement(gpuAgainstCpu(*gpu, t->scene, out, s), exact ? "outside, exact source" : "outside, lit volume");
+        expectAgreement(gpuAgainstCpu(*gpu, t->scene, in, s), exact ? "inside, exact source" : "inside, lit volume");
+    }
 }
 
 TEST_F(GpuRendererTest, AgreesWithTheExactTableWithinTheTablesStandardErrors) {
@@ -239,9 +245,13 @@ TEST_F(GpuRendererTest, EveryStarCountVariantAgreesWithTheCpu) {
     const View view = perspectiveView({{0.1, 0.2, 3.0}, glm::dmat3(1.0)}, 50, 16, 16);
     for (std::size_t n = 1; n <= all.size(); ++n) {
         auto t = makeScene(k_box, {16, 16, 16}, clumpy, {all.begin(), all.begin() + std::ptrdiff_t(n)}, 0.6, 0.6);
-        const std::string what = std::to_string(n) + " stars";
-        expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), what.c_str());
+        for (const bool exact : {false, true}) {  // the lit volume's passes and the exact kernel's
+            s.exactSource = exact;
+            const std::string what = std::to_string(n) + " stars" + (exact ? ", exact source" : ", lit volume");
+            expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), what.c_str());
+        }
     }
+    s.exactSource = false;
     auto t = makeScene(k_box, {16, 16, 16}, clumpy, {}, 0.6, 0.6);
     volumes::EmissionGrid emission({8, 8, 8}, k_box, volumes::MemoryBudget::system(), "emission");
     for (int k = 0; k < 8; ++k)
@@ -249,6 +259,64 @@ TEST_F(GpuRendererTest, EveryStarCountVariantAgreesWithTheCpu) {
             for (int i = 0; i < 8; ++i) emission.at(i, j, k) = glm::vec3(0.1f * float(i), 0.05f * float(j), 0.02f * float(k + 1));
     t->scene.emission = &emission;
     expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), "emission, no stars");
+}
+
+TEST_F(GpuRendererTest, TheLitVolumeIsBakedOncePerCameraPositionAndWhatItHolds) {
+    // Issue 19 item 1: every face and tile of a frame shares one bake; a preview that only turns
+    // the camera bakes nothing; a move, a star's change or the dust's bakes again. Stars 0-7 are
+    // one pass, the ninth a second.
+    std::vector<TestStar> nine;
+    for (int i = 0; i < 9; ++i) nine.push_back({{0.4 * std::cos(i * 0.7), 0.3 * std::sin(i * 1.3), 0.2}});
+    auto t = makeScene(k_box, {16, 16, 16}, clumpy, nine, 0.6, 0.6, 2);
+    MarchSettings s;
+    s.drawStars = false;
+    s.multiresLevels = 1;  // level 1 marches the exact source: no bake of its own
+    const RenderCamera camera{{0.1, 0.2, 3.0}, glm::dmat3(1.0)};
+    for (image::CubeFace f : image::k_cubeFaces) gpu->render(t->scene, cubeFaceView(camera, glm::dmat3(1.0), f, 16), s);
+    EXPECT_EQ(gpu->stats().litBakes, 2) << "one bake per pass for all six faces";
+    const RenderCamera turned{camera.position, glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.4, glm::dvec3(0, 1, 0)))};
+    gpu->render(t->scene, perspectiveView(turned, 50, 16, 16), s);
+    EXPECT_EQ(gpu->stats().litBakes, 2) << "turning the camera bakes nothing";
+    gpu->render(t->scene, perspectiveView({{0.1, 0.2, 2.9}, glm::dmat3(1.0)}, 50, 16, 16), s);
+    EXPECT_EQ(gpu->stats().litBakes, 4) << "a moved camera bakes each pass";
+    t->scene.stars[8].luminosity = {2.0, 2.0, 2.0};
+    gpu->render(t->scene, perspectiveView({{0.1, 0.2, 2.9}, glm::dmat3(1.0)}, 50, 16, 16), s);
+    EXPECT_EQ(gpu->stats().litBakes, 5) << "only the changed star's pass";
+    s.exactSource = true;
+    gpu->render(t->scene, perspectiveView({{0.1, 0.2, 2.5}, glm::dmat3(1.0)}, 50, 16, 16), s);
+    EXPECT_EQ(gpu->stats().litBakes, 5) << "the exact source bakes nothing";
+}
+
+TEST_F(GpuRendererTest, TheLitVolumeIsTheExactSourceWithinItsMeasuredError) {
+    // Issue 19's error targets, on a generated-looking clumpy shell at 64³ (the error shrinks
+    // with the voxel: docs/rendering.md "The lit volume"), one star and five, the camera
+    // outside, inside the dust, and close to a star: the lit volume's image against the exact
+    // per-sample source's, at most 1% relative RMS and 3% in the worst 8×8 block.
+    const std::vector<TestStar> five = {{{0, 0, 0}}, {{0.3, 0.1, 0.1}}, {{-0.25, -0.1, 0.2}},
+                                        {{0.1, -0.3, -0.15}}, {{-0.1, 0.25, -0.2}}};
+    MarchSettings s;
+    s.drawStars = false;
+    s.stepVoxels = 1.0;  // the draft preset's
+    for (const std::size_t stars : {std::size_t(1), std::size_t(5)}) {
+        auto t = makeScene(k_box, {64, 64, 64}, clumpy, {five.begin(), five.begin() + std::ptrdiff_t(stars)}, 0.6, 0.6);
+        for (const RenderCamera& cam :
+             {RenderCamera{{0.4, 0.3, 3.0}, glm::dmat3(1.0)},
+              RenderCamera{{0.15, -0.1, 0.75}, glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.3, glm::dvec3(0, 1, 0)))},
+              RenderCamera{{0.05, 0.05, 0.35}, glm::dmat3(1.0)}}) {
+            const View view = perspectiveView(cam, 60, 64, 64);
+            s.exactSource = false;
+            const image::Image lit = gpu->render(t->scene, view, s);
+            s.exactSource = true;
+            const image::Image exact = gpu->render(t->scene, view, s);
+            const ImageError e = imageError(lit, exact);
+            std::ostringstream what;
+            what << stars << " stars from " << cam.position.x << ", " << cam.position.y << ", " << cam.position.z;
+            ::testing::Test::RecordProperty(what.str() + " rms", std::to_string(e.rms));
+            ::testing::Test::RecordProperty(what.str() + " worst block", std::to_string(e.worstBlock));
+            EXPECT_LE(e.rms, 0.01) << what.str();
+            EXPECT_LE(e.worstBlock, 0.03) << what.str();
+        }
+    }
 }
 
 TEST_F(GpuRendererTest, PerChannelTableIsRecomputedOnlyWhenTableOrExtinctionRatiosChange) {

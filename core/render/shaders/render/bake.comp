@@ -7,7 +7,9 @@
 // exact term (star_light.glsl), at the voxel's centre with no dust in front.
 //
 // What is stored is not J but the source per unit of dust, Ĵ_c = J_c / σ = Σ F_c T_c(τ_V, μ)/τ_V,
-// as its logarithm: the march interpolates log Ĵ and σ trilinearly and takes J = σ exp(log Ĵ).
+// with the table's saturation taken out, Ĵ'_c = Ĵ_c / litSaturation(β k_c τ_V), as its logarithm:
+// the march interpolates log Ĵ' and σ trilinearly and takes J = σ Ĵ' litSaturation(β k_c σ l)
+// at the sample's own σ (march_shared.glsl).
 // Interpolated linearly, J itself was up to 50% too bright in dense dust (the bench nebula):
 // the starlight's extinction exp(−k τ_path/a) falls by a large factor between neighbouring
 // voxel centres, and a straight line between two points of an exponential lies above it. Its
@@ -41,6 +43,7 @@ uniform vec3 u_k;
 uniform float u_invAlbedo;
 uniform float u_logScale;
 uniform float u_invSigmaScale;
+uniform vec3 u_saturation;  // β k_c l: the saturation per unit σ (litSaturation)
 
 void main() {
     ivec3 v = ivec3(gl_GlobalInvocationID);
@@ -68,7 +71,7 @@ void main() {
     // T/τ at the voxel's τ_V, or its thin limit (the first table row's slope) below half a row.
     float tau = max(sigma * u_voxelLength, 0.5 / u_tableInvStep);
     vec3 perDust = passLight(depths0, depths1, depths2, x, d, sigma, R, u_k * u_invAlbedo, 0.0,
-                             tableCoordinate(tau)) / tau;
+                             tableCoordinate(tau)) / tau * (1.0 + u_saturation * sigma);
     vec3 logged = max(log(max(perDust, vec3(1e-38))) - u_logScale, vec3(k_litLogFloor));
     // Rounded to half floats here, the same on every driver and on the CPU (march_shared.glsl).
     vec4 stored = vec4(logged, sigma * u_invSigmaScale);

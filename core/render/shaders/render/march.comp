@@ -6,11 +6,13 @@
 //
 // Two ways of evaluating the single-scattered source (DESIGN.md "Where the model is evaluated"):
 // EXACT_SOURCE 1, per sample: the dust depth, each star's depth-to-voxel and the scattering table
-// at the scattering angle; EXACT_SOURCE 0, the lit volume (bake.comp): σ and the source J at the
-// voxel centres for this camera position, one fetch per sample, with the exact term where the
-// bake interpolates badly, within k_litStarZoneVoxels of a star of the pass (the chunk's
-// occupancy texel says whether that can happen) and within k_litCameraZoneVoxels of the camera.
-// Per channel depths from the extinction ratios; τ_opt = τ_sct / a.
+// at the scattering angle; EXACT_SOURCE 0, the lit volume (bake.comp): σ and the source at the
+// voxel centres for this camera position, one fetch per sample whatever the number of stars.
+// Where the bake interpolates badly, rays that pass within k_litStarZoneVoxels of a star of the
+// pass, the exact program marches the pixel instead: with u_zoneSplit the lit program leaves
+// those pixels alone (1) and the exact one does only them (2), so that neither carries the
+// other's code (on llvmpipe every branch of a kernel costs, taken or not). Per channel depths
+// from the extinction ratios; τ_opt = τ_sct / a.
 //
 // Program variants (gpu_renderer.cpp compiles one per combination): NUM_STARS, 0 to 8, the stars
 // of this pass, HAS_EMISSION, 0 or 1, and EXACT_SOURCE. With these constant, every star's code and
@@ -43,12 +45,11 @@ layout(rgba32f, binding = 1) uniform writeonly image2D u_transmittanceOut;
 // the pass. One trilinear fetch gives a sample's dust and its first three stars' depths.
 layout(binding = 0) uniform sampler3D u_dustDepth;
 layout(binding = 1) uniform sampler3D u_emission;   // RGB radiance per pc
-// r: the densest voxel of each block's 3³ block neighbourhood; g: a bit per pass whose stars'
-// exact zones reach that neighbourhood (nearest).
+// The densest voxel of each block's 3³ block neighbourhood (nearest).
 layout(binding = 3) uniform sampler3D u_occupancy;
 layout(binding = 4) uniform sampler3D u_depths1;    // r, g, b, a: stars 3, 4, 5, 6
 layout(binding = 5) uniform sampler3D u_depths2;    // r: star 7
-// The lit volume of this level and pass: rgb J / u_litScale, a σ / u_sigmaScale (bake.comp).
+// The lit volume of this level and pass: rgb log Ĵ' − u_logScale, a σ / u_sigmaScale (bake.comp).
 layout(binding = 6) uniform sampler3D u_lit;
 
 uniform mat3 u_rayBasis;        // direction = u_rayBasis * generateRay(u, v)
@@ -68,12 +69,12 @@ uniform vec3 u_emissionScale;   // strength times tint
 // The depth D beyond which every channel's transmittance exp(−k_c D / a − τ_interstellar,c) is
 // below u_minTransmittance.
 uniform float u_terminationDepth;
-uniform float u_logScale;        // Ĵ = exp(lit.rgb + u_logScale) (bake.comp)
+uniform float u_logScale;        // Ĵ' = exp(lit.rgb + u_logScale) (bake.comp)
 uniform float u_sigmaScale;      // σ = lit.a * u_sigmaScale (density scale included)
-uniform float u_starZone2;       // (k_litStarZoneVoxels · l)², pc²
-uniform float u_cameraZone;      // k_litCameraZoneVoxels · l, pc
-uniform int u_passBit;           // this pass's bit in the occupancy's g channel
-uniform float u_denseDust;       // the occupancy above which a chunk is exact (k_litDenseVoxelDepth)
+uniform vec3 u_saturation;       // β k_c l: the table's saturation per unit σ (litSaturation)
+uniform int u_zoneSplit;         // 0: every pixel; 1 (lit): all but the zones' rays; 2 (exact): only them
+uniform float u_starZone;        // k_litStarZoneVoxels · l, pc
+uniform int u_zoneStars;         // the pass's stars (u_starPos) whose zones count
 
 // The box's entry and exit along the ray (slab method); t0 >= 0 (the camera may be inside).
 // A direction component of exactly zero (a ray along a face) would give 0 · ∞ = NaN: that slab
@@ -92,46 +93,19 @@ bool clipBox(vec3 d, out float t0, out float t1) {
     return t0 < t1;
 }
 
-#if EXACT_SOURCE == 0
-// Whether the sample at x (t from the camera) takes the exact term: within the star zone of one
-// of the pass's stars, or within the camera zone (march_shared.glsl, as the CPU reference).
-bool inExactZone(vec3 x, float t) {
-    bool inside = t < u_cameraZone;
-#if NUM_STARS > 0
-    for (int s = 0; s < NUM_STARS; ++s) {
-        vec3 r = x - u_starPos[s];
-        inside = inside || dot(r, r) < u_starZone2;
-    }
-#endif
-    return inside;
-}
-#endif
-
 // One sample of the march, number i of the ray's steps (t = t0 + (i + 1/2) ds along the unit
 // direction d): its emission and scattered light added to radiance, its dust to depth.
-// mayBeExact is a constant at each call (march.comp inlines it): with false, the lit volume's
-// sample has no exact branch at all. This matters on llvmpipe, which runs both sides of a
-// branch for every SIMD lane and skips only loops that no lane enters: the exact branch of every
-// sample cost the whole per-sample kernel, so chunks that can reach an exact zone run a loop of
-// their own.
 void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 kOverA,
-                 bool mayBeExact, bool allExact, inout vec3 radiance, inout float depth) {
+                 inout vec3 radiance, inout float depth) {
     float t = t0 + (float(i) + 0.5) * ds;
     vec3 x = d * t;
     vec3 uvw = (x - u_boxOrigin) * invBox;  // voxel centres at texel centres
 #if EXACT_SOURCE
     vec4 dustDepth = textureLod(u_dustDepth, uvw, 0.0);
     float sigma = u_densityScale * dustDepth.r;
-    const bool exact = true;
 #else
     vec4 lit = textureLod(u_lit, uvw, 0.0);
     float sigma = u_sigmaScale * lit.a;
-    vec4 dustDepth = vec4(0.0);
-    bool exact = allExact || (mayBeExact && inExactZone(x, t));
-    if (exact) {
-        dustDepth = textureLod(u_dustDepth, uvw, 0.0);
-        sigma = u_densityScale * dustDepth.r;
-    }
 #endif
 #if HAS_EMISSION
     vec3 emitted = u_emissionScale * textureLod(u_emission, uvw, 0.0).rgb;
@@ -149,30 +123,28 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
         // density, never below the entry's (as the CPU reference).
         float inside = min(R, (float(i) + 0.5) * ds);
         float frontDepth = max(0.0, depth - sigma * (inside - 0.5 * ds));
-        if (exact) {
-            vec4 depths1 = vec4(0.0);
-            float depths2 = 0.0;
+#if EXACT_SOURCE
+        vec4 depths1 = vec4(0.0);
+        float depths2 = 0.0;
 #if NUM_STARS > 3
-            depths1 = textureLod(u_depths1, uvw, 0.0);
+        depths1 = textureLod(u_depths1, uvw, 0.0);
 #endif
 #if NUM_STARS > 7
-            depths2 = textureLod(u_depths2, uvw, 0.0).r;
+        depths2 = textureLod(u_depths2, uvw, 0.0).r;
 #endif
-            // The table row of this sample's V-band voxel depth τ_V = σ l, shared by every star
-            // and channel; beyond the last row every channel is saturated. The front
-            // transmittance inside each star's exp (one per channel).
-            vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, sigma, R, kOverA,
-                                       frontDepth, tableCoordinate(sigma * u_voxelLength));
-            radiance += scattered * (ds / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
-        }
-#if EXACT_SOURCE == 0
-        else {
-            // J = σ Ĵ, Ĵ from its interpolated logarithm (bake.comp); the front transmittance in
-            // the same exp: three per sample, whatever the number of stars. Where every voxel
-            // around holds the floor the source is none (starlight lost to opaque dust).
-            vec3 source = exp(lit.rgb + u_logScale - kOverA * frontDepth);
-            radiance += sigma * ds * mix(source, vec3(0.0), lessThanEqual(lit.rgb, vec3(k_litLogFloor)));
-        }
+        // The table row of this sample's V-band voxel depth τ_V = σ l, shared by every star and
+        // channel; beyond the last row every channel is saturated. The front transmittance
+        // inside each star's exp (one per channel).
+        vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, sigma, R, kOverA, frontDepth,
+                                   tableCoordinate(sigma * u_voxelLength));
+        radiance += scattered * (ds / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
+#else
+        // J = σ Ĵ' · litSaturation(τ_c) (bake.comp): Ĵ' from its interpolated logarithm, the
+        // table's saturation at this sample's own τ; the front transmittance in the same exp:
+        // three per sample, whatever the number of stars. Where every voxel around holds the
+        // floor there is no source (starlight lost to opaque dust).
+        vec3 source = exp(lit.rgb + u_logScale - kOverA * frontDepth) / (1.0 + u_saturation * sigma);
+        radiance += sigma * ds * mix(source, vec3(0.0), lessThanEqual(lit.rgb, vec3(k_litLogFloor)));
 #endif
     }
 #endif
@@ -202,7 +174,16 @@ void main() {
     // and no exp is needed to advance it.
     float depth = 0.0;
     float t0, t1;
-    if (clipBox(d, t0, t1)) {
+    bool inBox = clipBox(d, t0, t1);
+    // The lit volume's exact zones: this pixel belongs to the lit program or to the exact one.
+    if (u_zoneSplit != 0) {
+        bool meets = false;
+        if (inBox)
+            for (int s = 0; s < u_zoneStars; ++s)
+                meets = meets || rayMeetsBall(d, t0, t1, u_starPos[s], u_starZone);
+        if (meets != (u_zoneSplit == 2)) return;
+    }
+    if (inBox) {
         // Midpoint steps of at most u_step, evenly dividing [t0, t1] (as the CPU reference).
         int steps = max(1, int(ceil((t1 - t0) / u_step)));
         float ds = (t1 - t0) / float(steps);
@@ -217,31 +198,16 @@ void main() {
         int i = 0;
         while (i < steps) {
             int end = min(i + chunk, steps);
+#if HAS_EMISSION == 0
             vec3 first = d * (t0 + (float(i) + 0.5) * ds);
             ivec3 block = clamp(ivec3(floor((first - u_boxOrigin) / u_blockSize)), ivec3(0), lastOccupancy);
-            vec2 occupancy = texelFetch(u_occupancy, block, 0).rg;
-#if HAS_EMISSION == 0
-            if (occupancy.r <= 0.0) {
+            if (texelFetch(u_occupancy, block, 0).r <= 0.0) {
                 i = end;
                 continue;
             }
 #endif
-#if EXACT_SOURCE == 0
-            // Chunks in dense dust take the exact term; chunks that may reach an exact zone test
-            // each sample; each in a loop of its own.
-            bool dense = occupancy.r > u_denseDust;
-            bool mayBeExact = (int(occupancy.g) & u_passBit) != 0 || t0 + float(i) * ds < u_cameraZone;
-            for (; dense && i < end; ++i) {
-                marchSample(i, t0, ds, d, R, invBox, kOverA, false, true, radiance, depth);
-                if (depth > u_terminationDepth) i = steps;  // every channel is below the threshold
-            }
-            for (; mayBeExact && i < end; ++i) {
-                marchSample(i, t0, ds, d, R, invBox, kOverA, true, false, radiance, depth);
-                if (depth > u_terminationDepth) i = steps;
-            }
-#endif
             for (; i < end; ++i) {
-                marchSample(i, t0, ds, d, R, invBox, kOverA, false, false, radiance, depth);
+                marchSample(i, t0, ds, d, R, invBox, kOverA, radiance, depth);
                 // Every channel's transmittance is below the threshold (u_terminationDepth).
                 if (depth > u_terminationDepth) i = steps;  // ends both loops
             }

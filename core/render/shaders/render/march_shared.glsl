@@ -47,20 +47,35 @@ DD_FUNC DD_REAL terminationDepth(DD_REAL minTransmittance, DD_VEC3 k, DD_REAL al
 }
 
 // The lit volume (issue 19; DESIGN.md "Where the model is evaluated"): the source baked at the
-// voxel centres is interpolated trilinearly, which a star's 1/r² and its own voxel (3/R²) do not
-// survive; samples closer than this many voxel edges (of the level) to a star of the pass take the
-// exact per-sample term instead (measured: docs/rendering.md "The lit volume").
+// voxel centres is interpolated trilinearly, which a star's 1/r² (and its own voxel's 3/R²) and
+// the scattering angle close to it do not survive: a ray that passes closer than this many voxel
+// edges of level 0 to a star of the pass is marched with the exact per-sample term instead, the
+// whole ray (measured: docs/rendering.md "The lit volume"; the error of the log-linear
+// interpolation of 1/r² across a voxel at r is about l²/(4r²), 0.4% at 8 voxels).
 DD_CONST k_litStarZoneVoxels = 8.0;
-// Likewise near the camera, where the scattering angle changes fastest along a ray.
-DD_CONST k_litCameraZoneVoxels = 4.0;
-// And in dust denser than this V-band τ_sct per voxel: T(τ, μ)/τ falls steeply where the voxel
-// table saturates, and across a wall of such dust its logarithm is no longer near a straight line
-// between voxel centres (a wall of τ 19 a voxel behind a star came out bluer than the star,
-// B/R 1.31 against 1.1). The march takes the exact term in every chunk of samples whose block
-// neighbourhood holds a voxel this dense (measured: docs/rendering.md "The lit volume").
-DD_CONST k_litDenseVoxelDepth = 2.0;
+
+// Whether the ray t ↦ t d from the camera (d a unit vector) meets, for t in [t0, t1], the ball of
+// radius r around c (camera-relative): the rays of the lit volume's exact zones.
+DD_FUNC bool rayMeetsBall(DD_VEC3 d, DD_REAL t0, DD_REAL t1, DD_VEC3 c, DD_REAL r) {
+    DD_REAL tc = dot(c, d);
+    DD_VEC3 q = c - tc * d;
+    DD_REAL b2 = dot(q, q);
+    if (b2 > r * r) return false;
+    DD_REAL h = sqrt(r * r - b2);
+    return tc + h >= t0 && tc - h <= t1;
+}
+
+// The voxel table's saturation: T(τ, μ)/τ falls as a voxel's dust thickens (its light saturates),
+// 1/(1 + β τ) times its thin limit to a good approximation, β fitted to the table's scattered
+// fraction (litSaturation). The lit volume stores the source per unit of dust with this factor
+// taken out, and each sample puts it back at its own τ: across a wall of dense dust the stored
+// value then stays near a straight line between voxel centres (without it a wall of τ 19 a voxel
+// behind a star came out bluer than the star, B/R 1.31 against 1.1).
+DD_FUNC DD_REAL litSaturation(DD_REAL beta, DD_REAL tau) { return 1.0 / (1.0 + beta * tau); }
+
 // The baked σ is a half float scaled so that the densest voxel is this (half floats reach 65504).
 DD_CONST k_litHalfRange = 16384.0;
+
 // v rounded to the nearest half float (ties to even), for finite v within the half range: what
 // an RGBA16F texel holds of it. The bake rounds before it stores, so that the texel's value does
 // not depend on how a driver rounds floats to halves (the GL leaves it open), and the CPU
