@@ -8,7 +8,7 @@ target_link_libraries(dustdome_accuracy
   PRIVATE TBB::tbb nlohmann_json::nlohmann_json dustdome_warnings dustdome_opt)
 
 if(DUSTDOME_BUILD_TESTS)
-  dustdome_add_test(NAME accuracy_tests SOURCES tests/reference_test.cpp tests/dbg_lit.cpp
+  dustdome_add_test(NAME accuracy_tests SOURCES tests/reference_test.cpp tests/lit_volume_test.cpp
                     LIBS dustdome_accuracy dustdome_fisheye TBB::tbb)
 endif()
 

@@ -34,7 +34,7 @@ struct StillOptions {
     int width = 1024, height = 576;
     int faceSize = 0;  // 0: from the dome size
     int size = 0;      // 0: the show's dome.size
-    bool cpu = false, allowCpuFallback = false;
+    bool cpu = false, allowCpuFallback = false, exactSource = false;
 };
 
 scene::QualityPreset parseQuality(const std::string& q) {
@@ -59,6 +59,7 @@ void runStill(const StillOptions& o) {
     sequence::FrameRendererOptions ro;
     ro.cpuOnly = o.cpu;
     ro.allowCpuFallback = o.allowCpuFallback;
+    ro.exactSource = o.exactSource;
     if (!o.ocio.empty()) ro.ocioConfig = o.ocio;
     if (!o.quality.empty()) ro.quality = parseQuality(o.quality);
     ro.faceSize = o.faceSize;
@@ -132,6 +133,8 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
     s->add_option("--face-size", still->faceSize, "cube face size (default: full resolution for the dome)")
         ->check(CLI::Range(1, 16384));
     s->add_flag("--cpu", still->cpu, "render with the CPU reference instead of the GPU");
+    s->add_flag("--exact-source", still->exactSource,
+                "the exact per-sample source instead of the lit volume (docs/rendering.md)");
     s->add_flag("--allow-cpu-fallback", still->allowCpuFallback,
                 "render on the CPU when no GPU context can be made (default: an error)");
     s->callback([still] { runStill(*still); });

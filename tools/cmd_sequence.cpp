@@ -39,7 +39,7 @@ struct RenderArgs {
     int size = 0;
     int faceSize = 0;
     bool resume = false, floatExr = false, png = false, contactSheet = false, cpu = false,
-         allowCpuFallback = false, quiet = false;
+         allowCpuFallback = false, quiet = false, exactSource = false;
 };
 
 void runRender(const RenderArgs& a, CommandContext& ctx) {
@@ -56,6 +56,7 @@ void runRender(const RenderArgs& a, CommandContext& ctx) {
     o.contactSheet = a.contactSheet;
     o.cpu = a.cpu;
     o.allowCpuFallback = a.allowCpuFallback;
+    o.exactSource = a.exactSource;
     o.quiet = a.quiet;
     o.faceSize = a.faceSize;
     if (!a.ocio.empty()) o.ocio = a.ocio;
@@ -106,6 +107,8 @@ void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
     r->add_flag("--cpu", a->cpu, "the CPU ray-caster and resampler instead of the GPU");
     r->add_flag("--allow-cpu-fallback", a->allowCpuFallback,
                 "render on the CPU when no GPU context can be made (default: an error)");
+    r->add_flag("--exact-source", a->exactSource,
+                "the exact per-sample source instead of the lit volume (docs/rendering.md)");
     r->add_flag("--quiet", a->quiet, "no progress output");
     r->callback([a, &ctx] { runRender(*a, ctx); });
 
@@ -122,7 +125,10 @@ void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
         ->check(CLI::Range(1, 100));
     b->add_option("--frame", bo->frame, "the show frame to start from");
     b->add_flag("--cpu", bo->cpu, "the CPU reference instead of the GPU");
-    b->callback([bo, benchShow, presets] {
+    auto litOnly = std::make_shared<bool>(false);
+    b->add_flag("--lit-only", *litOnly, "only the lit volume (not also the exact per-sample source)");
+    b->callback([bo, benchShow, presets, litOnly] {
+        bo->compareSources = !*litOnly;
         std::optional<timeline::Show> show;
         if (benchShow->empty()) {
             const EmbeddedFile* f = findEmbeddedFile(embedded_shows::embeddedFiles(), "default.yaml");

@@ -344,6 +344,7 @@ void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& re
     if (request.multiresLevels) s.multiresLevels = *request.multiresLevels;
     s.stepVoxels *= double(1 << request.coarseLevel);
     s.drawStars = request.drawStars;
+    s.exactSource = m.options.exactSource;
     job->settings = s;
 
     m.planViews(*job, state, request);

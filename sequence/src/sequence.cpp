@@ -134,6 +134,7 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
     FrameRendererOptions ro;
     ro.cpuOnly = o.cpu;
     ro.allowCpuFallback = o.allowCpuFallback;
+    ro.exactSource = o.exactSource;
     ro.ocioConfig = o.ocio;
     ro.quality = o.output.quality;
     ro.size = o.output.size;

@@ -212,9 +212,7 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
         if (!c.exact) {
             MarchSettings exact = settings;
             exact.exactSource = true;
-            const image::Image ex = renderer.render(scene, view, exact);
-            row.errorVsExact = imageError(image, ex);
-            if (std::getenv("DD_DEBUG_LIT")) { image::writeExr("/tmp/lit_" + std::to_string(c.stars) + ".exr", image); image::writeExr("/tmp/exact_" + std::to_string(c.stars) + ".exr", ex); }
+            row.errorVsExact = imageError(image, renderer.render(scene, view, exact));
         }
         // Every timed frame from a camera moved by a hair (1e-9 pc), as in a fly-through: the lit
         // volume is baked again each time (the bake is part of the frame).
@@ -232,15 +230,6 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
                 t = Clock::now();
                 renderer.render(scene, moved, settings);  // the same camera: no bake
                 shares.push_back(1.0 - since(t) / row.seconds.back());
-                if (std::getenv("DD_DEBUG_BAKE")) {
-                    renderer.setTimeBakes(true);
-                    const double before = renderer.stats().bakeSeconds;
-                    moved.camera.position.y += 1e-9;
-                    const auto tb = Clock::now();
-                    renderer.render(scene, moved, settings);
-                    std::fprintf(stderr, "%s: bake %.3f s of %.3f s\n", c.name, renderer.stats().bakeSeconds - before, since(tb));
-                    renderer.setTimeBakes(false);
-                }
             }
         }
         row.samplesPerSecond = samples / median(row.seconds);

@@ -167,12 +167,15 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
         bool exact = lit == nullptr;
         for (int s = pass.first; !exact && s < pass.first + pass.count; ++s)
             exact = march::rayMeetsBall(d, t0, t1, scene.stars[std::size_t(s)].position - origin, litStarZone(dust));
+        const double cameraZone = lit ? litCameraZone(dust) : 0.0;
         for (int i = 0; i < steps; ++i) {
             const double t = t0 + (i + 0.5) * ds;
             const glm::dvec3 x = origin + d * t;
+            // Samples closer to the camera than its zone: exact too (march.comp's nearEnd).
+            const bool exactHere = exact || t < cameraZone;
             glm::vec4 litSample(0.0f);
-            if (!exact) litSample = lit->values.sample(x);
-            const double sigma = exact ? o.densityScale * double(dust.sample(x))  // V-band τ_sct per pc
+            if (!exactHere) litSample = lit->values.sample(x);
+            const double sigma = exactHere ? o.densityScale * double(dust.sample(x))  // V-band τ_sct per pc
                                        : double(lit->scales.sigma) * double(litSample.a);
             Channels emitted{}, scattered{};
             if (emission && scene.emission) {
@@ -181,7 +184,7 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
                            o.emissionScale.b * double(e.z)};
             }
             if (sigma > 0.0) {
-                if (exact) {
+                if (exactHere) {
                     for (int s = pass.first; s < pass.first + pass.count; ++s) {
                         const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, sigma, sigma * l, R, l, k, a);
                         for (std::size_t ch = 0; ch < 3; ++ch) scattered[ch] += c[ch];

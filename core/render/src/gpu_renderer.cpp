@@ -14,7 +14,6 @@
 #include <glm/mat3x3.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <array>
 #include <map>
@@ -149,7 +148,6 @@ struct GpuRenderer::Impl {
     std::map<std::pair<int, int>, LitTextures> lits;  // by (level, pass)
     double storedRatio = 0.0;     // the channel table's largest T/τ_V (1 + β k_c τ_V)
     double saturationSlope = 0.0;  // β of the table (litSaturationSlope)
-    bool timeBakes = false;   // setTimeBakes
     // The dust and the depths of one pass's stars at one level (march.comp's u_dustDepth,
     // u_depths1, u_depths2), re-packed when the dust or the pass's stars change.
     struct PassTextures {
@@ -208,7 +206,6 @@ GpuRenderer::GpuRenderer() : m_impl(std::make_unique<Impl>()) {
 GpuRenderer::~GpuRenderer() = default;
 
 const ChannelTable* GpuRenderer::channelTable() const { return m_impl->channelTable.get(); }
-void GpuRenderer::setTimeBakes(bool on) { m_impl->timeBakes = on; }
 
 void GpuRenderer::setShaderSourceRoot(const std::filesystem::path& root) {
     m_impl->library.setSourceRoot(root);
@@ -312,8 +309,8 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         const int w = std::max(0, lv.region.x1 - lv.region.x0), h = std::max(0, lv.region.y1 - lv.region.y0);
         // The march writes every pixel of the region; the images start at zero outside it.
         Impl::Target& target = m.target(level, std::max(w, 1), std::max(h, 1));
-        glBindImageTexture(0, target.radiance.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
-        glBindImageTexture(1, target.transmittance.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+        glBindImageTexture(0, target.radiance.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
+        glBindImageTexture(1, target.transmittance.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
 
         image::Image sum(lv.width, lv.height, {"R", "G", "B"});
         for (int pass = 0; pass < passCount; ++pass) {
@@ -394,18 +391,13 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                     glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
                     glUniform1f(bake.uniform("u_invSigmaScale"), 1.0f / lit->scales.sigma);
                     glBindImageTexture(0, lit->texture.id(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA16F);
-                    const auto bakeStart = std::chrono::steady_clock::now();
                     glDispatchCompute(GLuint((n.nx + 127) / 128), GLuint((n.ny + 1) / 2), GLuint((n.nz + 1) / 2));
                     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
-                    if (m.timeBakes) {
-                        glFinish();
-                        m_stats.bakeSeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - bakeStart).count();
-                    }
                     lit->key = key.value();
                     ++m_stats.litBakes;
                     // The march's outputs again in image units 0 and 1.
-                    glBindImageTexture(0, target.radiance.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
-                    glBindImageTexture(1, target.transmittance.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+                    glBindImageTexture(0, target.radiance.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
+                    glBindImageTexture(1, target.transmittance.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
                 }
             }
             if (w == 0 || h == 0) continue;
@@ -421,6 +413,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                 glUniform1f(loc("u_terminationDepth"), float(terminationDepth));
                 glUniform1i(loc("u_zoneSplit"), zoneSplit);
                 glUniform1f(loc("u_starZone"), float(litStarZone(dust)));
+                glUniform1f(loc("u_cameraZone"), float(litCameraZone(dust)));
                 glUniform1i(loc("u_zoneStars"), count);
                 if (lit) {
                     glUniform1f(loc("u_logScale"), lit->scales.logScale);
@@ -446,10 +439,11 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                 ++m_stats.dispatches;
             };
             if (lit) {
-                // The lit volume's pixels, then the exact zones' (each pixel is one program's).
-                march(false, 1);
-                glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
+                // The exact zones' rays and every ray's part near the camera, then the lit
+                // volume's rest of them (march.comp's u_zoneSplit).
                 march(true, 2);
+                glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
+                march(false, 1);
             } else {
                 march(true, 0);
             }

@@ -94,6 +94,10 @@ double litStarZone(const volumes::DustGrid& level) {
     return march::k_litStarZoneVoxels * level.voxelLength();
 }
 
+double litCameraZone(const volumes::DustGrid& level) {
+    return march::k_litCameraZoneVoxels * level.voxelLength();
+}
+
 double litSaturationSlope(const optics::ScatteringTable& table) {
     // f(τ) = scattered fraction / τ at the rows with τ > 0; f_0 its thin limit (the first such
     // row). The residual of log f − log f_0 + log(1 + β τ) in least squares, minimized over

@@ -8,10 +8,13 @@
 // EXACT_SOURCE 1, per sample: the dust depth, each star's depth-to-voxel and the scattering table
 // at the scattering angle; EXACT_SOURCE 0, the lit volume (bake.comp): σ and the source at the
 // voxel centres for this camera position, one fetch per sample whatever the number of stars.
-// Where the bake interpolates badly, rays that pass within k_litStarZoneVoxels of a star of the
-// pass, the exact program marches the pixel instead: with u_zoneSplit the lit program leaves
-// those pixels alone (1) and the exact one does only them (2), so that neither carries the
-// other's code (on llvmpipe every branch of a kernel costs, taken or not). Per channel depths
+// Where the bake interpolates badly, the exact program marches instead: rays that pass within
+// k_litStarZoneVoxels of a star of the pass, the whole ray, and every ray's samples within
+// k_litCameraZoneVoxels of the camera. With u_zoneSplit the exact program does those first (2),
+// leaving each other ray's radiance and depth at the end of its camera zone in the output images,
+// and the lit program (1) continues those rays from there and leaves the zones' rays alone, so
+// that neither program carries the other's code (on llvmpipe every branch of a kernel costs,
+// taken or not). Per channel depths
 // from the extinction ratios; τ_opt = τ_sct / a.
 //
 // Program variants (gpu_renderer.cpp compiles one per combination): NUM_STARS, 0 to 8, the stars
@@ -37,9 +40,10 @@
 #include "render/star_light.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
-layout(rgba32f, binding = 0) uniform writeonly image2D u_out;  // the region's pixels
-// The transmittance along each ray, for compositing the background after multires.
-layout(rgba32f, binding = 1) uniform writeonly image2D u_transmittanceOut;
+layout(rgba32f, binding = 0) uniform image2D u_out;  // the region's pixels
+// The transmittance along each ray, for compositing the background after multires. Between the
+// exact program and the lit one (u_zoneSplit) it carries the ray's depth in alpha (main()).
+layout(rgba32f, binding = 1) uniform image2D u_transmittanceOut;
 
 // r: V-band τ_sct per pc of the dust; g, b, a: the V-band depth star → voxel of stars 0, 1, 2 of
 // the pass. One trilinear fetch gives a sample's dust and its first three stars' depths.
@@ -75,6 +79,7 @@ uniform vec3 u_saturation;       // β k_c l: the table's saturation per unit σ
 uniform int u_zoneSplit;         // 0: every pixel; 1 (lit): all but the zones' rays; 2 (exact): only them
 uniform float u_starZone;        // k_litStarZoneVoxels · l, pc
 uniform int u_zoneStars;         // the pass's stars (u_starPos) whose zones count
+uniform float u_cameraZone;      // k_litCameraZoneVoxels · l, pc: the exact program's part of every ray
 
 // The box's entry and exit along the ray (slab method); t0 >= 0 (the camera may be inside).
 // A direction component of exactly zero (a ray along a face) would give 0 · ∞ = NaN: that slab
@@ -175,18 +180,32 @@ void main() {
     float depth = 0.0;
     float t0, t1;
     bool inBox = clipBox(d, t0, t1);
-    // The lit volume's exact zones: this pixel belongs to the lit program or to the exact one.
-    if (u_zoneSplit != 0) {
-        bool meets = false;
-        if (inBox)
-            for (int s = 0; s < u_zoneStars; ++s)
-                meets = meets || rayMeetsBall(d, t0, t1, u_starPos[s], u_starZone);
-        if (meets != (u_zoneSplit == 2)) return;
-    }
     if (inBox) {
         // Midpoint steps of at most u_step, evenly dividing [t0, t1] (as the CPU reference).
         int steps = max(1, int(ceil((t1 - t0) / u_step)));
         float ds = (t1 - t0) / float(steps);
+        // The samples this program marches, [begin, end).
+        int begin = 0, end = steps;
+        bool handOff = false;  // the exact program's part of a ray the lit program continues
+        if (u_zoneSplit != 0) {
+            // The lit volume's exact zones: a ray near a star is the exact program's, whole; the
+            // others' samples closer to the camera than the camera zone (t < u_cameraZone, the
+            // first `nearEnd`) too, the rest the lit program's.
+            bool meets = false;
+            for (int s = 0; s < u_zoneStars; ++s)
+                meets = meets || rayMeetsBall(d, t0, t1, u_starPos[s], u_starZone);
+            int nearEnd = clamp(int(ceil((u_cameraZone - t0) / ds - 0.5)), 0, steps);
+            if (u_zoneSplit == 1) {
+                if (meets) return;
+                begin = nearEnd;
+                radiance = imageLoad(u_out, texel).rgb;  // the exact program's near part
+                depth = imageLoad(u_transmittanceOut, texel).a;
+                if (depth > u_terminationDepth) begin = steps;
+            } else if (!meets) {
+                end = nearEnd;
+                handOff = true;
+            }
+        }
         float R = k_voxelSphereRadius * u_voxelLength;  // voxel sphere of equal volume (DESIGN.md)
         ivec3 lastOccupancy = textureSize(u_occupancy, 0) - 1;
         vec3 invBox = 1.0 / u_boxSize;
@@ -195,23 +214,32 @@ void main() {
         // that sample, and u_occupancy holds the densest voxel of those (gpu_renderer.cpp). The
         // inner loop then has no per-sample test (a per-sample block test cost 25% on llvmpipe).
         int chunk = clamp(int(u_minBlockEdge / ds), 1, 8);
-        int i = 0;
-        while (i < steps) {
-            int end = min(i + chunk, steps);
+        int i = begin;
+        while (i < end) {
+            int chunkEnd = min(i + chunk, end);
 #if HAS_EMISSION == 0
             vec3 first = d * (t0 + (float(i) + 0.5) * ds);
             ivec3 block = clamp(ivec3(floor((first - u_boxOrigin) / u_blockSize)), ivec3(0), lastOccupancy);
             if (texelFetch(u_occupancy, block, 0).r <= 0.0) {
-                i = end;
+                i = chunkEnd;
                 continue;
             }
 #endif
-            for (; i < end; ++i) {
+            for (; i < chunkEnd; ++i) {
                 marchSample(i, t0, ds, d, R, invBox, kOverA, radiance, depth);
                 // Every channel's transmittance is below the threshold (u_terminationDepth).
-                if (depth > u_terminationDepth) i = steps;  // ends both loops
+                if (depth > u_terminationDepth) i = end;  // ends both loops
             }
         }
+        if (handOff) {
+            // A ray the lit program continues: its radiance and depth so far (a depth beyond the
+            // termination ends it there).
+            imageStore(u_out, texel, vec4(radiance, 1.0));
+            imageStore(u_transmittanceOut, texel, vec4(0.0, 0.0, 0.0, depth));
+            return;
+        }
+    } else if (u_zoneSplit == 1) {
+        return;  // no ray through the box: the exact program wrote it
     }
     vec3 transmittance = exp(-(kOverA * depth + u_interstellar));
     imageStore(u_out, texel, vec4(radiance, 1.0));

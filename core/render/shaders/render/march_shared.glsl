@@ -53,6 +53,9 @@ DD_FUNC DD_REAL terminationDepth(DD_REAL minTransmittance, DD_VEC3 k, DD_REAL al
 // whole ray (measured: docs/rendering.md "The lit volume"; the error of the log-linear
 // interpolation of 1/r² across a voxel at r is about l²/(4r²), 0.4% at 8 voxels).
 DD_CONST k_litStarZoneVoxels = 8.0;
+// Likewise every ray's samples closer to the camera than this many voxel edges, where the
+// scattering angle changes fastest from voxel to voxel (measured as the star zone).
+DD_CONST k_litCameraZoneVoxels = 8.0;
 
 // Whether the ray t ↦ t d from the camera (d a unit vector) meets, for t in [t0, t1], the ball of
 // radius r around c (camera-relative): the rays of the lit volume's exact zones.

@@ -24,12 +24,16 @@ struct FrameBenchOptions {
     std::int64_t frame = 0;  // the show frame rendered (the camera moves between repetitions
                              // only if the show animates it: frames frame, frame+1, ...)
     bool cpu = false;
+    // Each configuration with the lit volume and with the exact per-sample source, side by side
+    // (the lit volume's speed-up measured in one run).
+    bool compareSources = true;
     std::filesystem::path scratch;  // where the EXR files are written (removed afterwards)
 };
 
 struct FrameBenchRow {
     int size = 0;
     scene::QualityPreset preset{};
+    bool exactSource = false;
     FrameTimings median;
     double medianTotal = 0;  // median of the per-frame totals (not the sum of the medians)
 };

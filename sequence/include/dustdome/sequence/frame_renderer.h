@@ -61,6 +61,9 @@ struct FrameRendererOptions {
     int faceSize = 0;                                 // 0: fisheye::fullResolutionFaceSize
     int supersample = 2;                              // stratified n x n per domemaster pixel
     DomePath domePath = DomePath::CubeFaces;
+    // The exact per-sample source instead of the lit volume (render::MarchSettings::exactSource):
+    // --exact-source, the reference of the lit volume's error and speed.
+    bool exactSource = false;
     // The scattering tables' grid, photons and seed (tests use small ones); the cache folder
     // is $DUSTDOME_CACHE_DIR or the default (optics/table_cache.h) unless set.
     optics::ScatteringTableParams tableParams;

@@ -27,6 +27,7 @@ struct RenderOptions {
     bool contactSheet = false;       // also write layout.contactSheetFile()
     bool cpu = false;                // CPU ray-caster and resampler
     bool allowCpuFallback = false;   // the CPU when no GL context can be made (else an error)
+    bool exactSource = false;        // FrameRendererOptions::exactSource
     bool quiet = false;              // no progress output
     std::optional<std::filesystem::path> ocio;
     int faceSize = 0;  // 0: full resolution for the dome

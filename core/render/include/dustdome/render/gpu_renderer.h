@@ -25,7 +25,6 @@ struct GpuRenderStats {
     // Lit volumes baked (per level and star batch): once per camera position, and again when
     // the stars, the dust, the optics or the table change.
     int litBakes = 0;
-    double bakeSeconds = 0.0;  // their wall time, when setTimeBakes (benchmarks)
 };
 
 class GpuRenderer {
@@ -53,10 +52,6 @@ public:
     // thrown (gl::ShaderError) by the render that needs the program; the previous programs are
     // dropped either way.
     void setShaderSourceRoot(const std::filesystem::path& root);
-
-    // Wait for each bake to finish and add its wall time to the stats (benchmarks: it costs
-    // the overlap of the bake with the work after it).
-    void setTimeBakes(bool on);
 
     // Stars per compute dispatch; more stars take more dispatches, summed (superposition).
     static constexpr int k_starsPerPass = 8;
