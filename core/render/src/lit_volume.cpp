@@ -1,0 +1,142 @@
+#include "lit_volume.h"
+
+#include "march_shared.h"
+
+#include "dustdome/render/channel_table.h"
+
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numbers>
+
+namespace dustdome::render {
+
+LitScales litScales(const RenderScene& scene, int level, StarPass pass, double maxStoredRatio, double maxDust) {
+    const volumes::DustGrid& dust = scene.dust->level(level);
+    const RenderOptics& o = scene.optics;
+    const double R = march::k_voxelSphereRadius * dust.voxelLength();
+    // Ĵ' ≤ Σ Φ_c/(4π) · max(1/r²) · max(T/τ (1 + β k τ)), with max(1/r²) = 3/R² (starInverseSquare) and the
+    // extinctions at most 1.
+    double flux = 0.0;
+    for (int s = pass.first; s < pass.first + pass.count; ++s) {
+        const optics::Rgb& phi = scene.stars[std::size_t(s)].luminosity;
+        flux += std::max({phi.r, phi.g, phi.b}) / (4.0 * std::numbers::pi);
+    }
+    const double bound = flux * march::starInverseSquare(0.0, R) * maxStoredRatio;
+    const double sigmaBound = maxDust * o.densityScale;
+    LitScales s;
+    if (bound > 0.0 && std::isfinite(bound)) s.logScale = float(std::log(bound));
+    if (sigmaBound > 0.0 && std::isfinite(sigmaBound))
+        s.sigma = std::max(float(sigmaBound / march::k_litHalfRange), 1e-30f);
+    return s;
+}
+
+volumes::DustGrid occupancyGrid(const volumes::DustGrid& dust, int k) {
+    const volumes::GridDims& n = dust.dims();
+    const volumes::GridDims b{(n.nx + k - 1) / k, (n.ny + k - 1) / k, (n.nz + k - 1) / k};
+    volumes::Box box = dust.box();
+    box.size = dust.voxelSize() * glm::dvec3(b.nx * k, b.ny * k, b.nz * k);
+    volumes::DustGrid occ(b, box, volumes::MemoryBudget::system(), "occupancy");
+    for (int bz = 0; bz < b.nz; ++bz)
+        for (int by = 0; by < b.ny; ++by)
+            for (int bx = 0; bx < b.nx; ++bx) {
+                float m = 0.0f;
+                for (int z = std::max(0, bz * k - 1); z < std::min(n.nz, bz * k + k + 1); ++z)
+                    for (int y = std::max(0, by * k - 1); y < std::min(n.ny, by * k + k + 1); ++y)
+                        for (int x = std::max(0, bx * k - 1); x < std::min(n.nx, bx * k + k + 1); ++x)
+                            m = std::max(m, dust.at(x, y, z));
+                occ.at(bx, by, bz) = m;
+            }
+    volumes::DustGrid dilated = occ;
+    for (int bz = 0; bz < b.nz; ++bz)
+        for (int by = 0; by < b.ny; ++by)
+            for (int bx = 0; bx < b.nx; ++bx) {
+                float m = 0.0f;
+                for (int z = std::max(0, bz - 1); z <= std::min(b.nz - 1, bz + 1); ++z)
+                    for (int y = std::max(0, by - 1); y <= std::min(b.ny - 1, by + 1); ++y)
+                        for (int x = std::max(0, bx - 1); x <= std::min(b.nx - 1, bx + 1); ++x)
+                            m = std::max(m, occ.at(x, y, z));
+                dilated.at(bx, by, bz) = m;
+            }
+    return dilated;
+}
+
+double maxStoredRatio(const ChannelTable& ct, double beta, const std::array<double, 3>& k) {
+    double ratio = 0.0;
+    for (int row = 1; row < ct.rows; ++row) {  // row 0 is τ_V = 0; row 1 also stands for the thin limit
+        const double tauV = row * ct.step;
+        for (int bin = 0; bin < ct.muBins; ++bin)
+            for (std::size_t c = 0; c < 3; ++c)
+                ratio = std::max(ratio, double(ct.rgba[(std::size_t(row) * std::size_t(ct.muBins) + std::size_t(bin)) * 4 + c]) /
+                                            tauV * (1.0 + beta * k[c] * tauV));
+    }
+    return ratio;
+}
+
+double maxStoredRatio(const optics::ScatteringTable& table, double beta, const std::array<double, 3>& k) {
+    // T_c(τ_V)/τ_V = k_c S(τ)/τ at the table's τ = k_c τ_V, and β k_c τ_V = β τ.
+    const double kMax = std::max({k[0], k[1], k[2]});
+    double ratio = 0.0;
+    for (int row = 0; row < table.grid().tauCount; ++row) {
+        const double tau = table.grid().tau(row);
+        if (!(tau > 0.0)) continue;
+        for (int bin = 0; bin < table.grid().muBins; ++bin)
+            ratio = std::max(ratio, kMax * table.value(row, bin) / tau * (1.0 + beta * tau));
+    }
+    return ratio;
+}
+
+double litStarZone(const volumes::DustGrid& level) {
+    return march::k_litStarZoneVoxels * level.voxelLength();
+}
+
+double litCameraZone(const volumes::DustGrid& level) {
+    return march::k_litCameraZoneVoxels * level.voxelLength();
+}
+
+double litSaturationSlope(const optics::ScatteringTable& table) {
+    // f(τ) = scattered fraction / τ at the rows with τ > 0; f_0 its thin limit (the first such
+    // row). The residual of log f − log f_0 + log(1 + β τ) in least squares, minimized over
+    // β ≥ 0 by golden-section search (it is unimodal in β for a saturating f).
+    std::vector<std::pair<double, double>> rows;  // (τ, log f)
+    for (int row = 0; row < table.grid().tauCount; ++row) {
+        const double tau = table.grid().tau(row), f = table.scatteredFraction(row);
+        if (tau > 0.0 && f > 0.0) rows.emplace_back(tau, std::log(f / tau));
+    }
+    if (rows.size() < 2) return 0.0;
+    const double f0 = rows.front().second;
+    auto residual = [&](double beta) {
+        double r = 0.0;
+        for (const auto& [tau, logf] : rows) {
+            const double e = logf - f0 + std::log1p(beta * tau);
+            r += e * e;
+        }
+        return r;
+    };
+    double lo = 0.0, hi = 100.0;
+    constexpr double golden = 0.6180339887498949;
+    double a = hi - golden * (hi - lo), b = lo + golden * (hi - lo);
+    double fa = residual(a), fb = residual(b);
+    for (int it = 0; it < 100; ++it) {
+        if (fa < fb) {
+            hi = b;
+            b = a;
+            fb = fa;
+            a = hi - golden * (hi - lo);
+            fa = residual(a);
+        } else {
+            lo = a;
+            a = b;
+            fa = fb;
+            b = lo + golden * (hi - lo);
+            fb = residual(b);
+        }
+    }
+    return 0.5 * (lo + hi);
+}
+
+}  // namespace dustdome::render
