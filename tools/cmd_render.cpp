@@ -175,6 +175,18 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
         std::fputs(render::formatRenderBench(r).c_str(), stdout);
     });
 
+    auto* z = bench.add_subcommand(
+        "lit-zones", "The lit volume's error and time against the exact source, by the size of its exact zones");
+    auto zoneOptions = std::make_shared<render::LitZoneBenchOptions>();
+    z->add_option("--size", zoneOptions->size, "image width and height in pixels")->check(CLI::Range(8, 4096));
+    z->add_option("--resolution", zoneOptions->resolution, "nebula voxels along each edge")->check(CLI::Range(8, 512));
+    z->add_option("--repetitions", zoneOptions->repetitions, "timed frames per setting (median)")->check(CLI::Range(1, 1000));
+    z->add_option("--zones", zoneOptions->zones, "zone sizes to try, in voxel edges")->check(CLI::Range(0.0, 64.0));
+    z->callback([zoneOptions] {
+        const auto ctx = gl::HeadlessContext::create();
+        std::fputs(render::formatLitZoneBench(render::runLitZoneBench(*zoneOptions)).c_str(), stdout);
+    });
+
     auto* p = bench.add_subcommand(
         "presets", "Each quality preset's error against the CPU reference and its time, and each knob's effect");
     auto presetOptions = std::make_shared<render::PresetBenchOptions>();

@@ -12,6 +12,7 @@
 #include "dustdome/render/gpu_renderer.h"
 #include "dustdome/render/scene_preparer.h"
 #include "dustdome/volumes/generator.h"
+#include "march_shared.h"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -528,6 +529,93 @@ std::string formatPresetBench(const PresetBenchResult& r) {
          "transmittance 1e-4, no multires, the 1000-row table), each against the GPU with only that knob at "
          "its finest: termination vs 1e-7, table vs 1000 rows, multires vs none (the change it makes), face vs "
          "a 4x finer face box-filtered down (time: that face alone))\n";
+    return s;
+}
+
+}  // namespace dustdome::render
+
+namespace dustdome::render {
+
+// ---- dustdome bench lit-zones ----------------------------------------------------------
+
+LitZoneBenchResult runLitZoneBench(const LitZoneBenchOptions& options) {
+    LitZoneBenchResult result;
+    result.options = options;
+    result.renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+    const BenchScene bench(options.resolution, 5);
+    optics::ScatteringTableCache cache;
+    const auto table = cache.get(optics::ScatteringTableParams{});  // a = g = 0.6, 1000 x 72
+    MarchSettings settings = presetSettings(scene::QualityPreset::Draft);
+    settings.multiresLevels = 0;
+    settings.drawStars = false;
+    // The camera outside (the paper's), inside the dust, and inside it a few voxels from the
+    // first star: where 1/r² and μ change fastest.
+    const double l = bench.dust.voxelLength();
+    const RenderCamera cameras[] = {
+        {{0, 0, 3.2}, glm::dmat3(1.0)},
+        {{0.15, -0.1, 0.75}, glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.3, glm::dvec3(0, 1, 0)))},
+        {{0.0, 0.0, 6.0 * l}, glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.5, glm::dvec3(1, 0, 0)))}};
+    GpuRenderer renderer;
+    for (const int stars : {1, 5}) {
+        const RenderScene scene = bench.scene(stars, *table);
+        for (const RenderCamera& camera : cameras) {
+            const View view = perspectiveView(camera, 60, options.size, options.size);
+            MarchSettings exact = settings;
+            exact.exactSource = true;
+            const image::Image reference = renderer.render(scene, view, exact);
+            // A hair's move per frame, as in bench render, so that every lit frame bakes.
+            auto timed = [&](const MarchSettings& s) {
+                std::vector<double> t;
+                View moved = view;
+                for (int r = 0; r < options.repetitions; ++r) {
+                    moved.camera.position.x = view.camera.position.x + 1e-9 * (r + 1);
+                    const auto start = Clock::now();
+                    renderer.render(scene, moved, s);
+                    t.push_back(since(start));
+                }
+                return median(t);
+            };
+            const double exactSeconds = timed(exact);
+            auto measure = [&](double starZone, double cameraZone) {
+                MarchSettings s = settings;
+                s.litStarZoneVoxels = starZone;
+                s.litCameraZoneVoxels = cameraZone;
+                LitZoneBenchRow row{stars, camera.position, starZone, cameraZone,
+                                    imageError(renderer.render(scene, view, s), reference), 0.0};
+                row.timeVsExact = timed(s) / exactSeconds;
+                result.rows.push_back(row);
+            };
+            for (const double z : options.zones) measure(z, march::k_litCameraZoneVoxels);
+            for (const double z : options.zones)
+                if (z != march::k_litCameraZoneVoxels) measure(march::k_litStarZoneVoxels, z);
+        }
+    }
+    return result;
+}
+
+std::string formatLitZoneBench(const LitZoneBenchResult& r) {
+    std::string s = "renderer: " + r.renderer + "\n";
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "%dx%d, 60 deg, from the %d^3 bench nebula, draft step, no multires; the lit volume "
+                  "against the exact per-sample source, median of %d frames each\n",
+                  r.options.size, r.options.size, r.options.resolution, r.options.repetitions);
+    s += line;
+    std::snprintf(line, sizeof line, "%-6s %-22s %10s %12s %9s %11s %13s\n", "stars", "camera (pc)",
+                  "star zone", "camera zone", "rms", "worst 8x8", "time vs exact");
+    s += line;
+    for (const LitZoneBenchRow& w : r.rows) {
+        char cam[64];
+        std::snprintf(cam, sizeof cam, "%.3g, %.3g, %.3g", w.camera.x, w.camera.y, w.camera.z);
+        std::snprintf(line, sizeof line, "%-6d %-22s %10.3g %12.3g %8.3f%% %10.3f%% %12.2f\n", w.stars,
+                      cam, w.starZoneVoxels, w.cameraZoneVoxels, 100.0 * w.error.rms,
+                      100.0 * w.error.worstBlock, w.timeVsExact);
+        s += line;
+    }
+    s += "zones in level-0 voxel edges (the defaults: star " + std::to_string(int(march::k_litStarZoneVoxels)) +
+         ", camera " + std::to_string(int(march::k_litCameraZoneVoxels)) +
+         "); rms, worst 8x8: relative RMS over the image and in its worst 8x8 block (imageError); "
+         "time vs exact: the lit frame's time (bake included) over the exact source's\n";
     return s;
 }
 

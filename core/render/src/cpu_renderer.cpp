@@ -166,8 +166,8 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
         // the exact term (march_shared.glsl, as march.comp's u_zoneSplit).
         bool exact = lit == nullptr;
         for (int s = pass.first; !exact && s < pass.first + pass.count; ++s)
-            exact = march::rayMeetsBall(d, t0, t1, scene.stars[std::size_t(s)].position - origin, litStarZone(dust));
-        const double cameraZone = lit ? litCameraZone(dust) : 0.0;
+            exact = march::rayMeetsBall(d, t0, t1, scene.stars[std::size_t(s)].position - origin, litStarZone(dust, settings));
+        const double cameraZone = lit ? litCameraZone(dust, settings) : 0.0;
         for (int i = 0; i < steps; ++i) {
             const double t = t0 + (i + 0.5) * ds;
             const glm::dvec3 x = origin + d * t;

@@ -90,12 +90,12 @@ double maxStoredRatio(const optics::ScatteringTable& table, double beta, const s
     return ratio;
 }
 
-double litStarZone(const volumes::DustGrid& level) {
-    return march::k_litStarZoneVoxels * level.voxelLength();
+double litStarZone(const volumes::DustGrid& level, const MarchSettings& settings) {
+    return settings.litStarZoneVoxels.value_or(march::k_litStarZoneVoxels) * level.voxelLength();
 }
 
-double litCameraZone(const volumes::DustGrid& level) {
-    return march::k_litCameraZoneVoxels * level.voxelLength();
+double litCameraZone(const volumes::DustGrid& level, const MarchSettings& settings) {
+    return settings.litCameraZoneVoxels.value_or(march::k_litCameraZoneVoxels) * level.voxelLength();
 }
 
 double litSaturationSlope(const optics::ScatteringTable& table) {

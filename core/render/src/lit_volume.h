@@ -36,8 +36,8 @@ double maxStoredRatio(const optics::ScatteringTable& table, double beta, const s
 double litSaturationSlope(const optics::ScatteringTable& table);
 
 // The radius of a star's exact zone at a level, and the camera's (pc).
-double litStarZone(const volumes::DustGrid& level);
-double litCameraZone(const volumes::DustGrid& level);
+double litStarZone(const volumes::DustGrid& level, const MarchSettings& settings);
+double litCameraZone(const volumes::DustGrid& level, const MarchSettings& settings);
 
 // The march's occupancy (march.comp's u_occupancy): the densest voxel of each block of k³
 // voxels, dilated by one voxel on every side, because trilinear sampling within a block reads the

@@ -7,6 +7,8 @@
 // and the effect of each quality knob.
 #include "dustdome/image/exr.h"
 
+#include <glm/vec3.hpp>
+
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -106,5 +108,33 @@ struct PresetBenchResult {
 // Needs a current GL context.
 PresetBenchResult runPresetBench(const PresetBenchOptions& options);
 std::string formatPresetBench(const PresetBenchResult& r);
+
+// `dustdome bench lit-zones`: the lit volume's error against the exact per-sample source, and
+// its time, for sizes of its exact zones around the stars and the camera (docs/rendering.md
+// "The lit volume": how the defaults were chosen).
+struct LitZoneBenchOptions {
+    int size = 128;
+    int resolution = 128;
+    int repetitions = 3;
+    std::vector<double> zones{0, 2, 4, 8, 16};  // level-0 voxel edges
+};
+
+struct LitZoneBenchRow {
+    int stars = 0;
+    glm::dvec3 camera{0.0};
+    double starZoneVoxels = 0, cameraZoneVoxels = 0;
+    ImageError error;
+    double timeVsExact = 0;  // the lit frame's median time over the exact source's
+};
+
+struct LitZoneBenchResult {
+    std::string renderer;
+    LitZoneBenchOptions options;
+    std::vector<LitZoneBenchRow> rows;
+};
+
+// Needs a current GL context.
+LitZoneBenchResult runLitZoneBench(const LitZoneBenchOptions& options);
+std::string formatLitZoneBench(const LitZoneBenchResult& r);
 
 }  // namespace dustdome::render

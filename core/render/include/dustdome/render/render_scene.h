@@ -12,6 +12,7 @@
 
 #include <glm/vec3.hpp>
 
+#include <optional>
 #include <vector>
 
 namespace dustdome::render {
@@ -74,6 +75,10 @@ struct MarchSettings {
     // lit volume baked at the voxel centres for the camera's position (DESIGN.md "Where the model
     // is evaluated"; docs/rendering.md "The lit volume"): the reference of the lit volume's error.
     bool exactSource = false;
+    // The lit volume's exact zones in level-0 voxel edges, around each star and the camera; unset:
+    // k_litStarZoneVoxels and k_litCameraZoneVoxels (march_shared.glsl). For measurement
+    // (`dustdome bench lit-zones`; docs/rendering.md "The lit volume").
+    std::optional<double> litStarZoneVoxels, litCameraZoneVoxels;
     // A floor on a star's distance when the camera passes through it (pc), so its flux stays
     // finite: 1e-3 pc is about 200 au.
     double minStarDistance = 1e-3;
