@@ -1,4 +1,5 @@
-# dustdome_base: errors, checks, atomic files, stable hashing, suggestions, progress, version.
+# dustdome_base: errors, checks, atomic files and locks, contained tasks, stable hashing,
+# suggestions, progress, version.
 find_package(Git QUIET)
 set(DUSTDOME_GIT_SUFFIX "")
 if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
@@ -12,7 +13,8 @@ endif()
 configure_file(src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
 
 dustdome_add_library(base
-  src/atomic_file.cpp src/error.cpp src/format.cpp src/hash.cpp src/progress.cpp src/suggest.cpp
+  src/atomic_file.cpp src/contained.cpp src/error.cpp src/format.cpp src/hash.cpp src/progress.cpp
+  src/suggest.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
 target_link_libraries(dustdome_base PRIVATE dustdome_warnings dustdome_opt PUBLIC Threads::Threads)
 

@@ -1,10 +1,16 @@
 #include "dustdome/base/atomic_file.h"
+#include "dustdome/base/contained.h"
 #include "dustdome/base/error.h"
 #include "dustdome/base/hash.h"
 #include "dustdome/base/suggest.h"
 
-#include <gtest/gtest.h>
+#include "dustdome/testing/error_of.h"
 
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -81,3 +87,99 @@ TEST_F(AtomicFileTest, ReadingAMissingFileNamesIt) {
         EXPECT_NE(std::string(e.what()).find("missing.bin"), std::string::npos) << e.what();
     }
 }
+
+// ---- issue 18: hostile input ----
+
+TEST(InputError, IsAlwaysOneLine) {
+    // A YAML block scalar quoted in a message put raw newlines into it: every line of a tool's
+    // errors must start with its own file:line:col.
+    const InputError e({"show.yaml", 5, 8}, "'show.fps' must be a number, not '24\n25\n'");
+    EXPECT_STREQ(e.what(), "show.yaml:5:8: error: 'show.fps' must be a number, not '24\\n25\\n'");
+    EXPECT_EQ((SourceLocation{"a\tb.yaml", 1, 2}.str()), "a\\tb.yaml:1:2");
+    EXPECT_EQ(printable(std::string("x\x01y\x7f\r", 5)), "x\\x01y\\x7f\\r");
+    EXPECT_EQ(printable("plain ü"), "plain ü");
+}
+
+TEST_F(AtomicFileTest, ReadingRefusesWhatIsNotARegularFile) {
+    // A FIFO blocked the reader for ever; /dev/zero was read until allocation failed.
+    fs::create_directories(dir);
+    const fs::path fifo = dir / "entry.fifo";
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    EXPECT_EQ(dustdome::testing::errorOf([&] { readFile(fifo); }),
+              "cannot read '" + fifo.string() + "': it is a FIFO, not a regular file");
+    EXPECT_EQ(dustdome::testing::errorOf([&] { readFile("/dev/zero"); }),
+              "cannot read '/dev/zero': it is a character device, not a regular file");
+    const fs::path link = dir / "zero.link";
+    fs::create_symlink("/dev/zero", link);
+    EXPECT_EQ(dustdome::testing::errorOf([&] { readFile(link); }),
+              "cannot read '" + link.string() + "': it is a character device, not a regular file");
+    EXPECT_EQ(dustdome::testing::errorOf([&] { readFile(dir); }),
+              "cannot read '" + dir.string() + "': it is a directory, not a regular file");
+    writeFileAtomically(dir / "big.bin", std::string(100, 'x'));
+    EXPECT_EQ(dustdome::testing::errorOf([&] { readFile(dir / "big.bin", 99); }),
+              "cannot read '" + (dir / "big.bin").string() +
+                  "': it is 100 bytes, more than the 99 allowed here");
+    EXPECT_EQ(readFile(dir / "big.bin", 100), std::string(100, 'x'));
+}
+
+TEST(AtomicTemporary, NamesItsTargetAndWriter) {
+    long pid = 0;
+    EXPECT_EQ(atomicTemporaryTarget("frame.00001.exr.tmp-4242-7", &pid), "frame.00001.exr");
+    EXPECT_EQ(pid, 4242);
+    EXPECT_EQ(atomicTemporaryTarget("a.tmp-1-2.tmp-3-4"), "a.tmp-1-2");
+    for (const char* other : {"frame.00001.exr", ".tmp-1-2", "x.tmp-", "x.tmp-12", "x.tmp-1-",
+                              "x.tmp--2", "x.tmp-a-2", "x.tmp-1-2b"})
+        EXPECT_EQ(atomicTemporaryTarget(other), std::nullopt) << other;
+}
+
+TEST_F(AtomicFileTest, AFileLockExcludesASecondHolder) {
+    fs::create_directories(dir);
+    const FileLock first(dir / "x.lock", std::chrono::milliseconds(0));
+    ASSERT_TRUE(first.held());
+    const FileLock second(dir / "x.lock", std::chrono::milliseconds(20));
+    EXPECT_FALSE(second.held());
+    EXPECT_TRUE(second.waited());
+    EXPECT_FALSE(second.unsupported());
+}
+
+TEST(ContainedTask, ACrashInTheChildIsReportedNotShared) {
+    ContainedTask crash([](int) -> int { std::abort(); }, 0);
+    char c = 0;
+    EXPECT_FALSE(crash.read(&c, 1));
+    EXPECT_EQ(crash.wait(), "was killed by signal 6 (Aborted)");
+
+    ContainedTask ok(
+        [](int fd) {
+            const char msg[] = "hello";
+            return writeAll(fd, msg, 5) ? 0 : 1;
+        },
+        0);
+    char buf[5];
+    ASSERT_TRUE(ok.read(buf, 5));
+    EXPECT_EQ(std::string(buf, 5), "hello");
+    EXPECT_EQ(ok.wait(), "");
+
+    ContainedTask status([](int) { return 3; }, 0);
+    EXPECT_EQ(status.wait(), "exited with status 3");
+}
+
+#if !defined(__SANITIZE_ADDRESS__)
+TEST(ContainedTask, TheMemoryLimitTurnsAnAllocationBombIntoBadAlloc) {
+    // Not under AddressSanitizer, whose shadow memory needs the address space (contained.h).
+    ContainedTask bomb(
+        [](int fd) {
+            try {
+                std::vector<char> big(std::size_t{1} << 33);  // 8 GiB
+                big[big.size() - 1] = 1;
+                return writeAll(fd, "allocated", 9) ? 0 : 1;
+            } catch (const std::bad_alloc&) {
+                return writeAll(fd, "bad_alloc", 9) ? 0 : 1;
+            }
+        },
+        std::uint64_t{256} << 20);
+    char buf[9];
+    ASSERT_TRUE(bomb.read(buf, 9));
+    EXPECT_EQ(std::string(buf, 9), "bad_alloc");
+    EXPECT_EQ(bomb.wait(), "");
+}
+#endif

@@ -4,15 +4,10 @@
 #include "dustdome/base/error.h"
 #include "dustdome/base/hash.h"
 
-#include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
 #include <bit>
-#include <cerrno>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
-#include <thread>
 
 namespace dustdome::optics {
 
@@ -22,6 +17,12 @@ static_assert(std::endian::native == std::endian::little,
 namespace {
 constexpr char k_magic[8] = {'D', 'D', 'S', 'C', 'T', 'T', 'A', 'B'};
 constexpr std::uint32_t k_formatVersion = 1;
+
+// The size of a valid entry (encodeTableEntry): magic, version, key length and key, the grid's
+// two counts and two bounds, 8 bytes per cell (value and standard error), the checksum.
+std::uint64_t entryBytes(std::string_view key, const TableGrid& g) {
+    return sizeof k_magic + 4 + 4 + key.size() + 4 + 4 + 8 + 8 + 8 * std::uint64_t(g.size()) + 8;
+}
 
 template <class T>
 void put(std::string& out, T v) {
@@ -51,48 +52,6 @@ public:
 private:
     std::string_view m_b;
     std::size_t m_pos = 0;
-};
-
-// An exclusive flock(2) on a lock file beside an entry, held for the object's lifetime. flock
-// locks belong to the open file description, so two objects in one process exclude each other
-// as two processes do (which is what the tests rely on). Linux's NFS client maps flock to NFS
-// byte-range locks; file systems that refuse it (ENOLCK, ENOSYS, EOPNOTSUPP) give no lock.
-class EntryLock {
-public:
-    EntryLock(const std::filesystem::path& lockPath, std::chrono::milliseconds timeout) {
-        std::error_code ec;
-        std::filesystem::create_directories(lockPath.parent_path(), ec);
-        m_fd = ::open(lockPath.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
-        if (m_fd < 0) return;
-        const auto deadline = std::chrono::steady_clock::now() + timeout;
-        auto pause = std::chrono::milliseconds(5);
-        for (;;) {
-            if (::flock(m_fd, LOCK_EX | LOCK_NB) == 0) {
-                m_held = true;
-                return;
-            }
-            if (errno != EWOULDBLOCK && errno != EINTR) break;  // no locks on this file system
-            m_waited = true;
-            if (std::chrono::steady_clock::now() >= deadline) break;
-            std::this_thread::sleep_for(pause);
-            pause = std::min(pause * 2, std::chrono::milliseconds(200));
-        }
-        ::close(m_fd);
-        m_fd = -1;
-    }
-    ~EntryLock() {
-        if (m_fd >= 0) ::close(m_fd);  // closing the last descriptor releases the lock
-    }
-    EntryLock(const EntryLock&) = delete;
-    EntryLock& operator=(const EntryLock&) = delete;
-
-    bool held() const { return m_held; }
-    bool waited() const { return m_waited; }
-
-private:
-    int m_fd = -1;
-    bool m_held = false;
-    bool m_waited = false;
 };
 
 std::optional<ScatteringTable> reject(std::string* whyNot, const char* why) {
@@ -204,7 +163,11 @@ std::shared_ptr<const ScatteringTable> ScatteringTableCache::get(
         if (!std::filesystem::exists(path, ec)) return nullptr;
         std::optional<ScatteringTable> t;
         try {
-            t = decodeTableEntry(readFile(path), key, &why);
+            // A regular file of about the entry's size (twice it, so that decodeTableEntry can
+            // say what is wrong with a longer one): a FIFO or a link to /dev/zero in the cache is
+            // a bad entry to replace, not something to wait on or read forever.
+            t = decodeTableEntry(readFile(path, 2 * entryBytes(key, params.grid) + 4096), key,
+                                 &why);
         } catch (const Error& e) {
             why = e.what();
         }
@@ -223,7 +186,7 @@ std::shared_ptr<const ScatteringTable> ScatteringTableCache::get(
     // Compute under the entry's lock; whoever held it before us may have written the entry.
     std::filesystem::path lockPath = path;
     lockPath += ".lock";
-    const EntryLock entryLock(lockPath, m_lockTimeout);
+    const FileLock entryLock(lockPath, m_lockTimeout);
     if (entryLock.held()) {
         std::string whyAgain;
         if (auto t = load(whyAgain)) {

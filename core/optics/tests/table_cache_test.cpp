@@ -10,10 +10,12 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
 #include <unistd.h>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 
 namespace dustdome::optics {
@@ -112,6 +114,38 @@ TEST(TableCache, CorruptTruncatedOrForeignEntriesAreRecomputed) {
         expectSameTable(*t, reference);
         // ... and the entry was rewritten whole.
         EXPECT_EQ(readFile(entry), good) << d.name;
+    }
+}
+
+TEST(TableCache, EntriesThatAreNotRegularFilesAreReplacedNotRead) {
+    // Issue 18: a FIFO in place of an entry hung the render; a symbolic link to /dev/zero was
+    // read until allocation failed. Both are bad entries: recomputed and replaced.
+    const Scratch scratch("special");
+    const auto params = smallParams();
+    const ScatteringTable reference = computeScatteringTable(params);
+    const fs::path entry = ScatteringTableCache(scratch.dir).entryPath(params);
+    fs::create_directories(entry.parent_path());
+    const struct {
+        const char* name;
+        std::function<void()> make;
+        std::string why;
+    } cases[] = {
+        {"fifo", [&] { ASSERT_EQ(::mkfifo(entry.c_str(), 0600), 0); },
+         "cannot read '" + entry.string() + "': it is a FIFO, not a regular file"},
+        {"link to /dev/zero", [&] { fs::create_symlink("/dev/zero", entry); },
+         "cannot read '" + entry.string() + "': it is a character device, not a regular file"},
+    };
+    for (const auto& c : cases) {
+        fs::remove(entry);
+        c.make();
+        ScatteringTableCache cache(scratch.dir);
+        CacheOutcome o{};
+        std::string why;
+        const auto t = cache.get(params, &o, nullptr, &why);
+        EXPECT_EQ(o, CacheOutcome::Recomputed) << c.name;
+        EXPECT_EQ(why, c.why) << c.name;
+        expectSameTable(*t, reference);
+        EXPECT_TRUE(fs::is_regular_file(fs::symlink_status(entry))) << c.name;
     }
 }
 

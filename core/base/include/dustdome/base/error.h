@@ -4,6 +4,7 @@
 // tool prints it and exits non-zero. Broken internal invariants use DD_CHECK (check.h) instead.
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace dustdome {
 
@@ -21,7 +22,9 @@ struct SourceLocation {
     std::string str() const;
 };
 
-// "file:line:col: error: message"
+// "file:line:col: error: message", always one line: control characters in the file name or the
+// message (a newline from a YAML block scalar, a tab) are printed escaped (printable()), so that
+// every line of a tool's error output starts with its own location.
 class InputError : public Error {
 public:
     InputError(SourceLocation where, const std::string& what);
@@ -30,5 +33,9 @@ public:
 private:
     SourceLocation m_where;
 };
+
+// `text` with control characters escaped as C does (\n, \r, \t, \xNN for the rest and DEL), so
+// that quoting a value never breaks a message across lines.
+std::string printable(std::string_view text);
 
 }  // namespace dustdome
