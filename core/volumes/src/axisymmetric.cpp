@@ -102,7 +102,7 @@ EmissionGrid revolveEmission(const AxisymmetricMap& gas, const AxisymmetricPlace
     for (int c = 0; c < 3; ++c)
         if (!(rgbPerUnitDensity[c] >= 0.0f) || !std::isfinite(rgbPerUnitDensity[c]))
             throw Error("axisymmetric emission: the colour per unit density must be >= 0");
-    budget.check(dims.voxelCount() * (sizeof(float) + sizeof(glm::vec3)),
+    budget.check(dims.bytes(sizeof(float) + sizeof(glm::vec3)),
                  "axisymmetric emission (" + dims.str() + ")");
     const Grid<float> density = revolveMap(gas, placement, dims, box, budget, "gas map");
     EmissionGrid out(dims, box, budget, "emission");

@@ -45,7 +45,13 @@ void MemoryBudget::check(std::uint64_t bytes, const std::string& what) const {
 std::string formatBytes(std::uint64_t bytes) {
     char buf[64];
     const double b = static_cast<double>(bytes);
-    if (bytes >= (std::uint64_t{1} << 30))
+    if (bytes >= (std::uint64_t{1} << 60))
+        std::snprintf(buf, sizeof buf, "%.1f EiB", b / 1152921504606846976.0);
+    else if (bytes >= (std::uint64_t{1} << 50))
+        std::snprintf(buf, sizeof buf, "%.1f PiB", b / 1125899906842624.0);
+    else if (bytes >= (std::uint64_t{1} << 40))
+        std::snprintf(buf, sizeof buf, "%.1f TiB", b / 1099511627776.0);
+    else if (bytes >= (std::uint64_t{1} << 30))
         std::snprintf(buf, sizeof buf, "%.1f GiB", b / 1073741824.0);
     else if (bytes >= (std::uint64_t{1} << 20))
         std::snprintf(buf, sizeof buf, "%.1f MiB", b / 1048576.0);

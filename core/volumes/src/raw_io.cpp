@@ -3,12 +3,14 @@
 #include "dustdome/base/check.h"
 #include "dustdome/base/suggest.h"
 #include "dustdome/volumes/volume_io.h"
+#include "named_grid.h"
 
 #include <nlohmann/json.hpp>
 
 #include <bit>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <vector>
 
 namespace dustdome::volumes {
@@ -79,19 +81,39 @@ glm::dvec3 readVec3(const json& j, const std::string& file, const std::string& n
     return v;
 }
 
-void readFloats(const std::filesystem::path& path, const std::string& gridName, float* out,
-                std::size_t count, const GridDims& dims, int components) {
+// True when `j` is an integer equal to `value`: nlohmann's get<int>() would wrap 4294967297 to 1.
+bool isInteger(const json& j, long long value) {
+    return (j.is_number_integer() && !j.is_number_unsigned() && j.get<long long>() == value) ||
+           (j.is_number_unsigned() && value >= 0 &&
+            j.get<std::uint64_t>() == static_cast<std::uint64_t>(value));
+}
+
+// A grid's data file, opened and its size checked against the sidecar's dims before anything is
+// allocated for it (issue 18: a 1000^3 sidecar beside a 32-byte file allocated 4 GB first).
+// Regular files only: a FIFO or a device is refused, never waited on or read forever.
+std::ifstream openFloats(const std::filesystem::path& path, const std::string& gridName,
+                         const GridDims& dims, int components) {
     std::error_code ec;
-    if (!std::filesystem::exists(path, ec))
+    const std::filesystem::file_status st = std::filesystem::status(path, ec);
+    if (!std::filesystem::exists(st))
         bad(path.string(), "no such file (grid '" + gridName + "' of the sidecar)");
+    if (!std::filesystem::is_regular_file(st))
+        bad(path.string(), "not a regular file (grid '" + gridName + "' of the sidecar)");
     const std::uintmax_t size = std::filesystem::file_size(path, ec);
-    const std::uintmax_t expected = count * sizeof(float);
+    const std::uint64_t expected = dims.bytes(sizeof(float) * std::size_t(components));
     if (ec || size != expected)
-        bad(path.string(), std::to_string(ec ? 0 : size) + " bytes, but grid '" + gridName +
-                               "' of " + dims.str() + " x " + std::to_string(components) +
-                               " float32 needs " + std::to_string(expected));
+        bad(path.string(),
+            std::to_string(ec ? 0 : size) + " bytes, but grid '" + gridName + "' of " + dims.str() +
+                " x " + std::to_string(components) + " float32 needs " +
+                (expected == SIZE_MAX ? std::string("more than 2^64") : std::to_string(expected)));
     std::ifstream in(path, std::ios::binary);
-    if (!in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(expected)))
+    if (!in) bad(path.string(), "cannot be opened (grid '" + gridName + "' of the sidecar)");
+    return in;
+}
+
+void readFloats(std::ifstream& in, const std::filesystem::path& path, float* out,
+                std::size_t count) {
+    if (!in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(count * sizeof(float))))
         bad(path.string(), "read failed");
 }
 
@@ -101,12 +123,26 @@ void writeFloats(const std::filesystem::path& path, const void* data, std::size_
 
 }  // namespace
 
-Volume readRawVolume(const std::filesystem::path& path, const VolumeReadOptions& options) {
+namespace {
+
+// What a sidecar says, checked (docs/volumes.md "Raw float32 with a JSON sidecar").
+struct Sidecar {
+    std::string file;  // the sidecar, for messages
+    GridDims dims;
+    Box box;
+    std::filesystem::path density;
+    std::optional<std::filesystem::path> emission;
+};
+
+Sidecar readSidecar(const std::filesystem::path& path) {
     const Paths paths = pathsFor(path);
-    const std::string file = paths.sidecar.string();
+    Sidecar out;
+    out.file = paths.sidecar.string();
+    const std::string& file = out.file;
     std::error_code ec;
     if (!std::filesystem::exists(paths.sidecar, ec)) bad(file, "no such file (the JSON sidecar)");
-    const std::string text = readFile(paths.sidecar);
+    // A sidecar is a few hundred bytes; 1 MiB leaves room for any formatting.
+    const std::string text = readFile(paths.sidecar, std::uint64_t{1} << 20);
     json doc;
     try {
         doc = json::parse(text);
@@ -120,7 +156,7 @@ Volume readRawVolume(const std::filesystem::path& path, const VolumeReadOptions&
     if (!format.is_string() || format.get<std::string>() != k_format)
         bad(file, std::string("'format' must be \"") + k_format + "\"");
     const json& version = require(doc, "version", file, "");
-    if (!version.is_number_integer() || version.get<int>() != k_version)
+    if (!isInteger(version, k_version))
         bad(file, "'version' must be " + std::to_string(k_version) + " (this dustdome reads " +
                       std::to_string(k_version) + ")");
     const json& dimsJ = require(doc, "dims", file, "");
@@ -133,14 +169,13 @@ Volume readRawVolume(const std::filesystem::path& path, const VolumeReadOptions&
             bad(file, "'dims' must be an array of 3 positive integers");
         d[a] = x.get<int>();
     }
-    const GridDims dims{d[0], d[1], d[2]};
+    out.dims = GridDims{d[0], d[1], d[2]};
     const json& boxJ = require(doc, "box", file, "");
     if (!boxJ.is_object()) bad(file, "'box' must be an object with 'origin' and 'size'");
     checkKeys(boxJ, {"origin", "size"}, file, "box.");
-    Box box{readVec3(require(boxJ, "origin", file, "box."), file, "box.origin"),
-            readVec3(require(boxJ, "size", file, "box."), file, "box.size")};
-    box.validate(file);
-    if (options.box) box = *options.box;
+    out.box = Box{readVec3(require(boxJ, "origin", file, "box."), file, "box.origin"),
+                  readVec3(require(boxJ, "size", file, "box."), file, "box.size")};
+    out.box.validate(file);
     if (auto it = doc.find("layout"); it != doc.end())
         if (!it->is_string() || it->get<std::string>() != "float32-le-x-fastest")
             bad(file, "'layout' must be \"float32-le-x-fastest\"");
@@ -157,23 +192,46 @@ Volume readRawVolume(const std::filesystem::path& path, const VolumeReadOptions&
         if (!f.is_string() || f.get<std::string>().empty())
             bad(file, "'grids." + name + ".file' must be a file name");
         const json& c = require(g, "components", file, "grids." + name + ".");
-        if (!c.is_number_integer() || c.get<int>() != components)
+        if (!isInteger(c, components))
             bad(file, "'grids." + name + ".components' must be " + std::to_string(components));
         return paths.sidecar.parent_path() / f.get<std::string>();
     };
+    out.density = gridFile("density", 1);
+    if (grids.find("emission") != grids.end()) out.emission = gridFile("emission", 3);
+    return out;
+}
+
+}  // namespace
+
+VolumeShape probeRawVolume(const std::filesystem::path& path) {
+    const Sidecar s = readSidecar(path);
+    return {s.dims, s.emission.has_value()};
+}
+
+Volume readRawVolume(const std::filesystem::path& path, const VolumeReadOptions& options) {
+    const Sidecar s = readSidecar(path);
+    const GridDims& dims = s.dims;
+    const Box box = options.box.value_or(s.box);
+    // Every data file's size and the budget for all grids are checked before any is allocated.
+    std::ifstream densityIn = openFloats(s.density, "density", dims, 1);
+    std::ifstream emissionIn;
+    if (s.emission) emissionIn = openFloats(*s.emission, "emission", dims, 3);
+    const std::uint64_t densityBytes = dims.bytes(sizeof(float));
+    const std::uint64_t emissionBytes = s.emission ? dims.bytes(sizeof(glm::vec3)) : 0;
+    options.budget.check(
+        densityBytes > UINT64_MAX - emissionBytes ? UINT64_MAX : densityBytes + emissionBytes,
+        s.file + ": volume (" + dims.str() + (s.emission ? " density and emission" : " density") +
+            ")");
 
     Volume v;
-    v.dust = DustGrid(dims, box, options.budget, "density");
-    const std::filesystem::path densityPath = gridFile("density", 1);
-    readFloats(densityPath, "density", v.dust.values().data(), dims.voxelCount(), dims, 1);
-    validateDust(v.dust, densityPath.string() + ": grid 'density'");
-    if (grids.find("emission") != grids.end()) {
-        const std::filesystem::path emissionPath = gridFile("emission", 3);
-        v.emission = EmissionGrid(dims, box, options.budget, "emission");
+    v.dust = gridForFile<DustGrid>(s.file, dims, box, options.budget, "density");
+    readFloats(densityIn, s.density, v.dust.values().data(), dims.voxelCount());
+    validateDust(v.dust, s.density.string() + ": grid 'density'");
+    if (s.emission) {
+        v.emission = gridForFile<EmissionGrid>(s.file, dims, box, options.budget, "emission");
         static_assert(sizeof(glm::vec3) == 3 * sizeof(float));
-        readFloats(emissionPath, "emission", &v.emission->values().data()->x, 3 * dims.voxelCount(),
-                   dims, 3);
-        validateEmission(*v.emission, emissionPath.string() + ": grid 'emission'");
+        readFloats(emissionIn, *s.emission, &v.emission->values().data()->x, 3 * dims.voxelCount());
+        validateEmission(*v.emission, s.emission->string() + ": grid 'emission'");
     }
     return v;
 }

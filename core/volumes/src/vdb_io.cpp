@@ -2,8 +2,11 @@
 // slowly; volume_io.h keeps them out of every other file).
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/base/check.h"
+#include "dustdome/base/contained.h"
 #include "dustdome/base/version.h"
+#include "dustdome/volumes/vdb_header.h"
 #include "dustdome/volumes/volume_io.h"
+#include "named_grid.h"
 
 #include <glm/common.hpp>
 
@@ -13,7 +16,9 @@
 #include <openvdb/tools/Dense.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <sstream>
 #include <vector>
@@ -44,7 +49,7 @@ struct Placement {
 // The world box of an index range under an axis-aligned transform (index -> world is
 // w = scale * ijk + translation, voxel centres at integer ijk).
 Placement placementOf(const std::filesystem::path& file, const openvdb::GridBase& grid,
-                      const openvdb::CoordBBox& bbox) {
+                      const openvdb::CoordBBox& bbox, const std::array<std::int64_t, 3>& extent) {
     const openvdb::math::Transform& xf = grid.transform();
     const std::string name = grid.getName();
     if (!xf.isLinear())
@@ -66,12 +71,12 @@ Placement placementOf(const std::filesystem::path& file, const openvdb::GridBase
             bad(file, "grid '" + name + "' has a mirrored or degenerate transform (voxel size " +
                           std::to_string(scale[a]) + " on axis " + "xyz"[a] + ")");
     }
-    const openvdb::Coord lo = bbox.min(), dim = bbox.dim();
+    const openvdb::Coord lo = bbox.min();
     Placement p;
     p.bbox = bbox;
     for (int a = 0; a < 3; ++a) {
         p.box.origin[a] = translate[a] + scale[a] * (lo[a] - 0.5);
-        p.box.size[a] = scale[a] * dim[a];
+        p.box.size[a] = scale[a] * double(extent[std::size_t(a)]);
     }
     return p;
 }
@@ -80,123 +85,325 @@ bool sameTransform(const openvdb::GridBase& a, const openvdb::GridBase& b) {
     return a.transform() == b.transform();
 }
 
-template <typename VdbGrid, typename Out>
-void copyDense(const VdbGrid& grid, const openvdb::CoordBBox& bbox, Out* out) {
-    using Value = typename VdbGrid::ValueType;
-    openvdb::tools::Dense<Value, openvdb::tools::LayoutXYZ> dense(bbox,
-                                                                  reinterpret_cast<Value*>(out));
-    openvdb::tools::copyToDense(grid, dense);
-}
-
 std::string typeOf(const openvdb::GridBase& g) {
     return g.valueType();
 }
 
-}  // namespace
+// ---- Reading: OpenVDB in a contained child process ----------------------------------------
+//
+// OpenVDB's reader trusts its input: a file with 22 bytes cut corrupted the heap inside it
+// (upstream bloscFromStream), and a corrupt tree can crash it anywhere. readVdbHeader() checks
+// the structure first; the voxels, which only OpenVDB can decode, are read in a child process
+// (base/contained.h) that sends the dense grids back through a pipe, one z slice at a time, so
+// that a crash there is this file's error and not the render's. The child does nothing that is
+// unsafe after fork() in a process with threads: every OpenVDB call below is serial (no TBB).
 
-Volume readVdb(const std::filesystem::path& path, const VolumeReadOptions& options) {
-    initOpenVdb();
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) bad(path, "no such file");
-    openvdb::GridPtrVecPtr grids;
-    try {
-        openvdb::io::File file(path.string());
-        file.open(false);  // read everything now; no delayed loading from a file that may change
-        grids = file.getGrids();
-        file.close();
-    } catch (const openvdb::Exception& e) {
-        bad(path, std::string("not a readable OpenVDB file (") + e.what() + ")");
-    }
-    auto find = [&](const std::string& name) -> openvdb::GridBase::Ptr {
-        for (const auto& g : *grids)
-            if (g && g->getName() == name) return g;
-        return nullptr;
-    };
-    const openvdb::GridBase::Ptr densityBase = find("density");
-    if (!densityBase) {
-        std::vector<std::string> sorted;
-        for (const auto& g : *grids) sorted.push_back(g->getName());
-        std::sort(sorted.begin(), sorted.end());
-        std::ostringstream names;
-        for (const auto& n : sorted) names << (names.tellp() > 0 ? ", " : "") << n;
-        bad(path, "no grid named 'density' (the file has: " +
-                      (grids->empty() ? std::string("no grids") : names.str()) + ")");
-    }
-    const auto density = openvdb::gridPtrCast<openvdb::FloatGrid>(densityBase);
-    if (!density)
-        bad(path, "grid 'density' is of type " + typeOf(*densityBase) + ", expected float");
+constexpr std::uint32_t k_replyMagic = 0x44445652;
+constexpr std::int32_t k_emissionGrid = 1, k_cdGrid = 2;  // VdbReply::emission
 
-    // The dense index range: dustdome's own metadata, else the active voxels' bounding box.
-    openvdb::CoordBBox bbox;
-    if (const auto dims = density->getMetadata<openvdb::Vec3IMetadata>(k_metaDims)) {
-        const openvdb::Vec3i n = dims->value();
-        bbox = openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(n[0] - 1, n[1] - 1, n[2] - 1));
-    } else {
-        bbox = density->evalActiveVoxelBoundingBox();
-    }
-    if (bbox.empty()) bad(path, "grid 'density' has no active voxels");
-    Placement placement = placementOf(path, *density, bbox);
-    // dustdome's own box, bit-exact (the transform's translation is the first voxel's centre).
-    const auto metaOrigin = density->getMetadata<openvdb::Vec3DMetadata>(k_metaOrigin);
-    const auto metaSize = density->getMetadata<openvdb::Vec3DMetadata>(k_metaSize);
-    if (metaOrigin && metaSize) {
-        const openvdb::Vec3d mo = metaOrigin->value(), ms = metaSize->value();
-        const Box stored{{mo[0], mo[1], mo[2]}, {ms[0], ms[1], ms[2]}};
-        const glm::dvec3 tol = 1e-9 * glm::max(stored.size, glm::dvec3(1.0));
-        const glm::dvec3 d0 = glm::abs(stored.origin - placement.box.origin);
-        const glm::dvec3 d1 = glm::abs(stored.size - placement.box.size);
-        if (d0.x <= tol.x && d0.y <= tol.y && d0.z <= tol.z && d1.x <= tol.x && d1.y <= tol.y &&
-            d1.z <= tol.z)
-            placement.box = stored;  // else the transform was edited since: trust it
-    }
-    if (options.box) placement.box = *options.box;
-    const openvdb::Coord dim = bbox.dim();
-    const GridDims dims{dim[0], dim[1], dim[2]};
+struct VdbReply {
+    std::uint32_t magic = k_replyMagic;
+    std::int32_t ok = 0;  // 1: dims, box and the voxels follow; 0: an error message follows
+    std::int32_t dims[3] = {0, 0, 0};
+    double origin[3] = {0, 0, 0}, size[3] = {0, 0, 0};
+    std::int32_t emission = 0;  // k_emissionGrid | k_cdGrid: the emission follows the density
+    std::uint32_t messageBytes = 0;
+};
 
-    Volume v;
-    v.dust = DustGrid(dims, placement.box, options.budget, "density");
-    copyDense(*density, bbox, v.dust.values().data());
-    validateDust(v.dust, path.string() + ": grid 'density'");
+// "4294967296x1x1": dims that may not fit GridDims' ints.
+std::string dimsText(const std::array<std::int64_t, 3>& d) {
+    return std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" + std::to_string(d[2]);
+}
 
-    // Emission: `emission` (float or vec3s) times `Cd` (vec3s) where both are present.
-    const openvdb::GridBase::Ptr emissionBase = find("emission");
-    const openvdb::GridBase::Ptr cdBase = find("Cd");
-    if (emissionBase || cdBase) {
-        v.emission = EmissionGrid(dims, placement.box, options.budget, "emission");
-        auto& e = v.emission->values();
-        auto checkTransform = [&](const openvdb::GridBase& g) {
-            if (!sameTransform(g, *density))
-                bad(path, "grid '" + g.getName() +
-                              "' has a different transform from grid 'density'; dustdome needs "
-                              "them on the same voxels");
-        };
-        if (emissionBase) {
-            checkTransform(*emissionBase);
-            if (const auto f = openvdb::gridPtrCast<openvdb::FloatGrid>(emissionBase)) {
-                std::vector<float> grey(dims.voxelCount());
-                copyDense(*f, bbox, grey.data());
-                for (std::size_t i = 0; i < e.size(); ++i) e[i] = glm::vec3(grey[i]);
-            } else if (const auto c = openvdb::gridPtrCast<openvdb::Vec3SGrid>(emissionBase)) {
-                copyDense(*c, bbox, e.data());
-            } else {
-                bad(path, "grid 'emission' is of type " + typeOf(*emissionBase) +
-                              ", expected float or vec3s");
+// Refuses dims that are not positive or do not fit an int, and a volume over the budget, before
+// anything is allocated for it (issue 18: dims overflowing GridDims::voxelCount() to 0 passed
+// the budget and OpenVDB's copyToDense wrote through a null buffer).
+GridDims checkedDims(const std::filesystem::path& file, const std::array<std::int64_t, 3>& d,
+                     bool emission, const MemoryBudget& budget, const std::string& source) {
+    for (int a = 0; a < 3; ++a)
+        if (d[std::size_t(a)] < 1 || d[std::size_t(a)] > std::numeric_limits<int>::max())
+            bad(file, "grid 'density' " + source + " spans " + dimsText(d) +
+                          " voxels; every edge must be 1 to " +
+                          std::to_string(std::numeric_limits<int>::max()));
+    const GridDims dims{int(d[0]), int(d[1]), int(d[2])};
+    const std::size_t dust = dims.bytes(sizeof(float));
+    const std::size_t light = emission ? dims.bytes(sizeof(glm::vec3)) : 0;
+    budget.check(dust > SIZE_MAX - light ? SIZE_MAX : dust + light,
+                 file.string() + ": volume (" + dims.str() + " float32" +
+                     (emission ? " and 3 x float32 emission" : "") + ")");
+    return dims;
+}
+
+void sendError(int fd, const std::string& message) {
+    VdbReply r;
+    r.messageBytes = std::uint32_t(std::min<std::size_t>(message.size(), 1u << 16));
+    writeAll(fd, &r, sizeof r);
+    writeAll(fd, message.data(), r.messageBytes);
+}
+
+// The dense volume travels in chunks of consecutive voxels in x-fastest order, each a box of
+// whole rows (or of part of one row), at most k_chunkVoxels: the child's memory is its tree plus
+// one chunk, whatever the volume's size.
+constexpr std::int64_t k_chunkVoxels = std::int64_t{1} << 20;
+
+std::vector<openvdb::CoordBBox> chunksOf(const openvdb::CoordBBox& bbox,
+                                         const std::array<std::int64_t, 3>& n) {
+    std::vector<openvdb::CoordBBox> out;
+    const std::int64_t rowsPerChunk = std::max<std::int64_t>(1, k_chunkVoxels / n[0]);
+    const std::int64_t xPerChunk = std::min(n[0], k_chunkVoxels);
+    for (std::int64_t z = 0; z < n[2]; ++z)
+        for (std::int64_t y = 0; y < n[1]; y += rowsPerChunk) {
+            const std::int64_t y1 = std::min(n[1], y + rowsPerChunk) - 1;
+            for (std::int64_t x = 0; x < n[0]; x += xPerChunk) {
+                const std::int64_t x1 = std::min(n[0], x + xPerChunk) - 1;
+                const openvdb::Coord lo = bbox.min();
+                out.emplace_back(
+                    openvdb::Coord(int(lo.x() + x), int(lo.y() + y), int(lo.z() + z)),
+                    openvdb::Coord(int(lo.x() + x1), int(lo.y() + y1), int(lo.z() + z)));
             }
         }
-        if (cdBase) {
-            checkTransform(*cdBase);
-            const auto cd = openvdb::gridPtrCast<openvdb::Vec3SGrid>(cdBase);
-            if (!cd) bad(path, "grid 'Cd' is of type " + typeOf(*cdBase) + ", expected vec3s");
-            std::vector<glm::vec3> colour(dims.voxelCount());
-            copyDense(*cd, bbox, colour.data());
-            for (std::size_t i = 0; i < e.size(); ++i)
-                e[i] = emissionBase ? e[i] * colour[i] : colour[i];
+    return out;
+}
+
+template <typename VdbGrid>
+std::size_t copyChunk(const VdbGrid& grid, const openvdb::CoordBBox& chunk,
+                      typename VdbGrid::ValueType* out) {
+    openvdb::tools::Dense<typename VdbGrid::ValueType, openvdb::tools::LayoutXYZ> dense(chunk, out);
+    openvdb::tools::copyToDense(grid, dense, /*serial=*/true);
+    return std::size_t(chunk.volume());
+}
+
+// The child's work: read the file with OpenVDB, check it, send the dense grids.
+int readInChild(const std::filesystem::path& path, const VolumeReadOptions& options,
+                std::uint64_t memoryLimit, int fd) {
+    try {
+        initOpenVdb();
+        openvdb::GridPtrVecPtr grids;
+        try {
+            openvdb::io::File file(path.string());
+            file.open(
+                false);  // read everything now; no delayed loading from a file that may change
+            grids = file.getGrids();
+            file.close();
+        } catch (const openvdb::Exception& e) {
+            bad(path, std::string("not a readable OpenVDB file (") + e.what() + ")");
         }
-        validateEmission(*v.emission,
-                         path.string() + (emissionBase && cdBase ? ": grids 'emission' * 'Cd'"
-                                          : emissionBase         ? ": grid 'emission'"
-                                                                 : ": grid 'Cd'"));
+        auto find = [&](const std::string& name) -> openvdb::GridBase::Ptr {
+            for (const auto& g : *grids)
+                if (g && g->getName() == name) return g;
+            return nullptr;
+        };
+        const openvdb::GridBase::Ptr densityBase = find("density");
+        if (!densityBase) {
+            std::vector<std::string> sorted;
+            for (const auto& g : *grids)
+                if (g) sorted.push_back(g->getName());
+            std::sort(sorted.begin(), sorted.end());
+            std::ostringstream names;
+            for (const auto& n : sorted) names << (names.tellp() > 0 ? ", " : "") << n;
+            bad(path, "no grid named 'density' (the file has: " +
+                          (sorted.empty() ? std::string("no grids") : names.str()) + ")");
+        }
+        const auto density = openvdb::gridPtrCast<openvdb::FloatGrid>(densityBase);
+        if (!density)
+            bad(path, "grid 'density' is of type " + typeOf(*densityBase) + ", expected float");
+        const openvdb::GridBase::Ptr emissionBase = find("emission");
+        const openvdb::GridBase::Ptr cdBase = find("Cd");
+        const auto emissionGrey =
+            emissionBase ? openvdb::gridPtrCast<openvdb::FloatGrid>(emissionBase) : nullptr;
+        const auto emissionRgb =
+            emissionBase ? openvdb::gridPtrCast<openvdb::Vec3SGrid>(emissionBase) : nullptr;
+        const auto cd = cdBase ? openvdb::gridPtrCast<openvdb::Vec3SGrid>(cdBase) : nullptr;
+        for (const openvdb::GridBase::Ptr& g : {emissionBase, cdBase})
+            if (g && !sameTransform(*g, *density))
+                bad(path, "grid '" + g->getName() +
+                              "' has a different transform from grid 'density'; dustdome needs "
+                              "them on the same voxels");
+        if (emissionBase && !emissionGrey && !emissionRgb)
+            bad(path, "grid 'emission' is of type " + typeOf(*emissionBase) +
+                          ", expected float or vec3s");
+        if (cdBase && !cd)
+            bad(path, "grid 'Cd' is of type " + typeOf(*cdBase) + ", expected vec3s");
+
+        // The dense index range: dustdome's own metadata, else the active voxels' bounding box.
+        // Its edges in 64 bits: CoordBBox::dim() is int32 and overflowed for voxels far apart.
+        openvdb::CoordBBox bbox;
+        std::array<std::int64_t, 3> extent{};
+        if (const auto meta = density->getMetadata<openvdb::Vec3IMetadata>(k_metaDims)) {
+            const openvdb::Vec3i n = meta->value();
+            for (int a = 0; a < 3; ++a) extent[std::size_t(a)] = n[a];
+            checkedDims(path, extent, false, options.budget, "(dustdome_dims metadata)");
+            bbox =
+                openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(n[0] - 1, n[1] - 1, n[2] - 1));
+        } else {
+            bbox = density->evalActiveVoxelBoundingBox();
+            if (bbox.empty()) bad(path, "grid 'density' has no active voxels");
+            for (int a = 0; a < 3; ++a)
+                extent[std::size_t(a)] =
+                    std::int64_t(bbox.max()[a]) - std::int64_t(bbox.min()[a]) + 1;
+        }
+        const bool hasEmission = emissionBase || cdBase;
+        const GridDims dims =
+            checkedDims(path, extent, hasEmission, options.budget, "(its active voxels)");
+        Placement placement = placementOf(path, *density, bbox, extent);
+        // dustdome's own box, bit-exact (the transform's translation is the first voxel's centre).
+        const auto metaOrigin = density->getMetadata<openvdb::Vec3DMetadata>(k_metaOrigin);
+        const auto metaSize = density->getMetadata<openvdb::Vec3DMetadata>(k_metaSize);
+        if (metaOrigin && metaSize) {
+            const openvdb::Vec3d mo = metaOrigin->value(), ms = metaSize->value();
+            const Box stored{{mo[0], mo[1], mo[2]}, {ms[0], ms[1], ms[2]}};
+            const glm::dvec3 tol = 1e-9 * glm::max(stored.size, glm::dvec3(1.0));
+            const glm::dvec3 d0 = glm::abs(stored.origin - placement.box.origin);
+            const glm::dvec3 d1 = glm::abs(stored.size - placement.box.size);
+            if (d0.x <= tol.x && d0.y <= tol.y && d0.z <= tol.z && d1.x <= tol.x && d1.y <= tol.y &&
+                d1.z <= tol.z)
+                placement.box = stored;  // else the transform was edited since: trust it
+        }
+        if (options.box) placement.box = *options.box;
+        placement.box.validate(path.string() + ": grid 'density'");
+
+        VdbReply r;
+        r.ok = 1;
+        r.dims[0] = dims.nx;
+        r.dims[1] = dims.ny;
+        r.dims[2] = dims.nz;
+        for (int a = 0; a < 3; ++a) {
+            r.origin[a] = placement.box.origin[a];
+            r.size[a] = placement.box.size[a];
+        }
+        r.emission = (emissionBase ? k_emissionGrid : 0) | (cdBase ? k_cdGrid : 0);
+        if (!writeAll(fd, &r, sizeof r)) return 3;
+        const std::vector<openvdb::CoordBBox> chunks = chunksOf(bbox, extent);
+        std::vector<float> grey(std::size_t(std::min(dims.bytes(1), std::size_t(k_chunkVoxels))));
+        for (const openvdb::CoordBBox& c : chunks) {
+            const std::size_t n = copyChunk(*density, c, grey.data());
+            if (!writeAll(fd, grey.data(), n * sizeof(float))) return 3;
+        }
+        if (hasEmission) {
+            // `emission` (float or vec3s) times `Cd` (vec3s) where both are present.
+            static_assert(sizeof(openvdb::Vec3s) == sizeof(glm::vec3));
+            std::vector<openvdb::Vec3s> rgb(grey.size()), colour(cd ? grey.size() : 0);
+            for (const openvdb::CoordBBox& c : chunks) {
+                const std::size_t n = std::size_t(c.volume());
+                if (emissionGrey) {
+                    copyChunk(*emissionGrey, c, grey.data());
+                    for (std::size_t i = 0; i < n; ++i) rgb[i] = openvdb::Vec3s(grey[i]);
+                } else if (emissionRgb) {
+                    copyChunk(*emissionRgb, c, rgb.data());
+                }
+                if (cd) {
+                    copyChunk(*cd, c, colour.data());
+                    for (std::size_t i = 0; i < n; ++i)
+                        rgb[i] = emissionBase ? rgb[i] * colour[i] : colour[i];
+                }
+                if (!writeAll(fd, rgb.data(), n * sizeof(openvdb::Vec3s))) return 3;
+            }
+        }
+        return 0;
+    } catch (const std::bad_alloc&) {
+        sendError(fd, path.string() + ": OpenVDB's reader needed more than the " +
+                          formatBytes(memoryLimit) +
+                          " a file of its size can need (or the memory budget allows): the file "
+                          "is corrupt, or raise the budget (--memory-budget)");
+    } catch (const Error& e) {
+        sendError(fd, e.what());
+    } catch (const std::exception& e) {
+        sendError(fd, path.string() + ": not a readable OpenVDB file (" + e.what() + ")");
     }
+    return 0;
+}
+
+// The density's dims as the header records them (dustdome's metadata, else OpenVDB's active
+// bounding box), checked against `budget`; nothing when it records none. A file may lie: what
+// the child finds is checked again.
+std::optional<GridDims> recordedDims(const std::filesystem::path& path, const VdbFileHeader& header,
+                                     bool emission, const MemoryBudget& budget) {
+    for (const VdbGridHeader& g : header.grids) {
+        if (g.name != "density") continue;
+        if (g.dustdomeDims)
+            return checkedDims(path, *g.dustdomeDims, emission, budget, "(dustdome_dims metadata)");
+        if (g.bboxMin && g.bboxMax) {
+            std::array<std::int64_t, 3> e{};
+            for (std::size_t a = 0; a < 3; ++a) e[a] = (*g.bboxMax)[a] - (*g.bboxMin)[a] + 1;
+            // An empty grid records an inverted box: the child says so in its own words.
+            if (e[0] > 0 && e[1] > 0 && e[2] > 0)
+                return checkedDims(path, e, emission, budget, "(file_bbox metadata)");
+        }
+    }
+    return std::nullopt;
+}
+
+bool hasEmissionGrid(const VdbFileHeader& header) {
+    for (const VdbGridHeader& g : header.grids)
+        if (g.name == "emission" || g.name == "Cd") return true;
+    return false;
+}
+
+}  // namespace
+
+std::optional<VolumeShape> probeVdb(const std::filesystem::path& path) {
+    const VdbFileHeader header = readVdbHeader(path);
+    const bool emission = hasEmissionGrid(header);
+    // The budget is the caller's to check: here only the dims are wanted.
+    const std::optional<GridDims> dims =
+        recordedDims(path, header, emission, MemoryBudget(UINT64_MAX));
+    if (!dims) return std::nullopt;
+    return VolumeShape{*dims, emission};
+}
+
+Volume readVdb(const std::filesystem::path& path, const VolumeReadOptions& options) {
+    // The structure first, by our own code: a truncated or corrupt header is refused here, and
+    // the sizes it records are checked against the budget before OpenVDB sees the file.
+    const VdbFileHeader header = readVdbHeader(path);
+    recordedDims(path, header, hasEmissionGrid(header), options.budget);
+
+    // The child's own limits. Memory: its tree, which a valid file cannot make much larger than
+    // itself (OpenVDB compresses a 2 KiB leaf to no less than its 64-byte mask and a blosc
+    // header, under 1/16), plus one chunk and the libraries' working space; a corrupt file that
+    // asks for more (a 25 KiB file grew to 9 GB in 20 s) fails at once. Time: far more than a
+    // valid file needs (about 1 s per 100 MB on the 2-core test machine).
+    std::error_code ec;
+    const std::uint64_t fileBytes = std::filesystem::file_size(path, ec);
+    const std::uint64_t childMemory =
+        std::min(options.budget.bytes(),
+                 (std::uint64_t{256} << 20) + 64 * fileBytes + std::uint64_t(k_chunkVoxels) * 28);
+    const unsigned childSeconds = unsigned(30 + fileBytes / (std::uint64_t{8} << 20));
+    ContainedTask child([&](int fd) { return readInChild(path, options, childMemory, fd); },
+                        childMemory, childSeconds);
+    auto crashed = [&](const std::string& how) {
+        bad(path, "OpenVDB's reader " + (how.empty() ? std::string("stopped") : how) +
+                      " while reading it: the file is corrupt");
+    };
+    VdbReply r;
+    if (!child.read(&r, sizeof r) || r.magic != k_replyMagic) crashed(child.wait());
+    if (!r.ok) {
+        std::string message(r.messageBytes, '\0');
+        if (!child.read(message.data(), message.size())) crashed(child.wait());
+        child.wait();
+        throw Error(message);
+    }
+    const bool hasEmission = r.emission != 0;
+    const GridDims dims = checkedDims(path, {r.dims[0], r.dims[1], r.dims[2]}, hasEmission,
+                                      options.budget, "(as read)");
+    const Box box{{r.origin[0], r.origin[1], r.origin[2]}, {r.size[0], r.size[1], r.size[2]}};
+    Volume v;
+    v.dust = gridForFile<DustGrid>(path, dims, box, options.budget, "density");
+    if (!child.read(v.dust.values().data(), v.dust.values().size() * sizeof(float)))
+        crashed(child.wait());
+    if (hasEmission) {
+        v.emission = gridForFile<EmissionGrid>(path, dims, box, options.budget, "emission");
+        if (!child.read(v.emission->values().data(),
+                        v.emission->values().size() * sizeof(glm::vec3)))
+            crashed(child.wait());
+    }
+    if (const std::string how = child.wait(); !how.empty()) crashed(how);
+    validateDust(v.dust, path.string() + ": grid 'density'");
+    if (hasEmission)
+        validateEmission(
+            *v.emission,
+            path.string() + (r.emission == (k_emissionGrid | k_cdGrid) ? ": grids 'emission' * 'Cd'"
+                             : r.emission == k_emissionGrid            ? ": grid 'emission'"
+                                                                       : ": grid 'Cd'"));
     return v;
 }
 

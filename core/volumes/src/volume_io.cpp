@@ -77,6 +77,15 @@ Volume readVolume(const std::filesystem::path& path, const VolumeReadOptions& op
                 "JSON sidecar)");
 }
 
+std::optional<VolumeShape> probeVolume(const std::filesystem::path& path) {
+    const std::string ext = lowerExtension(path);
+    if (ext == ".vdb") return probeVdb(path);
+    if (ext == ".json" || ext == ".raw") return probeRawVolume(path);
+    throw Error(path.string() +
+                ": unknown volume format (expected .vdb, or .json/.raw for raw float32 with a "
+                "JSON sidecar)");
+}
+
 void writeVolume(const std::filesystem::path& path, const Volume& volume) {
     const std::string ext = lowerExtension(path);
     if (ext == ".vdb") return writeVdb(path, volume);

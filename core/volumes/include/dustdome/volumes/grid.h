@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <new>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -32,9 +33,16 @@ namespace dustdome::volumes {
 struct GridDims {
     int nx = 0, ny = 0, nz = 0;
 
-    std::size_t voxelCount() const {
-        return static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny) *
-               static_cast<std::size_t>(nz);
+    // nx * ny * nz, or SIZE_MAX when that does not fit (issue 18: 2^22 x 2^22 x 2^20 wrapped to
+    // 0 and passed the memory budget). 0 when an edge is not positive.
+    std::size_t voxelCount() const { return bytes(1); }
+    // voxelCount() * bytesPerVoxel, saturating at SIZE_MAX like voxelCount().
+    std::size_t bytes(std::size_t bytesPerVoxel) const {
+        if (nx <= 0 || ny <= 0 || nz <= 0) return 0;
+        std::size_t n = bytesPerVoxel;
+        for (const int e : {nx, ny, nz})
+            if (__builtin_mul_overflow(n, static_cast<std::size_t>(e), &n)) return SIZE_MAX;
+        return n;
     }
     bool operator==(const GridDims&) const = default;
     std::string str() const;  // "128x128x64"
@@ -79,7 +87,7 @@ private:
     std::uint64_t m_bytes;
 };
 
-std::string formatBytes(std::uint64_t bytes);  // "1.5 GiB", "300.0 MiB", "12 B"
+std::string formatBytes(std::uint64_t bytes);  // "1.5 GiB", "300.0 MiB", "12 B", up to EiB
 
 // A dense grid of T (float for dust depths and illumination depths, glm::vec3 for RGB emission).
 template <typename T>
@@ -93,9 +101,16 @@ public:
         if (dims.nx <= 0 || dims.ny <= 0 || dims.nz <= 0)
             throw Error("volume '" + what + "': dimensions " + dims.str() + " must be positive");
         box.validate("volume '" + what + "'");
-        budget.check(dims.voxelCount() * sizeof(T),
-                     "volume '" + what + "' (" + dims.str() + " " + typeName() + ")");
-        m_values.assign(dims.voxelCount(), T{});
+        const std::string desc = "volume '" + what + "' (" + dims.str() + " " + typeName() + ")";
+        budget.check(dims.bytes(sizeof(T)), desc);
+        try {
+            m_values.assign(dims.voxelCount(), T{});
+        } catch (const std::bad_alloc&) {
+            // A budget larger than this machine can give: still a message, not bad_alloc.
+            throw Error(desc + " needs " + formatBytes(dims.bytes(sizeof(T))) +
+                        ", which this machine could not allocate (the memory budget is " +
+                        formatBytes(budget.bytes()) + ")");
+        }
     }
 
     const GridDims& dims() const { return m_dims; }

@@ -30,6 +30,19 @@ struct VolumeReadOptions {
 
 // By extension: .vdb, or .json (the sidecar) / .raw (the sidecar is the .json beside it).
 Volume readVolume(const std::filesystem::path& path, const VolumeReadOptions& options = {});
+
+// The dims of a volume file and whether it has emission, from its header or sidecar alone (no
+// voxels read), for planning a render's memory (sequence/frames.h). Throws dustdome::Error as
+// readVolume does for a bad sidecar or a corrupt VDB header. A VDB that records no size (neither
+// dustdome's dims nor OpenVDB's file_bbox metadata) gives nothing: its size is known only once
+// it is read, and readVolume checks it against the budget then.
+struct VolumeShape {
+    GridDims dims;
+    bool emission = false;
+};
+std::optional<VolumeShape> probeVolume(const std::filesystem::path& path);
+VolumeShape probeRawVolume(const std::filesystem::path& path);
+std::optional<VolumeShape> probeVdb(const std::filesystem::path& path);
 void writeVolume(const std::filesystem::path& path, const Volume& volume);
 
 // OpenVDB (vdb_io.cpp, the only translation unit that includes OpenVDB).
