@@ -14,7 +14,7 @@ target_link_libraries(dustdome_timeline PUBLIC dustdome_scene dustdome_base glm:
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME timeline_tests
     SOURCES tests/curve_test.cpp tests/show_test.cpp tests/bad_input_test.cpp
-            tests/cli_test.cpp
+            tests/hostile_show_test.cpp tests/cli_test.cpp
     LIBS dustdome_timeline)
   target_include_directories(timeline_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/optics/include)
   # The CLI test runs the built dustdome binary.

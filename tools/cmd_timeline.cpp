@@ -146,6 +146,9 @@ void addTimelineCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
             const timeline::Show show = timeline::Show::load(*file);
             scene::SceneState state;
             if (*to) {
+                if (!std::isfinite(*time))
+                    throw Error("--time must be a finite number of seconds (got " +
+                                std::to_string(*time) + ")");
                 show.evaluateTime(*time, state);
             } else {
                 const long long f = *fo ? *frame : static_cast<long long>(show.firstFrame());

@@ -79,6 +79,16 @@ constexpr Range k_nonZero{-k_inf, k_inf, false, false, true};
 constexpr Range closed(double a, double b) {
     return Range{a, b, false, false};
 }
+// World coordinates and lengths (pc), and the components of directions and colours: within
+// 1 Gpc, far beyond any nebula, so that differences, squared distances (< 1e19 pc^2) and the
+// look-at frame stay finite in double and float32 alike (issue 18: a camera at 1.7e308
+// overflowed lookAtOrientation and rendered black).
+constexpr double k_far = 1e9;
+constexpr Range k_world = closed(-k_far, k_far);
+constexpr Range k_length{0.0, k_far, true, false};
+constexpr Range k_direction{-k_far, k_far, false, false, true};
+constexpr Range k_colour = closed(0.0, k_far);
+constexpr double k_lastFrame = double(scene::k_maxFrame);
 constexpr Range open(double a, double b) {
     return Range{a, b, true, true};
 }
@@ -131,14 +141,14 @@ std::vector<ParamDecl> makeParameters() {
      "the show's name, used in output file names ({show})", {}, DD_TEXT(s.show.name)},
     {"show", "fps", P::Number, false, k_positive, "30", false, "1/s",
      "frames per second; a frame's time is frame / fps", {}, DD_NUM(s.show.fps)},
-    {"show", "frame_start", P::Integer, false, closed(0, 1e15), "0", false, "frame",
+    {"show", "frame_start", P::Integer, false, closed(0, k_lastFrame), "0", false, "frame",
      "first frame (inclusive)", {}, DD_INT(std::int64_t, s.show.firstFrame)},
-    {"show", "frame_end", P::Integer, false, closed(0, 1e15), "", false, "frame",
+    {"show", "frame_end", P::Integer, false, closed(0, k_lastFrame), "", false, "frame",
      "last frame (inclusive); give this or duration", {}, DD_SPECIAL},
     {"show", "duration", P::Number, false, k_positive, "", false, "s",
      "length of the show; frame_end = frame_start + round(duration * fps) - 1", {}, DD_SPECIAL},
 
-    {"dome", "size", P::Integer, false, closed(1, 65536), "1024", false, "px",
+    {"dome", "size", P::Integer, false, closed(16, 16384), "1024", false, "px",
      "domemaster edge length (the frame is square)", {}, DD_INT(int, s.dome.size)},
     {"dome", "fov", P::Number, false, Range{0, 360, true, false}, "180", false, "deg",
      "fisheye field of view", {}, DD_NUM(s.dome.fovDeg)},
@@ -146,12 +156,12 @@ std::vector<ParamDecl> makeParameters() {
      "elevation on the dome at which the camera's forward direction appears", {},
      DD_NUM(s.dome.tiltDeg)},
 
-    {"camera", "position", P::Vec3, true, k_any, "[0, 0, 10]", false, "pc",
+    {"camera", "position", P::Vec3, true, k_world, "[0, 0, 10]", false, "pc",
      "camera position in the world", {}, DD_VEC(s.camera.position)},
-    {"camera", "look_at", P::Vec3, true, k_any, "", false, "pc",
+    {"camera", "look_at", P::Vec3, true, k_world, "", false, "pc",
      "point the camera looks at (instead of orientation); interpolates as a point", {},
      DD_VEC(s.camera.target)},
-    {"camera", "up", P::Vec3, true, k_nonZero, "[0, 1, 0]", false, "",
+    {"camera", "up", P::Vec3, true, k_direction, "[0, 1, 0]", false, "",
      "world direction that appears up when aiming with look_at", {}, DD_VEC(s.camera.up)},
     {"camera", "orientation", P::Orientation, true, k_nonZero, "{w: 1, x: 0, y: 0, z: 0}", false,
      "", "rotation from camera-local (+X right, +Y up, looking along -Z) to world", {},
@@ -178,9 +188,9 @@ std::vector<ParamDecl> makeParameters() {
     {"nebula.dust", "grid", P::String, false, k_any, "density", false, "",
      "grid name inside the file", {}, DD_TEXT(s.nebula.dust.grid)},
 
-    {"nebula.dust.box", "origin", P::Vec3, false, k_any, "[-5, -5, -5]", false, "pc",
+    {"nebula.dust.box", "origin", P::Vec3, false, k_world, "[-5, -5, -5]", false, "pc",
      "minimum corner of the dust box", {}, DD_VEC(s.nebula.dust.box.origin)},
-    {"nebula.dust.box", "size", P::Vec3, false, k_positive, "[10, 10, 10]", false, "pc",
+    {"nebula.dust.box", "size", P::Vec3, false, k_length, "[10, 10, 10]", false, "pc",
      "extent of the dust box along x, y, z", {}, DD_VEC(s.nebula.dust.box.size)},
 
     {"nebula.dust.generator", "resolution", P::Integer, false, closed(8, 2048), "128", false,
@@ -202,7 +212,7 @@ std::vector<ParamDecl> makeParameters() {
     {"nebula.dust.generator", "falloff_length", P::Number, false, k_positive, "0.2", false,
      "half-extent", "e-folding length of the density beyond the shell", {},
      DD_NUM(s.nebula.dust.generator.falloffLength)},
-    {"nebula.dust.generator", "cloud_direction", P::Vec3, false, k_nonZero, "[0, 0, -1]", false,
+    {"nebula.dust.generator", "cloud_direction", P::Vec3, false, k_direction, "[0, 0, -1]", false,
      "", "direction from the centre toward the dense far-side cloud", {},
      DD_VEC(s.nebula.dust.generator.cloudDirection)},
     {"nebula.dust.generator", "cloud_distance", P::Number, false, k_nonNegative, "0.45", false,
@@ -242,18 +252,18 @@ std::vector<ParamDecl> makeParameters() {
     {"nebula.emission", "strength", P::Number, true, k_nonNegative, "1", false, "1/pc",
      "factor on the grid's values: scene-linear radiance per pc", {},
      DD_NUM(s.nebula.emission.strength)},
-    {"nebula.emission", "color", P::Color, true, k_nonNegative, "[1, 1, 1]", false, "",
+    {"nebula.emission", "color", P::Color, true, k_colour, "[1, 1, 1]", false, "",
      "linear RGB tint of the emission", {}, DD_VEC(s.nebula.emission.color)},
-    {"nebula.emission.box", "origin", P::Vec3, false, k_any, "", false, "pc",
+    {"nebula.emission.box", "origin", P::Vec3, false, k_world, "", false, "pc",
      "minimum corner of the emission box (default: the dust box)", {},
      DD_VEC(s.nebula.emission.box.origin)},
-    {"nebula.emission.box", "size", P::Vec3, false, k_positive, "", false, "pc",
+    {"nebula.emission.box", "size", P::Vec3, false, k_length, "", false, "pc",
      "extent of the emission box (default: the dust box)", {},
      DD_VEC(s.nebula.emission.box.size)},
 
     {"stars", "name", P::String, false, k_any, "", true, "",
      "the star's name, unique in the show", {}, DD_TEXT(s.stars[i].name)},
-    {"stars", "position", P::Vec3, true, k_any, "[0, 0, 0]", false, "pc",
+    {"stars", "position", P::Vec3, true, k_world, "[0, 0, 0]", false, "pc",
      "star position in the world", {}, DD_VEC(s.stars[i].position)},
     {"stars", "luminosity", P::Number, true, k_positive, "1", false, "L_sun",
      "bolometric luminosity in solar luminosities", {}, DD_NUM(s.stars[i].luminosity)},
@@ -263,7 +273,7 @@ std::vector<ParamDecl> makeParameters() {
     {"stars", "spectral_type", P::Enum, false, k_any, "", false, "",
      "main-sequence type instead of temperature (Pecaut & Mamajek 2013)", spectralTypeNames(),
      DD_SPECIAL},
-    {"stars", "color", P::Color, true, k_nonNegative, "", false, "",
+    {"stars", "color", P::Color, true, k_colour, "", false, "",
      "explicit linear RGB instead of temperature; multiplies the luminosity", {},
      DD_VEC(s.stars[i].rgb)},
 

@@ -9,6 +9,7 @@
 #include "yaml_document.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -107,6 +108,23 @@ std::string suggestKey(const std::string& word, const std::vector<std::string>& 
     return {};
 }
 
+// A value as quoted in a message: at most 60 characters, so that a 1 MB scalar does not become a
+// 1 MB message (InputError escapes control characters, so a block scalar stays on one line).
+std::string shown(std::string_view text) {
+    constexpr std::size_t k_max = 60;
+    if (text.size() <= k_max) return std::string(text);
+    return std::string(text.substr(0, k_max - 3)) + "...";
+}
+
+// q / |q| without overflow or underflow: scaled by its largest component first, so that
+// {w: 1e308} is the identity rotation and {w: 5e-324} too (|q| itself would be inf or 0).
+// Nothing for the zero quaternion, which is no rotation.
+std::optional<glm::dquat> unitQuaternion(const glm::dquat& q) {
+    const double m = std::max({std::abs(q.w), std::abs(q.x), std::abs(q.y), std::abs(q.z)});
+    if (!(m > 0.0) || !std::isfinite(m)) return std::nullopt;
+    return glm::normalize(q / m);
+}
+
 std::string quoteList(const std::vector<std::string>& names) {
     std::string s;
     for (std::size_t i = 0; i < names.size(); ++i) s += (i ? ", " : "") + names[i];
@@ -162,11 +180,17 @@ private:
         errno = 0;
         const double v = std::strtod(s.c_str(), &end);
         if (s.empty() || end != s.c_str() + s.size()) {
-            error(n, "'" + path + "' must be a number, not '" + s + "'");
+            error(n, "'" + path + "' must be a number, not '" + shown(s) + "'");
             return false;
         }
-        if (!std::isfinite(v) || errno == ERANGE) {
-            error(n, "'" + path + "' (" + s + ") must be a finite number");
+        // strtod sets ERANGE on overflow (then v is infinite) and on underflow, where v is the
+        // nearest double (5e-324 is the smallest subnormal, a finite number like any other).
+        if (!std::isfinite(v) && errno == ERANGE) {
+            error(n, "'" + path + "' (" + shown(s) + ") is too large (doubles end near 1.8e308)");
+            return false;
+        }
+        if (!std::isfinite(v)) {
+            error(n, "'" + path + "' (" + shown(s) + ") must be a finite number");
             return false;
         }
         out = v;
@@ -183,7 +207,7 @@ private:
         errno = 0;
         const long long v = std::strtoll(s.c_str(), &end, 10);
         if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE) {
-            error(n, "'" + path + "' must be an integer, not '" + s + "'");
+            error(n, "'" + path + "' must be an integer, not '" + shown(s) + "'");
             return false;
         }
         out = v;
@@ -226,8 +250,8 @@ private:
             const std::string key = it->first.Scalar();
             const auto pos = std::find(names.begin(), names.end(), key);
             if (pos == names.end()) {
-                error(it->first,
-                      "unknown key '" + key + "' in '" + path + "'" + didYouMean(key, names));
+                error(it->first, "unknown key '" + shown(key) + "' in '" + path + "'" +
+                                     didYouMean(key, names));
                 ok = false;
                 continue;
             }
@@ -255,8 +279,9 @@ private:
             }
         }
         const std::string text = n.IsScalar() ? n.Scalar() : std::string();
-        error(n, "'" + path + "' must be one of " + quoteList(choices) +
-                     (n.IsScalar() ? ", not '" + text + "'" + didYouMean(text, choices) : ""));
+        error(n,
+              "'" + path + "' must be one of " + quoteList(choices) +
+                  (n.IsScalar() ? ", not '" + shown(text) + "'" + didYouMean(text, choices) : ""));
         return false;
     }
     bool parseTemperature(const yaml::Node& n, const std::string& path, double& out) {
@@ -279,13 +304,13 @@ private:
         const std::string text = n.IsScalar() ? n.Scalar() : std::string();
         error(n, "'" + path + "' must be a temperature in K or a spectral type (" +
                      quoteList(types) + ")" +
-                     (n.IsScalar() ? ", not '" + text + "'" + didYouMean(text, types) : ""));
+                     (n.IsScalar() ? ", not '" + shown(text) + "'" + didYouMean(text, types) : ""));
         return false;
     }
 
     // ---- ranges ----
     void rangeError(const ParamDecl& d, const yaml::Node& n, const std::string& path) {
-        error(n, "'" + path + "' (" + n.Scalar() + ") must be " + d.range.describe());
+        error(n, "'" + path + "' (" + shown(n.Scalar()) + ") must be " + d.range.describe());
     }
     bool checkNumber(const ParamDecl& d, const yaml::Node& n, const std::string& path, double v) {
         if (d.range.contains(v)) return true;
@@ -306,12 +331,13 @@ private:
         }
         return true;
     }
-    bool checkQuat(const yaml::Node& n, const std::string& path, const glm::dquat& q) {
-        const double len = glm::length(q);
-        if (!(len > 1e-12) || !std::isfinite(len)) {
+    bool checkQuat(const yaml::Node& n, const std::string& path, glm::dquat& q) {
+        const std::optional<glm::dquat> unit = unitQuaternion(q);
+        if (!unit) {
             error(n, "'" + path + "' must not be the zero quaternion");
             return false;
         }
+        q = *unit;
         return true;
     }
 
@@ -390,8 +416,8 @@ private:
                 progressNode = it->second;
                 hasProgress = true;
             } else {
-                error(it->first,
-                      "unknown key '" + k + "' in '" + path + "'" + suggestKey(k, curveKeys));
+                error(it->first, "unknown key '" + shown(k) + "' in '" + path + "'" +
+                                     suggestKey(k, curveKeys));
                 ok = false;
             }
         }
@@ -433,8 +459,8 @@ private:
                 } else if (k == "interp") {
                     interp = parseInterp(it->second, kp + ".interp", dflt);
                 } else {
-                    error(it->first,
-                          "unknown key '" + k + "' in '" + kp + "'" + suggestKey(k, keyKeys));
+                    error(it->first, "unknown key '" + shown(k) + "' in '" + kp + "'" +
+                                         suggestKey(k, keyKeys));
                     keyOk = false;
                 }
             }
@@ -453,11 +479,12 @@ private:
                 continue;
             }
             if (prev && !(time->seconds > prev->seconds)) {
-                const std::string prevText = prev->field == time->field ? prev->node.Scalar()
+                const std::string prevText = prev->field == time->field ? shown(prev->node.Scalar())
                                              : prev->field == "frame"
-                                                 ? "frame " + prev->node.Scalar()
-                                                 : prev->node.Scalar() + " s";
-                error(time->node, "'" + kp + "." + time->field + "' (" + time->node.Scalar() +
+                                                 ? "frame " + shown(prev->node.Scalar())
+                                                 : shown(prev->node.Scalar()) + " s";
+                error(time->node, "'" + kp + "." + time->field + "' (" +
+                                      shown(time->node.Scalar()) +
                                       ") must be later than the previous key (" + prevText + ")");
                 ok = false;
                 continue;
@@ -661,7 +688,7 @@ private:
             }
             const std::string k = it->first.Scalar();
             if (seen.count(k)) {
-                error(it->first, "duplicate key '" + k + "' " + in + " (first at line " +
+                error(it->first, "duplicate key '" + shown(k) + "' " + in + " (first at line " +
                                      std::to_string(seen[k]) + ")");
                 continue;
             }
@@ -687,7 +714,7 @@ private:
                 }
                 continue;
             }
-            error(it->first, "unknown key '" + k + "' " + in + suggestKey(k, keys));
+            error(it->first, "unknown key '" + shown(k) + "' " + in + suggestKey(k, keys));
         }
         for (const ParamDecl& d : parameters()) {
             if (d.section == section && d.required && !seen.count(std::string(d.key)))
@@ -772,13 +799,16 @@ void Parser::finish() {
     } else if (end && specials.count("show.frame_end")) {
         info.lastFrame = specials["show.frame_end"].integer;
         if (info.lastFrame < info.firstFrame)
-            error(*end, "'show.frame_end' (" + end->Scalar() +
+            error(*end, "'show.frame_end' (" + shown(end->Scalar()) +
                             ") must not be before 'show.frame_start' (" +
                             std::to_string(info.firstFrame) + ")");
     } else if (duration && specials.count("show.duration")) {
         const double frames = std::round(specials["show.duration"].number * info.fps);
-        if (frames > 1e15)
-            error(*duration, "'show.duration' (" + duration->Scalar() + ") is too long");
+        if (!(double(info.firstFrame) + frames - 1.0 <= double(scene::k_maxFrame)))
+            error(*duration, "'show.duration' (" + shown(duration->Scalar()) + ") at " +
+                                 shown(given("show.fps") ? given("show.fps")->Scalar() : "30") +
+                                 " fps ends after frame " + std::to_string(scene::k_maxFrame) +
+                                 ", the last a show may have");
         else
             info.lastFrame =
                 info.firstFrame + std::max<std::int64_t>(1, static_cast<std::int64_t>(frames)) - 1;
@@ -786,11 +816,8 @@ void Parser::finish() {
         error(*given("show"), "'show' needs 'duration' (seconds) or 'frame_end'");
     }
     if (given("show.name")) {
-        if (info.name.empty())
-            error(*given("show.name"), "'show.name' must not be empty");
-        else if (info.name.find_first_of("/\\") != std::string::npos)
-            error(*given("show.name"),
-                  "'show.name' (" + info.name + ") must not contain '/' or '\\' (it names files)");
+        if (const std::string err = scene::checkShowName(info.name); !err.empty())
+            error(*given("show.name"), "'show.name' (" + shown(info.name) + ") " + err);
     }
 
     // camera: look_at or orientation.
@@ -847,10 +874,36 @@ void Parser::finish() {
         if (given(p + ".color")) star.colorMode = scene::StarColorMode::Rgb;
     }
 
-    // output.pattern.
+    // background.file: checked now, not when the first frame is rendered.
+    if (const yaml::Node* n = given("background.file"); n && !base.background.file.empty()) {
+        const std::filesystem::path p = base.background.file;
+        std::string ext = p.extension().string();
+        for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+        std::error_code ec;
+        if (ext != ".exr" && ext != ".png" && ext != ".tif" && ext != ".tiff")
+            error(*n, "'background.file' (" + shown(n->Scalar()) +
+                          ") must be an EXR, PNG or TIFF image (.exr, .png, .tif, .tiff)");
+        else if (!std::filesystem::is_regular_file(p, ec))
+            error(*n, "'background.file' (" + shown(n->Scalar()) + ") " +
+                          (std::filesystem::exists(p, ec) ? "is not a regular file"
+                                                          : "does not exist") +
+                          " (looked for " + p.generic_string() + ")");
+    }
+
+    // output.directory: relative to the show's folder (docs/show-format.md "Output file names").
+    if (const yaml::Node* n = given("output.directory"); n && n->IsScalar()) {
+        if (std::filesystem::path(n->Scalar()).is_absolute())
+            error(*n, "'output.directory' (" + shown(n->Scalar()) +
+                          ") must be relative to the show file's folder; give an absolute folder "
+                          "on the command line (dustdome render --out DIR)");
+    }
+
+    // output.pattern: well formed and, with the show's name in it, a path inside the folder.
     if (const yaml::Node* n = given("output.pattern")) {
-        const std::string err = scene::checkFramePattern(base.output.pattern);
-        if (!err.empty()) error(*n, "'output.pattern' (" + base.output.pattern + ") " + err);
+        std::string err = scene::checkFramePattern(base.output.pattern);
+        if (err.empty() && scene::checkShowName(info.name).empty())
+            err = scene::checkFramePath(base.output, info.name);
+        if (!err.empty()) error(*n, "'output.pattern' (" + shown(base.output.pattern) + ") " + err);
     }
 }
 
@@ -871,7 +924,7 @@ Show& Show::operator=(Show&&) noexcept = default;
 Show::~Show() = default;
 
 Show Show::load(const std::filesystem::path& file) {
-    const std::string text = readFile(file);
+    const std::string text = readFile(file, k_maxShowFileBytes);
     return parse(text, file.generic_string(), file.parent_path());
 }
 

@@ -87,14 +87,21 @@ Document::Document(std::string_view text) {
     std::vector<Open> stack;
     std::map<std::string, const NodeData*> anchors;
     bool done = false;
+    std::size_t expandedTotal = 0;  // the document's nodes, every alias counted as its tree
 
-    auto attach = [&](const NodeData* d) {
+    auto attach = [&](const NodeData* d, const yaml_mark_t& at) {
         const Node n(d);
+        expandedTotal += d->expanded;
+        if (expandedTotal > k_maxExpandedNodes)
+            throw ParseError{toPosition(at), "the document expands to more than " +
+                                                 std::to_string(k_maxExpandedNodes) +
+                                                 " nodes (aliases naming large trees?)"};
         if (stack.empty()) {
             if (!m_root) m_root = n;
             return;
         }
         Open& top = stack.back();
+        top.node->expanded += d->expanded;
         if (top.node->kind == Kind::Sequence) {
             top.node->items.push_back(n);
         } else if (!top.haveKey) {
@@ -131,32 +138,47 @@ Document::Document(std::string_view text) {
                                     e.data.scalar.length);
                 }
                 anchor(e.data.scalar.anchor, &d);
-                attach(&d);
+                attach(&d, e.start_mark);
                 break;
             }
             case YAML_SEQUENCE_START_EVENT:
             case YAML_MAPPING_START_EVENT: {
+                if (stack.size() >= k_maxDepth)
+                    throw ParseError{toPosition(e.start_mark), "lists and maps nest deeper than " +
+                                                                   std::to_string(k_maxDepth) +
+                                                                   " levels"};
                 NodeData& d = m_nodes.emplace_back();
                 d.mark = toPosition(e.start_mark);
                 d.kind = e.type == YAML_SEQUENCE_START_EVENT ? Kind::Sequence : Kind::Map;
                 anchor(e.type == YAML_SEQUENCE_START_EVENT ? e.data.sequence_start.anchor
                                                            : e.data.mapping_start.anchor,
                        &d);
-                attach(&d);
+                attach(&d, e.start_mark);
                 stack.push_back({&d});
                 break;
             }
             case YAML_SEQUENCE_END_EVENT:
-            case YAML_MAPPING_END_EVENT:
+            case YAML_MAPPING_END_EVENT: {
+                // The finished node's size joins its parent's, which counted it as 1 when it
+                // started (the total counted each of its children as they came).
+                const std::size_t size = stack.back().node->expanded;
                 stack.pop_back();
+                if (!stack.empty()) stack.back().node->expanded += size - 1;
                 break;
+            }
             case YAML_ALIAS_EVENT: {
                 const auto it = anchors.find(reinterpret_cast<const char*>(e.data.alias.anchor));
                 if (it == anchors.end())
                     throw ParseError{toPosition(e.start_mark),
                                      std::string("unknown alias '*") +
                                          reinterpret_cast<const char*>(e.data.alias.anchor) + "'"};
-                attach(it->second);
+                for (const Open& o : stack)
+                    if (o.node == it->second)  // a tree containing itself has no end
+                        throw ParseError{toPosition(e.start_mark),
+                                         std::string("alias '*") +
+                                             reinterpret_cast<const char*>(e.data.alias.anchor) +
+                                             "' names a node that contains it"};
+                attach(it->second, e.start_mark);
                 break;
             }
             case YAML_DOCUMENT_END_EVENT:

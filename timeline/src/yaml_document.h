@@ -63,12 +63,23 @@ struct NodeData {
     Position mark;
     std::vector<Node> items;                   // Sequence
     std::vector<std::pair<Node, Node>> pairs;  // Map
+    std::size_t expanded = 1;                  // nodes in this tree, aliases expanded
 };
+
+// Limits that keep a hostile document cheap (issue 18): libyaml's time grows with the square of
+// the nesting depth (10^5 nested brackets took 25-50 s), and aliases let a small file stand for a
+// huge tree ("billion laughs"), which the show parser would walk node by node. A show file
+// nests about 6 deep and has no aliases that expand it much.
+inline constexpr std::size_t k_maxDepth = 256;
+// Nodes as the show parser sees them, every alias counted as the whole tree it names: a 10 MB
+// show of keyframes has about 1.5 million.
+inline constexpr std::size_t k_maxExpandedNodes = 4'000'000;
 
 // Owns the nodes; Nodes stay valid while the Document lives.
 class Document {
 public:
-    // Parses the first document of `text`; throws ParseError.
+    // Parses the first document of `text`; throws ParseError, also when the document nests
+    // deeper than k_maxDepth or its aliases expand it beyond k_maxExpandedNodes.
     explicit Document(std::string_view text);
     Node root() const { return m_root; }
 

@@ -76,5 +76,24 @@ TEST(Cli, EvalRefusesFramesOutsideTheShow) {
         << r.out;
 }
 
+TEST(Cli, EvalRefusesATimeThatIsNotANumber) {
+    // `eval --time nan` printed a scene at time NaN with exit status 0.
+    for (const char* t : {"nan", "inf", "-inf"}) {
+        const CommandResult r = run(std::string("eval shows/default.yaml --time ") + t);
+        EXPECT_EQ(r.status, 1) << t;
+        EXPECT_EQ(r.out, std::string("dustdome: error: --time must be a finite number of seconds "
+                                     "(got ") +
+                             (t[0] == '-' ? "-inf" : t) + ")\n")
+            << t;
+    }
+}
+
+TEST(Cli, ValidateRefusesFilesThatAreNotRegularFiles) {
+    // A FIFO would block the reader for ever; /dev/zero would be read until memory ran out.
+    const CommandResult z = run("validate /dev/zero");
+    EXPECT_EQ(z.status, 1);
+    EXPECT_EQ(z.out, "cannot read '/dev/zero': it is a character device, not a regular file\n");
+}
+
 }  // namespace
 }  // namespace dustdome::timeline

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include "dustdome/testing/scratch.h"
+
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
 
@@ -275,11 +277,16 @@ TEST(Docs, ShowFormatIsCurrentAndItsExampleValidates) {
 namespace dustdome::timeline {
 namespace {
 TEST(Show, BackgroundKeysResolveTheFileAgainstTheShowFolder) {
+    // The file must exist when the show is loaded (issue 18: validate did not check it).
+    const dustdome::testing::Scratch scratch("timeline", "background");
+    std::filesystem::create_directories(scratch.dir / "sky");
+    writeFileAtomically(scratch.dir / "sky" / "stars.exr", "");
     const Show show = Show::parse(
-        "show: {name: t, duration: 1}\nbackground: {file: sky/stars.exr, exposure: -2, rotation: 45}\n",
-        "test.yaml", "/shows/here");
+        "show: {name: t, duration: 1}\nbackground: {file: sky/stars.exr, exposure: -2, rotation: "
+        "45}\n",
+        "test.yaml", scratch.dir);
     const scene::SceneState s = show.evaluateFrame(0);
-    EXPECT_EQ(s.background.file, "/shows/here/sky/stars.exr");
+    EXPECT_EQ(s.background.file, (scratch.dir / "sky" / "stars.exr").generic_string());
     EXPECT_DOUBLE_EQ(s.background.exposure, -2.0);
     EXPECT_DOUBLE_EQ(s.background.rotationDeg, 45.0);
     EXPECT_EQ(parseShow("show: {name: t, duration: 1}\n").evaluateFrame(0).background.file, "");

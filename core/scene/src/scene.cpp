@@ -3,6 +3,7 @@
 #include "dustdome/base/check.h"
 
 #include <cstdio>
+#include <vector>
 
 namespace dustdome::scene {
 
@@ -42,6 +43,18 @@ std::string_view toString(ExrPixelType t) {
 }
 
 namespace {
+// The '/'-separated components of a relative path ("a//b" has an empty one).
+std::vector<std::string_view> components(std::string_view path) {
+    std::vector<std::string_view> out;
+    std::size_t start = 0;
+    for (;;) {
+        const std::size_t slash = path.find('/', start);
+        out.push_back(path.substr(start, slash - start));
+        if (slash == std::string_view::npos) return out;
+        start = slash + 1;
+    }
+}
+
 // Calls onText for literal runs and onField(name, width) for each {name} or {name:0Nd}.
 // Returns an error description, or "" when the pattern is well formed.
 template <class Text, class Field>
@@ -90,8 +103,38 @@ std::string checkFramePattern(std::string_view pattern) {
         [&](std::string_view name, int) { hasFrame |= name == "frame"; });
     if (!err.empty()) return err;
     if (!hasFrame) return "needs a {frame} placeholder so that frames get distinct names";
-    if (pattern.find('/') != std::string_view::npos && pattern.find("..") != std::string_view::npos)
-        return "must not leave the output directory ('..')";
+    if (!pattern.empty() && pattern.front() == '/')
+        return "must be relative to the output folder, not an absolute path";
+    if (pattern.find('\\') != std::string_view::npos)
+        return "must not contain '\\' (use '/' for subfolders)";
+    for (std::string_view c : components(pattern))
+        if (c == "..") return "must not leave the output folder (a '..' component)";
+    return {};
+}
+
+std::string checkShowName(std::string_view name) {
+    if (name.empty()) return "must not be empty";
+    if (name == "." || name == "..") return "must not be '.' or '..' (it names files)";
+    if (name.find_first_of("/\\") != std::string_view::npos)
+        return "must not contain '/' or '\\' (it names files)";
+    for (const char c : name)
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+            return "must not contain control characters (it names files)";
+    return {};
+}
+
+std::string checkFramePath(const Output& output, std::string_view showName) {
+    // Only {show} varies between shows; {frame} gives digits and a sign, {ext} "exr" or "png",
+    // none of which can make or join a '..' component. One frame per format checks them all.
+    for (const ImageFormat f : {ImageFormat::Exr, ImageFormat::Png}) {
+        const std::string path = framePath(output, showName, 0, f);
+        if (!path.empty() && path.front() == '/')
+            return "gives the absolute path '" + path + "'; frames must stay in the output folder";
+        for (std::string_view c : components(path))
+            if (c.empty() || c == "." || c == "..")
+                return "gives the path '" + path + "', whose component '" + std::string(c) +
+                       "' is not a file or folder name; frames must stay in the output folder";
+    }
     return {};
 }
 

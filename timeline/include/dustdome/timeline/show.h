@@ -28,10 +28,16 @@ private:
     std::string m_all;
 };
 
+// Show files larger than this are refused before they are parsed: a show of 10,000 keyframes is
+// about 0.6 MiB, and every file up to this size is accepted or refused in well under a second
+// (docs/show-format.md "Limits").
+inline constexpr std::uint64_t k_maxShowFileBytes = std::uint64_t{64} << 20;
+
 class Show {
 public:
     // Reads and validates a show file; relative paths inside it resolve against its folder.
-    // Throws ShowError listing every problem found, or dustdome::Error if the file is unreadable.
+    // Throws ShowError listing every problem found, or dustdome::Error if the file is unreadable
+    // (not a regular file, larger than k_maxShowFileBytes).
     static Show load(const std::filesystem::path& file);
     // The same from text; `fileName` is what error messages print, `baseDir` resolves paths.
     static Show parse(std::string_view text, std::string fileName,

@@ -150,12 +150,27 @@ std::string_view toString(QualityPreset q);
 std::string_view toString(ImageFormat f);  // also the file extension
 std::string_view toString(ExrPixelType t);
 
+// The largest frame number: frames are stamped into EXR files as an int attribute
+// (sequence/frames.h), so that a frame's stamp always names it.
+inline constexpr std::int64_t k_maxFrame = 2147483647;
+
 // The file name of a frame: output.pattern with its placeholders replaced (no directory).
 // The pattern must have been checked by checkFramePattern.
 std::string framePath(const Output& output, std::string_view showName, std::int64_t frame,
                       ImageFormat format);
 
-// Checks a pattern; returns an empty string if it is valid, otherwise what is wrong with it.
+// Checks a pattern; returns an empty string if it is valid, otherwise what is wrong with it:
+// malformed placeholders, no {frame}, or a path that could leave the output folder (an absolute
+// pattern, a '..' component, a backslash).
 std::string checkFramePattern(std::string_view pattern);
+
+// Checks a show's name, which is one file-name component in frame paths ({show}): not empty,
+// not '.' or '..', no '/', '\', control characters or NUL. Empty when valid, else what is wrong.
+std::string checkShowName(std::string_view name);
+
+// Checks the frame paths of a checked pattern with the show's name filled in: every one must be
+// a relative path with no empty, '.' or '..' component, so that it stays inside the output
+// folder whatever the placeholders hold. Empty when valid, else what is wrong.
+std::string checkFramePath(const Output& output, std::string_view showName);
 
 }  // namespace dustdome::scene

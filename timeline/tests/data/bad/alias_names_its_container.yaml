@@ -1,0 +1,4 @@
+show: {name: loop, duration: 2}
+stars: &s
+  - {name: a}
+  - *s

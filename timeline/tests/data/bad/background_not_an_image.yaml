@@ -1,0 +1,2 @@
+show: {name: sky, duration: 2}
+background: {file: sky.jpg}

@@ -1,0 +1,1 @@
+show: {name: long, fps: 60, duration: 1e9}

@@ -1,0 +1,1 @@
+show: {name: "two\nlines", duration: 2}

@@ -1,0 +1,3 @@
+show: {name: ".", duration: 2}
+output:
+  pattern: "{show}{show}/x{frame}.{ext}"

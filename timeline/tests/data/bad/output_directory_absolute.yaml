@@ -1,0 +1,3 @@
+show: {name: abs, duration: 2}
+output:
+  directory: /usr/lib

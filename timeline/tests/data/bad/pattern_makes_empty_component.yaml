@@ -1,0 +1,3 @@
+show: {name: gap, duration: 2}
+output:
+  pattern: "{show}//{frame}.{ext}"

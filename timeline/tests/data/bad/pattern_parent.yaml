@@ -1,0 +1,3 @@
+show: {name: up, duration: 2}
+output:
+  pattern: "frames/../../{show}.{frame}.{ext}"
