@@ -16,3 +16,11 @@ set_tests_properties(Still.RendersEveryViewOfTheDefaultShow PROPERTIES LABELS "i
 add_test(NAME Bench.RenderQuickPrintsThePapersTableAndBothReferenceKernels
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_render_test.sh $<TARGET_FILE:dustdome>)
 set_tests_properties(Bench.RenderQuickPrintsThePapersTableAndBothReferenceKernels PROPERTIES LABELS "integration;gl" TIMEOUT 300)
+
+# dustdome render against clumsy and hostile use (issue 18): the whole render's memory budget,
+# two renders of one folder kept apart, what a SIGKILL leaves cleaned up, no writes outside the
+# output folder.
+add_test(NAME Hostile.RenderRefusesCleansUpAndStaysInItsFolder
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hostile_render_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/hostile_render_test)
+set_tests_properties(Hostile.RenderRefusesCleansUpAndStaysInItsFolder PROPERTIES LABELS "integration;gl" TIMEOUT 300)

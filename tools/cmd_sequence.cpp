@@ -8,6 +8,7 @@
 #include "dustdome/sequence/frame_bench.h"
 #include "dustdome/sequence/sequence.h"
 #include "dustdome/timeline/show.h"
+#include "dustdome/volumes/grid.h"
 
 #include <cstdio>
 #include <memory>
@@ -38,6 +39,7 @@ struct RenderArgs {
     std::string ocio;
     int size = 0;
     int faceSize = 0;
+    double memoryBudgetGiB = 0;
     bool resume = false, floatExr = false, png = false, contactSheet = false, cpu = false,
          quiet = false;
 };
@@ -58,6 +60,8 @@ void runRender(const RenderArgs& a, CommandContext& ctx) {
     o.quiet = a.quiet;
     o.faceSize = a.faceSize;
     if (!a.ocio.empty()) o.ocio = a.ocio;
+    if (a.memoryBudgetGiB > 0)
+        volumes::MemoryBudget::setSystem(std::uint64_t(a.memoryBudgetGiB * 1073741824.0));
 
     sequence::installStopHandlers();
     const sequence::SequenceReport r = sequence::renderSequence(show, o);
@@ -96,6 +100,10 @@ void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
         ->check(CLI::Range(16, 16384));
     r->add_option("--face-size", a->faceSize, "cube face size (default: full resolution for the dome)")
         ->check(CLI::Range(1, 16384));
+    r->add_option("--memory-budget", a->memoryBudgetGiB,
+                  "refuse a render needing more memory than this, in GiB (default: half the "
+                  "physical memory; docs/rendering-shows.md)")
+        ->check(CLI::PositiveNumber);
     r->add_flag("--resume", a->resume, "skip frames whose files are complete and valid; redo the rest");
     r->add_flag("--float", a->floatExr, "32-bit float EXR instead of half");
     r->add_flag("--png", a->png, "also write display-referred PNG previews");

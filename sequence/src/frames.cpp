@@ -1,9 +1,15 @@
 #include "dustdome/sequence/frames.h"
 
+#include "dustdome/base/atomic_file.h"
+#include "dustdome/base/contained.h"
 #include "dustdome/base/error.h"
 #include "dustdome/base/hash.h"
+#include "dustdome/fisheye/domemaster.h"
 #include "dustdome/image/png.h"
 #include "dustdome/timeline/show.h"
+#include "dustdome/volumes/generator.h"
+#include "dustdome/volumes/pyramid.h"
+#include "dustdome/volumes/volume_io.h"
 
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
@@ -13,10 +19,22 @@
 #include <ImfStringAttribute.h>
 #include <ImfThreading.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
+#include <cerrno>
 #include <charconv>
+#include <chrono>
 #include <cinttypes>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <limits>
+#include <optional>
 #include <set>
 #include <system_error>
 
@@ -77,22 +95,62 @@ std::vector<FrameRange> parseFrameRanges(std::string_view spec) {
     return out;
 }
 
-std::vector<std::int64_t> selectFrames(const std::vector<FrameRange>& ranges, std::int64_t showFirst,
-                                       std::int64_t showLast) {
-    if (ranges.empty()) {
-        std::vector<std::int64_t> all;
-        for (std::int64_t f = showFirst; f <= showLast; ++f) all.push_back(f);
-        return all;
+std::vector<FrameRange> rangesOf(const std::vector<std::int64_t>& sorted) {
+    std::vector<FrameRange> out;
+    for (const std::int64_t f : sorted) {
+        if (!out.empty() && f <= out.back().last + 1)
+            out.back().last = std::max(out.back().last, f);
+        else
+            out.push_back({f, f});
     }
-    std::set<std::int64_t> frames;
+    return out;
+}
+
+std::string toString(const std::vector<FrameRange>& ranges) {
+    std::string s;
     for (const FrameRange& r : ranges) {
+        if (!s.empty()) s += ',';
+        s += std::to_string(r.first);
+        if (r.last != r.first) s += "-" + std::to_string(r.last);
+    }
+    return s;
+}
+
+std::vector<std::int64_t> selectFrames(const std::vector<FrameRange>& ranges,
+                                       std::int64_t showFirst, std::int64_t showLast) {
+    for (const FrameRange& r : ranges)
         if (r.first < showFirst || r.last > showLast)
             throw Error("--frames " + std::to_string(r.first) + "-" + std::to_string(r.last) +
                         " reaches outside the show's frames " + std::to_string(showFirst) + "-" +
                         std::to_string(showLast));
-        for (std::int64_t f = r.first; f <= r.last; ++f) frames.insert(f);
+    // Merged and counted before any frame is listed: the ranges lie inside the show, whose
+    // frames fit 31 bits (scene::k_maxFrame), so no count overflows.
+    std::vector<FrameRange> merged =
+        ranges.empty() ? std::vector<FrameRange>{{showFirst, showLast}} : ranges;
+    std::sort(merged.begin(), merged.end(),
+              [](const FrameRange& a, const FrameRange& b) { return a.first < b.first; });
+    std::vector<FrameRange> disjoint;
+    for (const FrameRange& r : merged) {
+        if (!disjoint.empty() && r.first <= disjoint.back().last + 1)
+            disjoint.back().last = std::max(disjoint.back().last, r.last);
+        else
+            disjoint.push_back(r);
     }
-    return {frames.begin(), frames.end()};
+    std::int64_t count = 0;
+    for (const FrameRange& r : disjoint) count += r.last - r.first + 1;
+    if (count > k_maxFramesPerRender)
+        throw Error((ranges.empty()
+                         ? "the show has " + std::to_string(count) + " frames (" +
+                               std::to_string(showFirst) + "-" + std::to_string(showLast) + ")"
+                         : "--frames " + toString(disjoint) + " selects " + std::to_string(count) +
+                               " frames") +
+                    ", more than one render takes (" + std::to_string(k_maxFramesPerRender) +
+                    "); render it in parts with --frames, or with dustdome farm");
+    std::vector<std::int64_t> frames;
+    frames.reserve(std::size_t(count));
+    for (const FrameRange& r : disjoint)
+        for (std::int64_t f = r.first; f <= r.last; ++f) frames.push_back(f);
+    return frames;
 }
 
 fs::path SequenceLayout::frameFile(std::int64_t frame, scene::ImageFormat format) const {
@@ -116,8 +174,13 @@ SequenceLayout sequenceLayout(const timeline::Show& show, const OutputSettings& 
     l.output = state.output;
     l.directory = settings.directory.empty() ? fs::path(state.output.directory) : settings.directory;
     l.pattern = settings.pattern.empty() ? state.output.pattern : settings.pattern;
-    if (const std::string err = scene::checkFramePattern(l.pattern); !err.empty())
-        throw Error("--pattern '" + l.pattern + "' " + err);
+    std::string err = scene::checkFramePattern(l.pattern);
+    if (err.empty()) {
+        scene::Output o = l.output;
+        o.pattern = l.pattern;
+        err = scene::checkFramePath(o, l.showName);
+    }
+    if (!err.empty()) throw Error("--pattern '" + printable(l.pattern) + "' " + err);
     l.formats = {scene::ImageFormat::Exr};
     const bool showPng = std::find(state.output.formats.begin(), state.output.formats.end(),
                                    scene::ImageFormat::Png) != state.output.formats.end();
@@ -247,6 +310,363 @@ std::string_view toString(FrameState s) {
         case FrameState::Invalid: return "invalid";
     }
     return "?";
+}
+
+// ---- Claims ----------------------------------------------------------------------------
+
+namespace {
+
+constexpr const char* k_claimFolder = ".dustdome";
+constexpr const char* k_claimPrefix = "claim-";
+
+std::string hostName() {
+    char buf[256] = {0};
+    if (::gethostname(buf, sizeof buf - 1) != 0 || buf[0] == 0) return "unknown-host";
+    for (char* c = buf; *c; ++c)
+        if (*c == '/' || *c == ' ') *c = '_';
+    return buf;
+}
+
+std::string utcNow() {
+    const std::time_t t = std::time(nullptr);
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    return buf;
+}
+
+// What a claim file says. Format, one item per line: "dustdome render claim", "pid N",
+// "host H", "started T", "contact-sheet yes|no", "frames A-B,C,...".
+struct ClaimText {
+    std::string pid, host, started;
+    bool contactSheet = false;
+    std::vector<FrameRange> frames;
+};
+
+ClaimText parseClaim(const std::string& text) {
+    ClaimText c;
+    std::size_t start = 0;
+    while (start < text.size()) {
+        std::size_t end = text.find('\n', start);
+        if (end == std::string::npos) end = text.size();
+        const std::string_view line(text.data() + start, end - start);
+        const std::size_t space = line.find(' ');
+        const std::string_view key = line.substr(0, space);
+        const std::string_view value =
+            space == std::string_view::npos ? std::string_view{} : line.substr(space + 1);
+        if (key == "pid") c.pid = value;
+        if (key == "host") c.host = value;
+        if (key == "started") c.started = value;
+        if (key == "contact-sheet") c.contactSheet = value == "yes";
+        if (key == "frames" && !value.empty()) {
+            try {
+                c.frames = parseFrameRanges(value);
+            } catch (const Error&) {
+                c.frames = {{std::numeric_limits<std::int64_t>::min(),
+                             std::numeric_limits<std::int64_t>::max()}};  // unreadable: all
+            }
+        }
+        start = end + 1;
+    }
+    return c;
+}
+
+// The first frame in both sorted, disjoint range lists, if any.
+std::optional<std::int64_t> firstShared(const std::vector<FrameRange>& a,
+                                        const std::vector<FrameRange>& b) {
+    std::size_t i = 0, j = 0;
+    while (i < a.size() && j < b.size()) {
+        const std::int64_t lo = std::max(a[i].first, b[j].first);
+        const std::int64_t hi = std::min(a[i].last, b[j].last);
+        if (lo <= hi) return lo;
+        if (a[i].last < b[j].last)
+            ++i;
+        else
+            ++j;
+    }
+    return std::nullopt;
+}
+
+std::vector<FrameRange> sortedDisjoint(std::vector<FrameRange> r) {
+    std::sort(r.begin(), r.end(),
+              [](const FrameRange& a, const FrameRange& b) { return a.first < b.first; });
+    std::vector<FrameRange> out;
+    for (const FrameRange& x : r) {
+        if (!out.empty() && x.first <= out.back().last)
+            out.back().last = std::max(out.back().last, x.last);
+        else
+            out.push_back(x);
+    }
+    return out;
+}
+
+bool inRanges(const std::vector<FrameRange>& sorted, std::int64_t f) {
+    const auto it =
+        std::upper_bound(sorted.begin(), sorted.end(), f,
+                         [](std::int64_t v, const FrameRange& r) { return v < r.first; });
+    return it != sorted.begin() && f <= std::prev(it)->last;
+}
+
+}  // namespace
+
+std::optional<std::int64_t> frameOfFile(const SequenceLayout& layout,
+                                        const std::string& relativePath) {
+    // Every run of digits, and every part of one, is a candidate frame number (a digit in the
+    // pattern's text may adjoin {frame}); the candidate is the frame if that frame's file name is
+    // exactly this one.
+    const std::string& p = relativePath;
+    for (std::size_t a = 0; a < p.size();) {
+        if (p[a] < '0' || p[a] > '9') {
+            ++a;
+            continue;
+        }
+        std::size_t b = a;
+        while (b < p.size() && p[b] >= '0' && p[b] <= '9') ++b;
+        for (std::size_t i = a; i < b; ++i)
+            for (std::size_t j = i + 1; j <= b && j - i <= 18; ++j) {
+                std::int64_t f = 0;
+                std::from_chars(p.data() + i, p.data() + j, f);
+                for (const std::int64_t candidate : {f, -f}) {
+                    if (candidate < 0 && (i == 0 || p[i - 1] != '-')) continue;
+                    for (const scene::ImageFormat fmt :
+                         {scene::ImageFormat::Exr, scene::ImageFormat::Png})
+                        if ((layout.frameFile(candidate, fmt).lexically_relative(layout.directory))
+                                .generic_string() == p)
+                            return candidate;
+                }
+            }
+        a = b;
+    }
+    return std::nullopt;
+}
+
+OutputClaim::OutputClaim(const SequenceLayout& layout, const std::vector<std::int64_t>& frames,
+                         bool contactSheet) {
+    const fs::path folder = layout.directory / k_claimFolder;
+    std::error_code ec;
+    fs::create_directories(folder, ec);
+    if (ec) throw Error("cannot create '" + folder.string() + "': " + ec.message());
+    const std::vector<FrameRange> mine = rangesOf(frames);
+    {
+        // Taking a claim is quick; a render that waits longer than this for another to take
+        // its claim has found a lock that is not being released (a hung file system).
+        const FileLock registry(folder / "claims.lock", std::chrono::seconds(30));
+        if (registry.unsupported()) {
+            std::fprintf(stderr,
+                         "dustdome: %s has no file locks: two renders into it are not kept "
+                         "apart\n",
+                         layout.directory.string().c_str());
+        } else if (!registry.held()) {
+            throw Error("cannot lock " + (folder / "claims.lock").string() +
+                        " (another dustdome has held it for 30 s)");
+        }
+        for (const auto& entry : fs::directory_iterator(folder, ec)) {
+            const std::string name = entry.path().filename().string();
+            if (name.rfind(k_claimPrefix, 0) != 0) continue;
+            const int fd = ::open(entry.path().c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+            if (fd < 0) continue;
+            if (::flock(fd, LOCK_EX | LOCK_NB) == 0) {
+                // Nobody holds it: its render is gone. Removed under its own lock and the
+                // registry's, so no render can be taking it at the same time.
+                fs::remove(entry.path(), ec);
+                ::close(fd);
+                continue;
+            }
+            ::close(fd);
+            ClaimText other;
+            try {
+                other = parseClaim(readFile(entry.path(), std::uint64_t{64} << 20));
+            } catch (const Error&) {
+                continue;  // removed between the listing and the read: its render ended
+            }
+            const std::string who = "another dustdome (pid " + other.pid + " on " + other.host +
+                                    ", started " + other.started + "; " + entry.path().string() +
+                                    ")";
+            if (const auto f = firstShared(mine, sortedDisjoint(other.frames)))
+                throw Error("frame " + std::to_string(*f) + " in " + layout.directory.string() +
+                            " is being rendered by " + who +
+                            "; wait for it to finish, or render other --frames");
+            if (contactSheet && other.contactSheet)
+                throw Error(layout.contactSheetFile().string() + " is being written by " + who +
+                            "; render without --contact-sheet, or wait for it to finish");
+        }
+        if (!registry.held()) return;
+        static std::atomic<unsigned> counter{0};
+        m_file = folder / (std::string(k_claimPrefix) + hostName() + "-" +
+                           std::to_string(::getpid()) + "-" + std::to_string(counter++));
+        m_fd = ::open(m_file.c_str(), O_RDWR | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+        if (m_fd < 0 || ::flock(m_fd, LOCK_EX | LOCK_NB) != 0)
+            throw Error("cannot claim frames in " + layout.directory.string() + ": " +
+                        m_file.string() + ": " + std::strerror(errno));
+        const std::string text = "dustdome render claim\npid " + std::to_string(::getpid()) +
+                                 "\nhost " + hostName() + "\nstarted " + utcNow() +
+                                 "\ncontact-sheet " + (contactSheet ? "yes" : "no") + "\nframes " +
+                                 toString(mine) + "\n";
+        if (!writeAll(m_fd, text.data(), text.size()))
+            throw Error("cannot write " + m_file.string() + ": " + std::strerror(errno));
+    }
+
+    // What killed renders left of these frames: their files' temporaries.
+    std::set<fs::path> folders{layout.directory};
+    if (layout.pattern.find('/') != std::string::npos)
+        for (const std::int64_t f : frames)
+            for (const fs::path& file : layout.frameFiles(f)) folders.insert(file.parent_path());
+    const std::string sheet = layout.contactSheetFile().filename().string();
+    for (const fs::path& dir : folders) {
+        for (const auto& entry : fs::directory_iterator(dir, ec)) {
+            const std::optional<std::string> target =
+                atomicTemporaryTarget(entry.path().filename().string());
+            if (!target) continue;
+            const std::string relative = (entry.path().parent_path() / *target)
+                                             .lexically_relative(layout.directory)
+                                             .generic_string();
+            const std::optional<std::int64_t> f = frameOfFile(layout, relative);
+            const bool ours = (f && inRanges(mine, *f)) ||
+                              (contactSheet && dir == layout.directory && *target == sheet);
+            if (ours && fs::remove(entry.path(), ec)) ++m_removed;
+        }
+    }
+}
+
+OutputClaim::~OutputClaim() {
+    if (m_fd < 0) return;
+    std::error_code ec;
+    fs::remove(m_file, ec);  // before the lock is released: no one can take a removed claim
+    ::close(m_fd);
+}
+
+int contactThumbnailSize(std::size_t frames, int domeSize) {
+    const int cols = std::max(1, int(std::ceil(std::sqrt(double(frames)))));
+    return std::min(std::clamp(4096 / cols, 32, 256), domeSize);
+}
+
+// ---- Memory ----------------------------------------------------------------------------
+
+namespace {
+
+// What FrameRenderer builds (frame_renderer.cpp, render/scene_preparer.h): a pyramid of 4 levels
+// (level 0 included, fewer for small grids), stars in passes of 8 on the GPU
+// (gpu_renderer.cpp: a pass packs the dust and 3 stars' depths into one RGBA texture, 4 more
+// into a second, the 8th into a third, all float32).
+constexpr int k_pyramidLevels = 4;
+constexpr std::size_t k_starsPerPass = 8;
+// The process itself: libraries, Mesa, OCIO, the scattering tables (`dustdome info` peaks at
+// 96 MiB; docs/farm.md).
+constexpr std::uint64_t k_processBytes = std::uint64_t{256} << 20;
+
+std::uint64_t add(std::uint64_t a, std::uint64_t b) {
+    return a > UINT64_MAX - b ? UINT64_MAX : a + b;
+}
+std::uint64_t mul(std::uint64_t a, std::uint64_t b) {
+    std::uint64_t r = 0;
+    return __builtin_mul_overflow(a, b, &r) ? UINT64_MAX : r;
+}
+
+}  // namespace
+
+std::uint64_t RenderMemory::total() const {
+    std::uint64_t t = 0;
+    for (const std::uint64_t b :
+         {dust, starDepths, emission, gpuCopies, cubeFaces, domemaster, contactSheet, process})
+        t = add(t, b);
+    return t;
+}
+
+std::string RenderMemory::describe() const {
+    std::string s;
+    auto item = [&](const char* what, std::uint64_t b) {
+        if (b == 0) return;
+        if (!s.empty()) s += ", ";
+        s += std::string(what) + " " + volumes::formatBytes(b);
+    };
+    item("dust and its pyramid", dust);
+    if (!dustSizeKnown)
+        s += (s.empty() ? "" : ", ") + std::string("dust (size unknown until read)");
+    item("star depths", starDepths);
+    item("emission", emission);
+    item("GL textures", gpuCopies);
+    item("cube faces", cubeFaces);
+    item("domemaster", domemaster);
+    item("contact sheet", contactSheet);
+    item("process", process);
+    return s;
+}
+
+RenderMemory estimateRenderMemory(const timeline::Show& show, const RenderMemoryInputs& in) {
+    const scene::SceneState state = show.evaluateFrame(show.firstFrame());
+    RenderMemory m;
+    m.process = k_processBytes;
+
+    // Volumes (DESIGN.md "Illumination", "Multiple scattering"): float32 dust per level, one
+    // float32 depth grid per star per level; level i+1 has ceil(n/2) voxels per axis.
+    const scene::DustSource& dust = state.nebula.dust;
+    std::optional<volumes::GridDims> dims;
+    if (dust.kind == scene::VolumeSourceKind::Generator) {
+        dims = volumes::generatorDims(dust.generator, volumes::Box{dust.box.origin, dust.box.size});
+    } else if (dust.kind == scene::VolumeSourceKind::File) {
+        if (const auto shape = volumes::probeVolume(dust.file)) dims = shape->dims;
+    }
+    m.dustSizeKnown = dims.has_value();
+    std::uint64_t levelVoxels = 0, level0Voxels = 0;
+    if (dims) {
+        const int levels = std::min(k_pyramidLevels, volumes::maxPyramidLevels(*dims));
+        volumes::GridDims d = *dims;
+        level0Voxels = d.voxelCount();
+        for (int i = 0; i < levels; ++i) {
+            levelVoxels = add(levelVoxels, d.voxelCount());
+            d = {(d.nx + 1) / 2, (d.ny + 1) / 2, (d.nz + 1) / 2};
+        }
+    }
+    const std::uint64_t stars = state.stars.size();
+    m.dust = mul(levelVoxels, 4);
+    m.starDepths = mul(mul(levelVoxels, 4), stars);
+    if (state.nebula.emission.kind == scene::VolumeSourceKind::File)
+        if (const auto shape = volumes::probeVolume(state.nebula.emission.file))
+            m.emission = shape->dims.bytes(12);
+    if (in.gpu) {
+        // Per level and pass: 4 channels (dust + 3 stars), 4 more past 3 stars, 1 past 7; the
+        // packing buffer of the largest texture; the emission as RGB float32.
+        const std::uint64_t passes =
+            std::max<std::uint64_t>(1, (stars + k_starsPerPass - 1) / k_starsPerPass);
+        std::uint64_t channels = 0;
+        for (std::uint64_t p = 0; p < passes; ++p) {
+            const std::uint64_t count = std::min<std::uint64_t>(
+                k_starsPerPass, stars - std::min(stars, p * k_starsPerPass));
+            channels += 4 + (count > 3 ? 4 : 0) + (count > 7 ? 1 : 0);
+        }
+        m.gpuCopies =
+            add(add(mul(mul(levelVoxels, 4), channels), mul(level0Voxels, 16)), m.emission);
+    }
+
+    // Images: RGBA float32 (16 B per pixel). The dome: resampled, colour-converted, the preview,
+    // its readback and the encoded file. The faces: 6 of W x W, W = --face-size or the full
+    // resolution 2N/pi (DESIGN.md "Conventions"), with their multires levels (4/3: the sum of
+    // 1/4 per level) and, on the GPU, the march's radiance and transmittance targets of one face
+    // and the cube's texture for the resampler.
+    const int n = in.output.size.value_or(state.dome.size);
+    const fisheye::DomemasterSpec spec{n, state.dome.fovDeg, state.dome.tiltDeg};
+    const std::uint64_t w = in.faceSize > 0 ? std::uint64_t(in.faceSize)
+                                            : std::uint64_t(fisheye::fullResolutionFaceSize(spec));
+    const std::uint64_t face = mul(mul(w, w), 16);
+    m.cubeFaces = mul(face, 8);  // 6 faces x 4/3
+    if (in.gpu) m.cubeFaces = add(m.cubeFaces, add(mul(face, 8) / 3, mul(face, 6)));
+    m.domemaster = mul(mul(std::uint64_t(n) * std::uint64_t(n), 16), 5);
+    if (in.contactSheet) {
+        // One RGB float32 thumbnail per frame, and the sheet they make.
+        const std::uint64_t t = std::uint64_t(contactThumbnailSize(in.frames, n));
+        m.contactSheet = mul(mul(mul(t, t), 12), mul(std::uint64_t(in.frames), 2));
+    }
+    return m;
+}
+
+void checkRenderMemory(const RenderMemory& need, std::uint64_t budgetBytes) {
+    if (need.total() <= budgetBytes) return;
+    throw Error("this render needs about " + volumes::formatBytes(need.total()) + " (" +
+                need.describe() + "), more than the memory budget of " +
+                volumes::formatBytes(budgetBytes) +
+                "; use fewer stars, a coarser grid, a smaller --size or --face-size, or raise "
+                "the budget (--memory-budget GiB)");
 }
 
 }  // namespace dustdome::sequence

@@ -5,6 +5,7 @@
 #include "dustdome/color/processors.h"
 #include "dustdome/image/png.h"
 #include "dustdome/timeline/show.h"
+#include "dustdome/volumes/grid.h"
 
 #include <algorithm>
 #include <atomic>
@@ -109,6 +110,15 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
     if (o.output.size && (*o.output.size < 16 || *o.output.size > 16384))
         throw Error("--size must be between 16 and 16384 pixels (got " +
                     std::to_string(*o.output.size) + ")");
+    // Issue 18 (frames.h): the whole render's memory before anything is allocated; then the
+    // frames claimed in their folder, which removes what killed renders left of them.
+    checkRenderMemory(
+        estimateRenderMemory(show, {o.output, o.faceSize, frames.size(), o.contactSheet, !o.cpu}),
+        volumes::MemoryBudget::system().bytes());
+    const OutputClaim claim(layout, frames, o.contactSheet);
+    if (claim.removedTemporaries() > 0 && !o.quiet)
+        std::fprintf(log, "dustdome: removed %zu temporary files left by a killed render\n",
+                     claim.removedTemporaries());
 
     // Decide what to do first (--resume), so that the progress bar counts real work.
     std::vector<std::int64_t> todo;
@@ -144,7 +154,10 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
 
     const bool wantPng = std::find(layout.formats.begin(), layout.formats.end(),
                                    scene::ImageFormat::Png) != layout.formats.end();
+    // Thumbnails, not the previews: a 1K preview is 16 MB, a sheet of 2880 was 46 GB.
     std::map<std::int64_t, image::Image> previews;
+    const int thumbSize = contactThumbnailSize(
+        frames.size(), o.output.size.value_or(show.evaluateFrame(show.firstFrame()).dome.size));
 
     scene::SceneState state;
     {
@@ -164,7 +177,7 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
                                      : image::ExrPixelType::Half;
             image::Image preview;
             const FrameTimings t = renderer->renderFrame(state, files, o.contactSheet ? &preview : nullptr);
-            if (o.contactSheet) previews[f] = std::move(preview);
+            if (o.contactSheet) previews[f] = thumbnail(preview, thumbSize);
             report.timings.push_back(t);
             report.rendered.push_back(f);
             progress.advance();
@@ -180,7 +193,7 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
         for (std::int64_t f : report.skipped) {
             const fs::path png = layout.frameFile(f, scene::ImageFormat::Png);
             if (wantPng) {
-                previews[f] = image::readPng(png);
+                previews[f] = thumbnail(image::readPng(png), thumbSize);
                 continue;
             }
             show.evaluateFrame(f, state);
@@ -193,7 +206,7 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
             d.display = state.output.ocioDisplay;
             d.view = state.output.ocioView;
             color::DisplayTransform(renderer->colorConfig(), d).apply(img);
-            previews[f] = std::move(img);
+            previews[f] = thumbnail(img, thumbSize);
         }
         std::vector<image::Image> ordered;
         for (auto& [f, img] : previews) ordered.push_back(std::move(img));

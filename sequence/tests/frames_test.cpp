@@ -222,5 +222,180 @@ TEST(Timings, MediansArePerPhase) {
     EXPECT_DOUBLE_EQ(m.writing, 0.0);
 }
 
+// ---- issue 18 ----
+
+TEST(FrameRanges, HugeSelectionsAreRefusedBeforeAnyFrameIsListed) {
+    // `--frames 0-100000000` took 2 GB to list (a std::set); a show ending at 10^15 more.
+    EXPECT_EQ(errorOf([] {
+                  selectFrames({{0, 100000000}}, 0, 2147483647);
+              }),
+              "--frames 0-100000000 selects 100000001 frames, more than one render takes "
+              "(1000000); render it in parts with --frames, or with dustdome farm");
+    EXPECT_EQ(errorOf([] { selectFrames({}, 0, 2147483647); }),
+              "the show has 2147483648 frames (0-2147483647), more than one render takes "
+              "(1000000); render it in parts with --frames, or with dustdome farm");
+    // Overlapping ranges count once.
+    EXPECT_EQ(selectFrames({{0, 999999}, {5, 10}}, 0, 2000000).size(), 1000000u);
+    EXPECT_EQ(toString(rangesOf({1, 2, 3, 7, 9, 10})), "1-3,7,9-10");
+}
+
+TEST(Layout, FramePathsStayInsideTheOutputFolder) {
+    const timeline::Show show = tinyShow();
+    OutputSettings s;
+    s.directory = "/elsewhere";
+    s.pattern = "/usr/lib/libz.so.{frame:01d}";
+    EXPECT_EQ(errorOf([&] { sequenceLayout(show, s); }),
+              "--pattern '/usr/lib/libz.so.{frame:01d}' must be relative to the output folder, "
+              "not an absolute path");
+    s.pattern = "a/../../{frame}.{ext}";
+    EXPECT_EQ(errorOf([&] { sequenceLayout(show, s); }),
+              "--pattern 'a/../../{frame}.{ext}' must not leave the output folder (a '..' "
+              "component)");
+    s.pattern = "./{show}{frame}.{ext}";
+    EXPECT_EQ(errorOf([&] { sequenceLayout(show, s); }),
+              "--pattern './{show}{frame}.{ext}' gives the path './tiny0.exr', whose component "
+              "'.' is not a file or folder name; frames must stay in the output folder");
+}
+
+TEST(Layout, AFramesFileNamesItsFrame) {
+    const timeline::Show show = tinyShow();
+    OutputSettings s;
+    s.directory = "/out";
+    s.pattern = "{show}1/{frame}1.{ext}";  // digits of the pattern beside the frame's
+    const SequenceLayout l = sequenceLayout(show, s);
+    EXPECT_EQ(frameOfFile(l, "tiny1/121.exr"), 12);
+    EXPECT_EQ(frameOfFile(l, "tiny1/11.png"), 1);
+    EXPECT_EQ(frameOfFile(l, "tiny1/-51.exr"), -5);
+    EXPECT_EQ(frameOfFile(l, "tiny1/12.exr"), std::nullopt);  // frame 1's file is 11.exr
+    EXPECT_EQ(frameOfFile(l, "tiny1/121.tif"), std::nullopt);
+    EXPECT_EQ(frameOfFile(sequenceLayout(show, {}), "tiny_007.exr"), 7);
+}
+
+class Claims : public ::testing::Test {
+protected:
+    void SetUp() override {
+        dir = fs::temp_directory_path() / ("dustdome-claims-test-" + std::to_string(::getpid()));
+        fs::remove_all(dir);
+        fs::create_directories(dir);
+        OutputSettings s;
+        s.directory = dir;
+        layout = sequenceLayout(tinyShow(), s);
+    }
+    void TearDown() override { fs::remove_all(dir); }
+    fs::path dir;
+    SequenceLayout layout;
+};
+
+TEST_F(Claims, OverlappingRendersIntoOneFolderAreRefusedDisjointOnesRun) {
+    // Two renders of the same frames ran at once and the last writer won.
+    const OutputClaim first(layout, {3, 4, 5, 6}, false);
+    ASSERT_TRUE(first.held());
+    const std::string e = errorOf([&] { OutputClaim second(layout, {6, 7}, false); });
+    const std::string start = "frame 6 in " + dir.string() +
+                              " is being rendered by another dustdome (pid " +
+                              std::to_string(::getpid()) + " on ";
+    EXPECT_EQ(e.substr(0, start.size()), start) << e;
+    const std::string end = "; wait for it to finish, or render other --frames";
+    EXPECT_EQ(e.substr(e.size() - std::min(e.size(), end.size())), end) << e;
+    // A farm's chunks: disjoint frames, side by side.
+    const OutputClaim chunk(layout, {7, 8}, true);
+    EXPECT_TRUE(chunk.held());
+    // One contact sheet at a time.
+    EXPECT_NE(errorOf([&] {
+                  OutputClaim sheet(layout, {9}, true);
+              }).find(layout.contactSheetFile().string() + " is being written by another dustdome"),
+              std::string::npos);
+}
+
+TEST_F(Claims, AClaimIsReleasedAndAStaleOneRemoved) {
+    { const OutputClaim first(layout, {3, 4}, false); }
+    EXPECT_TRUE(OutputClaim(layout, {3, 4}, false).held());
+    // A claim whose render was killed: its file is there, its lock is not held.
+    fs::create_directories(dir / ".dustdome");
+    std::ofstream(dir / ".dustdome" / "claim-gone-1-0")
+        << "dustdome render claim\npid 1\nframes 3-12\n";
+    EXPECT_TRUE(OutputClaim(layout, {3, 4}, false).held());
+    EXPECT_FALSE(fs::exists(dir / ".dustdome" / "claim-gone-1-0"));
+}
+
+TEST_F(Claims, TemporariesOfClaimedFramesLeftByAKilledRenderAreRemoved) {
+    // kill -9 left "NAME.tmp-PID-N" files for ever.
+    for (const char* name :
+         {"tiny_005.exr.tmp-99999-0", "tiny_012.exr.tmp-4-17", "tiny.contact.png.tmp-5-0",
+          "tiny_020.exr.tmp-99999-1", "notes.txt.tmp-99999-0", "tiny_006.exr"})
+        std::ofstream(dir / name) << "x";
+    const OutputClaim claim(layout, {3, 4, 5, 6, 7, 8, 9, 10, 11, 12}, true);
+    EXPECT_EQ(claim.removedTemporaries(), 3u);
+    EXPECT_FALSE(fs::exists(dir / "tiny_005.exr.tmp-99999-0"));
+    EXPECT_FALSE(fs::exists(dir / "tiny_012.exr.tmp-4-17"));
+    EXPECT_FALSE(fs::exists(dir / "tiny.contact.png.tmp-5-0"));
+    EXPECT_TRUE(fs::exists(dir / "tiny_020.exr.tmp-99999-1")) << "not a claimed frame";
+    EXPECT_TRUE(fs::exists(dir / "notes.txt.tmp-99999-0")) << "not a frame";
+    EXPECT_TRUE(fs::exists(dir / "tiny_006.exr")) << "a frame, not a temporary";
+}
+
+const char* k_manyStars = R"(show: {name: crowd, duration: 1}
+dome: {size: 1024}
+nebula: {dust: {generator: {resolution: 128}}}
+)";
+
+TEST(Memory, TheWholeRenderIsCheckedNotEachGrid) {
+    // 10,000 stars on a 128^3 grid: each depth grid passed the per-grid budget, together they
+    // need ~90 GB. Per level 128^3 + 64^3 + 32^3 + 16^3 = 2,396,160 voxels of float32.
+    std::string text = k_manyStars;
+    text += "stars:\n";
+    for (int i = 0; i < 10000; ++i) text += "  - {name: s" + std::to_string(i) + "}\n";
+    const timeline::Show show = timeline::Show::parse(text, "crowd.yaml", ".");
+    RenderMemoryInputs in;
+    in.frames = 30;
+    in.gpu = false;
+    const RenderMemory m = estimateRenderMemory(show, in);
+    EXPECT_EQ(m.dust, 2396160u * 4);
+    EXPECT_EQ(m.starDepths, 2396160ull * 4 * 10000);
+    // A 1024^2 dome: full-resolution faces of 2N/pi = 652 pixels (fisheye::fullResolutionFaceSize).
+    EXPECT_EQ(m.cubeFaces, 652ull * 652 * 16 * 8);
+    EXPECT_EQ(m.domemaster, 1024ull * 1024 * 16 * 5);
+    EXPECT_EQ(errorOf([&] { checkRenderMemory(m, std::uint64_t{16} << 30); }),
+              "this render needs about 89.7 GiB (dust and its pyramid 9.1 MiB, star depths "
+              "89.3 GiB, cube faces 51.9 MiB, domemaster 80.0 MiB, process 256.0 MiB), more than "
+              "the memory budget of 16.0 GiB; use fewer stars, a coarser grid, a smaller --size "
+              "or --face-size, or raise the budget (--memory-budget GiB)");
+}
+
+TEST(Memory, FaceSizeAndContactSheetCount) {
+    // --face-size 16384 reached 6.4 GB before failing; a contact sheet kept every full-size
+    // preview (16 MB per 1K frame, ~46 GB for fly_through).
+    const timeline::Show show = timeline::Show::parse(k_manyStars, "crowd.yaml", ".");
+    RenderMemoryInputs in;
+    in.faceSize = 16384;
+    in.gpu = false;
+    EXPECT_EQ(estimateRenderMemory(show, in).cubeFaces, 16384ull * 16384 * 16 * 8);
+    in.faceSize = 0;
+    in.contactSheet = true;
+    in.frames = 2880;  // 54 columns: 4096 / 54 = 75-pixel thumbnails
+    EXPECT_EQ(contactThumbnailSize(2880, 1024), 75);
+    EXPECT_EQ(contactThumbnailSize(4, 64), 64);  // never above the dome
+    EXPECT_EQ(estimateRenderMemory(show, in).contactSheet, 75ull * 75 * 12 * 2880 * 2);
+}
+
+TEST(ContactSheet, ASheetOfThumbnailsIsTheSheetOfTheFullPreviews) {
+    // renderSequence keeps each frame's thumbnail instead of its preview: the sheet must not
+    // change. A thumbnail-sized RGB image is its own thumbnail.
+    std::vector<image::Image> full, thumbs;
+    for (int i = 0; i < 3; ++i) {
+        image::Image p(64, 64, {"R", "G", "B", "A"});
+        for (std::size_t k = 0; k < p.pixels.size(); ++k)
+            p.pixels[k] = float((k * 7 + std::size_t(i) * 13) % 17) / 16.0f;
+        const image::Image one = contactSheet({p}, 16);  // 16 x 16 at (2, 2)
+        image::Image t(16, 16, {"R", "G", "B"});
+        for (int y = 0; y < 16; ++y)
+            for (int x = 0; x < 16; ++x)
+                for (std::size_t c = 0; c < 3; ++c) t.at(x, y, c) = one.at(x + 2, y + 2, c);
+        full.push_back(std::move(p));
+        thumbs.push_back(std::move(t));
+    }
+    EXPECT_EQ(contactSheet(thumbs, 16).pixels, contactSheet(full, 16).pixels);
+}
+
 }  // namespace
 }  // namespace dustdome::sequence

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -27,7 +28,16 @@ void Box::validate(const std::string& what) const {
     }
 }
 
+namespace {
+std::atomic<std::uint64_t> g_systemBudget{0};  // 0: half the physical memory
+}  // namespace
+
+void MemoryBudget::setSystem(std::uint64_t bytes) {
+    g_systemBudget = bytes;
+}
+
 MemoryBudget MemoryBudget::system() {
+    if (const std::uint64_t b = g_systemBudget.load(); b > 0) return MemoryBudget(b);
     const long pages = sysconf(_SC_PHYS_PAGES);
     const long pageSize = sysconf(_SC_PAGE_SIZE);
     if (pages <= 0 || pageSize <= 0) return MemoryBudget(std::uint64_t{4} << 30);

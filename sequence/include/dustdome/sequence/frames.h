@@ -49,10 +49,20 @@ struct FrameRange {
 // (empty, "5-3", "a-b", "1-2-3").
 std::vector<FrameRange> parseFrameRanges(std::string_view spec);
 
+// The most frames one render takes: 4.6 hours at 60 fps, in 8 MB of frame numbers. A longer
+// show is rendered in parts (--frames) or on a farm (issue 18: `--frames 0-100000000` took
+// 2 GB to list its frames before rendering one, and a show ending at frame 10^15 more).
+inline constexpr std::int64_t k_maxFramesPerRender = 1'000'000;
+
 // The frames of `ranges` in ascending order, each once; no ranges: the show's whole range.
-// Throws dustdome::Error when a range reaches outside [showFirst, showLast].
+// Throws dustdome::Error when a range reaches outside [showFirst, showLast], or when the
+// selection has more than k_maxFramesPerRender frames (counted before any is listed).
 std::vector<std::int64_t> selectFrames(const std::vector<FrameRange>& ranges,
                                        std::int64_t showFirst, std::int64_t showLast);
+
+// Sorted frames as the fewest ranges ("0-23,30-40").
+std::vector<FrameRange> rangesOf(const std::vector<std::int64_t>& sortedFrames);
+std::string toString(const std::vector<FrameRange>& ranges);
 
 // The options of `dustdome render` that decide what files a frame produces.
 struct OutputSettings {
@@ -115,5 +125,80 @@ FrameInspection inspectFrame(const std::filesystem::path& path, const ExpectedFr
 FrameInspection inspectFrameFiles(const SequenceLayout& layout, const ExpectedFrame& expected);
 
 std::string_view toString(FrameState s);
+
+// ---- One render per frame, inside its output folder (issue 18) ----
+
+// A render's claim on its frames in their output folder, held from before the first frame is
+// inspected (--resume) until the render ends. Two renders of overlapping frames into one folder
+// ran at once and the last writer won; now the second is refused, naming the first (its process,
+// host and start). Renders of disjoint frames, as a farm's tasks are, run side by side.
+//
+// The claims live in DIR/.dustdome/: "claims.lock" serializes taking a claim (a flock(2) held
+// for milliseconds), and each live render holds a flock on its "claim-HOST-PID-N" file, which
+// lists its frames. A claim whose lock is free belongs to a render that is gone (killed, or
+// its machine lost) and is removed. flock works across NFS clients on Linux; a folder whose file
+// system has no locks gets no claim (noted on the log).
+//
+// Taking the claim also removes what a killed render left of the claimed frames: AtomicFile
+// temporaries ("NAME.tmp-PID-N") of the claimed frames' files and of the contact sheet. No other
+// live render may write those files, so whoever wrote them is gone.
+class OutputClaim {
+public:
+    OutputClaim(const SequenceLayout& layout, const std::vector<std::int64_t>& sortedFrames,
+                bool contactSheet);
+    ~OutputClaim();
+    OutputClaim(const OutputClaim&) = delete;
+    OutputClaim& operator=(const OutputClaim&) = delete;
+
+    bool held() const { return m_fd >= 0; }
+    std::size_t removedTemporaries() const { return m_removed; }
+
+private:
+    std::filesystem::path m_file;
+    int m_fd = -1;
+    std::size_t m_removed = 0;
+};
+
+// The frame whose file (in `layout`, relative to its directory) is `relativePath`, if any.
+std::optional<std::int64_t> frameOfFile(const SequenceLayout& layout,
+                                        const std::string& relativePath);
+
+// The thumbnail edge of a contact sheet of `frames` frames of a `domeSize` dome: 4096 pixels
+// across the sheet's columns (ceil(sqrt(frames))), between 32 and 256, never above the dome.
+int contactThumbnailSize(std::size_t frames, int domeSize);
+
+// ---- The memory a render needs, checked before anything is allocated (issue 18) ----
+
+// What one render holds at its peak, estimated from the evaluated scene and the options. The
+// terms and where each comes from are in docs/rendering-shows.md ("Memory"); a term is 0 when
+// it does not apply. Star depths count every star as its own grid (stars at one position share
+// theirs, so this can only overestimate).
+struct RenderMemory {
+    std::uint64_t dust = 0;        // the dust grid and its pyramid levels (float32)
+    std::uint64_t starDepths = 0;  // one float32 grid per star and level
+    std::uint64_t emission = 0;    // RGB float32
+    std::uint64_t gpuCopies = 0;   // the GL textures of the above (llvmpipe keeps them in memory)
+    std::uint64_t cubeFaces = 0;   // RGBA float32 faces, their multires levels, GL targets
+    std::uint64_t domemaster = 0;  // the resampled, colour-converted and encoded frame
+    std::uint64_t contactSheet = 0;
+    std::uint64_t process = 0;  // libraries, Mesa, OCIO, tables
+    bool dustSizeKnown = true;  // false: a VDB that records no size (probeVolume)
+    std::uint64_t total() const;
+    std::string describe() const;  // "dust 9.1 MiB, star depths ..., ..."
+};
+
+struct RenderMemoryInputs {
+    OutputSettings output;
+    int faceSize = 0;        // --face-size; 0: full resolution
+    std::size_t frames = 0;  // the frames the render will deliver (for the contact sheet)
+    bool contactSheet = false;
+    bool gpu = true;  // GL textures are counted
+};
+
+RenderMemory estimateRenderMemory(const timeline::Show& show, const RenderMemoryInputs& inputs);
+
+// Throws dustdome::Error when the estimate exceeds the budget, e.g. "this render needs about
+// 183.0 GiB (dust ..., ...), more than the memory budget of 11.7 GiB; ...".
+void checkRenderMemory(const RenderMemory& need, std::uint64_t budgetBytes);
 
 }  // namespace dustdome::sequence

@@ -73,9 +73,13 @@ struct Box {
 class MemoryBudget {
 public:
     explicit MemoryBudget(std::uint64_t bytes) : m_bytes(bytes) {}
-    // Half of the physical memory of this machine (the other half for the renderer, the OS and
-    // the GPU driver's staging copies).
+    // The process's budget: what setSystem() set (`dustdome render --memory-budget`), else half
+    // of the physical memory of this machine (the other half for the renderer, the OS and the
+    // GPU driver's staging copies).
     static MemoryBudget system();
+    // Sets the budget system() returns from now on, for every volume and check of this process;
+    // 0 restores the default.
+    static void setSystem(std::uint64_t bytes);
 
     std::uint64_t bytes() const { return m_bytes; }
     // Throws dustdome::Error when `bytes` > budget, e.g.
