@@ -3,12 +3,15 @@
 #include "dustdome/base/error.h"
 #include "dustdome/image/exr.h"
 #include "dustdome/image/png.h"
+#include "dustdome/volumes/grid.h"
 
 #include <fitsio.h>
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <numbers>
 #include <sstream>
 
@@ -73,7 +76,53 @@ std::optional<LinearWcs> readWcs(fitsfile* f) {
     return w;
 }
 
+// Checks the size the header claims before a pixel buffer is allocated (issue 18: a header
+// claiming 100000 x 100000 pixels failed with an unnamed std::bad_alloc): the data must be in the
+// file (FITS standard 4.0, section 3.3.2: NAXIS1 x NAXIS2 x |BITPIX|/8 bytes from the data
+// start; gzip-compressed files and tile-compressed images are decompressed by cfitsio and
+// cannot be measured so) and within the memory budget (the pixels as doubles, twice: read and
+// flipped).
+void checkFitsSize(fitsfile* f, const std::filesystem::path& file, long width, long height) {
+    const std::string dims = std::to_string(width) + "x" + std::to_string(height);
+    if (width > std::numeric_limits<int>::max() || height > std::numeric_limits<int>::max())
+        fail(file, "the FITS header claims " + dims + " pixels, more than 2^31 along an axis");
+    int status = 0, bitpix = 0, compressed = 0;
+    fits_get_img_type(f, &bitpix, &status);
+    compressed = fits_is_compressed_image(f, &status);
+    LONGLONG headStart = 0, dataStart = 0, dataEnd = 0;
+    fits_get_hduaddrll(f, &headStart, &dataStart, &dataEnd, &status);
+    if (status != 0) fail(file, "cannot read the FITS image layout: " + fitsMessage(status));
+    const double pixels = double(width) * double(height);
+    std::error_code ec;
+    const std::uintmax_t fileBytes = std::filesystem::file_size(file, ec);
+    unsigned char magic[2] = {0, 0};
+    if (std::FILE* in = std::fopen(file.c_str(), "rb")) {
+        if (std::fread(magic, 1, 2, in) != 2) magic[0] = 0;
+        std::fclose(in);
+    }
+    const bool gzip = magic[0] == 0x1f && magic[1] == 0x8b;
+    const double dataBytes = pixels * std::abs(bitpix) / 8.0;
+    if (!ec && !gzip && !compressed && double(dataStart) + dataBytes > double(fileBytes))
+        fail(file, "the FITS header claims " + dims + " pixels of " + std::to_string(bitpix) +
+                       " bits (" + volumes::formatBytes(std::uint64_t(dataBytes)) +
+                       "), but the file has " +
+                       std::to_string(fileBytes > std::uintmax_t(dataStart)
+                                          ? fileBytes - std::uintmax_t(dataStart)
+                                          : 0) +
+                       " bytes of data after its header");
+    const volumes::MemoryBudget budget = volumes::MemoryBudget::system();
+    const double needed = pixels * 2.0 * sizeof(double);
+    if (needed > double(budget.bytes()))
+        fail(file, "the " + dims + " FITS image needs " +
+                       volumes::formatBytes(std::uint64_t(needed)) +
+                       " to read, more than the memory budget of " +
+                       volumes::formatBytes(budget.bytes()));
+}
+
 SkyImage readFits(const std::filesystem::path& file) {
+    std::error_code ec;
+    if (std::filesystem::exists(file, ec) && !std::filesystem::is_regular_file(file, ec))
+        fail(file, "not a regular file");
     fitsfile* f = nullptr;
     int status = 0;
     // "[0]" would be the primary HDU only; fits_open_image moves to the first HDU with an image.
@@ -98,11 +147,12 @@ SkyImage readFits(const std::filesystem::path& file) {
             fail(file, "the FITS image is " + std::to_string(naxis) + "D with axis " +
                            std::to_string(a + 1) + " of length " + std::to_string(naxes[a]) +
                            "; a 2D image (or one plane) is needed");
+    if (naxes[0] <= 0 || naxes[1] <= 0) fail(file, "the FITS image has no pixels");
+    checkFitsSize(f, file, naxes[0], naxes[1]);
     SkyImage img;
     img.file = file;
     img.width = int(naxes[0]);
     img.height = int(naxes[1]);
-    if (img.width <= 0 || img.height <= 0) fail(file, "the FITS image has no pixels");
     std::vector<double> raw(std::size_t(img.width) * std::size_t(img.height));
     long first[8] = {1, 1, 1, 1, 1, 1, 1, 1};
     double nan = std::numeric_limits<double>::quiet_NaN();
