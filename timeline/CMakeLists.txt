@@ -11,13 +11,22 @@ target_include_directories(dustdome_timeline PRIVATE ${PROJECT_SOURCE_DIR}/core/
 target_link_libraries(dustdome_timeline PUBLIC dustdome_scene dustdome_base glm::glm
                       PRIVATE PkgConfig::LIBYAML dustdome_warnings dustdome_opt)
 
+# The CLI tests need the whole dustdome binary; scripts/sanitize builds timeline_tests without
+# them (it builds the parsers and volume I/O only).
+option(DUSTDOME_CLI_TESTS "Build the tests that run the dustdome binary" ON)
 if(DUSTDOME_BUILD_TESTS)
+  set(_cli_tests)
+  if(DUSTDOME_CLI_TESTS)
+    set(_cli_tests tests/cli_test.cpp)
+  endif()
   dustdome_add_test(NAME timeline_tests
     SOURCES tests/curve_test.cpp tests/show_test.cpp tests/bad_input_test.cpp
-            tests/hostile_show_test.cpp tests/cli_test.cpp
+            tests/hostile_show_test.cpp ${_cli_tests}
     LIBS dustdome_timeline)
   target_include_directories(timeline_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/optics/include)
-  # The CLI test runs the built dustdome binary.
-  add_dependencies(timeline_tests dustdome)
-  target_compile_definitions(timeline_tests PRIVATE DUSTDOME_EXE="$<TARGET_FILE:dustdome>")
+  if(DUSTDOME_CLI_TESTS)
+    # The CLI test runs the built dustdome binary.
+    add_dependencies(timeline_tests dustdome)
+    target_compile_definitions(timeline_tests PRIVATE DUSTDOME_EXE="$<TARGET_FILE:dustdome>")
+  endif()
 endif()

@@ -6,6 +6,7 @@
 #include "dustdome/image/exr.h"
 #include "dustdome/image/png.h"
 #include "dustdome/testing/error_of.h"
+#include "dustdome/testing/scratch.h"
 #include "dustdome/timeline/show.h"
 
 #include <gtest/gtest.h>
@@ -273,16 +274,14 @@ TEST(Layout, AFramesFileNamesItsFrame) {
 
 class Claims : public ::testing::Test {
 protected:
-    void SetUp() override {
-        dir = fs::temp_directory_path() / ("dustdome-claims-test-" + std::to_string(::getpid()));
-        fs::remove_all(dir);
-        fs::create_directories(dir);
+    Claims() {
         OutputSettings s;
         s.directory = dir;
         layout = sequenceLayout(tinyShow(), s);
     }
-    void TearDown() override { fs::remove_all(dir); }
-    fs::path dir;
+    const dustdome::testing::Scratch scratch{
+        "sequence", ::testing::UnitTest::GetInstance()->current_test_info()->name()};
+    const fs::path& dir = scratch.dir;
     SequenceLayout layout;
 };
 

@@ -139,7 +139,7 @@ std::vector<ParamDecl> makeParameters() {
 
     {"show", "name", P::String, false, k_any, "", true, "",
      "the show's name, used in output file names ({show})", {}, DD_TEXT(s.show.name)},
-    {"show", "fps", P::Number, false, k_positive, "30", false, "1/s",
+    {"show", "fps", P::Number, false, closed(0.001, 1000), "30", false, "1/s",
      "frames per second; a frame's time is frame / fps", {}, DD_NUM(s.show.fps)},
     {"show", "frame_start", P::Integer, false, closed(0, k_lastFrame), "0", false, "frame",
      "first frame (inclusive)", {}, DD_INT(std::int64_t, s.show.firstFrame)},

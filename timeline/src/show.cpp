@@ -12,6 +12,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <optional>
@@ -452,7 +453,16 @@ private:
                         keyOk = false;
                         continue;
                     }
-                    time = KeyTime{k == "t" ? v : v / m_fps, it->second, k};
+                    const double seconds = k == "t" ? v : v / m_fps;
+                    if (!std::isfinite(seconds)) {  // a frame far beyond what fps can reach
+                        char fps[32];
+                        std::snprintf(fps, sizeof fps, "%.10g", m_fps);
+                        error(it->second, "'" + kp + "." + k + "' (" + shown(it->second.Scalar()) +
+                                              ") is not a finite time at " + fps + " fps");
+                        keyOk = false;
+                        continue;
+                    }
+                    time = KeyTime{seconds, it->second, k};
                 } else if (k == "value") {
                     valueNode = it->second;
                     hasValue = true;

@@ -4,6 +4,7 @@
 
 #include <fcntl.h>
 #include <sys/resource.h>
+#include <sys/time.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <csignal>
@@ -42,20 +43,36 @@ constexpr bool k_addressSanitizer = false;
 
 }  // namespace
 
-bool writeAll(int fd, const void* data, std::size_t n) {
-    const char* p = static_cast<const char*>(data);
+// Moves all n bytes with `io` (read or write), retrying after EINTR and short transfers; false
+// at an error or the end of the pipe.
+template <class Io>
+bool whole(Io io, int fd, char* p, std::size_t n) {
     while (n > 0) {
-        const ssize_t w = ::write(fd, p, n);
-        if (w < 0 && errno == EINTR) continue;
-        if (w <= 0) return false;
-        p += w;
-        n -= static_cast<std::size_t>(w);
+        const ssize_t r = io(fd, p, n);
+        if (r < 0 && errno == EINTR) continue;
+        if (r <= 0) return false;
+        p += r;
+        n -= static_cast<std::size_t>(r);
     }
     return true;
 }
 
+bool writeAll(int fd, const void* data, std::size_t n) {
+    return whole([](int f, char* p, std::size_t k) { return ::write(f, p, k); }, fd,
+                 const_cast<char*>(static_cast<const char*>(data)), n);
+}
+
+void setContainedCpuLimit(double seconds) {
+    // ITIMER_PROF counts the process's CPU time (user and system) to the microsecond, which
+    // RLIMIT_CPU's whole seconds cannot; SIGPROF's default action ends the process.
+    itimerval t{};
+    t.it_value.tv_sec = static_cast<time_t>(seconds);
+    t.it_value.tv_usec = static_cast<suseconds_t>((seconds - double(t.it_value.tv_sec)) * 1e6);
+    ::setitimer(ITIMER_PROF, &t, nullptr);
+}
+
 ContainedTask::ContainedTask(const std::function<int(int fd)>& work, std::uint64_t memoryLimitBytes,
-                             unsigned cpuSeconds) {
+                             double cpuSeconds, bool silent) {
     int fds[2];
     if (::pipe2(fds, O_CLOEXEC) != 0)
         throw Error(std::string("cannot create a pipe for a contained task: ") +
@@ -75,15 +92,16 @@ ContainedTask::ContainedTask(const std::function<int(int fd)>& work, std::uint64
         std::signal(SIGINT, SIG_IGN);
         // A reader that stops reading must not leave the child blocked, nor kill it silently.
         std::signal(SIGPIPE, SIG_IGN);
+        if (silent) {
+            const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+            if (null >= 0) ::dup2(null, 2);
+        }
         if (limit > 0) {
             const rlimit rl{limit, limit};
             ::setrlimit(RLIMIT_AS, &rl);
         }
-        if (cpuSeconds > 0) {
-            // The soft limit sends SIGXCPU, which ends the child (its default action).
-            const rlimit rl{cpuSeconds, cpuSeconds + 1};
-            ::setrlimit(RLIMIT_CPU, &rl);
-        }
+        std::signal(SIGPROF, SIG_DFL);
+        if (cpuSeconds > 0) setContainedCpuLimit(cpuSeconds);
         int status = 125;
         try {
             status = work(fds[1]);
@@ -110,15 +128,8 @@ ContainedTask::~ContainedTask() {
 }
 
 bool ContainedTask::read(void* out, std::size_t n) {
-    char* p = static_cast<char*>(out);
-    while (n > 0) {
-        const ssize_t r = ::read(m_fd, p, n);
-        if (r < 0 && errno == EINTR) continue;
-        if (r <= 0) return false;
-        p += r;
-        n -= static_cast<std::size_t>(r);
-    }
-    return true;
+    return whole([](int f, char* p, std::size_t k) { return ::read(f, p, k); }, m_fd,
+                 static_cast<char*>(out), n);
 }
 
 std::string ContainedTask::wait() {
@@ -137,7 +148,7 @@ std::string ContainedTask::wait() {
                    ? std::string()
                    : "exited with status " + std::to_string(WEXITSTATUS(status));
     if (WIFSIGNALED(status)) {
-        const int sig = WTERMSIG(status);
+        const int sig = m_signal = WTERMSIG(status);
         const char* name = strsignal(sig);
         return "was killed by signal " + std::to_string(sig) +
                (name ? " (" + std::string(name) + ")" : "");

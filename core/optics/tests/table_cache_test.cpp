@@ -45,6 +45,20 @@ void expectSameTable(const ScatteringTable& a, const ScatteringTable& b) {
     EXPECT_EQ(a.grid().tauMax, b.grid().tauMax);
 }
 
+// A fresh cache over `dir` finds the entry bad for `why`, recomputes the table and gets
+// `reference`.
+void expectRecomputed(const fs::path& dir, const ScatteringTableParams& params,
+                      const ScatteringTable& reference, const std::string& name,
+                      const std::string& why) {
+    ScatteringTableCache cache(dir);
+    CacheOutcome o{};
+    std::string found;
+    const auto t = cache.get(params, &o, nullptr, &found);
+    EXPECT_EQ(o, CacheOutcome::Recomputed) << name;
+    EXPECT_EQ(found, why) << name;
+    expectSameTable(*t, reference);
+}
+
 TEST(TableCache, ComputesOnceThenLoads) {
     const Scratch scratch("hit");
     const fs::path& dir = scratch.dir;
@@ -105,13 +119,7 @@ TEST(TableCache, CorruptTruncatedOrForeignEntriesAreRecomputed) {
     };
     for (const Damage& d : cases) {
         writeFileAtomically(entry, d.bytes);
-        ScatteringTableCache cache(dir);
-        CacheOutcome o{};
-        std::string why;
-        const auto t = cache.get(params, &o, nullptr, &why);
-        EXPECT_EQ(o, CacheOutcome::Recomputed) << d.name;
-        EXPECT_EQ(why, d.why) << d.name;
-        expectSameTable(*t, reference);
+        expectRecomputed(dir, params, reference, d.name, d.why);
         // ... and the entry was rewritten whole.
         EXPECT_EQ(readFile(entry), good) << d.name;
     }
@@ -138,13 +146,7 @@ TEST(TableCache, EntriesThatAreNotRegularFilesAreReplacedNotRead) {
     for (const auto& c : cases) {
         fs::remove(entry);
         c.make();
-        ScatteringTableCache cache(scratch.dir);
-        CacheOutcome o{};
-        std::string why;
-        const auto t = cache.get(params, &o, nullptr, &why);
-        EXPECT_EQ(o, CacheOutcome::Recomputed) << c.name;
-        EXPECT_EQ(why, c.why) << c.name;
-        expectSameTable(*t, reference);
+        expectRecomputed(scratch.dir, params, reference, c.name, c.why);
         EXPECT_TRUE(fs::is_regular_file(fs::symlink_status(entry))) << c.name;
     }
 }

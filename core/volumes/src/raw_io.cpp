@@ -149,6 +149,8 @@ Sidecar readSidecar(const std::filesystem::path& path) {
     } catch (const json::parse_error& e) {
         throw InputError(locate(file, text, e.byte == 0 ? 0 : e.byte - 1),
                          std::string("invalid JSON: ") + e.what());
+    } catch (const json::exception& e) {  // a number out of range (-1e999), ...
+        bad(file, std::string("invalid JSON: ") + e.what());
     }
     if (!doc.is_object()) bad(file, "the sidecar must be a JSON object");
     checkKeys(doc, {"format", "version", "dims", "box", "layout", "grids"}, file, "");

@@ -1,12 +1,13 @@
 // OpenVDB read and write: the only translation unit that includes OpenVDB (its headers compile
-// slowly; volume_io.h keeps them out of every other file).
+// slowly; volume_io.h keeps them out of every other file). Reading runs here in a contained
+// child (readVdbInChild); readVdb, the parent's side, is in vdb_read.cpp (vdb_reader.h).
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/base/check.h"
 #include "dustdome/base/contained.h"
 #include "dustdome/base/version.h"
 #include "dustdome/volumes/vdb_header.h"
 #include "dustdome/volumes/volume_io.h"
-#include "named_grid.h"
+#include "vdb_reader.h"
 
 #include <glm/common.hpp>
 
@@ -32,7 +33,7 @@ void initOpenVdb() {
 }
 
 [[noreturn]] void bad(const std::filesystem::path& file, const std::string& what) {
-    throw Error(file.string() + ": " + what);
+    badVdb(file, what);
 }
 
 // Metadata dustdome writes so that a volume reads back with exactly its dims and box, whatever
@@ -89,51 +90,6 @@ std::string typeOf(const openvdb::GridBase& g) {
     return g.valueType();
 }
 
-// ---- Reading: OpenVDB in a contained child process ----------------------------------------
-//
-// OpenVDB's reader trusts its input: a file with 22 bytes cut corrupted the heap inside it
-// (upstream bloscFromStream), and a corrupt tree can crash it anywhere. readVdbHeader() checks
-// the structure first; the voxels, which only OpenVDB can decode, are read in a child process
-// (base/contained.h) that sends the dense grids back through a pipe, one z slice at a time, so
-// that a crash there is this file's error and not the render's. The child does nothing that is
-// unsafe after fork() in a process with threads: every OpenVDB call below is serial (no TBB).
-
-constexpr std::uint32_t k_replyMagic = 0x44445652;
-constexpr std::int32_t k_emissionGrid = 1, k_cdGrid = 2;  // VdbReply::emission
-
-struct VdbReply {
-    std::uint32_t magic = k_replyMagic;
-    std::int32_t ok = 0;  // 1: dims, box and the voxels follow; 0: an error message follows
-    std::int32_t dims[3] = {0, 0, 0};
-    double origin[3] = {0, 0, 0}, size[3] = {0, 0, 0};
-    std::int32_t emission = 0;  // k_emissionGrid | k_cdGrid: the emission follows the density
-    std::uint32_t messageBytes = 0;
-};
-
-// "4294967296x1x1": dims that may not fit GridDims' ints.
-std::string dimsText(const std::array<std::int64_t, 3>& d) {
-    return std::to_string(d[0]) + "x" + std::to_string(d[1]) + "x" + std::to_string(d[2]);
-}
-
-// Refuses dims that are not positive or do not fit an int, and a volume over the budget, before
-// anything is allocated for it (issue 18: dims overflowing GridDims::voxelCount() to 0 passed
-// the budget and OpenVDB's copyToDense wrote through a null buffer).
-GridDims checkedDims(const std::filesystem::path& file, const std::array<std::int64_t, 3>& d,
-                     bool emission, const MemoryBudget& budget, const std::string& source) {
-    for (int a = 0; a < 3; ++a)
-        if (d[std::size_t(a)] < 1 || d[std::size_t(a)] > std::numeric_limits<int>::max())
-            bad(file, "grid 'density' " + source + " spans " + dimsText(d) +
-                          " voxels; every edge must be 1 to " +
-                          std::to_string(std::numeric_limits<int>::max()));
-    const GridDims dims{int(d[0]), int(d[1]), int(d[2])};
-    const std::size_t dust = dims.bytes(sizeof(float));
-    const std::size_t light = emission ? dims.bytes(sizeof(glm::vec3)) : 0;
-    budget.check(dust > SIZE_MAX - light ? SIZE_MAX : dust + light,
-                 file.string() + ": volume (" + dims.str() + " float32" +
-                     (emission ? " and 3 x float32 emission" : "") + ")");
-    return dims;
-}
-
 void sendError(int fd, const std::string& message) {
     VdbReply r;
     r.messageBytes = std::uint32_t(std::min<std::size_t>(message.size(), 1u << 16));
@@ -142,15 +98,13 @@ void sendError(int fd, const std::string& message) {
 }
 
 // The dense volume travels in chunks of consecutive voxels in x-fastest order, each a box of
-// whole rows (or of part of one row), at most k_chunkVoxels: the child's memory is its tree plus
-// one chunk, whatever the volume's size.
-constexpr std::int64_t k_chunkVoxels = std::int64_t{1} << 20;
-
+// whole rows (or of part of one row), at most k_vdbChunkVoxels: the child's memory is its tree
+// plus one chunk, whatever the volume's size.
 std::vector<openvdb::CoordBBox> chunksOf(const openvdb::CoordBBox& bbox,
                                          const std::array<std::int64_t, 3>& n) {
     std::vector<openvdb::CoordBBox> out;
-    const std::int64_t rowsPerChunk = std::max<std::int64_t>(1, k_chunkVoxels / n[0]);
-    const std::int64_t xPerChunk = std::min(n[0], k_chunkVoxels);
+    const std::int64_t rowsPerChunk = std::max<std::int64_t>(1, k_vdbChunkVoxels / n[0]);
+    const std::int64_t xPerChunk = std::min(n[0], k_vdbChunkVoxels);
     for (std::int64_t z = 0; z < n[2]; ++z)
         for (std::int64_t y = 0; y < n[1]; y += rowsPerChunk) {
             const std::int64_t y1 = std::min(n[1], y + rowsPerChunk) - 1;
@@ -173,9 +127,11 @@ std::size_t copyChunk(const VdbGrid& grid, const openvdb::CoordBBox& chunk,
     return std::size_t(chunk.volume());
 }
 
+}  // namespace
+
 // The child's work: read the file with OpenVDB, check it, send the dense grids.
-int readInChild(const std::filesystem::path& path, const VolumeReadOptions& options,
-                std::uint64_t memoryLimit, int fd) {
+int readVdbInChild(const std::filesystem::path& path, const VolumeReadOptions& options,
+                   std::uint64_t memoryLimit, int fd) {
     try {
         initOpenVdb();
         openvdb::GridPtrVecPtr grids;
@@ -232,7 +188,7 @@ int readInChild(const std::filesystem::path& path, const VolumeReadOptions& opti
         if (const auto meta = density->getMetadata<openvdb::Vec3IMetadata>(k_metaDims)) {
             const openvdb::Vec3i n = meta->value();
             for (int a = 0; a < 3; ++a) extent[std::size_t(a)] = n[a];
-            checkedDims(path, extent, false, options.budget, "(dustdome_dims metadata)");
+            checkedVdbDims(path, extent, false, options.budget, "(dustdome_dims metadata)");
             bbox =
                 openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(n[0] - 1, n[1] - 1, n[2] - 1));
         } else {
@@ -244,7 +200,7 @@ int readInChild(const std::filesystem::path& path, const VolumeReadOptions& opti
         }
         const bool hasEmission = emissionBase || cdBase;
         const GridDims dims =
-            checkedDims(path, extent, hasEmission, options.budget, "(its active voxels)");
+            checkedVdbDims(path, extent, hasEmission, options.budget, "(its active voxels)");
         Placement placement = placementOf(path, *density, bbox, extent);
         // dustdome's own box, bit-exact (the transform's translation is the first voxel's centre).
         const auto metaOrigin = density->getMetadata<openvdb::Vec3DMetadata>(k_metaOrigin);
@@ -272,9 +228,14 @@ int readInChild(const std::filesystem::path& path, const VolumeReadOptions& opti
             r.size[a] = placement.box.size[a];
         }
         r.emission = (emissionBase ? k_emissionGrid : 0) | (cdBase ? k_cdGrid : 0);
+        // The file is decoded; copying its voxels takes time in proportion to their number:
+        // 0.5 s and 1 s per 20 million voxels per grid (about 10x what it takes).
+        const int gridsToCopy = 1 + (emissionBase ? 1 : 0) + (cdBase ? 1 : 0);
+        setContainedCpuLimit(0.5 + double(dims.bytes(1)) * gridsToCopy / 20e6);
         if (!writeAll(fd, &r, sizeof r)) return 3;
         const std::vector<openvdb::CoordBBox> chunks = chunksOf(bbox, extent);
-        std::vector<float> grey(std::size_t(std::min(dims.bytes(1), std::size_t(k_chunkVoxels))));
+        std::vector<float> grey(
+            std::size_t(std::min(dims.bytes(1), std::size_t(k_vdbChunkVoxels))));
         for (const openvdb::CoordBBox& c : chunks) {
             const std::size_t n = copyChunk(*density, c, grey.data());
             if (!writeAll(fd, grey.data(), n * sizeof(float))) return 3;
@@ -311,100 +272,6 @@ int readInChild(const std::filesystem::path& path, const VolumeReadOptions& opti
         sendError(fd, path.string() + ": not a readable OpenVDB file (" + e.what() + ")");
     }
     return 0;
-}
-
-// The density's dims as the header records them (dustdome's metadata, else OpenVDB's active
-// bounding box), checked against `budget`; nothing when it records none. A file may lie: what
-// the child finds is checked again.
-std::optional<GridDims> recordedDims(const std::filesystem::path& path, const VdbFileHeader& header,
-                                     bool emission, const MemoryBudget& budget) {
-    for (const VdbGridHeader& g : header.grids) {
-        if (g.name != "density") continue;
-        if (g.dustdomeDims)
-            return checkedDims(path, *g.dustdomeDims, emission, budget, "(dustdome_dims metadata)");
-        if (g.bboxMin && g.bboxMax) {
-            std::array<std::int64_t, 3> e{};
-            for (std::size_t a = 0; a < 3; ++a) e[a] = (*g.bboxMax)[a] - (*g.bboxMin)[a] + 1;
-            // An empty grid records an inverted box: the child says so in its own words.
-            if (e[0] > 0 && e[1] > 0 && e[2] > 0)
-                return checkedDims(path, e, emission, budget, "(file_bbox metadata)");
-        }
-    }
-    return std::nullopt;
-}
-
-bool hasEmissionGrid(const VdbFileHeader& header) {
-    for (const VdbGridHeader& g : header.grids)
-        if (g.name == "emission" || g.name == "Cd") return true;
-    return false;
-}
-
-}  // namespace
-
-std::optional<VolumeShape> probeVdb(const std::filesystem::path& path) {
-    const VdbFileHeader header = readVdbHeader(path);
-    const bool emission = hasEmissionGrid(header);
-    // The budget is the caller's to check: here only the dims are wanted.
-    const std::optional<GridDims> dims =
-        recordedDims(path, header, emission, MemoryBudget(UINT64_MAX));
-    if (!dims) return std::nullopt;
-    return VolumeShape{*dims, emission};
-}
-
-Volume readVdb(const std::filesystem::path& path, const VolumeReadOptions& options) {
-    // The structure first, by our own code: a truncated or corrupt header is refused here, and
-    // the sizes it records are checked against the budget before OpenVDB sees the file.
-    const VdbFileHeader header = readVdbHeader(path);
-    recordedDims(path, header, hasEmissionGrid(header), options.budget);
-
-    // The child's own limits. Memory: its tree, which a valid file cannot make much larger than
-    // itself (OpenVDB compresses a 2 KiB leaf to no less than its 64-byte mask and a blosc
-    // header, under 1/16), plus one chunk and the libraries' working space; a corrupt file that
-    // asks for more (a 25 KiB file grew to 9 GB in 20 s) fails at once. Time: far more than a
-    // valid file needs (about 1 s per 100 MB on the 2-core test machine).
-    std::error_code ec;
-    const std::uint64_t fileBytes = std::filesystem::file_size(path, ec);
-    const std::uint64_t childMemory =
-        std::min(options.budget.bytes(),
-                 (std::uint64_t{256} << 20) + 64 * fileBytes + std::uint64_t(k_chunkVoxels) * 28);
-    const unsigned childSeconds = unsigned(30 + fileBytes / (std::uint64_t{8} << 20));
-    ContainedTask child([&](int fd) { return readInChild(path, options, childMemory, fd); },
-                        childMemory, childSeconds);
-    auto crashed = [&](const std::string& how) {
-        bad(path, "OpenVDB's reader " + (how.empty() ? std::string("stopped") : how) +
-                      " while reading it: the file is corrupt");
-    };
-    VdbReply r;
-    if (!child.read(&r, sizeof r) || r.magic != k_replyMagic) crashed(child.wait());
-    if (!r.ok) {
-        std::string message(r.messageBytes, '\0');
-        if (!child.read(message.data(), message.size())) crashed(child.wait());
-        child.wait();
-        throw Error(message);
-    }
-    const bool hasEmission = r.emission != 0;
-    const GridDims dims = checkedDims(path, {r.dims[0], r.dims[1], r.dims[2]}, hasEmission,
-                                      options.budget, "(as read)");
-    const Box box{{r.origin[0], r.origin[1], r.origin[2]}, {r.size[0], r.size[1], r.size[2]}};
-    Volume v;
-    v.dust = gridForFile<DustGrid>(path, dims, box, options.budget, "density");
-    if (!child.read(v.dust.values().data(), v.dust.values().size() * sizeof(float)))
-        crashed(child.wait());
-    if (hasEmission) {
-        v.emission = gridForFile<EmissionGrid>(path, dims, box, options.budget, "emission");
-        if (!child.read(v.emission->values().data(),
-                        v.emission->values().size() * sizeof(glm::vec3)))
-            crashed(child.wait());
-    }
-    if (const std::string how = child.wait(); !how.empty()) crashed(how);
-    validateDust(v.dust, path.string() + ": grid 'density'");
-    if (hasEmission)
-        validateEmission(
-            *v.emission,
-            path.string() + (r.emission == (k_emissionGrid | k_cdGrid) ? ": grids 'emission' * 'Cd'"
-                             : r.emission == k_emissionGrid            ? ": grid 'emission'"
-                                                                       : ": grid 'Cd'"));
-    return v;
 }
 
 void writeVdbGrids(const std::filesystem::path& path, const std::vector<VdbGridRef>& refs,

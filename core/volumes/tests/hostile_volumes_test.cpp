@@ -1,16 +1,14 @@
 // Hostile and broken volume files (issue 18): each case crashed, hung, allocated without bound or
 // failed with an unnamed std::bad_alloc before; now each is refused with its file's name and
-// an exact message, before anything large is allocated. The files are made here with OpenVDB's
-// own writer (what a third-party tool would produce), then cut or patched as an attacker would.
+// an exact message, before anything large is allocated. The files are written by dustdome, then
+// cut or patched as an attacker would, or are fixtures in data/bad (those only OpenVDB's own
+// writer makes come from make_bad_vdb_fixtures.cpp).
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/volumes/vdb_header.h"
 #include "dustdome/volumes/volume_io.h"
 
 #include "dustdome/testing/error_of.h"
 #include "dustdome/testing/scratch.h"
-
-#include <openvdb/io/File.h>
-#include <openvdb/openvdb.h>
 
 #include <gtest/gtest.h>
 
@@ -25,23 +23,6 @@ namespace fs = std::filesystem;
 using dustdome::testing::errorOf;
 
 const MemoryBudget k_budget(std::uint64_t{4} << 30);
-
-// Writes `grids` as a third-party tool would (OpenVDB's io::File, no dustdome metadata).
-// statsMetadata: OpenVDB's file_bbox_min/max and counts, which io::File writes by default.
-void writeThirdParty(const fs::path& file, const openvdb::GridPtrVec& grids, bool statsMetadata) {
-    openvdb::initialize();
-    openvdb::io::File f(file.string());
-    f.setGridStatsMetadataEnabled(statsMetadata);
-    f.write(grids);
-    f.close();
-}
-
-openvdb::FloatGrid::Ptr densityWithVoxels(std::initializer_list<openvdb::Coord> voxels) {
-    auto g = openvdb::FloatGrid::create(0.0f);
-    g->setName("density");
-    for (const openvdb::Coord& c : voxels) g->tree().setValue(c, 1.0f);
-    return g;
-}
 
 // Overwrites the 12 bytes of vec3i metadata `name` in a file dustdome or OpenVDB wrote.
 void patchVec3i(const fs::path& file, const std::string& name, int x, int y, int z) {
@@ -89,31 +70,6 @@ TEST_F(HostileVolumes, DimsMetadataThatOverflowIsRefusedBeforeOpenVdbReadsTheFil
     EXPECT_EQ(errorOf([&] { readVdb(file, {.budget = k_budget}); }),
               file.string() +
                   ": grid 'density' (dustdome_dims metadata) spans 0x-1x5 voxels; every edge "
-                  "must be 1 to 2147483647");
-}
-
-TEST_F(HostileVolumes, ActiveVoxelsFarApartAreRefusedNotCopiedThroughANullBuffer) {
-    // Two voxels 2^31 apart: CoordBBox::dim() overflowed int32.
-    const fs::path apart = path("apart.vdb");
-    writeThirdParty(apart, {densityWithVoxels({{-(1 << 30), 0, 0}, {(1 << 30), 0, 0}})}, false);
-    EXPECT_EQ(errorOf([&] { readVdb(apart, {.budget = k_budget}); }),
-              apart.string() +
-                  ": grid 'density' (its active voxels) spans 2147483649x1x1 voxels; every edge "
-                  "must be 1 to 2147483647");
-    // Edges that fit an int, a size that does not fit 64 bits (shown saturated, 16 EiB).
-    const fs::path wide = path("wide.vdb");
-    writeThirdParty(wide, {densityWithVoxels({{0, 0, 0}, {1 << 22, 1 << 22, 1 << 20}})}, false);
-    EXPECT_EQ(errorOf([&] { readVdb(wide, {.budget = k_budget}); }),
-              wide.string() +
-                  ": volume (4194305x4194305x1048577 float32) needs 16.0 EiB, more than "
-                  "the memory budget of 4.0 GiB; lower the resolution or raise the budget "
-                  "(--memory-budget)");
-    // With OpenVDB's own bounding-box metadata (io::File's default) the same file is refused
-    // from its header, before OpenVDB reads it.
-    writeThirdParty(apart, {densityWithVoxels({{-(1 << 30), 0, 0}, {(1 << 30), 0, 0}})}, true);
-    EXPECT_EQ(errorOf([&] { readVdb(apart, {.budget = k_budget}); }),
-              apart.string() +
-                  ": grid 'density' (file_bbox metadata) spans 2147483649x1x1 voxels; every edge "
                   "must be 1 to 2147483647");
 }
 
@@ -165,10 +121,13 @@ TEST_F(HostileVolumes, ATruncatedFileIsRefusedByItsHeader) {
 }
 
 // core/volumes/tests/data/bad/NAME.vdb (or .json) must fail with exactly NAME.err (as the show
-// fixtures of timeline/tests/data/bad; STYLE.md). heap_corruption.vdb and memory_bomb.vdb are a
-// 16^3 nebula from `dustdome generate` with a few bytes of its topology changed by a mutation
-// fuzzer: OpenVDB's reader aborts on the first ("malloc(): corrupted top size") and grew to 9 GB
-// in 20 s on the second. Both ran inside the render's process before.
+// fixtures of timeline/tests/data/bad; STYLE.md). heap_corruption.vdb, memory_bomb.vdb and
+// cpu_loop.vdb are a 16^3 nebula from `dustdome generate` with a few bytes of its topology
+// changed by a mutation fuzzer: OpenVDB's reader aborts on the first ("malloc(): corrupted top
+// size"), grew to 9 GB in 20 s on the second and loops on the third; all ran inside the render's
+// process before. voxels_*.vdb hold two active voxels far apart (make_bad_vdb_fixtures.cpp):
+// their bounding box overflowed CoordBBox::dim() and GridDims::voxelCount(), and OpenVDB's
+// copyToDense wrote through a null buffer.
 TEST(HostileVolumeFixtures, EveryFixtureYieldsItsExactError) {
     int count = 0;
     for (const auto& entry : fs::directory_iterator("core/volumes/tests/data/bad")) {
@@ -184,7 +143,7 @@ TEST(HostileVolumeFixtures, EveryFixtureYieldsItsExactError) {
                   expected)
             << entry.path();
     }
-    EXPECT_GE(count, 2);
+    EXPECT_GE(count, 9);
 }
 
 }  // namespace

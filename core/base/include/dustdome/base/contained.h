@@ -23,10 +23,13 @@ public:
     // space above what it starts with (setrlimit RLIMIT_AS), so that input that unpacks into
     // too much memory fails with bad_alloc in the child; it is not applied under
     // AddressSanitizer, whose shadow memory needs the address space. `cpuSeconds` (0: none)
-    // caps its CPU time (RLIMIT_CPU: SIGXCPU ends a child that loops). SIGINT is ignored in the
-    // child: a Ctrl-C stops the caller after its current work, as without the child.
+    // caps its CPU time (ITIMER_PROF: SIGPROF ends a child that loops; the work may move the
+    // limit with setContainedCpuLimit once it knows how much it has to do). SIGINT is ignored in
+    // the child: a Ctrl-C stops the caller after its current work, as without the child. `silent`:
+    // the child's stderr goes to /dev/null (a corrupt input's "malloc(): invalid size" from glibc
+    // says nothing the caller's error does not).
     ContainedTask(const std::function<int(int fd)>& work, std::uint64_t memoryLimitBytes,
-                  unsigned cpuSeconds = 0);
+                  double cpuSeconds = 0, bool silent = false);
     ~ContainedTask();  // kills and reaps a child that is still running
     ContainedTask(const ContainedTask&) = delete;
     ContainedTask& operator=(const ContainedTask&) = delete;
@@ -36,11 +39,18 @@ public:
     // Waits for the child to end: "" when it exited with status 0, else how it ended
     // ("exited with status 3", "was killed by signal 11 (Segmentation fault)").
     std::string wait();
+    // After wait(): the signal that ended the child, or 0.
+    int signal() const { return m_signal; }
 
 private:
     pid_t m_pid = -1;
     int m_fd = -1;
+    int m_signal = 0;
 };
+
+// Inside a contained task's work: ends the child once it has used `seconds` more CPU time from
+// now (0: no limit).
+void setContainedCpuLimit(double seconds);
 
 // Writes all n bytes to fd (retrying after EINTR and short writes); false on an error.
 bool writeAll(int fd, const void* data, std::size_t n);
