@@ -24,3 +24,6 @@ add_test(NAME Hostile.RenderRefusesCleansUpAndStaysInItsFolder
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hostile_render_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/hostile_render_test)
 set_tests_properties(Hostile.RenderRefusesCleansUpAndStaysInItsFolder PROPERTIES LABELS "integration;gl" TIMEOUT 300)
+
+# The fuzz driver and a short run of every target (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)

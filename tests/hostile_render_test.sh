@@ -12,19 +12,7 @@ rm -rf "$work"
 mkdir -p "$work"
 export DUSTDOME_CACHE_DIR=$work/cache
 
-# A small show: 8 frames of a 32-pixel dome from an 8^3 nebula.
-cat > "$work/tiny.yaml" <<'EOF'
-show: {name: tiny, fps: 10, frame_start: 0, frame_end: 7}
-dome: {size: 32}
-nebula:
-  dust:
-    box: {origin: [-1, -1, -1], size: [2, 2, 2]}
-    generator: {resolution: 8}
-stars: [{name: s, position: [0, 0, 0]}]
-quality: {preset: draft}
-output: {directory: frames}
-EOF
-tiny=$work/tiny.yaml
+tiny=$src/tests/data/tiny_render.yaml
 out=$work/out
 
 # fails CMD...: CMD exits 1; its stderr is in $work/err.txt.
