@@ -127,7 +127,14 @@ SkyImage readFits(const std::filesystem::path& file) {
     int status = 0;
     // "[0]" would be the primary HDU only; fits_open_image moves to the first HDU with an image.
     fits_open_image(&f, file.string().c_str(), READONLY, &status);
-    if (status != 0) fail(file, "cannot read the FITS image: " + fitsMessage(status));
+    if (status != 0) {
+        // cfitsio can fail after it has opened the file (no image in it, a bad header) and
+        // leave it open; closed here, or the next open of that path reuses the stale handle
+        // (LeakSanitizer, scripts/sanitize).
+        int closeStatus = 0;
+        if (f) fits_close_file(f, &closeStatus);
+        fail(file, "cannot read the FITS image: " + fitsMessage(status));
+    }
     struct Closer {
         fitsfile* f;
         ~Closer() {

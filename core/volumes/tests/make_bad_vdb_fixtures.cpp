@@ -34,8 +34,9 @@ int main(int argc, char** argv) {
     // Two voxels 2^31 apart: CoordBBox::dim() overflowed int32 (issue 18).
     write(dir + "/voxels_far_apart.vdb", {{-(1 << 30), 0, 0}, {1 << 30, 0, 0}}, true);
     write(dir + "/voxels_far_apart_unrecorded.vdb", {{-(1 << 30), 0, 0}, {1 << 30, 0, 0}}, false);
-    // Edges that fit an int, a size that does not fit 64 bits: voxelCount() wrapped to 0.
-    write(dir + "/voxels_wide_apart_unrecorded.vdb", {{0, 0, 0}, {1 << 22, 1 << 22, 1 << 20}},
-          false);
+    // Edges that fit an int, 2^22 x 2^22 x 2^20 voxels: voxelCount() wrapped to 0, the budget
+    // passed and copyToDense wrote through a null buffer (SIGSEGV).
+    write(dir + "/voxels_wide_apart_unrecorded.vdb",
+          {{0, 0, 0}, {(1 << 22) - 1, (1 << 22) - 1, (1 << 20) - 1}}, false);
     return 0;
 }
