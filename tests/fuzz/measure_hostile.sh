@@ -28,8 +28,15 @@ laughs = head + "a0: &a0 [" + ", ".join(["x"] * 10) + "]\n"
 for i in range(1, 9):
     laughs += "a%d: &a%d [%s]\n" % (i, i, ", ".join(["*a%d" % (i - 1)] * 10))
 put("show_alias_bomb.yaml", laughs)
+# Aliases the parser walks: 3,000 stars naming one list of 1,000 keys (149 KB, 3 million keys).
+keys = ", ".join("{t: %d, value: [0, 0, %d]}" % (i, i) for i in range(1000))
+walked = "show: {name: h, duration: 1}\nstars:\n  - {name: s0, position: {keys: &k [%s]}}\n" % keys
+walked += "".join("  - {name: s%d, position: {keys: *k}}\n" % i for i in range(1, 3000))
+put("show_alias_bomb_walked.yaml", walked)
 put("show_one_scalar_10mb.yaml", head + "x: " + "7" * 10_000_000 + "\n")
 put("show_flow_list_10mb.yaml", head + "x: [" + ", ".join(["1e308"] * 1_400_000) + "]\n")
+put("show_tiny_tokens_10mb.yaml", head + "x: [" + "1," * 4_900_000 + "1]\n")  # the most nodes per byte
+put("show_unknown_keys_60mb.yaml", head + "".join("k%d: 1\n" % i for i in range(5_000_000))[:60_000_000])
 put("sidecar_1000cubed.json", '{"format": "dustdome-raw-volume", "version": 1, "dims": [1000, 1000, 1000], '
     '"box": {"origin": [0, 0, 0], "size": [1, 1, 1]}, "grids": {"density": {"file": "v.raw", "components": 1}}}')
 def card(k, v):

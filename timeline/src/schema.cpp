@@ -3,6 +3,8 @@
 #include "dustdome/optics/spectral_types.h"
 
 #include <cstdio>
+#include <string>
+#include <unordered_map>
 
 namespace dustdome::timeline {
 
@@ -368,9 +370,19 @@ std::span<const SectionDecl> sections() {
 }
 
 const ParamDecl* findParameter(std::string_view section, std::string_view key) {
-    for (const ParamDecl& p : parameterTable())
-        if (p.section == section && p.key == key) return &p;
-    return nullptr;
+    // By "section\nkey" in a hash table: the parser asks once per key of a show (a million times
+    // for a 10 MB file of unknown keys, where the linear search was 8% of the time).
+    static const std::unordered_map<std::string, const ParamDecl*> byPath = [] {
+        std::unordered_map<std::string, const ParamDecl*> m;
+        for (const ParamDecl& p : parameterTable())
+            m.emplace(std::string(p.section) + '\n' + std::string(p.key), &p);
+        return m;
+    }();
+    std::string k;
+    k.reserve(section.size() + 1 + key.size());
+    k.append(section).append(1, '\n').append(key);
+    const auto it = byPath.find(k);
+    return it == byPath.end() ? nullptr : it->second;
 }
 
 const SectionDecl* findSection(std::string_view path) {

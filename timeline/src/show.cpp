@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <map>
 #include <optional>
+#include <unordered_map>
 
 #include <glm/geometric.hpp>
 #include <glm/gtc/quaternion.hpp>
@@ -117,6 +118,36 @@ std::string shown(std::string_view text) {
     return std::string(text.substr(0, k_max - 3)) + "...";
 }
 
+// A parameter's dotted path ("camera.position.keys[3].value[0]"), put together only when a
+// message needs it: in a large show values parse by the million and messages are rare, and
+// building every path took a fifth of the time to load a 10 MB show (callgrind). A Path refers
+// to its parent and its text; it lives no longer than the call that made it.
+class Path {
+public:
+    Path(const std::string& text) : m_text(&text) {}  // NOLINT(google-explicit-constructor)
+    Path(const Path& parent, const char* key) : m_parent(&parent), m_key(key) {}
+    Path(const Path& parent, std::size_t index) : m_parent(&parent), m_index(index) {}
+
+    std::string str() const {
+        if (m_text) return *m_text;
+        if (m_key) return m_parent->str() + "." + m_key;
+        return m_parent->str() + "[" + std::to_string(m_index) + "]";
+    }
+
+private:
+    const std::string* m_text = nullptr;
+    const Path* m_parent = nullptr;
+    const char* m_key = nullptr;
+    std::size_t m_index = 0;
+};
+
+std::string operator+(const char* a, const Path& p) {
+    return a + p.str();
+}
+std::string operator+(const std::string& a, const Path& p) {
+    return a + p.str();
+}
+
 // q / |q| without overflow or underflow: scaled by its largest component first, so that
 // {w: 1e308} is the identity rotation and {w: 5e-324} too (|q| itself would be inf or 0).
 // Nothing for the zero quaternion, which is no rotation.
@@ -153,8 +184,19 @@ public:
             const yaml::Position m = n.Mark();
             if (!m.is_null()) at = {m_file, m.line + 1, m.column + 1};
         }
+        if (full()) {
+            if (!stopped) firstSuppressed = at;
+            stopped = true;
+            return;
+        }
         errors.emplace_back(at, msg);
     }
+    // Enough errors to show (k_maxShowErrors): checking stops at the next one, so that a file of
+    // a million mistakes is refused as fast as one of a few (a million unknown keys took 2.8 s
+    // and made a 64 MB message).
+    bool full() const { return errors.size() >= k_maxShowErrors; }
+    bool stopped = false;
+    SourceLocation firstSuppressed;
 
 private:
     std::string m_file;
@@ -163,14 +205,14 @@ private:
     yaml::Node m_root;
 
     // ---- scalars ----
-    bool needValue(const yaml::Node& n, const std::string& path) {
+    bool needValue(const yaml::Node& n, const Path& path) {
         if (n.IsNull()) {
             error(n, "'" + path + "' needs a value");
             return false;
         }
         return true;
     }
-    bool parseNumber(const yaml::Node& n, const std::string& path, double& out) {
+    bool parseNumber(const yaml::Node& n, const Path& path, double& out) {
         if (!needValue(n, path)) return false;
         if (!n.IsScalar()) {
             error(n, "'" + path + "' must be a number");
@@ -197,7 +239,7 @@ private:
         out = v;
         return true;
     }
-    bool parseInteger(const yaml::Node& n, const std::string& path, std::int64_t& out) {
+    bool parseInteger(const yaml::Node& n, const Path& path, std::int64_t& out) {
         if (!needValue(n, path)) return false;
         if (!n.IsScalar()) {
             error(n, "'" + path + "' must be an integer");
@@ -214,7 +256,7 @@ private:
         out = v;
         return true;
     }
-    bool parseVec3(const yaml::Node& n, const std::string& path, glm::dvec3& out) {
+    bool parseVec3(const yaml::Node& n, const Path& path, glm::dvec3& out) {
         if (!needValue(n, path)) return false;
         if (!n.IsSequence() || n.size() != 3) {
             error(n, "'" + path + "' must be a list of 3 numbers [x, y, z]");
@@ -222,10 +264,10 @@ private:
         }
         bool ok = true;
         for (int c = 0; c < 3; ++c)
-            ok &= parseNumber(n[c], path + "[" + std::to_string(c) + "]", out[c]);
+            ok &= parseNumber(n[c], Path(path, std::size_t(c)), out[c]);
         return ok;
     }
-    bool parseQuat(const yaml::Node& n, const std::string& path, glm::dquat& out) {
+    bool parseQuat(const yaml::Node& n, const Path& path, glm::dquat& out) {
         if (!needValue(n, path)) return false;
         if (n.IsSequence()) {
             if (n.size() != 4) {
@@ -235,7 +277,7 @@ private:
             bool ok = true;
             double c[4];
             for (int i = 0; i < 4; ++i)
-                ok &= parseNumber(n[i], path + "[" + std::to_string(i) + "]", c[i]);
+                ok &= parseNumber(n[i], Path(path, std::size_t(i)), c[i]);
             out = glm::dquat(c[0], c[1], c[2], c[3]);
             return ok;
         }
@@ -258,7 +300,7 @@ private:
             }
             const auto i = static_cast<std::size_t>(pos - names.begin());
             seen[i] = true;
-            ok &= parseNumber(it->second, path + "." + key, c[i]);
+            ok &= parseNumber(it->second, Path(path, key.c_str()), c[i]);
         }
         for (std::size_t i = 0; i < 4 && ok; ++i) {
             if (!seen[i]) {
@@ -269,7 +311,7 @@ private:
         out = glm::dquat(c[0], c[1], c[2], c[3]);
         return ok;
     }
-    bool parseChoice(const yaml::Node& n, const std::string& path,
+    bool parseChoice(const yaml::Node& n, const Path& path,
                      const std::vector<std::string>& choices, int& out) {
         if (!needValue(n, path)) return false;
         if (n.IsScalar()) {
@@ -285,7 +327,7 @@ private:
                   (n.IsScalar() ? ", not '" + shown(text) + "'" + didYouMean(text, choices) : ""));
         return false;
     }
-    bool parseTemperature(const yaml::Node& n, const std::string& path, double& out) {
+    bool parseTemperature(const yaml::Node& n, const Path& path, double& out) {
         if (!needValue(n, path)) return false;
         if (n.IsScalar()) {
             if (auto t = optics::spectralTypeTemperature(n.Scalar())) {
@@ -310,19 +352,19 @@ private:
     }
 
     // ---- ranges ----
-    void rangeError(const ParamDecl& d, const yaml::Node& n, const std::string& path) {
+    void rangeError(const ParamDecl& d, const yaml::Node& n, const Path& path) {
         error(n, "'" + path + "' (" + shown(n.Scalar()) + ") must be " + d.range.describe());
     }
-    bool checkNumber(const ParamDecl& d, const yaml::Node& n, const std::string& path, double v) {
+    bool checkNumber(const ParamDecl& d, const yaml::Node& n, const Path& path, double v) {
         if (d.range.contains(v)) return true;
         rangeError(d, n, path);
         return false;
     }
-    bool checkVec(const ParamDecl& d, const yaml::Node& n, const std::string& path,
+    bool checkVec(const ParamDecl& d, const yaml::Node& n, const Path& path,
                   const glm::dvec3& v) {
         for (int c = 0; c < 3; ++c) {
             if (!d.range.contains(v[c])) {
-                rangeError(d, n[c], path + "[" + std::to_string(c) + "]");
+                rangeError(d, n[c], Path(path, std::size_t(c)));
                 return false;
             }
         }
@@ -332,7 +374,7 @@ private:
         }
         return true;
     }
-    bool checkQuat(const yaml::Node& n, const std::string& path, glm::dquat& q) {
+    bool checkQuat(const yaml::Node& n, const Path& path, glm::dquat& q) {
         const std::optional<glm::dquat> unit = unitQuaternion(q);
         if (!unit) {
             error(n, "'" + path + "' must not be the zero quaternion");
@@ -344,7 +386,7 @@ private:
 
     // One value of an animatable type, range-checked. Returns false after reporting an error.
     template <class T>
-    bool parseAnimValue(const ParamDecl& d, const yaml::Node& n, const std::string& path, T& out) {
+    bool parseAnimValue(const ParamDecl& d, const yaml::Node& n, const Path& path, T& out) {
         if constexpr (std::is_same_v<T, double>) {
             if (d.type == ParamType::Temperature) {
                 if (!parseTemperature(n, path, out)) return false;
@@ -359,7 +401,7 @@ private:
         }
     }
 
-    Interpolation parseInterp(const yaml::Node& n, const std::string& path, Interpolation dflt) {
+    Interpolation parseInterp(const yaml::Node& n, const Path& path, Interpolation dflt) {
         static const std::vector<std::string> names = [] {
             std::vector<std::string> v;
             for (const InterpolationName& i : interpolationNames()) v.emplace_back(i.name);
@@ -379,7 +421,7 @@ private:
 
     // The keys of an animated value: a constant (one key at t = 0) or {keys: [...], ...}.
     template <class T>
-    bool parseKeys(const ParamDecl& d, const yaml::Node& n, const std::string& path,
+    bool parseKeys(const ParamDecl& d, const yaml::Node& n, const Path& path,
                    std::vector<std::pair<double, T>>& values, std::vector<Interpolation>& interps,
                    bool& constantSpeed, std::optional<ScalarCurve>& progress) {
         if (!n.IsMap() || !n["keys"]) {
@@ -401,7 +443,7 @@ private:
             if (k == "keys") {
                 keysNode = it->second;
             } else if (k == "interp") {
-                dflt = parseInterp(it->second, path + ".interp", dflt);
+                dflt = parseInterp(it->second, Path(path, "interp"), dflt);
             } else if ((k == "constant_speed" || k == "progress") && d.type != ParamType::Vec3) {
                 error(it->first, "'" + path + "." + k + "' applies only to points (vec3 values)");
                 ok = false;
@@ -427,9 +469,10 @@ private:
             return false;
         }
         std::optional<KeyTime> prev;
-        for (std::size_t i = 0; i < keysNode.size(); ++i) {
+        for (std::size_t i = 0; i < keysNode.size() && !stopped; ++i) {
             const yaml::Node key = keysNode[i];
-            const std::string kp = path + ".keys[" + std::to_string(i) + "]";
+            const Path keysPath(path, "keys");
+            const Path kp(keysPath, i);
             if (!key.IsMap()) {
                 error(key, "'" + kp + "' must be a map such as {t: 1.5, value: ...}");
                 ok = false;
@@ -449,7 +492,7 @@ private:
                         continue;
                     }
                     double v = 0;
-                    if (!parseNumber(it->second, kp + "." + k, v)) {
+                    if (!parseNumber(it->second, Path(kp, k.c_str()), v)) {
                         keyOk = false;
                         continue;
                     }
@@ -467,7 +510,7 @@ private:
                     valueNode = it->second;
                     hasValue = true;
                 } else if (k == "interp") {
-                    interp = parseInterp(it->second, kp + ".interp", dflt);
+                    interp = parseInterp(it->second, Path(kp, "interp"), dflt);
                 } else {
                     error(it->first, "unknown key '" + shown(k) + "' in '" + kp + "'" +
                                          suggestKey(k, keyKeys));
@@ -500,7 +543,7 @@ private:
                 continue;
             }
             T v{};
-            if (!parseAnimValue(d, valueNode, kp + ".value", v)) {
+            if (!parseAnimValue(d, valueNode, Path(kp, "value"), v)) {
                 ok = false;
                 continue;
             }
@@ -519,7 +562,7 @@ private:
             std::vector<Interpolation> pi;
             bool cs = false;
             std::optional<ScalarCurve> unused;
-            if (!parseKeys(progressDecl, progressNode, path + ".progress", pv, pi, cs, unused))
+            if (!parseKeys(progressDecl, progressNode, Path(path, "progress"), pv, pi, cs, unused))
                 return false;
             std::vector<ScalarCurve::Key> pk;
             for (std::size_t i = 0; i < pv.size(); ++i)
@@ -690,22 +733,38 @@ private:
             return;
         }
         const std::vector<std::string> keys = sectionKeys(section);
-        std::map<std::string, int> seen;
-        for (auto it = n.begin(); it != n.end(); ++it) {
+        // Key -> line; the keys are the document's own strings, which outlive the parse.
+        std::unordered_map<std::string_view, int> seen;
+        seen.reserve(n.size());
+        for (auto it = n.begin(); it != n.end() && !stopped; ++it) {
             if (!it->first.IsScalar()) {
                 error(it->first, "keys in " + where + " must be names");
                 continue;
             }
-            const std::string k = it->first.Scalar();
-            if (seen.count(k)) {
+            const std::string& k = it->first.Scalar();
+            const auto [first, fresh] = seen.emplace(k, it->first.Mark().line + 1);
+            if (!fresh) {
                 error(it->first, "duplicate key '" + shown(k) + "' " + in + " (first at line " +
-                                     std::to_string(seen[k]) + ")");
+                                     std::to_string(first->second) + ")");
                 continue;
             }
-            seen[k] = it->first.Mark().line + 1;
             if (section.empty() && k == "show") continue;  // parsed first (parseDocument)
+            const ParamDecl* d = findParameter(section, k);
+            const SectionDecl* sub = nullptr;
+            std::string childSection;
+            if (!d) {
+                childSection = section.empty() ? k : std::string(section) + "." + k;
+                sub = findSection(childSection);
+            }
+            if (!d && !sub) {
+                if (full())  // the suggestion costs more than the check
+                    error(it->first, {});
+                else
+                    error(it->first, "unknown key '" + shown(k) + "' " + in + suggestKey(k, keys));
+                continue;
+            }
             const std::string childPath = path.empty() ? k : path + "." + k;
-            if (const ParamDecl* d = findParameter(section, k)) {
+            if (d) {
                 if (it->second.IsNull()) {  // report at the key: a null value has no place
                     present[childPath] = it->second;
                     error(it->first, "'" + childPath + "' needs a value");
@@ -714,20 +773,15 @@ private:
                 parseParam(*d, it->second, childPath, index);
                 continue;
             }
-            const std::string childSection = section.empty() ? k : std::string(section) + "." + k;
-            if (const SectionDecl* s = findSection(childSection)) {
-                present[childPath] = it->second;
-                if (s->list) {
-                    parseList(it->second, childSection, childPath);
-                } else {
-                    parseSection(it->second, childSection, childPath, index);
-                }
-                continue;
+            present[childPath] = it->second;
+            if (sub->list) {
+                parseList(it->second, childSection, childPath);
+            } else {
+                parseSection(it->second, childSection, childPath, index);
             }
-            error(it->first, "unknown key '" + shown(k) + "' " + in + suggestKey(k, keys));
         }
         for (const ParamDecl& d : parameters()) {
-            if (d.section == section && d.required && !seen.count(std::string(d.key)))
+            if (d.section == section && d.required && !seen.count(d.key))
                 error(n, where + " needs '" + std::string(d.key) + "'");
         }
     }
@@ -737,7 +791,7 @@ private:
             error(n, "'" + path + "' must be a list");
             return;
         }
-        for (std::size_t i = 0; i < n.size(); ++i) {
+        for (std::size_t i = 0; i < n.size() && !stopped; ++i) {
             if (section == "stars") base.stars.emplace_back();
             applyDefaults(section, i);
             parseSection(n[i], section, path + "[" + std::to_string(i) + "]", i);
@@ -956,6 +1010,10 @@ Show Show::parse(std::string_view text, std::string fileName,
                                         ? a.where().line < b.where().line
                                         : a.where().column < b.where().column;
                          });
+        if (parser.stopped)
+            parser.errors.emplace_back(parser.firstSuppressed,
+                                       "more errors: checking stopped here, after " +
+                                           std::to_string(k_maxShowErrors) + " errors");
         throw ShowError(std::move(parser.errors));
     }
     auto impl = std::make_unique<Impl>();

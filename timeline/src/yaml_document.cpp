@@ -93,9 +93,10 @@ Document::Document(std::string_view text) {
         const Node n(d);
         expandedTotal += d->expanded;
         if (expandedTotal > k_maxExpandedNodes)
-            throw ParseError{toPosition(at), "the document expands to more than " +
+            throw ParseError{toPosition(at), "the document has more than " +
                                                  std::to_string(k_maxExpandedNodes) +
-                                                 " nodes (aliases naming large trees?)"};
+                                                 " nodes, its aliases expanded (a show of "
+                                                 "180,000 keys has about that many)"};
         if (stack.empty()) {
             if (!m_root) m_root = n;
             return;

@@ -71,9 +71,11 @@ struct NodeData {
 // huge tree ("billion laughs"), which the show parser would walk node by node. A show file
 // nests about 6 deep and has no aliases that expand it much.
 inline constexpr std::size_t k_maxDepth = 256;
-// Nodes as the show parser sees them, every alias counted as the whole tree it names: a 10 MB
-// show of keyframes has about 1.5 million.
-inline constexpr std::size_t k_maxExpandedNodes = 4'000'000;
+// Nodes as the show parser sees them, every alias counted as the whole tree it names. This also
+// bounds libyaml's work, which is most of the time to load a show: 2 million nodes (a show of
+// 180,000 keyframes, 18 times the largest the timeline was built for) load in about 0.6 s on
+// the 2-core test machine, whatever their syntax (docs/limits.md, "Measured").
+inline constexpr std::size_t k_maxExpandedNodes = 2'000'000;
 
 // Owns the nodes; Nodes stay valid while the Document lives.
 class Document {

@@ -33,7 +33,8 @@ TEST(HostileShow, HundredThousandNestedBracketsAreRefusedAtTheDepthLimit) {
 
 TEST(HostileShow, AliasesThatExpandWithoutBoundAreRefused) {
     // "Billion laughs": each level names the one below ten times; nine levels stand for 10^9
-    // nodes in a file of 1 KB, which the parser would have walked through the stars.
+    // nodes in a file of 1 KB, which the parser would have walked through the stars. The same
+    // limit bounds a large document without aliases (measure_hostile.sh).
     std::string text =
         "show: {name: laughs, duration: 1}\na0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
     for (int i = 1; i < 9; ++i) {
@@ -43,13 +44,28 @@ TEST(HostileShow, AliasesThatExpandWithoutBoundAreRefused) {
         text += "]\n";
     }
     EXPECT_EQ(errorOf([&] { parse(text); }),
-              "h.yaml:8:20: error: the document expands to more than 4000000 nodes (aliases "
-              "naming large trees?)");
+              "h.yaml:8:10: error: the document has more than 2000000 nodes, its aliases "
+              "expanded (a show of 180,000 keys has about that many)");
     // Aliases as shows use them, to share a value, are fine.
     const Show ok = parse(
         "show: {name: share, duration: 1}\n"
         "stars:\n  - {name: a, position: &p [1, 2, 3]}\n  - {name: b, position: *p}\n");
     EXPECT_EQ(ok.evaluateFrame(0).stars[1].position, glm::dvec3(1, 2, 3));
+}
+
+TEST(HostileShow, AMillionMistakesAreRefusedAfterAHundred) {
+    // A million unknown keys took 2.8 s and made a 64 MB message; checking stops after 100.
+    std::string text = "show: {name: many, duration: 1}\n";
+    for (int i = 0; i < 1000; ++i) text += "k" + std::to_string(i) + ": 1\n";
+    try {
+        parse(text);
+        FAIL() << "accepted";
+    } catch (const ShowError& e) {
+        ASSERT_EQ(e.errors().size(), k_maxShowErrors + 1);
+        EXPECT_STREQ(e.errors()[0].what(), "h.yaml:2:1: error: unknown key 'k0' at the top level");
+        EXPECT_STREQ(e.errors().back().what(),
+                     "h.yaml:102:1: error: more errors: checking stopped here, after 100 errors");
+    }
 }
 
 TEST(HostileShow, SubnormalNumbersAreFiniteNumbers) {

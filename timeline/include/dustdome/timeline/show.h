@@ -32,6 +32,8 @@ private:
 // about 0.6 MiB, and every file up to this size is accepted or refused in well under a second
 // (docs/show-format.md "Limits").
 inline constexpr std::uint64_t k_maxShowFileBytes = std::uint64_t{64} << 20;
+// The most errors a ShowError lists; beyond them one more line says how many were not shown.
+inline constexpr std::size_t k_maxShowErrors = 100;
 
 class Show {
 public:
