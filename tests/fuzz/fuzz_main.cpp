@@ -229,9 +229,9 @@ void addSeeds(std::vector<std::string>& corpus, const fs::path& p) {
         for (const auto& e : fs::recursive_directory_iterator(p, ec))
             if (e.is_regular_file()) files.push_back(e.path());
         std::sort(files.begin(), files.end());  // the same corpus order on every machine
-        for (const fs::path& f : files) corpus.push_back(readFile(f, std::uint64_t{16} << 20));
+        for (const fs::path& f : files) corpus.push_back(readFile(f, std::uint64_t{128} << 20));
     } else {
-        corpus.push_back(readFile(p, std::uint64_t{16} << 20));
+        corpus.push_back(readFile(p, std::uint64_t{128} << 20));
     }
 }
 

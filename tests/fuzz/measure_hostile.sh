@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Times dustdome's answer to the hostile inputs of issue 18 (docs/limits.md, "Measured"): writes
-# each input into a scratch folder and runs it through the fuzz driver's --replay, which prints
-# the slowest of the runs. Not part of the suite (speed is measured, never asserted in tests).
+# each input into a scratch folder and runs it through the fuzz driver's --replay, a process per
+# run (its start, about 0.06 s, included). Not part of the suite (speed is measured, never
+# asserted in tests).
 # Arguments: the build folder (default build), runs per input (default 5).
 set -euo pipefail
 build=${1:-build}
@@ -46,14 +47,21 @@ hdr = card("SIMPLE", "T") + card("BITPIX", "-32") + card("NAXIS", "2") + card("N
 put("fits_100000squared.fits", hdr.ljust(2880).encode() + bytes(2880))
 EOF
 
-time_of() {  # target file
-    local slowest
-    slowest=$("$fuzz" --target "$1" --max-input-seconds 1000 --replay $(for _ in $(seq "$runs"); do echo "$2"; done) |
-              sed -n 's/.*slowest \([0-9.]*\) s.*/\1/p')
-    printf '| %s | %s | %s s |\n' "$(basename "$2")" "$1" "$slowest"
+time_of() {  # target file: the medians of CPU (user + system) and wall seconds over $runs runs
+    local cpu=() wall=()
+    for _ in $(seq "$runs"); do
+        /usr/bin/time -o "$work/time" -f '%U %S %e' "$fuzz" --target "$1" \
+            --max-input-seconds 1000 --replay "$2" > /dev/null 2>&1
+        read -r c w < <(awk '{printf "%.2f %.2f\n", $1 + $2, $3}' "$work/time")
+        cpu+=("$c")
+        wall+=("$w")
+    done
+    median() { printf '%s\n' "$@" | sort -n | sed -n "$(( ($# + 1) / 2 ))p"; }
+    printf '| %s | %s | %s s | %s s |\n' "$(basename "$2")" "$1" "$(median "${cpu[@]}")" \
+        "$(median "${wall[@]}")"
 }
-echo "| input | target | slowest of $runs |"
-echo "|---|---|---|"
+echo "| input | target | CPU, median of $runs | wall, median of $runs |"
+echo "|---|---|---|---|"
 for f in "$work"/show_*.yaml; do time_of show "$f"; done
 time_of sidecar "$work/sidecar_1000cubed.json"
 time_of fits "$work/fits_100000squared.fits"
