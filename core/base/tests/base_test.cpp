@@ -1,6 +1,7 @@
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/base/contained.h"
 #include "dustdome/base/error.h"
+#include "dustdome/base/generation.h"
 #include "dustdome/base/hash.h"
 #include "dustdome/base/suggest.h"
 
@@ -13,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -183,3 +185,30 @@ TEST(ContainedTask, TheMemoryLimitTurnsAnAllocationBombIntoBadAlloc) {
     EXPECT_EQ(bomb.wait(), "");
 }
 #endif
+
+TEST(Generation, EveryObjectCopyAndAssignmentGetsANewNumber) {
+    struct Holder {
+        int content = 0;
+        Generation generation;
+    };
+    Holder a;
+    const std::uint64_t first = a.generation.value();
+    EXPECT_NE(first, 0u);
+    Holder b = a;  // a copy may be changed apart from its original
+    EXPECT_NE(b.generation.value(), first);
+    Holder c;
+    c = a;
+    EXPECT_NE(c.generation.value(), first);
+    EXPECT_NE(c.generation.value(), b.generation.value());
+    EXPECT_EQ(a.generation.value(), first);  // the source keeps its number
+    a.generation.bump();
+    EXPECT_NE(a.generation.value(), first);
+    // An object built where a destroyed one lived (the address reused) is new as well.
+    alignas(Holder) unsigned char storage[sizeof(Holder)];
+    Holder* p = new (storage) Holder;
+    const std::uint64_t before = p->generation.value();
+    p->~Holder();
+    p = new (storage) Holder;
+    EXPECT_NE(p->generation.value(), before);
+    p->~Holder();
+}

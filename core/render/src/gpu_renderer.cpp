@@ -6,6 +6,7 @@
 #include "dustdome/gl/shader.h"
 #include "dustdome/render/channel_table.h"
 #include "dustdome/render/cpu_renderer.h"
+#include "march_shared.h"
 
 #include <glm/gtc/type_ptr.hpp>
 #include <glm/mat3x3.hpp>
@@ -16,6 +17,7 @@
 #include <map>
 #include <numbers>
 #include <string>
+#include <tuple>
 
 namespace dustdome::render_shaders {
 std::span<const EmbeddedFile> embeddedFiles();
@@ -129,37 +131,46 @@ gl::Texture uploadPacked(const std::array<const volumes::DustGrid*, 4>& grids) {
 
 struct GpuRenderer::Impl {
     gl::ShaderLibrary library{{gl_shaders::embeddedFiles(), render_shaders::embeddedFiles()}};
-    // One march program per (stars in the pass, emission), compiled when first needed.
-    std::map<std::pair<int, bool>, gl::ComputeProgram> marchPrograms;
+    // One march program per (stars in the pass, emission, the view's ray generator's shader),
+    // compiled when first needed.
+    std::map<std::tuple<int, bool, std::string>, gl::ComputeProgram> marchPrograms;
 
-    const gl::ComputeProgram& march(int stars, bool withEmission) {
-        auto it = marchPrograms.find({stars, withEmission});
+    const gl::ComputeProgram& marchProgram(int stars, bool withEmission, const RayGenerator* rays) {
+        const std::string raysFile = rays ? std::string(rays->shaderName()) : std::string();
+        const auto key = std::tuple{stars, withEmission, raysFile};
+        auto it = marchPrograms.find(key);
         if (it == marchPrograms.end()) {
             const gl::ShaderDefines defines{{"NUM_STARS", std::to_string(stars)},
                                             {"HAS_EMISSION", withEmission ? "1" : "0"}};
-            it = marchPrograms.emplace(std::pair{stars, withEmission}, gl::ComputeProgram(library, "render/march.comp", defines)).first;
+            gl::ShaderAliases aliases;
+            if (rays) {
+                library.addSet(rays->shaderFiles());
+                aliases.push_back({"render/rays.glsl", raysFile});
+            }
+            it = marchPrograms.emplace(key, gl::ComputeProgram(library, "render/march.comp", defines, aliases)).first;
         }
         return it->second;
     }
 
+    // Every upload is keyed by the content generation of what it holds (base/generation.h), never
+    // by an address: a grid freed and another allocated in its place is a new grid.
     struct LevelTextures {
+        std::uint64_t dust = 0;  // the level's dust generation
         gl::Texture occupancy;
         glm::dvec3 occupancyBlock{1.0};
     };
     // The dust and the depths of one pass's stars at one level (march.comp's u_dustDepth,
-    // u_depths1, u_depths2), re-packed when the pass's stars change.
+    // u_depths1, u_depths2), re-packed when the dust or the pass's stars change.
     struct PassTextures {
-        // By object and position: a star that moved has new depths even if a freed depth
-        // object's address is reused for them.
-        std::vector<std::pair<const volumes::StarIllumination*, glm::dvec3>> stars;
+        std::uint64_t dust = 0;
+        std::vector<std::uint64_t> stars;  // the depth grids' generations
         gl::Texture dustDepth, depths1, depths2;
     };
-    const volumes::DustPyramid* pyramid = nullptr;
     std::vector<LevelTextures> levels;
     std::map<std::pair<int, int>, PassTextures> passes;  // by (level, pass)
-    const volumes::EmissionGrid* emissionGrid = nullptr;
+    std::uint64_t emissionGeneration = 0;
     gl::Texture emission;
-    const optics::ScatteringTable* tableSource = nullptr;
+    std::uint64_t tableGeneration = 0;
     // T_c(τ_V, μ) = S(k_c τ_V, μ), RGBA32F, for the extinction ratios tableK.
     gl::Texture table;
     glm::vec3 tableK{0.0f};
@@ -222,50 +233,50 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                     " multires levels asked for, but the dust pyramid has only " +
                     std::to_string(scene.dust->levelCount() - 1) + " coarser levels");
 
-    // Uploads, only for objects not seen before.
-    if (m.pyramid != scene.dust) {
-        m.levels.clear();
-        m.passes.clear();
-        m.pyramid = scene.dust;
-    }
-    for (int i = int(m.levels.size()); i < levelCount; ++i) {
+    // Uploads, only for content not seen before.
+    if (int(m.levels.size()) < levelCount) m.levels.resize(std::size_t(levelCount));
+    for (int i = 0; i < levelCount; ++i) {
         const volumes::DustGrid& dust = scene.dust->level(i);
-        Impl::LevelTextures t;
+        Impl::LevelTextures& t = m.levels[std::size_t(i)];
+        if (t.dust == dust.generation()) continue;
         const volumes::DustGrid occ = occupancy(dust, k_occupancyBlock);
         t.occupancy = upload3D(occ, GL_NEAREST);
         t.occupancyBlock = dust.voxelSize() * double(k_occupancyBlock);
-        m.levels.push_back(std::move(t));
+        t.dust = dust.generation();
     }
     const int passCount = std::max(1, int(scene.stars.size() + k_starsPerPass - 1) / k_starsPerPass);
     for (int level = 0; level < levelCount; ++level)
         for (int pass = 0; pass < passCount; ++pass) {
             const std::size_t first = std::size_t(pass * k_starsPerPass);
             const std::size_t count = std::min(std::size_t(k_starsPerPass), scene.stars.size() - std::min(first, scene.stars.size()));
-            std::vector<std::pair<const volumes::StarIllumination*, glm::dvec3>> stars;
+            const volumes::DustGrid& dust = scene.dust->level(level);
+            std::vector<std::uint64_t> stars;
             for (std::size_t s = 0; s < count; ++s)
-                stars.push_back({scene.stars[first + s].illumination, scene.stars[first + s].position});
+                stars.push_back(scene.stars[first + s].illumination->level(level).generation());
             Impl::PassTextures& p = m.passes[{level, pass}];
-            if (p.dustDepth.id() && p.stars == stars) continue;
+            if (p.dustDepth.id() && p.dust == dust.generation() && p.stars == stars) continue;
             auto depth = [&](std::size_t s) -> const volumes::DustGrid* {
-                return s < count ? &stars[s].first->level(level) : nullptr;
+                return s < count ? &scene.stars[first + s].illumination->level(level) : nullptr;
             };
             // The dust is uploaded again with each pass's depths (counted as a volume upload).
-            p.dustDepth = uploadPacked({&scene.dust->level(level), depth(0), depth(1), depth(2)});
+            p.dustDepth = uploadPacked({&dust, depth(0), depth(1), depth(2)});
             p.depths1 = count > 3 ? uploadPacked({depth(3), depth(4), depth(5), depth(6)}) : gl::Texture();
             p.depths2 = count > 7 ? uploadPacked({depth(7), nullptr, nullptr, nullptr}) : gl::Texture();
+            p.dust = dust.generation();
             p.stars = std::move(stars);
             ++m_stats.volumeUploads;
             m_stats.depthUploads += int(count);
         }
-    if (m.emissionGrid != scene.emission) {
-        m.emissionGrid = scene.emission;
+    const std::uint64_t emissionGeneration = scene.emission ? scene.emission->generation() : 0;
+    if (m.emissionGeneration != emissionGeneration) {
+        m.emissionGeneration = emissionGeneration;
         m.emission = scene.emission ? upload3D(*scene.emission, GL_LINEAR) : gl::Texture();
         if (scene.emission) ++m_stats.volumeUploads;
     }
     const RenderOptics& o = scene.optics;
     const glm::vec3 k(float(o.extinctionRatio.r), float(o.extinctionRatio.g), float(o.extinctionRatio.b));
-    if (m.tableSource != scene.optics.table) {
-        m.tableSource = scene.optics.table;
+    if (m.tableGeneration != scene.optics.table->generation()) {
+        m.tableGeneration = scene.optics.table->generation();
         m.table.reset();
         ++m_stats.tableUploads;
     }
@@ -290,15 +301,12 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
     // march.comp carries the camera ray's V-band depth D; channel c's transmittance is
     // exp(−k_c D / a − k_c τ_interstellar). The ray stops at the D where every channel's is below
     // settings.minTransmittance: D > (−ln T_min − k_c τ_is) a / k_c for every c.
-    const double invAlbedo = 1.0 / std::max(o.albedo, 1e-6);
-    double terminationDepth = 0.0, interstellar[3];
-    for (int c = 0; c < 3; ++c) {
-        const double kc = c == 0 ? o.extinctionRatio.r : c == 1 ? o.extinctionRatio.g : o.extinctionRatio.b;
-        interstellar[c] = std::exp(-kc * o.interstellarDepthV);
-        terminationDepth = std::max(terminationDepth,
-                                    (-std::log(settings.minTransmittance) - kc * o.interstellarDepthV) / (kc * invAlbedo));
-    }
-    terminationDepth = std::min(terminationDepth, 3.0e38);
+    const double invAlbedo = 1.0 / std::max(o.albedo, march::k_minAlbedo);
+    const glm::dvec3 kd(o.extinctionRatio.r, o.extinctionRatio.g, o.extinctionRatio.b);
+    const double terminationDepth =
+        march::terminationDepth(settings.minTransmittance, kd, o.albedo, o.interstellarDepthV);
+    double interstellar[3];
+    for (int c = 0; c < 3; ++c) interstellar[c] = std::exp(-kd[c] * o.interstellarDepthV);
     const glm::dvec3 cam = view.camera.position;
     std::vector<image::Image> images;
     image::Image transmittance;
@@ -315,7 +323,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         for (int pass = 0; pass < passCount; ++pass) {            const bool emission = pass == 0 && m.emission.id();
             const int first = pass * k_starsPerPass;
             const int count = std::max(0, std::min(k_starsPerPass, int(scene.stars.size()) - first));
-            const gl::ComputeProgram& prog = m.march(count, emission);
+            const gl::ComputeProgram& prog = m.marchProgram(count, emission, lv.rays.get());
             prog.use();
             auto loc = [&](const char* name) { return prog.uniform(name); };
             glUniform3fv(loc("u_k"), 1, glm::value_ptr(k));
@@ -330,7 +338,8 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
             glUniform1f(loc("u_tableInvRows"), 1.0f / float(m.channelTable->rows));
             const glm::mat3 basis(lv.rayBasis);
             glUniformMatrix3fv(loc("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));
-            glUniform1f(loc("u_fisheyeHalfFov"), lv.projection == Projection::Fisheye ? float(lv.fisheyeHalfFov) : 0.0f);
+            const glm::vec4 rayParameters = lv.rays ? lv.rays->shaderParameters() : glm::vec4(0.0f);
+            glUniform4fv(loc("u_rayParameters"), 1, glm::value_ptr(rayParameters));
             glUniform2i(loc("u_size"), lv.width, lv.height);
             glUniform4i(loc("u_region"), lv.region.x0, lv.region.y0, lv.region.x1, lv.region.y1);
             const glm::vec3 boxOrigin(dust.box().origin - cam);
