@@ -568,7 +568,7 @@ std::uint64_t mul(std::uint64_t a, std::uint64_t b) {
 std::uint64_t RenderMemory::total() const {
     std::uint64_t t = 0;
     for (const std::uint64_t b :
-         {dust, starDepths, emission, gpuCopies, cubeFaces, domemaster, contactSheet, process})
+         {dust, starDepths, emission, gpuCopies, litVolume, cubeFaces, domemaster, contactSheet, process})
         t = add(t, b);
     return t;
 }
@@ -586,6 +586,7 @@ std::string RenderMemory::describe() const {
     item("star depths", starDepths);
     item("emission", emission);
     item("GL textures", gpuCopies);
+    item("lit volume", litVolume);
     item("cube faces", cubeFaces);
     item("domemaster", domemaster);
     item("contact sheet", contactSheet);
@@ -637,6 +638,12 @@ RenderMemory estimateRenderMemory(const timeline::Show& show, const RenderMemory
         }
         m.gpuCopies =
             add(add(mul(mul(levelVoxels, 4), channels), mul(level0Voxels, 16)), m.emission);
+        // The lit volume (gpu_renderer.cpp, bake.comp): RGBA16F at level 0, kept per pass.
+        m.litVolume = mul(mul(level0Voxels, 8), passes);
+    } else {
+        // The CPU's lit volume (cpu_renderer.cpp's LitGrid): RGBA float32 at level 0, one pass
+        // at a time.
+        m.litVolume = mul(level0Voxels, 16);
     }
 
     // Images: RGBA float32 (16 B per pixel). The dome: resampled, colour-converted, the preview,

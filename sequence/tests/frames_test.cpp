@@ -351,12 +351,13 @@ TEST(Memory, TheWholeRenderIsCheckedNotEachGrid) {
     const RenderMemory m = estimateRenderMemory(show, in);
     EXPECT_EQ(m.dust, 2396160u * 4);
     EXPECT_EQ(m.starDepths, 2396160ull * 4 * 10000);
+    EXPECT_EQ(m.litVolume, 128ull * 128 * 128 * 16);  // the CPU's: RGBA float32 at level 0
     // A 1024^2 dome: full-resolution faces of 2N/pi = 652 pixels (fisheye::fullResolutionFaceSize).
     EXPECT_EQ(m.cubeFaces, 652ull * 652 * 16 * 8);
     EXPECT_EQ(m.domemaster, 1024ull * 1024 * 16 * 5);
     EXPECT_EQ(errorOf([&] { checkRenderMemory(m, std::uint64_t{16} << 30); }),
               "this render needs about 89.7 GiB (dust and its pyramid 9.1 MiB, star depths "
-              "89.3 GiB, cube faces 51.9 MiB, domemaster 80.0 MiB, process 256.0 MiB), more than "
+              "89.3 GiB, lit volume 32.0 MiB, cube faces 51.9 MiB, domemaster 80.0 MiB, process 256.0 MiB), more than "
               "the memory budget of 16.0 GiB; use fewer stars, a coarser grid, a smaller --size "
               "or --face-size, or raise the budget (--memory-budget GiB)");
 }

@@ -181,6 +181,7 @@ struct RenderMemory {
     std::uint64_t starDepths = 0;  // one float32 grid per star and level
     std::uint64_t emission = 0;    // RGB float32
     std::uint64_t gpuCopies = 0;   // the GL textures of the above (llvmpipe keeps them in memory)
+    std::uint64_t litVolume = 0;   // the baked source at level 0 (docs/rendering.md "The lit volume")
     std::uint64_t cubeFaces = 0;   // RGBA float32 faces, their multires levels, GL targets
     std::uint64_t domemaster = 0;  // the resampled, colour-converted and encoded frame
     std::uint64_t contactSheet = 0;
