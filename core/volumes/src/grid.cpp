@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -27,7 +28,16 @@ void Box::validate(const std::string& what) const {
     }
 }
 
+namespace {
+std::atomic<std::uint64_t> g_systemBudget{0};  // 0: half the physical memory
+}  // namespace
+
+void MemoryBudget::setSystem(std::uint64_t bytes) {
+    g_systemBudget = bytes;
+}
+
 MemoryBudget MemoryBudget::system() {
+    if (const std::uint64_t b = g_systemBudget.load(); b > 0) return MemoryBudget(b);
     const long pages = sysconf(_SC_PHYS_PAGES);
     const long pageSize = sysconf(_SC_PAGE_SIZE);
     if (pages <= 0 || pageSize <= 0) return MemoryBudget(std::uint64_t{4} << 30);
@@ -45,7 +55,13 @@ void MemoryBudget::check(std::uint64_t bytes, const std::string& what) const {
 std::string formatBytes(std::uint64_t bytes) {
     char buf[64];
     const double b = static_cast<double>(bytes);
-    if (bytes >= (std::uint64_t{1} << 30))
+    if (bytes >= (std::uint64_t{1} << 60))
+        std::snprintf(buf, sizeof buf, "%.1f EiB", b / 1152921504606846976.0);
+    else if (bytes >= (std::uint64_t{1} << 50))
+        std::snprintf(buf, sizeof buf, "%.1f PiB", b / 1125899906842624.0);
+    else if (bytes >= (std::uint64_t{1} << 40))
+        std::snprintf(buf, sizeof buf, "%.1f TiB", b / 1099511627776.0);
+    else if (bytes >= (std::uint64_t{1} << 30))
         std::snprintf(buf, sizeof buf, "%.1f GiB", b / 1073741824.0);
     else if (bytes >= (std::uint64_t{1} << 20))
         std::snprintf(buf, sizeof buf, "%.1f MiB", b / 1048576.0);
