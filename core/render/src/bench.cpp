@@ -209,11 +209,15 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
         const RenderScene scene = bench.scene(c.stars, *table);
         settings.multiresLevels = c.multires;
         settings.exactSource = c.exact;
-        const image::Image image = renderer.render(scene, view, settings);  // warm-up: uploads, compilation
+        renderer.render(scene, view, settings);  // warm-up: uploads, compilation
         if (!c.exact) {
-            MarchSettings exact = settings;
+            // Without the stars' point images, which are the same in both and would dominate
+            // the relative RMS.
+            MarchSettings lit = settings;
+            lit.drawStars = false;
+            MarchSettings exact = lit;
             exact.exactSource = true;
-            row.errorVsExact = imageError(image, renderer.render(scene, view, exact));
+            row.errorVsExact = imageError(renderer.render(scene, view, lit), renderer.render(scene, view, exact));
         }
         // Every timed frame from a camera moved by a hair (1e-9 pc), as in a fly-through: the lit
         // volume is baked again each time (the bake is part of the frame).
