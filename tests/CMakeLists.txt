@@ -27,3 +27,10 @@ set_tests_properties(Hostile.RenderRefusesCleansUpAndStaysInItsFolder PROPERTIES
 
 # The fuzz driver and a short run of every target (tests/fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)
+
+# Issue 20: a star bright enough to exceed the half range gives finite half EXRs, clamped and
+# counted (docs/color.md).
+add_test(NAME Render.HalfFramesHoldNoInfinityFromABrightStar
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/half_range_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/half_range_test)
+set_tests_properties(Render.HalfFramesHoldNoInfinityFromABrightStar PROPERTIES LABELS "integration;gl" TIMEOUT 300)

@@ -534,7 +534,9 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
         exr.attributes.ints[k_stampFrame] = int(state.time.frame);
         exr.attributes.floats[k_stampTime] = float(state.time.seconds);
         exr.attributes.chromaticities = toDelivery.chromaticities();
-        image::writeExr(files.exr, img, exr);
+        exr.clampedCountAttribute = k_stampClampedToHalf;
+        const std::size_t clamped = image::writeExr(files.exr, img, exr);
+        if (timings) timings->clampedToHalf = clamped;
         writeTime += since(t0);
     }
     if (timings) {

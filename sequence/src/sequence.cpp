@@ -187,6 +187,22 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
         }
         if (stopRequested()) report.interrupted = report.rendered.size() < todo.size();
         if (!report.interrupted) progress.finish();
+        // Values a half EXR cannot hold (docs/color.md): said once, after the progress bar.
+        std::size_t clampedValues = 0;
+        std::string clampedFrames;
+        for (std::size_t i = 0; i < report.timings.size(); ++i) {
+            if (report.timings[i].clampedToHalf == 0) continue;
+            clampedValues += report.timings[i].clampedToHalf;
+            if (clampedFrames.size() < 80)
+                clampedFrames += (clampedFrames.empty() ? "" : ", ") + std::to_string(report.rendered[i]);
+            else if (clampedFrames.back() != '.')
+                clampedFrames += ", ...";
+        }
+        if (clampedValues > 0)
+            std::fprintf(log,
+                         "dustdome: %zu values beyond the half range were clamped to +-65504 (frames %s; "
+                         "each EXR's %s says how many; --float keeps them)\n",
+                         clampedValues, clampedFrames.c_str(), k_stampClampedToHalf);
     }
 
     if (o.contactSheet && !report.interrupted && !frames.empty()) {

@@ -16,7 +16,7 @@ namespace OCIO = OCIO_NAMESPACE;
 namespace dustdome::color {
 
 namespace {
-constexpr float k_halfMax = 65504.0f;  // the largest finite IEEE 754 binary16 value
+using image::k_halfMax;
 
 // OPTIMIZATION_LOSSLESS: the default (VERY_GOOD) enables OCIO's fast SSE approximations of
 // log/exp/pow (OpenColorTypes.h, OPTIMIZATION_FAST_LOG_EXP_POW); previews are cheap next to

@@ -19,6 +19,8 @@
 #include <half.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <thread>
 
 namespace dustdome::image {
@@ -74,16 +76,39 @@ const char* exrCompressionName(ExrCompression c) {
     return "?";
 }
 
-void writeExr(const fs::path& path, const Image& img, const ExrWriteOptions& options) {
+std::size_t writeExr(const fs::path& path, const Image& img, const ExrWriteOptions& options) {
     DD_CHECK(img.pixels.size() == std::size_t(img.width) * std::size_t(img.height) * img.channelCount());
     if (img.width <= 0 || img.height <= 0 || img.channels.empty())
         throw Error("cannot write '" + path.string() + "': the image is empty (" +
                     std::to_string(img.width) + "x" + std::to_string(img.height) + ", " +
                     std::to_string(img.channelCount()) + " channels)");
 
+    // OpenEXR converts pixel types when reading but not when writing: half output needs a half
+    // copy of the pixels, within the half range.
+    const Imf::PixelType type = options.pixelType == ExrPixelType::Half ? Imf::HALF : Imf::FLOAT;
+    std::vector<half> halves;
+    std::size_t clamped = 0;
+    const char* data = reinterpret_cast<const char*>(img.pixels.data());
+    std::size_t sampleSize = sizeof(float);
+    if (type == Imf::HALF) {
+        halves.resize(img.pixels.size());
+        for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+            float v = img.pixels[i];
+            if (std::isnan(v)) {
+                v = 0.0f;
+                ++clamped;
+            } else if (std::abs(v) > k_halfMax) {
+                v = std::copysign(k_halfMax, v);
+                ++clamped;
+            }
+            halves[i] = half(v);
+        }
+        data = reinterpret_cast<const char*>(halves.data());
+        sampleSize = sizeof(half);
+    }
+
     Imf::Header header(img.width, img.height);
     header.compression() = toImf(options.compression);
-    const Imf::PixelType type = options.pixelType == ExrPixelType::Half ? Imf::HALF : Imf::FLOAT;
     for (const std::string& c : img.channels) header.channels().insert(c, Imf::Channel(type));
     for (const auto& [k, v] : options.attributes.strings)
         header.insert(k, Imf::StringAttribute(v));
@@ -96,16 +121,9 @@ void writeExr(const fs::path& path, const Image& img, const ExrWriteOptions& opt
                                                            {c->white[0], c->white[1]}));
     }
 
-    // OpenEXR converts pixel types when reading but not when writing: half output needs a half
-    // copy of the pixels.
-    std::vector<half> halves;
-    const char* data = reinterpret_cast<const char*>(img.pixels.data());
-    std::size_t sampleSize = sizeof(float);
-    if (type == Imf::HALF) {
-        halves.assign(img.pixels.begin(), img.pixels.end());
-        data = reinterpret_cast<const char*>(halves.data());
-        sampleSize = sizeof(half);
-    }
+    if (type == Imf::HALF && !options.clampedCountAttribute.empty())
+        header.insert(options.clampedCountAttribute,
+                      Imf::IntAttribute(int(std::min<std::size_t>(clamped, INT32_MAX))));
     const std::size_t stride = img.channelCount() * sampleSize;
     Imf::FrameBuffer fb;
     for (std::size_t c = 0; c < img.channelCount(); ++c) {
@@ -122,6 +140,7 @@ void writeExr(const fs::path& path, const Image& img, const ExrWriteOptions& opt
         throw Error("cannot write EXR '" + path.string() + "': " + e.what());
     }
     file.commit();
+    return clamped;
 }
 
 Image readExr(const fs::path& path, ExrAttributes* attributesOut) {

@@ -3,10 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -74,6 +76,35 @@ TEST_F(ExrTest, HalfRoundTripIsWithinHalfPrecision) {
                 // A half has an 11-bit significand: relative rounding error at most 2^-11.
                 EXPECT_NEAR(back.at(x, y, *back.channelIndex(name)), v, std::abs(v) * 0x1p-11f + 1e-7f);
             }
+}
+
+TEST_F(ExrTest, HalfOutputHoldsNoInfinityOrNaN) {
+    // Issue 20: delivered half EXRs held Inf at the stars: values above 65504 round to Inf in a
+    // half. They are clamped to ±65504, NaN becomes 0, and the count is returned and recorded.
+    Image img(24, 1, {"Y"});  // one channel: EXR files list channels in name order
+    const float values[] = {1e6f, -1e6f, std::nanf(""), 65504.0f, 65519.0f, 70000.0f, 1.0f, -3.0f,
+                            std::numeric_limits<float>::infinity(), 0.5f, 2.0f, 4.0f,
+                            60000.0f, 1e-3f, 0.0f, 7.0f, 8.0f, 9.0f, 10.0f, 11.0f, 12.0f, 13.0f, 14.0f, 15.0f};
+    std::copy(std::begin(values), std::end(values), img.pixels.begin());
+    ExrWriteOptions opt;
+    opt.clampedCountAttribute = "clamped";
+    const fs::path file = dir / "bright.exr";
+    // 1e6, -1e6, NaN, 65519 (rounds to Inf in a half), 70000, Inf: six.
+    EXPECT_EQ(writeExr(file, img, opt), 6u);
+    ExrAttributes attrs;
+    const Image back = readExr(file, &attrs);
+    EXPECT_EQ(attrs.ints.at("clamped"), 6);
+    for (std::size_t i = 0; i < back.pixels.size(); ++i) EXPECT_TRUE(std::isfinite(back.pixels[i])) << i;
+    EXPECT_EQ(back.pixels[0], 65504.0f);
+    EXPECT_EQ(back.pixels[1], -65504.0f);
+    EXPECT_EQ(back.pixels[2], 0.0f);
+    EXPECT_EQ(back.pixels[3], 65504.0f);  // the largest half itself is kept
+    EXPECT_EQ(back.pixels[8], 65504.0f);
+    EXPECT_EQ(back.pixels[12], 60000.0f);  // a half holds 60000 exactly
+    // Float output is written as it is, and nothing is counted.
+    opt.pixelType = ExrPixelType::Float;
+    EXPECT_EQ(writeExr(dir / "bright_float.exr", img, opt), 0u);
+    EXPECT_EQ(readExr(dir / "bright_float.exr").pixels[0], 1e6f);
 }
 
 TEST_F(ExrTest, SingleChannelFloatAndAttributes) {

@@ -94,6 +94,8 @@ struct FrameTimings {
     double resampling = 0;  // cube to fisheye (and the frame's assembly)
     double color = 0;       // exposure + OCIO (delivery and preview)
     double writing = 0;     // EXR (and PNG) encoding and the atomic writes
+    // Not a time: the values a half EXR clamped to ±65504 (image::writeExr; docs/color.md).
+    std::size_t clampedToHalf = 0;
     double total() const { return prepare + rayCasting + resampling + color + writing; }
 };
 

@@ -39,6 +39,8 @@ inline constexpr const char* k_stampColorspace = "dustdome:colorspace";  // EXR 
 // What ray-cast the frame: the GL vendor and renderer, or "cpu" (issue 17 item 4).
 inline constexpr const char* k_stampRenderer = "dustdome:renderer";
 inline constexpr const char* k_stampView = "dustdome:view";  // dome|perspective|cube
+// Half EXRs: how many values were clamped to ±65504 (image::writeExr; docs/color.md).
+inline constexpr const char* k_stampClampedToHalf = "dustdome:clampedToHalf";
 
 // One inclusive range of frames.
 struct FrameRange {

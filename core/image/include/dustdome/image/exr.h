@@ -51,14 +51,23 @@ struct ExrWriteOptions {
     ExrPixelType pixelType = ExrPixelType::Half;
     ExrCompression compression = ExrCompression::Zip;
     ExrAttributes attributes;
+    // Half output: the name of an int attribute that records how many values were clamped to
+    // the half range (none when empty).
+    std::string clampedCountAttribute;
 };
+
+// The largest finite half float (IEEE 754 binary16).
+inline constexpr float k_halfMax = 65504.0f;
 
 // Parses "none", "zip", "zips", "piz", "dwaa", "dwab"; throws dustdome::Error otherwise.
 ExrCompression parseExrCompression(const std::string& name);
 const char* exrCompressionName(ExrCompression c);
 
 // Writes img atomically. Throws dustdome::Error naming the file on failure.
-void writeExr(const std::filesystem::path& path, const Image& img, const ExrWriteOptions& options = {});
+// Half output holds no Inf and no NaN: finite values beyond ±65504 are clamped to ±65504 (they
+// would round to ±Inf) and NaN becomes 0 (docs/color.md). Returns how many values were clamped
+// (0 for float output, which is written as it is).
+std::size_t writeExr(const std::filesystem::path& path, const Image& img, const ExrWriteOptions& options = {});
 
 // Reads every channel as float (channels in the file's order, which EXR sorts by name).
 // attributesOut, if given, receives the string, float and int attributes and chromaticities.
