@@ -1,12 +1,13 @@
 # dustdome_sequence: show → delivered domemaster sequence (issue 7): the frame pipeline
 # (FrameRenderer), frame files and their validation (frames.h), `dustdome render` and
 # `dustdome bench frame`.
+find_package(nlohmann_json 3 CONFIG REQUIRED)
 dustdome_add_library(sequence src/frames.cpp src/frame_renderer.cpp src/sequence.cpp
   src/frame_bench.cpp)
 target_link_libraries(dustdome_sequence
   PUBLIC dustdome_timeline dustdome_render dustdome_fisheye dustdome_color dustdome_image
          dustdome_scene dustdome_base
-  PRIVATE OpenEXR::OpenEXR dustdome_gl dustdome_warnings dustdome_opt)
+  PRIVATE OpenEXR::OpenEXR nlohmann_json::nlohmann_json dustdome_gl dustdome_warnings dustdome_opt)
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME sequence_tests SOURCES tests/frames_test.cpp

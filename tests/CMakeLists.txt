@@ -34,3 +34,10 @@ add_test(NAME Render.HalfFramesHoldNoInfinityFromABrightStar
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/half_range_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/half_range_test)
 set_tests_properties(Render.HalfFramesHoldNoInfinityFromABrightStar PROPERTIES LABELS "integration;gl" TIMEOUT 300)
+
+# Issue 20: an edit late in a 600-frame show re-renders only the frames whose evaluated state
+# it changed, and --resume and farm status say which and why.
+add_test(NAME Render.AnEditReRendersOnlyTheFramesItChanges
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/invalidation_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/invalidation_test)
+set_tests_properties(Render.AnEditReRendersOnlyTheFramesItChanges PROPERTIES LABELS "integration;gl" TIMEOUT 300)

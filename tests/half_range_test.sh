@@ -32,6 +32,6 @@ grep -q "^dustdome: $count values beyond the half range were clamped to +-65504 
 "$exe" render "$work/bright.yaml" --out "$work/float" --float --quiet 2> "$work/log_float.txt"
 fmax=$(stats_row "$(frame_stats "$work/float/tiny.00000.exr")" Max)
 awk '{ exit !($1 > 65504 || $2 > 65504 || $3 > 65504) }' <<<"$fmax" || { echo "the float frame is not brighter: $fmax"; exit 1; }
-! grep -q "clamped" "$work/log_float.txt"
-! exrheader "$work/float/tiny.00000.exr" | grep -q clampedToHalf
+if grep -q "clamped" "$work/log_float.txt"; then echo "unexpected: grep -q 'clamped' '$work/log_float.txt'"; exit 1; fi
+if exrheader "$work/float/tiny.00000.exr" | grep -q clampedToHalf; then echo "unexpected: exrheader '$work/float/tiny.00000.exr' | grep -q clampedToHalf"; exit 1; fi
 echo "half_range_test.sh: ok ($count values clamped)"

@@ -489,6 +489,7 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
     stamps[k_stampParameters] = scene::toJson(state);
     stamps[k_stampVersion] = std::string(versionString());
     stamps[k_stampShowHash] = hex16(state.show.sourceHash);
+    stamps[k_stampStateHash] = hex16(frameStateHash(stamps[k_stampParameters]));
     stamps[k_stampQuality] = std::string(scene::toString(quality(state)));
     stamps[k_stampRenderer] = m.rendererName;
     stamps[k_stampView] = std::string(toString(view));

@@ -4,8 +4,10 @@
 #include "dustdome/base/contained.h"
 #include "dustdome/base/error.h"
 #include "dustdome/base/hash.h"
+#include "dustdome/base/version.h"
 #include "dustdome/fisheye/domemaster.h"
 #include "dustdome/image/png.h"
+#include "dustdome/scene/scene_json.h"
 #include "dustdome/timeline/show.h"
 #include "dustdome/volumes/generator.h"
 #include "dustdome/volumes/pyramid.h"
@@ -18,6 +20,7 @@
 #include <ImfIntAttribute.h>
 #include <ImfStringAttribute.h>
 #include <ImfThreading.h>
+#include <nlohmann/json.hpp>
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -34,6 +37,7 @@
 #include <cstring>
 #include <ctime>
 #include <limits>
+#include <map>
 #include <optional>
 #include <set>
 #include <system_error>
@@ -188,12 +192,74 @@ SequenceLayout sequenceLayout(const timeline::Show& show, const OutputSettings& 
     return l;
 }
 
+// ---- Per-frame state --------------------------------------------------------------------
+
+namespace {
+
+// What of scene::toJson does not reach a frame's pixels (frames.h, frameStateHash).
+bool outsideFrameState(const std::string& key) {
+    return key == "show.source_file" || key == "show.source_hash" || key == "show.frame_start" ||
+           key == "show.frame_end" || key == "output.directory";
+}
+
+void flatten(const nlohmann::json& j, const std::string& key, std::map<std::string, std::string>& out) {
+    if (j.is_object()) {
+        for (auto it = j.begin(); it != j.end(); ++it)
+            flatten(it.value(), key.empty() ? it.key() : key + "." + it.key(), out);
+    } else if (j.is_array() && !j.empty() && (j.front().is_object() || j.front().is_array())) {
+        for (std::size_t i = 0; i < j.size(); ++i) flatten(j[i], key + "[" + std::to_string(i) + "]", out);
+    } else if (!outsideFrameState(key)) {
+        out[key] = j.dump();
+    }
+}
+
+// The state's leaves by key; a text that is not JSON (a damaged stamp) has none.
+std::map<std::string, std::string> stateLeaves(std::string_view json) {
+    std::map<std::string, std::string> out;
+    const nlohmann::json j = nlohmann::json::parse(json, nullptr, false);
+    if (!j.is_discarded()) flatten(j, "", out);
+    return out;
+}
+
+}  // namespace
+
+std::uint64_t frameStateHash(std::string_view parametersJson) {
+    StableHash h;
+    h.add(versionString());
+    for (const auto& [key, value] : stateLeaves(parametersJson)) h.add(key).add(value);
+    return h.value();
+}
+
+std::vector<std::string> changedStateKeys(std::string_view before, std::string_view now,
+                                          std::size_t limit) {
+    const auto a = stateLeaves(before), b = stateLeaves(now);
+    std::vector<std::string> keys;
+    auto note = [&](const std::string& k) {
+        if (keys.size() < limit) keys.push_back(k);
+        else if (keys.size() == limit) keys.push_back("...");
+    };
+    auto ia = a.begin();
+    auto ib = b.begin();
+    while (ia != a.end() || ib != b.end()) {
+        if (ib == b.end() || (ia != a.end() && ia->first < ib->first)) {
+            note(ia++->first);
+        } else if (ia == a.end() || ib->first < ia->first) {
+            note(ib++->first);
+        } else {
+            if (ia->second != ib->second) note(ia->first);
+            ++ia;
+            ++ib;
+        }
+    }
+    return keys;
+}
+
 ExpectedFrame expectedFrame(const timeline::Show& show, const OutputSettings& settings,
                             std::int64_t frame) {
     const scene::SceneState state = show.evaluateFrame(frame);
     ExpectedFrame e;
     e.size = settings.size.value_or(state.dome.size);
-    e.showHash = state.show.sourceHash;
+    e.parameters = scene::toJson(state);
     e.quality = settings.quality.value_or(state.quality);
     e.frame = frame;
     e.exrPixelType = settings.floatExr ? scene::ExrPixelType::Float : state.output.exrPixelType;
@@ -204,11 +270,20 @@ namespace {
 
 template <typename Get>
 std::string checkStamps(const ExpectedFrame& e, Get get) {
-    const std::optional<std::string> hash = get(k_stampShowHash);
-    if (!hash) return std::string("no ") + k_stampShowHash + " stamp";
-    if (*hash != hex16(e.showHash))
-        return "rendered from another version of the show (hash " + *hash + ", now " +
-               hex16(e.showHash) + ")";
+    const std::optional<std::string> hash = get(k_stampStateHash);
+    if (!hash) return std::string("no ") + k_stampStateHash + " stamp (rendered by an older dustdome)";
+    if (*hash != hex16(frameStateHash(e.parameters))) {
+        const std::optional<std::string> version = get(k_stampVersion);
+        if (version && *version != versionString())
+            return "was rendered by dustdome " + *version + ", this is " + std::string(versionString());
+        const std::optional<std::string> before = get(k_stampParameters);
+        const std::vector<std::string> keys =
+            before ? changedStateKeys(*before, e.parameters) : std::vector<std::string>{};
+        if (keys.empty()) return "was rendered from another scene state (hash " + *hash + ")";
+        std::string what;
+        for (const std::string& k : keys) what += (what.empty() ? "" : ", ") + k;
+        return "was rendered before " + what + " changed";
+    }
     const std::optional<std::string> quality = get(k_stampQuality);
     if (!quality) return std::string("no ") + k_stampQuality + " stamp";
     if (*quality != scene::toString(e.quality))

@@ -85,14 +85,14 @@ protected:
         fs::remove_all(dir);
         fs::create_directories(dir);
         expected.size = 16;
-        expected.showHash = 0x0123456789abcdefull;
+        expected.parameters = params;
         expected.quality = scene::QualityPreset::Draft;
         expected.frame = 4;
     }
     void TearDown() override { fs::remove_all(dir); }
 
     // A frame as FrameRenderer stamps it.
-    fs::path writeFrame(const std::string& name, int size, const std::string& showHash,
+    fs::path writeFrame(const std::string& name, int size, const std::string& stateHash,
                         const std::string& quality, int frame,
                         image::ExrPixelType type = image::ExrPixelType::Half,
                         std::vector<std::string> channels = {"R", "G", "B", "A"}) {
@@ -101,7 +101,8 @@ protected:
         image::ExrWriteOptions o;
         o.pixelType = type;
         o.compression = image::ExrCompression::None;  // big enough to truncate meaningfully
-        o.attributes.strings[k_stampShowHash] = showHash;
+        o.attributes.strings[k_stampStateHash] = stateHash;
+        o.attributes.strings[k_stampParameters] = stampedParams;
         o.attributes.strings[k_stampQuality] = quality;
         o.attributes.ints[k_stampFrame] = frame;
         const fs::path p = dir / name;
@@ -109,9 +110,20 @@ protected:
         return p;
     }
 
+    static std::string hex(std::uint64_t v) {
+        char h[17];
+        std::snprintf(h, sizeof h, "%016" PRIx64, v);
+        return h;
+    }
+
     fs::path dir;
     ExpectedFrame expected;
-    const std::string hash = "0123456789abcdef";
+    // A scene state as scene::toJson writes it (abridged).
+    const std::string params =
+        R"({"show":{"name":"tiny","source_file":"a.yaml","source_hash":"01","frame_end":7},)"
+        R"("camera":{"position":[0,0,3],"exposure":0},"stars":[{"name":"s","luminosity":1}]})";
+    std::string stampedParams = params;
+    const std::string hash = hex(frameStateHash(params));
 };
 
 TEST_F(Inspect, AGoodFrameIsComplete) {
@@ -132,8 +144,12 @@ TEST_F(Inspect, EachMismatchIsInvalidWithItsReason) {
         return r.reason;
     };
     EXPECT_NE(reason(writeFrame("size.exr", 8, hash, "draft", 4)).find("is 8x8, not 16x16"), std::string::npos);
-    EXPECT_NE(reason(writeFrame("hash.exr", 16, "ffffffffffffffff", "draft", 4))
-                  .find("rendered from another version of the show"), std::string::npos);
+    // Another state: the keys that changed are named.
+    stampedParams = R"({"show":{"name":"tiny"},"camera":{"position":[0,0,3],"exposure":1},)"
+                    R"("stars":[{"name":"s","luminosity":2}]})";
+    EXPECT_TRUE(reason(writeFrame("hash.exr", 16, hex(frameStateHash(stampedParams)), "draft", 4))
+                    .ends_with(" was rendered before camera.exposure, stars[0].luminosity changed"));
+    stampedParams = params;
     EXPECT_NE(reason(writeFrame("q.exr", 16, hash, "final", 4)).find("rendered at quality final, not draft"),
               std::string::npos);
     EXPECT_NE(reason(writeFrame("f.exr", 16, hash, "draft", 5)).find("stamped as frame 5, not 4"),
@@ -158,7 +174,7 @@ TEST_F(Inspect, ATruncatedFrameIsInvalid) {
 TEST_F(Inspect, PngPreviewsAreCheckedByTheirTextStamps) {
     image::Image img(16, 16, {"R", "G", "B", "A"});
     image::PngWriteOptions o;
-    o.text[k_stampShowHash] = hash;
+    o.text[k_stampStateHash] = hash;
     o.text[k_stampQuality] = "draft";
     o.text[k_stampFrame] = "4";
     image::writePng(dir / "ok.png", img, o);
@@ -166,6 +182,30 @@ TEST_F(Inspect, PngPreviewsAreCheckedByTheirTextStamps) {
     o.text[k_stampQuality] = "preview";
     image::writePng(dir / "bad.png", img, o);
     EXPECT_EQ(inspectFrame(dir / "bad.png", expected).state, FrameState::Invalid);
+}
+
+TEST(FrameState, TheHashIsOfWhatReachesThePixels) {
+    // Issue 20 item 3: editing a show re-renders only the frames whose evaluated state changed.
+    // The show file's identity, frame range and the output folder do not reach the pixels.
+    const std::string a =
+        R"({"show":{"name":"n","source_file":"a.yaml","source_hash":"01","frame_start":0,"frame_end":9},)"
+        R"("camera":{"exposure":0},"output":{"directory":"x","exr_colorspace":"ACES2065-1"}})";
+    const std::string b =
+        R"({"show":{"name":"n","source_file":"b.yaml","source_hash":"02","frame_start":0,"frame_end":99},)"
+        R"("camera":{"exposure":0},"output":{"directory":"y","exr_colorspace":"ACES2065-1"}})";
+    EXPECT_EQ(frameStateHash(a), frameStateHash(b));
+    EXPECT_TRUE(changedStateKeys(a, b).empty());
+    const std::string c =
+        R"({"show":{"name":"n"},"camera":{"exposure":0.5},"output":{"exr_colorspace":"ACEScg"}})";
+    EXPECT_NE(frameStateHash(a), frameStateHash(c));
+    EXPECT_EQ(changedStateKeys(a, c), (std::vector<std::string>{"camera.exposure", "output.exr_colorspace"}));
+    // Keys only on one side count; the list is cut after `limit`.
+    EXPECT_EQ(changedStateKeys(R"({"stars":[{"p":1}]})", R"({"stars":[{"p":1},{"p":2}]})"),
+              std::vector<std::string>{"stars[1].p"});
+    EXPECT_EQ(changedStateKeys(R"({"a":1,"b":1,"c":1})", R"({"a":2,"b":2,"c":2})", 2),
+              (std::vector<std::string>{"a", "b", "..."}));
+    // A damaged stamp is a state of its own, with no keys to name.
+    EXPECT_NE(frameStateHash("{not json"), frameStateHash(a));
 }
 
 TEST_F(Inspect, AFrameIsCompleteOnlyWhenAllItsFilesAre) {
@@ -177,12 +217,13 @@ TEST_F(Inspect, AFrameIsCompleteOnlyWhenAllItsFilesAre) {
     ExpectedFrame e = expectedFrame(show, s, 4);
     EXPECT_EQ(e.size, 32);
     EXPECT_EQ(e.quality, scene::QualityPreset::Draft);
-    char h[17];
-    std::snprintf(h, sizeof h, "%016" PRIx64, show.info().sourceHash);
+    const std::string h = hex(frameStateHash(e.parameters));
+    stampedParams = e.parameters;
     writeFrame("tiny_004.exr", 32, h, "draft", 4);
     EXPECT_EQ(inspectFrameFiles(l, e).state, FrameState::Missing);  // no PNG yet
     image::PngWriteOptions o;
-    o.text = {{k_stampShowHash, h}, {k_stampQuality, "draft"}, {k_stampFrame, "4"}};
+    o.text = {{k_stampStateHash, h}, {k_stampParameters, e.parameters}, {k_stampQuality, "draft"},
+              {k_stampFrame, "4"}};
     image::writePng(dir / "tiny_004.png", image::Image(32, 32, {"R", "G", "B", "A"}), o);
     EXPECT_EQ(inspectFrameFiles(l, e).state, FrameState::Complete);
     s.quality = scene::QualityPreset::Final;  // --quality final: the draft frame must be redone

@@ -34,6 +34,8 @@ inline constexpr const char* k_stampTime = "dustdome:time";              // floa
 inline constexpr const char* k_stampParameters = "dustdome:parameters";  // string: scene JSON
 inline constexpr const char* k_stampVersion = "dustdome:version";        // string
 inline constexpr const char* k_stampShowHash = "dustdome:showHash";      // string: 16 hex digits
+// The hash of what the frame's pixels depend on (frameStateHash): 16 hex digits.
+inline constexpr const char* k_stampStateHash = "dustdome:stateHash";
 inline constexpr const char* k_stampQuality = "dustdome:quality";        // draft|preview|final
 inline constexpr const char* k_stampColorspace = "dustdome:colorspace";  // EXR only
 // What ray-cast the frame: the GL vendor and renderer, or "cpu" (issue 17 item 4).
@@ -99,9 +101,19 @@ struct SequenceLayout {
 SequenceLayout sequenceLayout(const timeline::Show& show, const OutputSettings& settings);
 
 // What a finished frame file must be.
+// Per-frame invalidation (issue 20 item 3): a frame is rendered again when the evaluated scene
+// state it was rendered from changed, not when anything in the show file did. The state is
+// k_stampParameters' JSON (scene::toJson) less what does not reach the pixels: the show file's
+// path, hash and frame range, and the output folder. Its hash covers dustdome's version too.
+std::uint64_t frameStateHash(std::string_view parametersJson);
+// The keys whose values differ between two such JSON texts, as "camera.exposure" or
+// "stars[1].position", in key order; at most `limit` (then "..." last).
+std::vector<std::string> changedStateKeys(std::string_view before, std::string_view now,
+                                          std::size_t limit = 4);
+
 struct ExpectedFrame {
     int size = 0;                  // width = height
-    std::uint64_t showHash = 0;    // scene::ShowInfo::sourceHash
+    std::string parameters;        // scene::toJson of the evaluated state (k_stampParameters)
     scene::QualityPreset quality = scene::QualityPreset::Preview;
     std::int64_t frame = 0;
     // Only for EXR files: 32-bit float channels (else half).
