@@ -197,16 +197,23 @@ TEST(ForwardModel, EmissionOnlyIsTheProjectedGasAndFullReducesToItWithoutDust) {
     EXPECT_NEAR(renderImage(neb, geo, ModelTerms::EmissionOnly)[0], column, 1e-3 * column);
 }
 
+// A small nebula with random maps: gas in [0.2, 1.2), dust in [0.1, 0.9).
+Nebula randomNebula(int nr, int nz, std::mt19937& rng) {
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    Nebula neb;
+    neb.gas = Map(nr, nz, 1.0, 1.0);
+    neb.dust = Map(nr, nz, 1.0, 1.0);
+    for (double& v : neb.gas.values) v = 0.2 + u(rng);
+    for (double& v : neb.dust.values) v = 0.1 + 0.8 * u(rng);
+    neb.scalars = {.emissionScale = 0.7, .dustScale = 1.3, .starLuminosity = 4.0};
+    return neb;
+}
+
 // Central differences on every map cell and scalar of a small random nebula.
 TEST(ForwardModel, AdjointGradientMatchesFiniteDifferences) {
     std::mt19937 rng(5);
     std::uniform_real_distribution<double> u(0.0, 1.0);
-    Nebula neb;
-    neb.gas = Map(6, 10, 1.0, 1.0);
-    neb.dust = Map(6, 10, 1.0, 1.0);
-    for (double& v : neb.gas.values) v = 0.2 + u(rng);
-    for (double& v : neb.dust.values) v = 0.1 + 0.8 * u(rng);
-    neb.scalars = {.emissionScale = 0.7, .dustScale = 1.3, .starLuminosity = 4.0};
+    Nebula neb = randomNebula(6, 10, rng);
     neb.optics = {.albedo = 0.55, .g = 0.5};
     const ImageGeometry geo{.width = 10,
                             .height = 9,
@@ -253,6 +260,89 @@ TEST(ForwardModel, AdjointGradientMatchesFiniteDifferences) {
         for (std::size_t i = 0; i < numeric.size(); ++i)
             EXPECT_NEAR(analytic[i], numeric[i], 1e-6 * scale + 1e-5 * std::abs(numeric[i]))
                 << "component " << i << (terms == ModelTerms::Full ? " (full)" : " (emission)");
+    }
+}
+
+// The precomputed paths an optimization uses (RayPlan, StarDepthOperator, ProjectionMatrix) and
+// the variable projection of the linear scalars, against the direct model above.
+TEST(ForwardModel, PlansOperatorsAndSolvedScalarsGiveTheDirectModel) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const Nebula neb = randomNebula(8, 14, rng);
+    const ImageGeometry geo{.width = 12,
+                            .height = 11,
+                            .pixelSize = 0.2,
+                            .centerX = 6.3,
+                            .centerY = 5.4,
+                            .inclinationDeg = 58.0,
+                            .orientationDeg = -35.0};
+    // The target: this nebula's image with other scalars and some noise, so that the scalars
+    // the variable projection solves for lie inside their bounds.
+    Nebula other = neb;
+    other.scalars.emissionScale = 0.9;
+    other.scalars.starLuminosity = 6.0;
+    std::vector<double> target = renderImage(other, geo, ModelTerms::Full), weights(132, 1.0);
+    for (double& t : target) t += 0.05 * (u(rng) - 0.5);
+    weights[5] = 0.0;
+    const RayPlan plan(neb, geo);
+    const StarDepthOperator depth(8, 14, 1.0, 1.0, MarchOptions{}.stepCells);
+    // The sparse τ* is starDepth()'s sum in another order: equal to rounding.
+    const Map direct = starDepth(neb.dust, MarchOptions{}.stepCells);
+    const std::vector<double> sparse = depth.apply(neb.dust.values);
+    for (std::size_t c = 0; c < sparse.size(); ++c) EXPECT_NEAR(sparse[c], direct.values[c], 1e-12);
+    const LossAndGradient a = lossAndGradient(neb, geo, ModelTerms::Full, target, weights);
+    const LossAndGradient b =
+        lossAndGradient(neb, plan, ModelTerms::Full, target, weights, &depth);
+    EXPECT_NEAR(a.loss, b.loss, 1e-12 * a.loss);
+    for (std::size_t c = 0; c < a.gradient.dust.size(); ++c)
+        EXPECT_NEAR(a.gradient.dust[c], b.gradient.dust[c], 1e-10);
+    // The emission-only image as a matrix with float weights: 1e-6 of the image (float's 6e-8
+    // per weight, summed over a ray's few hundred entries of one sign).
+    const ProjectionMatrix P(plan);
+    const std::vector<double> march = renderImage(neb, plan, ModelTerms::EmissionOnly);
+    const std::vector<double> product = P.apply(neb.gas.values);
+    double peak = 0.0;
+    for (double v : march) peak = std::max(peak, v);
+    ASSERT_GT(peak, 0.1);
+    for (std::size_t i = 0; i < march.size(); ++i)
+        EXPECT_NEAR(neb.scalars.emissionScale * product[i], march[i], 1e-6 * peak);  // P: k_e = 1
+    const LossAndGradient e = lossAndGradient(neb, plan, ModelTerms::EmissionOnly, target, weights);
+    const LossAndGradient m = P.lossAndGradient(neb.gas, neb.scalars.emissionScale, target, weights);
+    EXPECT_NEAR(m.loss, e.loss, 1e-6 * e.loss);
+    for (std::size_t c = 0; c < e.gradient.gas.size(); ++c)
+        EXPECT_NEAR(m.gradient.gas[c], e.gradient.gas[c], 1e-6 * std::abs(e.gradient.gas[c]) + 1e-9);
+    EXPECT_NEAR(m.gradient.emissionScale, e.gradient.emissionScale,
+                1e-6 * std::abs(e.gradient.emissionScale));
+
+    // Variable projection: the solved k_e and Φ minimize the loss (any change raises it), and
+    // the gradient with respect to the maps is that of the loss minimized over them (central
+    // differences of the re-solved loss).
+    const LinearScalars both{.emissionScale = true, .starLuminosity = true};
+    const LossAndGradient v =
+        lossAndGradient(neb, plan, ModelTerms::Full, target, weights, &depth, both);
+    ASSERT_GT(v.scalars.emissionScale, 0.0);
+    ASSERT_GT(v.scalars.starLuminosity, 0.0);  // an interior solution: both bounds inactive
+    for (const auto& [dk, dp] : std::vector<std::pair<double, double>>{
+             {1.01, 1.0}, {0.99, 1.0}, {1.0, 1.01}, {1.0, 0.99}}) {
+        Nebula n = neb;
+        n.scalars.emissionScale = v.scalars.emissionScale * dk;
+        n.scalars.starLuminosity = v.scalars.starLuminosity * dp;
+        EXPECT_GT(lossAndGradient(n, plan, ModelTerms::Full, target, weights, &depth).loss, v.loss);
+    }
+    double scale = 0.0;
+    for (double g : v.gradient.dust) scale = std::max(scale, std::abs(g));
+    ASSERT_GT(scale, 1e-3);
+    for (std::size_t c : {std::size_t(3), std::size_t(40), std::size_t(77)}) {
+        const double h = 1e-5, v0 = neb.dust.values[c];
+        Nebula plus = neb, minus = neb;
+        plus.dust.values[c] = v0 + h;
+        minus.dust.values[c] = v0 - h;
+        const double fd =
+            (lossAndGradient(plus, plan, ModelTerms::Full, target, weights, &depth, both).loss -
+             lossAndGradient(minus, plan, ModelTerms::Full, target, weights, &depth, both).loss) /
+            (2.0 * h);
+        // As the adjoint test: central differences err by ~1e-10 relative.
+        EXPECT_NEAR(v.gradient.dust[c], fd, 1e-6 * scale) << "cell " << c;
     }
 }
 
