@@ -30,7 +30,10 @@ struct ReconstructOptions {
     std::string out = "reconstruction";
     int levels = 4;
     int size = 128;
-    double tv = 0.0;
+    double tv = 0.0, firstTv = reconstruct::ReconstructionSettings{}.firstTvWeight;
+    double dustTv = 0.0, dustMass = 0.0,
+           dustToGas = reconstruct::ReconstructionSettings{}.dustToGasWeight;
+    double dustTemperature = 0.0, dustTemperatureExponent = -0.4, wavelengthMicron = 0.0;
     int iterations = 80;
     double albedo = 0.6, g = 0.6;
     double inclination = -1.0, orientation = -1000.0;
@@ -95,6 +98,19 @@ void runReconstruct(const ReconstructOptions& o) {
     s.levels = o.levels;
     s.maxIterations = o.iterations;
     s.tvWeight = o.tv;
+    s.firstTvWeight = o.firstTv;
+    s.dustTvWeight = o.dustTv;
+    s.dustMassWeight = o.dustMass;
+    s.dustToGasWeight = o.dustToGas;
+    if (o.dustTemperature > 0.0) {
+        if (radio)
+            throw Error("--dust-temperature: only the infrared pipeline has a dust image to correct");
+        if (!(o.wavelengthMicron > 0.0))
+            throw Error("--dust-temperature: give the infrared image's wavelength (--wavelength-um)");
+        s.dustTemperature = reconstruct::DustTemperature{.wavelengthMicron = o.wavelengthMicron,
+                                                         .temperatureK = o.dustTemperature,
+                                                         .exponent = o.dustTemperatureExponent};
+    }
     s.equatorialSymmetry = o.symmetric;
     s.optics = {.albedo = o.albedo, .g = o.g};
     if (o.inclination >= 0.0) s.inclinationDeg = o.inclination;
@@ -145,9 +161,11 @@ void runBench(const BenchOptions& o) {
         "synthetic nebula (reconstruct/synthetic.h) at i = 73, o = 20, %dx%d, %d levels%s\n",
         o.size, o.size, o.levels, o.search ? ", angles searched" : ", angles given");
     {
-        // Side by side: one render of the full model and one loss + adjoint gradient, at the
-        // finest level (64x128 map), medians of 5; a finite-difference gradient would cost one
-        // render per map cell (8192).
+        // Side by side at the finest level (64x128 map), medians of 5: the precomputed ray plan
+        // and τ*'s operator (once per stage), one render of the full model, one loss + adjoint
+        // gradient with k_e and Φ solved (the visible stage's evaluation) and one of the
+        // emission-only image as a sparse matrix (the first image's); a finite-difference
+        // gradient would cost one render per map cell (8192).
         const reconstruct::Nebula truth = reconstruct::synthetic::truthNebula(o.size / 2, o.size);
         const reconstruct::ImageGeometry geo{.width = o.size,
                                              .height = o.size,
@@ -168,16 +186,27 @@ void runBench(const BenchOptions& o) {
             std::sort(t.begin(), t.end());
             return t[2];
         };
-        const double render =
-            median([&] { reconstruct::renderImage(truth, geo, reconstruct::ModelTerms::Full); });
-        const double gradient = median([&] {
-            reconstruct::lossAndGradient(truth, geo, reconstruct::ModelTerms::Full,
-                                         pair.visible.values, w);
+        const double planTime = median([&] { reconstruct::RayPlan p(truth, geo); });
+        const reconstruct::RayPlan plan(truth, geo);
+        const reconstruct::StarDepthOperator depth(truth.gas.nr, truth.gas.nz, 1.0, 1.0,
+                                                   reconstruct::MarchOptions{}.stepCells);
+        const reconstruct::ProjectionMatrix projection(plan);
+        const double render = median([&] {
+            reconstruct::renderImage(truth, plan, reconstruct::ModelTerms::Full, &depth);
         });
+        const double gradient = median([&] {
+            reconstruct::lossAndGradient(truth, plan, reconstruct::ModelTerms::Full,
+                                         pair.visible.values, w, &depth,
+                                         {.emissionScale = true, .starLuminosity = true});
+        });
+        const double emission = median(
+            [&] { projection.lossAndGradient(truth.gas, 1.0, pair.first.values, w); });
         std::printf(
-            "full model at %dx%d, map %dx%d: render %.4f s, loss + adjoint gradient %.4f s "
-            "(%.2f renders)\n",
-            o.size, o.size, o.size / 2, o.size, render, gradient, gradient / render);
+            "full model at %dx%d, map %dx%d: ray plan %.4f s, render %.4f s, loss + adjoint "
+            "gradient (k_e, Phi solved) %.4f s (%.2f renders); emission-only loss + gradient "
+            "%.4f s\n",
+            o.size, o.size, o.size / 2, o.size, planTime, render, gradient, gradient / render,
+            emission);
     }
     std::printf("%-4s %-9s %-9s %-8s %-8s %-8s %-6s\n", "run", "seconds", "evals", "incl", "rms U'",
                 "rms A", "");
@@ -202,6 +231,9 @@ void runBench(const BenchOptions& o) {
         times.push_back(t);
         std::printf("%-4d %-9.2f %-9d %-8.2f %-8.5f %-8.5f\n", run, t, r.evaluations,
                     r.geometry.inclinationDeg, r.first.rms, r.visible.rms);
+        for (const reconstruct::Reconstruction::Phase& ph : r.phases)
+            std::printf("       %-20s %6d evaluations %7.2f s\n", ph.name.c_str(), ph.evaluations,
+                        ph.seconds);
         std::fflush(stdout);
     }
     std::sort(times.begin(), times.end());
@@ -228,7 +260,29 @@ void addReconstructCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     cmd->add_option("--out", o->out, "output folder")->capture_default_str();
     cmd->add_option("--levels", o->levels, "coarse-to-fine levels")->capture_default_str();
     cmd->add_option("--size", o->size, "working grid (pixels per side)")->capture_default_str();
-    cmd->add_option("--tv", o->tv, "total-variation weight (0: none)")->capture_default_str();
+    cmd->add_option("--tv", o->tv, "total-variation weight on the fitted maps (0: none)")
+        ->capture_default_str();
+    cmd->add_option("--first-tv", o->firstTv,
+                    "total-variation weight on the first image's map in the final fit")
+        ->capture_default_str();
+    cmd->add_option("--dust-tv", o->dustTv,
+                    "total-variation weight on the dust fitted to the visible image (0: none)")
+        ->capture_default_str();
+    cmd->add_option("--dust-mass", o->dustMass,
+                    "weight of the least-dust prior on the dust fitted to the visible image")
+        ->capture_default_str();
+    cmd->add_option("--dust-to-gas", o->dustToGas,
+                    "weight of the fitted dust-to-gas ratio prior (dust ~ q gas) on the dust "
+                    "fitted to the visible image")
+        ->capture_default_str();
+    cmd->add_option("--dust-temperature", o->dustTemperature,
+                    "infrared: the dust temperature (K) at half the image side from the star, "
+                    "T ~ distance^exponent; divides the thermal emission out of the dust map");
+    cmd->add_option("--dust-temperature-exponent", o->dustTemperatureExponent,
+                    "infrared: the temperature's power of the distance (-2/(4+beta))")
+        ->capture_default_str();
+    cmd->add_option("--wavelength-um", o->wavelengthMicron,
+                    "infrared: the image's wavelength (micron), for --dust-temperature");
     cmd->add_option("--iterations", o->iterations, "L-BFGS-B iterations per stage and level")
         ->capture_default_str();
     cmd->add_option("--albedo", o->albedo, "dust albedo")->capture_default_str();

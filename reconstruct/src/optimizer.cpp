@@ -10,8 +10,10 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
 #include <numbers>
 #include <stdexcept>
+#include <chrono>
 
 namespace dustdome::reconstruct {
 
@@ -27,11 +29,40 @@ constexpr double k_extent = 1.0;
 // length is ≈ 0.5/(2π) · 40/(4π 0.25) ≈ 1, as bright as unit emission (forward_model.h).
 constexpr double k_starReference = 40.0;
 
+// The smallest per-pixel noise (units of the image's peak) the objective assumes: below it the
+// model's own discretisation error dominates (the forward model agrees with the 3D renderer to
+// 0.6% of the peak, and with itself at twice the resolution to about 1e-4), so noise-free images
+// get χ² units in which a step of 0.1 is still far below anything the fit can tell apart.
+constexpr double k_noiseFloor = 1e-4;
+
+// The solver sees χ² times this, so that LBFGSpp's test |f_{k-past} - f_k| <= δ max(1, |f|) is
+// absolute (in χ² units, δ / k_solverScale) wherever χ² < 1 / k_solverScale.
+constexpr double k_solverScale = 1e-6;
+
 struct Level {
     ObservedImage first, visible;
     ImageGeometry geometry;
     int nr = 0, nz = 0;
+    // τ*'s operator for this level's map: it does not depend on the angles, so every stage and
+    // angle trial at this level shares it.
+    std::shared_ptr<const StarDepthOperator> depth;
+    // Each image's noise per pixel at this level (2x2 means halve it per level), floored at
+    // k_noiseFloor: the χ² units of the objective.
+    double noiseFirst = 0.0, noiseVisible = 0.0;
+    // The infrared pipeline with a dust temperature: each cell's emission per unit dust,
+    // B_λ(T(ρ)) / B_λ(T(1)) at its centre (empty: the infrared image traces the dust itself).
+    std::vector<double> emissivity;
 };
+
+// The map the first image sees: the gas (radio), the dust (infrared), or the dust's thermal
+// emission where a temperature is given.
+Map firstImageMap(const Nebula& n, const Level& lv, bool firstTracesGas) {
+    if (firstTracesGas) return n.gas;
+    Map e = n.dust;
+    if (!lv.emissivity.empty())
+        for (std::size_t c = 0; c < e.size(); ++c) e.values[c] *= lv.emissivity[c];
+    return e;
+}
 
 ObservedImage withWeights(ObservedImage img) {
     if (img.weights.empty()) img.weights.assign(img.values.size(), 1.0);
@@ -61,7 +92,8 @@ ObservedImage downsample(const ObservedImage& in) {
 
 std::vector<Level> buildLevels(const ObservedImage& first, const ObservedImage& visible, double cx,
                                double cy, int levels, double inclination, double orientation,
-                               int mapCellsPerPixel) {
+                               int mapCellsPerPixel, const MarchOptions& march, double noiseFirst,
+                               double noiseVisible, const std::optional<DustTemperature>& thermal) {
     std::vector<Level> out(static_cast<std::size_t>(levels));
     const int size = std::max(first.width, first.height);
     for (int l = 0; l < levels; ++l) {
@@ -80,6 +112,19 @@ std::vector<Level> buildLevels(const ObservedImage& first, const ObservedImage& 
         // resolution up to that of the images), half as many along r ∈ [0, 1].
         lv.nz = std::max(4, (size * mapCellsPerPixel) >> l);
         lv.nr = std::max(2, lv.nz / 2);
+        lv.depth = std::make_shared<const StarDepthOperator>(lv.nr, lv.nz, k_extent, k_extent,
+                                                             march.stepCells);
+        lv.noiseFirst = std::max(noiseFirst, k_noiseFloor) / scale;
+        lv.noiseVisible = std::max(noiseVisible, k_noiseFloor) / scale;
+        if (thermal) {
+            const Map shape(lv.nr, lv.nz, k_extent, k_extent);
+            lv.emissivity.resize(shape.size());
+            for (int iz = 0; iz < lv.nz; ++iz)
+                for (int ir = 0; ir < lv.nr; ++ir)
+                    lv.emissivity[std::size_t(ir) + std::size_t(lv.nr) * std::size_t(iz)] =
+                        thermal->relativeEmission(std::hypot(
+                            (ir + 0.5) * shape.cellR(), -k_extent + (iz + 0.5) * shape.cellZ()));
+        }
     }
     return out;
 }
@@ -94,8 +139,10 @@ struct Stage {
 };
 
 struct StageResult {
-    double objective = 0.0;
+    double objective = 0.0;                     // χ² (+ the TV term in χ² units)
     double firstLoss = 0.0, visibleLoss = 0.0;  // per pixel
+    int iterations = 0;
+    bool converged = false;  // stopped by the Δχ² test, not the iteration budget
 };
 
 class StageProblem {
@@ -110,7 +157,32 @@ public:
           m_levelIndex(levelIndex),
           m_levels(levels),
           m_evaluations(evaluations),
-          m_pixels(double(level.geometry.width) * double(level.geometry.height)) {}
+          m_pixels(double(level.geometry.width) * double(level.geometry.height)),
+          m_plan(nebula, level.geometry, settings.march),
+          m_projection(m_plan),
+          m_solve{.emissionScale = settings.solveLinearScalars && stage.freeEmissionScale,
+                  .starLuminosity = settings.solveLinearScalars && stage.freeStar} {
+        // Jacobi preconditioning of the first image's stage: each map variable in units of its
+        // sensitivity √(Σ_pixels (∂P/∂m_c)²), the exact Gauss-Newton diagonal of the linear
+        // emission-only projection (cells near the axis, with a small revolved volume, are seen
+        // ~N times less than those far out: without it the solver's steps are set by the
+        // stiffest cells and the rest converge slowly; measured 1.3-1.7x fewer evaluations).
+        // Not for the visible stage, whose sensitivity is the star's 1/ρ² and the gas behind
+        // the dust: the projection's diagonal slowed its dust fits (measured).
+        m_scale = Eigen::VectorXd::Ones(size());
+        if (!settings.precondition || m_stage.fitVisible) return;
+        std::vector<double> h = m_projection.diagonal();
+        if (m_stage.fitFirst && !m_stage.firstTracesGas && !m_level.emissivity.empty())
+            for (std::size_t c = 0; c < h.size(); ++c)
+                h[c] *= m_level.emissivity[c] * m_level.emissivity[c];
+        Eigen::VectorXd hx(size());
+        Eigen::Index k = 0;
+        if (m_stage.freeGas) packGradient(m_neb.gas, h, hx, k);
+        if (m_stage.freeDust) packGradient(m_neb.dust, h, hx, k);
+        const double top = k > 0 ? hx.head(k).maxCoeff() : 0.0;
+        if (!(top > 0.0)) return;
+        for (Eigen::Index i = 0; i < k; ++i) m_scale[i] = std::max(std::sqrt(hx[i] / top), 1e-3);
+    }
 
     // With equatorial symmetry (settings.equatorialSymmetry) a map's free variables are its
     // cells with z > 0 (iz >= nz/2), each mirrored onto iz' = nz - 1 - iz.
@@ -148,128 +220,162 @@ public:
                          g[std::size_t(ir) + std::size_t(m.nr) * std::size_t(m.nz - 1 - iz)];
     }
 
+    // k_e and Φ enter the visible image linearly: with settings.solveLinearScalars they are
+    // solved exactly at every evaluation (variable projection, forward_model.h) instead of being
+    // the solver's variables.
+    bool emissionVariable() const {
+        return m_stage.freeEmissionScale && !m_solve.emissionScale;
+    }
+    bool starVariable() const { return m_stage.freeStar && !m_solve.starLuminosity; }
     Eigen::VectorXd pack() const {
         Eigen::VectorXd x(size());
         Eigen::Index k = 0;
         if (m_stage.freeGas) packMap(m_neb.gas, x, k);
         if (m_stage.freeDust) packMap(m_neb.dust, x, k);
-        if (m_stage.freeEmissionScale) x[k++] = m_neb.scalars.emissionScale;
+        if (emissionVariable()) x[k++] = m_neb.scalars.emissionScale;
         if (m_stage.freeDustScale) x[k++] = m_neb.scalars.dustScale;
-        if (m_stage.freeStar) x[k++] = m_neb.scalars.starLuminosity / k_starReference;
+        if (starVariable()) x[k++] = m_neb.scalars.starLuminosity / k_starReference;
         return x;
     }
     void unpack(const Eigen::VectorXd& x) {
         Eigen::Index k = 0;
         if (m_stage.freeGas) unpackMap(m_neb.gas, x, k);
         if (m_stage.freeDust) unpackMap(m_neb.dust, x, k);
-        if (m_stage.freeEmissionScale) m_neb.scalars.emissionScale = x[k++];
+        if (emissionVariable()) m_neb.scalars.emissionScale = x[k++];
         if (m_stage.freeDustScale) m_neb.scalars.dustScale = x[k++];
-        if (m_stage.freeStar) m_neb.scalars.starLuminosity = x[k++] * k_starReference;
+        if (starVariable()) m_neb.scalars.starLuminosity = x[k++] * k_starReference;
+    }
+    int scalarVariables() const {
+        return int(emissionVariable()) + int(m_stage.freeDustScale) + int(starVariable());
     }
     Eigen::Index size() const {
         Eigen::Index n = 0;
         if (m_stage.freeGas) n += mapVariables(m_neb.gas);
         if (m_stage.freeDust) n += mapVariables(m_neb.dust);
-        n += m_stage.freeEmissionScale + m_stage.freeDustScale + m_stage.freeStar;
-        return n;
+        return n + scalarVariables();
     }
     Eigen::VectorXd lowerBounds() const {
         Eigen::VectorXd lb = Eigen::VectorXd::Zero(size());
         // The scale of a fixed map must stay positive, or its map would be switched off.
-        Eigen::Index k =
-            size() - (m_stage.freeEmissionScale + m_stage.freeDustScale + m_stage.freeStar);
-        if (m_stage.freeEmissionScale) lb[k++] = 1e-6;
+        Eigen::Index k = size() - scalarVariables();
+        if (emissionVariable()) lb[k++] = 1e-6;
         if (m_stage.freeDustScale) lb[k++] = 1e-6;
         return lb;
     }
 
-    // The objective: Σ_images Σ w r² / (2 P) (P pixels at this level) + TV on the free maps.
-    double operator()(const Eigen::VectorXd& x, Eigen::VectorXd& grad) {
+    // The objective, in χ²: Σ_images Σ w r² / σ² = 2 P loss / σ² per image (P pixels at this
+    // level, loss per pixel, σ the level's noise) + the TV term on the free maps, whose weight is
+    // per pixel of loss and so takes the χ² units of the image the stage fits.
+    double operator()(const Eigen::VectorXd& y, Eigen::VectorXd& grad) {
+        const Eigen::VectorXd x = y.cwiseQuotient(m_scale);
         unpack(x);
         const std::size_t cells = m_neb.gas.size();
         std::vector<double> gGas(cells, 0.0), gDust(cells, 0.0);
         double gE = 0.0, gD = 0.0, gS = 0.0;
         StageResult r;
-        const MarchOptions& march = m_settings.march;
+        const double cFirst = 2.0 * m_pixels / (m_level.noiseFirst * m_level.noiseFirst);
+        const double cVisible = 2.0 * m_pixels / (m_level.noiseVisible * m_level.noiseVisible);
         if (m_stage.fitFirst) {
-            Nebula e;
-            e.gas = m_stage.firstTracesGas ? m_neb.gas : m_neb.dust;
-            e.scalars.emissionScale = 1.0;
-            const LossAndGradient lg =
-                lossAndGradient(e, m_level.geometry, ModelTerms::EmissionOnly, m_level.first.values,
-                                m_level.first.weights, march);
+            const LossAndGradient lg = m_projection.lossAndGradient(
+                firstImageMap(m_neb, m_level, m_stage.firstTracesGas), 1.0, m_level.first.values,
+                m_level.first.weights);
             r.firstLoss = lg.loss / m_pixels;
             auto& target = m_stage.firstTracesGas ? gGas : gDust;
-            for (std::size_t i = 0; i < cells; ++i) target[i] += lg.gradient.gas[i] / m_pixels;
+            const bool thermal = !m_stage.firstTracesGas && !m_level.emissivity.empty();
+            for (std::size_t i = 0; i < cells; ++i)
+                target[i] += cFirst * lg.gradient.gas[i] / m_pixels *
+                             (thermal ? m_level.emissivity[i] : 1.0);
         }
         if (m_stage.fitVisible) {
             const LossAndGradient lg =
-                lossAndGradient(m_neb, m_level.geometry, ModelTerms::Full, m_level.visible.values,
-                                m_level.visible.weights, march);
+                lossAndGradient(m_neb, m_plan, ModelTerms::Full, m_level.visible.values,
+                                m_level.visible.weights, m_level.depth.get(), m_solve);
+            m_neb.scalars = lg.scalars;
             r.visibleLoss = lg.loss / m_pixels;
+            const double c = cVisible / m_pixels;
             for (std::size_t i = 0; i < cells; ++i) {
-                gGas[i] += lg.gradient.gas[i] / m_pixels;
-                gDust[i] += lg.gradient.dust[i] / m_pixels;
+                gGas[i] += c * lg.gradient.gas[i];
+                gDust[i] += c * lg.gradient.dust[i];
             }
-            gE = lg.gradient.emissionScale / m_pixels;
-            gD = lg.gradient.dustScale / m_pixels;
-            gS = lg.gradient.starLuminosity / m_pixels;
+            gE = c * lg.gradient.emissionScale;
+            gD = c * lg.gradient.dustScale;
+            gS = c * lg.gradient.starLuminosity;
         }
-        double f = r.firstLoss + r.visibleLoss;
+        double f = cFirst * r.firstLoss + cVisible * r.visibleLoss;
         if (m_settings.tvWeight > 0.0) {
-            if (m_stage.freeGas)
-                f += totalVariation(m_neb.gas, m_settings.tvEpsilon, &gGas, m_settings.tvWeight);
-            if (m_stage.freeDust)
-                f += totalVariation(m_neb.dust, m_settings.tvEpsilon, &gDust, m_settings.tvWeight);
+            const double cMain = m_stage.fitVisible ? cVisible : cFirst;
+            const double w = cMain * m_settings.tvWeight;
+            if (m_stage.freeGas) f += totalVariation(m_neb.gas, m_settings.tvEpsilon, &gGas, w);
+            if (m_stage.freeDust) f += totalVariation(m_neb.dust, m_settings.tvEpsilon, &gDust, w);
+        }
+        // Priors on the dust fitted to the visible image (docs/reconstruct.md "Limits"), in the
+        // visible image's χ² units like TV.
+        if (m_stage.freeDust && m_stage.fitVisible) {
+            if (m_settings.dustTvWeight > 0.0)
+                f += totalVariation(m_neb.dust, m_settings.tvEpsilon, &gDust,
+                                    cVisible * m_settings.dustTvWeight);
+            if (m_settings.dustMassWeight > 0.0)
+                f += dustMass(m_neb.dust, &gDust, cVisible * m_settings.dustMassWeight);
+            if (m_settings.dustToGasWeight > 0.0)
+                f += dustToGas(m_neb.dust, m_neb.gas, &gDust, cVisible * m_settings.dustToGasWeight);
         }
         grad.resize(size());
         Eigen::Index k = 0;
         if (m_stage.freeGas) packGradient(m_neb.gas, gGas, grad, k);
         if (m_stage.freeDust) packGradient(m_neb.dust, gDust, grad, k);
-        if (m_stage.freeEmissionScale) grad[k++] = gE;
+        if (emissionVariable()) grad[k++] = gE;
         if (m_stage.freeDustScale) grad[k++] = gD;
-        if (m_stage.freeStar) grad[k++] = gS * k_starReference;
+        if (starVariable()) grad[k++] = gS * k_starReference;
         ++m_evaluations;
         ++m_stageEvaluations;
-        // The solver sees f / f_ref with f_ref = 1e-6 of the stage's first objective, so that
-        // LBFGSpp's delta test |f_{k-past} - f_k| < delta max(1, |f|) is relative to f down to a
-        // millionth of where the stage began (per-pixel losses of 1e-7 would otherwise stop it
-        // at 1e-8 absolute, a percent of the loss).
-        if (m_fScale == 0.0) m_fScale = f > 0.0 ? 1.0 / (1e-6 * f) : 1.0;
         if (f < m_best.objective || m_bestX.size() == 0) {
             r.objective = f;
             m_best = r;
             m_bestX = x;
+            m_bestScalars = m_neb.scalars;
         }
+        grad = grad.cwiseQuotient(m_scale);
         if (m_settings.progress)
             m_settings.progress({m_stage.name, m_levelIndex, m_levels, m_level.geometry.width,
                                  m_level.geometry.height, m_stageEvaluations, f});
-        grad *= m_fScale;
-        return f * m_fScale;
+        grad *= k_solverScale;
+        return f * k_solverScale;
     }
 
+    // L-BFGS-B until three iterations gain less than settings.convergenceChi2 in χ² (or the
+    // budget is spent).
     StageResult run(int maxIterations) {
-        Eigen::VectorXd x = pack();
+        Eigen::VectorXd x = pack().cwiseProduct(m_scale);
         const Eigen::VectorXd lb = lowerBounds();
         const Eigen::VectorXd ub =
             Eigen::VectorXd::Constant(x.size(), std::numeric_limits<double>::infinity());
         LBFGSpp::LBFGSBParam<double> param;
         param.m = 10;
         param.max_iterations = maxIterations;
-        param.epsilon = 1e-10;
-        param.epsilon_rel = 1e-10;
+        param.epsilon = 0.0;  // the gradient tests are off: only Δχ² decides
+        param.epsilon_rel = 0.0;
         param.past = 3;
-        param.delta = 1e-8;  // stop when three iterations gain less than 1e-8 of the loss
+        param.delta = m_settings.convergenceChi2 * k_solverScale;
         param.max_linesearch = 30;
         LBFGSpp::LBFGSBSolver<double> solver(param);
         double fx = 0.0;
+        int iterations = maxIterations;
+        bool converged = false;
         try {
-            solver.minimize(*this, x, fx, lb, ub);
+            iterations = solver.minimize(*this, x, fx, lb, ub);
+            converged = iterations < maxIterations;
         } catch (const std::exception&) {
-            // The line search gave up (a flat or rounding-limited objective): keep the best
-            // point evaluated so far, which is what the optimizer would have returned.
+            // The line search gave up: no direction lowers χ² any more (a flat or
+            // rounding-limited objective). Keep the best point evaluated so far, which is what
+            // the optimizer would have returned.
+            converged = true;
         }
-        if (m_bestX.size() > 0) unpack(m_bestX);
+        if (m_bestX.size() > 0) {
+            unpack(m_bestX);
+            m_neb.scalars = m_bestScalars;
+        }
+        m_best.iterations = iterations;
+        m_best.converged = converged;
         return m_best;
     }
 
@@ -282,9 +388,13 @@ private:
     int& m_evaluations;
     int m_stageEvaluations = 0;
     double m_pixels;
-    double m_fScale = 0.0;
+    RayPlan m_plan;  // the level's geometry at these angles: fixed during the stage
+    ProjectionMatrix m_projection;  // the emission-only image, from the plan
+    LinearScalars m_solve;
+    Eigen::VectorXd m_scale;  // the solver's variable per map variable (preconditioning)
     StageResult m_best{std::numeric_limits<double>::infinity(), 0.0, 0.0};
     Eigen::VectorXd m_bestX;
+    ModelScalars m_bestScalars;
 };
 
 std::vector<Stage> stagesOf(Pipeline p) {
@@ -341,72 +451,165 @@ void resampleTo(Nebula& n, const Level& lv) {
     n.dust = n.dust.resampled(lv.nr, lv.nz);
 }
 
-// The sequential pipeline over levels [coarsest, finest] (indices into `levels`), each stage
-// coarse to fine. Returns the per-pixel losses of the last level.
-StageResult runPipeline(Nebula& neb, std::vector<Level>& levels, int coarsest, int finest,
-                        Pipeline pipeline, const ReconstructionSettings& s, int& evaluations) {
-    StageResult last;
-    const std::vector<Stage> stages = stagesOf(pipeline);
-    Nebula fine = neb;  // the first stage's map at the finest level, kept for the second stage
-    for (std::size_t si = 0; si < stages.size(); ++si) {
-        for (int l = coarsest; l >= finest; --l) {
-            const Level& lv = levels[std::size_t(l)];
-            if (si == 0 && l == coarsest) {
-                neb = initialNebula(lv, s.optics);
-            } else if (si == 1 && l == coarsest) {
-                // The first stage's map, brought down to the coarsest level.
-                neb.gas = fine.gas.resampled(lv.nr, lv.nz);
-                neb.dust = fine.dust.resampled(lv.nr, lv.nz);
-            } else {
-                resampleTo(neb, lv);
-                if (si == 1) {
-                    // The fixed map at this level's resolution from the first stage's result.
-                    if (stages[si].freeDust)
-                        neb.gas = fine.gas.resampled(lv.nr, lv.nz);
-                    else
-                        neb.dust = fine.dust.resampled(lv.nr, lv.nz);
-                }
-            }
-            StageProblem problem(neb, lv, stages[si], s, l, int(levels.size()), evaluations);
-            last = problem.run(s.maxIterations);
-        }
-        if (si == 0) fine = neb;
-    }
-    // The loss of both images at the last level, per pixel, for the angle trials.
-    const Level& lv = levels[std::size_t(finest)];
-    const bool radio = pipeline == Pipeline::Radio || pipeline == Pipeline::JointRadio;
-    const double pixels = double(lv.geometry.width) * double(lv.geometry.height);
-    Nebula e;
-    e.gas = radio ? neb.gas : neb.dust;
-    last.firstLoss = lossAndGradient(e, lv.geometry, ModelTerms::EmissionOnly, lv.first.values,
-                                     lv.first.weights, s.march)
-                         .loss /
-                     pixels;
-    last.visibleLoss = lossAndGradient(neb, lv.geometry, ModelTerms::Full, lv.visible.values,
-                                       lv.visible.weights, s.march)
-                           .loss /
-                       pixels;
-    return last;
-}
-
-ImageFit fitOf(const Nebula& neb, const Level& lv, bool first, bool firstTracesGas,
-               const MarchOptions& march) {
+ImageFit fitOf(const Nebula& neb, const Level& lv, const RayPlan& plan, bool first,
+               bool firstTracesGas) {
     ImageFit f;
     LossAndGradient lg;
     if (first) {
-        Nebula e;
-        e.gas = firstTracesGas ? neb.gas : neb.dust;
-        lg = lossAndGradient(e, lv.geometry, ModelTerms::EmissionOnly, lv.first.values,
-                             lv.first.weights, march);
+        lg = ProjectionMatrix(plan).lossAndGradient(firstImageMap(neb, lv, firstTracesGas), 1.0,
+                                                    lv.first.values, lv.first.weights);
     } else {
-        lg = lossAndGradient(neb, lv.geometry, ModelTerms::Full, lv.visible.values,
-                             lv.visible.weights, march);
+        lg = lossAndGradient(neb, plan, ModelTerms::Full, lv.visible.values, lv.visible.weights,
+                             lv.depth.get());
     }
     f.loss = lg.loss;
     f.rms = lg.weightSum > 0.0 ? std::sqrt(lg.sumSquared / lg.weightSum) : 0.0;
     f.rendered = std::move(lg.rendered);
     return f;
 }
+
+Map flippedZ(const Map& m) {
+    Map out = m;
+    for (int iz = 0; iz < m.nz; ++iz)
+        for (int ir = 0; ir < m.nr; ++ir) out.at(ir, iz) = m.at(ir, m.nz - 1 - iz);
+    return out;
+}
+
+double wrapDegrees(double o) {
+    while (o > 180.0) o -= 360.0;
+    while (o <= -180.0) o += 360.0;
+    return o;
+}
+
+bool isRadio(Pipeline p) { return p == Pipeline::Radio || p == Pipeline::JointRadio; }
+
+// The sequential pipeline of paper 001 section 3.2 (stage 1: the first image's map; stage 2: the
+// visible image's free map and scalars with that map fixed) on a range of levels, for the angles
+// the levels' geometries hold.
+class SequentialFit {
+public:
+    SequentialFit(std::vector<Level>& levels, Pipeline pipeline, const ReconstructionSettings& s,
+                  int& evaluations)
+        : m_levels(levels), m_s(s), m_evaluations(evaluations), m_stages(stagesOf(pipeline)) {}
+
+    struct Result {
+        Nebula nebula;  // at the finest level run
+        Map firstMap;   // stage 1's map there
+        double firstLoss = 0.0, visibleLoss = 0.0;  // per pixel there (0: not fitted)
+        bool converged = true;                      // every stage at every level
+    };
+
+    // Stage 1 on levels start..finest (start coarser or equal): from zero maps (paper 001
+    // section 3.1) or from `warm` (a map of any size, resampled to `start`).
+    Result first(int start, int finest, const Map* warm) {
+        Result out;
+        const bool radio = m_stages[0].firstTracesGas;
+        Nebula neb = initialNebula(m_levels[std::size_t(start)], m_s.optics);
+        if (warm) (radio ? neb.gas : neb.dust) = *warm;
+        for (int l = start; l >= finest; --l) {
+            const Level& lv = m_levels[std::size_t(l)];
+            resampleTo(neb, lv);
+            const StageResult r = runStage(neb, lv, m_stages[0], l, m_s.maxIterations);
+            out.converged = out.converged && r.converged;
+            out.firstLoss = r.firstLoss;
+        }
+        out.firstMap = radio ? neb.gas : neb.dust;
+        out.nebula = std::move(neb);
+        return out;
+    }
+
+    // Stage 2 on levels start..finest with stage 1's map `firstMap` (any size; resampled to
+    // each level): from zero with the multi-start over the degenerate scalars at `start`, or from
+    // `warm` (any size).
+    Result visible(int start, int finest, const Map& firstMap, const Nebula* warm) {
+        Result out;
+        const bool radio = m_stages[0].firstTracesGas;
+        Nebula neb = warm ? *warm : initialNebula(m_levels[std::size_t(start)], m_s.optics);
+        neb.optics = m_s.optics;
+        out.firstMap = firstMap;
+        for (int l = start; l >= finest; --l) {
+            const Level& lv = m_levels[std::size_t(l)];
+            resampleTo(neb, lv);
+            (radio ? neb.gas : neb.dust) = firstMap.resampled(lv.nr, lv.nz);
+            const StageResult r = l == start && !warm
+                                      ? multiStart(neb, lv, m_stages[1], l)
+                                      : runStage(neb, lv, m_stages[1], l, m_s.maxIterations);
+            out.converged = out.converged && r.converged;
+        }
+        const Level& lv = m_levels[std::size_t(finest)];
+        const double pixels = double(lv.geometry.width) * double(lv.geometry.height);
+        const RayPlan plan(neb, lv.geometry, m_s.march);
+        out.firstLoss = fitOf(neb, lv, plan, true, radio).loss / pixels;
+        out.visibleLoss = fitOf(neb, lv, plan, false, radio).loss / pixels;
+        out.firstMap = radio ? neb.gas : neb.dust;
+        out.nebula = std::move(neb);
+        return out;
+    }
+
+private:
+    StageResult runStage(Nebula& neb, const Level& lv, const Stage& stage, int l, int iterations) {
+        StageProblem problem(neb, lv, stage, m_s, l, int(m_levels.size()), m_evaluations);
+        return problem.run(iterations);
+    }
+
+    // Stage 2 from several starts of the degenerate scalars, each fitted at this level and the
+    // best kept. Radio: k_e and Φ enter linearly and are solved exactly at every evaluation
+    // (settings.solveLinearScalars), so one start suffices; without that, Φ starts at 0.1, 1 and
+    // 10 times its reference with k_e from the least-squares ratio of the visible image to the
+    // gas' emission. Infrared: k_d (the dust's absorption, not linear) starts at 0.1, 1 and 10.
+    StageResult multiStart(Nebula& neb, const Level& lv, const Stage& stage, int l) {
+        const bool radio = stage.freeEmissionScale;
+        const int n = radio && m_s.solveLinearScalars ? 1 : std::max(1, m_s.scalarStarts);
+        if (radio) neb.scalars.emissionScale = emissionScaleEstimate(neb, lv);
+        Nebula best = neb;
+        StageResult bestResult;
+        bestResult.objective = std::numeric_limits<double>::infinity();
+        for (int k = 0; k < n; ++k) {
+            // Decades centred on the reference: 1 start → the reference alone.
+            const double factor = std::pow(10.0, k - 0.5 * (n - 1));
+            Nebula trial = neb;
+            if (radio) {
+                trial.scalars.starLuminosity = 0.5 * k_starReference * factor;
+            } else {
+                trial.scalars.dustScale = factor;
+                trial.scalars.starLuminosity = 0.5 * k_starReference;
+            }
+            const StageResult r = runStage(trial, lv, stage, l, m_s.maxIterations);
+            if (r.objective < bestResult.objective) {
+                bestResult = r;
+                best = std::move(trial);
+            }
+        }
+        neb = std::move(best);
+        return bestResult;
+    }
+
+    // k_e = Σ w A G / Σ w G² with G the gas' emission-only image: the visible image as if no
+    // dust were there (paper 001 eq. 3's U' scaled to A).
+    double emissionScaleEstimate(const Nebula& neb, const Level& lv) const {
+        const std::vector<double> g =
+            ProjectionMatrix(RayPlan(neb, lv.geometry, m_s.march)).apply(neb.gas.values);
+        double ag = 0.0, gg = 0.0;
+        for (std::size_t i = 0; i < g.size(); ++i) {
+            ag += lv.visible.weights[i] * lv.visible.values[i] * g[i];
+            gg += lv.visible.weights[i] * g[i] * g[i];
+        }
+        return gg > 0.0 && ag > 0.0 ? ag / gg : 1.0;
+    }
+
+    std::vector<Level>& m_levels;
+    const ReconstructionSettings& m_s;
+    int& m_evaluations;
+    std::vector<Stage> m_stages;
+};
+
+// One angle trial at given angles on the trial levels.
+struct Trial {
+    double inclination = 0.0, orientation = 0.0;
+    int level = 0;
+    SequentialFit::Result fit;
+    double chi2 = 0.0;  // of the images fitted, at `level`, in the level's noise units
+};
 
 void validateImages(const ObservedImage& first, const ObservedImage& visible) {
     for (const ObservedImage* img : {&first, &visible}) {
@@ -423,7 +626,118 @@ void validateImages(const ObservedImage& first, const ObservedImage& visible) {
                     std::to_string(visible.width) + "x" + std::to_string(visible.height) + ")");
 }
 
+// The inclination interval from the profile (docs/reconstruct.md "Angles"): χ² with each
+// image's variance the level's noise², floored by the smallest residual variance any profile
+// trial reaches (noise-free data count the model's own error as their noise); the trials within
+// Δχ² ≤ threshold + 2√2 s of the best, s the trials' own scatter of χ². Fills the Δχ² of the
+// profile and of the orientation trials, and the noises used.
+void intervalFromProfile(Reconstruction& out, const Level& lv, int level,
+                         const ReconstructionSettings& s) {
+    const double pixels = double(lv.geometry.width) * double(lv.geometry.height);
+    double wFirst = 0.0, wVisible = 0.0;
+    for (double w : lv.first.weights) wFirst += w;
+    for (double w : lv.visible.weights) wVisible += w;
+    double minFirst = std::numeric_limits<double>::infinity(), minVisible = minFirst;
+    for (const AngleTrial& t : out.inclinationProfile) {
+        minFirst = std::min(minFirst, 2.0 * t.firstLoss * pixels / wFirst);
+        minVisible = std::min(minVisible, 2.0 * t.visibleLoss * pixels / wVisible);
+    }
+    const double down = std::pow(0.25, level);  // σ² at this level, 2x2 means per level
+    const double varFirst =
+        std::max({out.backgroundNoiseFirst * out.backgroundNoiseFirst * down, minFirst, 1e-30});
+    const double varVisible = std::max(
+        {out.backgroundNoiseVisible * out.backgroundNoiseVisible * down, minVisible, 1e-30});
+    out.noiseFirst = std::sqrt(varFirst / down);
+    out.noiseVisible = std::sqrt(varVisible / down);
+    const auto chi2 = [&](const AngleTrial& t) {
+        return 2.0 * pixels * (t.firstLoss / varFirst + t.visibleLoss / varVisible);
+    };
+    double bestChi2 = std::numeric_limits<double>::infinity();
+    double inclination = 0.0;
+    for (AngleTrial& t : out.inclinationProfile) {
+        t.deltaChi2 = chi2(t);
+        if (t.deltaChi2 < bestChi2) {
+            bestChi2 = t.deltaChi2;
+            inclination = t.inclinationDeg;
+        }
+    }
+    // The trials' own scatter: each fit stops within its Δχ² tolerance of a (local) minimum, seen
+    // as the differences of χ² between trials less than 2° apart, where the true profile changes
+    // by far less. With s their RMS over √2 (one trial's scatter), a difference of two trials is
+    // uncertain by √2 s; the threshold adds twice that to the noise's Δχ².
+    double scatter2 = 0.0;
+    int pairs = 0;
+    for (std::size_t k = 1; k < out.inclinationProfile.size(); ++k) {
+        const AngleTrial &a = out.inclinationProfile[k - 1], &b = out.inclinationProfile[k];
+        if (b.inclinationDeg - a.inclinationDeg < 2.0) {
+            scatter2 += (b.deltaChi2 - a.deltaChi2) * (b.deltaChi2 - a.deltaChi2);
+            ++pairs;
+        }
+    }
+    out.chi2Scatter = pairs > 0 ? std::sqrt(scatter2 / pairs / 2.0) : 0.0;
+    out.chi2Threshold = s.chi2Threshold + 2.0 * std::sqrt(2.0) * out.chi2Scatter;
+    out.inclinationLowDeg = out.inclinationHighDeg = inclination;
+    for (AngleTrial& t : out.inclinationProfile) {
+        t.deltaChi2 -= bestChi2;
+        if (t.deltaChi2 <= out.chi2Threshold) {
+            out.inclinationLowDeg = std::min(out.inclinationLowDeg, t.inclinationDeg);
+            out.inclinationHighDeg = std::max(out.inclinationHighDeg, t.inclinationDeg);
+        }
+    }
+    // The orientation trials' Δχ² at their own level, relative to their best.
+    double bestOrientation = std::numeric_limits<double>::infinity();
+    for (const AngleTrial& t : out.orientationProfile)
+        bestOrientation = std::min(bestOrientation, t.chi2);
+    for (AngleTrial& t : out.orientationProfile) t.deltaChi2 = t.chi2 - bestOrientation;
+}
+
 }  // namespace
+
+namespace {
+// The volume of cell (ir, iz) of the revolved map over the map's volume: 2π r dr dz / (π R² 2H).
+double volumeFraction(const Map& m, int ir) {
+    return 2.0 * (ir + 0.5) * m.cellR() * m.cellR() * m.cellZ() /
+           (m.radius * m.radius * 2.0 * m.halfHeight);
+}
+}  // namespace
+
+double dustMass(const Map& dust, std::vector<double>* grad, double weight) {
+    double mass = 0.0;
+    for (int iz = 0; iz < dust.nz; ++iz)
+        for (int ir = 0; ir < dust.nr; ++ir) {
+            const double v = volumeFraction(dust, ir);
+            mass += v * dust.at(ir, iz);
+            if (grad) (*grad)[std::size_t(ir) + std::size_t(dust.nr) * std::size_t(iz)] += weight * v;
+        }
+    return weight * mass;
+}
+
+double dustToGas(const Map& dust, const Map& gas, std::vector<double>* grad, double weight,
+                 double* ratio) {
+    DD_CHECK(dust.size() == gas.size());
+    // q = ∫ d g dV / ∫ g² dV, the ratio that fits best (solved, as the linear scalars are).
+    double dg = 0.0, gg = 0.0;
+    for (int iz = 0; iz < dust.nz; ++iz)
+        for (int ir = 0; ir < dust.nr; ++ir) {
+            const double v = volumeFraction(dust, ir), g = gas.at(ir, iz);
+            dg += v * dust.at(ir, iz) * g;
+            gg += v * g * g;
+        }
+    const double q = gg > 0.0 ? std::max(0.0, dg / gg) : 0.0;
+    if (ratio) *ratio = q;
+    double misfit = 0.0;
+    for (int iz = 0; iz < dust.nz; ++iz)
+        for (int ir = 0; ir < dust.nr; ++ir) {
+            const double v = volumeFraction(dust, ir);
+            const double r = dust.at(ir, iz) - q * gas.at(ir, iz);
+            misfit += v * r * r;
+            // At the optimal q the derivative through q vanishes (envelope theorem).
+            if (grad)
+                (*grad)[std::size_t(ir) + std::size_t(dust.nr) * std::size_t(iz)] +=
+                    weight * 2.0 * v * r;
+        }
+    return weight * misfit;
+}
 
 double totalVariation(const Map& m, double eps, std::vector<double>* grad, double weight) {
     const double dr = m.cellR(), dz = m.cellZ();
@@ -464,6 +778,13 @@ const char* pipelineName(Pipeline p) {
             return "joint (infrared)";
     }
     return "?";
+}
+
+double DustTemperature::relativeEmission(double rho) const {
+    // Planck: B_λ(T) ∝ 1 / (exp(hc/λkT) - 1) at fixed λ, hc/k = 14387.77 µm K.
+    const double t = temperatureK * std::pow(std::max(rho, 1e-3), exponent);
+    return std::expm1(14387.77 / (wavelengthMicron * temperatureK)) /
+           std::expm1(14387.77 / (wavelengthMicron * t));
 }
 
 double radioToHalpha(double jansky, double frequencyGHz) {
@@ -570,47 +891,75 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
     out.backgroundNoiseVisible = s.backgroundNoiseVisible ? *s.backgroundNoiseVisible : estimateBackground(visibleIn).sigma;
     double inclination = s.inclinationDeg.value_or(90.0);
     double orientation = s.orientationDeg.value_or(out.initialOrientationDeg);
-    std::vector<Level> levels = buildLevels(firstIn, visibleIn, cx, cy, levelCount, inclination,
-                                            orientation, s.mapCellsPerPixel);
-
-    // The angle trials: the sequential pipeline at the coarse levels up to searchImageSize.
-    int searchFinest = levelCount - 1;
-    while (searchFinest > 0 &&
-           std::max(levels[std::size_t(searchFinest - 1)].geometry.width,
-                    levels[std::size_t(searchFinest - 1)].geometry.height) <= s.searchImageSize)
-        --searchFinest;
-    // each (inclination, orientation) once: (first, visible) loss per pixel
-    std::map<std::pair<double, double>, std::pair<double, double>> trials;
-    const auto trial = [&](double inc, double ori) {
-        if (const auto it = trials.find({inc, ori}); it != trials.end())
-            return it->second.first + it->second.second;
+    std::vector<Level> levels =
+        buildLevels(firstIn, visibleIn, cx, cy, levelCount, inclination, orientation,
+                    s.mapCellsPerPixel, s.march, out.backgroundNoiseFirst, out.backgroundNoiseVisible,
+                    isRadio(pipeline) ? std::nullopt : s.dustTemperature);
+    // The finest level whose image is at most `pixels` across (0: the finest of all).
+    const auto levelFor = [&](int pixels) {
+        if (pixels <= 0) return 0;
+        int l = levelCount - 1;
+        while (l > 0 && std::max(levels[std::size_t(l - 1)].geometry.width,
+                                 levels[std::size_t(l - 1)].geometry.height) <= pixels)
+            --l;
+        return l;
+    };
+    const int coarsest = levelCount - 1;
+    const int scanLevel = levelFor(s.searchImageSize);
+    const int profileLevel = std::min(scanLevel, levelFor(s.profileImageSize));
+    const int endLevel = std::max(profileLevel, levelFor(s.endImageSize));
+    const auto setAngles = [&](double inc, double ori) {
         for (Level& lv : levels) {
             lv.geometry.inclinationDeg = inc;
             lv.geometry.orientationDeg = ori;
         }
-        Nebula n;
-        ReconstructionSettings quiet = s;
-        quiet.progress = nullptr;
-        quiet.maxIterations = s.searchIterations;
-        const StageResult r =
-            runPipeline(n, levels, levelCount - 1, searchFinest, pipeline, quiet, out.evaluations);
-        const double loss = r.firstLoss + r.visibleLoss;
+    };
+    const auto chi2Of = [&](const SequentialFit::Result& f, int l) {
+        const Level& lv = levels[std::size_t(l)];
+        const double pixels = double(lv.geometry.width) * double(lv.geometry.height);
+        return 2.0 * pixels *
+               (f.firstLoss / (lv.noiseFirst * lv.noiseFirst) +
+                f.visibleLoss / (lv.noiseVisible * lv.noiseVisible));
+    };
+    // Trials fit the first image without priors: its profile likelihood is that of a
+    // non-negative least-squares problem, convex, so every trial's value is its minimum.
+    ReconstructionSettings trialSettings = s;
+    trialSettings.progress = nullptr;
+    trialSettings.maxIterations = s.searchIterations;
+    trialSettings.tvWeight = 0.0;
+    SequentialFit trialFit(levels, pipeline, trialSettings, out.evaluations);
+    // The first image alone at (inc, ori) on levels start..level, from zero or from `warm`.
+    const auto firstTrial = [&](double inc, double ori, int start, int level, const Map* warm) {
+        setAngles(inc, ori);
+        Trial t;
+        t.inclination = inc;
+        t.orientation = wrapDegrees(ori);
+        t.level = level;
+        t.fit = trialFit.first(start, level, warm);
+        t.chi2 = chi2Of(t.fit, level);
         if (s.progress)
             s.progress({"angles i=" + std::to_string(inc).substr(0, 5) +
-                            " o=" + std::to_string(ori).substr(0, 6),
-                        searchFinest, levelCount, levels[std::size_t(searchFinest)].geometry.width,
-                        levels[std::size_t(searchFinest)].geometry.height, 0, loss});
-        trials[{inc, ori}] = {r.firstLoss, r.visibleLoss};
-        return loss;
+                            " o=" + std::to_string(t.orientation).substr(0, 6),
+                        level, levelCount, levels[std::size_t(level)].geometry.width,
+                        levels[std::size_t(level)].geometry.height, 0, t.chi2});
+        return t;
     };
-    const auto golden = [&](double lo, double hi, const std::function<double(double)>& f,
-                            std::vector<std::pair<double, double>>& profile) {
+    const auto angleTrialOf = [](const Trial& t) {
+        AngleTrial a;
+        a.inclinationDeg = t.inclination;
+        a.orientationDeg = t.orientation;
+        a.firstLoss = t.fit.firstLoss;
+        a.visibleLoss = t.fit.visibleLoss;
+        a.loss = a.firstLoss + a.visibleLoss;
+        a.chi2 = t.chi2;
+        a.converged = t.fit.converged;
+        return a;
+    };
+    const auto golden = [&](double lo, double hi, const std::function<double(double)>& f) {
         const double phi = 0.5 * (std::sqrt(5.0) - 1.0);
         double a = lo, b = hi;
         double c = b - phi * (b - a), d = a + phi * (b - a);
         double fc = f(c), fd = f(d);
-        profile.push_back({c, fc});
-        profile.push_back({d, fd});
         while (b - a > s.angleTolerance) {
             if (fc < fd) {
                 b = d;
@@ -618,152 +967,244 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
                 fd = fc;
                 c = b - phi * (b - a);
                 fc = f(c);
-                profile.push_back({c, fc});
             } else {
                 a = c;
                 c = d;
                 fc = fd;
                 d = a + phi * (b - a);
                 fd = f(d);
-                profile.push_back({d, fd});
             }
         }
     };
-    if (s.refineAngles && !(s.inclinationDeg && s.orientationDeg)) {
-        if (!s.orientationDeg) {
-            // The covariance's principal axis is the symmetry axis of a bipolar nebula and
-            // perpendicular to it for a ring or a disk: try both (at i = 90°).
-            const double o90 = orientation > 0.0 ? orientation - 90.0 : orientation + 90.0;
-            const double la = trial(inclination, orientation), lb = trial(inclination, o90);
-            out.orientationProfile.push_back({inclination, orientation, la});
-            out.orientationProfile.push_back({inclination, o90, lb});
-            if (lb < la) orientation = o90;
-        }
-        if (!s.inclinationDeg) {
-            std::vector<std::pair<double, double>> prof;
-            double best = 90.0, bestLoss = std::numeric_limits<double>::infinity();
-            for (double inc = 90.0; inc >= s.inclinationMin - 1e-9; inc -= s.inclinationScanStep) {
-                const double l = trial(inc, orientation);
-                prof.push_back({inc, l});
-                if (l < bestLoss) {
-                    bestLoss = l;
-                    best = inc;
-                }
-            }
-            golden(
-                std::max(s.inclinationMin, best - s.inclinationScanStep),
-                std::min(90.0, best + s.inclinationScanStep),
-                [&](double inc) { return trial(inc, orientation); }, prof);
-            for (const auto& [inc, l] : prof) {
-                out.inclinationProfile.push_back({inc, orientation, l});
-                if (l < bestLoss) {
-                    bestLoss = l;
-                    best = inc;
-                }
-            }
-            inclination = best;
-        }
-        if (!s.orientationDeg) {
-            std::vector<std::pair<double, double>> prof;
-            golden(
-                orientation - 15.0, orientation + 15.0,
-                [&](double o) { return trial(inclination, o); }, prof);
-            double bestLoss = std::numeric_limits<double>::infinity();
-            for (const AngleTrial& t : out.orientationProfile)
-                bestLoss = std::min(bestLoss, t.loss);
-            for (const auto& [o, l] : prof) {
-                out.orientationProfile.push_back({inclination, o, l});
-                if (l < bestLoss) {
-                    bestLoss = l;
-                    orientation = o;
-                }
-            }
-        }
-        std::sort(out.inclinationProfile.begin(), out.inclinationProfile.end(),
-                  [](const AngleTrial& a, const AngleTrial& b) {
-                      return a.inclinationDeg < b.inclinationDeg;
-                  });
-        // The profile likelihood in χ² (maps and scalars profiled out by each trial's fit):
-        // χ² = Σ_images Σ w r² / σ², with σ the background noise at the search level (2x2 means
-        // divide it by 2 per level), floored by the smallest residual variance any trial reached
-        // (Σ w r² / Σ w), so that noise-free data count the model's own error as their noise.
-        const Level& sl = levels[std::size_t(searchFinest)];
-        const double pixels = double(sl.geometry.width) * double(sl.geometry.height);
-        const double down = std::pow(0.25, searchFinest);  // σ² scale at the search level
-        double wFirst = 0.0, wVisible = 0.0;
-        for (double w : sl.first.weights) wFirst += w;
-        for (double w : sl.visible.weights) wVisible += w;
-        double minFirst = std::numeric_limits<double>::infinity(), minVisible = minFirst;
-        for (AngleTrial& t : out.inclinationProfile) {
-            const auto& l = trials.at({t.inclinationDeg, t.orientationDeg});
-            t.firstLoss = l.first;
-            t.visibleLoss = l.second;
-            minFirst = std::min(minFirst, 2.0 * l.first * pixels / wFirst);
-            minVisible = std::min(minVisible, 2.0 * l.second * pixels / wVisible);
-        }
-        const double varFirst =
-            std::max({out.backgroundNoiseFirst * out.backgroundNoiseFirst * down, minFirst, 1e-30});
-        const double varVisible = std::max(
-            {out.backgroundNoiseVisible * out.backgroundNoiseVisible * down, minVisible, 1e-30});
-        out.noiseFirst = std::sqrt(varFirst / down);
-        out.noiseVisible = std::sqrt(varVisible / down);
-        double bestChi2 = std::numeric_limits<double>::infinity();
-        for (AngleTrial& t : out.inclinationProfile) {
-            t.deltaChi2 = 2.0 * pixels * (t.firstLoss / varFirst + t.visibleLoss / varVisible);
-            if (t.deltaChi2 < bestChi2) {
-                bestChi2 = t.deltaChi2;
-                inclination = t.inclinationDeg;
-            }
-        }
-        // The trials' own scatter: each trial's fit stops short of its minimum by a random
-        // amount, seen as the differences of χ² between trials less than 2° apart (the golden
-        // section's last points, where the true profile changes by far less). With s their RMS
-        // over √2 (the scatter of one trial), a difference of two trials is uncertain by √2 s;
-        // the threshold adds twice that to the noise's Δχ².
-        double scatter2 = 0.0;
-        int pairs = 0;
-        for (std::size_t k = 1; k < out.inclinationProfile.size(); ++k) {
-            const AngleTrial &a = out.inclinationProfile[k - 1], &b = out.inclinationProfile[k];
-            if (b.inclinationDeg - a.inclinationDeg < 2.0) {
-                scatter2 += (b.deltaChi2 - a.deltaChi2) * (b.deltaChi2 - a.deltaChi2);
-                ++pairs;
-            }
-        }
-        out.chi2Scatter = pairs > 0 ? std::sqrt(scatter2 / pairs / 2.0) : 0.0;
-        out.chi2Threshold = s.chi2Threshold + 2.0 * std::sqrt(2.0) * out.chi2Scatter;
-        out.inclinationLowDeg = out.inclinationHighDeg = inclination;
-        for (AngleTrial& t : out.inclinationProfile) {
-            t.deltaChi2 -= bestChi2;
-            if (t.deltaChi2 <= out.chi2Threshold) {
-                out.inclinationLowDeg = std::min(out.inclinationLowDeg, t.inclinationDeg);
-                out.inclinationHighDeg = std::max(out.inclinationHighDeg, t.inclinationDeg);
-            }
-        }
-        std::sort(out.orientationProfile.begin(), out.orientationProfile.end(),
-                  [](const AngleTrial& a, const AngleTrial& b) {
-                      return a.orientationDeg < b.orientationDeg;
-                  });
-    }
-    if (out.inclinationProfile.empty())
-        out.inclinationLowDeg = out.inclinationHighDeg = inclination;
-    for (Level& lv : levels) {
-        lv.geometry.inclinationDeg = inclination;
-        lv.geometry.orientationDeg = orientation;
-    }
+    const auto best = [](const std::vector<Trial>& ts) {
+        return *std::min_element(ts.begin(), ts.end(),
+                                 [](const Trial& a, const Trial& b) { return a.chi2 < b.chi2; });
+    };
 
-    // The full coarse-to-fine reconstruction at the chosen angles.
-    Nebula neb;
-    runPipeline(neb, levels, levelCount - 1, 0, pipeline, s, out.evaluations);
+    // Both ends of the axis for a first-image trial `t` (its angles, its map at t.level): the
+    // visible stage fitted at `level` from zero, with a prior on its free map (without one the
+    // free map fits the noise at either end alike: measured, the wrong end preferred by Δχ² 505
+    // at the hourglass at 45°, 64 px); chi2 is the visible image's alone. The other end (orientation + 180°) has the same first map flipped in z
+    // (axisymmetric.h: o + 180° with m(r, z) is 180° − i with m(r, −z), which projects alike).
+    ReconstructionSettings endSettings = trialSettings;
+    // The radio pipeline's dust carries the dust-to-gas prior (settings.dustToGasWeight); the
+    // infrared pipeline's free map is the gas, smoothed by TV instead.
+    endSettings.tvWeight = isRadio(pipeline) ? 0.0 : s.endTvWeight;
+    endSettings.maxIterations = s.endIterations;
+    SequentialFit endFit(levels, pipeline, endSettings, out.evaluations);
+    const auto endTrials = [&](const Trial& t, int level) {
+        std::vector<Trial> ends;
+        for (int e = 0; e < 2; ++e) {
+            const double o = t.orientation + 180.0 * e;
+            setAngles(t.inclination, o);
+            Trial u;
+            u.inclination = t.inclination;
+            u.orientation = wrapDegrees(o);
+            u.level = level;
+            u.fit = endFit.visible(coarsest, level, e == 0 ? t.fit.firstMap : flippedZ(t.fit.firstMap),
+                                   nullptr);
+            const Level& lv = levels[std::size_t(level)];
+            const double pixels = double(lv.geometry.width) * double(lv.geometry.height);
+            u.chi2 = 2.0 * pixels * u.fit.visibleLoss / (lv.noiseVisible * lv.noiseVisible);
+            if (s.progress)
+                s.progress({"axis end o=" + std::to_string(u.orientation).substr(0, 6), level,
+                            levelCount, lv.geometry.width, lv.geometry.height, 0, u.chi2});
+            ends.push_back(std::move(u));
+        }
+        return ends;
+    };
+
+    const auto t0 = std::chrono::steady_clock::now();
+    // Where the evaluations and the time went, phase by phase (the report, the bench).
+    auto phase = [&, evaluations = 0, seconds = 0.0](const char* what) mutable {
+        const double now =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        out.phases.push_back({what, out.evaluations - evaluations, now - seconds});
+        evaluations = out.evaluations;
+        seconds = now;
+    };
+    std::optional<Map> firstMap;  // stage 1's map at the chosen angles, from the profile
+    int firstMapLevel = coarsest;
+    std::optional<Nebula> visibleStart;  // the chosen end's visible fit, at endLevel
+    const bool search = s.refineAngles && !(s.inclinationDeg && s.orientationDeg);
+    if (search) {
+        // The inclination and the orientation's axis (mod 180°) from the first image alone: its
+        // model is linear in its map (eq. 4 / 5) and its fits converge; the visible image's free
+        // map can absorb any inclination's misfit (docs/reconstruct.md "Angles").
+        if (!s.orientationDeg) {
+            // The orientation at the search level. Every model's image is mirror-symmetric about
+            // its projected axis, as the data's is about the nebula's, so the best orientation
+            // hardly depends on the inclination tried; which of the covariance's principal axes
+            // is the projected symmetry axis (a bipolar nebula's long axis, a ring's short one)
+            // does. The first image cannot always tell: a torus edge-on and a rod along the
+            // axis project alike (measured: the infrared image of an equatorial dust torus fits
+            // the rod better). So each axis gets a coarse inclination scan of the first image and
+            // a golden section of the orientation within ±15° at its best inclination (all at
+            // the search level); then, at the end level, the first image's fit and the visible
+            // image's (both ends, the end prior below) decide between the two by summed χ².
+            const double o90 = orientation > 0.0 ? orientation - 90.0 : orientation + 90.0;
+            std::vector<Trial> ori;
+            double bestFamily = std::numeric_limits<double>::infinity();
+            for (double o0 : {orientation, o90}) {
+                std::vector<Trial> axis;
+                for (double inc = 90.0; inc >= s.inclinationMin - 1e-9; inc -= 2.0 * s.inclinationScanStep)
+                    axis.push_back(firstTrial(inc, o0, coarsest, scanLevel, nullptr));
+                const double inc = best(axis).inclination;
+                golden(o0 - 15.0, o0 + 15.0, [&](double o) {
+                    axis.push_back(firstTrial(inc, o, coarsest, scanLevel, nullptr));
+                    return axis.back().chi2;
+                });
+                ori.insert(ori.end(), axis.begin(), axis.end());
+                const Trial b = best(axis);
+                const Trial f = firstTrial(b.inclination, b.orientation, coarsest, endLevel, nullptr);
+                double visibleChi2 = std::numeric_limits<double>::infinity();
+                for (const Trial& e : endTrials(f, endLevel)) visibleChi2 = std::min(visibleChi2, e.chi2);
+                out.axisCandidates.push_back({b.orientation, b.inclination, f.chi2, visibleChi2});
+                if (f.chi2 + visibleChi2 < bestFamily) {
+                    bestFamily = f.chi2 + visibleChi2;
+                    orientation = b.orientation;
+                }
+            }
+            for (const Trial& t : ori) out.orientationProfile.push_back(angleTrialOf(t));
+            phase("orientation");
+        }
+        // The profile likelihood in the inclination at the profile level (the full resolution
+        // by default: coarser levels average the data 2x2 while the model samples pixel
+        // centres, and their maps cannot hold thin shells), the first image's map fitted to
+        // convergence at every trial. Its fit is a non-negative linear least-squares problem,
+        // convex, so a warm start changes the cost of a trial, not its result: each trial
+        // starts from the converged trial nearest in inclination.
+        std::vector<Trial> profile;
+        const auto profileTrial = [&](double inc) {
+            const Map* warm = nullptr;
+            double nearest = std::numeric_limits<double>::infinity();
+            for (const Trial& t : profile)
+                if (std::abs(t.inclination - inc) < nearest) {
+                    nearest = std::abs(t.inclination - inc);
+                    warm = &t.fit.firstMap;
+                }
+            profile.push_back(warm ? firstTrial(inc, orientation, profileLevel, profileLevel, warm)
+                                   : firstTrial(inc, orientation, coarsest, profileLevel, nullptr));
+            return profile.back().chi2;
+        };
+        if (s.inclinationDeg) {
+            profileTrial(inclination);
+        } else {
+            // The scan, down from 90°. The profile can have more than one minimum, and narrow
+            // ones: a thin shell's has a dip about 3° wide at the truth and a second minimum at
+            // 90°, where any image symmetric about its axis can be fitted (measured: hourglass
+            // at 73°). Below the truth the fit fails fast (Rybicki 1987): the scan stops once
+            // χ² has risen by more than 1e4 over its best twice running.
+            double bestChi2 = std::numeric_limits<double>::infinity();
+            int rising = 0;
+            for (double inc = 90.0; inc >= s.inclinationMin - 1e-9; inc -= s.inclinationScanStep) {
+                const double c = profileTrial(inc);
+                bestChi2 = std::min(bestChi2, c);
+                rising = c > bestChi2 + 1e4 ? rising + 1 : 0;
+                if (rising >= 2) break;
+            }
+            // The two lowest local minima of the scan, each refined by a golden section within
+            // a scan step; the lower wins.
+            std::vector<Trial> scan = profile;
+            std::sort(scan.begin(), scan.end(), [](const Trial& x, const Trial& y) {
+                return x.inclination < y.inclination;
+            });
+            std::vector<const Trial*> minima;
+            for (std::size_t k = 0; k < scan.size(); ++k)
+                if ((k == 0 || scan[k].chi2 <= scan[k - 1].chi2) &&
+                    (k + 1 == scan.size() || scan[k].chi2 <= scan[k + 1].chi2))
+                    minima.push_back(&scan[k]);
+            std::sort(minima.begin(), minima.end(),
+                      [](const Trial* x, const Trial* y) { return x->chi2 < y->chi2; });
+            for (std::size_t m = 0; m < std::min<std::size_t>(2, minima.size()); ++m) {
+                const double c = minima[m]->inclination;
+                golden(std::max(s.inclinationMin, c - s.inclinationScanStep),
+                       std::min(90.0, c + s.inclinationScanStep), profileTrial);
+            }
+        }
+        phase("inclination profile");
+        const Trial pb = best(profile);
+        inclination = pb.inclination;
+        firstMap = pb.fit.firstMap;
+        firstMapLevel = profileLevel;
+        for (const Trial& t : profile) out.inclinationProfile.push_back(angleTrialOf(t));
+        std::sort(out.inclinationProfile.begin(), out.inclinationProfile.end(),
+                  [](const AngleTrial& x, const AngleTrial& y) {
+                      return x.inclinationDeg < y.inclinationDeg;
+                  });
+        std::sort(out.orientationProfile.begin(), out.orientationProfile.end(),
+                  [](const AngleTrial& x, const AngleTrial& y) {
+                      return x.orientationDeg < y.orientationDeg;
+                  });
+        intervalFromProfile(out, levels[std::size_t(profileLevel)], profileLevel, s);
+    }
+    if (out.inclinationProfile.empty()) out.inclinationLowDeg = out.inclinationHighDeg = inclination;
+
+    // The end of the axis toward the viewer (orientation o or o + 180°; equivalently i or
+    // 180° − i): the same first image, not the same visible one. Both ends' visible stages are
+    // fitted at the end level from zero, with the prior settings.endTvWeight on the free map
+    // (without it the free map fits the noise at either end alike), and the lower χ² wins.
+    const bool searchEnd = s.bothAxisEnds && !s.orientationDeg && inclination < 90.0;
+    if (searchEnd) {
+        setAngles(inclination, orientation);
+        if (!firstMap) {
+            firstMap = trialFit.first(coarsest, 0, nullptr).firstMap;
+            firstMapLevel = 0;
+        }
+        Trial t;
+        t.inclination = inclination;
+        t.orientation = wrapDegrees(orientation);
+        t.level = firstMapLevel;
+        t.fit.firstMap = *firstMap;
+        const std::vector<Trial> ends = endTrials(t, endLevel);
+        const int chosenEnd = ends[1].chi2 < ends[0].chi2 ? 1 : 0;
+        const Trial& c = ends[std::size_t(chosenEnd)];
+        const Trial& o = ends[std::size_t(1 - chosenEnd)];
+        out.chosenEnd = angleTrialOf(c);
+        out.otherEnd = angleTrialOf(o);
+        out.otherEnd->deltaChi2 = o.chi2 - c.chi2;
+        orientation = c.orientation;
+        if (chosenEnd == 1) *firstMap = flippedZ(*firstMap);
+        visibleStart = c.fit.nebula;
+        phase("axis ends");
+    }
+    setAngles(inclination, wrapDegrees(orientation));
+
+    // The full coarse-to-fine reconstruction at the chosen angles: stage 1 from the profile's
+    // converged map (else from zero), stage 2 from the chosen end's fit (else from zero).
+    // The first image's map with total variation settings.firstTvWeight (+ tvWeight): where
+    // the data leave it free (an axisymmetric projection misses a cone of its Fourier
+    // transform about the axis, of half-angle 90° − i: wide at 45°), the smoothest map is kept
+    // rather than one fitted to the noise (measured: gas L2 0.38 → 0.07-0.14 at 45°, 64 px).
+    ReconstructionSettings firstSettings = s;
+    firstSettings.tvWeight = s.tvWeight + s.firstTvWeight;
+    SequentialFit finalFirst(levels, pipeline, firstSettings, out.evaluations);
+    SequentialFit finalFit(levels, pipeline, s, out.evaluations);
+    SequentialFit::Result first = firstMap ? finalFirst.first(firstMapLevel, 0, &*firstMap)
+                                           : finalFirst.first(coarsest, 0, nullptr);
+    if (!visibleStart) {
+        // As the ends' fits: from zero with the end prior, then without it. Fitted from zero
+        // without a prior the visible stage can settle in thin dust lit by a star a thousand
+        // times too bright (measured: hourglass at 73°, 64 px, Φ = 3567 for 4.5, visible RMS
+        // 0.052 against the truth's 0.011); the prior's fit starts it in the right valley.
+        setAngles(inclination, wrapDegrees(orientation));
+        visibleStart = endFit.visible(coarsest, endLevel, first.firstMap, nullptr).nebula;
+        setAngles(inclination, wrapDegrees(orientation));
+    }
+    SequentialFit::Result fit = finalFit.visible(endLevel, 0, first.firstMap, &*visibleStart);
+    Nebula neb = fit.nebula;
+    out.converged = first.converged && fit.converged;
+    phase("final fit");
     if (pipeline == Pipeline::JointRadio || pipeline == Pipeline::JointInfrared) {
         const Stage joint = jointStage(pipeline);
         StageProblem problem(neb, levels[0], joint, s, 0, levelCount, out.evaluations);
         problem.run(s.jointIterations);
     }
-    const bool radio = pipeline == Pipeline::Radio || pipeline == Pipeline::JointRadio;
     out.nebula = neb;
     out.geometry = levels[0].geometry;
-    out.first = fitOf(neb, levels[0], true, radio, s.march);
-    out.visible = fitOf(neb, levels[0], false, radio, s.march);
+    const RayPlan plan(neb, levels[0].geometry, s.march);
+    out.first = fitOf(neb, levels[0], plan, true, isRadio(pipeline));
+    out.visible = fitOf(neb, levels[0], plan, false, isRadio(pipeline));
     return out;
 }
 

@@ -103,18 +103,31 @@ std::string reportText(const Reconstruction& r) {
     s << "first image: loss " << r.first.loss << ", rms " << r.first.rms << "\n";
     s << "visible image: loss " << r.visible.loss << ", rms " << r.visible.rms << "\n";
     s << "evaluations: " << r.evaluations << "\n";
-    if (!r.inclinationProfile.empty()) {
-        s << "inclination profile (deg, loss per pixel at the search level, first, visible, "
-             "delta chi2):\n";
-        for (const AngleTrial& t : r.inclinationProfile)
-            s << "  " << t.inclinationDeg << " " << t.loss << " " << t.firstLoss << " "
-              << t.visibleLoss << " " << t.deltaChi2 << "\n";
-    }
-    if (!r.orientationProfile.empty()) {
-        s << "orientation profile (deg, loss per pixel at the search level):\n";
-        for (const AngleTrial& t : r.orientationProfile)
-            s << "  " << t.orientationDeg << " " << t.loss << "\n";
-    }
+    if (r.chosenEnd && r.otherEnd)
+        s << "axis end: orientation " << r.chosenEnd->orientationDeg << " deg toward the viewer (visible chi2 "
+          << r.chosenEnd->chi2 << "); the other end, " << r.otherEnd->orientationDeg
+          << " deg, fits the visible image worse by delta chi2 " << r.otherEnd->deltaChi2
+          << " (both fitted at the end level with the end prior)\n";
+    s << "final fit " << (r.converged ? "converged" : "stopped at its iteration budget") << "\n";
+    for (const Reconstruction::AxisCandidate& a : r.axisCandidates)
+        s << "axis candidate: orientation " << a.orientationDeg << " deg, inclination "
+          << a.inclinationDeg << " deg: chi2 first " << a.firstChi2 << " + visible "
+          << a.visibleChi2 << " = " << a.firstChi2 + a.visibleChi2 << "\n";
+    for (const Reconstruction::Phase& p : r.phases)
+        s << "phase " << p.name << ": " << p.evaluations << " evaluations, " << p.seconds
+          << " s\n";
+    const auto table = [&](const char* title, const std::vector<AngleTrial>& trials) {
+        if (trials.empty()) return;
+        s << title
+          << " (inclination, orientation deg; loss per pixel: first, visible; chi2, delta chi2; "
+             "converged):\n";
+        for (const AngleTrial& t : trials)
+            s << "  " << t.inclinationDeg << " " << t.orientationDeg << " " << t.firstLoss << " "
+              << t.visibleLoss << " " << t.chi2 << " " << t.deltaChi2 << " "
+              << (t.converged ? "yes" : "no") << "\n";
+    };
+    table("inclination profile of the first image, at the profile level", r.inclinationProfile);
+    table("orientation trials of the first image, at the search level", r.orientationProfile);
     return s.str();
 }
 

@@ -176,8 +176,11 @@ TEST_P(InclinationSearch, ReportsAChiSquaredIntervalFromTheNoise) {
         if (t.inclinationDeg <= truth - 30.0) {
             EXPECT_GT(t.deltaChi2, r.chi2Threshold) << t.inclinationDeg;
         }
-    // The covariance's principal axis starts the orientation within the golden search's ±15°.
-    EXPECT_NEAR(r.geometry.orientationDeg, 20.0, 3.0);
+    // The covariance's principal axis starts the orientation within the golden search's ±15°;
+    // at 90° the two ends of the axis are one nebula, mirrored, so o + 180° is right too.
+    EXPECT_NEAR(truth == 90.0 ? std::remainder(r.geometry.orientationDeg - 20.0, 180.0)
+                              : r.geometry.orientationDeg - 20.0,
+                0.0, 3.0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Reconstruct, InclinationSearch,
@@ -202,7 +205,9 @@ TEST(Reconstruct, InfraredPipelineWithNoiseSearchesTheInclination) {
     EXPECT_GT(r.visible.rms, std::sqrt(0.5) * noise);
     EXPECT_LT(r.visible.rms, k_targetRms);
     EXPECT_LT(r.first.rms, k_targetRms);
-    EXPECT_NEAR(r.geometry.orientationDeg, 60.0, 3.0);
+    // The axis within 3° of the truth's; at i = 90° its two ends are one nebula, mirrored
+    // (axisymmetric.h), so o and o + 180° are both right.
+    EXPECT_NEAR(std::remainder(r.geometry.orientationDeg - 60.0, 180.0), 0.0, 3.0);
 }
 
 TEST(Reconstruct, JointOptimizationImprovesOnTheSequentialPipeline) {

@@ -44,6 +44,19 @@ struct ProgressEvent {
     double loss = 0.0;
 };
 
+// The infrared image's dust temperature (docs/reconstruct.md "Infrared"): optically thin grains
+// heated by the central star, T(ρ) = temperatureK ρ^exponent with ρ in the map's units (half the
+// image side; exponent -2/(4+β) = -0.4 for β = 1, Draine 2011 eq. 24.19), emitting d B_λ(T) at
+// the image's wavelength (Kirchhoff). Without it the infrared image is taken to trace the dust
+// itself (paper 001 eq. 5).
+struct DustTemperature {
+    double wavelengthMicron = 70.0;
+    double temperatureK = 50.0;  // at ρ = 1
+    double exponent = -0.4;
+    // B_λ(T(ρ)) / B_λ(T(1)).
+    double relativeEmission(double rho) const;
+};
+
 struct ReconstructionSettings {
     int levels = 3;  // coarse-to-fine levels (paper 001 section 3.1), each halving map and image
     // Constrain both maps to be symmetric about the equatorial plane, m(r, z) = m(r, -z), as
@@ -51,21 +64,49 @@ struct ReconstructionSettings {
     bool equatorialSymmetry = false;
     // Map cells along z per image pixel at each level (r gets half as many over half the extent).
     int mapCellsPerPixel = 1;
-    int maxIterations = 80;    // L-BFGS-B iterations per stage and level
+    int maxIterations = 80;    // L-BFGS-B iterations per stage and level, at most
     int jointIterations = 60;  // the joint refinement at the finest level
-    double tvWeight = 0.0;     // total-variation weight (0: none)
+    // A stage stops when three iterations lower χ² (in the images' noise) by less than this.
+    double convergenceChi2 = 0.1;
+    // Solve the visible image's linear scalars (k_e, Φ) exactly at every evaluation (variable
+    // projection, forward_model.h LinearScalars) instead of optimizing them with the maps.
+    bool solveLinearScalars = true;
+    // Scale each map variable by its projection's sensitivity (Jacobi preconditioning).
+    bool precondition = true;
+    // Starts of the visible stage over the degenerate scalars, a decade apart around the
+    // reference (radio: Φ; infrared: k_d), at the coarsest level; the best is continued.
+    int scalarStarts = 3;
+    double tvWeight = 0.0;     // total-variation weight on every fitted map (0: none)
+    // Total variation on the first image's map in the final fit (not in the angle trials).
+    double firstTvWeight = 1e-5;
+    double dustTvWeight = 0.0;     // total variation of the visible stage's dust alone
+    double dustMassWeight = 0.0;   // dustMass() prior on the visible stage's dust (0: none)
+    // dustToGas() prior on the visible stage's dust (0: none): the ends' fits and the final fit
+    // of the radio pipeline (docs/reconstruct.md "Priors on the dust": measured, it fits the
+    // visible image better than the true maps do and finds Φ within 10%).
+    double dustToGasWeight = 1e-3;
     double tvEpsilon = 1e-3;   // smooths |∇m| at 0 so the objective stays differentiable
     ModelOptics optics;
     MarchOptions march;
+    std::optional<DustTemperature> dustTemperature;  // infrared pipelines only
     // Fixed angles; unset: orientation from the image covariance's principal axes and
-    // inclination from 90° (paper 001 section 3.1), then refined.
+    // inclination from 90° (paper 001 section 3.1), then searched.
     std::optional<double> inclinationDeg, orientationDeg;
     bool refineAngles = true;
-    double inclinationScanStep = 10.0;  // the scan over [inclinationMin, 90]
+    // Search both ends of the axis (orientation + 180°, equivalently i ↔ 180° − i): they give
+    // the same first image but not the same visible one.
+    bool bothAxisEnds = true;
+    double inclinationScanStep = 5.0;  // the scan over [inclinationMin, 90]
     double inclinationMin = 10.0;
     double angleTolerance = 1.0;  // golden-section stopping width (degrees)
-    int searchImageSize = 32;     // trials run at the coarse levels up to this image size
-    int searchIterations = 40;    // L-BFGS-B iterations per stage and level in a trial
+    int searchImageSize = 32;    // the scan's trials run at the coarse levels up to this size
+    int profileImageSize = 64;   // the inclination profile's level, up to this size (0: finest)
+    int endImageSize = 64;       // the axis ends' visible fits, at the level up to this size
+    // Total variation on the visible stage's free map, the gas, in the infrared pipeline's axis
+    // ends' fits (0: none); the radio pipeline's ends carry the dust-to-gas prior.
+    double endTvWeight = 1e-5;
+    int endIterations = 100;     // L-BFGS-B iterations per level in the axis ends' fits
+    int searchIterations = 400;  // L-BFGS-B iterations per stage and level in a trial, at most
     // The inclination interval: trials with χ² − χ²_min ≤ this (4: 95% for one parameter by
     // Wilks' theorem on the profile likelihood).
     double chi2Threshold = 4.0;
@@ -84,9 +125,11 @@ struct ImageFit {
 
 struct AngleTrial {
     double inclinationDeg = 0.0, orientationDeg = 0.0;
-    double loss = 0.0;  // the summed loss of both images per pixel after the coarse trial fit
+    double loss = 0.0;  // the summed loss of both images per pixel after the trial's fit
     double firstLoss = 0.0, visibleLoss = 0.0;  // each image's part of it
-    double deltaChi2 = 0.0;  // χ²(angle) − χ²(best trial), with the noise of noiseFirst/Visible
+    double chi2 = 0.0;  // at the trial's level, in the measured noise (floored at 1e-4)
+    double deltaChi2 = 0.0;  // χ² − χ² of the best trial of its profile (see Reconstruction)
+    bool converged = false;  // every stage stopped by its Δχ² test, not its iteration budget
 };
 
 // An image's sky background (estimateBackground): level and noise per pixel, and from how many
@@ -102,8 +145,16 @@ struct Reconstruction {
     Pipeline pipeline = Pipeline::Radio;
     ImageFit first;    // the radio (U') or infrared image, emission only
     ImageFit visible;  // the Hα image, full model
-    // Inclination trials (sorted by angle) and orientation trials: the loss profile.
-    std::vector<AngleTrial> inclinationProfile, orientationProfile;
+    // The search (docs/reconstruct.md "Angles"), each trial of the first image alone.
+    // orientationProfile: the orientation trials at the search level (Δχ² to their best).
+    // inclinationProfile: the profile likelihood in the inclination at the profile level, the
+    // scan and the golden section, the map fitted to convergence at every trial (sorted by
+    // angle; Δχ² to the best, with the noise below).
+    std::vector<AngleTrial> orientationProfile, inclinationProfile;
+    // The two ends of the axis (orientation and orientation + 180°) at the chosen inclination:
+    // the visible image's fit of each at the end level (visibleLoss, chi2 of the visible image
+    // alone), the other end's deltaChi2 against the chosen one (the evidence for the end).
+    std::optional<AngleTrial> chosenEnd, otherEnd;
     // The inclinations whose trials lie within Δχ² ≤ chi2Threshold of the best (the profile
     // likelihood interval, maps and scalars profiled out; docs/reconstruct.md "Angles").
     double inclinationLowDeg = 0.0, inclinationHighDeg = 0.0;
@@ -115,6 +166,21 @@ struct Reconstruction {
     // full resolution (model error counted as noise where the data are cleaner than the model).
     double noiseFirst = 0.0, noiseVisible = 0.0;
     double backgroundNoiseFirst = 0.0, backgroundNoiseVisible = 0.0;
+    bool converged = false;  // every stage of the final fit stopped by its Δχ² test
+    // The two principal axes of the image tried as the projected symmetry axis: each one's
+    // orientation and inclination from the search level, then the first and the visible
+    // image's χ² at the end level (the lower sum chose the axis).
+    struct AxisCandidate {
+        double orientationDeg = 0.0, inclinationDeg = 0.0, firstChi2 = 0.0, visibleChi2 = 0.0;
+    };
+    std::vector<AxisCandidate> axisCandidates;
+    // Evaluations and seconds of each part of the reconstruction, in order.
+    struct Phase {
+        std::string name;
+        int evaluations = 0;
+        double seconds = 0.0;
+    };
+    std::vector<Phase> phases;
     double initialOrientationDeg = 0.0;  // from the covariance
     // Filled by the caller that prepared the images (alignImages): the backgrounds subtracted
     // (units of each image's peak) and whether the star's position was estimated.
@@ -152,6 +218,17 @@ Reconstruction reconstruct(const ObservedImage& first, const ObservedImage& visi
 // over the map's area), the smoothness paper 001 section 5.2 suggests against block artifacts.
 // Adds its gradient to *gradient when given.
 double totalVariation(const Map& m, double eps, std::vector<double>* gradient, double weight);
+
+// Priors on the dust of the radio pipeline's visible stage (docs/reconstruct.md "Limits"), each
+// weight · a mean over the revolved map's volume V, with its gradient added to *gradient:
+//   dustMass:  weight · ∫ d dV / V, the least dust that explains the image (it removes the
+//              k_e / dust-screen degeneracy: a screen round the nebula dims all of it alike);
+//   dustToGas: weight · ∫ (d − q g)² dV / V with q = ∫ d g dV / ∫ g² dV the fitted dust-to-gas
+//              ratio (returned in *ratio), the dust tied to the gas (paper 001 section 2.1:
+//              dust "mixed with the ionized gas").
+double dustMass(const Map& dust, std::vector<double>* gradient, double weight);
+double dustToGas(const Map& dust, const Map& gas, std::vector<double>* gradient, double weight,
+                 double* ratio = nullptr);
 
 // Paper 001 eq. 3: U' = 6.85e-10 · ν[GHz] · U[Jy], the Hα-equivalent of a radio image.
 double radioToHalpha(double jansky, double frequencyGHz);
