@@ -15,7 +15,8 @@ target_include_directories(dustdome_reconstruct SYSTEM PRIVATE ${DUSTDOME_LBFGSP
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME reconstruct_tests
     SOURCES tests/forward_model_test.cpp tests/optimizer_test.cpp tests/io_test.cpp tests/inputs_stats_test.cpp
-    LIBS dustdome_reconstruct dustdome_render dustdome_timeline PkgConfig::CFITSIO)
+            tests/independent_model.cpp tests/test_set_test.cpp
+    LIBS dustdome_reconstruct dustdome_render dustdome_timeline PkgConfig::CFITSIO TBB::tbb)
 endif()
 
 if(DUSTDOME_BUILD_TESTS)
