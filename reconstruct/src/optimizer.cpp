@@ -908,6 +908,7 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
     const int scanLevel = levelFor(s.searchImageSize);
     const int profileLevel = std::min(scanLevel, levelFor(s.profileImageSize));
     const int endLevel = std::max(profileLevel, levelFor(s.endImageSize));
+    const int axisLevel = std::min(scanLevel, levelFor(s.axisImageSize));
     const auto setAngles = [&](double inc, double ori) {
         for (Level& lv : levels) {
             lv.geometry.inclinationDeg = inc;
@@ -1040,8 +1041,12 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
             // axis project alike (measured: the infrared image of an equatorial dust torus fits
             // the rod better). So each axis gets a coarse inclination scan of the first image and
             // a golden section of the orientation within ±15° at its best inclination (all at
-            // the search level); then, at the end level, the first image's fit and the visible
-            // image's (both ends, the end prior below) decide between the two by summed χ².
+            // the search level); then, at the axis level (settings.axisImageSize, the search
+            // level by default), the first image's fit and the visible image's (both ends, the
+            // end prior below) decide between the two by summed χ². The axes differ by far more
+            // than the ends (Δχ² in the thousands on the test set), and at the end level these
+            // four visible fits took half the reconstruction's time (measured, 64 px: the
+            // orientation phase 4.4 s → 1.1 s, the same axis chosen in all 18 cases).
             const double o90 = orientation > 0.0 ? orientation - 90.0 : orientation + 90.0;
             std::vector<Trial> ori;
             double bestFamily = std::numeric_limits<double>::infinity();
@@ -1056,9 +1061,10 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
                 });
                 ori.insert(ori.end(), axis.begin(), axis.end());
                 const Trial b = best(axis);
-                const Trial f = firstTrial(b.inclination, b.orientation, coarsest, endLevel, nullptr);
+                const Trial f = axisLevel == scanLevel ? b
+                                : firstTrial(b.inclination, b.orientation, coarsest, axisLevel, nullptr);
                 double visibleChi2 = std::numeric_limits<double>::infinity();
-                for (const Trial& e : endTrials(f, endLevel)) visibleChi2 = std::min(visibleChi2, e.chi2);
+                for (const Trial& e : endTrials(f, axisLevel)) visibleChi2 = std::min(visibleChi2, e.chi2);
                 out.axisCandidates.push_back({b.orientation, b.inclination, f.chi2, visibleChi2});
                 if (f.chi2 + visibleChi2 < bestFamily) {
                     bestFamily = f.chi2 + visibleChi2;

@@ -102,6 +102,9 @@ struct ReconstructionSettings {
     int searchImageSize = 32;    // the scan's trials run at the coarse levels up to this size
     int profileImageSize = 64;   // the inclination profile's level, up to this size (0: finest)
     int endImageSize = 64;       // the axis ends' visible fits, at the level up to this size
+    // Which principal axis is the projected symmetry axis: both images' fits at the level up to
+    // this size (the search level or finer).
+    int axisImageSize = 32;
     // Total variation on the visible stage's free map, the gas, in the infrared pipeline's axis
     // ends' fits (0: none); the radio pipeline's ends carry the dust-to-gas prior.
     double endTvWeight = 1e-5;
