@@ -1186,6 +1186,11 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
     firstSettings.tvWeight = s.tvWeight + s.firstTvWeight;
     SequentialFit finalFirst(levels, pipeline, firstSettings, out.evaluations);
     SequentialFit finalFit(levels, pipeline, s, out.evaluations);
+    // Finer than the end level the visible stage continues the chosen end's fit with its own
+    // budget (settings.finalVisibleIterations); at the end level itself it is not refitted.
+    ReconstructionSettings finerSettings = s;
+    finerSettings.maxIterations = std::min(s.maxIterations, s.finalVisibleIterations);
+    SequentialFit finerFit(levels, pipeline, finerSettings, out.evaluations);
     SequentialFit::Result first = firstMap ? finalFirst.first(firstMapLevel, 0, &*firstMap)
                                            : finalFirst.first(coarsest, 0, nullptr);
     if (!visibleStart) {
@@ -1197,7 +1202,9 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
         visibleStart = endFit.visible(coarsest, endLevel, first.firstMap, nullptr).nebula;
         setAngles(inclination, wrapDegrees(orientation));
     }
-    SequentialFit::Result fit = finalFit.visible(endLevel, 0, first.firstMap, &*visibleStart);
+    SequentialFit::Result fit = endLevel > 0
+                                    ? finerFit.visible(endLevel - 1, 0, first.firstMap, &*visibleStart)
+                                    : finalFit.visible(0, 0, first.firstMap, &*visibleStart);
     Nebula neb = fit.nebula;
     out.converged = first.converged && fit.converged;
     phase("final fit");

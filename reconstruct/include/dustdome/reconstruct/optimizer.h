@@ -65,6 +65,11 @@ struct ReconstructionSettings {
     // Map cells along z per image pixel at each level (r gets half as many over half the extent).
     int mapCellsPerPixel = 1;
     int maxIterations = 80;    // L-BFGS-B iterations per stage and level, at most
+    // The final fit's visible stage at the levels finer than the end level (endImageSize), which
+    // continues the chosen end's fit there (at most maxIterations). Measured on the test set at
+    // 128 px: the visible image fitted better than the true maps would after 15-20 iterations,
+    // gaining about 0.5 in χ² (of 16384 pixels) per iteration after 40.
+    int finalVisibleIterations = 40;
     int jointIterations = 60;  // the joint refinement at the finest level
     // A stage stops when three iterations lower χ² (in the images' noise) by less than this.
     double convergenceChi2 = 0.1;
