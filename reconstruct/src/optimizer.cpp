@@ -677,12 +677,34 @@ void intervalFromProfile(Reconstruction& out, const Level& lv, int level,
     out.chi2Scatter = pairs > 0 ? std::sqrt(scatter2 / pairs / 2.0) : 0.0;
     out.chi2Threshold = s.chi2Threshold + 2.0 * std::sqrt(2.0) * out.chi2Scatter;
     out.inclinationLowDeg = out.inclinationHighDeg = inclination;
-    for (AngleTrial& t : out.inclinationProfile) {
+    std::size_t lowest = out.inclinationProfile.size(), highest = 0;
+    for (std::size_t k = 0; k < out.inclinationProfile.size(); ++k) {
+        AngleTrial& t = out.inclinationProfile[k];
         t.deltaChi2 -= bestChi2;
         if (t.deltaChi2 <= out.chi2Threshold) {
-            out.inclinationLowDeg = std::min(out.inclinationLowDeg, t.inclinationDeg);
-            out.inclinationHighDeg = std::max(out.inclinationHighDeg, t.inclinationDeg);
+            lowest = std::min(lowest, k);
+            highest = std::max(highest, k);
         }
+    }
+    // Each end of the interval where Δχ² crosses the threshold between the outermost trial
+    // inside and its neighbour outside (the profile is sorted by angle), not at that trial: the
+    // trials are 0.3-5° apart, and a narrow profile's interval would otherwise shrink to the
+    // trials it happens to hold (measured at 128 px: the hourglass and the barrel at 73° ended
+    // at 73.26° between trials at 72.36° and 73.26°). Interpolated in √Δχ², which is linear in
+    // the angle on either side of a quadratic minimum.
+    const auto crossing = [&](std::size_t in, std::size_t outside) {
+        const AngleTrial &a = out.inclinationProfile[in], &b = out.inclinationProfile[outside];
+        const double ra = std::sqrt(std::max(0.0, a.deltaChi2)), rb = std::sqrt(b.deltaChi2);
+        const double rt = std::sqrt(out.chi2Threshold);
+        const double f = rb > ra ? (rt - ra) / (rb - ra) : 0.0;
+        return a.inclinationDeg + std::clamp(f, 0.0, 1.0) * (b.inclinationDeg - a.inclinationDeg);
+    };
+    if (lowest < out.inclinationProfile.size()) {
+        out.inclinationLowDeg = lowest > 0 ? crossing(lowest, lowest - 1)
+                                           : out.inclinationProfile[lowest].inclinationDeg;
+        out.inclinationHighDeg = highest + 1 < out.inclinationProfile.size()
+                                     ? crossing(highest, highest + 1)
+                                     : out.inclinationProfile[highest].inclinationDeg;
     }
     // The orientation trials' Δχ² at their own level, relative to their best.
     double bestOrientation = std::numeric_limits<double>::infinity();

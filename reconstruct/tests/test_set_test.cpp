@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <functional>
 #include <iostream>
 #include <numbers>
 #include <random>
@@ -79,8 +80,11 @@ Map sampled(const Map& like, const std::function<double(double, double)>& f) {
 // The visible image's RMS with the true maps (sampled on the reconstruction's grid) at the true
 // angles and the best k_e and Φ: the image is k_e G + Φ S, linear in both (forward_model.h), so
 // the best pair is a 2x2 least-squares solution.
-double truthVisibleRms(const testset::Shape& shape, const Reconstruction& r,
-                       const ObservedImage& visible, double inclination, double orientation) {
+struct TruthFit {
+    double rms = 0.0, emissionScale = 0.0, starLuminosity = 0.0;
+};
+TruthFit truthVisibleFit(const testset::Shape& shape, const Reconstruction& r,
+                         const ObservedImage& visible, double inclination, double orientation) {
     Nebula t;
     t.gas = sampled(r.nebula.gas, shape.gas);
     t.dust = sampled(r.nebula.gas, shape.dust);
@@ -111,7 +115,11 @@ double truthVisibleRms(const testset::Shape& shape, const Reconstruction& r,
         const double d = A[i] - ke * G[i] - phi * S[i];
         sum += wi * d * d;
     }
-    return std::sqrt(sum / w);
+    return {std::sqrt(sum / w), ke, phi};
+}
+double truthVisibleRms(const testset::Shape& shape, const Reconstruction& r,
+                       const ObservedImage& visible, double inclination, double orientation) {
+    return truthVisibleFit(shape, r, visible, inclination, orientation).rms;
 }
 
 // The angle between two axes as lines (the map is free in z, so a and -a are one axis).
@@ -161,18 +169,17 @@ int shortfalls(const TestSetCase& c) {
     // A thin smooth shell: its first image's profile has a dip about 2° wide near 68-73° that
     // does not follow the truth (measured: 68.5° and 72.6° for 45°, gas L2 0.76-0.78; 85.8° and
     // 72.9° for 90°; Δχ² 40-170 below the truth's; with maps of 2 cells per pixel the minimum
-    // moves to 90° for every truth instead), and at 73° the dip is found 2.8° off, just outside
-    // a noise-only interval.
+    // moves to 90° for every truth instead), and at 73° the dip is found 2.8° off, its interval
+    // (73.5-77.3°) 0.5° short of the truth.
     if (name == "hourglass" && c.inclination == 45.0) return Inclination | Interval | Gas;
     if (name == "hourglass" && c.inclination == 73.0 && c.orientation == 30.0) return Interval;
     if (name == "hourglass" && c.inclination == 90.0 && c.orientation == 30.0) return Inclination;
     if (name == "hourglass" && c.inclination == 90.0) return Inclination | Interval | Gas;
     // At 45° the projection misses the widest Fourier cone about the axis (gas L2 0.27).
     if (name == "ring_lobes" && c.inclination == 45.0) return Gas;
-    // The barrel's rims: 4-6° off at 45° (the profile's dip sits above the truth), 1.7° at 73°
-    // with a sharp profile, outside a noise-only interval.
+    // The barrel at 45°: 4.2° and 6.4° off (the profile's minimum sits above the truth, its
+    // interval 1.8° and 3.6° short of it).
     if (name == "barrel" && c.inclination == 45.0) return Inclination | Interval;
-    if (name == "barrel" && c.inclination == 73.0 && c.orientation == 110.0) return Interval;
     return 0;
 }
 
@@ -257,6 +264,80 @@ INSTANTIATE_TEST_SUITE_P(Reconstruct, TestSet, ::testing::ValuesIn(testSetCases(
                              return testset::shapes()[std::size_t(p.param.shape)].name + "_i" +
                                     std::to_string(int(p.param.inclination)) + "_o" + o;
                          });
+
+// A measurement, not run by default (docs/reconstruct.md "Priors on the dust" was made with
+// it): the radio pipeline at the true angles on the three nebulae at 73°, with each prior on
+// the visible stage's dust and with k_e and Φ optimized instead of solved. Prints the visible
+// RMS against the true maps', the dust's L2 error and k_e, Φ against the truth's best values.
+TEST(TestSetPriors, DISABLED_VisibleStageAtTheTrueAngles) {
+    const int n = testSetSize();
+    struct Variant {
+        const char* name;
+        std::function<void(ReconstructionSettings&)> set;
+    };
+    const std::vector<Variant> variants = {
+        {"no prior", [](ReconstructionSettings& s) { s.dustToGasWeight = 0.0; }},
+        {"no prior, k_e and Φ optimized, 1 start",
+         [](ReconstructionSettings& s) {
+             s.dustToGasWeight = 0.0;
+             s.solveLinearScalars = false;
+             s.scalarStarts = 1;
+         }},
+        {"no prior, k_e and Φ optimized, 3 starts of Φ",
+         [](ReconstructionSettings& s) {
+             s.dustToGasWeight = 0.0;
+             s.solveLinearScalars = false;
+             s.scalarStarts = 3;
+         }},
+        {"dust TV 1e-3",
+         [](ReconstructionSettings& s) {
+             s.dustToGasWeight = 0.0;
+             s.dustTvWeight = 1e-3;
+         }},
+        {"dust mass 1e-3",
+         [](ReconstructionSettings& s) {
+             s.dustToGasWeight = 0.0;
+             s.dustMassWeight = 1e-3;
+         }},
+        {"dust-to-gas 1e-3 (default)", [](ReconstructionSettings&) {}},
+    };
+    for (const Variant& v : variants)
+        for (std::size_t k = 0; k < testset::shapes().size(); ++k) {
+            const testset::Shape shape = testset::shapes()[k];
+            const double inclination = 73.0, orientation = std::vector<double>{30.0, -50.0, 110.0}[k];
+            const testset::Images im = testset::observe(shape, {inclination, orientation}, n);
+            const unsigned seed = unsigned(100 * k + 73 + int(orientation + 360.0));
+            const SkyImage radio = skyImage(im.radio, n, 1.0 / radioToHalpha(1.0, k_frequencyGHz), seed);
+            const SkyImage visible = skyImage(im.visible, n, 1.0, seed + 7);
+            const AlignedPair pair =
+                alignImages(radio, visible, {.size = n, .radioFrequencyGHz = k_frequencyGHz});
+            ReconstructionSettings s;
+            s.levels = 4;
+            s.inclinationDeg = inclination;
+            s.orientationDeg = orientation;
+            s.backgroundNoiseFirst = pair.firstBackground.sigma;
+            s.backgroundNoiseVisible = pair.visibleBackground.sigma;
+            v.set(s);
+            const Reconstruction r = reconstruct(pair.first, pair.visible, pair.centerX,
+                                                 pair.centerY, Pipeline::Radio, s);
+            const TruthFit t = truthVisibleFit(shape, r, pair.visible, inclination, orientation);
+            // k_e multiplies the gas map, which is recovered up to scale: compare k_e g, with the
+            // map's scale against the truth's (least squares over the revolved volume).
+            const Map& g = r.nebula.gas;
+            const Map gt = sampled(g, shape.gas);
+            double gg = 0.0, gtt = 0.0;
+            for (int iz = 0; iz < g.nz; ++iz)
+                for (int ir = 0; ir < g.nr; ++ir) {
+                    gg += (ir + 0.5) * g.at(ir, iz) * gt.at(ir, iz);
+                    gtt += (ir + 0.5) * gt.at(ir, iz) * gt.at(ir, iz);
+                }
+            const double emissionRatio = r.nebula.scalars.emissionScale * gg / gtt / t.emissionScale;
+            std::cout << "| " << v.name << " | " << shape.name << " | " << r.visible.rms << " / "
+                      << t.rms << " | " << mapError(r.nebula.dust, shape.dust, false) << " | "
+                      << emissionRatio << " | "
+                      << r.nebula.scalars.starLuminosity / t.starLuminosity << " |\n";
+        }
+}
 
 // The infrared pipeline on the test set's thermal dust images (independent_model.h: grains in
 // radiative equilibrium with the star, T ∝ ρ^-0.4, seen at 70 µm), at the true angles (the

@@ -163,8 +163,10 @@ struct Reconstruction {
     // the visible image's fit of each at the end level (visibleLoss, chi2 of the visible image
     // alone), the other end's deltaChi2 against the chosen one (the evidence for the end).
     std::optional<AngleTrial> chosenEnd, otherEnd;
-    // The inclinations whose trials lie within Δχ² ≤ chi2Threshold of the best (the profile
-    // likelihood interval, maps and scalars profiled out; docs/reconstruct.md "Angles").
+    // The inclinations within Δχ² ≤ chi2Threshold of the best (the profile likelihood
+    // interval, maps and scalars profiled out; docs/reconstruct.md "Angles"): from the trials
+    // inside, each end where √Δχ² crosses the threshold's root between the outermost trial
+    // inside and its neighbour outside (linear interpolation).
     double inclinationLowDeg = 0.0, inclinationHighDeg = 0.0;
     // The Δχ² threshold used: settings' chi2Threshold + 2√2 chi2Scatter, where chi2Scatter is
     // the trials' own scatter of χ² (incomplete convergence), from trials less than 2° apart.
