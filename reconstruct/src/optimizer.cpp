@@ -628,8 +628,9 @@ void validateImages(const ObservedImage& first, const ObservedImage& visible) {
 
 // The inclination interval from the profile (docs/reconstruct.md "Angles"): χ² with each
 // image's variance the level's noise², floored by the smallest residual variance any profile
-// trial reaches (noise-free data count the model's own error as their noise); the trials within
-// Δχ² ≤ threshold + 2√2 s of the best, s the trials' own scatter of χ². Fills the Δχ² of the
+// trial reaches (noise-free data count the model's own error as their noise); the angles within
+// Δχ² ≤ threshold + 2√2 s of the best, s the trials' own scatter of χ², each end interpolated
+// between the outermost trial inside and its neighbour outside. Fills the Δχ² of the
 // profile and of the orientation trials, and the noises used.
 void intervalFromProfile(Reconstruction& out, const Level& lv, int level,
                          const ReconstructionSettings& s) {

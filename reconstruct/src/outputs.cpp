@@ -92,7 +92,7 @@ std::string reportText(const Reconstruction& r) {
     if (r.inclinationProfile.empty())
         s << " deg (given)\n";
     else
-        s << " deg (trials within delta chi2 <= " << r.chi2Threshold << ": " << r.inclinationLowDeg
+        s << " deg (delta chi2 <= " << r.chi2Threshold << ": " << r.inclinationLowDeg
           << " to " << r.inclinationHighDeg << "; noise " << r.noiseFirst << " / " << r.noiseVisible
           << ", trial scatter " << r.chi2Scatter << ")\n";
     s << "orientation: " << r.geometry.orientationDeg << " deg (covariance estimate "
