@@ -37,3 +37,17 @@ check_lit_image "$work/c.exr"
 if "$exe" still "$src/shows/default.yaml" --view fisheye --out "$work/bad.exr" 2> "$work/err.txt"; then exit 1; fi
 grep -q "fisheye" "$work/err.txt"
 test ! -e "$work/bad.exr"
+# Frames outside the show are refused, as render and eval refuse them (issue 20: `still --frame
+# 9999` rendered with exit 0); a time is taken at its nearest frame.
+for args in "--frame 9999" "--frame -1" "--time 5" "--time nan"; do
+    rc=0
+    "$exe" still "$src/shows/default.yaml" $args --view perspective --width 8 --height 8 --out "$work/out.exr" \
+        2> "$work/err.txt" || rc=$?
+    [[ $rc -eq 1 ]] || { echo "still $args: expected exit 1, got $rc"; exit 1; }
+    test ! -e "$work/out.exr"
+done
+grep -q "^dustdome: error: --time must be a finite number of seconds" "$work/err.txt"
+"$exe" still "$src/shows/default.yaml" --frame 9999 --out "$work/out.exr" 2> "$work/err.txt" || true
+grep -q "^dustdome: error: frame 9999 is outside the show (frames 0 to 23)$" "$work/err.txt"
+"$exe" eval "$src/shows/default.yaml" --frame 9999 > /dev/null 2> "$work/err_eval.txt" || true
+grep -q "^dustdome: error: frame 9999 is outside the show (frames 0 to 23)$" "$work/err_eval.txt"

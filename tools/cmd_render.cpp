@@ -10,6 +10,7 @@
 #include "dustdome/sequence/sequence.h"
 #include "dustdome/timeline/show.h"
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -24,7 +25,7 @@ namespace {
 
 struct StillOptions {
     std::string show;
-    std::int64_t frame = 0;
+    std::optional<std::int64_t> frame;  // default: the show's first
     std::optional<double> time;
     std::string view = "dome";
     std::string out;
@@ -55,7 +56,13 @@ sequence::FrameView parseView(const std::string& v) {
 // of `dustdome render` are the same image.
 void runStill(const StillOptions& o) {
     const timeline::Show show = timeline::Show::load(o.show);
-    const scene::SceneState state = o.time ? show.evaluateTime(*o.time) : show.evaluateFrame(o.frame);
+    // Only the show's frames, as render and eval take them (issue 20: `still --frame 9999`
+    // rendered with exit 0); a time is taken at its nearest frame.
+    if (o.time && !std::isfinite(*o.time))
+        throw Error("--time must be a finite number of seconds (got " + std::to_string(*o.time) + ")");
+    const scene::SceneState state =
+        o.time ? show.evaluateTime(*o.time) : show.evaluateFrame(o.frame.value_or(show.firstFrame()));
+    show.requireFrame(state.time.frame);
     sequence::FrameRendererOptions ro;
     ro.cpuOnly = o.cpu;
     ro.allowCpuFallback = o.allowCpuFallback;
@@ -116,8 +123,8 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
     auto still = std::make_shared<StillOptions>();
     auto* s = app.add_subcommand("still", "Render one frame of a show as a perspective image, a cube map or a domemaster");
     s->add_option("show", still->show, "the show file")->required()->check(CLI::ExistingFile);
-    s->add_option("--frame", still->frame, "frame number (t = frame / fps)");
-    s->add_option("--time", still->time, "time in seconds instead of a frame");
+    auto* stillFrame = s->add_option("--frame", still->frame, "frame number (t = frame / fps; default: the show's first)");
+    s->add_option("--time", still->time, "time in seconds instead of a frame (within the show)")->excludes(stillFrame);
     s->add_option("--view", still->view, "perspective, cube (six faces side by side) or dome")
         ->check(CLI::IsMember({"perspective", "cube", "dome"}));
     s->add_option("--out", still->out, "output EXR file")->required();

@@ -152,10 +152,7 @@ void addTimelineCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
                 show.evaluateTime(*time, state);
             } else {
                 const long long f = *fo ? *frame : static_cast<long long>(show.firstFrame());
-                if (f < show.firstFrame() || f > show.lastFrame())
-                    throw Error("frame " + std::to_string(f) + " is outside the show (frames " +
-                                std::to_string(show.firstFrame()) + " to " +
-                                std::to_string(show.lastFrame()) + ")");
+                show.requireFrame(f);
                 show.evaluateFrame(f, state);
             }
             const std::string json = scene::toJson(state);

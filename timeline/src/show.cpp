@@ -1043,6 +1043,12 @@ const scene::ShowInfo& Show::info() const {
     return m_impl->base.show;
 }
 
+void Show::requireFrame(std::int64_t frame) const {
+    if (frame < firstFrame() || frame > lastFrame())
+        throw Error("frame " + std::to_string(frame) + " is outside the show (frames " +
+                    std::to_string(firstFrame()) + " to " + std::to_string(lastFrame()) + ")");
+}
+
 void Show::evaluateTime(double seconds, scene::SceneState& out) const {
     const Impl& m = *m_impl;
     out = m.base;

@@ -53,6 +53,9 @@ public:
     std::int64_t firstFrame() const { return info().firstFrame; }
     std::int64_t lastFrame() const { return info().lastFrame; }
     std::int64_t frameCount() const { return lastFrame() - firstFrame() + 1; }
+    // Throws dustdome::Error ("frame F is outside the show (frames A to B)") unless the show has
+    // the frame: what every command that renders or evaluates a frame accepts (issue 20).
+    void requireFrame(std::int64_t frame) const;
 
     // The scene at an integer frame, at t = frame / fps. Frames outside the show's range are
     // allowed (values hold before the first and after the last key).
