@@ -486,7 +486,8 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
 
     std::map<std::string, std::string> stamps = files.extraStamps;
     stamps[k_stampShow] = state.show.name;
-    stamps[k_stampParameters] = scene::toJson(state);
+    stamps[k_stampParameters] =
+        stampedParameters(state, view == FrameView::Dome ? frame.width : state.dome.size, quality(state));
     stamps[k_stampVersion] = std::string(versionString());
     stamps[k_stampShowHash] = hex16(state.show.sourceHash);
     stamps[k_stampStateHash] = hex16(frameStateHash(stamps[k_stampParameters]));

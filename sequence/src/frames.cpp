@@ -223,6 +223,12 @@ std::map<std::string, std::string> stateLeaves(std::string_view json) {
 
 }  // namespace
 
+std::string stampedParameters(scene::SceneState state, int domeSize, scene::QualityPreset quality) {
+    state.dome.size = domeSize;
+    state.quality = quality;
+    return scene::toJson(state);
+}
+
 std::uint64_t frameStateHash(std::string_view parametersJson) {
     StableHash h;
     h.add(versionString());
@@ -259,8 +265,8 @@ ExpectedFrame expectedFrame(const timeline::Show& show, const OutputSettings& se
     const scene::SceneState state = show.evaluateFrame(frame);
     ExpectedFrame e;
     e.size = settings.size.value_or(state.dome.size);
-    e.parameters = scene::toJson(state);
     e.quality = settings.quality.value_or(state.quality);
+    e.parameters = stampedParameters(state, e.size, e.quality);
     e.frame = frame;
     e.exrPixelType = settings.floatExr ? scene::ExrPixelType::Float : state.output.exrPixelType;
     return e;

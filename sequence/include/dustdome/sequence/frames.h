@@ -106,6 +106,10 @@ SequenceLayout sequenceLayout(const timeline::Show& show, const OutputSettings& 
 // k_stampParameters' JSON (scene::toJson) less what does not reach the pixels: the show file's
 // path, hash and frame range, and the output folder. Its hash covers dustdome's version too.
 std::uint64_t frameStateHash(std::string_view parametersJson);
+// k_stampParameters of a frame: the evaluated state as rendered, with the dome size and the
+// quality the command gave (`--size`, `--quality`) in place of the show's (issue 20: a
+// `--size 1024` render was stamped with the show's 2048).
+std::string stampedParameters(scene::SceneState state, int domeSize, scene::QualityPreset quality);
 // The keys whose values differ between two such JSON texts, as "camera.exposure" or
 // "stars[1].position", in key order; at most `limit` (then "..." last).
 std::vector<std::string> changedStateKeys(std::string_view before, std::string_view now,
