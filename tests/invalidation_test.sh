@@ -63,4 +63,8 @@ grep -q '"size": 24,' <<<"$header"
 grep -q '"preset": "preview"' <<<"$header"
 "$exe" render "$show" --frames 0-1 --size 24 --quality preview --out "$work/sized" --resume --quiet > "$work/log5.txt" 2>&1
 grep -q "^tiny: 0 frames rendered, 2 already complete" "$work/log5.txt"
+# Every 60th frame (issue 20: `--frames 0-599:60` was refused).
+"$exe" render "$show" --frames 0-599:60 --out "$work/stepped" --quiet > "$work/log6.txt" 2>&1
+grep -q "^tiny: 10 frames rendered, 0 already complete" "$work/log6.txt"
+test -e "$work/stepped/tiny.00540.exr" && test ! -e "$work/stepped/tiny.00541.exr"
 echo "invalidation_test.sh: ok"

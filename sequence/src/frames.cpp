@@ -70,7 +70,8 @@ std::string hex16(std::uint64_t v) {
 
 std::vector<FrameRange> parseFrameRanges(std::string_view spec) {
     const std::string usage =
-        " (expected frames like '12', '0-99' or '0-9,20-29': integers, ranges A-B with A <= B)";
+        " (expected frames like '12', '0-99', '0-9,20-29' or '0-599:60': integers, ranges A-B "
+        "with A <= B, A-B:S for every S-th frame from A)";
     std::vector<FrameRange> out;
     if (trim(spec).empty()) throw Error("--frames is empty" + usage);
     std::size_t start = 0;
@@ -80,15 +81,21 @@ std::vector<FrameRange> parseFrameRanges(std::string_view spec) {
         const std::string item = trim(spec.substr(start, comma - start));
         const std::string bad = "--frames '" + std::string(spec) + "': bad item '" + item + "'";
         if (item.empty()) throw Error(bad + usage);
-        // The separating '-' is the first one after the first character (a leading '-' is a sign).
-        const std::size_t dash = item.find('-', 1);
         FrameRange r;
+        std::string_view range = item;
+        if (const std::size_t colon = item.find(':'); colon != std::string::npos) {
+            if (!parseInt(trim(range.substr(colon + 1)), r.step) || r.step < 1)
+                throw Error(bad + ": the step must be a whole number of frames, at least 1" + usage);
+            range = range.substr(0, colon);
+        }
+        // The separating '-' is the first one after the first character (a leading '-' is a sign).
+        const std::size_t dash = range.find('-', 1);
         if (dash == std::string::npos) {
-            if (!parseInt(item, r.first)) throw Error(bad + usage);
+            if (!parseInt(trim(range), r.first) || r.step != 1) throw Error(bad + usage);
             r.last = r.first;
         } else {
-            if (!parseInt(trim(std::string_view(item).substr(0, dash)), r.first) ||
-                !parseInt(trim(std::string_view(item).substr(dash + 1)), r.last))
+            if (!parseInt(trim(range.substr(0, dash)), r.first) ||
+                !parseInt(trim(range.substr(dash + 1)), r.last))
                 throw Error(bad + usage);
             if (r.last < r.first)
                 throw Error(bad + ": the range ends before it starts" + usage);
@@ -116,6 +123,7 @@ std::string toString(const std::vector<FrameRange>& ranges) {
         if (!s.empty()) s += ',';
         s += std::to_string(r.first);
         if (r.last != r.first) s += "-" + std::to_string(r.last);
+        if (r.step != 1) s += ":" + std::to_string(r.step);
     }
     return s;
 }
@@ -128,9 +136,11 @@ std::vector<std::int64_t> selectFrames(const std::vector<FrameRange>& ranges,
                         " reaches outside the show's frames " + std::to_string(showFirst) + "-" +
                         std::to_string(showLast));
     // Merged and counted before any frame is listed: the ranges lie inside the show, whose
-    // frames fit 31 bits (scene::k_maxFrame), so no count overflows.
-    std::vector<FrameRange> merged =
-        ranges.empty() ? std::vector<FrameRange>{{showFirst, showLast}} : ranges;
+    // frames fit 31 bits (scene::k_maxFrame), so no count overflows. Stepped ranges are counted
+    // whole (an overlap with others counts twice: the count can only be high).
+    std::vector<FrameRange> merged, stepped;
+    if (ranges.empty()) merged.push_back({showFirst, showLast});
+    for (const FrameRange& r : ranges) (r.step == 1 ? merged : stepped).push_back(r);
     std::sort(merged.begin(), merged.end(),
               [](const FrameRange& a, const FrameRange& b) { return a.first < b.first; });
     std::vector<FrameRange> disjoint;
@@ -142,18 +152,25 @@ std::vector<std::int64_t> selectFrames(const std::vector<FrameRange>& ranges,
     }
     std::int64_t count = 0;
     for (const FrameRange& r : disjoint) count += r.last - r.first + 1;
+    for (const FrameRange& r : stepped) count += (r.last - r.first) / r.step + 1;
     if (count > k_maxFramesPerRender)
         throw Error((ranges.empty()
                          ? "the show has " + std::to_string(count) + " frames (" +
                                std::to_string(showFirst) + "-" + std::to_string(showLast) + ")"
-                         : "--frames " + toString(disjoint) + " selects " + std::to_string(count) +
-                               " frames") +
+                         : "--frames " + toString(disjoint) + (stepped.empty() ? "" : ",") +
+                               toString(stepped) + " selects " + std::to_string(count) + " frames") +
                     ", more than one render takes (" + std::to_string(k_maxFramesPerRender) +
                     "); render it in parts with --frames, or with dustdome farm");
     std::vector<std::int64_t> frames;
     frames.reserve(std::size_t(count));
+    for (const FrameRange& r : stepped)
+        for (std::int64_t f = r.first; f <= r.last; f += r.step) frames.push_back(f);
     for (const FrameRange& r : disjoint)
         for (std::int64_t f = r.first; f <= r.last; ++f) frames.push_back(f);
+    if (!stepped.empty()) {
+        std::sort(frames.begin(), frames.end());
+        frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+    }
     return frames;
 }
 

@@ -42,6 +42,9 @@ TEST(FrameRanges, ParsesSinglesRangesAndLists) {
     EXPECT_EQ(parseFrameRanges("0-9,20-29"), (std::vector<FrameRange>{{0, 9}, {20, 29}}));
     EXPECT_EQ(parseFrameRanges(" 1 - 2 , 5"), (std::vector<FrameRange>{{1, 2}, {5, 5}}));
     EXPECT_EQ(parseFrameRanges("-5--1"), (std::vector<FrameRange>{{-5, -1}}));
+    // Every S-th frame (issue 20: `--frames 0-599:60` was refused).
+    EXPECT_EQ(parseFrameRanges("0-599:60"), (std::vector<FrameRange>{{0, 599, 60}}));
+    EXPECT_EQ(parseFrameRanges("-10--1 : 3, 4"), (std::vector<FrameRange>{{-10, -1, 3}, {4, 4}}));
 }
 
 TEST(FrameRanges, BadItemsAreNamed) {
@@ -51,6 +54,9 @@ TEST(FrameRanges, BadItemsAreNamed) {
     EXPECT_NE(errorOf([] { parseFrameRanges("1-2-3"); }).find("bad item '1-2-3'"), std::string::npos);
     EXPECT_NE(errorOf([] { parseFrameRanges("1,,2"); }).find("bad item ''"), std::string::npos);
     EXPECT_NE(errorOf([] { parseFrameRanges(""); }).find("--frames is empty"), std::string::npos);
+    for (const char* bad : {"0-9:0", "0-9:-2", "0-9:x", "0-9:", "5:2"})
+        EXPECT_NE(errorOf([&] { parseFrameRanges(bad); }).find(std::string("bad item '") + bad + "'"),
+                  std::string::npos) << bad;
 }
 
 TEST(FrameRanges, SelectionIsSortedUniqueAndInsideTheShow) {
@@ -58,6 +64,14 @@ TEST(FrameRanges, SelectionIsSortedUniqueAndInsideTheShow) {
     EXPECT_EQ(selectFrames({{5, 6}, {3, 5}}, 3, 12), (std::vector<std::int64_t>{3, 4, 5, 6}));
     EXPECT_EQ(errorOf([] { selectFrames({{2, 4}}, 3, 12); }),
               "--frames 2-4 reaches outside the show's frames 3-12");
+    // Steps: from the range's first frame, merged with the other items, each frame once.
+    EXPECT_EQ(selectFrames({{0, 599, 60}}, 0, 599),
+              (std::vector<std::int64_t>{0, 60, 120, 180, 240, 300, 360, 420, 480, 540}));
+    EXPECT_EQ(selectFrames({{3, 12, 4}, {5, 7}}, 3, 12), (std::vector<std::int64_t>{3, 5, 6, 7, 11}));
+    // Counted before listing: a step does not get round the limit of one render.
+    EXPECT_EQ(errorOf([] { selectFrames({{0, 2'000'000'000, 1000}, {0, 999'999, 1}}, 0, 2'000'000'000); }),
+              "--frames 0-999999,0-2000000000:1000 selects 3000001 frames, more than one render takes "
+              "(1000000); render it in parts with --frames, or with dustdome farm");
 }
 
 TEST(Layout, FramesFollowTheShowPatternOrTheOptions) {

@@ -48,12 +48,13 @@ inline constexpr const char* k_stampClampedToHalf = "dustdome:clampedToHalf";
 struct FrameRange {
     std::int64_t first = 0;
     std::int64_t last = 0;
+    std::int64_t step = 1;  // every step-th frame from first ("A-B:S")
     bool operator==(const FrameRange&) const = default;
 };
 
-// Parses `--frames`: comma-separated items, each "N" or "A-B" with A <= B (negative frames are
-// written "-5--1" or "-5"). Throws dustdome::Error quoting the bad item for anything else
-// (empty, "5-3", "a-b", "1-2-3").
+// Parses `--frames`: comma-separated items, each "N", "A-B" with A <= B, or "A-B:S" for every
+// S-th frame from A (S >= 1; negative frames are written "-5--1" or "-5"). Throws
+// dustdome::Error quoting the bad item for anything else (empty, "5-3", "a-b", "1-2-3", "0-9:0").
 std::vector<FrameRange> parseFrameRanges(std::string_view spec);
 
 // The most frames one render takes: 4.6 hours at 60 fps, in 8 MB of frame numbers. A longer
