@@ -41,3 +41,9 @@ add_test(NAME Render.AnEditReRendersOnlyTheFramesItChanges
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/invalidation_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/invalidation_test)
 set_tests_properties(Render.AnEditReRendersOnlyTheFramesItChanges PROPERTIES LABELS "integration;gl" TIMEOUT 300)
+
+# dustdome generate: the show schema's ranges for its options (issue 20).
+add_test(NAME Generate.TakesWhatAShowsGeneratorTakes
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/generate_cli_test.sh $<TARGET_FILE:dustdome>
+                 ${CMAKE_CURRENT_BINARY_DIR}/generate_cli_test)
+set_tests_properties(Generate.TakesWhatAShowsGeneratorTakes PROPERTIES LABELS integration TIMEOUT 120)

@@ -3,6 +3,7 @@
 #include "commands.h"
 
 #include "dustdome/base/error.h"
+#include "dustdome/timeline/schema.h"
 #include "dustdome/volumes/generator.h"
 #include "dustdome/volumes/illumination.h"
 #include "dustdome/volumes/pyramid.h"
@@ -234,6 +235,31 @@ void addVolumeCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
         ->capture_default_str();
     gen->add_option("--memory-budget", o->memoryBudgetGiB,
                     "Refuse volumes larger than this (GiB; default: half the physical memory)");
+    // The recipe's ranges are the show files' (timeline/src/schema.cpp), so that `generate`
+    // accepts what a show's generator accepts (issue 20: `--noise-octaves 0` was taken here and
+    // refused in a show).
+    for (CLI::Option* opt : gen->get_options()) {
+        std::string key = opt->get_name(false, true);
+        if (key.rfind("--", 0) != 0) continue;
+        key = key.substr(2);
+        std::replace(key.begin(), key.end(), '-', '_');
+        const timeline::ParamDecl* decl = timeline::findParameter("nebula.dust.generator", key);
+        if (!decl || decl->range.describe().empty()) continue;
+        const timeline::Range range = decl->range;
+        opt->check(CLI::Validator(
+            [range](std::string& text) -> std::string {
+                double v = 0;
+                try {
+                    std::size_t used = 0;
+                    v = std::stod(text, &used);
+                    if (used != text.size()) return "'" + text + "' is not a number";
+                } catch (const std::exception&) {
+                    return "'" + text + "' is not a number";
+                }
+                return range.contains(v) ? std::string() : text + " is not " + range.describe();
+            },
+            range.describe()));
+    }
     gen->callback([o] { generate(*o); });
 
     auto repeat = std::make_shared<int>(5);
