@@ -6,7 +6,8 @@ dustdome_add_library(timeline
 # Show files are read with libyaml (Debian libyaml-dev; see src/yaml_document.h for why not
 # yaml-cpp).
 pkg_check_modules(LIBYAML REQUIRED IMPORTED_TARGET yaml-0.1)
-# Only the header-only spectral-type table of core/optics is used (spectral_types.h).
+# Only header-only parts of core/optics are used: the spectral-type table (spectral_types.h)
+# and the extinction laws' R_V range (extinction.h).
 target_include_directories(dustdome_timeline PRIVATE ${PROJECT_SOURCE_DIR}/core/optics/include)
 target_link_libraries(dustdome_timeline PUBLIC dustdome_scene dustdome_base glm::glm
                       PRIVATE PkgConfig::LIBYAML dustdome_warnings dustdome_opt)

@@ -1,5 +1,7 @@
 #include "dustdome/timeline/schema.h"
 
+#include "dustdome/optics/extinction.h"
+
 #include "dustdome/optics/spectral_types.h"
 
 #include <cstdio>
@@ -242,7 +244,9 @@ std::vector<ParamDecl> makeParameters() {
      "single-scattering albedo a (tau_opt = tau_sct / a)", {}, DD_NUM(s.nebula.optics.albedo)},
     {"nebula.optics", "g", P::Number, true, open(-1, 1), "0.6", false, "",
      "Henyey-Greenstein asymmetry parameter", {}, DD_NUM(s.nebula.optics.g)},
-    {"nebula.optics", "rv", P::Number, true, Range{0, 20, true, false}, "3.1", false, "",
+    // The extinction laws' range (optics/extinction.h): render refuses anything else, so the
+    // schema does (issue 20: R_V 7 validated and failed the render).
+    {"nebula.optics", "rv", P::Number, true, closed(optics::k_minRv, optics::k_maxRv), "3.1", false, "",
      "R_V of the Cardelli-Clayton-Mathis (1989) extinction law", {},
      DD_NUM(s.nebula.optics.rv)},
 

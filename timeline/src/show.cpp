@@ -75,12 +75,14 @@ struct ScalarChannel {
     ScalarCurve curve;
     double& (*ref)(Scene&, std::size_t);
     std::size_t index;
+    Range range{};  // the parameter's, checked over the whole curve (Parser::checkCurveRanges)
 };
 struct Vec3Channel {
     std::string path;
     Vec3Curve curve;
     glm::dvec3& (*ref)(Scene&, std::size_t);
     std::size_t index;
+    Range range{};
 };
 struct OrientationChannel {
     std::string path;
@@ -600,7 +602,7 @@ private:
                 keys.push_back({v[i].first, v[i].second, interps[i]});
             Vec3Curve curve(std::move(keys));
             if (constantSpeed) curve.setConstantSpeed(progress ? &*progress : nullptr);
-            vectors.push_back({path, std::move(curve), d.bind.vec3, index});
+            vectors.push_back({path, std::move(curve), d.bind.vec3, index, d.range});
         } else {
             std::vector<std::pair<double, double>> v;
             if (!parseKeys(d, n, path, v, interps, constantSpeed, progress)) return;
@@ -611,7 +613,7 @@ private:
             std::vector<ScalarCurve::Key> keys;
             for (std::size_t i = 0; i < v.size(); ++i)
                 keys.push_back({v[i].first, glm::dvec1(v[i].second), interps[i]});
-            scalars.push_back({path, ScalarCurve(std::move(keys)), d.bind.number, index});
+            scalars.push_back({path, ScalarCurve(std::move(keys)), d.bind.number, index, d.range});
         }
     }
 
@@ -803,6 +805,51 @@ private:
         return it == present.end() ? nullptr : &it->second;
     }
 
+    // Every key is in its parameter's range, but a curve can leave it between keys (Catmull-Rom
+    // overshoots; a constant-speed path too): what render evaluates is the curve at the show's
+    // frames, so the range is checked there (issue 20: an R_V curve that validate accepted
+    // failed after 301 frames). Frames between the first key and the last, at most
+    // k_curveCheckSamples per curve (uniformly among them beyond that) and
+    // k_curveCheckBudget in all, so that a hostile show stays fast (docs/limits.md).
+    static constexpr std::int64_t k_curveCheckSamples = 100'000;
+    static constexpr std::int64_t k_curveCheckBudget = 4'000'000;
+    template <typename Channel>
+    void checkCurveRange(const Channel& c, std::int64_t& budget) {
+        if (c.range.describe().empty() || budget <= 0) return;
+        const scene::ShowInfo& info = base.show;
+        const double fps = info.fps;
+        const std::int64_t first = std::max<std::int64_t>(
+            info.firstFrame, std::int64_t(std::ceil(std::min(c.curve.startTime() * fps, 9e15))));
+        const std::int64_t last = std::min<std::int64_t>(
+            info.lastFrame, std::int64_t(std::floor(std::max(c.curve.endTime() * fps, -9e15))));
+        if (last <= first) return;
+        const std::int64_t n = std::min({last - first + 1, k_curveCheckSamples, budget});
+        budget -= n;
+        for (std::int64_t i = 0; i < n; ++i) {
+            const std::int64_t frame = n == last - first + 1 ? first + i : first + (last - first) * i / std::max<std::int64_t>(1, n - 1);
+            const auto v = c.curve.evaluate(double(frame) / fps);
+            for (int k = 0; k < v.length(); ++k) {
+                if (c.range.contains(v[k])) continue;
+                const yaml::Node* node = given(c.path);
+                char value[32];
+                std::snprintf(value, sizeof value, "%.6g", v[k]);
+                const std::string what = v.length() == 1 ? c.path : c.path + "[" + std::to_string(k) + "]";
+                const std::string msg = "'" + what + "' reaches " + value + " at frame " +
+                                        std::to_string(frame) + ", between its keys, and must be " +
+                                        c.range.describe() +
+                                        " at every frame; use interpolation that does not overshoot "
+                                        "(bezier, linear) or move the keys";
+                if (node) error(*node, msg);
+                return;
+            }
+        }
+    }
+    void checkCurveRanges() {
+        std::int64_t budget = k_curveCheckBudget;
+        for (const ScalarChannel& c : scalars) checkCurveRange(c, budget);
+        for (const Vec3Channel& c : vectors) checkCurveRange(c, budget);
+    }
+
     void checkExclusive(const std::string& section, const std::vector<std::string>& keys) {
         std::vector<std::string> found;
         for (const std::string& k : keys)
@@ -969,6 +1016,8 @@ void Parser::finish() {
             err = scene::checkFramePath(base.output, info.name);
         if (!err.empty()) error(*n, "'output.pattern' (" + shown(base.output.pattern) + ") " + err);
     }
+
+    if (errors.empty()) checkCurveRanges();
 }
 
 }  // namespace

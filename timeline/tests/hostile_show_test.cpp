@@ -70,9 +70,9 @@ TEST(HostileShow, AMillionMistakesAreRefusedAfterAHundred) {
 
 TEST(HostileShow, SubnormalNumbersAreFiniteNumbers) {
     // 5e-324 was "must be a finite number" (strtod's ERANGE on underflow).
-    const Show show = parse("show: {name: tiny, duration: 1}\nnebula: {optics: {rv: 5e-324}}\n");
-    EXPECT_EQ(show.evaluateFrame(0).nebula.optics.rv, 5e-324);
-    EXPECT_GT(show.evaluateFrame(0).nebula.optics.rv, 0.0);
+    const Show show = parse("show: {name: tiny, duration: 1}\nnebula: {interstellar_extinction: 5e-324}\n");
+    EXPECT_EQ(show.evaluateFrame(0).nebula.interstellarExtinction, 5e-324);
+    EXPECT_GT(show.evaluateFrame(0).nebula.interstellarExtinction, 0.0);
 }
 
 TEST(HostileShow, HugeAndTinyQuaternionsAreRotationsNotZero) {
