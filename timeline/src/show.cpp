@@ -76,6 +76,7 @@ struct ScalarChannel {
     double& (*ref)(Scene&, std::size_t);
     std::size_t index;
     Range range{};  // the parameter's, checked over the whole curve (Parser::checkCurveRanges)
+    bool mayOvershoot = false;  // a Catmull-Rom segment: the only kind that can leave the keys' range
 };
 struct Vec3Channel {
     std::string path;
@@ -83,6 +84,7 @@ struct Vec3Channel {
     glm::dvec3& (*ref)(Scene&, std::size_t);
     std::size_t index;
     Range range{};
+    bool mayOvershoot = false;
 };
 struct OrientationChannel {
     std::string path;
@@ -574,6 +576,14 @@ private:
         return ok;
     }
 
+    // Bezier handles are auto-clamped and the other modes are monotone between keys: only a
+    // Catmull-Rom segment (its last key's mode is unused) can leave the range of its keys.
+    static bool overshoots(const std::vector<Interpolation>& interps) {
+        for (std::size_t i = 0; i + 1 < interps.size(); ++i)
+            if (interps[i] == Interpolation::CatmullRom) return true;
+        return false;
+    }
+
     void parseAnimated(const ParamDecl& d, const yaml::Node& n, const std::string& path,
                        std::size_t index) {
         bool constantSpeed = false;
@@ -602,7 +612,7 @@ private:
                 keys.push_back({v[i].first, v[i].second, interps[i]});
             Vec3Curve curve(std::move(keys));
             if (constantSpeed) curve.setConstantSpeed(progress ? &*progress : nullptr);
-            vectors.push_back({path, std::move(curve), d.bind.vec3, index, d.range});
+            vectors.push_back({path, std::move(curve), d.bind.vec3, index, d.range, overshoots(interps)});
         } else {
             std::vector<std::pair<double, double>> v;
             if (!parseKeys(d, n, path, v, interps, constantSpeed, progress)) return;
@@ -613,7 +623,8 @@ private:
             std::vector<ScalarCurve::Key> keys;
             for (std::size_t i = 0; i < v.size(); ++i)
                 keys.push_back({v[i].first, glm::dvec1(v[i].second), interps[i]});
-            scalars.push_back({path, ScalarCurve(std::move(keys)), d.bind.number, index, d.range});
+            scalars.push_back({path, ScalarCurve(std::move(keys)), d.bind.number, index, d.range,
+                               overshoots(interps)});
         }
     }
 
@@ -805,17 +816,17 @@ private:
         return it == present.end() ? nullptr : &it->second;
     }
 
-    // Every key is in its parameter's range, but a curve can leave it between keys (Catmull-Rom
-    // overshoots; a constant-speed path too): what render evaluates is the curve at the show's
+    // Every key is in its parameter's range, but a Catmull-Rom curve can leave it between keys:
+    // what render evaluates is the curve at the show's
     // frames, so the range is checked there (issue 20: an R_V curve that validate accepted
     // failed after 301 frames). Frames between the first key and the last, at most
     // k_curveCheckSamples per curve (uniformly among them beyond that) and
     // k_curveCheckBudget in all, so that a hostile show stays fast (docs/limits.md).
     static constexpr std::int64_t k_curveCheckSamples = 100'000;
-    static constexpr std::int64_t k_curveCheckBudget = 4'000'000;
+    static constexpr std::int64_t k_curveCheckBudget = 1'000'000;
     template <typename Channel>
     void checkCurveRange(const Channel& c, std::int64_t& budget) {
-        if (c.range.describe().empty() || budget <= 0) return;
+        if (!c.mayOvershoot || c.range.describe().empty() || budget <= 0) return;
         const scene::ShowInfo& info = base.show;
         const double fps = info.fps;
         const std::int64_t first = std::max<std::int64_t>(
