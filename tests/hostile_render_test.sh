@@ -33,10 +33,12 @@ test ! -e "$out/budget/default.00000.exr"
 fails "$exe" render "$tiny" --out "$out/faces" --face-size 16384 --memory-budget 8 --quiet
 grep -q "cube faces 66.7 GiB" "$work/err.txt"
 
-# 2. Two renders of the same frames: the second is refused, naming the first. (The first
-# computes the scattering table into the fresh cache, seconds, so it is still running when
-# stopped.)
-"$exe" render "$tiny" --out "$out/shared" --quiet --frames 0-5 &
+# 2. Two renders of the same frames: the second is refused, naming the first. The scattering
+# table is computed into the cache first: a render stopped while it held the table's lock would
+# hold up the others for the lock's 30 minutes (a race that hung this test under load). The
+# first render's frames are large (seconds of work) so that it is still running when stopped.
+"$exe" render "$tiny" --out "$out/warm" --quiet --frames 0
+"$exe" render "$tiny" --out "$out/shared" --quiet --frames 0-5 --size 1024 &
 first=$!
 for _ in $(seq 200); do
     compgen -G "$out/shared/.dustdome/claim-*" > /dev/null && break
@@ -51,6 +53,7 @@ test -e "$out/shared/tiny.00007.exr"
 kill -CONT "$first"
 wait "$first"
 [[ $(find "$out/shared" -maxdepth 1 -name 'tiny.*.exr' | wc -l) -eq 8 ]]
+[[ $(oiiotool --info "$out/shared/tiny.00005.exr") == *"1024 x 1024"* ]]
 
 # 3. kill -9: the killed render's claim and temporaries go; --resume completes.
 "$exe" render "$tiny" --out "$out/killed" --quiet &
