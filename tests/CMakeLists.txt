@@ -47,3 +47,9 @@ add_test(NAME Generate.TakesWhatAShowsGeneratorTakes
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/generate_cli_test.sh $<TARGET_FILE:dustdome>
                  ${CMAKE_CURRENT_BINARY_DIR}/generate_cli_test)
 set_tests_properties(Generate.TakesWhatAShowsGeneratorTakes PROPERTIES LABELS integration TIMEOUT 120)
+
+# validate fails iff render would (issue 20): every bad fixture and the colour names.
+add_test(NAME Validate.FailsIfAndOnlyIfRenderWould
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/validate_render_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/validate_render_test)
+set_tests_properties(Validate.FailsIfAndOnlyIfRenderWould PROPERTIES LABELS "integration;gl" TIMEOUT 600)

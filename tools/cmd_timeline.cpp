@@ -3,7 +3,9 @@
 
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/base/error.h"
+#include "dustdome/color/config.h"
 #include "dustdome/scene/scene_json.h"
+#include "dustdome/sequence/frame_renderer.h"
 #include "dustdome/timeline/docs.h"
 #include "dustdome/timeline/show.h"
 
@@ -12,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -114,11 +117,24 @@ void addTimelineCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
     {
         auto* cmd = app.add_subcommand("validate", "Check show files; print every error found");
         auto files = std::make_shared<std::vector<std::string>>();
+        auto ocio = std::make_shared<std::string>();
         cmd->add_option("SHOW", *files, "show files (YAML)")->required()->check(CLI::ExistingFile);
-        cmd->callback([files, &ctx] {
+        cmd->add_option("--ocio", *ocio,
+                        "the OCIO config render will use (default: $OCIO, else the built-in one)")
+            ->check(CLI::ExistingFile);
+        cmd->callback([files, ocio, &ctx] {
+            // The colour names are checked against the config render would use, by the
+            // transforms render builds (sequence::colorSettingErrors; issue 20).
+            const color::ColorConfig config = color::ColorConfig::select(
+                ocio->empty() ? std::nullopt : std::optional<std::filesystem::path>(*ocio));
             for (const std::string& f : *files) {
                 try {
                     const timeline::Show show = timeline::Show::load(f);
+                    std::vector<InputError> colorErrors;
+                    for (const auto& [key, message] :
+                         sequence::colorSettingErrors(show.evaluateFrame(show.firstFrame()), config))
+                        colorErrors.emplace_back(show.where(key), "'" + key + "': " + message);
+                    if (!colorErrors.empty()) throw timeline::ShowError(std::move(colorErrors));
                     const std::size_t n = show.animatedParameters().size();
                     std::printf(
                         "%s: ok (frames %lld to %lld at %g fps, %zu animated parameter%s)\n",

@@ -468,13 +468,42 @@ GLuint FrameRenderer::texture() {
     return m.texture.id();
 }
 
+color::SceneLinearOptions deliveryColorOptions(const scene::SceneState& state) {
+    color::SceneLinearOptions o;
+    o.space = state.output.exrColorspace;
+    o.exposureStops = state.camera.exposure;
+    return o;
+}
+
+color::DisplayOptions previewColorOptions(const scene::SceneState& state) {
+    color::DisplayOptions o;
+    o.display = state.output.ocioDisplay;
+    o.view = state.output.ocioView;
+    o.exposureStops = state.camera.exposure;
+    return o;
+}
+
+std::vector<std::pair<std::string, std::string>> colorSettingErrors(const scene::SceneState& state,
+                                                                    const color::ColorConfig& config) {
+    std::vector<std::pair<std::string, std::string>> errors;
+    try {
+        (void)color::SceneLinearTransform(config, deliveryColorOptions(state));
+    } catch (const Error& e) {
+        errors.emplace_back("output.exr_colorspace", e.what());
+    }
+    try {
+        (void)color::DisplayTransform(config, previewColorOptions(state));
+    } catch (const Error& e) {
+        // The display's name is checked before its view's (DisplayTransform).
+        const bool display = std::string_view(e.what()).find("has no display") != std::string_view::npos;
+        errors.emplace_back(display ? "output.ocio_display" : "output.ocio_view", e.what());
+    }
+    return errors;
+}
+
 image::Image FrameRenderer::preview(const scene::SceneState& state, const image::Image& frame) const {
     image::Image p = frame;
-    color::DisplayOptions d;
-    d.display = state.output.ocioDisplay;
-    d.view = state.output.ocioView;
-    d.exposureStops = state.camera.exposure;
-    color::DisplayTransform(m_impl->config, d).apply(p);
+    color::DisplayTransform(m_impl->config, previewColorOptions(state)).apply(p);
     return p;
 }
 
@@ -521,10 +550,7 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
     if (!files.exr.empty()) {
         auto t0 = Clock::now();
         image::Image img = frame;
-        color::SceneLinearOptions lin;
-        lin.space = state.output.exrColorspace;
-        lin.exposureStops = state.camera.exposure;
-        const color::SceneLinearTransform toDelivery(m.config, lin);
+        const color::SceneLinearTransform toDelivery(m.config, deliveryColorOptions(state));
         toDelivery.apply(img);
         colorTime += since(t0);
 

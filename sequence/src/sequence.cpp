@@ -2,8 +2,10 @@
 
 #include "dustdome/base/error.h"
 #include "dustdome/base/progress.h"
+#include "dustdome/color/config.h"
 #include "dustdome/color/processors.h"
 #include "dustdome/image/png.h"
+#include "dustdome/sequence/frame_renderer.h"
 #include "dustdome/timeline/show.h"
 #include "dustdome/volumes/grid.h"
 
@@ -110,6 +112,15 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
     if (o.output.size && (*o.output.size < 16 || *o.output.size > 16384))
         throw Error("--size must be between 16 and 16384 pixels (got " +
                     std::to_string(*o.output.size) + ")");
+    // The colour names against the config in use, before any frame (issue 20: an unknown
+    // display failed only where a preview was made); the check validate makes.
+    {
+        std::vector<InputError> errors;
+        for (const auto& [key, message] : colorSettingErrors(
+                 show.evaluateFrame(show.firstFrame()), color::ColorConfig::select(o.ocio)))
+            errors.emplace_back(show.where(key), "'" + key + "': " + message);
+        if (!errors.empty()) throw timeline::ShowError(std::move(errors));
+    }
     // Issue 18 (frames.h): the whole render's memory before anything is allocated; then the
     // frames claimed in their folder, which removes what killed renders left of them.
     checkRenderMemory(

@@ -182,12 +182,16 @@ public:
 
     void parseDocument(const yaml::Node& root);
 
-    void error(const yaml::Node& n, const std::string& msg) {
+    SourceLocation locationOf(const yaml::Node& n) const {
         SourceLocation at{m_file, 0, 0};
         if (n.IsDefined()) {
             const yaml::Position m = n.Mark();
             if (!m.is_null()) at = {m_file, m.line + 1, m.column + 1};
         }
+        return at;
+    }
+    void error(const yaml::Node& n, const std::string& msg) {
+        const SourceLocation at = locationOf(n);
         if (full()) {
             if (!stopped) firstSuppressed = at;
             stopped = true;
@@ -1035,6 +1039,7 @@ void Parser::finish() {
 
 struct Show::Impl {
     scene::SceneState base;
+    std::map<std::string, SourceLocation, std::less<>> output;  // where each output.* key was given
     std::vector<ScalarChannel> scalars;
     std::vector<Vec3Channel> vectors;
     std::vector<OrientationChannel> orientations;
@@ -1043,6 +1048,11 @@ struct Show::Impl {
 };
 
 Show::Show(std::unique_ptr<Impl> impl) : m_impl(std::move(impl)) {}
+
+SourceLocation Show::where(std::string_view path) const {
+    const auto it = m_impl->output.find(path);
+    return it != m_impl->output.end() ? it->second : SourceLocation{m_impl->base.show.sourceFile, 0, 0};
+}
 Show::Show(Show&&) noexcept = default;
 Show& Show::operator=(Show&&) noexcept = default;
 Show::~Show() = default;
@@ -1080,6 +1090,8 @@ Show Show::parse(std::string_view text, std::string fileName,
     impl->base = std::move(parser.base);
     impl->base.show.sourceFile = fileName;
     impl->base.show.sourceHash = StableHash().add(text).value();
+    for (const auto& [path, node] : parser.present)
+        if (path.rfind("output.", 0) == 0) impl->output.emplace(path, parser.locationOf(node));
     impl->scalars = std::move(parser.scalars);
     impl->vectors = std::move(parser.vectors);
     impl->orientations = std::move(parser.orientations);

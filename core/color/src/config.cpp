@@ -5,6 +5,7 @@
 
 #include "config_impl.h"
 #include "dustdome/base/error.h"
+#include "dustdome/base/suggest.h"
 
 #include <cstdlib>
 #include <sstream>
@@ -149,7 +150,8 @@ std::string ColorConfig::colorSpace(std::string_view nameAliasOrRole,
     const auto cs = m_impl->config->getColorSpace(key.c_str());
     if (!cs)
         throw Error("the OCIO " + describe() + " has no color space '" + key + "' for " +
-                    std::string(purpose) + " (color spaces: " + joined(colorSpaces()) + ")");
+                    std::string(purpose) + didYouMean(key, colorSpaces()) + " (color spaces: " +
+                    joined(colorSpaces()) + ")");
     return cs->getName();
 }
 

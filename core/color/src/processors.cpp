@@ -2,6 +2,7 @@
 
 #include "config_impl.h"
 #include "dustdome/base/error.h"
+#include "dustdome/base/suggest.h"
 
 #include <OpenColorIO/OpenColorIO.h>
 #include <tbb/blocked_range.h>
@@ -172,13 +173,14 @@ DisplayTransform::DisplayTransform(const ColorConfig& config, const DisplayOptio
     const std::vector<std::string> displays = config.displays();
     m_impl->display = o.display.empty() ? config.defaultDisplay() : o.display;
     if (std::find(displays.begin(), displays.end(), m_impl->display) == displays.end())
-        throw Error("the OCIO " + config.describe() + " has no display '" + m_impl->display +
-                    "' (displays: " + joined(displays) + ")");
+        throw Error("the OCIO " + config.describe() + " has no display '" + m_impl->display + "'" +
+                    didYouMean(m_impl->display, displays) + " (displays: " + joined(displays) + ")");
     const std::vector<std::string> views = config.views(m_impl->display);
     m_impl->view = o.view.empty() ? config.defaultView(m_impl->display) : o.view;
     if (std::find(views.begin(), views.end(), m_impl->view) == views.end())
         throw Error("display '" + m_impl->display + "' of the OCIO " + config.describe() +
-                    " has no view '" + m_impl->view + "' (views: " + joined(views) + ")");
+                    " has no view '" + m_impl->view + "'" + didYouMean(m_impl->view, views) +
+                    " (views: " + joined(views) + ")");
     if (!std::isfinite(o.exposureStops))
         throw Error("exposure must be finite (got " + std::to_string(o.exposureStops) + ")");
     m_impl->gain = float(std::exp2(o.exposureStops));

@@ -61,7 +61,8 @@ TEST(Ocio, BuiltinConfigHasTheSpacesDisplaysAndViews) {
 TEST(Ocio, UnknownColorSpaceNamesTheConfigAndPurpose) {
     EXPECT_EQ(
         errorOf([] { color::ColorConfig::builtin().colorSpace("ACES 2065", "the EXR frames"); }),
-        "the OCIO built-in config has no color space 'ACES 2065' for the EXR frames (color "
+        "the OCIO built-in config has no color space 'ACES 2065' for the EXR frames (did you "
+              "mean 'ACES2065-1'?) (color "
         "spaces: 'CIE-XYZ-D65', 'sRGB - Display', 'Rec.1886 Rec.709 - Display', 'ACES2065-1', "
         "'ACEScg', 'ACEScct', 'Linear Rec.709 (sRGB)', 'sRGB - Texture', 'Raw')");
 }

@@ -15,6 +15,7 @@
 // the delivered frame pixel for pixel. One GL context, ray-caster, resampler and preparer live
 // across frames, so that between frames only what changed is recomputed.
 #include "dustdome/color/config.h"
+#include "dustdome/color/processors.h"
 #include "dustdome/image/exr.h"
 #include "dustdome/render/gpu_renderer.h"
 #include "dustdome/render/scene_preparer.h"
@@ -27,6 +28,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace dustdome::sequence {
 
@@ -88,6 +91,18 @@ struct FrameRequest {
 };
 
 // Wall-clock seconds per phase of one frame.
+// The colour transforms a frame is delivered through, from the evaluated state: the EXR's
+// scene-linear space with the exposure, and the preview's display and view. The frame pipeline
+// and `dustdome validate` build them alike (issue 20: a colour space render would refuse passed
+// validate).
+color::SceneLinearOptions deliveryColorOptions(const scene::SceneState& state);
+color::DisplayOptions previewColorOptions(const scene::SceneState& state);
+// Each colour name of the state that `config` lacks, as the transforms' errors say it ("the OCIO
+// built-in config has no color space 'ACES2065' for the EXR frames (did you mean
+// 'ACES2065-1'?) ..."), keyed by the show's parameter path ("output.exr_colorspace").
+std::vector<std::pair<std::string, std::string>> colorSettingErrors(const scene::SceneState& state,
+                                                                    const color::ColorConfig& config);
+
 struct FrameTimings {
     double prepare = 0;     // ScenePreparer (volumes, depths, tables when they changed)
     double rayCasting = 0;  // the views (cube faces, fisheye or perspective) and the stars
