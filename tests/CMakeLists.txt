@@ -53,3 +53,9 @@ add_test(NAME Validate.FailsIfAndOnlyIfRenderWould
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/validate_render_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/validate_render_test)
 set_tests_properties(Validate.FailsIfAndOnlyIfRenderWould PROPERTIES LABELS "integration;gl" TIMEOUT 600)
+
+# One table of exit statuses for every command (README "Exit status"; issue 20).
+add_test(NAME Cli.EveryCommandExitsWithTheDocumentedStatus
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/exit_status_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/exit_status_test)
+set_tests_properties(Cli.EveryCommandExitsWithTheDocumentedStatus PROPERTIES LABELS integration TIMEOUT 120)

@@ -34,7 +34,7 @@ void addAccuracyCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
         const accuracy::ReportResult r = accuracy::writeAccuracyReport(*options);
         std::cout << "wrote " << options->markdown.string() << "\n";
         if (r.checked) std::cout << r.gateSummary;
-        if (!r.passed) ctx.exitCode = 1;
+        if (!r.passed) ctx.exitCode = k_exitError;
     });
 
     CLI::App* slab = bench.add_subcommand(

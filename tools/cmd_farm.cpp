@@ -134,7 +134,7 @@ void runStatus(const StatusArgs& a, CommandContext& ctx) {
                                                            show.firstFrame(), show.lastFrame()));
     const farm::FarmStatus st = farm::farmStatus(show, s.output, frames);
     std::fputs(farm::formatStatus(st).c_str(), stdout);
-    if (!st.done()) ctx.exitCode = 3;  // docs/farm.md: 3 = incomplete, 1 = error
+    if (!st.done()) ctx.exitCode = k_exitIncomplete;  // docs/farm.md: 3 = incomplete, 1 = error
 }
 
 }  // namespace

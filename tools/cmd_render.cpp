@@ -113,7 +113,7 @@ void runDemo(const std::string& dir, const std::string& quality, bool cpu, bool 
     if (r.interrupted) {
         std::fprintf(stderr, "dustdome: interrupted after %zu frames (no partial frame left)\n",
                      r.rendered.size());
-        ctx.exitCode = sequence::k_exitInterrupted;
+        ctx.exitCode = k_exitInterrupted;
     }
 }
 

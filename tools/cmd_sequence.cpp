@@ -81,7 +81,7 @@ void runRender(const RenderArgs& a, CommandContext& ctx) {
                      "dustdome: interrupted: %zu frames complete, the rest not started (no partial "
                      "frame was left); run again with --resume to finish\n",
                      r.rendered.size() + r.skipped.size());
-        ctx.exitCode = sequence::k_exitInterrupted;
+        ctx.exitCode = k_exitInterrupted;
     }
 }
 

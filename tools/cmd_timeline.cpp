@@ -143,7 +143,7 @@ void addTimelineCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
                         n == 1 ? "" : "s");
                 } catch (const Error& e) {
                     std::fprintf(stderr, "%s\n", e.what());
-                    ctx.exitCode = 1;
+                    ctx.exitCode = k_exitError;
                 }
             }
         });
@@ -204,7 +204,7 @@ void addTimelineCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
                 std::fprintf(stderr,
                              "%s is out of date; run dustdome docs show-format --update %s\n",
                              path.c_str(), path.c_str());
-                ctx.exitCode = 1;
+                ctx.exitCode = k_exitError;
             }
         });
     }

@@ -40,19 +40,27 @@ int main(int argc, char** argv) {
     addPreviewCommands(app, *bench, ctx);
     addReconstructCommands(app, *bench, ctx);
 
+    // Exit statuses, the same for every command (README "Exit status"; issue 20: a missing
+    // file exited 105, other errors 1).
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        const int help = app.exit(e);  // prints the message (or the help, status 0)
+        if (help == 0) return k_exitOk;
+        // A value the command refuses (a missing file, a number out of range) is bad input,
+        // like a bad show; a command line that does not parse is a usage error.
+        const bool badValue = dynamic_cast<const CLI::ValidationError*>(&e) ||
+                              dynamic_cast<const CLI::ConversionError*>(&e);
+        return badValue ? k_exitError : k_exitUsage;
     } catch (const dustdome::InputError& e) {
         std::fprintf(stderr, "%s\n", e.what());  // already "file:line:col: error: ..."
-        return 1;
+        return k_exitError;
     } catch (const dustdome::Error& e) {
         std::fprintf(stderr, "dustdome: error: %s\n", e.what());
-        return 1;
+        return k_exitError;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "dustdome: internal error: %s\n", e.what());
-        return 2;
+        return k_exitInternal;
     }
     return ctx.exitCode;
 }
