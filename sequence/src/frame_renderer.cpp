@@ -130,6 +130,7 @@ struct FrameRenderer::Impl {
 
     // The frame being made.
     struct Job {
+        std::function<void(int, int)> onTile;  // FrameRequest::onTile
         const render::RenderScene* scene = nullptr;  // the preparer's, until the next prepare
         render::MarchSettings settings;              // the frame's (the tiles draw no stars)
         FrameView view = FrameView::Dome;
@@ -336,6 +337,7 @@ void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& re
     job->scene = &m.preparer.prepare(state);
     job->timings.prepare = since(t0);
     job->view = request.view;
+    job->onTile = request.onTile;
     job->direct = request.view == FrameView::Dome && m.options.domePath == DomePath::Direct;
 
     // The one decision of the march settings (render/auto_quality.h); the coarse level and an
@@ -390,6 +392,7 @@ bool FrameRenderer::refine(double budgetSeconds) {
                 render::drawStarsCpu(*job.scene, whole, job.settings, out);
             }
             ++job.next;
+            if (job.onTile) job.onTile(int(job.next), int(job.tiles.size()));
         } while (job.next < job.tiles.size() && since(start) < budgetSeconds);
     } catch (...) {
         m.job.reset();

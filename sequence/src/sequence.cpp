@@ -189,7 +189,11 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
                                      ? image::ExrPixelType::Float
                                      : image::ExrPixelType::Half;
             image::Image preview;
-            const FrameTimings t = renderer->renderFrame(state, files, o.contactSheet ? &preview : nullptr);
+            FrameRequest request;
+            // Progress inside the frame: its faces (a 2K final frame is minutes).
+            request.onTile = [&progress](int done, int total) { progress.partial(double(done) / total); };
+            const FrameTimings t =
+                renderer->renderFrame(state, files, o.contactSheet ? &preview : nullptr, request);
             if (o.contactSheet) previews[f] = thumbnail(preview, thumbSize);
             report.timings.push_back(t);
             report.rendered.push_back(f);

@@ -143,6 +143,27 @@ TEST(Refine, CoarseLevelsHalveTheImageAndDoubleTheStep) {
     EXPECT_EQ(r.render(state, request).width, 64);
 }
 
+TEST(Refine, AFrameReportsItsFacesAsTheyAreDone) {
+    // Progress inside a frame (issue 20 item 4): render() calls onTile after each view's tile,
+    // for a dome frame through cube faces the five a 180° dome samples (not the face behind),
+    // in order, the last when all are done; with tiles, once per tile.
+    const scene::SceneState state = timeline::Show::load(k_orbit).evaluateFrame(3);
+    FrameRenderer r(draft());
+    std::vector<std::pair<int, int>> calls;
+    FrameRequest request;
+    request.onTile = [&](int done, int total) { calls.emplace_back(done, total); };
+    r.render(state, request);
+    EXPECT_EQ(calls, (std::vector<std::pair<int, int>>{{1, 5}, {2, 5}, {3, 5}, {4, 5}, {5, 5}}));
+    calls.clear();
+    request.tileSize = 16;
+    r.begin(state, request);
+    while (!r.refine(0.0)) {
+    }
+    ASSERT_FALSE(calls.empty());
+    EXPECT_EQ(calls.back().first, calls.back().second);
+    EXPECT_EQ(int(calls.size()), calls.back().second);
+}
+
 TEST(Refine, DirectDomeFramesAreTheFisheyeRayCastWithTheRimAlphaAndTileExactly) {
     // DomePath::Direct: the domemaster ray-cast through fisheye::domemasterView, premultiplied
     // by the circle's coverage (fisheye::rimAlpha), black with alpha 0 outside; tiled as blocking.

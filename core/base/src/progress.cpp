@@ -1,5 +1,6 @@
 #include "dustdome/base/progress.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <unistd.h>
 
@@ -26,6 +27,16 @@ Progress::~Progress() {
 
 void Progress::advance(std::uint64_t units) {
     m_done += units;
+    m_partial = 0.0;
+    maybePrint();
+}
+
+void Progress::partial(double fraction) {
+    m_partial = std::clamp(fraction, 0.0, 1.0);
+    maybePrint();
+}
+
+void Progress::maybePrint() {
     if (m_quiet) return;
     const auto now = std::chrono::steady_clock::now();
     // A terminal redraws a few times a second; a log file gets a line every 5 seconds at most.
@@ -46,7 +57,8 @@ void Progress::finish() {
 
 void Progress::print(bool final) {
     const std::uint64_t done = std::min(m_done.load(), m_total);
-    const double fraction = double(done) / double(m_total);
+    const double partial = done < m_total && !final ? m_partial.load() : 0.0;
+    const double fraction = (double(done) + partial) / double(m_total);
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - m_start).count();
     const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0;

@@ -24,6 +24,7 @@
 #include <epoxy/gl.h>
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -88,9 +89,11 @@ struct FrameRequest {
     bool drawStars = true;  // false only for measurements of the dust alone (bench preview)
     // begin(): tiles of tileSize² pixels of each view (0: one tile per view, as render()).
     int tileSize = 0;
+    // Called after each tile (each cube face of a frame rendered whole) with the tiles done and
+    // their number: progress inside a long frame (issue 20 item 4).
+    std::function<void(int done, int total)> onTile;
 };
 
-// Wall-clock seconds per phase of one frame.
 // The colour transforms a frame is delivered through, from the evaluated state: the EXR's
 // scene-linear space with the exposure, and the preview's display and view. The frame pipeline
 // and `dustdome validate` build them alike (issue 20: a colour space render would refuse passed
@@ -103,6 +106,7 @@ color::DisplayOptions previewColorOptions(const scene::SceneState& state);
 std::vector<std::pair<std::string, std::string>> colorSettingErrors(const scene::SceneState& state,
                                                                     const color::ColorConfig& config);
 
+// Wall-clock seconds per phase of one frame.
 struct FrameTimings {
     double prepare = 0;     // ScenePreparer (volumes, depths, tables when they changed)
     double rayCasting = 0;  // the views (cube faces, fisheye or perspective) and the stars

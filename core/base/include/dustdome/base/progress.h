@@ -19,11 +19,15 @@ public:
     Progress& operator=(const Progress&) = delete;
 
     void advance(std::uint64_t units = 1);
+    // How much of the next unit is done, in [0, 1] (a frame's faces or tiles): counted in the
+    // percentage and the ETA, so that a long unit shows progress; advance() clears it.
+    void partial(double fraction);
     void finish();
 
     std::uint64_t done() const { return m_done.load(); }
 
 private:
+    void maybePrint();
     void print(bool final);
 
     std::string m_label;
@@ -32,6 +36,7 @@ private:
     bool m_tty;
     bool m_finished = false;
     std::atomic<std::uint64_t> m_done{0};
+    std::atomic<double> m_partial{0.0};
     std::chrono::steady_clock::time_point m_start;
     std::chrono::steady_clock::time_point m_lastPrint;
     std::mutex m_mutex;
