@@ -55,6 +55,7 @@ exrheader "$out/tiny.00599.exr" | grep -q '"exposure": 2$'
 sed -i 's/frame_end: 599/frame_end: 650/' "$show"
 "$exe" render "$show" --out "$out" --resume --quiet > "$work/log3.txt" 2>&1
 grep -q "^tiny: 51 frames rendered, 600 already complete" "$work/log3.txt"
+grep -q "^dustdome: 51 frames missing, to render: 600-650$" "$work/log3.txt"
 # The stamps record what was rendered: --size and --quality, not the show's (issue 20: a
 # `--size 1024` render was stamped with the show's size); --resume at the same options skips.
 "$exe" render "$show" --frames 0-1 --size 24 --quality preview --out "$work/sized" --quiet > "$work/log4.txt" 2>&1

@@ -132,7 +132,7 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
                      claim.removedTemporaries());
 
     // Decide what to do first (--resume), so that the progress bar counts real work.
-    std::vector<std::int64_t> todo;
+    std::vector<std::int64_t> todo, missing;
     for (std::int64_t f : frames) {
         if (o.resume) {
             const FrameInspection r = inspectFrameFiles(layout, expectedFrame(show, o.output, f));
@@ -144,9 +144,19 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
                 std::fprintf(log, "dustdome: frame %lld will be redone: %s\n",
                              static_cast<long long>(f), r.reason.c_str());
                 report.redone.push_back(f);
+            } else {
+                missing.push_back(f);
             }
         }
         todo.push_back(f);
+    }
+    // The missing frames as ranges, in one line, as the redone ones are said (issue 20:
+    // --resume rendered them unsaid).
+    if (!missing.empty()) {
+        std::string ranges = toString(rangesOf(missing));
+        if (ranges.size() > 200) ranges = ranges.substr(0, 200) + "...";
+        std::fprintf(log, "dustdome: %zu frames missing, to render: %s\n", missing.size(),
+                     ranges.c_str());
     }
     if (o.resume && !o.quiet)
         std::fprintf(log, "dustdome: %zu of %zu frames already complete, %zu to render\n",
