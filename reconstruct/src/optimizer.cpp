@@ -2,6 +2,7 @@
 
 #include "dustdome/base/check.h"
 #include "dustdome/base/error.h"
+#include "dustdome/base/minimize.h"
 
 #include <LBFGSB.h>
 #include <Eigen/Core>
@@ -980,25 +981,7 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
         return a;
     };
     const auto golden = [&](double lo, double hi, const std::function<double(double)>& f) {
-        const double phi = 0.5 * (std::sqrt(5.0) - 1.0);
-        double a = lo, b = hi;
-        double c = b - phi * (b - a), d = a + phi * (b - a);
-        double fc = f(c), fd = f(d);
-        while (b - a > s.angleTolerance) {
-            if (fc < fd) {
-                b = d;
-                d = c;
-                fd = fc;
-                c = b - phi * (b - a);
-                fc = f(c);
-            } else {
-                a = c;
-                c = d;
-                fc = fd;
-                d = a + phi * (b - a);
-                fd = f(d);
-            }
-        }
+        (void)goldenSectionMinimum(f, lo, hi, s.angleTolerance);  // f records each trial
     };
     const auto best = [](const std::vector<Trial>& ts) {
         return *std::min_element(ts.begin(), ts.end(),

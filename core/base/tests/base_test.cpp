@@ -3,6 +3,7 @@
 #include "dustdome/base/error.h"
 #include "dustdome/base/generation.h"
 #include "dustdome/base/hash.h"
+#include "dustdome/base/minimize.h"
 #include "dustdome/base/suggest.h"
 
 #include "dustdome/testing/error_of.h"
@@ -11,6 +12,7 @@
 #include <sys/stat.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -211,4 +213,18 @@ TEST(Generation, EveryObjectCopyAndAssignmentGetsANewNumber) {
     p = new (storage) Holder;
     EXPECT_NE(p->generation.value(), before);
     p->~Holder();
+}
+
+TEST(GoldenSection, FindsTheMinimumOfAUnimodalFunctionToTheTolerance) {
+    int evaluations = 0;
+    const auto f = [&](double x) {
+        ++evaluations;
+        return (x - 0.3) * (x - 0.3);
+    };
+    const double x = dustdome::goldenSectionMinimum(f, 0.0, 1.0, 1e-9);
+    EXPECT_NEAR(x, 0.3, 1e-9);
+    // The bracket shrinks by 1/φ per evaluation: 2 + ceil(log(1e9) / log(φ)) evaluations.
+    EXPECT_EQ(evaluations, 2 + int(std::ceil(std::log(1e9) / std::log(0.5 * (1 + std::sqrt(5.0))))));
+    // A minimum at the bracket's end is found there.
+    EXPECT_NEAR(dustdome::goldenSectionMinimum([](double v) { return v; }, 2.0, 3.0, 1e-6), 2.0, 1e-6);
 }

@@ -2,6 +2,7 @@
 
 #include "march_shared.h"
 
+#include "dustdome/base/minimize.h"
 #include "dustdome/render/channel_table.h"
 
 #include <glm/geometric.hpp>
@@ -117,26 +118,7 @@ double litSaturationSlope(const optics::ScatteringTable& table) {
         }
         return r;
     };
-    double lo = 0.0, hi = 100.0;
-    constexpr double golden = 0.6180339887498949;
-    double a = hi - golden * (hi - lo), b = lo + golden * (hi - lo);
-    double fa = residual(a), fb = residual(b);
-    for (int it = 0; it < 100; ++it) {
-        if (fa < fb) {
-            hi = b;
-            b = a;
-            fb = fa;
-            a = hi - golden * (hi - lo);
-            fa = residual(a);
-        } else {
-            lo = a;
-            a = b;
-            fa = fb;
-            b = lo + golden * (hi - lo);
-            fb = residual(b);
-        }
-    }
-    return 0.5 * (lo + hi);
+    return goldenSectionMinimum(residual, 0.0, 100.0, 1e-12);
 }
 
 }  // namespace dustdome::render
