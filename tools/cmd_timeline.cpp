@@ -130,11 +130,7 @@ void addTimelineCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
             for (const std::string& f : *files) {
                 try {
                     const timeline::Show show = timeline::Show::load(f);
-                    std::vector<InputError> colorErrors;
-                    for (const auto& [key, message] :
-                         sequence::colorSettingErrors(show.evaluateFrame(show.firstFrame()), config))
-                        colorErrors.emplace_back(show.where(key), "'" + key + "': " + message);
-                    if (!colorErrors.empty()) throw timeline::ShowError(std::move(colorErrors));
+                    sequence::checkColorSettings(show, config);
                     const std::size_t n = show.animatedParameters().size();
                     std::printf(
                         "%s: ok (frames %lld to %lld at %g fps, %zu animated parameter%s)\n",

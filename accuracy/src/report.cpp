@@ -144,8 +144,10 @@ namespace {
 
 const char* const k_metricNames[4] = {"R", "V", "B", "display"};
 
+// floorText: the smallest bound of the run, as the section states it.
 std::string gateSection(const AccuracyMeasurements& run, const std::optional<GateResult>& gate,
-                        const std::vector<std::pair<std::string, GateResult>>& faults) {
+                        const std::vector<std::pair<std::string, GateResult>>& faults,
+                        const std::string& floorText) {
     std::ostringstream md;
     md << "## The gate\n\n"
        << "`dustdome accuracy report --check BASELINE` compares every error of this run (every "
@@ -183,8 +185,7 @@ std::string gateSection(const AccuracyMeasurements& run, const std::optional<Gat
           "direction it goes. A decrease beyond the bound is reported as an improvement, not a "
           "failure: regenerate the baseline to keep it. No absolute floor is needed: the "
           "smallest bound of this run is "
-       << "FLOOR_PLACEHOLDER"
-       << ".\n\n";
+       << floorText << ".\n\n";
     if (gate) {
         md << "**This run** against `" << gate->baselinePath.generic_string() << "` (made "
            << gate->baselineDate << ", seed " << gate->baselineSeed << "; this run seed "
@@ -554,16 +555,12 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
             for (double sd : m.error.channelSd) smallestSd = std::min(smallestSd, sd);
             smallestSd = std::min(smallestSd, m.error.displaySd);
         }
-    std::string gateText = gateSection(run, gate, faults);
-    {
-        const double k =
-            gate ? gate->k : normalQuantileAbove(0.01 / double(4 * specs.size() * configs.size()));
-        const std::string floorText = pct(k * std::sqrt(2.0) * smallestSd) +
-                                      " (k · √2 · the smallest sd, " + pct(smallestSd) +
-                                      "), against errors that are reproduced exactly";
-        gateText.replace(gateText.find("FLOOR_PLACEHOLDER"),
-                         std::string("FLOOR_PLACEHOLDER").size(), floorText);
-    }
+    const double gateK =
+        gate ? gate->k : normalQuantileAbove(0.01 / double(4 * specs.size() * configs.size()));
+    const std::string floorText = pct(gateK * std::sqrt(2.0) * smallestSd) +
+                                  " (k · √2 · the smallest sd, " + pct(smallestSd) +
+                                  "), against errors that are reproduced exactly";
+    const std::string gateText = gateSection(run, gate, faults, floorText);
     md << gateText << reseed;
 
     // Per-scene tables.

@@ -19,6 +19,7 @@
 #include "dustdome/render/view.h"
 #include "dustdome/scene/scene_json.h"
 #include "dustdome/sequence/frames.h"
+#include "dustdome/timeline/show.h"
 
 #include <glm/matrix.hpp>
 
@@ -497,11 +498,22 @@ std::vector<std::pair<std::string, std::string>> colorSettingErrors(const scene:
     try {
         (void)color::DisplayTransform(config, previewColorOptions(state));
     } catch (const Error& e) {
-        // The display's name is checked before its view's (DisplayTransform).
-        const bool display = std::string_view(e.what()).find("has no display") != std::string_view::npos;
-        errors.emplace_back(display ? "output.ocio_display" : "output.ocio_view", e.what());
+        // The transform's message; the key is the display's when the config lacks it, else the
+        // view's (DisplayTransform checks the display first).
+        const std::vector<std::string> displays = config.displays();
+        const std::string& display = state.output.ocioDisplay;
+        const bool badDisplay =
+            !display.empty() && std::find(displays.begin(), displays.end(), display) == displays.end();
+        errors.emplace_back(badDisplay ? "output.ocio_display" : "output.ocio_view", e.what());
     }
     return errors;
+}
+
+void checkColorSettings(const timeline::Show& show, const color::ColorConfig& config) {
+    std::vector<InputError> errors;
+    for (const auto& [key, message] : colorSettingErrors(show.evaluateFrame(show.firstFrame()), config))
+        errors.emplace_back(show.where(key), "'" + key + "': " + message);
+    if (!errors.empty()) throw timeline::ShowError(std::move(errors));
 }
 
 image::Image FrameRenderer::preview(const scene::SceneState& state, const image::Image& frame) const {

@@ -114,13 +114,7 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
                     std::to_string(*o.output.size) + ")");
     // The colour names against the config in use, before any frame (issue 20: an unknown
     // display failed only where a preview was made); the check validate makes.
-    {
-        std::vector<InputError> errors;
-        for (const auto& [key, message] : colorSettingErrors(
-                 show.evaluateFrame(show.firstFrame()), color::ColorConfig::select(o.ocio)))
-            errors.emplace_back(show.where(key), "'" + key + "': " + message);
-        if (!errors.empty()) throw timeline::ShowError(std::move(errors));
-    }
+    checkColorSettings(show, color::ColorConfig::select(o.ocio));
     // Issue 18 (frames.h): the whole render's memory before anything is allocated; then the
     // frames claimed in their folder, which removes what killed renders left of them.
     checkRenderMemory(

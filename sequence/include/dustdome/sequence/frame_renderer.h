@@ -32,6 +32,10 @@
 #include <utility>
 #include <vector>
 
+namespace dustdome::timeline {
+class Show;
+}
+
 namespace dustdome::sequence {
 
 // What a frame shows.
@@ -105,6 +109,9 @@ color::DisplayOptions previewColorOptions(const scene::SceneState& state);
 // 'ACES2065-1'?) ..."), keyed by the show's parameter path ("output.exr_colorspace").
 std::vector<std::pair<std::string, std::string>> colorSettingErrors(const scene::SceneState& state,
                                                                     const color::ColorConfig& config);
+// Throws timeline::ShowError with each of the show's colorSettingErrors at its key's line (the
+// colour names are not animated: its first frame's).
+void checkColorSettings(const timeline::Show& show, const color::ColorConfig& config);
 
 // Wall-clock seconds per phase of one frame.
 struct FrameTimings {
