@@ -2,7 +2,7 @@
 # (FrameRenderer), frame files and their validation (frames.h), `dustdome render` and
 # `dustdome bench frame`.
 find_package(nlohmann_json 3 CONFIG REQUIRED)
-dustdome_add_library(sequence src/frames.cpp src/frame_renderer.cpp src/sequence.cpp
+dustdome_add_library(sequence src/exposure.cpp src/look.cpp src/frames.cpp src/frame_renderer.cpp src/sequence.cpp
   src/frame_bench.cpp)
 target_link_libraries(dustdome_sequence
   PUBLIC dustdome_timeline dustdome_render dustdome_fisheye dustdome_color dustdome_image
@@ -10,9 +10,9 @@ target_link_libraries(dustdome_sequence
   PRIVATE OpenEXR::OpenEXR nlohmann_json::nlohmann_json dustdome_gl dustdome_warnings dustdome_opt)
 
 if(DUSTDOME_BUILD_TESTS)
-  dustdome_add_test(NAME sequence_tests SOURCES tests/frames_test.cpp
+  dustdome_add_test(NAME sequence_tests SOURCES tests/frames_test.cpp tests/exposure_test.cpp tests/look_test.cpp
                     LIBS dustdome_sequence)
-  dustdome_add_test(NAME sequence_gl_tests SOURCES tests/pipeline_test.cpp tests/refine_test.cpp
+  dustdome_add_test(NAME sequence_gl_tests SOURCES tests/pipeline_test.cpp tests/refine_test.cpp tests/exposure_gl_test.cpp
                     LIBS dustdome_sequence
                     LABELS gl)
 endif()

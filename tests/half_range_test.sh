@@ -12,11 +12,13 @@ mkdir -p "$work"
 export DUSTDOME_CACHE_DIR=$work/cache
 source "$src/tests/support/scripts/frame_checks.sh"
 
-# tiny_render.yaml's 32-pixel dome with its star 1e9 times brighter, one frame.
+# tiny_render.yaml's 32-pixel dome with its star 1e9 times brighter, one frame, at exposure 0.
 sed -e 's/frame_end: 7/frame_end: 0/' \
     -e 's/stars: \[{name: s, position: \[0, 0, 0\]}\]/stars: [{name: s, position: [0, 0, 0], luminosity: 1e9}]/' \
     "$src/tests/data/tiny_render.yaml" > "$work/bright.yaml"
 grep -q "luminosity: 1e9" "$work/bright.yaml"
+# The physical exposure (0 stops), not the meter's (which would bring the nebula to middle grey).
+echo "camera: {metering: off}" >> "$work/bright.yaml"
 
 "$exe" render "$work/bright.yaml" --out "$work/half" --quiet 2> "$work/log.txt"
 cat "$work/log.txt"

@@ -49,7 +49,7 @@ if grep -q "frame 550 will be redone" "$work/log2.txt"; then echo "unexpected: g
 grep -q "^tiny: 49 frames rendered, 551 already complete" "$work/log2.txt"
 [[ $(stat -c %Y "$out/tiny.00100.exr") == "$before" ]]
 # The redone frame carries the new state.
-exrheader "$out/tiny.00599.exr" | grep -q '"exposure": 2$'
+exrheader "$out/tiny.00599.exr" | grep -q '"exposure": 2,$'
 
 # The show extended by 51 frames: only the new ones are rendered.
 sed -i 's/frame_end: 599/frame_end: 650/' "$show"

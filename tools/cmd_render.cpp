@@ -3,15 +3,20 @@
 #include "dustdome/base/check.h"
 #include "dustdome/base/embedded_file.h"
 #include "dustdome/base/error.h"
+#include "dustdome/fisheye/domemaster.h"
 #include "dustdome/gl/context.h"
 #include "dustdome/image/exr.h"
 #include "dustdome/render/bench.h"
+#include "dustdome/sequence/exposure.h"
 #include "dustdome/sequence/frame_renderer.h"
+#include "dustdome/sequence/look.h"
 #include "dustdome/sequence/sequence.h"
 #include "dustdome/timeline/show.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <optional>
 
@@ -36,6 +41,7 @@ struct StillOptions {
     int faceSize = 0;  // 0: from the dome size
     int size = 0;      // 0: the show's dome.size
     bool cpu = false, allowCpuFallback = false, exactSource = false;
+    bool meter = false;  // print the metered exposure and where the frame's histogram sits
 };
 
 scene::QualityPreset parseQuality(const std::string& q) {
@@ -52,6 +58,33 @@ sequence::FrameView parseView(const std::string& v) {
     throw Error("--view must be perspective, cube or dome (got '" + v + "')");
 }
 
+// still --meter: the meter's readings at the frame's samples and where the frame's nebula sits
+// with the exposure chosen.
+void printMeter(sequence::ExposureMeter& meter, const timeline::Show& show, const scene::SceneState& state) {
+    if (state.camera.metering != scene::Metering::Auto) {
+        std::printf("metering: off (camera.metering); exposure %+.2f stops\n", state.camera.exposure);
+        return;
+    }
+    const sequence::MeterReading r = meter.read(state);
+    const double e = scene::appliedExposure(state.camera);
+    std::printf("metered exposure %+.2f stops (smoothed over %zu samples) %+.2f camera.exposure = %+.2f stops\n",
+                state.camera.meteredExposure, sequence::meterSamples(show, state.time.frame).size(),
+                state.camera.exposure, e);
+    if (r.empty) {
+        std::printf("  this frame: no nebula light to meter\n");
+        return;
+    }
+    std::printf("  this frame: key %+.2f stops (log-average luminance %.4g -> %.2f), white %+.2f stops "
+                "(99.9th percentile %.4g -> %.4g, %g stop below display white); %s limits; nebula on %.1f%% of the dome\n",
+                r.keyStops, r.logAverage, sequence::k_meterKey, r.whiteStops, r.bright,
+                r.bright * std::exp2(r.whiteStops), sequence::k_meterHeadroomStops,
+                r.keyStops <= r.whiteStops ? "the key" : "the white",
+                100.0 * r.nebulaFraction);
+    std::printf("  with %+.2f stops: log-average at %.3f, 99.9th percentile at %.3f of display white\n", e,
+                r.logAverage * std::exp2(e - r.whiteStops - sequence::k_meterHeadroomStops) / r.bright,
+                std::exp2(e - r.whiteStops - sequence::k_meterHeadroomStops));
+}
+
 // Every view through the frame pipeline (sequence::FrameRenderer), so that a still and a frame
 // of `dustdome render` are the same image.
 void runStill(const StillOptions& o) {
@@ -60,9 +93,10 @@ void runStill(const StillOptions& o) {
     // rendered with exit 0); a time is taken at its nearest frame.
     if (o.time && !std::isfinite(*o.time))
         throw Error("--time must be a finite number of seconds (got " + std::to_string(*o.time) + ")");
-    const scene::SceneState state =
+    scene::SceneState state =
         o.time ? show.evaluateTime(*o.time) : show.evaluateFrame(o.frame.value_or(show.firstFrame()));
     show.requireFrame(state.time.frame);
+    if (o.out.empty() && !o.meter) throw Error("still: give --out FILE.exr (or --meter alone to meter the frame)");
     sequence::FrameRendererOptions ro;
     ro.cpuOnly = o.cpu;
     ro.allowCpuFallback = o.allowCpuFallback;
@@ -72,6 +106,10 @@ void runStill(const StillOptions& o) {
     ro.faceSize = o.faceSize;
     if (o.size > 0) ro.size = o.size;
     sequence::FrameRenderer renderer(ro);
+    sequence::ExposureMeter meter(renderer);
+    meter.meter(show, state);
+    if (o.meter) printMeter(meter, show, state);
+    if (o.out.empty()) return;
     sequence::FrameRequest request;
     request.view = parseView(o.view);
     request.width = o.width;
@@ -117,9 +155,68 @@ void runDemo(const std::string& dir, const std::string& quality, bool cpu, bool 
     }
 }
 
+// `dustdome look`: issue 22 item 6's measures of how shows look on a dome (docs/look.md).
+struct LookOptions {
+    std::vector<std::string> shows;
+    int frames = 8;
+    int size = 512;
+    std::string quality = "draft";
+    double starCore = sequence::k_lookStarCoreDegrees;
+    bool cpu = false;
+};
+
+void runLook(const LookOptions& o) {
+    sequence::FrameRendererOptions ro;
+    ro.cpuOnly = o.cpu;
+    ro.quality = parseQuality(o.quality);
+    ro.size = o.size;
+    sequence::FrameRenderer renderer(ro);
+    sequence::ExposureMeter meter(renderer);
+    std::printf("%-28s %6s %12s %12s %12s %16s\n", "show", "frames", ">=5% white", "clipped", "spread",
+                "exposure");
+    std::printf("%-28s %6s %12s %12s %12s %16s\n", "", "", "(mean)", "(max)", "(mean, dec)", "(min..max)");
+    for (const std::string& file : o.shows) {
+        const timeline::Show show = timeline::Show::load(file);
+        const std::int64_t first = show.firstFrame(), count = show.frameCount();
+        const int n = int(std::min<std::int64_t>(o.frames, count));
+        double bright = 0, clipped = 0, spread = 0, eMin = 1e300, eMax = -1e300;
+        for (int i = 0; i < n; ++i) {
+            const std::int64_t f = n == 1 ? first : first + (count - 1) * i / (n - 1);
+            scene::SceneState state = show.evaluateFrame(f);
+            meter.meter(show, state);
+            const image::Image frame = renderer.render(state);
+            const image::Image preview = renderer.preview(state, frame);
+            fisheye::DomemasterSpec spec{preview.width, state.dome.fovDeg, state.dome.tiltDeg};
+            const sequence::LookMetrics m =
+                sequence::measureLook(preview, spec, sequence::starDomeDirections(state, spec), o.starCore);
+            bright += m.brightFraction / n;
+            clipped = std::max(clipped, m.clippedFraction);
+            spread += m.spreadDecades / n;
+            eMin = std::min(eMin, scene::appliedExposure(state.camera));
+            eMax = std::max(eMax, scene::appliedExposure(state.camera));
+        }
+        std::printf("%-28s %6d %11.1f%% %11.3f%% %12.2f %7.2f..%-7.2f\n",
+                    std::filesystem::path(file).filename().string().c_str(), n, 100 * bright, 100 * clipped,
+                    spread, eMin, eMax);
+    }
+}
+
 }  // namespace
 
 void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) {
+    auto look = std::make_shared<LookOptions>();
+    auto* lk = app.add_subcommand("look", "How shows look on a dome: lit area, clipping and the nebula's brightness spread (docs/look.md)");
+    lk->add_option("shows", look->shows, "show files")->required()->check(CLI::ExistingFile);
+    lk->add_option("--frames", look->frames, "frames measured per show, evenly spaced")->check(CLI::Range(1, 10000))
+        ->capture_default_str();
+    lk->add_option("--size", look->size, "domemaster edge in pixels")->check(CLI::Range(16, 8192))->capture_default_str();
+    lk->add_option("--quality", look->quality, "draft, preview or final")
+        ->check(CLI::IsMember({"draft", "preview", "final"}))->capture_default_str();
+    lk->add_option("--star-core", look->starCore, "degrees around each star left out as its core")
+        ->check(CLI::Range(0.0, 90.0))->capture_default_str();
+    lk->add_flag("--cpu", look->cpu, "render with the CPU reference instead of the GPU");
+    lk->callback([look] { runLook(*look); });
+
     auto still = std::make_shared<StillOptions>();
     auto* s = app.add_subcommand("still", "Render one frame of a show as a perspective image, a cube map or a domemaster");
     s->add_option("show", still->show, "the show file")->required()->check(CLI::ExistingFile);
@@ -127,7 +224,9 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
     s->add_option("--time", still->time, "time in seconds instead of a frame (within the show)")->excludes(stillFrame);
     s->add_option("--view", still->view, "perspective, cube (six faces side by side) or dome")
         ->check(CLI::IsMember({"perspective", "cube", "dome"}));
-    s->add_option("--out", still->out, "output EXR file")->required();
+    s->add_option("--out", still->out, "output EXR file (required unless --meter)");
+    s->add_flag("--meter", still->meter,
+                "print the metered exposure and where the frame's histogram sits (docs/color.md Exposure)");
     s->add_option("--png", still->png, "also write a display-referred PNG preview (OCIO view)");
     s->add_option("--ocio", still->ocio, "a studio's OCIO config instead of $OCIO or the built-in one")
         ->check(CLI::ExistingFile);

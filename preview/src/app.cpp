@@ -7,6 +7,7 @@
 #include "dustdome/image/png.h"
 #include "dustdome/preview/display.h"
 #include "dustdome/preview/show_edit.h"
+#include "dustdome/sequence/exposure.h"
 #include "dustdome/sequence/frame_renderer.h"
 #include "dustdome/timeline/show.h"
 
@@ -110,6 +111,16 @@ struct PreviewApp::Impl {
     std::unique_ptr<DisplayPass> display;
     std::unique_ptr<Overlay> overlay;
     std::unique_ptr<sequence::FrameRenderer> renderer;  // the frame pipeline, in the window's context
+    // camera.metering auto: the show's frame metered as `render` meters it (the live edits and
+    // the free camera keep that exposure, so what is seen is what render delivers).
+    std::unique_ptr<sequence::ExposureMeter> meter;
+    struct Metered {
+        std::int64_t frame;
+        int generation;
+        double stops;
+        std::uint64_t window;
+    };
+    std::optional<Metered> metered;
 
     Playback playback{0, 0, 30.0};
     ParameterOverrides overrides;
@@ -161,6 +172,7 @@ struct PreviewApp::Impl {
         ro.domePath = options.directDome ? sequence::DomePath::Direct : sequence::DomePath::CubeFaces;
         ro.ocioConfig = options.ocio;
         renderer = std::make_unique<sequence::FrameRenderer>(ro);
+        meter = std::make_unique<sequence::ExposureMeter>(*renderer);
         // The compute shaders are reloaded from --shader-dir when it holds all of them (a source
         // tree) and one of them changes.
         computeFromDir = options.shaderDir.has_value();
@@ -416,6 +428,20 @@ struct PreviewApp::Impl {
         return s;
     }
 
+    // The exposure of the show's frame into s (before rendering: the meter renders through the
+    // same pipeline).
+    void applyMetering(scene::SceneState& s) {
+        if (s.camera.metering != scene::Metering::Auto) return;
+        const std::int64_t frame = playback.frame();
+        if (!metered || metered->frame != frame || metered->generation != showGeneration) {
+            scene::SceneState shown = show->evaluateFrame(frame);
+            meter->meter(*show, shown);
+            metered = Metered{frame, showGeneration, shown.camera.meteredExposure, shown.camera.meteringWindow};
+        }
+        s.camera.meteredExposure = metered->stops;
+        s.camera.meteringWindow = metered->window;
+    }
+
     std::string signature() const {
         std::string s = std::to_string(showGeneration) + "|" + std::to_string(shaderGeneration) +
                         "|" + std::to_string(playback.frame()) + "|" + (perspective ? "p" : "d");
@@ -477,6 +503,7 @@ struct PreviewApp::Impl {
         const int level = coarse ? coarseLevel : 0;
         try {
             scene::SceneState s = evaluated();
+            applyMetering(s);
             renderer->renderInPlace(s, frameRequest(level));
             state = std::move(s);
             haveFrame = true;
@@ -505,6 +532,7 @@ struct PreviewApp::Impl {
     void beginRefinement() {
         try {
             scene::SceneState s = evaluated();
+            applyMetering(s);
             renderer->begin(s, frameRequest(0));
             refineState = std::move(s);
             refineSeconds = refineWorstIteration = 0.0;
@@ -540,7 +568,7 @@ struct PreviewApp::Impl {
         glClearColor(0.05f, 0.05f, 0.06f, 1.0f);
         glClear(GL_COLOR_BUFFER_BIT);
         if (haveFrame)
-            display->draw(renderer->texture(), l.x, l.y, l.w, l.h, state.camera.exposure);
+            display->draw(renderer->texture(), l.x, l.y, l.w, l.h, scene::appliedExposure(state.camera));
     }
 
     std::string readout() const {

@@ -70,7 +70,7 @@ PreviewBenchResult runPreviewBench(const PreviewBenchOptions& o) {
         const fisheye::DomemasterSpec dome{o.size, s.dome.fovDeg, s.dome.tiltDeg};
         r.levels[std::size_t(level)].faceSize = std::max(16, fisheye::fullResolutionFaceSize(dome) >> level);
         r.levels[std::size_t(level)].stepVoxels = renderer.marchSettings().stepVoxels;
-        display.draw(renderer.texture(), 0, 0, o.size, o.size, s.camera.exposure);
+        display.draw(renderer.texture(), 0, 0, o.size, o.size, scene::appliedExposure(s.camera));
         glFinish();
         const auto t3 = Clock::now();
         Times& tm = times[std::size_t(level)];
@@ -96,7 +96,7 @@ PreviewBenchResult runPreviewBench(const PreviewBenchOptions& o) {
             done = renderer.refine(o.refineBudgetSeconds);
             // As the window: the progress is shown four times a second, the frame when done.
             if (done || ms(shown, i0) > 250.0) {
-                display.draw(renderer.texture(), 0, 0, o.size, o.size, s.camera.exposure);
+                display.draw(renderer.texture(), 0, 0, o.size, o.size, scene::appliedExposure(s.camera));
                 shown = i0;
             }
             glFinish();

@@ -7,6 +7,7 @@
 // an input during a progressive refinement is handled before the refinement completes.
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/preview/app.h"
+#include "dustdome/sequence/exposure.h"
 #include "dustdome/sequence/frame_renderer.h"
 #include "dustdome/timeline/show.h"
 
@@ -59,13 +60,17 @@ double maxDifference(const image::Image& a, const image::Image& b) {
 image::Image batchFrame(const fs::path& show, std::int64_t frame, int size, double albedo = -1,
                         std::optional<scene::QualityPreset> quality = std::nullopt,
                         int* multiresLevels = nullptr) {
-    scene::SceneState state = timeline::Show::load(show).evaluateFrame(frame);
-    if (albedo >= 0) state.nebula.optics.albedo = albedo;
+    const timeline::Show loaded = timeline::Show::load(show);
+    scene::SceneState state = loaded.evaluateFrame(frame);
     sequence::FrameRendererOptions o;
     o.useCurrentContext = true;
     o.size = size;
     o.quality = quality;
     sequence::FrameRenderer renderer(o);
+    // Metered as `render` meters the show's frame; a live edit keeps that exposure (the preview
+    // does not meter its edits).
+    sequence::ExposureMeter(renderer).meter(loaded, state);
+    if (albedo >= 0) state.nebula.optics.albedo = albedo;
     image::Image img = renderer.preview(state, renderer.render(state));
     if (multiresLevels) *multiresLevels = renderer.marchSettings().multiresLevels;
     for (float& v : img.pixels) v = std::round(std::clamp(v, 0.0f, 1.0f) * 255.0f) / 255.0f;

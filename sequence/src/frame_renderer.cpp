@@ -132,7 +132,10 @@ struct FrameRenderer::Impl {
     // The frame being made.
     struct Job {
         std::function<void(int, int)> onTile;  // FrameRequest::onTile
-        const render::RenderScene* scene = nullptr;  // the preparer's, until the next prepare
+        // The preparer's scene (its volumes and tables live there until the next prepare), less
+        // what the request leaves out.
+        render::RenderScene sceneStorage;
+        const render::RenderScene* scene = nullptr;
         render::MarchSettings settings;              // the frame's (the tiles draw no stars)
         FrameView view = FrameView::Dome;
         bool direct = false;                // a domemaster ray-cast directly
@@ -195,8 +198,9 @@ struct FrameRenderer::Impl {
         return options.quality.value_or(s.quality);
     }
 
-    fisheye::DomemasterSpec domeSpec(const scene::SceneState& s) const {
-        fisheye::DomemasterSpec d{options.size.value_or(s.dome.size), s.dome.fovDeg, s.dome.tiltDeg};
+    fisheye::DomemasterSpec domeSpec(const scene::SceneState& s, const FrameRequest& request) const {
+        fisheye::DomemasterSpec d{request.domeSize.value_or(options.size.value_or(s.dome.size)),
+                                  s.dome.fovDeg, s.dome.tiltDeg};
         d.validate();
         return d;
     }
@@ -215,7 +219,7 @@ struct FrameRenderer::Impl {
             j.keep.push_back(j.views.back().region);
             return;
         }
-        j.spec = domeSpec(state);
+        j.spec = domeSpec(state, request);
         const int fullFace = options.faceSize > 0 ? options.faceSize : fisheye::fullResolutionFaceSize(j.spec);
         const int face = std::max(16, fullFace >> level);
         if (j.direct) {
@@ -335,7 +339,9 @@ void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& re
         throw Error("coarse level must be in [0, 8] (got " + std::to_string(request.coarseLevel) + ")");
     auto job = std::make_unique<Impl::Job>();
     const auto t0 = Clock::now();
-    job->scene = &m.preparer.prepare(state);
+    job->sceneStorage = m.preparer.prepare(state);
+    if (!request.drawBackground) job->sceneStorage.background = nullptr;
+    job->scene = &job->sceneStorage;
     job->timings.prepare = since(t0);
     job->view = request.view;
     job->onTile = request.onTile;
@@ -343,7 +349,8 @@ void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& re
 
     // The one decision of the march settings (render/auto_quality.h); the coarse level and an
     // explicit multires choice on top.
-    render::MarchSettings s = render::frameMarchSettings(m.quality(state), *job->scene, state.camera.position);
+    render::MarchSettings s = render::frameMarchSettings(request.quality.value_or(m.quality(state)),
+                                                         *job->scene, state.camera.position);
     if (request.multiresLevels) s.multiresLevels = *request.multiresLevels;
     s.stepVoxels *= double(1 << request.coarseLevel);
     s.drawStars = request.drawStars;
@@ -475,7 +482,7 @@ GLuint FrameRenderer::texture() {
 color::SceneLinearOptions deliveryColorOptions(const scene::SceneState& state) {
     color::SceneLinearOptions o;
     o.space = state.output.exrColorspace;
-    o.exposureStops = state.camera.exposure;
+    o.exposureStops = scene::appliedExposure(state.camera);
     return o;
 }
 
@@ -483,7 +490,7 @@ color::DisplayOptions previewColorOptions(const scene::SceneState& state) {
     color::DisplayOptions o;
     o.display = state.output.ocioDisplay;
     o.view = state.output.ocioView;
-    o.exposureStops = state.camera.exposure;
+    o.exposureStops = scene::appliedExposure(state.camera);
     return o;
 }
 
@@ -538,6 +545,11 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
     stamps[k_stampQuality] = std::string(scene::toString(quality(state)));
     stamps[k_stampRenderer] = m.rendererName;
     stamps[k_stampView] = std::string(toString(view));
+    {
+        char stops[32];
+        std::snprintf(stops, sizeof stops, "%.4f", scene::appliedExposure(state.camera));
+        stamps[k_stampExposure] = stops;
+    }
     if (view == FrameView::Cube)
         stamps["dustdome:cubeFaces"] = "+x -x +y -y +z -z, left to right, in dome space (the tilt applied)";
 

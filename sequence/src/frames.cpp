@@ -8,6 +8,7 @@
 #include "dustdome/fisheye/domemaster.h"
 #include "dustdome/image/png.h"
 #include "dustdome/scene/scene_json.h"
+#include "dustdome/sequence/exposure.h"
 #include "dustdome/timeline/show.h"
 #include "dustdome/volumes/generator.h"
 #include "dustdome/volumes/pyramid.h"
@@ -216,7 +217,10 @@ namespace {
 // What of scene::toJson does not reach a frame's pixels (frames.h, frameStateHash).
 bool outsideFrameState(const std::string& key) {
     return key == "show.source_file" || key == "show.source_hash" || key == "show.frame_start" ||
-           key == "show.frame_end" || key == "output.directory";
+           key == "show.frame_end" || key == "output.directory" ||
+           // Derived from the metering window's states (hashed as camera.metering_window), and
+           // not bit-identical across GPUs: a farm node's frame stays valid on another.
+           key == "camera.metered_exposure";
 }
 
 void flatten(const nlohmann::json& j, const std::string& key, std::map<std::string, std::string>& out) {
@@ -279,7 +283,11 @@ std::vector<std::string> changedStateKeys(std::string_view before, std::string_v
 
 ExpectedFrame expectedFrame(const timeline::Show& show, const OutputSettings& settings,
                             std::int64_t frame) {
-    const scene::SceneState state = show.evaluateFrame(frame);
+    scene::SceneState state = show.evaluateFrame(frame);
+    // A metered frame is valid while the frames its meter reads are (exposure.h): the metered
+    // value itself is left out of the hash.
+    if (state.camera.metering == scene::Metering::Auto)
+        state.camera.meteringWindow = meteringWindow(show, frame);
     ExpectedFrame e;
     e.size = settings.size.value_or(state.dome.size);
     e.quality = settings.quality.value_or(state.quality);

@@ -5,6 +5,7 @@
 #include "dustdome/color/config.h"
 #include "dustdome/color/processors.h"
 #include "dustdome/image/png.h"
+#include "dustdome/sequence/exposure.h"
 #include "dustdome/sequence/frame_renderer.h"
 #include "dustdome/timeline/show.h"
 #include "dustdome/volumes/grid.h"
@@ -166,7 +167,11 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
     ro.faceSize = o.faceSize;
     ro.tableParams = o.tableParams;
     std::optional<FrameRenderer> renderer;
-    if (!todo.empty() || o.contactSheet) renderer.emplace(ro);
+    std::optional<ExposureMeter> meter;
+    if (!todo.empty() || o.contactSheet) {
+        renderer.emplace(ro);
+        meter.emplace(*renderer);
+    }
     report.usedGpu = renderer && renderer->usesGpu();
 
     const bool wantPng = std::find(layout.formats.begin(), layout.formats.end(),
@@ -185,6 +190,7 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
                 break;
             }
             show.evaluateFrame(f, state);
+            meter->meter(show, state);
             FrameFiles files;
             files.exr = layout.frameFile(f, scene::ImageFormat::Exr);
             if (wantPng) files.png = layout.frameFile(f, scene::ImageFormat::Png);

@@ -174,8 +174,14 @@ std::vector<ParamDecl> makeParameters() {
      "vertical field of view of perspective stills (the dome uses dome.fov)", {},
      DD_NUM(s.camera.perspectiveFovDeg)},
     {"camera", "exposure", P::Number, true, closed(-64, 64), "0", false, "stops",
-     "exposure applied before the view transform: radiance times 2^exposure", {},
+     "radiance times 2^exposure before the view transform; with metering auto, stops added to "
+     "the metered exposure", {},
      DD_NUM(s.camera.exposure)},
+    {"camera", "metering", P::Enum, false, k_any, "auto", false, "",
+     "auto: each frame's exposure metered from the nebula, smoothed over time (docs/color.md "
+     "Exposure); off: camera.exposure alone",
+     {"off", "auto"},
+     Binding{.choice = [](Scene& s, std::size_t, int c) { s.camera.metering = scene::Metering(c); }}},
 
     {"nebula", "interstellar_extinction", P::Number, true, k_nonNegative, "0", false, "",
      "V-band optical depth of interstellar dust in front of everything seen (paper 000 sec. 5)", {},
@@ -287,7 +293,8 @@ std::vector<ParamDecl> makeParameters() {
      "equirectangular image beyond the nebula (EXR: working-space radiance; PNG/TIFF: sRGB-encoded)",
      {}, DD_TEXT(s.background.file)},
     {"background", "exposure", P::Number, false, closed(-64, 64), "0", false, "stops",
-     "brightness of the background: its values times 2^exposure", {},
+     "brightness of the background on the display: its values times 2^exposure, whatever the "
+     "camera's exposure (metered or not); the dust in front still dims it", {},
      DD_NUM(s.background.exposure)},
     {"background", "rotation", P::Number, false, closed(-360, 360), "0", false, "deg",
      "turn of the background about world +Y: +90 moves what was along -Z to +X", {},

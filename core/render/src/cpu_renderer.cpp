@@ -419,9 +419,10 @@ void compositeBackground(const RenderScene& scene, const View& view,
             const double v = 2.0 * (y + 0.5) / view.height - 1.0;
             if (!view.hasRay(u, v)) continue;
             const optics::Rgb b = sampleBackground(*scene.background, view.direction(u, v));
-            img.at(x, y, 0) += float(b.r * double(transmittance.at(x, y, 0)));
-            img.at(x, y, 1) += float(b.g * double(transmittance.at(x, y, 1)));
-            img.at(x, y, 2) += float(b.b * double(transmittance.at(x, y, 2)));
+            const double k = scene.backgroundGain;
+            img.at(x, y, 0) += float(k * b.r * double(transmittance.at(x, y, 0)));
+            img.at(x, y, 1) += float(k * b.g * double(transmittance.at(x, y, 1)));
+            img.at(x, y, 2) += float(k * b.b * double(transmittance.at(x, y, 2)));
         }
     });
 }

@@ -103,7 +103,6 @@ image::Image loadBackground(const scene::Background& bg) {
     if (src.width < 2 || src.height < 2)
         throw Error("background '" + bg.file + "' is smaller than 2x2 pixels");
     const std::size_t ch[3] = {r ? *r : *y, g ? *g : *y, b ? *b : *y};
-    const float gain = float(std::exp2(bg.exposure));
     // A turn by φ about +Y moves what was at longitude λ to λ + φ: column u = 0.5 + λ/2π
     // (docs/rendering.md, Background), so out(u) = src(u - φ/2π), wrapping.
     const double shift = bg.rotationDeg / 360.0 * src.width;
@@ -122,7 +121,7 @@ image::Image loadBackground(const scene::Background& bg) {
                     v0 = srgbToLinear(v0);
                     v1 = srgbToLinear(v1);
                 }
-                out.at(x, row, c) = gain * float((1.0 - t) * double(v0) + t * double(v1));
+                out.at(x, row, c) = float((1.0 - t) * double(v0) + t * double(v1));
             }
         }
     return out;
@@ -247,10 +246,9 @@ const RenderScene& ScenePreparer::prepare(const scene::SceneState& state) {
                                neb.emission.strength * neb.emission.color.z};
     rs.optics.table = m.table.get();
 
-    // Background: read when its file, exposure or rotation change (none of them animatable).
+    // Background: read when its file or rotation change (neither is animatable).
     const scene::Background& bg = state.background;
-    const std::string bkey = bg.file.empty() ? std::string()
-                                             : StableHash().add(bg.file).add(bg.exposure).add(bg.rotationDeg).hex();
+    const std::string bkey = bg.file.empty() ? std::string() : StableHash().add(bg.file).add(bg.rotationDeg).hex();
     if (bkey != m.backgroundKey) {
         m.background.reset();
         if (!bkey.empty()) {
@@ -260,6 +258,9 @@ const RenderScene& ScenePreparer::prepare(const scene::SceneState& state) {
         m.backgroundKey = bkey;
     }
     rs.background = m.background.get();
+    // Shown on the display at its own values times 2^background.exposure whatever the camera's
+    // exposure (docs/color.md "Exposure"): the camera's gain is undone here.
+    rs.backgroundGain = std::exp2(bg.exposure - scene::appliedExposure(state.camera));
     rs.validate();
     return rs;
 }

@@ -9,6 +9,7 @@
 #include <glm/gtc/quaternion.hpp>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 
@@ -168,7 +169,7 @@ struct TempDir {
 };
 }  // namespace
 
-TEST(Background, PngIsDecodedAsSrgbScaledAndTurned) {
+TEST(Background, PngIsDecodedAsSrgbAndTurned) {
     TempDir t;
     // 8 columns; column 0 red at full code value, column 1 half grey, the rest black.
     image::Image src(8, 2, {"R", "G", "B"});
@@ -180,16 +181,16 @@ TEST(Background, PngIsDecodedAsSrgbScaledAndTurned) {
     image::writePng(file, src, {.bitDepth = 16});
     scene::Background bg;
     bg.file = file.string();
-    bg.exposure = 1;        // x2
+    bg.exposure = 1;        // not applied here: RenderScene::backgroundGain carries it
     bg.rotationDeg = 90;    // a quarter of the width: 2 columns to the right
     const image::Image out = loadBackground(bg);
     ASSERT_EQ(out.width, 8);
     ASSERT_EQ(out.channels, (std::vector<std::string>{"R", "G", "B"}));
-    EXPECT_FLOAT_EQ(out.at(2, 0, 0), 2.0f);
+    EXPECT_FLOAT_EQ(out.at(2, 0, 0), 1.0f);
     EXPECT_FLOAT_EQ(out.at(2, 0, 1), 0.0f);
-    // sRGB 0.5 is linear ((0.5 + 0.055) / 1.055)^2.4 = 0.21404 (IEC 61966-2-1), times 2; the
-    // 16-bit code 32768/65535 is within 1e-5 of 0.5.
-    EXPECT_NEAR(out.at(3, 1, 1), 2 * 0.214041, 1e-4);
+    // sRGB 0.5 is linear ((0.5 + 0.055) / 1.055)^2.4 = 0.21404 (IEC 61966-2-1); the 16-bit code
+    // 32768/65535 is within 1e-5 of 0.5.
+    EXPECT_NEAR(out.at(3, 1, 1), 0.214041, 1e-4);
     EXPECT_FLOAT_EQ(out.at(0, 0, 0), 0.0f);
 }
 
@@ -211,8 +212,19 @@ TEST(Background, LoadedOnceAcrossFramesAndReloadedWhenChanged) {
         EXPECT_EQ(f.preparer.prepare(s).background, image);
     }
     EXPECT_EQ(f.preparer.stats().backgroundLoads, 1);
+    // The exposures are a gain where it is composited, not a new image: the background shows at
+    // 2^background.exposure on the display whatever the camera's exposure (docs/color.md).
     s.background.exposure = -1;
-    EXPECT_FLOAT_EQ(f.preparer.prepare(s).background->at(0, 0, 0), 0.125f);
+    s.camera.exposure = 3;
+    const RenderScene& exposed = f.preparer.prepare(s);
+    EXPECT_EQ(exposed.background, image);
+    EXPECT_DOUBLE_EQ(exposed.backgroundGain, std::exp2(-1.0 - 3.0));
+    s.camera.metering = scene::Metering::Auto;
+    s.camera.meteredExposure = -5;
+    EXPECT_DOUBLE_EQ(f.preparer.prepare(s).backgroundGain, std::exp2(-1.0 - (3.0 - 5.0)));
+    EXPECT_EQ(f.preparer.stats().backgroundLoads, 1);
+    s.background.rotationDeg = 10;
+    EXPECT_NE(f.preparer.prepare(s).background, nullptr);
     EXPECT_EQ(f.preparer.stats().backgroundLoads, 2);
     s.background.file.clear();
     EXPECT_EQ(f.preparer.prepare(s).background, nullptr);

@@ -21,6 +21,9 @@ std::string_view toString(VolumeSourceKind k) {
 std::string_view toString(CameraAim a) {
     return a == CameraAim::LookAt ? "look_at" : "orientation";
 }
+std::string_view toString(Metering m) {
+    return m == Metering::Auto ? "auto" : "off";
+}
 std::string_view toString(StarColorMode m) {
     return m == StarColorMode::Rgb ? "rgb" : "temperature";
 }

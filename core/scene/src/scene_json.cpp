@@ -149,6 +149,13 @@ std::string toJson(const SceneState& s) {
     }
     w.value("fov", s.camera.perspectiveFovDeg);
     w.value("exposure", s.camera.exposure);
+    w.value("metering", toString(s.camera.metering));
+    if (s.camera.metering == Metering::Auto) {
+        w.value("metered_exposure", s.camera.meteredExposure);
+        char window[17];
+        std::snprintf(window, sizeof window, "%016llx", static_cast<unsigned long long>(s.camera.meteringWindow));
+        w.value("metering_window", std::string(window));
+    }
     w.endObject();
 
     w.beginObject("nebula");

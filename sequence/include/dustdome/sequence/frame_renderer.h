@@ -91,6 +91,11 @@ struct FrameRequest {
     // automatic rule's.
     std::optional<int> multiresLevels;
     bool drawStars = true;  // false only for measurements of the dust alone (bench preview)
+    // The exposure meter's frames (sequence/exposure.h): the nebula alone, small and fast. No
+    // background; a domemaster size and a quality preset instead of the options' and the show's.
+    bool drawBackground = true;
+    std::optional<int> domeSize;
+    std::optional<scene::QualityPreset> quality;
     // begin(): tiles of tileSize² pixels of each view (0: one tile per view, as render()).
     int tileSize = 0;
     // Called after each tile (each cube face of a frame rendered whole) with the tiles done and

@@ -41,6 +41,9 @@ inline constexpr const char* k_stampColorspace = "dustdome:colorspace";  // EXR 
 // What ray-cast the frame: the GL vendor and renderer, or "cpu" (issue 17 item 4).
 inline constexpr const char* k_stampRenderer = "dustdome:renderer";
 inline constexpr const char* k_stampView = "dustdome:view";  // dome|perspective|cube
+// string: the stops the frame was exposed with (scene::appliedExposure: the metered value plus
+// camera.exposure, or camera.exposure alone)
+inline constexpr const char* k_stampExposure = "dustdome:exposure";
 // Half EXRs: how many values were clamped to ±65504 (image::writeExr; docs/color.md).
 inline constexpr const char* k_stampClampedToHalf = "dustdome:clampedToHalf";
 

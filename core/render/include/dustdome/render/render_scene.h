@@ -58,6 +58,8 @@ struct RenderScene {
     // column u = 0.5 + atan2(x, -z)/(2π) (the centre column looks along world -Z), row
     // v = acos(y)/π from the zenith (+Y) at the top. Seen through the dust, extincted per channel.
     const image::Image* background = nullptr;
+    // The background's values times this where it is composited (scene_preparer.h).
+    double backgroundGain = 1.0;
 
     // Throws dustdome::Error when something is missing or inconsistent (level counts, albedo).
     void validate() const;

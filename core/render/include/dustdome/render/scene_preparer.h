@@ -54,9 +54,10 @@ RenderCamera renderCamera(const scene::Camera& camera);
 // The background of a show (scene::Background) as RenderScene::background wants it: R, G, B
 // radiance in the working space. EXR values are taken as working-space radiance; 8/16-bit PNG and
 // TIFF values are decoded with the sRGB transfer function (IEC 61966-2-1) and their primaries
-// taken as the working space's. Grey images give R = G = B; alpha is dropped. Then times
-// 2^exposure and turned about +Y by rotationDeg (a circular shift of the columns, linear between
-// two). Throws dustdome::Error naming the file when it cannot be read or has no colour.
+// taken as the working space's. Grey images give R = G = B; alpha is dropped. Then turned about
+// +Y by rotationDeg (a circular shift of the columns, linear between two); the exposures are
+// RenderScene::backgroundGain, 2^(background.exposure − the camera's applied exposure). Throws
+// dustdome::Error naming the file when it cannot be read or has no colour.
 image::Image loadBackground(const scene::Background& background);
 
 }  // namespace dustdome::render

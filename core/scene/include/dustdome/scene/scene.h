@@ -43,6 +43,11 @@ struct Dome {
 // How the camera's orientation was given; the renderer only reads Camera::orientation.
 enum class CameraAim { Orientation = 0, LookAt = 1 };
 
+// How a frame's exposure is chosen (docs/color.md "Exposure"). Off: Camera::exposure is the
+// exposure. Auto: the frame pipeline meters the nebula around the frame's time
+// (sequence/exposure.h) and Camera::exposure is an offset from the metered value.
+enum class Metering { Off = 0, Auto = 1 };
+
 struct Camera {
     glm::dvec3 position{0.0, 0.0, 10.0};  // pc, world
     glm::dquat orientation{1, 0, 0, 0};   // unit; camera-local to world (glm order w, x, y, z)
@@ -50,8 +55,19 @@ struct Camera {
     glm::dvec3 target{0.0, 0.0, -1.0};  // look-at point (pc), meaningful when aim == LookAt
     glm::dvec3 up{0.0, 1.0, 0.0};       // world up hint for look-at
     double perspectiveFovDeg = 60.0;    // vertical FOV of perspective stills only
-    double exposure = 0.0;              // photographic stops applied before the view transform
+    double exposure = 0.0;              // stops: the exposure, or with Metering::Auto an offset
+    Metering metering = Metering::Auto;
+    // Filled by the frame pipeline's meter (sequence::ExposureMeter) when metering is Auto: the
+    // metered stops, and a hash of the scene states the meter read (the frames of its time
+    // window), which decides whether a rendered frame is still valid (sequence/frames.h).
+    double meteredExposure = 0.0;
+    std::uint64_t meteringWindow = 0;
 };
+
+// The stops a frame is exposed with: exposure, plus the metered value when metering is Auto.
+inline double appliedExposure(const Camera& c) {
+    return c.metering == Metering::Auto ? c.exposure + c.meteredExposure : c.exposure;
+}
 
 // An axis-aligned box in world coordinates.
 struct VolumeBox {
@@ -145,6 +161,7 @@ struct SceneState {
 // Stable names, as written in show files and JSON.
 std::string_view toString(VolumeSourceKind k);
 std::string_view toString(CameraAim a);
+std::string_view toString(Metering m);
 std::string_view toString(StarColorMode m);
 std::string_view toString(QualityPreset q);
 std::string_view toString(ImageFormat f);  // also the file extension
