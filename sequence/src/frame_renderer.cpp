@@ -354,7 +354,7 @@ void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& re
     if (request.multiresLevels) s.multiresLevels = *request.multiresLevels;
     s.stepVoxels *= double(1 << request.coarseLevel);
     s.drawStars = request.drawStars;
-    s.exactSource = m.options.exactSource;
+    s.exactSource = m.options.exactSource || state.exactSource;
     job->settings = s;
 
     m.planViews(*job, state, request);

@@ -246,6 +246,24 @@ TEST_F(Pipeline, EveryViewShowsTheSamePixelsAtFinalWithMultires) {
     EXPECT_LE(p.max, 1e-5 * p.peak) << "the perspective image is not the cube's front face";
 }
 
+TEST_F(Pipeline, TheShowsExactSourceKeyIsTheExactSourceOption) {
+    // quality.source: exact (issue 19 item 4) renders what --exact-source renders, pixel for
+    // pixel, and not what the lit volume renders.
+    std::string text = k_show;
+    text.replace(text.find("quality: {preset: draft}"), 24, "quality: {preset: draft, source: exact}");
+    const scene::SceneState exact = timeline::Show::parse(text, "tiny.yaml", dir).evaluateFrame(2);
+    const scene::SceneState lit = show().evaluateFrame(2);
+    ASSERT_TRUE(exact.exactSource);
+    FrameRendererOptions o = rendererOptions(32);
+    const image::Image byKey = FrameRenderer(o).render(exact);
+    const image::Image litFrame = FrameRenderer(o).render(lit);
+    o.exactSource = true;
+    const image::Image byOption = FrameRenderer(o).render(lit);
+    EXPECT_EQ(difference(byKey, byOption).max, 0.0);
+    const Difference d = difference(byKey, litFrame);
+    EXPECT_GT(d.max, 0.0) << "the lit volume differs from the exact source by its interpolation";
+}
+
 TEST_F(Pipeline, TheStarIsDrawnWhereTheDomemasterGeometryPutsIt) {
     // The star's image on the delivered frame: the brightest pixel of a 96² domemaster lies
     // within a pixel of where fisheye::domeToImage puts the star's direction (camera-local, then

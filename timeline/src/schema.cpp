@@ -304,6 +304,11 @@ std::vector<ParamDecl> makeParameters() {
      "render quality; the ray-caster defines what each preset means",
      {"draft", "preview", "final"},
      Binding{.choice = [](Scene& s, std::size_t, int c) { s.quality = QualityPreset(c); }}},
+    {"quality", "source", P::Enum, false, k_any, "lit", false, "",
+     "the single-scattered source: lit (baked once per camera position, one fetch per sample) or "
+     "exact (evaluated per sample, the reference; docs/rendering.md The lit volume)",
+     {"lit", "exact"},
+     Binding{.choice = [](Scene& s, std::size_t, int c) { s.exactSource = c == 1; }}},
 
     {"output", "directory", P::Path, false, k_any, "renders", false, "",
      "where frames go, relative to the show file's folder", {}, DD_TEXT(s.output.directory)},

@@ -233,6 +233,7 @@ std::string toJson(const SceneState& s) {
 
     w.beginObject("quality");
     w.value("preset", toString(s.quality));
+    w.value("source", s.exactSource ? "exact" : "lit");
     w.endObject();
 
     w.beginObject("output");

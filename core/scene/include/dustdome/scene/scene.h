@@ -155,6 +155,9 @@ struct SceneState {
     std::vector<Star> stars;
     Background background;
     QualityPreset quality = QualityPreset::Preview;
+    // The exact per-sample source term instead of the lit volume (quality.source: exact; the
+    // reference of the lit volume's error, docs/rendering.md "The lit volume").
+    bool exactSource = false;
     Output output;
 };
 
