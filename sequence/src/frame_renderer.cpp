@@ -12,6 +12,7 @@
 #include "dustdome/fisheye/resample.h"
 #include "dustdome/gl/buffer.h"
 #include "dustdome/gl/context.h"
+#include "dustdome/image/display.h"
 #include "dustdome/image/png.h"
 #include "dustdome/optics/table_cache.h"
 #include "dustdome/render/auto_quality.h"
@@ -541,10 +542,15 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
     if (view == FrameView::Cube)
         stamps["dustdome:cubeFaces"] = "+x -x +y -y +z -z, left to right, in dome space (the tilt applied)";
 
-    // The display-referred preview: the show's display and view, exposure before the view.
+    // The display-referred preview: the show's display and view, exposure before the view,
+    // opaque over black (image::flattenOverBlack: viewers showed the transparent corners white,
+    // issue 22); 8-bit files are dithered as they are quantized (image::PngWriteOptions::dither).
     if (!files.png.empty() || previewOut) {
         auto t0 = Clock::now();
-        image::Image p = preview(state, frame);
+        image::Image opaque = frame;
+        image::flattenOverBlack(opaque);
+        image::Image p = preview(state, opaque);
+        image::blackOutsideCoverage(p, frame);
         colorTime += since(t0);
         if (!files.png.empty()) {
             t0 = Clock::now();

@@ -9,12 +9,14 @@
 #include "dustdome/fisheye/domemaster.h"
 #include "dustdome/fisheye/gpu_resample.h"
 #include "dustdome/render/scene_preparer.h"
+#include "dustdome/image/display.h"
 #include "dustdome/image/exr.h"
 #include "dustdome/image/png.h"
 #include "dustdome/timeline/show.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 
@@ -174,6 +176,52 @@ TEST_F(Pipeline, TheExrIsTheDomeInTheDeliverySpaceWithExposureAndStamps) {
         << a.strings[k_stampParameters];
     ASSERT_TRUE(a.chromaticities);
     EXPECT_NEAR(a.chromaticities->white[0], 0.32168, 1e-5);  // ACES white point (SMPTE ST 2065-1)
+}
+
+TEST_F(Pipeline, PngPreviewsAreOpaqueBlackOutsideTheDomeAndTheExrKeepsAlphaZero) {
+    // Issue 22: PNG corners were transparent, so viewers showed them white. The PNG is the
+    // frame over black in the working space, then the display transform (8 bits, dithered);
+    // the EXR keeps the frame's coverage as alpha.
+    const timeline::Show s = show();
+    FrameRenderer r(rendererOptions(16));
+    const scene::SceneState state = s.evaluateFrame(2);
+    const image::Image dome = r.render(state);
+    FrameFiles files;
+    files.exr = dir / "opaque.exr";
+    files.png = dir / "opaque.png";
+    image::Image preview;
+    r.deliver(state, dome, files, nullptr, &preview);
+    const image::Image png = image::readPng(files.png);
+    ASSERT_EQ(png.channels, (std::vector<std::string>{"R", "G", "B", "A"}));
+    const image::Image exr = image::readExr(files.exr);
+    const std::size_t exrAlpha = *exr.channelIndex("A");
+    for (const auto& [x, y] : {std::pair{0, 0}, {31, 0}, {0, 31}, {31, 31}}) {
+        EXPECT_EQ(png.at(x, y, 3), 1.0f) << "corner " << x << "," << y << " is opaque";
+        for (std::size_t c = 0; c < 3; ++c) EXPECT_EQ(png.at(x, y, c), 0.0f) << "and black";
+        EXPECT_EQ(exr.at(x, y, exrAlpha), 0.0f) << "the EXR keeps alpha 0 outside the circle";
+    }
+    // Every pixel opaque, and the colour the opaque preview's within the dither's bound
+    // (±1 LSB of TPDF plus ½ of rounding).
+    double peak = 0;
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 32; ++x) {
+            ASSERT_EQ(png.at(x, y, 3), 1.0f);
+            ASSERT_EQ(preview.at(x, y, 3), 1.0f);
+            for (std::size_t c = 0; c < 3; ++c) {
+                const float want = std::clamp(preview.at(x, y, c), 0.0f, 1.0f);
+                ASSERT_NEAR(png.at(x, y, c), want, 1.5f / 255.0f + 1e-6f) << x << "," << y;
+                peak = std::max(peak, double(want));
+            }
+        }
+    EXPECT_GT(peak, 0.05) << "the frame shows something";
+    // The rim is blended over black in linear light: the preview of a rim pixel is the display
+    // transform of the premultiplied colour (not of the un-premultiplied one times alpha).
+    image::Image opaque = dome;
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 32; ++x) opaque.at(x, y, 3) = 1.0f;
+    image::Image want = r.preview(state, opaque);
+    image::blackOutsideCoverage(want, dome);  // exactly 0 where the frame has no coverage
+    EXPECT_EQ(want.pixels, preview.pixels);
 }
 
 // Largest absolute difference and the largest value of `a`, over R, G, B (A too when both have it).

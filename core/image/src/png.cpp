@@ -133,7 +133,7 @@ void writePng(const fs::path& path, const Image& img, const PngWriteOptions& opt
     // Rows in PNG's sample layout: 8-bit samples, or 16-bit big-endian ones (PNG spec §7.1).
     const std::size_t samples = ch.index.size();
     const std::size_t bytesPerSample = options.bitDepth == 16 ? 2 : 1;
-    const float maxValue = options.bitDepth == 16 ? 65535.0f : 255.0f;
+    const detail::Quantizer quantize = detail::quantizerFor(options.bitDepth, options.dither, ch);
     const std::size_t rowBytes = std::size_t(img.width) * samples * bytesPerSample;
     std::vector<unsigned char> data(rowBytes * std::size_t(img.height));
     std::vector<png_bytep> rows(std::size_t(img.height));
@@ -142,7 +142,7 @@ void writePng(const fs::path& path, const Image& img, const PngWriteOptions& opt
         rows[std::size_t(y)] = row;
         for (int x = 0; x < img.width; ++x)
             for (std::size_t s = 0; s < samples; ++s) {
-                const std::uint16_t q = detail::quantize(img.at(x, y, ch.index[s]), maxValue);
+                const std::uint16_t q = quantize(img.at(x, y, ch.index[s]), x, y, s);
                 unsigned char* p = row + (std::size_t(x) * samples + s) * bytesPerSample;
                 if (bytesPerSample == 2) {
                     p[0] = static_cast<unsigned char>(q >> 8);

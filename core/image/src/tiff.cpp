@@ -92,7 +92,7 @@ void writeTiff(const fs::path& path, const Image& img, const TiffWriteOptions& o
             TIFFSetField(tif.get(), TIFFTAG_IMAGEDESCRIPTION, options.description.c_str());
         TIFFSetField(tif.get(), TIFFTAG_ROWSPERSTRIP, TIFFDefaultStripSize(tif.get(), 0));
 
-        const float maxValue = options.bitDepth == 16 ? 65535.0f : 255.0f;
+        const detail::Quantizer quantize = detail::quantizerFor(options.bitDepth, options.dither, ch);
         const std::size_t n = std::size_t(img.width) * samples;
         std::vector<uint8_t> row8(options.bitDepth == 8 ? n : 0);
         std::vector<uint16_t> row16(
@@ -100,7 +100,7 @@ void writeTiff(const fs::path& path, const Image& img, const TiffWriteOptions& o
         for (int y = 0; y < img.height; ++y) {
             for (int x = 0; x < img.width; ++x)
                 for (std::size_t s = 0; s < samples; ++s) {
-                    const uint16_t q = detail::quantize(img.at(x, y, ch.index[s]), maxValue);
+                    const uint16_t q = quantize(img.at(x, y, ch.index[s]), x, y, s);
                     const std::size_t i = std::size_t(x) * samples + s;
                     if (options.bitDepth == 16)
                         row16[i] = q;

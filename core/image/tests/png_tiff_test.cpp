@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -49,13 +50,43 @@ void expectRoundTrip(const Image& written, const Image& read, int bitDepth) {
     ASSERT_EQ(read.width, written.width);
     ASSERT_EQ(read.height, written.height);
     ASSERT_EQ(read.channels, written.channels);
-    // Rounding to the nearest of 2^b − 1 steps errs by at most half a step (plus float error).
-    const float tol = 0.5f / float((1 << bitDepth) - 1) + 1e-7f;
+    // Rounding to the nearest of 2^b − 1 steps errs by at most half a step (plus float error);
+    // 8-bit colour is dithered first (TPDF, within ±1 step), so it errs by at most 1.5 steps.
+    const float step = 1.0f / float((1 << bitDepth) - 1);
     for (int y = 0; y < read.height; ++y)
         for (int x = 0; x < read.width; ++x)
-            for (std::size_t c = 0; c < read.channelCount(); ++c)
-                ASSERT_NEAR(read.at(x, y, c), expected(written.at(x, y, c)), tol)
+            for (std::size_t c = 0; c < read.channelCount(); ++c) {
+                const bool dithered = bitDepth == 8 && read.channels[c] != "A";
+                ASSERT_NEAR(read.at(x, y, c), expected(written.at(x, y, c)),
+                            (dithered ? 1.5f : 0.5f) * step + 1e-7f)
                     << x << "," << y << "," << c;
+            }
+}
+
+// A smooth dark gradient along x, the same in every row and channel: 0.02 to 0.10 of display
+// white over 1400 pixels (issue 22's banding case: 20 code values in 8 bits).
+Image darkGradient() {
+    Image img(1400, 64, {"R", "G", "B"});
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x)
+            for (std::size_t c = 0; c < 3; ++c)
+                img.at(x, y, c) = 0.02f + 0.08f * float(x) / float(img.width - 1);
+    return img;
+}
+
+// The largest |mean(read) − mean(written)| over 16 × 16 windows and channels, in 8-bit steps.
+double worstWindowError(const Image& written, const Image& read) {
+    double worst = 0;
+    for (int y0 = 0; y0 + 16 <= read.height; y0 += 16)
+        for (int x0 = 0; x0 + 16 <= read.width; x0 += 16)
+            for (std::size_t c = 0; c < 3; ++c) {
+                double sum = 0;
+                for (int y = y0; y < y0 + 16; ++y)
+                    for (int x = x0; x < x0 + 16; ++x)
+                        sum += double(read.at(x, y, c)) - double(written.at(x, y, c));
+                worst = std::max(worst, std::abs(sum / 256.0) * 255.0);
+            }
+    return worst;
 }
 
 std::string bytesOf(const fs::path& p) {
@@ -101,6 +132,80 @@ TEST(Png, RoundTripsEightAndSixteenBitsInEveryLayout) {
                                                        : (channels.size() == 2 ? 4 : 0);
             EXPECT_EQ(int(bytes[25]), colorType);
         }
+}
+
+TEST(Png, EightBitDitherHasNoBandingSteps) {
+    // Issue 22: 8-bit PNGs banded. With TPDF dither (Lipshitz, Wannamaker & Vanderkooy 1992)
+    // each sample's error is e = q − v with mean 0 and variance 1/12 + 1/6 = 1/4 step² whatever
+    // the signal (rounding's 1/12 plus the triangle's 1/6), so:
+    //  - a 16 × 16 window's mean error has std ½/16 step; 1044 windows stay within 5 std, 0.16;
+    //  - the variance over all 268,800 samples is 1/4 within 0.005 (its std is ≈ 0.0007 for
+    //    this bounded error; undithered rounding gives 1/12, RPDF dither 1/6);
+    //  - no sample errs by more than 1.5 steps (|dither| < 1, plus rounding's ½).
+    const Image img = darkGradient();
+    const fs::path file = scratch("gradient.png");
+    writePng(file, img);
+    const Image back = readPng(file);
+    EXPECT_LT(worstWindowError(img, back), 0.16);
+    double sum = 0, sum2 = 0, worst = 0;
+    for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+        const double e = (double(back.pixels[i]) - double(img.pixels[i])) * 255.0;
+        sum += e;
+        sum2 += e * e;
+        worst = std::max(worst, std::abs(e));
+    }
+    const double n = double(img.pixels.size());
+    EXPECT_NEAR(sum / n, 0.0, 0.005) << "the mean is kept (std 0.001)";
+    EXPECT_NEAR(sum2 / n - (sum / n) * (sum / n), 0.25, 0.005) << "TPDF's total error power";
+    EXPECT_LE(worst, 1.5 + 1e-3);
+
+    // The test sees banding: rounding alone misses the window means by up to ½ step (the
+    // gradient rises 0.23 step over a window, so its mean error comes within 0.12 of ½).
+    writePng(file, img, {.dither = false});
+    EXPECT_GT(worstWindowError(img, readPng(file)), 0.35);
+
+    // Deterministic per pixel: the same image gives the same bytes (a still does not shimmer).
+    writePng(file, img);
+    const std::string first = bytesOf(file);
+    writePng(scratch("gradient-again.png"), img);
+    EXPECT_EQ(bytesOf(scratch("gradient-again.png")), first);
+    // The dither is per pixel and channel, not a pattern shared by all three channels.
+    int differentChannels = 0;
+    for (int x = 0; x < back.width; ++x)
+        differentChannels += back.at(x, 7, 0) != back.at(x, 7, 1);
+    EXPECT_GT(differentChannels, back.width / 4);
+}
+
+TEST(Png, DitherKeepsBlackWhiteAndAlphaExact) {
+    // Black outside the dome, clipped white and alpha are stored exactly; 16 bits undithered.
+    Image img(64, 64, {"R", "G", "B", "A"});
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) {
+            const float v = x < 32 ? 0.0f : 1.0f;
+            for (std::size_t c = 0; c < 3; ++c) img.at(x, y, c) = v;
+            img.at(x, y, 3) = float(y) / 63.0f;
+        }
+    writePng(scratch("rails.png"), img);
+    const Image back = readPng(scratch("rails.png"));
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) {
+            for (std::size_t c = 0; c < 3; ++c) ASSERT_EQ(back.at(x, y, c), x < 32 ? 0.0f : 1.0f);
+            ASSERT_NEAR(back.at(x, y, 3), float(y) / 63.0f, 0.5f / 255.0f + 1e-7f);
+        }
+    const Image gradient = darkGradient();
+    writePng(scratch("gradient16.png"), gradient, {.bitDepth = 16});
+    const Image back16 = readPng(scratch("gradient16.png"));
+    for (std::size_t i = 0; i < gradient.pixels.size(); ++i)
+        ASSERT_NEAR(back16.pixels[i], gradient.pixels[i], 0.5f / 65535.0f + 1e-7f);
+}
+
+TEST(Tiff, EightBitsAreDitheredAsPngs) {
+    const Image img = darkGradient();
+    writeTiff(scratch("gradient.tif"), img, {.bitDepth = 8});
+    EXPECT_LT(worstWindowError(img, readTiff(scratch("gradient.tif"))), 0.16);
+    writePng(scratch("gradient-tiff.png"), img);
+    EXPECT_EQ(readTiff(scratch("gradient.tif")).pixels, readPng(scratch("gradient-tiff.png")).pixels)
+        << "one quantizer";
 }
 
 TEST(Png, ChannelsAreFoundByNameAsReadExrOrdersThem) {

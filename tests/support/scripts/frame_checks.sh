@@ -16,12 +16,13 @@ stats_row() {  # stats name
 }
 
 # check_domemaster FILE: every value finite, RGB never negative, something lit inside the
-# circle, and the frame's corners (outside the fisheye circle) black with alpha 0.
+# circle, and the frame's corners (outside the fisheye circle) black: with alpha 0 in an EXR,
+# opaque (alpha 1, or no alpha as in JPEG) in a display-referred preview (issue 22).
 check_domemaster() {
     local f=$1 s w h
     s=$(frame_stats "$f") || { echo "$f: unreadable"; return 1; }
-    [[ $(stats_row "$s" NanCount) =~ ^0\ 0\ 0\ 0\ *$ ]] || { echo "$f: NaN values: $(stats_row "$s" NanCount)"; return 1; }
-    [[ $(stats_row "$s" InfCount) =~ ^0\ 0\ 0\ 0\ *$ ]] || { echo "$f: infinite values: $(stats_row "$s" InfCount)"; return 1; }
+    [[ $(stats_row "$s" NanCount) =~ ^0(\ 0){2,3}\ *$ ]] || { echo "$f: NaN values: $(stats_row "$s" NanCount)"; return 1; }
+    [[ $(stats_row "$s" InfCount) =~ ^0(\ 0){2,3}\ *$ ]] || { echo "$f: infinite values: $(stats_row "$s" InfCount)"; return 1; }
     awk '{ exit !($1 >= 0 && $2 >= 0 && $3 >= 0) }' <<<"$(stats_row "$s" Min)" || { echo "$f: negative values: $(stats_row "$s" Min)"; return 1; }
     awk '{ exit !($1 + $2 + $3 > 0) }' <<<"$(stats_row "$s" Max)" || { echo "$f: black"; return 1; }
     read -r w h < <(oiiotool --info "$f" | sed -n 's/.*: *\([0-9]*\) x *\([0-9]*\),.*/\1 \2/p')
@@ -29,8 +30,15 @@ check_domemaster() {
     for corner in "+0+0" "+$((w - n))+0" "+0+$((h - n))" "+$((w - n))+$((h - n))"; do
         local c
         c=$(frame_stats "$f" --cut "${n}x${n}$corner")
-        awk '{ exit !($1 == 0 && $2 == 0 && $3 == 0 && $4 == 0) }' <<<"$(stats_row "$c" Max)" ||
-            { echo "$f: the corner $corner outside the circle is not black with alpha 0: $(stats_row "$c" Max)"; return 1; }
+        if [[ $f == *.exr ]]; then
+            awk '{ exit !($1 == 0 && $2 == 0 && $3 == 0 && $4 == 0) }' <<<"$(stats_row "$c" Max)" ||
+                { echo "$f: the corner $corner outside the circle is not black with alpha 0: $(stats_row "$c" Max)"; return 1; }
+        else
+            awk '{ exit !($1 == 0 && $2 == 0 && $3 == 0 && (NF == 3 || $4 == 1)) }' <<<"$(stats_row "$c" Max)" ||
+                { echo "$f: the corner $corner outside the circle is not opaque black: $(stats_row "$c" Max)"; return 1; }
+            awk '{ exit !(NF == 3 || $4 == 1) }' <<<"$(stats_row "$c" Min)" ||
+                { echo "$f: the corner $corner outside the circle is not opaque: $(stats_row "$c" Min)"; return 1; }
+        fi
     done
 }
 

@@ -180,8 +180,9 @@ public:
     const render::MarchSettings& marchSettings() const;
 
     // Colour-converts `frame` (from render() for `state`) and writes the files. When previewOut
-    // is given it receives the display-referred preview (straight alpha) even when no PNG is
-    // written. `view` is what the frame shows (stamped).
+    // is given it receives the display-referred preview as the PNG holds it before quantization
+    // (opaque over black, alpha 1: image::flattenOverBlack) even when no PNG is written. `view` is
+    // what the frame shows (stamped).
     void deliver(const scene::SceneState& state, const image::Image& frame, const FrameFiles& files,
                  FrameTimings* timings = nullptr, image::Image* previewOut = nullptr,
                  FrameView view = FrameView::Dome);

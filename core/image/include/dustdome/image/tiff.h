@@ -12,6 +12,7 @@ enum class TiffCompression { None, Deflate, Lzw };
 
 struct TiffWriteOptions {
     int bitDepth = 16;  // 8 or 16
+    bool dither = true;  // 8 bits: as PngWriteOptions::dither
     TiffCompression compression = TiffCompression::Deflate;
     std::string description;  // the ImageDescription tag, when not empty
 };
