@@ -35,6 +35,12 @@ add_test(NAME Render.HalfFramesHoldNoInfinityFromABrightStar
                  ${CMAKE_CURRENT_BINARY_DIR}/half_range_test)
 set_tests_properties(Render.HalfFramesHoldNoInfinityFromABrightStar PROPERTIES LABELS "integration;gl" TIMEOUT 300)
 
+# Issue 20 item 6: every delivery format and the IMERSA naming, read back by oiiotool.
+add_test(NAME Render.DeliversEveryFormatReadBackByOiiotool
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/delivery_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/delivery_test)
+set_tests_properties(Render.DeliversEveryFormatReadBackByOiiotool PROPERTIES LABELS "integration;gl" TIMEOUT 300)
+
 # Issue 20: an edit late in a 600-frame show re-renders only the frames whose evaluated state
 # it changed, and --resume and farm status say which and why.
 add_test(NAME Render.AnEditReRendersOnlyTheFramesItChanges

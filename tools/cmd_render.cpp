@@ -36,6 +36,7 @@ struct StillOptions {
     int faceSize = 0;  // 0: from the dome size
     int size = 0;      // 0: the show's dome.size
     bool cpu = false, allowCpuFallback = false, exactSource = false;
+    bool floatExr = false;  // --float: 32-bit channels, as render's --float
 };
 
 scene::QualityPreset parseQuality(const std::string& q) {
@@ -79,7 +80,9 @@ void runStill(const StillOptions& o) {
     sequence::FrameFiles files;
     files.exr = o.out;
     files.png = o.png;
-    files.exrPixelType = image::ExrPixelType::Float;
+    // What render writes (issue 20: a still was float while render wrote half): half RGBA
+    // unless --float.
+    files.exrPixelType = o.floatExr ? image::ExrPixelType::Float : image::ExrPixelType::Half;
     renderer.renderFrame(state, files, nullptr, request);
     const render::MarchSettings& m = renderer.marchSettings();
     std::printf("wrote %s (%dx%d, %s, frame %lld; %s: step %g voxels, %d multires levels, %s)\n",
@@ -139,6 +142,7 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
         ->check(CLI::Range(16, 16384));
     s->add_option("--face-size", still->faceSize, "cube face size (default: full resolution for the dome)")
         ->check(CLI::Range(1, 16384));
+    s->add_flag("--float", still->floatExr, "32-bit float EXR instead of half (as render's --float)");
     s->add_flag("--cpu", still->cpu, "render with the CPU reference instead of the GPU");
     s->add_flag("--exact-source", still->exactSource,
                 "the exact per-sample source instead of the lit volume (docs/rendering.md)");

@@ -37,6 +37,8 @@ struct RenderArgs {
     std::string out;
     std::string pattern;
     std::string ocio;
+    std::string formats;  // --format
+    std::string naming;   // --naming
     int size = 0;
     int faceSize = 0;
     double memoryBudgetGiB = 0;
@@ -51,6 +53,12 @@ void runRender(const RenderArgs& a, CommandContext& ctx) {
     if (!a.quality.empty()) o.output.quality = qualityFromName(a.quality);
     if (!a.out.empty()) o.output.directory = a.out;
     o.output.pattern = a.pattern;
+    if (!a.naming.empty()) {
+        if (!a.pattern.empty())
+            throw Error("--naming " + a.naming + " and --pattern both name the files; give one");
+        o.output.pattern = sequence::namingPattern(a.naming);
+    }
+    if (!a.formats.empty()) o.output.formats = sequence::parseDeliveryFormats(a.formats);
     if (a.size > 0) o.output.size = a.size;
     o.output.floatExr = a.floatExr;
     o.output.png = a.png;
@@ -89,7 +97,7 @@ void runRender(const RenderArgs& a, CommandContext& ctx) {
 
 void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
     auto a = std::make_shared<RenderArgs>();
-    auto* r = app.add_subcommand("render", "Render a show as a numbered domemaster sequence (EXR, PNG previews)");
+    auto* r = app.add_subcommand("render", "Render a show as a numbered domemaster sequence (EXR; PNG, TIFF, JPEG previews)");
     r->add_option("show", a->show, "the show file")->required()->check(CLI::ExistingFile);
     r->add_option("--frames", a->frames, "frames to render: N, A-B or A-B,C-D (default: the whole show)");
     r->add_option("--quality", a->quality, "draft, preview or final (default: the show's)")
@@ -107,6 +115,14 @@ void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
                   "physical memory; docs/rendering-shows.md)")
         ->check(CLI::PositiveNumber);
     r->add_flag("--resume", a->resume, "skip frames whose files are complete and valid; redo the rest");
+    r->add_option("--format", a->formats,
+                  "files per frame, comma-separated: exr, exr-float, png, png16, tiff, tiff16, "
+                  "jpeg (default: the show's output.formats; the EXR is always written; 8-bit "
+                  "files are dithered)");
+    r->add_option("--naming", a->naming,
+                  "a named file pattern instead of --pattern: imersa, {show}_{frame:05d}.{ext} "
+                  "(Name_00001.png)")
+        ->check(CLI::IsMember({"imersa"}));
     r->add_flag("--float", a->floatExr, "32-bit float EXR instead of half");
     r->add_flag("--png", a->png, "also write display-referred PNG previews");
     r->add_flag("--contact-sheet", a->contactSheet, "also write {show}.contact.png, every frame as a thumbnail");

@@ -13,7 +13,9 @@
 #include "dustdome/gl/buffer.h"
 #include "dustdome/gl/context.h"
 #include "dustdome/image/display.h"
+#include "dustdome/image/jpeg.h"
 #include "dustdome/image/png.h"
+#include "dustdome/image/tiff.h"
 #include "dustdome/optics/table_cache.h"
 #include "dustdome/render/auto_quality.h"
 #include "dustdome/render/cpu_renderer.h"
@@ -545,25 +547,41 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
     // The display-referred preview: the show's display and view, exposure before the view,
     // opaque over black (image::flattenOverBlack: viewers showed the transparent corners white,
     // issue 22); 8-bit files are dithered as they are quantized (image::PngWriteOptions::dither).
-    if (!files.png.empty() || previewOut) {
+    // The files hold the same pixels and the same stamps (PNG tEXt chunks; TIFF and JPEG one
+    // JSON object, stampsAsText), each written atomically. Integer samples are finite by
+    // construction (the writers clamp to [0, 1], NaN to 0).
+    if (!files.png.empty() || !files.tiff.empty() || !files.jpeg.empty() || previewOut) {
         auto t0 = Clock::now();
         image::Image opaque = frame;
         image::flattenOverBlack(opaque);
         image::Image p = preview(state, opaque);
         image::blackOutsideCoverage(p, frame);
         colorTime += since(t0);
+        t0 = Clock::now();
+        std::map<std::string, std::string> text = stamps;
+        text[k_stampFrame] = std::to_string(state.time.frame);
+        char time[64];
+        std::snprintf(time, sizeof time, "%.9g", state.time.seconds);
+        text[k_stampTime] = time;
         if (!files.png.empty()) {
-            t0 = Clock::now();
             image::PngWriteOptions po;
-            po.bitDepth = state.output.pngBits;
-            po.text = stamps;
-            po.text[k_stampFrame] = std::to_string(state.time.frame);
-            char time[64];
-            std::snprintf(time, sizeof time, "%.9g", state.time.seconds);
-            po.text[k_stampTime] = time;
+            po.bitDepth = files.pngBits.value_or(state.output.pngBits);
+            po.text = text;
             image::writePng(files.png, p, po);
-            writeTime += since(t0);
         }
+        if (!files.tiff.empty()) {
+            image::TiffWriteOptions to;
+            to.bitDepth = files.tiffBits.value_or(state.output.tiffBits);
+            to.description = stampsAsText(text);
+            image::writeTiff(files.tiff, p, to);
+        }
+        if (!files.jpeg.empty()) {
+            image::JpegWriteOptions jo;
+            jo.quality = files.jpegQuality.value_or(state.output.jpegQuality);
+            jo.comment = stampsAsText(text);
+            image::writeJpeg(files.jpeg, p, jo);
+        }
+        writeTime += since(t0);
         if (previewOut) *previewOut = std::move(p);
     }
 

@@ -6,7 +6,9 @@
 #include "dustdome/base/hash.h"
 #include "dustdome/base/version.h"
 #include "dustdome/fisheye/domemaster.h"
+#include "dustdome/image/jpeg.h"
 #include "dustdome/image/png.h"
+#include "dustdome/image/tiff.h"
 #include "dustdome/scene/scene_json.h"
 #include "dustdome/timeline/show.h"
 #include "dustdome/volumes/generator.h"
@@ -202,11 +204,81 @@ SequenceLayout sequenceLayout(const timeline::Show& show, const OutputSettings& 
         err = scene::checkFramePath(o, l.showName);
     }
     if (!err.empty()) throw Error("--pattern '" + printable(l.pattern) + "' " + err);
+    // The EXR master always; the previews the show's output.formats lists, or --format's (which
+    // also set their depths), and a PNG for --png.
+    auto has = [&](scene::ImageFormat f) {
+        return std::find(l.formats.begin(), l.formats.end(), f) != l.formats.end();
+    };
     l.formats = {scene::ImageFormat::Exr};
-    const bool showPng = std::find(state.output.formats.begin(), state.output.formats.end(),
-                                   scene::ImageFormat::Png) != state.output.formats.end();
-    if (settings.png || showPng) l.formats.push_back(scene::ImageFormat::Png);
+    if (settings.formats.empty()) {
+        for (const scene::ImageFormat f : state.output.formats)
+            if (!has(f)) l.formats.push_back(f);
+    } else {
+        for (const DeliveryFormat& d : settings.formats) {
+            if (!has(d.format)) l.formats.push_back(d.format);
+            switch (d.format) {
+                case scene::ImageFormat::Exr:
+                    l.output.exrPixelType =
+                        d.bits == 32 ? scene::ExrPixelType::Float : scene::ExrPixelType::Half;
+                    break;
+                case scene::ImageFormat::Png:
+                    l.output.pngBits = d.bits;
+                    break;
+                case scene::ImageFormat::Tiff:
+                    l.output.tiffBits = d.bits;
+                    break;
+                case scene::ImageFormat::Jpeg:
+                    break;
+            }
+        }
+    }
+    if (settings.floatExr) l.output.exrPixelType = scene::ExrPixelType::Float;
+    if (settings.png && !has(scene::ImageFormat::Png)) l.formats.push_back(scene::ImageFormat::Png);
     return l;
+}
+
+namespace {
+struct FormatName {
+    const char* name;
+    DeliveryFormat format;
+};
+constexpr FormatName k_formatNames[] = {
+    {"exr", {scene::ImageFormat::Exr, 16}},   {"exr-float", {scene::ImageFormat::Exr, 32}},
+    {"png", {scene::ImageFormat::Png, 8}},    {"png16", {scene::ImageFormat::Png, 16}},
+    {"tiff", {scene::ImageFormat::Tiff, 8}},  {"tiff16", {scene::ImageFormat::Tiff, 16}},
+    {"jpeg", {scene::ImageFormat::Jpeg, 8}},
+};
+}  // namespace
+
+std::string namingPattern(std::string_view name) {
+    if (name == "imersa") return "{show}_{frame:05d}.{ext}";
+    throw Error("unknown naming '" + printable(name) + "' (known: imersa)");
+}
+
+std::vector<DeliveryFormat> parseDeliveryFormats(std::string_view spec) {
+    std::string known;
+    for (const FormatName& n : k_formatNames) known += (known.empty() ? "" : ", ") + std::string(n.name);
+    std::vector<DeliveryFormat> out;
+    std::size_t start = 0;
+    while (start <= spec.size()) {
+        std::size_t comma = spec.find(',', start);
+        if (comma == std::string_view::npos) comma = spec.size();
+        const std::string item = trim(spec.substr(start, comma - start));
+        const FormatName* found = nullptr;
+        for (const FormatName& n : k_formatNames)
+            if (item == n.name) found = &n;
+        if (!found)
+            throw Error("--format '" + printable(spec) + "': unknown format '" + printable(item) +
+                        "' (known: " + known + ")");
+        for (const DeliveryFormat& d : out)
+            if (d.format == found->format.format)
+                throw Error("--format '" + printable(spec) + "': " +
+                            std::string(scene::toString(d.format)) +
+                            " is named twice (one depth per format)");
+        out.push_back(found->format);
+        start = comma + 1;
+    }
+    return out;
 }
 
 // ---- Per-frame state --------------------------------------------------------------------
@@ -239,6 +311,19 @@ std::map<std::string, std::string> stateLeaves(std::string_view json) {
 }
 
 }  // namespace
+
+std::string stampsAsText(const std::map<std::string, std::string>& stamps) {
+    return nlohmann::json(stamps).dump();
+}
+
+std::map<std::string, std::string> stampsFromText(std::string_view text) {
+    std::map<std::string, std::string> out;
+    const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+    if (j.is_discarded() || !j.is_object()) return out;
+    for (auto it = j.begin(); it != j.end(); ++it)
+        if (it.value().is_string()) out[it.key()] = it.value().get<std::string>();
+    return out;
+}
 
 std::string stampedParameters(scene::SceneState state, int domeSize, scene::QualityPreset quality) {
     state.dome.size = domeSize;
@@ -285,7 +370,10 @@ ExpectedFrame expectedFrame(const timeline::Show& show, const OutputSettings& se
     e.quality = settings.quality.value_or(state.quality);
     e.parameters = stampedParameters(state, e.size, e.quality);
     e.frame = frame;
-    e.exrPixelType = settings.floatExr ? scene::ExrPixelType::Float : state.output.exrPixelType;
+    const SequenceLayout layout = sequenceLayout(show, settings);
+    e.exrPixelType = layout.output.exrPixelType;
+    e.pngBits = layout.output.pngBits;
+    e.tiffBits = layout.output.tiffBits;
     return e;
 }
 
@@ -360,23 +448,54 @@ FrameInspection inspectExr(const fs::path& path, const ExpectedFrame& e) {
     }
 }
 
+// A display-referred frame (PNG, TIFF, JPEG) read whole, with its depth (0: not checked) and
+// stamps.
+FrameInspection inspectPreview(const image::Image& img, int bits, int wantBits,
+                               const std::map<std::string, std::string>& stamps,
+                               const ExpectedFrame& e) {
+    if (img.width != e.size || img.height != e.size)
+        return {FrameState::Invalid, "is " + std::to_string(img.width) + "x" +
+                                         std::to_string(img.height) + ", not " +
+                                         std::to_string(e.size) + "x" + std::to_string(e.size)};
+    if (wantBits != 0 && bits != wantBits)
+        return {FrameState::Invalid, "has " + std::to_string(bits) + "-bit samples, not " +
+                                         std::to_string(wantBits) + "-bit"};
+    const std::string why = checkStamps(e, [&](const char* key) -> std::optional<std::string> {
+        const auto it = stamps.find(key);
+        if (it == stamps.end()) return std::nullopt;
+        return it->second;
+    });
+    if (!why.empty()) return {FrameState::Invalid, why};
+    return {FrameState::Complete, {}};
+}
+
 FrameInspection inspectPng(const fs::path& path, const ExpectedFrame& e) {
     try {
         image::PngInfo info;
         const image::Image img = image::readPng(path, &info);
-        if (img.width != e.size || img.height != e.size)
-            return {FrameState::Invalid, "is " + std::to_string(img.width) + "x" +
-                                             std::to_string(img.height) + ", not " +
-                                             std::to_string(e.size) + "x" + std::to_string(e.size)};
-        const std::string why = checkStamps(e, [&](const char* key) -> std::optional<std::string> {
-            const auto it = info.text.find(key);
-            if (it == info.text.end()) return std::nullopt;
-            return it->second;
-        });
-        if (!why.empty()) return {FrameState::Invalid, why};
-        return {FrameState::Complete, {}};
+        return inspectPreview(img, info.bitDepth, e.pngBits, info.text, e);
     } catch (const std::exception& ex) {
         return {FrameState::Invalid, std::string("cannot be read as PNG: ") + ex.what()};
+    }
+}
+
+FrameInspection inspectTiff(const fs::path& path, const ExpectedFrame& e) {
+    try {
+        image::TiffInfo info;
+        const image::Image img = image::readTiff(path, &info);
+        return inspectPreview(img, info.bitDepth, e.tiffBits, stampsFromText(info.description), e);
+    } catch (const std::exception& ex) {
+        return {FrameState::Invalid, std::string("cannot be read as TIFF: ") + ex.what()};
+    }
+}
+
+FrameInspection inspectJpeg(const fs::path& path, const ExpectedFrame& e) {
+    try {
+        image::JpegInfo info;
+        const image::Image img = image::readJpeg(path, &info);
+        return inspectPreview(img, 8, 8, stampsFromText(info.comment), e);
+    } catch (const std::exception& ex) {
+        return {FrameState::Invalid, std::string("cannot be read as JPEG: ") + ex.what()};
     }
 }
 
@@ -385,8 +504,11 @@ FrameInspection inspectPng(const fs::path& path, const ExpectedFrame& e) {
 FrameInspection inspectFrame(const fs::path& path, const ExpectedFrame& expected) {
     std::error_code ec;
     if (!fs::exists(path, ec)) return {FrameState::Missing, "no file " + path.string()};
-    FrameInspection r = path.extension() == ".png" ? inspectPng(path, expected)
-                                                   : inspectExr(path, expected);
+    const fs::path ext = path.extension();
+    FrameInspection r = ext == ".png"   ? inspectPng(path, expected)
+                        : ext == ".tif" ? inspectTiff(path, expected)
+                        : ext == ".jpg" ? inspectJpeg(path, expected)
+                                        : inspectExr(path, expected);
     if (r.state == FrameState::Invalid) r.reason = path.string() + " " + r.reason;
     return r;
 }
@@ -527,8 +649,7 @@ std::optional<std::int64_t> frameOfFile(const SequenceLayout& layout,
                 std::from_chars(p.data() + i, p.data() + j, f);
                 for (const std::int64_t candidate : {f, -f}) {
                     if (candidate < 0 && (i == 0 || p[i - 1] != '-')) continue;
-                    for (const scene::ImageFormat fmt :
-                         {scene::ImageFormat::Exr, scene::ImageFormat::Png})
+                    for (const scene::ImageFormat fmt : scene::k_imageFormats)
                         if ((layout.frameFile(candidate, fmt).lexically_relative(layout.directory))
                                 .generic_string() == p)
                             return candidate;

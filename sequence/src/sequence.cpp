@@ -55,6 +55,27 @@ image::Image thumbnail(const image::Image& src, int size) {
     return out;
 }
 
+// The files of frame f in the layout's formats and depths.
+FrameFiles frameFiles(const SequenceLayout& layout, std::int64_t f) {
+    FrameFiles files;
+    for (const scene::ImageFormat format : layout.formats) {
+        const fs::path path = layout.frameFile(f, format);
+        switch (format) {
+            case scene::ImageFormat::Exr: files.exr = path; break;
+            case scene::ImageFormat::Png: files.png = path; break;
+            case scene::ImageFormat::Tiff: files.tiff = path; break;
+            case scene::ImageFormat::Jpeg: files.jpeg = path; break;
+        }
+    }
+    files.exrPixelType = layout.output.exrPixelType == scene::ExrPixelType::Float
+                             ? image::ExrPixelType::Float
+                             : image::ExrPixelType::Half;
+    files.pngBits = layout.output.pngBits;
+    files.tiffBits = layout.output.tiffBits;
+    files.jpegQuality = layout.output.jpegQuality;
+    return files;
+}
+
 double median(std::vector<double> v) {
     if (v.empty()) return 0;
     std::sort(v.begin(), v.end());
@@ -185,13 +206,7 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
                 break;
             }
             show.evaluateFrame(f, state);
-            FrameFiles files;
-            files.exr = layout.frameFile(f, scene::ImageFormat::Exr);
-            if (wantPng) files.png = layout.frameFile(f, scene::ImageFormat::Png);
-            files.exrPixelType = (o.output.floatExr ||
-                                  state.output.exrPixelType == scene::ExrPixelType::Float)
-                                     ? image::ExrPixelType::Float
-                                     : image::ExrPixelType::Half;
+            const FrameFiles files = frameFiles(layout, f);
             image::Image preview;
             FrameRequest request;
             // Progress inside the frame: its faces (a 2K final frame is minutes).

@@ -4,7 +4,9 @@
 
 #include "dustdome/base/hash.h"
 #include "dustdome/image/exr.h"
+#include "dustdome/image/jpeg.h"
 #include "dustdome/image/png.h"
+#include "dustdome/image/tiff.h"
 #include "dustdome/testing/error_of.h"
 #include "dustdome/testing/scratch.h"
 #include "dustdome/timeline/show.h"
@@ -90,6 +92,79 @@ TEST(Layout, FramesFollowTheShowPatternOrTheOptions) {
     s.pattern = "{show}.exr";
     EXPECT_EQ(errorOf([&] { sequenceLayout(show, s); }),
               "--pattern '{show}.exr' needs a {frame} placeholder so that frames get distinct names");
+}
+
+TEST(Layout, DeliveryFormatsComeFromTheShowOrFormat) {
+    // Issue 20 item 6: EXR (half/float), PNG and TIFF (8/16 bits), JPEG, chosen in the show or
+    // with --format; the EXR master is always written.
+    EXPECT_EQ(parseDeliveryFormats("exr-float,png16,tiff16,jpeg"),
+              (std::vector<DeliveryFormat>{{scene::ImageFormat::Exr, 32},
+                                           {scene::ImageFormat::Png, 16},
+                                           {scene::ImageFormat::Tiff, 16},
+                                           {scene::ImageFormat::Jpeg, 8}}));
+    EXPECT_EQ(parseDeliveryFormats(" png , tiff"),
+              (std::vector<DeliveryFormat>{{scene::ImageFormat::Png, 8}, {scene::ImageFormat::Tiff, 8}}));
+    EXPECT_EQ(errorOf([] { parseDeliveryFormats("png,jpg"); }),
+              "--format 'png,jpg': unknown format 'jpg' (known: exr, exr-float, png, png16, tiff, "
+              "tiff16, jpeg)");
+    EXPECT_EQ(errorOf([] { parseDeliveryFormats("png,png16"); }),
+              "--format 'png,png16': png is named twice (one depth per format)");
+    EXPECT_EQ(errorOf([] { parseDeliveryFormats(""); }),
+              "--format '': unknown format '' (known: exr, exr-float, png, png16, tiff, tiff16, jpeg)");
+
+    const timeline::Show show = tinyShow();
+    OutputSettings s;
+    s.formats = parseDeliveryFormats("png16,tiff,jpeg");
+    SequenceLayout l = sequenceLayout(show, s);
+    EXPECT_EQ(l.frameFiles(7),
+              (std::vector<fs::path>{"/tmp/show-dir/frames/tiny_007.exr", "/tmp/show-dir/frames/tiny_007.png",
+                                     "/tmp/show-dir/frames/tiny_007.tif", "/tmp/show-dir/frames/tiny_007.jpg"}));
+    EXPECT_EQ(l.output.pngBits, 16);
+    EXPECT_EQ(l.output.tiffBits, 8);
+    EXPECT_EQ(l.output.exrPixelType, scene::ExrPixelType::Half);
+    ExpectedFrame e = expectedFrame(show, s, 4);
+    EXPECT_EQ(e.pngBits, 16);
+    EXPECT_EQ(e.tiffBits, 8);
+    s.formats = parseDeliveryFormats("exr-float");
+    l = sequenceLayout(show, s);
+    EXPECT_EQ(l.formats, std::vector<scene::ImageFormat>{scene::ImageFormat::Exr});
+    EXPECT_EQ(l.output.exrPixelType, scene::ExrPixelType::Float);
+    EXPECT_EQ(expectedFrame(show, s, 4).exrPixelType, scene::ExrPixelType::Float);
+
+    // The show's own keys, and --format in their place.
+    std::string text = k_show;
+    text.replace(text.find("output: {"), std::string("output: {").size(),
+                 "output: {formats: [jpeg, tiff], tiff_bits: 8, jpeg_quality: 80, ");
+    const timeline::Show withFormats = tinyShow(text.c_str());
+    l = sequenceLayout(withFormats, {});
+    EXPECT_EQ(l.formats, (std::vector<scene::ImageFormat>{scene::ImageFormat::Exr, scene::ImageFormat::Jpeg,
+                                                          scene::ImageFormat::Tiff}));
+    EXPECT_EQ(l.output.tiffBits, 8);
+    EXPECT_EQ(l.output.jpegQuality, 80);
+    s.formats = parseDeliveryFormats("png");
+    EXPECT_EQ(sequenceLayout(withFormats, s).formats,
+              (std::vector<scene::ImageFormat>{scene::ImageFormat::Exr, scene::ImageFormat::Png}));
+}
+
+TEST(Layout, ImersaNamingIsNameUnderscoreFiveDigits) {
+    EXPECT_EQ(namingPattern("imersa"), "{show}_{frame:05d}.{ext}");
+    EXPECT_EQ(errorOf([] { namingPattern("imax"); }), "unknown naming 'imax' (known: imersa)");
+    OutputSettings s;
+    s.pattern = namingPattern("imersa");
+    s.formats = parseDeliveryFormats("png");
+    const SequenceLayout l = sequenceLayout(tinyShow(), s);
+    EXPECT_EQ(l.frameFile(7, scene::ImageFormat::Png), fs::path("/tmp/show-dir/frames/tiny_00007.png"));
+    EXPECT_EQ(frameOfFile(l, "tiny_00007.png"), 7);
+    EXPECT_EQ(frameOfFile(l, "tiny_00012.exr"), 12);
+}
+
+TEST(Stamps, TiffAndJpegStampsAreOneJsonObject) {
+    const std::map<std::string, std::string> stamps{
+        {k_stampFrame, "4"}, {k_stampParameters, "{\"a\": [1, 2],\n \"b\": \"\\u00e9\"}"}};
+    EXPECT_EQ(stampsFromText(stampsAsText(stamps)), stamps);
+    EXPECT_TRUE(stampsFromText("not json").empty());
+    EXPECT_TRUE(stampsFromText("[1, 2]").empty());
+    EXPECT_EQ(stampsFromText(R"({"k": "v", "n": 3})"), (std::map<std::string, std::string>{{"k", "v"}}));
 }
 
 class Inspect : public ::testing::Test {
@@ -196,6 +271,37 @@ TEST_F(Inspect, PngPreviewsAreCheckedByTheirTextStamps) {
     o.text[k_stampQuality] = "preview";
     image::writePng(dir / "bad.png", img, o);
     EXPECT_EQ(inspectFrame(dir / "bad.png", expected).state, FrameState::Invalid);
+}
+
+TEST_F(Inspect, TiffAndJpegPreviewsAreCheckedByTheirStampsAndDepth) {
+    image::Image img(16, 16, {"R", "G", "B", "A"});
+    for (float& v : img.pixels) v = 0.5f;
+    std::map<std::string, std::string> stamps{
+        {k_stampStateHash, hash}, {k_stampQuality, "draft"}, {k_stampFrame, "4"}};
+    expected.tiffBits = 16;
+    image::writeTiff(dir / "ok.tif", img, {.bitDepth = 16, .description = stampsAsText(stamps)});
+    EXPECT_EQ(inspectFrame(dir / "ok.tif", expected).state, FrameState::Complete)
+        << inspectFrame(dir / "ok.tif", expected).reason;
+    image::writeTiff(dir / "eight.tif", img, {.bitDepth = 8, .description = stampsAsText(stamps)});
+    EXPECT_TRUE(inspectFrame(dir / "eight.tif", expected).reason.ends_with("has 8-bit samples, not 16-bit"))
+        << inspectFrame(dir / "eight.tif", expected).reason;
+    image::writeJpeg(dir / "ok.jpg", img, {.comment = stampsAsText(stamps)});
+    EXPECT_EQ(inspectFrame(dir / "ok.jpg", expected).state, FrameState::Complete)
+        << inspectFrame(dir / "ok.jpg", expected).reason;
+    stamps[k_stampFrame] = "5";
+    image::writeJpeg(dir / "other.jpg", img, {.comment = stampsAsText(stamps)});
+    EXPECT_TRUE(inspectFrame(dir / "other.jpg", expected).reason.ends_with("stamped as frame 5, not 4"));
+    image::writeJpeg(dir / "none.jpg", img);
+    EXPECT_EQ(inspectFrame(dir / "none.jpg", expected).state, FrameState::Invalid);
+    std::ofstream(dir / "junk.jpg") << "not a jpeg";
+    EXPECT_NE(inspectFrame(dir / "junk.jpg", expected).reason.find("cannot be read as JPEG"), std::string::npos);
+    // A PNG of the wrong depth (a --format png16 render finds 8-bit previews) is redone.
+    image::PngWriteOptions o;
+    o.text = stamps;
+    o.text[k_stampFrame] = "4";
+    image::writePng(dir / "eight.png", img, o);
+    expected.pngBits = 16;
+    EXPECT_TRUE(inspectFrame(dir / "eight.png", expected).reason.ends_with("has 8-bit samples, not 16-bit"));
 }
 
 TEST(FrameState, TheHashIsOfWhatReachesThePixels) {
@@ -323,7 +429,11 @@ TEST(Layout, AFramesFileNamesItsFrame) {
     EXPECT_EQ(frameOfFile(l, "tiny1/11.png"), 1);
     EXPECT_EQ(frameOfFile(l, "tiny1/-51.exr"), -5);
     EXPECT_EQ(frameOfFile(l, "tiny1/12.exr"), std::nullopt);  // frame 1's file is 11.exr
-    EXPECT_EQ(frameOfFile(l, "tiny1/121.tif"), std::nullopt);
+    // Every delivery format's extension names a frame (what a killed render left of a TIFF is
+    // cleaned up too), any other does not.
+    EXPECT_EQ(frameOfFile(l, "tiny1/121.tif"), 12);
+    EXPECT_EQ(frameOfFile(l, "tiny1/121.jpg"), 12);
+    EXPECT_EQ(frameOfFile(l, "tiny1/121.txt"), std::nullopt);
     EXPECT_EQ(frameOfFile(sequenceLayout(show, {}), "tiny_007.exr"), 7);
 }
 

@@ -11,7 +11,9 @@
 #include "dustdome/render/scene_preparer.h"
 #include "dustdome/image/display.h"
 #include "dustdome/image/exr.h"
+#include "dustdome/image/jpeg.h"
 #include "dustdome/image/png.h"
+#include "dustdome/image/tiff.h"
 #include "dustdome/timeline/show.h"
 
 #include <gtest/gtest.h>
@@ -222,6 +224,60 @@ TEST_F(Pipeline, PngPreviewsAreOpaqueBlackOutsideTheDomeAndTheExrKeepsAlphaZero)
     image::Image want = r.preview(state, opaque);
     image::blackOutsideCoverage(want, dome);  // exactly 0 where the frame has no coverage
     EXPECT_EQ(want.pixels, preview.pixels);
+}
+
+TEST_F(Pipeline, EveryDeliveryFormatHoldsThePreviewAndItsStamps) {
+    // Issue 20 item 6: 16-bit PNG and TIFF, 8-bit TIFF and JPEG besides the EXR, the same
+    // display-referred pixels in each (within each format's quantization), stamped so that
+    // --resume can check them.
+    const timeline::Show s = show();
+    FrameRenderer r(rendererOptions(16));
+    const scene::SceneState state = s.evaluateFrame(2);
+    const image::Image dome = r.render(state);
+    FrameFiles files;
+    files.png = dir / "all.png";
+    files.tiff = dir / "all.tif";
+    files.jpeg = dir / "all.jpg";
+    files.pngBits = 16;
+    files.tiffBits = 8;
+    image::Image preview;
+    r.deliver(state, dome, files, nullptr, &preview);
+    const image::Image png = image::readPng(files.png);
+    image::TiffInfo tiffInfo;
+    const image::Image tiff = image::readTiff(files.tiff, &tiffInfo);
+    image::JpegInfo jpegInfo;
+    const image::Image jpeg = image::readJpeg(files.jpeg, &jpegInfo);
+    EXPECT_EQ(tiffInfo.bitDepth, 8);
+    ASSERT_EQ(jpeg.channels, (std::vector<std::string>{"R", "G", "B"}));
+    double jpegError = 0, peak = 0;
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 32; ++x)
+            for (std::size_t c = 0; c < 3; ++c) {
+                const float want = std::clamp(preview.at(x, y, c), 0.0f, 1.0f);
+                ASSERT_NEAR(png.at(x, y, c), want, 0.5f / 65535.0f + 1e-6f);  // 16 bits: rounded
+                ASSERT_NEAR(tiff.at(x, y, c), want, 1.5f / 255.0f + 1e-6f);   // 8 bits: dithered
+                jpegError = std::max(jpegError, std::abs(double(jpeg.at(x, y, c)) - double(want)));
+                peak = std::max(peak, double(want));
+            }
+    EXPECT_GT(peak, 0.05);
+    // JPEG's DCT quantization at quality 95 on a 32² frame with a star: a few steps at the star.
+    EXPECT_LT(jpegError * 255.0, 12.0);
+    for (const auto& [x, y] : {std::pair{0, 0}, {31, 31}})
+        for (std::size_t c = 0; c < 3; ++c) EXPECT_EQ(jpeg.at(x, y, c), 0.0f) << "black corners";
+    // The stamps, and the resume check accepts each file.
+    for (const std::string& text : {tiffInfo.description, jpegInfo.comment}) {
+        const std::map<std::string, std::string> stamps = stampsFromText(text);
+        EXPECT_EQ(stamps.at(k_stampFrame), "2");
+        EXPECT_EQ(stamps.at(k_stampShow), "tiny");
+        EXPECT_EQ(stamps.at(k_stampQuality), "draft");
+    }
+    ExpectedFrame e = expectedFrame(s, {}, 2);
+    e.size = 32;
+    e.parameters = stampedParameters(state, 32, scene::QualityPreset::Draft);
+    e.pngBits = 16;
+    e.tiffBits = 8;
+    for (const fs::path& p : {files.png, files.tiff, files.jpeg})
+        EXPECT_EQ(inspectFrame(p, e).state, FrameState::Complete) << inspectFrame(p, e).reason;
 }
 
 // Largest absolute difference and the largest value of `a`, over R, G, B (A too when both have it).

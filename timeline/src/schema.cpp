@@ -304,7 +304,8 @@ std::vector<ParamDecl> makeParameters() {
      "frame file name: {show}, {frame} or {frame:0Nd} (N digits), {ext}", {},
      DD_TEXT(s.output.pattern)},
     {"output", "formats", P::EnumList, false, k_any, "[exr]", false, "",
-     "image formats written per frame", {"exr", "png"},
+     "image formats written per frame: the EXR always, and display-referred previews "
+     "(docs/rendering-shows.md)", {"exr", "png", "tiff", "jpeg"},
      Binding{.choiceList =
                  [](Scene& s, std::size_t, const std::vector<int>& c) {
                      s.output.formats.clear();
@@ -316,8 +317,14 @@ std::vector<ParamDecl> makeParameters() {
     {"output", "exr_colorspace", P::String, false, k_any, "ACES2065-1", false, "",
      "OCIO scene-linear color space of EXR frames", {}, DD_TEXT(s.output.exrColorspace)},
     {"output", "png_bits", P::Enum, false, k_any, "8", false, "bits",
-     "PNG bit depth per channel", {"8", "16"},
+     "PNG bit depth per channel (8 bits are dithered)", {"8", "16"},
      Binding{.choice = [](Scene& s, std::size_t, int c) { s.output.pngBits = c == 0 ? 8 : 16; }}},
+    {"output", "tiff_bits", P::Enum, false, k_any, "16", false, "bits",
+     "TIFF bit depth per channel (8 bits are dithered)", {"8", "16"},
+     Binding{.choice = [](Scene& s, std::size_t, int c) { s.output.tiffBits = c == 0 ? 8 : 16; }}},
+    {"output", "jpeg_quality", P::Integer, false, closed(1, 100), "95", false, "",
+     "JPEG quality (libjpeg's scale; 4:4:4, no chroma subsampling)", {},
+     DD_INT(int, s.output.jpegQuality)},
     {"output", "ocio_display", P::String, false, k_any, "\"\"", false, "",
      "OCIO display for PNG previews; empty: the config's default", {},
      DD_TEXT(s.output.ocioDisplay)},

@@ -1,4 +1,5 @@
 #include "dustdome/base/error.h"
+#include "dustdome/image/jpeg.h"
 #include "dustdome/image/png.h"
 #include "dustdome/image/tiff.h"
 
@@ -290,4 +291,62 @@ TEST(Tiff, ErrorsAndAtomicity) {
     std::ofstream(dir / "fake.tif") << "II*\0garbage";
     const std::string msg = errorOf([&] { readTiff(dir / "fake.tif"); });
     EXPECT_EQ(msg.rfind("cannot read TIFF '" + (dir / "fake.tif").string() + "': ", 0), 0u) << msg;
+}
+
+TEST(Jpeg, RoundTripsADarkGradientWithItsComment) {
+    // 4:4:4 at quality 95: libjpeg scales the luminance DC step of 16 (ITU T.81 Table K.1) by
+    // (200 − 2·95)% to 2 (1.6 rounded), i.e. 2/8 = 0.25 of a step in a block's mean, so an 8 × 8
+    // block's mean errs by at most 1/8 step from its DC, plus the dither's mean over 64
+    // samples (std ½/8, 5 std 0.31) and the colour conversion's rounding (the channels are
+    // equal: Cb = Cr = 128 exactly, Y rounds within ½). Per pixel the AC quantization errs more.
+    const Image img = darkGradient();
+    const fs::path file = scratch("gradient.jpg");
+    std::string comment(70000, 'x');  // past one COM marker's 65,533 bytes
+    comment += "{\"dustdome:frame\": \"12\"}";
+    writeJpeg(file, img, {.comment = comment});
+    JpegInfo info;
+    const Image back = readJpeg(file, &info);
+    ASSERT_EQ(back.channels, (std::vector<std::string>{"R", "G", "B"}));
+    ASSERT_EQ(back.width, img.width);
+    ASSERT_EQ(back.height, img.height);
+    EXPECT_EQ(info.comment, comment);
+    double worstBlock = 0, worstPixel = 0;
+    for (int y0 = 0; y0 < img.height; y0 += 8)
+        for (int x0 = 0; x0 + 8 <= img.width; x0 += 8) {
+            double sum = 0;
+            for (int y = y0; y < y0 + 8; ++y)
+                for (int x = x0; x < x0 + 8; ++x) {
+                    const double e = (double(back.at(x, y, 1)) - double(img.at(x, y, 1))) * 255.0;
+                    sum += e;
+                    worstPixel = std::max(worstPixel, std::abs(e));
+                }
+            worstBlock = std::max(worstBlock, std::abs(sum / 64.0));
+        }
+    EXPECT_LT(worstBlock, 0.125 + 0.31 + 0.5);
+    EXPECT_LT(worstPixel, 4.0);
+    // Opaque: an A channel is dropped; grey images stay grey.
+    Image rgba(16, 8, {"R", "G", "B", "A"});
+    writeJpeg(scratch("rgba.jpg"), rgba);
+    EXPECT_EQ(readJpeg(scratch("rgba.jpg")).channels, (std::vector<std::string>{"R", "G", "B"}));
+    writeJpeg(scratch("grey.jpg"), testImage({"Y"}));
+    EXPECT_EQ(readJpeg(scratch("grey.jpg")).channels, (std::vector<std::string>{"Y"}));
+}
+
+TEST(Jpeg, ErrorsNameTheFileAndAtomicity) {
+    const fs::path dir = scratch("jpeg-atomic");
+    fs::remove_all(dir);
+    const fs::path file = dir / "frame.jpg";
+    EXPECT_EQ(errorOf([&] { writeJpeg(file, testImage({"R", "G", "B"}), {.quality = 0}); }),
+              "cannot write JPEG '" + file.string() + "': quality must be between 1 and 100 (got 0)");
+    EXPECT_EQ(errorOf([&] { writeJpeg(file, testImage({"X"})); }),
+              "cannot write JPEG '" + file.string() + "': it needs channels R,G,B or Y (the image has X)");
+    writeJpeg(file, testImage({"R", "G", "B"}));
+    writeJpeg(file, testImage({"R", "G", "B"}));
+    EXPECT_TRUE(onlyFinalFileIn(dir));
+    EXPECT_EQ(errorOf([&] { readJpeg(dir / "none.jpg"); }),
+              "cannot read JPEG '" + (dir / "none.jpg").string() + "': no such file");
+    std::ofstream(dir / "fake.jpg") << "not a jpeg";
+    const std::string msg = errorOf([&] { readJpeg(dir / "fake.jpg"); });
+    EXPECT_EQ(msg.rfind("cannot read JPEG '" + (dir / "fake.jpg").string() + "': ", 0), 0u) << msg;
+    EXPECT_GT(msg.size(), ("cannot read JPEG '" + (dir / "fake.jpg").string() + "': ").size());
 }

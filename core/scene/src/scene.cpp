@@ -36,7 +36,27 @@ std::string_view toString(QualityPreset q) {
     return "?";
 }
 std::string_view toString(ImageFormat f) {
-    return f == ImageFormat::Png ? "png" : "exr";
+    switch (f) {
+        case ImageFormat::Exr:
+            return "exr";
+        case ImageFormat::Png:
+            return "png";
+        case ImageFormat::Tiff:
+            return "tiff";
+        case ImageFormat::Jpeg:
+            return "jpeg";
+    }
+    return "?";
+}
+std::string_view extensionOf(ImageFormat f) {
+    switch (f) {
+        case ImageFormat::Tiff:
+            return "tif";
+        case ImageFormat::Jpeg:
+            return "jpg";
+        default:
+            return toString(f);
+    }
 }
 std::string_view toString(ExrPixelType t) {
     return t == ExrPixelType::Float ? "float" : "half";
@@ -124,9 +144,10 @@ std::string checkShowName(std::string_view name) {
 }
 
 std::string checkFramePath(const Output& output, std::string_view showName) {
-    // Only {show} varies between shows; {frame} gives digits and a sign, {ext} "exr" or "png",
-    // none of which can make or join a '..' component. One frame per format checks them all.
-    for (const ImageFormat f : {ImageFormat::Exr, ImageFormat::Png}) {
+    // Only {show} varies between shows; {frame} gives digits and a sign, {ext} a format's
+    // extension, none of which can make or join a '..' component. One frame per format checks
+    // them all.
+    for (const ImageFormat f : k_imageFormats) {
         const std::string path = framePath(output, showName, 0, f);
         if (!path.empty() && path.front() == '/')
             return "gives the absolute path '" + path + "'; frames must stay in the output folder";
@@ -147,7 +168,7 @@ std::string framePath(const Output& output, std::string_view showName, std::int6
             if (name == "show") {
                 out += showName;
             } else if (name == "ext") {
-                out += toString(format);
+                out += extensionOf(format);
             } else {
                 char buf[32];
                 std::snprintf(buf, sizeof buf, "%0*lld", width, static_cast<long long>(frame));

@@ -237,6 +237,8 @@ std::string toJson(const SceneState& s) {
     w.value("exr_pixel_type", toString(s.output.exrPixelType));
     w.value("exr_colorspace", s.output.exrColorspace);
     w.value("png_bits", s.output.pngBits);
+    w.value("tiff_bits", s.output.tiffBits);
+    w.value("jpeg_quality", s.output.jpegQuality);
     w.value("ocio_display", s.output.ocioDisplay);
     w.value("ocio_view", s.output.ocioView);
     w.endObject();

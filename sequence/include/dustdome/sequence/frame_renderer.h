@@ -125,11 +125,16 @@ struct FrameTimings {
     double total() const { return prepare + rayCasting + resampling + color + writing; }
 };
 
-// What to write for one frame. Empty paths are skipped.
+// What to write for one frame. Empty paths are skipped. The EXR is scene-linear; PNG, TIFF and
+// JPEG hold the display-referred preview (8 bits dithered), opaque over black.
 struct FrameFiles {
     std::filesystem::path exr;
     std::filesystem::path png;
+    std::filesystem::path tiff;
+    std::filesystem::path jpeg;
     image::ExrPixelType exrPixelType = image::ExrPixelType::Half;
+    // Depths and JPEG quality; empty: the show's output.png_bits, tiff_bits, jpeg_quality.
+    std::optional<int> pngBits, tiffBits, jpegQuality;
     // Extra stamps (EXR string attributes and PNG tEXt chunks); the standard ones of frames.h
     // (show, frame, time, parameters, version, show hash, quality, renderer, view, colour space)
     // are always set.

@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -72,6 +73,24 @@ std::vector<std::int64_t> selectFrames(const std::vector<FrameRange>& ranges,
 std::vector<FrameRange> rangesOf(const std::vector<std::int64_t>& sortedFrames);
 std::string toString(const std::vector<FrameRange>& ranges);
 
+// One delivered file format and its depth, as `--format` names it: exr (half), exr-float,
+// png (8 bits, dithered), png16, tiff (8 bits, dithered), tiff16, jpeg (8 bits, dithered).
+struct DeliveryFormat {
+    scene::ImageFormat format = scene::ImageFormat::Exr;
+    int bits = 16;  // EXR: 16 (half) or 32 (float); PNG and TIFF: 8 or 16; JPEG: 8
+    bool operator==(const DeliveryFormat&) const = default;
+};
+
+// Parses `--format`: comma-separated names, each format at most once. Throws dustdome::Error
+// naming the bad item and the known names.
+std::vector<DeliveryFormat> parseDeliveryFormats(std::string_view spec);
+
+// The pattern of a named naming convention (`--naming`): "imersa" gives
+// "{show}_{frame:05d}.{ext}", the Name_00001.png of issue 20 (IMERSA's fulldome practice: one
+// folder per sequence, the name, a separator and a zero-padded frame number of at least 4
+// digits). Throws dustdome::Error for any other name.
+std::string namingPattern(std::string_view name);
+
 // The options of `dustdome render` that decide what files a frame produces.
 struct OutputSettings {
     std::filesystem::path directory;  // --out; empty: the show's output.directory
@@ -80,6 +99,9 @@ struct OutputSettings {
     std::optional<int> size;          // --size: domemaster edge in pixels; empty: the show's
     bool floatExr = false;            // --float: 32-bit EXR (else the show's exr_pixel_type)
     bool png = false;                 // --png: PNG previews too (also when the show asks)
+    // --format: the files of each frame instead of the show's output.formats, with their depths
+    // (the EXR is always written; exr-float makes it float, as --float does).
+    std::vector<DeliveryFormat> formats;
 };
 
 // Where a show's frames go, resolved from the show and the options.
@@ -87,8 +109,10 @@ struct SequenceLayout {
     std::string showName;
     std::filesystem::path directory;
     std::string pattern;                     // checked by scene::checkFramePattern
-    std::vector<scene::ImageFormat> formats; // Exr first; Png when previews are asked for
-    scene::Output output;                    // the show's output section (for framePath)
+    std::vector<scene::ImageFormat> formats; // Exr first, then the previews asked for
+    // The show's output section (for framePath), with the EXR pixel type and the PNG and TIFF
+    // depths that the options chose (--float, --format).
+    scene::Output output;
 
     // directory / pattern with {show}, {frame}, {ext} filled in.
     std::filesystem::path frameFile(std::int64_t frame, scene::ImageFormat format) const;
@@ -123,6 +147,8 @@ struct ExpectedFrame {
     std::int64_t frame = 0;
     // Only for EXR files: 32-bit float channels (else half).
     scene::ExrPixelType exrPixelType = scene::ExrPixelType::Half;
+    int pngBits = 8;    // only for PNG files
+    int tiffBits = 16;  // only for TIFF files
 };
 
 // The expectation for `frame` of `show` rendered with `settings`.
@@ -136,10 +162,17 @@ struct FrameInspection {
     std::string reason;  // empty when Complete; says what is wrong otherwise
 };
 
-// Checks one frame file (EXR or PNG, by extension) without trusting its name: Missing when there
-// is no file; Invalid (with the reason) when its header cannot be read, it is truncated, its
-// size, channels (R, G, B, A) or pixel type differ, or its stamps name another frame, show hash
-// or quality; otherwise Complete. Never throws for a bad file.
+// The stamps of a TIFF (its ImageDescription) or a JPEG (its COM markers): one JSON object of
+// the keys and string values a PNG holds as tEXt chunks. stampsFromText gives nothing for a text
+// that is not such an object.
+std::string stampsAsText(const std::map<std::string, std::string>& stamps);
+std::map<std::string, std::string> stampsFromText(std::string_view text);
+
+// Checks one frame file (EXR, PNG, TIFF or JPEG, by extension) without trusting its name:
+// Missing when there is no file; Invalid (with the reason) when its header cannot be read, it is
+// truncated, its size, channels (R, G, B, A for an EXR), pixel type or bit depth differ, or its
+// stamps name another frame, show hash or quality; otherwise Complete. Never throws for a bad
+// file.
 FrameInspection inspectFrame(const std::filesystem::path& path, const ExpectedFrame& expected);
 
 // The first file of the frame that is not Complete (Missing before Invalid in file order), or

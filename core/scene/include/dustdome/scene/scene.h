@@ -115,7 +115,11 @@ struct Background {
 
 enum class QualityPreset { Draft = 0, Preview = 1, Final = 2 };
 
-enum class ImageFormat { Exr = 0, Png = 1 };
+// Stored enum: only add (STYLE.md). Exr is the scene-linear delivery; the others hold the
+// display-referred preview (docs/rendering-shows.md "Delivery formats").
+enum class ImageFormat { Exr = 0, Png = 1, Tiff = 2, Jpeg = 3 };
+inline constexpr ImageFormat k_imageFormats[] = {ImageFormat::Exr, ImageFormat::Png,
+                                                 ImageFormat::Tiff, ImageFormat::Jpeg};
 enum class ExrPixelType { Half = 0, Float = 1 };
 
 struct Output {
@@ -126,6 +130,8 @@ struct Output {
     ExrPixelType exrPixelType = ExrPixelType::Half;
     std::string exrColorspace = "ACES2065-1";  // scene-linear space of EXR frames
     int pngBits = 8;                           // 8 or 16
+    int tiffBits = 16;                         // 8 or 16
+    int jpegQuality = 95;                      // libjpeg's scale, 1-100
     std::string ocioDisplay;                   // empty: the config's default display
     std::string ocioView;                      // empty: the display's default view
 };
@@ -147,7 +153,8 @@ std::string_view toString(VolumeSourceKind k);
 std::string_view toString(CameraAim a);
 std::string_view toString(StarColorMode m);
 std::string_view toString(QualityPreset q);
-std::string_view toString(ImageFormat f);  // also the file extension
+std::string_view toString(ImageFormat f);       // exr, png, tiff, jpeg (show files, JSON)
+std::string_view extensionOf(ImageFormat f);    // exr, png, tif, jpg ({ext} of output.pattern)
 std::string_view toString(ExrPixelType t);
 
 // The largest frame number: frames are stamped into EXR files as an int attribute
