@@ -19,7 +19,8 @@ grep -q 'dataWindow (type box2i): (0 0) - (1023 1023)' <<<"$header"
 grep -q 'dustdome:colorspace (type string): "ACES2065-1"' <<<"$header"
 grep -q 'dustdome:frame (type int): 12' <<<"$header"
 grep -q 'white (0.32168 0.33767)' <<<"$header"
-for c in R G B A; do grep -q "^    $c, 32-bit floating-point" <<<"$header"; done
+# Half RGBA, as render writes (issue 20; --float for 32 bits: tests/delivery_test.sh).
+for c in R G B A; do grep -q "^    $c, 16-bit floating-point" <<<"$header"; done
 # A PNG signature (89 50 4E 47) and the perspective and cube views.
 [[ $(head -c 4 "$work/dome.png" | od -An -tx1 | tr -d ' \n') == 89504e47 ]]
 check_domemaster "$work/dome.exr"
