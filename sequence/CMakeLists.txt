@@ -3,7 +3,7 @@
 # `dustdome bench frame`.
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 dustdome_add_library(sequence src/frames.cpp src/frame_renderer.cpp src/sequence.cpp
-  src/frame_bench.cpp)
+  src/frame_bench.cpp src/movie.cpp)
 target_link_libraries(dustdome_sequence
   PUBLIC dustdome_timeline dustdome_render dustdome_fisheye dustdome_color dustdome_image
          dustdome_scene dustdome_base

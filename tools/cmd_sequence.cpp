@@ -6,6 +6,7 @@
 #include "dustdome/base/embedded_file.h"
 #include "dustdome/base/error.h"
 #include "dustdome/sequence/frame_bench.h"
+#include "dustdome/sequence/movie.h"
 #include "dustdome/sequence/sequence.h"
 #include "dustdome/timeline/show.h"
 #include "dustdome/volumes/grid.h"
@@ -39,6 +40,7 @@ struct RenderArgs {
     std::string ocio;
     std::string formats;  // --format
     std::string naming;   // --naming
+    std::string movie;    // --movie
     int size = 0;
     int faceSize = 0;
     double memoryBudgetGiB = 0;
@@ -64,6 +66,10 @@ void runRender(const RenderArgs& a, CommandContext& ctx) {
     o.output.png = a.png;
     o.resume = a.resume;
     o.contactSheet = a.contactSheet;
+    if (!a.movie.empty()) {
+        o.movie = a.movie;
+        o.output.png = true;  // the movie is made from the PNG previews
+    }
     o.cpu = a.cpu;
     o.allowCpuFallback = a.allowCpuFallback;
     o.exactSource = a.exactSource;
@@ -84,6 +90,7 @@ void runRender(const RenderArgs& a, CommandContext& ctx) {
                     r.usedGpu ? "GPU" : "CPU", m.prepare, m.rayCasting, m.resampling, m.color,
                     m.writing, m.total());
     if (!r.contactSheet.empty()) std::printf("contact sheet: %s\n", r.contactSheet.string().c_str());
+    if (!r.movie.empty()) std::printf("movie: %s\n", r.movie.string().c_str());
     if (r.interrupted) {
         std::fprintf(stderr,
                      "dustdome: interrupted: %zu frames complete, the rest not started (no partial "
@@ -125,7 +132,11 @@ void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
         ->check(CLI::IsMember({"imersa"}));
     r->add_flag("--float", a->floatExr, "32-bit float EXR instead of half");
     r->add_flag("--png", a->png, "also write display-referred PNG previews");
-    r->add_flag("--contact-sheet", a->contactSheet, "also write {show}.contact.png, every frame as a thumbnail");
+    r->add_flag("--contact-sheet", a->contactSheet,
+                "also write {show}.contact.png, every frame as a labelled thumbnail with the dome rim");
+    r->add_option("--movie", a->movie,
+                  "also encode the PNG previews (implies --png) to this H.264 MP4 with ffmpeg, at the "
+                  "show's fps, once every frame exists");
     r->add_option("--ocio", a->ocio, "a studio's OCIO config instead of $OCIO or the built-in one")
         ->check(CLI::ExistingFile);
     r->add_flag("--cpu", a->cpu, "the CPU ray-caster and resampler instead of the GPU");
@@ -135,6 +146,21 @@ void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
                 "the exact per-sample source instead of the lit volume (docs/rendering.md)");
     r->add_flag("--quiet", a->quiet, "no progress output");
     r->callback([a, &ctx] { runRender(*a, ctx); });
+
+    auto movie = std::make_shared<sequence::MovieOptions>();
+    auto movieDir = std::make_shared<std::string>();
+    auto* m = app.add_subcommand("movie", "Encode a folder's PNG previews to an H.264 MP4 review movie (ffmpeg)");
+    m->add_option("dir", *movieDir, "the folder of PNG previews (dustdome render --png)")
+        ->required()->check(CLI::ExistingDirectory);
+    m->add_option("--out", movie->out, "the movie file (.mp4)")->required();
+    m->add_option("--fps", movie->fps, "frames per second (default 30)")->check(CLI::Range(0.001, 1000.0));
+    m->add_option("--crf", movie->crf, "x264 quality, 0-51, lower is better (default 18)")->check(CLI::Range(0, 51));
+    m->callback([movie, movieDir] {
+        movie->frames = sequence::previewFramesIn(*movieDir);
+        sequence::encodeMovie(*movie);
+        std::printf("wrote %s (%zu frames at %g fps)\n", movie->out.string().c_str(),
+                    movie->frames.size(), movie->fps);
+    });
 
     auto bo = std::make_shared<sequence::FrameBenchOptions>();
     auto benchShow = std::make_shared<std::string>();

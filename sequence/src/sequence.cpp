@@ -4,8 +4,10 @@
 #include "dustdome/base/progress.h"
 #include "dustdome/color/config.h"
 #include "dustdome/color/processors.h"
+#include "dustdome/image/display.h"
 #include "dustdome/image/png.h"
 #include "dustdome/sequence/frame_renderer.h"
+#include "dustdome/sequence/movie.h"
 #include "dustdome/timeline/show.h"
 #include "dustdome/volumes/grid.h"
 
@@ -108,18 +110,42 @@ FrameTimings medianTimings(const std::vector<FrameTimings>& t) {
     return m;
 }
 
-image::Image contactSheet(const std::vector<image::Image>& previews, int size) {
+std::string contactSheetLabel(std::int64_t frame, double seconds) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%lld %.2fs", static_cast<long long>(frame), seconds);
+    return buf;
+}
+
+image::Image contactSheet(const std::vector<image::Image>& previews, int size,
+                          const ContactSheetOptions& options) {
     const int n = int(previews.size());
     const int cols = std::max(1, int(std::ceil(std::sqrt(double(n)))));
     const int rows = std::max(1, (n + cols - 1) / cols);
     const int gap = 2;
-    image::Image sheet(cols * (size + gap) + gap, rows * (size + gap) + gap, {"R", "G", "B"});
+    // The caption strip: the font's 7 rows with 2 pixels above and 1 below.
+    const int caption = options.labels.empty() ? 0 : image::k_textHeight + 3;
+    const int cellHeight = size + caption;
+    image::Image sheet(cols * (size + gap) + gap, rows * (cellHeight + gap) + gap, {"R", "G", "B"});
     for (int i = 0; i < n; ++i) {
-        const image::Image t = thumbnail(previews[std::size_t(i)], size);
-        const int ox = gap + (i % cols) * (size + gap), oy = gap + (i / cols) * (size + gap);
+        image::Image t = thumbnail(previews[std::size_t(i)], size);
+        // The circle a domemaster's fisheye fills (DESIGN.md "Conventions"), at mid grey.
+        if (options.domeRim) image::drawCircle(t, 0.5 * size, 0.5 * size, 0.5 * size - 0.5, 0.5f);
+        const int ox = gap + (i % cols) * (size + gap), oy = gap + (i / cols) * (cellHeight + gap);
         for (int y = 0; y < size; ++y)
             for (int x = 0; x < size; ++x)
                 for (std::size_t c = 0; c < 3; ++c) sheet.at(ox + x, oy + y, c) = t.at(x, y, c);
+        if (std::size_t(i) < options.labels.size()) {
+            std::string label = options.labels[std::size_t(i)];
+            if (image::textWidth(label) > size && label.find(' ') != std::string::npos)
+                label = label.substr(0, label.find(' '));
+            // Drawn into a caption-sized image, so that a long label is clipped at its cell.
+            image::Image strip(size, image::k_textHeight, {"R", "G", "B"});
+            image::drawText(strip, 1, 0, label, 0.85f);
+            for (int y = 0; y < strip.height; ++y)
+                for (int x = 0; x < size; ++x)
+                    for (std::size_t c = 0; c < 3; ++c)
+                        sheet.at(ox + x, oy + size + 2 + y, c) = strip.at(x, y, c);
+        }
     }
     return sheet;
 }
@@ -133,6 +159,9 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
     if (o.output.size && (*o.output.size < 16 || *o.output.size > 16384))
         throw Error("--size must be between 16 and 16384 pixels (got " +
                     std::to_string(*o.output.size) + ")");
+    if (!o.movie.empty() && std::find(layout.formats.begin(), layout.formats.end(),
+                                      scene::ImageFormat::Png) == layout.formats.end())
+        throw Error("--movie " + o.movie.string() + " is made from the PNG previews: add --png or png to --format");
     // The colour names against the config in use, before any frame (issue 20: an unknown
     // display failed only where a preview was made); the check validate makes.
     checkColorSettings(show, color::ColorConfig::select(o.ocio));
@@ -261,13 +290,27 @@ SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& o
             previews[f] = thumbnail(img, thumbSize);
         }
         std::vector<image::Image> ordered;
-        for (auto& [f, img] : previews) ordered.push_back(std::move(img));
+        ContactSheetOptions sheetOptions;
+        sheetOptions.domeRim = true;
+        for (auto& [f, img] : previews) {
+            ordered.push_back(std::move(img));
+            sheetOptions.labels.push_back(contactSheetLabel(f, double(f) / show.info().fps));
+        }
         const int cols = std::max(1, int(std::ceil(std::sqrt(double(ordered.size())))));
         const int size = std::clamp(4096 / cols, 32, 256);
         report.contactSheet = layout.contactSheetFile();
         image::PngWriteOptions po;
         po.text[k_stampShow] = layout.showName;
-        image::writePng(report.contactSheet, contactSheet(ordered, std::min(size, ordered.empty() ? size : ordered.front().width)), po);
+        image::writePng(report.contactSheet, contactSheet(ordered, std::min(size, ordered.empty() ? size : ordered.front().width), sheetOptions), po);
+    }
+    // The review movie, from every selected frame's PNG, only once all of them exist.
+    if (!o.movie.empty() && !report.interrupted && !frames.empty()) {
+        MovieOptions m;
+        m.out = o.movie;
+        m.fps = show.info().fps;
+        for (std::int64_t f : frames) m.frames.push_back(layout.frameFile(f, scene::ImageFormat::Png));
+        encodeMovie(m);
+        report.movie = o.movie;
     }
     return report;
 }

@@ -543,6 +543,38 @@ TEST(Memory, FaceSizeAndContactSheetCount) {
     EXPECT_EQ(estimateRenderMemory(show, in).contactSheet, 75ull * 75 * 12 * 2880 * 2);
 }
 
+TEST(ContactSheet, CaptionsAndTheDomeRimAreDrawnOnEachTile) {
+    // Issue 20 item 7: contact sheets had no frame labels. Two black 32² previews, captioned:
+    // each cell gains a 10-pixel strip (7 rows of text, 2 above, 1 below) with its label, and a
+    // grey circle where the dome circle ends.
+    std::vector<image::Image> previews(2, image::Image(32, 32, {"R", "G", "B", "A"}));
+    ContactSheetOptions o;
+    o.labels = {contactSheetLabel(0, 0.0), contactSheetLabel(412, 13.7333)};
+    o.domeRim = true;
+    EXPECT_EQ(o.labels[1], "412 13.73s");
+    const image::Image s = contactSheet(previews, 32, o);
+    ASSERT_EQ(s.width, 2 * 34 + 2);
+    ASSERT_EQ(s.height, 32 + 10 + 4);
+    // The caption of tile 1 (x from 36): "412" starts with the 4's glyph; its third row (0x0A:
+    // columns 1 and 3) in the strip's third row, y = 2 + 32 + 2 + 2.
+    const int ox = 36, oy = 2 + 32 + 2;
+    EXPECT_FLOAT_EQ(s.at(ox + 1 + 1, oy + 2, 0), 0.85f);
+    EXPECT_FLOAT_EQ(s.at(ox + 1 + 3, oy + 2, 0), 0.85f);
+    EXPECT_FLOAT_EQ(s.at(ox + 1 + 2, oy + 2, 0), 0.0f);
+    // "412 13.73s" is 59 pixels: wider than 32, so only "412" (17 pixels) is drawn.
+    double beyond = 0;
+    for (int y = oy; y < oy + 7; ++y)
+        for (int x = ox + 19; x < ox + 32; ++x) beyond = std::max(beyond, double(s.at(x, y, 0)));
+    EXPECT_EQ(beyond, 0.0);
+    // The rim: top centre of a tile (its circle's top at y = 0.5 from the tile's edge) is grey,
+    // the tile's centre and corner stay black.
+    EXPECT_GT(s.at(2 + 16, 2, 0), 0.25f);
+    EXPECT_EQ(s.at(2 + 16, 2 + 16, 0), 0.0f);
+    EXPECT_EQ(s.at(2, 2, 0), 0.0f);
+    // Without options the sheet is the plain grid.
+    EXPECT_EQ(contactSheet(previews, 32).height, 32 + 4);
+}
+
 TEST(ContactSheet, ASheetOfThumbnailsIsTheSheetOfTheFullPreviews) {
     // renderSequence keeps each frame's thumbnail instead of its preview: the sheet must not
     // change. A thumbnail-sized RGB image is its own thumbnail.

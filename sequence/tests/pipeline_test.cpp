@@ -445,9 +445,10 @@ TEST_F(Pipeline, TheContactSheetHasEveryFrame) {
     const SequenceReport r = renderSequence(s, o);
     ASSERT_FALSE(r.contactSheet.empty());
     const image::Image sheet = image::readPng(r.contactSheet);
-    // 4 frames: 2 x 2 thumbnails of 32 pixels (the frame size caps them) with 2-pixel gaps.
+    // 4 frames: 2 x 2 thumbnails of 32 pixels (the frame size caps them) with 2-pixel gaps,
+    // each with its 10-pixel caption strip (frame and time, issue 20 item 7).
     EXPECT_EQ(sheet.width, 2 * 34 + 2);
-    EXPECT_EQ(sheet.height, 2 * 34 + 2);
+    EXPECT_EQ(sheet.height, 2 * (34 + 10) + 2);
     // Resuming with everything complete still writes the sheet, from the PNG previews.
     RenderOptions again = o;
     again.resume = true;

@@ -65,7 +65,7 @@ grep -q 'chromaticities: 0.7347, 0.2653, 0, 1, 0.0001, -0.077, 0.32168, 0.33767'
 grep -q '4 channel, float openexr' <<<"$(oiiotool --info -v "$work/float/f_003.exr")"
 
 # `dustdome still --view dome` is the frame `dustdome render` writes, pixel for pixel (both float).
-"$exe" still "$src/shows/default.yaml" --frame 3 --view dome --quality draft --size 64 --face-size 24 \
+"$exe" still "$src/shows/default.yaml" --frame 3 --view dome --quality draft --size 64 --face-size 24 --float \
        --out "$work/still3.exr"
 check_same_pixels "$work/float/f_003.exr" "$work/still3.exr"
 

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace dustdome::timeline {
@@ -25,6 +26,9 @@ struct RenderOptions {
     std::vector<FrameRange> frames;  // empty: the whole show
     bool resume = false;             // skip frames whose files are complete and valid
     bool contactSheet = false;       // also write layout.contactSheetFile()
+    // --movie: also encode the PNG previews of every selected frame to this MP4 (movie.h), once
+    // all exist (not after an interrupted run). Needs PNG previews in the layout.
+    std::filesystem::path movie;
     bool cpu = false;                // CPU ray-caster and resampler
     bool allowCpuFallback = false;   // the CPU when no GL context can be made (else an error)
     bool exactSource = false;        // FrameRendererOptions::exactSource
@@ -45,6 +49,7 @@ struct SequenceReport {
     bool interrupted = false;            // a stop request ended the run early
     bool usedGpu = false;
     std::filesystem::path contactSheet;  // empty unless written
+    std::filesystem::path movie;         // empty unless written
 };
 
 // Renders the selected frames. Progress and notes go to `log` (a bar when it is a terminal,
@@ -53,9 +58,20 @@ struct SequenceReport {
 SequenceReport renderSequence(const timeline::Show& show, const RenderOptions& options,
                               std::FILE* log = stderr);
 
+// What a contact sheet shows beside the thumbnails (issue 20 item 7).
+struct ContactSheetOptions {
+    // One caption per thumbnail, drawn in a strip under it (image::drawText); empty: no strips.
+    // A caption wider than the thumbnail is cut at its first space, then clipped.
+    std::vector<std::string> labels;
+    bool domeRim = false;  // a thin grey circle where each thumbnail's dome circle ends
+};
+
 // A contact sheet: the previews as thumbnails on a grid, in frame order, composited on black.
 // thumbnails[i] is a display-referred image with straight alpha (R, G, B, A).
-image::Image contactSheet(const std::vector<image::Image>& previews, int thumbnailSize);
+image::Image contactSheet(const std::vector<image::Image>& previews, int thumbnailSize,
+                          const ContactSheetOptions& options = {});
+// A contact sheet caption: "412 13.73s" (the frame and its time in seconds).
+std::string contactSheetLabel(std::int64_t frame, double seconds);
 
 // Stop requests. installStopHandlers makes the first SIGINT or SIGTERM request a stop (and print
 // a note) and restores the default action, so that a second one ends the process at once (only

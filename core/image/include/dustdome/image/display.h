@@ -2,6 +2,8 @@
 // Display-referred review images: what PNG, TIFF and JPEG previews hold besides the EXR delivery.
 #include "dustdome/image/exr.h"
 
+#include <string_view>
+
 namespace dustdome::image {
 
 // Makes a premultiplied image opaque over black: alpha becomes 1 and the colour stays, since
@@ -17,5 +19,21 @@ void flattenOverBlack(Image& premultiplied);
 // little above 0 (the built-in config's ACES view does, below half an 8-bit step), which the
 // 8-bit dither would turn into specks in the corners. An image without A is left as it is.
 void blackOutsideCoverage(Image& display, const Image& frame);
+
+// ---- Review overlays (contact sheets, guides): never drawn into a delivered EXR ----
+
+// Text in a 5 × 7 pixel font (after the HD44780 character ROM's glyphs), a one-pixel gap
+// between glyphs, each font pixel `scale` × `scale` pixels, top-left corner at (x, y), clipped
+// to the image: the R, G, B (or Y) values of the glyphs' pixels become `value`. It has the
+// digits, the letters and . : - + / ° and space; any other character is drawn as a box.
+void drawText(Image& img, int x, int y, std::string_view text, float value, int scale = 1);
+int textWidth(std::string_view text, int scale = 1);  // pixels, without the trailing gap
+inline constexpr int k_textHeight = 7;                // pixels at scale 1
+
+// A circle of one pixel's width, centre (cx, cy) and radius r in pixel units (pixel centres at
+// i + 0.5), anti-aliased by its coverage 1 − |d − r| (d the pixel centre's distance from the
+// centre): each colour value becomes max(value, level · coverage), so the line shows on black
+// and never darkens the image.
+void drawCircle(Image& img, double cx, double cy, double r, float level);
 
 }  // namespace dustdome::image
