@@ -1,6 +1,6 @@
 # dustdome_fisheye: domemaster conventions, cube maps, cube-to-fisheye resampling.
 dustdome_add_library(fisheye src/domemaster.cpp src/domemaster_rays.cpp src/cube.cpp src/resample.cpp
-  src/gpu_resample.cpp)
+  src/gpu_resample.cpp src/guides.cpp)
 dustdome_embed_files(dustdome_fisheye NAMESPACE fisheye_shaders ROOT shaders
   FILES shaders/fisheye/domemaster_mapping.glsl shaders/fisheye/domemaster.glsl
         shaders/fisheye/domemaster_rays.glsl shaders/fisheye/resample.comp)

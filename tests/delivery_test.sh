@@ -4,7 +4,8 @@
 # back by an independent reader (oiiotool, Debian's openimageio-tools): its size, channels and
 # depth, and its pixels (finite, a domemaster's: lit, black outside the circle, with alpha 0 in
 # the EXR and opaque in the previews); --resume finds them complete and redoes a frame whose
-# PNG has another depth; `still` writes what render writes (half RGBA, --float for float).
+# PNG has another depth; `still` writes what render writes (half RGBA, --float for float), and
+# its --guides reach only the PNG.
 # Arguments: the dustdome binary, the source directory, a scratch directory.
 set -euo pipefail
 trap 'echo "delivery_test.sh:$LINENO: failed (exit $?): $BASH_COMMAND" >&2' ERR
@@ -73,4 +74,18 @@ grep -q '64 x  *64, 4 channel, half openexr' <<<"$(oiiotool --info "$work/still.
 grep -q '64 x  *64, 4 channel, float openexr' <<<"$(oiiotool --info "$work/still_float.exr")"
 "$exe" still "$work/tiny.yaml" --view perspective --width 48 --height 32 --out "$work/persp.exr" --quality draft > /dev/null
 grep -q '48 x  *32, 4 channel, half openexr' <<<"$(oiiotool --info "$work/persp.exr")"
+# Dome guides (issue 20 item 8): on the PNG only, stamped; the EXR is the same with or without.
+"$exe" still "$work/tiny.yaml" --out "$work/plain.exr" --png "$work/plain.png" --size 128 --quality draft > /dev/null
+"$exe" still "$work/tiny.yaml" --out "$work/guided.exr" --png "$work/guided.png" --size 128 --quality draft --guides > /dev/null
+grep -q 'dustdome:guides: "review overlay' <<<"$(oiiotool --info -v "$work/guided.png")"
+if oiiotool --info -v "$work/guided.exr" | grep -q guides; then echo "the EXR names guides"; exit 1; fi
+oiiotool "$work/plain.exr" "$work/guided.exr" --diff > /dev/null || { echo "the guides reached the EXR"; exit 1; }
+# The spring line lit at the top of the rim (the picture is black there).
+top=$(oiiotool "$work/guided.png" --cut 1x1+64+0 --printstats | sed -n 's/^ *Stats Max: \([-0-9.e+ ]*\).*/\1/p')
+awk '{ exit !($1 > 0.7) }' <<<"$top" || { echo "no spring line: $top"; exit 1; }
+set +e
+"$exe" still "$work/tiny.yaml" --out "$work/noguide.exr" --size 64 --quality draft --guides 2> "$work/err.txt"; rc=$?
+set -e
+[[ $rc -eq 1 ]] && grep -q "error: --guides are drawn on the PNG preview of a domemaster, never on the EXR" "$work/err.txt"
+test ! -e "$work/noguide.exr"
 echo "delivery_test.sh: ok"

@@ -37,6 +37,7 @@ struct StillOptions {
     int size = 0;      // 0: the show's dome.size
     bool cpu = false, allowCpuFallback = false, exactSource = false;
     bool floatExr = false;  // --float: 32-bit channels, as render's --float
+    bool guides = false;    // --guides: on the PNG only
 };
 
 scene::QualityPreset parseQuality(const std::string& q) {
@@ -72,6 +73,9 @@ void runStill(const StillOptions& o) {
     if (!o.quality.empty()) ro.quality = parseQuality(o.quality);
     ro.faceSize = o.faceSize;
     if (o.size > 0) ro.size = o.size;
+    if (o.guides && (o.png.empty() || o.view != "dome"))
+        throw Error("--guides are drawn on the PNG preview of a domemaster, never on the EXR: "
+                    "give --png FILE (and --view dome)");
     sequence::FrameRenderer renderer(ro);
     sequence::FrameRequest request;
     request.view = parseView(o.view);
@@ -80,6 +84,7 @@ void runStill(const StillOptions& o) {
     sequence::FrameFiles files;
     files.exr = o.out;
     files.png = o.png;
+    files.guides = o.guides;
     // What render writes (issue 20: a still was float while render wrote half): half RGBA
     // unless --float.
     files.exrPixelType = o.floatExr ? image::ExrPixelType::Float : image::ExrPixelType::Half;
@@ -142,6 +147,9 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
         ->check(CLI::Range(16, 16384));
     s->add_option("--face-size", still->faceSize, "cube face size (default: full resolution for the dome)")
         ->check(CLI::Range(1, 16384));
+    s->add_flag("--guides", still->guides,
+                "draw the dome guides (spring line, altitude circles, front, compass, camera forward) "
+                "on the PNG preview, for review; never on the EXR");
     s->add_flag("--float", still->floatExr, "32-bit float EXR instead of half (as render's --float)");
     s->add_flag("--cpu", still->cpu, "render with the CPU reference instead of the GPU");
     s->add_flag("--exact-source", still->exactSource,

@@ -1,5 +1,6 @@
 #include "dustdome/base/error.h"
 #include "dustdome/fisheye/domemaster.h"
+#include "dustdome/fisheye/guides.h"
 
 #include <gtest/gtest.h>
 
@@ -113,4 +114,44 @@ TEST(Domemaster, ValidateNamesTheField) {
     EXPECT_EQ(message({.fovDegrees = 400}), "dome.fov must be in (0, 360] degrees (got 400.000000)");
     EXPECT_EQ(message({.tiltDegrees = 95}), "dome.tilt must be in [-90, 90] degrees (got 95.000000)");
     EXPECT_EQ(message({}), "");
+}
+
+TEST(DomeGuides, CirclesEveryFifteenDegreesTheFrontAndTheCameraForward) {
+    // Issue 20 item 8. On a black 512² 180° master with tilt 30: the equidistant mapping puts
+    // elevation a at r = (90 − a)/90 · 256 pixels from the centre, so along the row through
+    // the centre, to the right, the lit pixels are those circles (and the spring line at the
+    // rim), and nothing lies between them.
+    const DomemasterSpec spec{.size = 512, .fovDegrees = 180, .tiltDegrees = 30};
+    image::Image img(512, 512, {"R", "G", "B"});
+    drawDomeGuides(img, spec);
+    const int y = 255;  // centre 255.5: half a pixel below the circle centre at 256
+    for (int a = 75; a >= 15; a -= 15) {
+        const double r = (90.0 - a) / 90.0 * 256.0;
+        float peak = 0;
+        for (int x = int(256 + r) - 1; x <= int(256 + r) + 1; ++x) peak = std::max(peak, img.at(x, y, 0));
+        EXPECT_GE(peak, 0.2f) << "the " << a << "° circle at r = " << r;
+        const double between = (90.0 - (a - 7.5)) / 90.0 * 256.0;  // halfway to the next one
+        EXPECT_EQ(img.at(int(256 + between), y, 0), 0.0f) << "nothing between circles";
+    }
+    EXPECT_GE(img.at(256, 0, 1), 0.79f) << "the spring line at the top (back) of the rim";
+    // The front meridian: from the centre down to the front (bottom), not up to the back.
+    for (int row : {300, 350, 400, 480}) EXPECT_GE(std::max(img.at(255, row, 0), img.at(256, row, 0)), 0.45f) << row;
+    EXPECT_EQ(img.at(256, 100, 0), 0.0f);
+    // The camera's forward direction at elevation 30: r = 60/90 · 256 = 170.7 below the centre,
+    // a cross whose arm reaches 4 pixels to the side.
+    EXPECT_GE(img.at(256 + 3, int(256 + 170.67), 0), 0.79f);
+    // Compass letters just inside the rim: R on the right, L on the left.
+    auto litIn = [&](int x0, int x1, int y0, int y1) {
+        float m = 0;
+        for (int yy = y0; yy < y1; ++yy)
+            for (int xx = x0; xx < x1; ++xx) m = std::max(m, img.at(xx, yy, 0));
+        return m;
+    };
+    EXPECT_GE(litIn(490, 506, 250, 262), 0.79f);
+    EXPECT_GE(litIn(6, 22, 250, 262), 0.79f);
+    // A line never darkens the picture.
+    image::Image white(512, 512, {"R", "G", "B"});
+    for (float& v : white.pixels) v = 1.0f;
+    drawDomeGuides(white, spec);
+    for (const float v : white.pixels) ASSERT_EQ(v, 1.0f);
 }

@@ -12,6 +12,7 @@
 #include "dustdome/fisheye/resample.h"
 #include "dustdome/gl/buffer.h"
 #include "dustdome/gl/context.h"
+#include "dustdome/fisheye/guides.h"
 #include "dustdome/image/display.h"
 #include "dustdome/image/jpeg.h"
 #include "dustdome/image/png.h"
@@ -556,9 +557,14 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
         image::flattenOverBlack(opaque);
         image::Image p = preview(state, opaque);
         image::blackOutsideCoverage(p, frame);
+        std::map<std::string, std::string> text = stamps;
+        if (files.guides && view == FrameView::Dome) {
+            fisheye::drawDomeGuides(p, {frame.width, state.dome.fovDeg, state.dome.tiltDeg});
+            text["dustdome:guides"] = "review overlay: spring line, altitude circles every 15 deg, "
+                                      "front meridian, compass points, camera forward";
+        }
         colorTime += since(t0);
         t0 = Clock::now();
-        std::map<std::string, std::string> text = stamps;
         text[k_stampFrame] = std::to_string(state.time.frame);
         char time[64];
         std::snprintf(time, sizeof time, "%.9g", state.time.seconds);

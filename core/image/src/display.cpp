@@ -65,7 +65,8 @@ void drawText(Image& img, int x, int y, std::string_view text, float value, int 
                     for (int sx = 0; sx < scale; ++sx) {
                         const int px = gx + col * scale + sx, py = y + row * scale + sy;
                         if (px < 0 || py < 0 || px >= img.width || py >= img.height) continue;
-                        for (const std::size_t c : channels) img.at(px, py, c) = value;
+                        for (const std::size_t c : channels)
+                            img.at(px, py, c) = std::max(img.at(px, py, c), value);
                     }
             }
     }

@@ -135,6 +135,9 @@ struct FrameFiles {
     image::ExrPixelType exrPixelType = image::ExrPixelType::Half;
     // Depths and JPEG quality; empty: the show's output.png_bits, tiff_bits, jpeg_quality.
     std::optional<int> pngBits, tiffBits, jpegQuality;
+    // Review only (`still --guides`): the dome guides (fisheye::drawDomeGuides) drawn on the
+    // display-referred files of a domemaster, stamped dustdome:guides; never on the EXR.
+    bool guides = false;
     // Extra stamps (EXR string attributes and PNG tEXt chunks); the standard ones of frames.h
     // (show, frame, time, parameters, version, show hash, quality, renderer, view, colour space)
     // are always set.

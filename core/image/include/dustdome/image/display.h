@@ -24,7 +24,8 @@ void blackOutsideCoverage(Image& display, const Image& frame);
 
 // Text in a 5 × 7 pixel font (after the HD44780 character ROM's glyphs), a one-pixel gap
 // between glyphs, each font pixel `scale` × `scale` pixels, top-left corner at (x, y), clipped
-// to the image: the R, G, B (or Y) values of the glyphs' pixels become `value`. It has the
+// to the image: the R, G, B (or Y) values of the glyphs' pixels become max(value, what was
+// there), so text shows on black and never darkens a picture. It has the
 // digits, the letters and . : - + / ° and space; any other character is drawn as a box.
 void drawText(Image& img, int x, int y, std::string_view text, float value, int scale = 1);
 int textWidth(std::string_view text, int scale = 1);  // pixels, without the trailing gap
