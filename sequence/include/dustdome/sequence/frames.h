@@ -6,8 +6,9 @@
 //
 // The command (docs/rendering-shows.md):
 //   dustdome render SHOW.yaml [--frames A-B[,C-D]...] [--quality draft|preview|final]
-//                   [--out DIR] [--pattern P] [--size N] [--resume] [--float] [--png]
-//                   [--contact-sheet] [--ocio FILE] [--cpu] [--quiet]
+//                   [--out DIR] [--pattern P | --naming imersa] [--size N] [--resume]
+//                   [--format F,...] [--float] [--png] [--contact-sheet] [--movie F.mp4]
+//                   [--ocio FILE] [--cpu] [--quiet]
 // Exit status: 0 when every selected frame is done, 1 on an error (message on stderr),
 // k_exitInterrupted (130) when SIGINT/SIGTERM stopped it after the last complete frame.
 #include "dustdome/scene/scene.h"
