@@ -130,11 +130,19 @@ struct FrameTimings {
     double total() const { return prepare + rayCasting + resampling + color + writing; }
 };
 
-// What to write for one frame. Empty paths are skipped.
+// What to write for one frame. Empty paths are skipped. The EXR is scene-linear; PNG, TIFF and
+// JPEG hold the display-referred preview (8 bits dithered), opaque over black.
 struct FrameFiles {
     std::filesystem::path exr;
     std::filesystem::path png;
+    std::filesystem::path tiff;
+    std::filesystem::path jpeg;
     image::ExrPixelType exrPixelType = image::ExrPixelType::Half;
+    // Depths and JPEG quality; empty: the show's output.png_bits, tiff_bits, jpeg_quality.
+    std::optional<int> pngBits, tiffBits, jpegQuality;
+    // Review only (`still --guides`): the dome guides (fisheye::drawDomeGuides) drawn on the
+    // display-referred files of a domemaster, stamped dustdome:guides; never on the EXR.
+    bool guides = false;
     // Extra stamps (EXR string attributes and PNG tEXt chunks); the standard ones of frames.h
     // (show, frame, time, parameters, version, show hash, quality, renderer, view, colour space)
     // are always set.
@@ -185,8 +193,9 @@ public:
     const render::MarchSettings& marchSettings() const;
 
     // Colour-converts `frame` (from render() for `state`) and writes the files. When previewOut
-    // is given it receives the display-referred preview (straight alpha) even when no PNG is
-    // written. `view` is what the frame shows (stamped).
+    // is given it receives the display-referred preview as the PNG holds it before quantization
+    // (opaque over black, alpha 1: image::flattenOverBlack) even when no PNG is written. `view` is
+    // what the frame shows (stamped).
     void deliver(const scene::SceneState& state, const image::Image& frame, const FrameFiles& files,
                  FrameTimings* timings = nullptr, image::Image* previewOut = nullptr,
                  FrameView view = FrameView::Dome);
