@@ -36,10 +36,9 @@ nebula:
       bubble_radius: 0.28
       falloff_length: 0.35
       cloud_direction: [0.4, 0.3, -1]
-      # The fractal noise is normalized by the sum of its octaves' amplitudes, so its values are
-      # small (a few tenths at most): at amplitude 1 the dust looks smooth, at 5 it breaks into
-      # the clumps and lanes of a reflection nebula (density *= max(0, 1 + amplitude * noise)).
-      noise_amplitude: 5.0
+      # The turbulence is lognormal: ln(density) has standard deviation noise_amplitude
+      # (docs/volumes.md), here a decade and a half of density between clumps and lanes.
+      noise_amplitude: 1.1
       noise_frequency: 5
       noise_octaves: 5
       noise_persistence: 0.6

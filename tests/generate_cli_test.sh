@@ -21,6 +21,20 @@ refused "--noise-octaves: 0 is not in [1, 16]" --noise-octaves 0
 refused "--noise-octaves: 17 is not in [1, 16]" --noise-octaves 17
 refused "--center: 5 is not in [-1, 1]" --center 0 0 5
 refused "--noise-amplitude: -1 is not" --noise-amplitude -1
+refused "--noise-amplitude: 4 is not in [0, 3]" --noise-amplitude 4
+# Named recipes (issue 22): an unknown name is refused with a suggestion; a recipe's values are
+# overridden by the options given, so the same recipe with its own value gives the same grid
+# (the hash of the raw data file), and another value a different one.
+refused "unknown generator recipe 'filament' (did you mean 'filaments'?); known: bubble, filaments, globule, cavity" --recipe filament
+for recipe in bubble filaments globule cavity; do
+  "$exe" generate --out "$work/$recipe.json" --resolution 16 --recipe "$recipe" > "$work/out.txt"
+  grep -qF "recipe $recipe, density 16x16x16 voxels" "$work/out.txt" || { cat "$work/out.txt"; exit 1; }
+done
+"$exe" generate --out "$work/same.json" --resolution 16 --recipe filaments --noise-ridge 1 > /dev/null
+"$exe" generate --out "$work/other.json" --resolution 16 --recipe filaments --noise-ridge 0.5 > /dev/null
+cmp "$work/filaments.raw" "$work/same.raw"
+! cmp -s "$work/filaments.raw" "$work/other.raw"
+! cmp -s "$work/filaments.raw" "$work/bubble.raw"
 # The same limits in a show file.
 cat > "$work/show.yaml" <<'YAML'
 show: {name: g, duration: 1}

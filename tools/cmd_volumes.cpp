@@ -2,6 +2,7 @@
 // Thin: the work is in core/volumes.
 #include "commands.h"
 
+#include "dustdome/base/check.h"
 #include "dustdome/base/error.h"
 #include "dustdome/timeline/schema.h"
 #include "dustdome/volumes/generator.h"
@@ -18,6 +19,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <string>
 #include <thread>
@@ -39,29 +41,89 @@ MemoryBudget budgetFrom(double gib) {
                      : MemoryBudget::system();
 }
 
+// What `generate` was given: the recipe's name, and every option's value; only the options given
+// override the recipe (as a show's keys override its `recipe`).
 struct GenerateOptions {
-    scene::DustGeneratorRecipe recipe;
-    std::vector<double> center{0, 0, 0}, cloudDirection{0, 0, -1};
+    std::string recipe = "bubble";
+    scene::DustGeneratorRecipe given;
+    std::vector<double> center{0, 0, 0}, cloudDirection{0, 0, -1}, globuleCenter{0, 0, 0};
     std::vector<double> origin{-5, -5, -5}, size{10, 10, 10};
     double depthPerParsec = 1.0;
     double memoryBudgetGiB = 0.0;
     std::string out;
+    // The recipe options added (addRecipeOptions) and how each copies its value into a recipe.
+    std::vector<std::pair<CLI::Option*, std::function<void(scene::DustGeneratorRecipe&)>>> fields;
 };
 
 void generate(GenerateOptions& o) {
-    o.recipe.center = vec3(o.center);
-    o.recipe.cloudDirection = vec3(o.cloudDirection);
+    scene::DustGeneratorRecipe recipe = scene::namedRecipe(o.recipe);
+    for (const auto& [option, copy] : o.fields)
+        if (option->count() > 0) copy(recipe);
     const Box box{vec3(o.origin), vec3(o.size)};
     const auto t0 = std::chrono::steady_clock::now();
     Volume v;
-    v.dust = generateNebula(o.recipe, box, o.depthPerParsec, budgetFrom(o.memoryBudgetGiB));
+    v.dust = generateNebula(recipe, box, o.depthPerParsec, budgetFrom(o.memoryBudgetGiB));
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     writeVolume(o.out, v);
     const auto [lo, hi] = std::minmax_element(v.dust.values().begin(), v.dust.values().end());
-    std::printf("%s: density %s voxels of %.4g pc, tau_sct/pc %.4g .. %.4g (generated in %.2f s)\n",
-                o.out.c_str(), v.dust.dims().str().c_str(), v.dust.voxelLength(),
-                static_cast<double>(*lo), static_cast<double>(*hi), seconds);
+    std::printf(
+        "%s: recipe %s, density %s voxels of %.4g pc, tau_sct/pc %.4g .. %.4g (generated "
+        "in %.2f s)\n",
+        o.out.c_str(), o.recipe.c_str(), v.dust.dims().str().c_str(), v.dust.voxelLength(),
+        static_cast<double>(*lo), static_cast<double>(*hi), seconds);
+}
+
+// The recipe's options: --name for the show key name (underscores as dashes), described by the
+// show schema's declaration (timeline/src/schema.cpp), so the two cannot drift apart.
+void addRecipeOptions(CLI::App& gen, GenerateOptions& o) {
+    using R = scene::DustGeneratorRecipe;
+    auto docOf = [](const std::string& key) {
+        const timeline::ParamDecl* d = timeline::findParameter("nebula.dust.generator", key);
+        DD_CHECK_MSG(d, "no show key nebula.dust.generator." + key);
+        std::string doc(d->doc);
+        if (!d->unit.empty()) doc += " (" + std::string(d->unit) + ")";
+        return doc + "; default: the recipe's";
+    };
+    auto flag = [](std::string key) {
+        std::replace(key.begin(), key.end(), '_', '-');
+        return "--" + key;
+    };
+    auto number = [&](const std::string& key, double R::*field) {
+        CLI::Option* opt = gen.add_option(flag(key), o.given.*field, docOf(key));
+        o.fields.emplace_back(opt, [&o, field](R& r) { r.*field = o.given.*field; });
+    };
+    auto vector = [&](const std::string& key, std::vector<double>& value, glm::dvec3 R::*field) {
+        CLI::Option* opt = gen.add_option(flag(key), value, docOf(key))->expected(3);
+        o.fields.emplace_back(opt, [&value, field](R& r) { r.*field = vec3(value); });
+    };
+    {
+        CLI::Option* opt = gen.add_option("--seed", o.given.seed, docOf("seed"));
+        o.fields.emplace_back(opt, [&o](R& r) { r.seed = o.given.seed; });
+    }
+    vector("center", o.center, &R::center);
+    number("bubble_radius", &R::bubbleRadius);
+    number("bubble_density", &R::bubbleDensity);
+    number("shell_thickness", &R::shellThickness);
+    number("falloff_length", &R::falloffLength);
+    vector("cloud_direction", o.cloudDirection, &R::cloudDirection);
+    number("cloud_distance", &R::cloudDistance);
+    number("cloud_edge_width", &R::cloudEdgeWidth);
+    number("cloud_density", &R::cloudDensity);
+    vector("globule_center", o.globuleCenter, &R::globuleCenter);
+    number("globule_radius", &R::globuleRadius);
+    number("globule_density", &R::globuleDensity);
+    number("noise_amplitude", &R::noiseAmplitude);
+    number("noise_frequency", &R::noiseFrequency);
+    {
+        CLI::Option* opt =
+            gen.add_option("--noise-octaves", o.given.noiseOctaves, docOf("noise_octaves"));
+        o.fields.emplace_back(opt, [&o](R& r) { r.noiseOctaves = o.given.noiseOctaves; });
+    }
+    number("noise_persistence", &R::noisePersistence);
+    number("noise_ridge", &R::noiseRidge);
+    number("noise_warp", &R::noiseWarp);
+    number("edge_falloff", &R::edgeFalloff);
 }
 
 // Median wall-clock and process CPU seconds over `repeat` runs. CPU time shows how much of the
@@ -101,7 +163,7 @@ void report(const char* what, const Timing& t, double target) {
 }
 
 scene::DustGeneratorRecipe benchRecipe(int n) {
-    scene::DustGeneratorRecipe r;  // the defaults: bubble, shell, cloud and 4 octaves of noise
+    scene::DustGeneratorRecipe r;  // the `bubble` recipe: shell, cloud, warped ridged turbulence
     r.resolution = n;
     return r;
 }
@@ -167,7 +229,7 @@ void benchVolumes(int repeat, int sceneChild) {
         report((label + ", " + std::to_string(k_benchLevels) + " levels").c_str(),
                median(repeat, [&] { (void)StarIllumination(pyramid, k_benchStar, budget); }), 0.0);
     }
-    report("generate 256^3 (4 octaves of noise)",
+    report("generate 256^3 (the bubble recipe)",
            median(repeat, [&] { (void)generateNebula(benchRecipe(256), k_benchBox, 1.0, budget); }),
            2.0);
     const DustGrid dust = generateNebula(benchRecipe(256), k_benchBox, 1.0, budget);
@@ -181,7 +243,6 @@ void addVolumeCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     auto o = std::make_shared<GenerateOptions>();
     auto* gen = app.add_subcommand(
         "generate", "Generate a reflection nebula (paper 000 section 4.3) and write a volume file");
-    auto& r = o->recipe;
     gen->add_option("--out,-o", o->out,
                     "Output: FILE.vdb, or FILE.json / FILE.raw (raw float32 "
                     "+ JSON sidecar)")
@@ -195,44 +256,19 @@ void addVolumeCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     gen->add_option("--depth-per-pc", o->depthPerParsec,
                     "V-band scattering depth per parsec at the shell's peak (density 1)")
         ->capture_default_str();
-    gen->add_option("--resolution", r.resolution, "Voxels along the box's longest edge")
+    // Checked by the generator's own validation, with its did-you-mean (scene::namedRecipe).
+    gen->add_option("--recipe", o->recipe,
+                    "Named recipe (bubble, filaments, globule, cavity); the options below override "
+                    "its values")
         ->capture_default_str();
-    gen->add_option("--seed", r.seed, "Perlin noise seed")->capture_default_str();
-    gen->add_option("--center", o->center, "Bubble centre, box coordinates in [-1, 1]")
-        ->expected(3)
-        ->capture_default_str();
-    gen->add_option("--bubble-radius", r.bubbleRadius,
-                    "Inner radius of the shell (fraction of the box's half extent)")
-        ->capture_default_str();
-    gen->add_option("--bubble-density", r.bubbleDensity, "Relative density inside the bubble")
-        ->capture_default_str();
-    gen->add_option("--shell-thickness", r.shellThickness,
-                    "Width of the shell's sharp rise (fraction of the half extent)")
-        ->capture_default_str();
-    gen->add_option("--falloff-length", r.falloffLength,
-                    "e-folding length beyond the shell (fraction of the half extent)")
-        ->capture_default_str();
-    gen->add_option("--cloud-direction", o->cloudDirection,
-                    "From the centre toward the dense far side")
-        ->expected(3)
-        ->capture_default_str();
-    gen->add_option("--cloud-distance", r.cloudDistance,
-                    "Centre to the cloud's front (fraction of the half extent)")
-        ->capture_default_str();
-    gen->add_option("--cloud-edge-width", r.cloudEdgeWidth, "Softness of the cloud's front")
-        ->capture_default_str();
-    gen->add_option("--cloud-density", r.cloudDensity, "Relative density of the far-side cloud")
-        ->capture_default_str();
-    gen->add_option("--noise-amplitude", r.noiseAmplitude,
-                    "Relative modulation: density *= max(0, 1 + amplitude * noise)")
-        ->capture_default_str();
-    gen->add_option("--noise-frequency", r.noiseFrequency,
-                    "Noise cycles across the box's longest edge")
-        ->capture_default_str();
-    gen->add_option("--noise-octaves", r.noiseOctaves, "Fractal octaves")->capture_default_str();
-    gen->add_option("--noise-persistence", r.noisePersistence,
-                    "Amplitude ratio between successive octaves")
-        ->capture_default_str();
+    {
+        CLI::Option* opt = gen->add_option("--resolution", o->given.resolution,
+                                           "Voxels along the box's longest edge")
+                               ->capture_default_str();
+        o->fields.emplace_back(
+            opt, [o](scene::DustGeneratorRecipe& r) { r.resolution = o->given.resolution; });
+    }
+    addRecipeOptions(*gen, *o);
     gen->add_option("--memory-budget", o->memoryBudgetGiB,
                     "Refuse volumes larger than this (GiB; default: half the physical memory)");
     // The recipe's ranges are the show files' (timeline/src/schema.cpp), so that `generate`

@@ -753,7 +753,17 @@ private:
         // Key -> line; the keys are the document's own strings, which outlive the parse.
         std::unordered_map<std::string_view, int> seen;
         seen.reserve(n.size());
-        for (auto it = n.begin(); it != n.end() && !stopped; ++it) {
+        // A section's `recipe` (nebula.dust.generator.recipe) sets the defaults of its other
+        // keys, so it is applied first, wherever it stands, and the keys given override it.
+        std::vector<const std::pair<yaml::Node, yaml::Node>*> order;
+        order.reserve(n.size());
+        for (auto it = n.begin(); it != n.end(); ++it) order.push_back(it);
+        if (findParameter(section, "recipe"))
+            std::stable_partition(order.begin(), order.end(), [](const auto* kv) {
+                return kv->first.IsScalar() && kv->first.Scalar() == "recipe";
+            });
+        for (const auto* it : order) {
+            if (stopped) break;
             if (!it->first.IsScalar()) {
                 error(it->first, "keys in " + where + " must be names");
                 continue;

@@ -111,6 +111,38 @@ TEST(Show, SceneStructDefaultsMatchTheDeclarations) {
     EXPECT_EQ(scene::toJson(s), scene::toJson(expected));
 }
 
+// Issue 22: `recipe` sets the generator's defaults and the keys given override it, whichever
+// comes first in the file; resolution is not part of a recipe.
+TEST(Show, GeneratorRecipeThenTheKeysGiven) {
+    const Show show = parseShow(
+        "show: {name: t, duration: 2}\n"
+        "nebula: {dust: {generator: {noise_amplitude: 0.25, resolution: 64, recipe: filaments, "
+        "seed: 9}}}\n");
+    const scene::DustGeneratorRecipe& g = show.evaluateFrame(0).nebula.dust.generator;
+    scene::DustGeneratorRecipe expected = scene::namedRecipe("filaments");
+    EXPECT_NE(expected.noiseAmplitude, 0.25);
+    expected.noiseAmplitude = 0.25;
+    expected.resolution = 64;
+    expected.seed = 9;
+    scene::SceneState a, b;
+    a.nebula.dust.generator = g;
+    b.nebula.dust.generator = expected;
+    EXPECT_EQ(scene::toJson(a), scene::toJson(b));
+    // Each recipe is its own, and `bubble` is the default.
+    for (const std::string& name : scene::recipeNames()) {
+        const Show one = parseShow("show: {name: t, duration: 2}\nnebula: {dust: {generator: "
+                                   "{recipe: " + name + "}}}\n");
+        a.nebula.dust.generator = one.evaluateFrame(0).nebula.dust.generator;
+        b.nebula.dust.generator = scene::namedRecipe(name);
+        EXPECT_EQ(scene::toJson(a), scene::toJson(b)) << name;
+    }
+    b.nebula.dust.generator = scene::namedRecipe("bubble");
+    a.nebula.dust.generator = parseShow("show: {name: t, duration: 2}\n")
+                                  .evaluateFrame(0)
+                                  .nebula.dust.generator;
+    EXPECT_EQ(scene::toJson(a), scene::toJson(b));
+}
+
 TEST(Show, KeysInFramesAreHitExactly) {
     const Show show = parseShow(R"(
 show: {name: t, fps: 24, frame_start: 1, frame_end: 1000000}

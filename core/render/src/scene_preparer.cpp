@@ -61,6 +61,9 @@ std::uint64_t dustKey(const scene::DustSource& d, int levels) {
         h.add(r.bubbleRadius).add(r.bubbleDensity).add(r.shellThickness).add(r.falloffLength);
         h.add(r.cloudDistance).add(r.cloudEdgeWidth).add(r.cloudDensity).add(r.noiseAmplitude);
         h.add(r.noiseFrequency).add(r.noiseOctaves).add(r.noisePersistence);
+        for (int a = 0; a < 3; ++a) h.add(r.globuleCenter[a]);
+        h.add(r.globuleRadius).add(r.globuleDensity).add(r.noiseRidge).add(r.noiseWarp);
+        h.add(r.edgeFalloff);
     }
     return h.value();
 }

@@ -169,10 +169,16 @@ std::string toJson(const SceneState& s) {
         w.value("cloud_distance", g.cloudDistance);
         w.value("cloud_edge_width", g.cloudEdgeWidth);
         w.value("cloud_density", g.cloudDensity);
+        w.value("globule_center", g.globuleCenter);
+        w.value("globule_radius", g.globuleRadius);
+        w.value("globule_density", g.globuleDensity);
         w.value("noise_amplitude", g.noiseAmplitude);
         w.value("noise_frequency", g.noiseFrequency);
         w.value("noise_octaves", g.noiseOctaves);
         w.value("noise_persistence", g.noisePersistence);
+        w.value("noise_ridge", g.noiseRidge);
+        w.value("noise_warp", g.noiseWarp);
+        w.value("edge_falloff", g.edgeFalloff);
         w.endObject();
     } else {
         w.value("file", d.file);

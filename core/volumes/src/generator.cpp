@@ -43,13 +43,27 @@ void validateRecipe(const scene::DustGeneratorRecipe& r) {
     if (!std::isfinite(r.cloudDistance)) badParameter("cloudDistance", "finite", r.cloudDistance);
     if (!(r.cloudEdgeWidth >= 0.0)) badParameter("cloudEdgeWidth", ">= 0", r.cloudEdgeWidth);
     if (!(r.cloudDensity >= 0.0)) badParameter("cloudDensity", ">= 0", r.cloudDensity);
-    if (!(r.noiseAmplitude >= 0.0)) badParameter("noiseAmplitude", ">= 0", r.noiseAmplitude);
+    if (!(r.noiseAmplitude >= 0.0) || !std::isfinite(r.noiseAmplitude))
+        badParameter("noiseAmplitude", ">= 0 and finite", r.noiseAmplitude);
     if (!(r.noiseFrequency >= 0.0) || !std::isfinite(r.noiseFrequency))
         badParameter("noiseFrequency", ">= 0 and finite", r.noiseFrequency);
     if (r.noiseOctaves < 0 || r.noiseOctaves > 16)
         badParameter("noiseOctaves", "in 0..16", r.noiseOctaves);
     if (!(r.noisePersistence >= 0.0) || !std::isfinite(r.noisePersistence))
         badParameter("noisePersistence", ">= 0 and finite", r.noisePersistence);
+    for (int a = 0; a < 3; ++a)
+        if (!std::isfinite(r.globuleCenter[a]))
+            badParameter("globuleCenter", "finite", r.globuleCenter[a]);
+    if (!(r.globuleRadius > 0.0) || !std::isfinite(r.globuleRadius))
+        badParameter("globuleRadius", "> 0 and finite", r.globuleRadius);
+    if (!(r.globuleDensity >= 0.0) || !std::isfinite(r.globuleDensity))
+        badParameter("globuleDensity", ">= 0 and finite", r.globuleDensity);
+    if (!(r.noiseRidge >= 0.0 && r.noiseRidge <= 1.0))
+        badParameter("noiseRidge", "in [0, 1]", r.noiseRidge);
+    if (!(r.noiseWarp >= 0.0) || !std::isfinite(r.noiseWarp))
+        badParameter("noiseWarp", ">= 0 and finite", r.noiseWarp);
+    if (!(r.edgeFalloff >= 0.0 && r.edgeFalloff <= 1.0))
+        badParameter("edgeFalloff", "in [0, 1]", r.edgeFalloff);
 }
 
 GridDims generatorDims(const scene::DustGeneratorRecipe& recipe, const Box& box) {
@@ -62,14 +76,97 @@ GridDims generatorDims(const scene::DustGeneratorRecipe& recipe, const Box& box)
     return {count(box.size.x), count(box.size.y), count(box.size.z)};
 }
 
+namespace {
+
+// Offsets that decorrelate the three components of the warp field from each other and from the
+// density's own noise (any far-apart, non-lattice points do; the noise's period is 256).
+constexpr glm::dvec3 k_warpOffset[3] = {
+    {31.416, 47.853, 12.275}, {-71.3, 19.61, 88.09}, {103.7, -57.21, -33.39}};
+
+// The noise's normalization is measured on a lattice of k_normSamples^3 points at the centres of
+// equal cells of the box (NebulaDensity's constructor).
+constexpr int k_normSamples = 24;
+
+}  // namespace
+
 NebulaDensity::NebulaDensity(const scene::DustGeneratorRecipe& recipe, const Box& box)
     : m_recipe(recipe), m_box(box), m_noise(recipe.seed) {
     validateRecipe(recipe);
     box.validate("generator");
     // The recipe's positions are box coordinates in [-1, 1] per axis (generator_recipe.h).
     m_center = box.center() + recipe.center * 0.5 * box.size;
+    m_globuleCenter = box.center() + recipe.globuleCenter * 0.5 * box.size;
     m_halfExtent = 0.5 * std::max({box.size.x, box.size.y, box.size.z});
     m_cloudDir = glm::normalize(recipe.cloudDirection);
+    // The noise's contrast is documented as the standard deviation of ln(density)
+    // (generator_recipe.h), so the raw fractal is normalized to zero mean and unit RMS over this
+    // box, measured on a lattice of cell centres: whatever the octaves, persistence, ridge and
+    // warp, noiseAmplitude then means the same contrast. The lattice and the voxels sample one
+    // realization of the field, so they differ only by the lattice's sampling error.
+    if (recipe.noiseAmplitude > 0.0 && recipe.noiseOctaves > 0) {
+        const int n = k_normSamples;
+        double sum = 0.0, sum2 = 0.0;
+        for (int k = 0; k < n; ++k)
+            for (int j = 0; j < n; ++j)
+                for (int i = 0; i < n; ++i) {
+                    const glm::dvec3 f{(i + 0.5) / n, (j + 0.5) / n, (k + 0.5) / n};
+                    const double v = rawNoise(noiseCoordinates(box.origin + f * box.size));
+                    sum += v;
+                    sum2 += v * v;
+                }
+        const double count = double(n) * n * n;
+        m_noiseMean = sum / count;
+        const double variance = std::max(0.0, sum2 / count - m_noiseMean * m_noiseMean);
+        // A field without variance (frequency 0) has nothing to normalize: no noise.
+        m_noiseOn = variance > 1e-24;
+        m_noiseInvRms = m_noiseOn ? 1.0 / std::sqrt(variance) : 0.0;
+    }
+}
+
+glm::dvec3 NebulaDensity::noiseCoordinates(const glm::dvec3& world) const {
+    // noiseFrequency cycles across the box's longest edge.
+    return (world - m_box.origin) / (2.0 * m_halfExtent) * m_recipe.noiseFrequency;
+}
+
+double NebulaDensity::rawNoise(const glm::dvec3& q) const {
+    const auto& r = m_recipe;
+    glm::dvec3 p = q;
+    if (r.noiseWarp > 0.0) {
+        // Domain warping (Musgrave's distorted noise, Ebert et al. 2003 ch. 16; I. Quilez,
+        // "Domain warping", 2002): the point moves by a vector field of 2-octave fBm, which
+        // stretches and folds the features into wisps and curls as turbulent shear does.
+        const glm::dvec3 w{m_noise.fractal(q + k_warpOffset[0], 2, 0.5),
+                           m_noise.fractal(q + k_warpOffset[1], 2, 0.5),
+                           m_noise.fractal(q + k_warpOffset[2], 2, 0.5)};
+        p = q + r.noiseWarp * w;
+    }
+    if (r.noiseRidge == 0.0) return m_noise.fractal(p, r.noiseOctaves, r.noisePersistence);
+    const PerlinNoise::Octaves o = m_noise.fractalAndRidged(p, r.noiseOctaves, r.noisePersistence);
+    return (1.0 - r.noiseRidge) * o.fbm + r.noiseRidge * o.ridged;
+}
+
+double NebulaDensity::lognormal(double raw) const {
+    // ln(density / smooth) = amp * n - amp^2 / 2 with n of zero mean and unit RMS: the density of
+    // isothermal supersonic turbulence is lognormal with the mean of ln(rho/rho0) at -sigma^2/2
+    // (Vazquez-Semadeni 1994, ApJ 423, 681; Padoan, Nordlund & Jones 1997, MNRAS 288, 145),
+    // which keeps the mean density, and so the dust's mass, at the smooth profile's for Gaussian n.
+    const double a = m_recipe.noiseAmplitude;
+    const double n = (raw - m_noiseMean) * m_noiseInvRms;
+    return std::exp(a * n - 0.5 * a * a);
+}
+
+double NebulaDensity::edge(const glm::dvec3& world) const {
+    const double w = m_recipe.edgeFalloff * m_halfExtent;
+    if (w == 0.0) return 1.0;
+    // A C2 ramp (the quintic smoothstep) from 0 on each face to 1 at edgeFalloff inside it, per
+    // axis, so that the dust ends without a visible straight edge (issue 22).
+    double e = 1.0;
+    for (int a = 0; a < 3; ++a) {
+        const double inside =
+            std::min(world[a] - m_box.origin[a], m_box.origin[a] + m_box.size[a] - world[a]);
+        e *= smoothRise(inside / w);
+    }
+    return e;
 }
 
 double NebulaDensity::smooth(const glm::dvec3& world) const {
@@ -92,38 +189,44 @@ double NebulaDensity::smooth(const glm::dvec3& world) const {
     const double cloud = r.cloudEdgeWidth > 0.0
                              ? smoothRise((along - r.cloudDistance) / r.cloudEdgeWidth + 0.5)
                              : (along >= r.cloudDistance ? 1.0 : 0.0);
-    return (1.0 - cloud) * nebula + cloud * r.cloudDensity;
+    double density = (1.0 - cloud) * nebula + cloud * r.cloudDensity;
+    if (r.globuleDensity > 0.0) {
+        // A globule: a flat dense core with a steep edge, as Bok globules' Bonnor-Ebert profiles
+        // (Alves, Lada & Lada 2001, Nature 409, 159: B68), here 1 - smoothstep, C2 and 0 beyond
+        // globuleRadius; the noise roughens its edge.
+        const double rg = glm::length(world - m_globuleCenter) / m_halfExtent / r.globuleRadius;
+        density += r.globuleDensity * (1.0 - smoothRise(rg));
+    }
+    return edge(world) * density;
 }
 
 double NebulaDensity::operator()(const glm::dvec3& world) const {
     const double base = smooth(world);
-    const auto& r = m_recipe;
-    if (r.noiseAmplitude == 0.0 || r.noiseOctaves == 0) return base;
-    // Section 4.3: 3D Perlin noise modulates the scattering depth, density *= max(0, 1 + amp *
-    // noise) (generator_recipe.h); noiseFrequency cycles across the box's longest edge.
-    const glm::dvec3 q = (world - m_box.origin) / (2.0 * m_halfExtent) * r.noiseFrequency;
-    const double n = m_noise.fractal(q, r.noiseOctaves, r.noisePersistence);
-    return base * std::max(0.0, 1.0 + r.noiseAmplitude * n);
+    if (!m_noiseOn) return base;
+    return base * lognormal(rawNoise(noiseCoordinates(world)));
 }
 
 void NebulaDensity::row(const glm::dvec3* world, int count, double* out) const {
     const auto& r = m_recipe;
-    if (r.noiseAmplitude == 0.0 || r.noiseOctaves == 0 || count == 0) {
+    if (!m_noiseOn || count == 0) {
         for (int i = 0; i < count; ++i) out[i] = smooth(world[i]);
+        return;
+    }
+    if (r.noiseWarp > 0.0 || r.noiseRidge > 0.0) {  // no shared lattice cells to reuse
+        for (int i = 0; i < count; ++i) out[i] = (*this)(world[i]);
         return;
     }
     // As operator(), the noise coordinates q computed per point the same way.
     std::vector<double> xs(static_cast<std::size_t>(count));
     glm::dvec3 q0{};
     for (int i = 0; i < count; ++i) {
-        const glm::dvec3 q = (world[i] - m_box.origin) / (2.0 * m_halfExtent) * r.noiseFrequency;
+        const glm::dvec3 q = noiseCoordinates(world[i]);
         DD_DCHECK(i == 0 || (q.y == q0.y && q.z == q0.z));
         if (i == 0) q0 = q;
         xs[static_cast<std::size_t>(i)] = q.x;
     }
     m_noise.fractalRow(xs.data(), count, q0.y, q0.z, r.noiseOctaves, r.noisePersistence, out);
-    for (int i = 0; i < count; ++i)
-        out[i] = smooth(world[i]) * std::max(0.0, 1.0 + r.noiseAmplitude * out[i]);
+    for (int i = 0; i < count; ++i) out[i] = smooth(world[i]) * lognormal(out[i]);
 }
 
 DustGrid generateNebula(const scene::DustGeneratorRecipe& recipe, const Box& box,

@@ -1,5 +1,6 @@
 #include "dustdome/volumes/perlin.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace dustdome::volumes {
@@ -118,6 +119,29 @@ double PerlinNoise::fractal(const glm::dvec3& p, int octaves, double persistence
         frequency *= 2.0;
     }
     return norm > 0.0 ? sum / norm : 0.0;
+}
+
+PerlinNoise::Octaves PerlinNoise::fractalAndRidged(const glm::dvec3& p, int octaves,
+                                                   double persistence) const {
+    Octaves sum;
+    double amplitude = 1.0, norm = 0.0, frequency = 1.0, weight = 1.0;
+    for (int o = 0; o < octaves; ++o) {
+        const double n = noise(p * frequency);
+        sum.fbm += amplitude * n;
+        // Musgrave's RidgedMultifractal (perlin.h): signal = (offset - |n|)^2 * weight.
+        double signal = 1.0 - std::abs(n);
+        signal *= signal * weight;
+        sum.ridged += amplitude * signal;
+        weight = std::clamp(2.0 * signal, 0.0, 1.0);
+        norm += amplitude;
+        amplitude *= persistence;
+        frequency *= 2.0;
+    }
+    if (norm > 0.0) {
+        sum.fbm /= norm;
+        sum.ridged /= norm;
+    }
+    return sum;
 }
 
 }  // namespace dustdome::volumes

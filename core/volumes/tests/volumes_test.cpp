@@ -11,8 +11,11 @@
 
 #include <gtest/gtest.h>
 
+#include <tbb/task_arena.h>
+
 #include <glm/geometric.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -154,6 +157,7 @@ scene::DustGeneratorRecipe smoothRecipe() {
     scene::DustGeneratorRecipe r;
     r.noiseAmplitude = 0.0;
     r.cloudEdgeWidth = 0.1;
+    r.edgeFalloff = 0.0;  // the profile alone (FadesToZeroAtTheBoxFaces tests the fade)
     return r;
 }
 
@@ -177,25 +181,169 @@ TEST(Generator, ProfileFollowsTheRecipe) {
     EXPECT_NEAR(f({0, 0, -front}), 0.5 * (nebulaAtFront + r.cloudDensity), 1e-12);
 }
 
-TEST(Generator, NoiseModulatesWithinItsAmplitude) {
-    scene::DustGeneratorRecipe r;
-    r.noiseAmplitude = 0.5;
-    const Box box{{0, 0, 0}, {3, 3, 3}};
-    const NebulaDensity f(r, box);
-    std::mt19937 rng(1);
-    std::uniform_real_distribution<double> u(0.0, 3.0);
-    double lo = 10, hi = 0;
-    for (int s = 0; s < 5000; ++s) {
-        const glm::dvec3 p(u(rng), u(rng), u(rng));
-        const double ratio = f(p) / f.smooth(p);
-        lo = std::min(lo, ratio);
-        hi = std::max(hi, ratio);
+// Issue 22: noise_amplitude is the standard deviation of ln(density / smooth profile), whatever the
+// octaves, ridge and warp (generator_recipe.h). The normalization is measured on a 24^3 lattice
+// (generator.cpp, k_normSamples); the voxels sample the same realization of the field, so the
+// lattice's and the voxels' estimates differ only by sampling error. For N independent samples the
+// standard error of a standard deviation is sigma * sqrt((kappa - 1) / (4N)) (kappa the kurtosis)
+// and of a mean sigma / sqrt(N); the two estimates' difference has the sum of both variances.
+// Neighbouring samples are correlated, which makes the two estimates of one realization closer,
+// not further apart, so 4 of these standard errors bound the difference.
+TEST(Generator, LogDensityRmsIsTheNoiseAmplitude) {
+    struct Case {
+        const char* name;
+        scene::DustGeneratorRecipe r;
+        Box box;
+    };
+    std::vector<Case> cases;
+    for (const std::string& name : scene::recipeNames())
+        cases.push_back({name.c_str(), scene::namedRecipe(name), Box{{-5, -5, -5}, {10, 10, 10}}});
+    scene::DustGeneratorRecipe fbm;  // plain fBm: the row-at-a-time path
+    fbm.noiseRidge = 0.0;
+    fbm.noiseWarp = 0.0;
+    fbm.noiseAmplitude = 0.5;
+    fbm.seed = 4;
+    cases.push_back({"fbm", fbm, Box{{0, 1, 2}, {3, 2, 3}}});
+    scene::DustGeneratorRecipe strong = scene::namedRecipe("filaments");
+    strong.noiseAmplitude = 2.5;
+    strong.seed = 77;
+    strong.noiseFrequency = 6.0;
+    cases.push_back({"strong", strong, Box{{-1, -1, -1}, {2, 2, 2}}});
+    for (Case& c : cases) {
+        c.r.resolution = 48;
+        const double depth = 0.7;
+        const DustGrid g = generateNebula(c.r, c.box, depth, k_budget);
+        const NebulaDensity f(c.r, c.box);
+        std::vector<double> logs;
+        const GridDims n = g.dims();
+        for (int k = 0; k < n.nz; ++k)
+            for (int j = 0; j < n.ny; ++j)
+                for (int i = 0; i < n.nx; ++i)
+                    logs.push_back(std::log(double(g.at(i, j, k)) /
+                                            (depth * f.smooth(g.voxelCenter(i, j, k)))));
+        double mean = 0.0;
+        for (double v : logs) mean += v;
+        mean /= double(logs.size());
+        double m2 = 0.0, m4 = 0.0;
+        for (double v : logs) {
+            m2 += (v - mean) * (v - mean);
+            m4 += std::pow(v - mean, 4);
+        }
+        m2 /= double(logs.size());
+        m4 /= double(logs.size());
+        const double sd = std::sqrt(m2), kurtosis = m4 / (m2 * m2);
+        const double inv = 1.0 / (24.0 * 24.0 * 24.0) + 1.0 / double(logs.size());
+        const double a = c.r.noiseAmplitude;
+        const double sdTolerance = 4.0 * a * std::sqrt((kurtosis - 1.0) / 4.0 * inv);
+        const double meanTolerance = 4.0 * a * std::sqrt(inv);
+        EXPECT_NEAR(sd, a, sdTolerance) << c.name << " kurtosis " << kurtosis;
+        // The -amp^2/2 shift of the lognormal (Padoan, Nordlund & Jones 1997).
+        EXPECT_NEAR(mean, -0.5 * a * a, meanTolerance) << c.name;
     }
-    // fractal() stays in about [-1, 1], so the factor max(0, 1 + 0.5 n) stays in [0.45, 1.55].
-    EXPECT_GE(lo, 0.45);
-    EXPECT_LE(hi, 1.55);
-    EXPECT_LT(lo, 0.9);  // and the noise does modulate
-    EXPECT_GT(hi, 1.1);
+}
+
+// Interior voxels: those deeper than edgeFalloff inside every face, where the fade is 1.
+std::vector<double> interiorDensities(const DustGrid& g, const NebulaDensity& f) {
+    std::vector<double> v;
+    const GridDims n = g.dims();
+    for (int k = 0; k < n.nz; ++k)
+        for (int j = 0; j < n.ny; ++j)
+            for (int i = 0; i < n.nx; ++i)
+                if (f.edge(g.voxelCenter(i, j, k)) == 1.0) v.push_back(double(g.at(i, j, k)));
+    return v;
+}
+
+double percentile(std::vector<double> v, double p) {
+    const auto at = v.begin() + std::ptrdiff_t(p * double(v.size() - 1));
+    std::nth_element(v.begin(), at, v.end());
+    return *at;
+}
+
+// Issue 22: the structured recipes span at least two decades of density between their 5th and
+// 95th percentiles, measured inside the edge fade (which would add small values of its own).
+TEST(Generator, RecipesSpanTwoDecades) {
+    const Box box{{-5, -5, -5}, {10, 10, 10}};
+    for (const std::string& name : scene::recipeNames()) {
+        scene::DustGeneratorRecipe r = scene::namedRecipe(name);
+        r.resolution = 64;
+        const DustGrid g = generateNebula(r, box, 1.0, k_budget);
+        const std::vector<double> v = interiorDensities(g, NebulaDensity(r, box));
+        ASSERT_GT(v.size(), g.values().size() / 3) << name;
+        const double p5 = percentile(v, 0.05), p95 = percentile(v, 0.95);
+        EXPECT_GE(std::log10(p95 / p5), 2.0) << name << ": 5th " << p5 << ", 95th " << p95;
+    }
+}
+
+// Issue 22: no straight edge shows. The fade is the quintic smoothstep from 0 on each face to 1 at
+// edgeFalloff inside it (C2; its second derivative is at most 10/sqrt(3) / w^2), and no voxel on
+// the box's faces holds more than 1% of the grid's peak.
+TEST(Generator, FadesToZeroAtTheBoxFaces) {
+    for (const Box& box : {Box{{-5, -5, -5}, {10, 10, 10}}, Box{{0, 0, 0}, {4, 2, 3}}}) {
+        for (const std::string& name : scene::recipeNames()) {
+            scene::DustGeneratorRecipe r = scene::namedRecipe(name);
+            r.resolution = 64;
+            const DustGrid g = generateNebula(r, box, 1.0, k_budget);
+            const GridDims n = g.dims();
+            double peak = 0.0, face = 0.0;
+            for (int k = 0; k < n.nz; ++k)
+                for (int j = 0; j < n.ny; ++j)
+                    for (int i = 0; i < n.nx; ++i) {
+                        const double v = g.at(i, j, k);
+                        peak = std::max(peak, v);
+                        if (i == 0 || j == 0 || k == 0 || i == n.nx - 1 || j == n.ny - 1 ||
+                            k == n.nz - 1)
+                            face = std::max(face, v);
+                    }
+            EXPECT_LE(face, 0.01 * peak) << name << " in " << box.size.x << " x " << box.size.y;
+            // The ramp along a line into the box from its -x face, away from the other faces.
+            const NebulaDensity f(r, box);
+            const double half = 0.5 * std::max({box.size.x, box.size.y, box.size.z});
+            const double w = r.edgeFalloff * half, h = w / 200.0;
+            const glm::dvec3 start = box.center() - glm::dvec3(0.5 * box.size.x, 0.0, 0.0);
+            EXPECT_EQ(f.edge(start), 0.0) << name;
+            double last = 0.0;
+            for (int s = 1; s <= 220; ++s) {
+                const glm::dvec3 x = start + glm::dvec3(s * h, 0, 0);
+                const double e = f.edge(x);
+                EXPECT_GE(e, last) << name << " step " << s;
+                const double curvature =
+                    (f.edge(x + glm::dvec3(h, 0, 0)) - 2.0 * e + f.edge(x - glm::dvec3(h, 0, 0))) /
+                    (h * h);
+                EXPECT_LE(std::abs(curvature), 10.0 / std::sqrt(3.0) / (w * w) * 1.001)
+                    << name << " step " << s;
+                last = e;
+            }
+            EXPECT_EQ(last, 1.0) << name;
+        }
+    }
+}
+
+// Issue 22: each recipe generates deterministically from its seed, whatever the thread count.
+TEST(Generator, RecipesAreDeterministicForTheirSeed) {
+    const Box box{{0, 0, 0}, {2, 1, 2}};
+    auto hash = [&](scene::DustGeneratorRecipe r, std::uint32_t seed) {
+        r.resolution = 32;
+        r.seed = seed;
+        const DustGrid g = generateNebula(r, box, 1.5, k_budget);
+        return StableHash().bytes(g.values().data(), g.bytes()).value();
+    };
+    for (const std::string& name : scene::recipeNames()) {
+        const scene::DustGeneratorRecipe r = scene::namedRecipe(name);
+        const std::uint64_t h = hash(r, r.seed);
+        EXPECT_EQ(hash(r, r.seed), h) << name;
+        std::uint64_t serial = 0;
+        tbb::task_arena(1).execute([&] { serial = hash(r, r.seed); });
+        EXPECT_EQ(serial, h) << name;
+        EXPECT_NE(hash(r, r.seed + 1), h) << name;
+    }
+}
+
+TEST(Generator, UnknownRecipeSuggestsAName) {
+    EXPECT_EQ(errorOf([] { (void)scene::namedRecipe("filament"); }),
+              "unknown generator recipe 'filament' (did you mean 'filaments'?); known: bubble, "
+              "filaments, globule, cavity");
+    EXPECT_EQ(errorOf([] { (void)scene::namedRecipe("nebula"); }),
+              "unknown generator recipe 'nebula'; known: bubble, filaments, globule, cavity");
 }
 
 TEST(Generator, DeterministicForASeed) {
@@ -268,6 +416,11 @@ double interpolationBound(const NebulaDensity& f, double scale, const glm::dvec3
 TEST(Generator, ResolutionIndependent) {
     scene::DustGeneratorRecipe r;
     r.noiseOctaves = 2;  // the finest octave must be resolved at 64^3 (8 cycles, 8 voxels each)
+    // Ridged noise has a crease on the noise's zero set (|n|), which no grid resolves (its sheets
+    // are thinner at every resolution), and the domain warp compresses features locally beyond
+    // the finest octave's frequency: this test of interpolation error is of unwarped fBm.
+    r.noiseRidge = 0.0;
+    r.noiseWarp = 0.0;
     r.noiseFrequency = 4.0;
     const Box box{{-3, -3, -3}, {6, 6, 6}};
     const double tauPerPc = 0.8;

@@ -27,6 +27,18 @@ public:
     void fractalRow(const double* xs, int count, double y, double z, int octaves,
                     double persistence, double* out) const;
 
+    // fractal() (`fbm`) and a ridged multifractal (`ridged`) from the same octaves' noise values.
+    // The ridged sum is Musgrave's RidgedMultifractal (Ebert et al., "Texturing and Modeling: A
+    // Procedural Approach", 3rd ed. 2003, ch. 16) with offset 1 and gain 2: octave o adds
+    // persistence^o * w_o * (1 - |noise|)^2, the weight w_o = clamp(2 * previous signal, 0, 1)
+    // putting fine detail on the ridges only. Each octave's signal peaks on the noise's zero set,
+    // a surface: sheets, seen edge-on as filaments. Divided by the sum of the amplitudes, it
+    // lies in [0, 1].
+    struct Octaves {
+        double fbm = 0.0, ridged = 0.0;
+    };
+    Octaves fractalAndRidged(const glm::dvec3& p, int octaves, double persistence) const;
+
 private:
     std::array<std::uint8_t, 512> m_perm{};  // the permutation, repeated to avoid wrapping
 };
