@@ -12,23 +12,23 @@ namespace {
 // The named recipes (docs/volumes.md, "Recipes", shows each one's still). Lengths are fractions of
 // the box's half-extent, as in DustGeneratorRecipe.
 DustGeneratorRecipe filaments() {
-    // A filamentary cloud (the Merope nebula, IC 2118): no bubble, a broad cloud whose density
+    // A filamentary cloud (the Merope nebula, IC 2118): a small bubble, a broad cloud whose density
     // is carried by ridged, strongly warped turbulence, so that it breaks into sheets seen edge-on
     // as filaments, wisps between them, and dark lanes.
     DustGeneratorRecipe r;
-    r.bubbleRadius = 0.05;
-    r.bubbleDensity = 1.0;
-    r.shellThickness = 0.1;
+    r.bubbleRadius = 0.12;  // the star's wind has cleared a little space around it
+    r.bubbleDensity = 0.05;
+    r.shellThickness = 0.15;
     r.falloffLength = 0.9;
     r.cloudDistance = 0.55;
     r.cloudEdgeWidth = 0.3;
     r.cloudDensity = 1.0;
-    r.noiseAmplitude = 1.5;
-    r.noiseFrequency = 2.5;
+    r.noiseAmplitude = 2.0;
+    r.noiseFrequency = 2.0;
     r.noiseOctaves = 6;
     r.noisePersistence = 0.6;
     r.noiseRidge = 1.0;
-    r.noiseWarp = 0.6;
+    r.noiseWarp = 0.8;
     r.edgeFalloff = 0.2;  // the cloud fills its box: a wider fade keeps its faces dark
     return r;
 }
@@ -47,11 +47,12 @@ DustGeneratorRecipe globule() {
     r.cloudEdgeWidth = 0.15;
     r.cloudDensity = 2.5;
     r.globuleCenter = {0.04, -0.02, 0.3};
-    r.globuleRadius = 0.12;
-    r.globuleDensity = 30.0;
-    r.noiseAmplitude = 1.0;
+    r.globuleRadius = 0.15;
+    r.globuleDensity = 10.0;
+    r.noiseAmplitude = 1.3;
+    r.noiseFrequency = 3.0;
     r.noiseRidge = 0.3;
-    r.noiseWarp = 0.4;
+    r.noiseWarp = 0.6;
     return r;
 }
 
@@ -68,8 +69,8 @@ DustGeneratorRecipe cavity() {
     r.cloudDistance = 0.55;
     r.cloudEdgeWidth = 0.2;
     r.cloudDensity = 2.0;
-    r.noiseAmplitude = 1.2;
-    r.noiseFrequency = 3.0;
+    r.noiseAmplitude = 1.5;
+    r.noiseFrequency = 2.5;
     r.noiseOctaves = 6;
     r.noiseRidge = 0.6;
     r.noiseWarp = 0.5;

@@ -123,6 +123,17 @@ DustGrid nebula(int resolution) {
     scene::DustGeneratorRecipe r;
     r.resolution = resolution;
     r.noiseOctaves = 2;
+    // The sweep's convergence rate is measured on grids of 24^3 and 48^3, so the dust must be
+    // resolved there: unwarped fBm of modest contrast (the ridged sheets and the warp of the
+    // default recipe, issue 22, are a voxel thin at these sizes, and so is its fade at the box's
+    // faces, 0.3 pc here). The contrast is the one the generator gave before issue 22 at its
+    // default (density *= 1 + 0.6 * fractal, the fractal's RMS about 0.2: ln density's standard
+    // deviation about 0.12); at 0.6 the sweep's mean error at 48^3 is 3.9% of the mean depth.
+    r.edgeFalloff = 0.0;
+    r.noiseAmplitude = 0.12;
+    r.noiseFrequency = 4.0;
+    r.noiseRidge = 0.0;
+    r.noiseWarp = 0.0;
     r.center = {0.1, -0.05, 0.1};
     return generateNebula(r, Box{{-2, -2, -2}, {4, 4, 4}}, 1.0, k_budget);
 }

@@ -276,12 +276,15 @@ TEST(Generator, RecipesSpanTwoDecades) {
 
 // Issue 22: no straight edge shows. The fade is the quintic smoothstep from 0 on each face to 1 at
 // edgeFalloff inside it (C2; its second derivative is at most 10/sqrt(3) / w^2), and no voxel on
-// the box's faces holds more than 1% of the grid's peak.
+// the box's faces holds more than 1% of the grid's peak at the default resolution, 128 (the face
+// voxels' centres are half a voxel inside, where the fade is smoothstep(0.5 / 9.6) = 1.3e-3 with
+// the default edge_falloff 0.15; at 64^3 it would be 9.5e-3, and dense dust at a face is close
+// to the peak).
 TEST(Generator, FadesToZeroAtTheBoxFaces) {
     for (const Box& box : {Box{{-5, -5, -5}, {10, 10, 10}}, Box{{0, 0, 0}, {4, 2, 3}}}) {
         for (const std::string& name : scene::recipeNames()) {
             scene::DustGeneratorRecipe r = scene::namedRecipe(name);
-            r.resolution = 64;
+            r.resolution = 128;
             const DustGrid g = generateNebula(r, box, 1.0, k_budget);
             const GridDims n = g.dims();
             double peak = 0.0, face = 0.0;
@@ -421,6 +424,9 @@ TEST(Generator, ResolutionIndependent) {
     // the finest octave's frequency: this test of interpolation error is of unwarped fBm.
     r.noiseRidge = 0.0;
     r.noiseWarp = 0.0;
+    // And a contrast whose curvature 64^3 resolves: exp(a n) has second derivative
+    // a^2 n'^2 + a n'' times itself, so the bound grows as a^2 (measured under 10% at a = 0.9).
+    r.noiseAmplitude = 0.9;
     r.noiseFrequency = 4.0;
     const Box box{{-3, -3, -3}, {6, 6, 6}};
     const double tauPerPc = 0.8;

@@ -41,12 +41,12 @@ struct DustGeneratorRecipe {
     glm::dvec3 globuleCenter{0.0, 0.0, 0.3};  // the dense globule's centre, box coordinates
     double globuleRadius = 0.12;      // its radius: density falls to 0 there
     double globuleDensity = 0.0;      // its central relative density (0: no globule)
-    double noiseAmplitude = 0.9;      // standard deviation of ln(density) due to the noise
-    double noiseFrequency = 4.0;      // noise cycles across the box's longest edge
+    double noiseAmplitude = 1.4;      // standard deviation of ln(density) due to the noise
+    double noiseFrequency = 2.5;      // noise cycles across the box's longest edge
     int noiseOctaves = 5;             // fractal octaves
     double noisePersistence = 0.55;   // amplitude ratio between successive octaves
-    double noiseRidge = 0.4;          // 0: fBm (clumps), 1: ridged noise (sheets and filaments)
-    double noiseWarp = 0.35;          // domain warp: displacement in base-noise cycles
+    double noiseRidge = 0.5;          // 0: fBm (clumps), 1: ridged noise (sheets and filaments)
+    double noiseWarp = 0.6;           // domain warp: displacement in base-noise cycles
     double edgeFalloff = 0.15;        // width of the soft ramp to 0 at the box's faces (0: none)
 };
 
