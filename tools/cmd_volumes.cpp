@@ -229,6 +229,13 @@ void benchVolumes(int repeat, int sceneChild) {
         report((label + ", " + std::to_string(k_benchLevels) + " levels").c_str(),
                median(repeat, [&] { (void)StarIllumination(pyramid, k_benchStar, budget); }), 0.0);
     }
+    // Issue 22: 128^3, the show files' default resolution, within 2 s on 2 cores for every recipe.
+    for (const std::string& name : scene::recipeNames()) {
+        scene::DustGeneratorRecipe r = scene::namedRecipe(name);
+        r.resolution = 128;
+        report(("generate 128^3, recipe " + name).c_str(),
+               median(repeat, [&] { (void)generateNebula(r, k_benchBox, 1.0, budget); }), 2.0);
+    }
     report("generate 256^3 (the bubble recipe)",
            median(repeat, [&] { (void)generateNebula(benchRecipe(256), k_benchBox, 1.0, budget); }),
            2.0);

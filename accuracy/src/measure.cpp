@@ -69,7 +69,16 @@ std::unique_ptr<AccuracyScene> makeAccuracyScene(const AccuracySceneSpec& spec,
     scene::DustGeneratorRecipe recipe;
     recipe.resolution = gridResolution;
     recipe.seed = 3;
-    recipe.noiseAmplitude = spec.clumpy ? 0.9 : 0.0;
+    // The field the baseline (accuracy/baseline/) was measured on, from before issue 22: 4 octaves
+    // of unwarped fBm, no fade at the box's faces, and the contrast of the former
+    // density *= 1 + 0.9 * fractal (the 4-octave fractal's RMS is 0.168, so ln density's standard
+    // deviation is 0.9 * 0.168 = 0.15; to first order in it the same realization).
+    recipe.edgeFalloff = 0.0;
+    recipe.noiseRidge = 0.0;
+    recipe.noiseWarp = 0.0;
+    recipe.noiseOctaves = 4;
+    recipe.noisePersistence = 0.5;
+    recipe.noiseAmplitude = spec.clumpy ? 0.15 : 0.0;
     recipe.noiseFrequency = 5.0;
     volumes::DustGrid grid = volumes::generateNebula(recipe, box, 1.0, budget);
     constexpr double albedo = 0.6;

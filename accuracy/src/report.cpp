@@ -515,13 +515,13 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
     md << slabs << "\n";
 
     md << "## Scenes and method\n\n"
-       << "Generated nebulae (paper 000 section 4.3, `volumes::generateNebula`, the default "
-          "recipe) in a 2 pc box, "
+       << "Generated nebulae (paper 000 section 4.3, `volumes::generateNebula`, the bubble "
+          "recipe's profile) in a 2 pc box, "
        << sizes.gridResolution
        << "³ voxels, 4 pyramid levels, one star (Φ = (0.8, 1, 1.3)) at the bubble's centre, albedo "
           "0.6, HG g = 0.6, R_V = 3.1. τ across: the mean V-band extinction optical depth "
           "along the box's edge (mean σ_sct/a · 2 pc): 0.1, 1, 10. Smooth: no noise; clumpy: "
-          "Perlin amplitude 0.9, 5 cycles per box. Outside: perspective 42° from 3.6 pc; "
+          "4 octaves of Perlin fBm, ln density's standard deviation 0.15, 5 cycles per box, no fade at the faces. Outside: perspective 42° from 3.6 pc; "
           "inside: the −z cube face from inside the bubble, 0.2 pc from the star. Images "
        << sizes.imageSize << "² pixels; reference " << sizes.samplesPerPixel
        << " paths per pixel and channel (" << fmt("%.0f", run.referenceSeconds)

@@ -130,16 +130,18 @@ glm::dvec3 NebulaDensity::noiseCoordinates(const glm::dvec3& world) const {
 
 double NebulaDensity::rawNoise(const glm::dvec3& q) const {
     const auto& r = m_recipe;
-    glm::dvec3 p = q;
-    if (r.noiseWarp > 0.0) {
-        // Domain warping (Musgrave's distorted noise, Ebert et al. 2003 ch. 16; I. Quilez,
-        // "Domain warping", 2002): the point moves by a vector field of 2-octave fBm, which
-        // stretches and folds the features into wisps and curls as turbulent shear does.
-        const glm::dvec3 w{m_noise.fractal(q + k_warpOffset[0], 2, 0.5),
-                           m_noise.fractal(q + k_warpOffset[1], 2, 0.5),
-                           m_noise.fractal(q + k_warpOffset[2], 2, 0.5)};
-        p = q + r.noiseWarp * w;
-    }
+    glm::dvec3 w{0.0};
+    if (r.noiseWarp > 0.0)
+        for (int a = 0; a < 3; ++a) w[a] = m_noise.fractal(q + k_warpOffset[a], 2, 0.5);
+    return warpedNoise(q, w);
+}
+
+double NebulaDensity::warpedNoise(const glm::dvec3& q, const glm::dvec3& w) const {
+    const auto& r = m_recipe;
+    // Domain warping (Musgrave's distorted noise, Ebert et al. 2003 ch. 16; I. Quilez, "Domain
+    // warping", 2002): the point moves by w, a vector field of 2-octave fBm read at q plus
+    // k_warpOffset, which stretches and folds the features into wisps and curls as shear does.
+    const glm::dvec3 p = r.noiseWarp > 0.0 ? q + r.noiseWarp * w : q;
     if (r.noiseRidge == 0.0) return m_noise.fractal(p, r.noiseOctaves, r.noisePersistence);
     const PerlinNoise::Octaves o = m_noise.fractalAndRidged(p, r.noiseOctaves, r.noisePersistence);
     return (1.0 - r.noiseRidge) * o.fbm + r.noiseRidge * o.ridged;
@@ -212,10 +214,6 @@ void NebulaDensity::row(const glm::dvec3* world, int count, double* out) const {
         for (int i = 0; i < count; ++i) out[i] = smooth(world[i]);
         return;
     }
-    if (r.noiseWarp > 0.0 || r.noiseRidge > 0.0) {  // no shared lattice cells to reuse
-        for (int i = 0; i < count; ++i) out[i] = (*this)(world[i]);
-        return;
-    }
     // As operator(), the noise coordinates q computed per point the same way.
     std::vector<double> xs(static_cast<std::size_t>(count));
     glm::dvec3 q0{};
@@ -225,8 +223,31 @@ void NebulaDensity::row(const glm::dvec3* world, int count, double* out) const {
         if (i == 0) q0 = q;
         xs[static_cast<std::size_t>(i)] = q.x;
     }
-    m_noise.fractalRow(xs.data(), count, q0.y, q0.z, r.noiseOctaves, r.noisePersistence, out);
-    for (int i = 0; i < count; ++i) out[i] = smooth(world[i]) * lognormal(out[i]);
+    if (r.noiseWarp == 0.0 && r.noiseRidge == 0.0) {
+        m_noise.fractalRow(xs.data(), count, q0.y, q0.z, r.noiseOctaves, r.noisePersistence, out);
+        for (int i = 0; i < count; ++i) out[i] = smooth(world[i]) * lognormal(out[i]);
+        return;
+    }
+    // The warp field is read at the unwarped points, a row, so it shares the lattice cells'
+    // hashes (fractalRow, bit for bit fractal()); the warped points are not a row.
+    std::vector<double> w[3];
+    if (r.noiseWarp > 0.0) {
+        std::vector<double> shifted(xs.size());
+        for (int a = 0; a < 3; ++a) {
+            const glm::dvec3& off = k_warpOffset[a];
+            for (std::size_t i = 0; i < xs.size(); ++i) shifted[i] = xs[i] + off.x;
+            w[a].resize(xs.size());
+            m_noise.fractalRow(shifted.data(), count, q0.y + off.y, q0.z + off.z, 2, 0.5,
+                               w[a].data());
+        }
+    }
+    for (int i = 0; i < count; ++i) {
+        const std::size_t k = static_cast<std::size_t>(i);
+        const glm::dvec3 q{xs[k], q0.y, q0.z};
+        const glm::dvec3 wi =
+            r.noiseWarp > 0.0 ? glm::dvec3{w[0][k], w[1][k], w[2][k]} : glm::dvec3{0.0};
+        out[i] = smooth(world[i]) * lognormal(warpedNoise(q, wi));
+    }
 }
 
 DustGrid generateNebula(const scene::DustGeneratorRecipe& recipe, const Box& box,

@@ -341,6 +341,27 @@ TEST(Generator, RecipesAreDeterministicForTheirSeed) {
     }
 }
 
+// A row of voxels evaluated together (sharing the lattice cells' hashes) is operator() bit for
+// bit, for every recipe (warped, ridged) and for plain fBm.
+TEST(Generator, RowIsBitIdenticalToPointEvaluation) {
+    const Box box{{-1, 0, 2}, {3, 2, 2}};
+    std::vector<scene::DustGeneratorRecipe> recipes;
+    for (const std::string& name : scene::recipeNames())
+        recipes.push_back(scene::namedRecipe(name));
+    recipes.push_back(recipes[0]);
+    recipes.back().noiseWarp = 0.0;
+    recipes.back().noiseRidge = 0.0;
+    for (const scene::DustGeneratorRecipe& r : recipes) {
+        const NebulaDensity f(r, box);
+        std::vector<glm::dvec3> points;
+        for (int i = 0; i < 97; ++i) points.emplace_back(-1.0 + 3.0 * (i + 0.5) / 97, 0.73, 2.91);
+        std::vector<double> row(points.size());
+        f.row(points.data(), int(points.size()), row.data());
+        for (std::size_t i = 0; i < points.size(); ++i)
+            ASSERT_EQ(row[i], f(points[i])) << "point " << i << " ridge " << r.noiseRidge;
+    }
+}
+
 TEST(Generator, UnknownRecipeSuggestsAName) {
     EXPECT_EQ(errorOf([] { (void)scene::namedRecipe("filament"); }),
               "unknown generator recipe 'filament' (did you mean 'filaments'?); known: bubble, "

@@ -36,7 +36,9 @@ public:
 private:
     glm::dvec3 noiseCoordinates(const glm::dvec3& world) const;
     double rawNoise(const glm::dvec3& q) const;  // before normalization
-    double lognormal(double raw) const;          // the noise's factor on the density
+    // rawNoise given the warp field's value w at q.
+    double warpedNoise(const glm::dvec3& q, const glm::dvec3& w) const;
+    double lognormal(double raw) const;  // the noise's factor on the density
 
     scene::DustGeneratorRecipe m_recipe;
     Box m_box;
