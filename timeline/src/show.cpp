@@ -559,6 +559,9 @@ private:
             interps.push_back(interp);
             prev = time;
         }
+        // At the error limit the keys are not read at all: no curve of zero keys (the fuzzer's
+        // 100 bad `interp` lines before `keys` reached Curve's check).
+        if (stopped) return false;
         if (hasProgress) {
             if (!constantSpeed) {
                 error(progressNode, "'" + path + ".progress' needs 'constant_speed: true'");
