@@ -559,6 +559,9 @@ private:
             interps.push_back(interp);
             prev = time;
         }
+        // At the error limit the keys are not read at all: no curve of zero keys (the fuzzer's
+        // 100 bad `interp` lines before `keys` reached Curve's check).
+        if (stopped) return false;
         if (hasProgress) {
             if (!constantSpeed) {
                 error(progressNode, "'" + path + ".progress' needs 'constant_speed: true'");
@@ -753,7 +756,17 @@ private:
         // Key -> line; the keys are the document's own strings, which outlive the parse.
         std::unordered_map<std::string_view, int> seen;
         seen.reserve(n.size());
-        for (auto it = n.begin(); it != n.end() && !stopped; ++it) {
+        // A section's `recipe` (nebula.dust.generator.recipe) sets the defaults of its other
+        // keys, so it is applied first, wherever it stands, and the keys given override it.
+        std::vector<const std::pair<yaml::Node, yaml::Node>*> order;
+        order.reserve(n.size());
+        for (auto it = n.begin(); it != n.end(); ++it) order.push_back(it);
+        if (findParameter(section, "recipe"))
+            std::stable_partition(order.begin(), order.end(), [](const auto* kv) {
+                return kv->first.IsScalar() && kv->first.Scalar() == "recipe";
+            });
+        for (const auto* it : order) {
+            if (stopped) break;
             if (!it->first.IsScalar()) {
                 error(it->first, "keys in " + where + " must be names");
                 continue;
