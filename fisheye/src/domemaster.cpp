@@ -72,6 +72,10 @@ bool domeDirection(const DomemasterSpec& spec, glm::dvec2 uv, glm::dvec3& direct
     return mapping::domeDirection(uv, halfFov(spec), direction);
 }
 
+bool domeDirectionPastRim(const DomemasterSpec& spec, glm::dvec2 uv, glm::dvec3& direction) {
+    return mapping::domeDirectionPastRim(uv, halfFov(spec), direction);
+}
+
 bool domePoint(const DomemasterSpec& spec, const glm::dvec3& direction, glm::dvec2& uv) {
     return mapping::domePoint(glm::normalize(direction), halfFov(spec), uv);
 }

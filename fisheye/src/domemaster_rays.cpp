@@ -14,6 +14,10 @@ bool DomemasterRays::direction(double u, double v, glm::dvec3& local) const {
     return domeDirection(m_spec, {u, -v}, local);
 }
 
+bool DomemasterRays::directionPastEdge(double u, double v, glm::dvec3& local) const {
+    return domeDirectionPastRim(m_spec, {u, -v}, local);
+}
+
 bool DomemasterRays::project(const glm::dvec3& local, double& u, double& v) const {
     glm::dvec2 uv;
     if (!domePoint(m_spec, local, uv)) return false;

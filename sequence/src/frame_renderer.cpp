@@ -16,6 +16,7 @@
 #include "dustdome/optics/table_cache.h"
 #include "dustdome/render/auto_quality.h"
 #include "dustdome/render/cpu_renderer.h"
+#include "dustdome/render/star_image.h"
 #include "dustdome/render/view.h"
 #include "dustdome/scene/scene_json.h"
 #include "dustdome/sequence/frames.h"
@@ -239,6 +240,41 @@ struct FrameRenderer::Impl {
         }
     }
 
+    // Whether the stars are drawn on the views that are ray-cast (a perspective image, the cube
+    // faces of a cube image, a domemaster ray-cast directly) or, for a domemaster made from cube
+    // faces, on the domemaster after resampling (addDomeStars): the point-spread function is one
+    // of angle on the final image, so a star on a cube face's edge or corner keeps all its flux.
+    static bool starsOnViews(const Job& j) { return j.view != FrameView::Dome || j.direct; }
+
+    // Adds the stars' images to the resampled domemaster (render/star_image.h), on the CPU
+    // (`frame`) or in the resampler's buffer on the GPU (`pixels`), premultiplied by the rim's
+    // alpha as the resampler's colour is.
+    void addDomeStars(const Job& j) {
+        const render::View dome = fisheye::domemasterView(j.views[0].camera, j.spec);
+        const std::vector<render::StarImage> stars = render::starImages(*j.scene, dome, j.settings);
+        const int n = j.spec.size;
+        if (frameOnGpu) glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+        std::vector<float> row;
+        for (const render::StarImage& s : stars) {
+            const int w = s.rect.x1 - s.rect.x0;
+            row.resize(std::size_t(w) * 4);
+            for (int y = s.rect.y0; y < s.rect.y1; ++y) {
+                const GLintptr offset = GLintptr((std::size_t(y) * std::size_t(n) + std::size_t(s.rect.x0)) * 4 * sizeof(float));
+                const GLsizeiptr bytes = GLsizeiptr(row.size() * sizeof(float));
+                if (frameOnGpu) glGetNamedBufferSubData(pixels.id(), offset, bytes, row.data());
+                for (int x = s.rect.x0; x < s.rect.x1; ++x) {
+                    const float a = float(fisheye::rimAlpha(j.spec, {x + 0.5, y + 0.5}));
+                    for (int c = 0; c < 3; ++c) {
+                        float& v = frameOnGpu ? row[std::size_t(x - s.rect.x0) * 4 + std::size_t(c)]
+                                              : frame.at(x, y, std::size_t(c));
+                        v += a * s.at(x, y, c);
+                    }
+                }
+                if (frameOnGpu) glNamedBufferSubData(pixels.id(), offset, bytes, row.data());
+            }
+        }
+    }
+
     void finish(Job& j) {
         const auto t0 = Clock::now();
         frameOnGpu = false;
@@ -261,6 +297,7 @@ struct FrameRenderer::Impl {
                 frame = fisheye::resampleToDomemaster(cube, j.spec, ro);
             }
             frameWidth = frameHeight = j.spec.size;
+            if (j.settings.drawStars) addDomeStars(j);
         } else if (j.view == FrameView::Dome) {
             // As the resampler's output: premultiplied RGBA, alpha the circle's coverage of the
             // pixel (fisheye::rimAlpha); the ray through the pixel centre gives the colour.
@@ -386,8 +423,9 @@ bool FrameRenderer::refine(double budgetSeconds) {
                     for (std::size_t c = 0; c < 3; ++c) out.at(x, y, c) = part.at(x, y, c);
             // A star's footprint spans tiles, and finding its transmittance is a CPU march: the
             // stars are added once the view's last tile is in, over the pixels the frame uses,
-            // after the march (as GpuRenderer::render and renderCpu do within one call).
-            if (--job.tilesLeft[std::size_t(t.view)] == 0 && job.settings.drawStars) {
+            // after the march (as GpuRenderer::render and renderCpu do within one call); on a
+            // domemaster made from cube faces, after resampling (Impl::addDomeStars).
+            if (--job.tilesLeft[std::size_t(t.view)] == 0 && job.settings.drawStars && Impl::starsOnViews(job)) {
                 render::View whole = job.views[std::size_t(t.view)];
                 whole.region = job.keep[std::size_t(t.view)];
                 render::drawStarsCpu(*job.scene, whole, job.settings, out);

@@ -7,6 +7,7 @@
 
 #include "dustdome/color/processors.h"
 #include "dustdome/fisheye/domemaster.h"
+#include "dustdome/fisheye/domemaster_rays.h"
 #include "dustdome/fisheye/gpu_resample.h"
 #include "dustdome/render/scene_preparer.h"
 #include "dustdome/image/exr.h"
@@ -16,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <optional>
 
 #include <glm/geometric.hpp>
@@ -206,17 +208,23 @@ TEST_F(Pipeline, EveryViewShowsTheSamePixelsAtFinalWithMultires) {
         timeline::Show::load(fs::path(DUSTDOME_SOURCE_DIR) / "preview/tests/data/dense.yaml").evaluateFrame(4);
     state.dome.tiltDeg = 0.0;  // the front face looks where the camera looks
     state.camera.perspectiveFovDeg = 90.0;
+    // The dust only: the stars are drawn on each view's final image with a point-spread function
+    // of angle (render/star_image.h), so the domemaster's star is not its cube faces' resampled.
     FrameRenderer r(rendererOptions(64));
     ASSERT_EQ(r.quality(state), scene::QualityPreset::Final);
-    const image::Image dome = r.render(state);
+    FrameRequest domeView;
+    domeView.drawStars = false;
+    const image::Image dome = r.render(state, domeView);
     const int levels = r.marchSettings().multiresLevels;
     EXPECT_EQ(levels, 2) << "the test needs the rule to keep some but not all of final's levels";
     FrameRequest cubeView;
+    cubeView.drawStars = false;
     cubeView.view = FrameView::Cube;
     const image::Image strip = r.render(state, cubeView);
     EXPECT_EQ(r.marchSettings().multiresLevels, levels);
     ASSERT_EQ(strip.width, 6 * 64);
     FrameRequest perspectiveView;
+    perspectiveView.drawStars = false;
     perspectiveView.view = FrameView::Perspective;
     perspectiveView.width = perspectiveView.height = 64;
     const image::Image perspective = r.render(state, perspectiveView);
@@ -273,6 +281,47 @@ TEST_F(Pipeline, TheStarIsDrawnWhereTheDomemasterGeometryPutsIt) {
             }
     EXPECT_LE(std::abs(bx + 0.5 - p->x), 1.0) << "star at " << p->x << ", " << p->y;
     EXPECT_LE(std::abs(by + 0.5 - p->y), 1.0) << "star at " << p->x << ", " << p->y;
+}
+
+TEST_F(Pipeline, AStarKeepsItsFluxOnACubeCornerAnEdgeAndAFaceCentre) {
+    // Issue 22 item 3: the dome made from cube faces drew each star on the faces, a Gaussian in
+    // face pixels resampled, so a star in a cube corner's direction kept 71% of its light. The
+    // stars are now drawn on the domemaster itself: the frame's Σ ΔL_V Ω (with stars minus
+    // without, the dust's light cancels) is the star's flux Φ_V/(4π d²) within 1% (the
+    // normalization is exact; what is left is the float frame's rounding) for a star toward a
+    // corner, an edge and the centre of a face of the cube (dome space is the cube's frame), by
+    // both dome paths. The star is 1 pc from the camera, on the camera's side of the dust box
+    // (z ≥ 2 > 1), so nothing dims it.
+    const timeline::Show s = show();
+    scene::SceneState state = s.evaluateFrame(0);
+    state.dome.size = 256;
+    const render::RenderCamera camera = render::renderCamera(state.camera);
+    const fisheye::DomemasterSpec spec{256, state.dome.fovDeg, state.dome.tiltDeg};
+    const render::View dome = fisheye::domemasterView(camera, spec);
+    const glm::dmat3 cubeToCamera = glm::transpose(fisheye::domeFromCamera(spec));
+    FrameRequest noStars;
+    noStars.drawStars = false;
+    for (const DomePath path : {DomePath::CubeFaces, DomePath::Direct}) {
+        FrameRendererOptions o = rendererOptions(0);
+        o.domePath = path;
+        FrameRenderer r(o);
+        for (const glm::dvec3 cube : {glm::dvec3(1, 1, 1), glm::dvec3(-1, 1, -1), glm::dvec3(1, 1, 0),
+                                      glm::dvec3(0, 1, -1), glm::dvec3(0, 1, 0)}) {
+            state.stars[0].position = camera.position + camera.orientation * (cubeToCamera * glm::normalize(cube));
+            const image::Image with = r.render(state);
+            const image::Image without = r.render(state, noStars);
+            ASSERT_EQ(with.width, 256);
+            double flux = 0.0;
+            for (int y = 0; y < 256; ++y)
+                for (int x = 0; x < 256; ++x)
+                    flux += double(with.at(x, y, 1) - without.at(x, y, 1)) * dome.pixelSolidAngle(x, y);
+            // Φ_V is the luminosity: starColor's V channel is 1 (optics/star_color.h); d = 1 pc.
+            const double expected = state.stars[0].luminosity / (4.0 * std::numbers::pi);
+            EXPECT_NEAR(flux, expected, 0.01 * expected)
+                << (path == DomePath::Direct ? "direct" : "cube faces") << ", toward cube (" << cube.x << ", "
+                << cube.y << ", " << cube.z << ")";
+        }
+    }
 }
 
 TEST_F(Pipeline, NewDustInPlaceOfTheOldIsWhatTheNextFrameShows) {

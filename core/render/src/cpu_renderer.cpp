@@ -340,38 +340,6 @@ image::Image combineMultires(const std::vector<image::Image>& levels) {
     return result;
 }
 
-void drawStarsCpu(const RenderScene& scene, const View& view, const MarchSettings& settings,
-                  image::Image& img) {
-    // A Gaussian footprint of σ = 0.6 pixel, normalized analytically (2πσ² pixels times the
-    // pixel's solid angle at the star), so a footprint split between cube faces keeps its energy.
-    constexpr double sigma = 0.6;
-    for (const RenderStar& star : scene.stars) {
-        const glm::dvec3 toStar = star.position - view.camera.position;
-        const double dist = glm::length(toStar);
-        double u, v;
-        if (!(dist > 0.0) || !view.project(toStar, u, v)) continue;
-        const double px = (u + 1.0) * 0.5 * view.width, py = (v + 1.0) * 0.5 * view.height;
-        if (px < -3 || py < -3 || px > view.width + 3 || py > view.height + 3) continue;
-        // Dust between camera and star (level 0), plus the interstellar offset.
-        const RaySample s = marchRayCpu(scene, 0, view.camera.position, toStar, dist, settings);
-        const double d = std::max(dist, settings.minStarDistance);
-        const Channels phi = toChannels(star.luminosity), T = toChannels(s.transmittance);
-        const int cx = int(std::floor(px)), cy = int(std::floor(py));
-        const double omega = view.pixelSolidAngle(std::clamp(cx, 0, view.width - 1), std::clamp(cy, 0, view.height - 1));
-        for (int y = cy - 3; y <= cy + 3; ++y)
-            for (int x = cx - 3; x <= cx + 3; ++x) {
-                if (x < view.region.x0 || y < view.region.y0 || x >= view.region.x1 || y >= view.region.y1) continue;
-                const double dx = x + 0.5 - px, dy = y + 0.5 - py;
-                const double w = std::exp(-(dx * dx + dy * dy) / (2 * sigma * sigma)) /
-                                 (2 * std::numbers::pi * sigma * sigma * omega);
-                for (std::size_t c = 0; c < 3; ++c) {
-                    const double flux = phi[c] / (4.0 * std::numbers::pi * d * d) * T[c];
-                    img.at(x, y, c) += float(flux * w);
-                }
-            }
-    }
-}
-
 image::Image renderCpu(const RenderScene& scene, const View& view, const MarchSettings& settings) {
     scene.validate();
     const int levels = std::min(settings.multiresLevels, scene.dust->levelCount() - 1);

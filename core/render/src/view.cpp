@@ -22,6 +22,17 @@ glm::dvec3 View::direction(double u, double v) const {
     return glm::normalize(rayBasis * glm::dvec3(u, v, 1.0));
 }
 
+bool View::directionPastEdge(double u, double v, glm::dvec3& world) const {
+    if (rays) {
+        glm::dvec3 local;
+        if (!rays->directionPastEdge(u, v, local)) return false;
+        world = glm::normalize(rayBasis * local);
+        return true;
+    }
+    world = glm::normalize(rayBasis * glm::dvec3(u, v, 1.0));
+    return true;
+}
+
 double View::pixelSolidAngle(int x, int y) const {
     const double u = 2.0 * (x + 0.5) / width - 1.0, v = 2.0 * (y + 0.5) / height - 1.0;
     const double pixelArea = (2.0 / width) * (2.0 / height);  // in normalized units

@@ -169,12 +169,11 @@ TEST(CpuRenderer, StarsAreDrawnWithTheirFluxAndDimmedByDust) {
         for (int x = 0; x < 64; ++x)
             for (int c = 0; c < 3; ++c) flux[c] += double(img.at(x, y, std::size_t(c))) * view.pixelSolidAngle(x, y);
     const double d2 = 0.01 * 0.01 + 0.02 * 0.02 + 25.0;
-    // The footprint's normalization uses the solid angle of the star's pixel; over ±3 pixels the
-    // solid angle changes by < 0.1% at this field of view, and the Gaussian's tail beyond 3
-    // pixels (5σ) is 4e-6.
-    EXPECT_NEAR(flux[0], 2.0 / (4 * k_pi * d2), 0.002 * flux[0]);
-    EXPECT_NEAR(flux[1], 1.0 / (4 * k_pi * d2), 0.002 * flux[1]);
-    EXPECT_NEAR(flux[2], 0.5 / (4 * k_pi * d2), 0.002 * flux[2]);
+    // The footprint is normalized by its sum over its pixels weighted by their solid angles
+    // (render/star_image.h): exact but for the float image's rounding.
+    EXPECT_NEAR(flux[0], 2.0 / (4 * k_pi * d2), 1e-5 * flux[0]);
+    EXPECT_NEAR(flux[1], 1.0 / (4 * k_pi * d2), 1e-5 * flux[1]);
+    EXPECT_NEAR(flux[2], 0.5 / (4 * k_pi * d2), 1e-5 * flux[2]);
 }
 
 TEST(CpuRenderer, ExtremesStayFinite) {

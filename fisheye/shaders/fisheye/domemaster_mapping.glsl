@@ -21,12 +21,13 @@ DD_FUNC DD_VEC2 domeImagePoint(DD_VEC2 uv, DD_REAL size) {
     return DD_VEC2(half_ + uv.x * half_, half_ - uv.y * half_);
 }
 
-// The dome-space unit direction at normalized point uv, or false outside the circle. Equidistant
-// (angular) mapping: θ = r · FOV/2 from the zenith, r = |uv|; the in-plane direction is
-// (u, 0, v)/r: right is +x, the front (v < 0) is -z.
-DD_FUNC bool domeDirection(DD_VEC2 uv, DD_REAL halfFov, DD_OUT(DD_VEC3) dir) {
+// The mapping continued beyond the circle (r > 1) for as long as θ ≤ π: the directions the frame
+// would show past its rim, for sums over a neighbourhood that the rim cuts (a star's footprint,
+// render/star_image.h). Equidistant (angular) mapping: θ = r · FOV/2 from the zenith, r = |uv|;
+// the in-plane direction is (u, 0, v)/r: right is +x, the front (v < 0) is -z.
+DD_FUNC bool domeDirectionPastRim(DD_VEC2 uv, DD_REAL halfFov, DD_OUT(DD_VEC3) dir) {
     DD_REAL r = sqrt(uv.x * uv.x + uv.y * uv.y);
-    if (r > 1.0) return false;
+    if (r * halfFov > 3.14159265358979323846) return false;
     if (r == 0.0) {
         dir = DD_VEC3(0.0, 1.0, 0.0);
         return true;
@@ -35,6 +36,12 @@ DD_FUNC bool domeDirection(DD_VEC2 uv, DD_REAL halfFov, DD_OUT(DD_VEC3) dir) {
     DD_REAL s = sin(theta);
     dir = DD_VEC3(s * uv.x / r, cos(theta), s * uv.y / r);
     return true;
+}
+
+// The dome-space unit direction at normalized point uv, or false outside the circle.
+DD_FUNC bool domeDirection(DD_VEC2 uv, DD_REAL halfFov, DD_OUT(DD_VEC3) dir) {
+    if (sqrt(uv.x * uv.x + uv.y * uv.y) > 1.0) return false;
+    return domeDirectionPastRim(uv, halfFov, dir);
 }
 
 // The inverse: the normalized point where dome-space direction d (unit length) appears, or false

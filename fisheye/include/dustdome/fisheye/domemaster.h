@@ -44,6 +44,8 @@ std::optional<glm::dvec2> domeToImage(const DomemasterSpec& spec, glm::dvec3 dir
 // uv (false outside the circle), its inverse for any non-zero direction (false beyond FOV/2), and
 // the solid angle per unit of normalized area, dΩ / (du dv).
 bool domeDirection(const DomemasterSpec& spec, glm::dvec2 uv, glm::dvec3& direction);
+// The mapping continued past the circle (r > 1) while θ ≤ 180°, for sums that the rim cuts.
+bool domeDirectionPastRim(const DomemasterSpec& spec, glm::dvec2 uv, glm::dvec3& direction);
 bool domePoint(const DomemasterSpec& spec, const glm::dvec3& direction, glm::dvec2& uv);
 double domeSolidAngleDensity(const DomemasterSpec& spec, glm::dvec2 uv);
 

@@ -22,8 +22,9 @@ RaySample marchRayCpu(const RenderScene& scene, int level, const glm::dvec3& ori
                       const glm::dvec3& direction, double maxDistance,
                       const MarchSettings& settings);
 
-// Adds the stars' point images to a level-0 image (a footprint of about a pixel, energy kept),
-// each dimmed by the dust between the camera and the star.
+// Adds the stars' point images to an image of the view: each star's flux, dimmed by the dust
+// between the camera and the star, spread by the point-spread function of the angle to the star
+// (render/star_image.h, which has the pieces: starImages and addStarImages).
 void drawStarsCpu(const RenderScene& scene, const View& view, const MarchSettings& settings,
                   image::Image& img);
 

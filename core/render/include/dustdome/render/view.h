@@ -33,6 +33,12 @@ public:
     // The unit direction, in the basis frame, through normalized point (u, v) (u right, v down);
     // false where the image has no ray (outside a fisheye's circle).
     virtual bool direction(double u, double v, glm::dvec3& local) const = 0;
+    // The same mapping continued where the image has no ray (past a fisheye's rim), or false
+    // where it does not continue: for sums over a neighbourhood that the image's edge cuts (a
+    // star's footprint, render/star_image.h). By default, direction().
+    virtual bool directionPastEdge(double u, double v, glm::dvec3& local) const {
+        return direction(u, v, local);
+    }
     // Where a basis-frame direction (any length > 0) lands, or false where it is not shown.
     virtual bool project(const glm::dvec3& local, double& u, double& v) const = 0;
     // The solid angle per unit of normalized image area, dΩ / (du dv), at (u, v).
@@ -59,6 +65,9 @@ struct View {
     // Whether normalized point (u, v) has a ray (false outside a fisheye's circle).
     bool hasRay(double u, double v) const;
     glm::dvec3 direction(double u, double v) const;  // normalized; needs hasRay(u, v)
+    // The normalized world direction at (u, v) as the view's mapping continues past the image's
+    // edge (any (u, v) of a linear view; past a fisheye's rim while it goes on), or false.
+    bool directionPastEdge(double u, double v, glm::dvec3& world) const;
     // Solid angle of the pixel at (x, y) (sr), for the stars' footprints.
     double pixelSolidAngle(int x, int y) const;
     // Where a world direction lands in normalized image coordinates, or false behind the plane.
