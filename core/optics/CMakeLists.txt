@@ -11,5 +11,6 @@ if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME optics_tests
     SOURCES tests/phase_function_test.cpp tests/scattering_table_test.cpp
             tests/table_cache_test.cpp tests/table_cache_race_test.cpp tests/extinction_test.cpp tests/star_color_test.cpp
+            tests/spectral_types_test.cpp
     LIBS dustdome_optics dustdome_image TBB::tbb)
 endif()

@@ -125,12 +125,6 @@ constexpr Range open(double a, double b) {
 #define DD_SPECIAL \
     Binding {}
 
-std::vector<std::string> spectralTypeNames() {
-    std::vector<std::string> names;
-    for (const optics::SpectralType& t : optics::k_spectralTypes) names.emplace_back(t.name);
-    return names;
-}
-
 std::vector<ParamDecl> makeParameters() {
     using P = ParamType;
     using scene::ExrPixelType;
@@ -274,11 +268,11 @@ std::vector<ParamDecl> makeParameters() {
     {"stars", "luminosity", P::Number, true, k_positive, "1", false, "L_sun",
      "bolometric luminosity in solar luminosities", {}, DD_NUM(s.stars[i].luminosity)},
     {"stars", "temperature", P::Temperature, true, k_positive, "5772", false, "K",
-     "effective temperature (or a spectral type name per key); sets the color", {},
+     "effective temperature (or a spectral type such as K3III per key); sets the color", {},
      DD_NUM(s.stars[i].temperatureK)},
-    {"stars", "spectral_type", P::Enum, false, k_any, "", false, "",
-     "main-sequence type instead of temperature (Pecaut & Mamajek 2013)", spectralTypeNames(),
-     DD_SPECIAL},
+    {"stars", "spectral_type", P::String, false, k_any, "", false, "",
+     "MK spectral type and luminosity class instead of temperature (O3-M9 V, O3-M5 IV to I; "
+     "e.g. B1V, K3III, M2Iab; docs/optics.md)", {}, DD_SPECIAL},
     {"stars", "color", P::Color, true, k_colour, "", false, "",
      "explicit linear RGB instead of temperature; multiplies the luminosity", {},
      DD_VEC(s.stars[i].rgb)},

@@ -350,12 +350,12 @@ private:
                 return true;
             }
         }
-        std::vector<std::string> types;
-        for (const optics::SpectralType& t : optics::k_spectralTypes) types.emplace_back(t.name);
         const std::string text = n.IsScalar() ? n.Scalar() : std::string();
         error(n, "'" + path + "' must be a temperature in K or a spectral type (" +
-                     quoteList(types) + ")" +
-                     (n.IsScalar() ? ", not '" + shown(text) + "'" + didYouMean(text, types) : ""));
+                     optics::spectralTypeCoverage() + ")" +
+                     (n.IsScalar() ? ", not '" + shown(text) + "'" +
+                                         optics::spectralTypeDidYouMean(text)
+                                   : ""));
         return false;
     }
 
@@ -990,12 +990,16 @@ void Parser::finish() {
                               std::to_string(it->second) + "]");
         }
         checkExclusive(p, {"temperature", "spectral_type", "color"});
-        if (given(p + ".spectral_type") && specials.count(p + ".spectral_type")) {
-            const std::string& type =
-                findParameter("stars", "spectral_type")
-                    ->choices[static_cast<std::size_t>(specials[p + ".spectral_type"].choice)];
-            star.spectralType = type;
-            star.temperatureK = *optics::spectralTypeTemperature(type);
+        if (const yaml::Node* n = given(p + ".spectral_type"); n && specials.count(p + ".spectral_type")) {
+            const std::string& type = specials[p + ".spectral_type"].text;
+            if (const std::optional<double> t = optics::spectralTypeTemperature(type)) {
+                star.spectralType = type;
+                star.temperatureK = *t;
+            } else {
+                error(*n, "'" + p + ".spectral_type' (" + shown(type) + ") is not a spectral type of the tables (" +
+                              optics::spectralTypeCoverage() + ")" +
+                              optics::spectralTypeDidYouMean(type));
+            }
         }
         if (given(p + ".color")) star.colorMode = scene::StarColorMode::Rgb;
     }

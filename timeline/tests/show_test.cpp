@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "dustdome/optics/spectral_types.h"
 #include "dustdome/testing/scratch.h"
 
 #include <gtest/gtest.h>
@@ -262,6 +263,31 @@ stars:
     EXPECT_EQ(show.evaluateTime(1.0).stars[1].temperatureK, 5772.0);
     EXPECT_EQ(s.stars[2].colorMode, scene::StarColorMode::Rgb);
     EXPECT_EQ(s.stars[2].rgb, glm::dvec3(1, 0.5, 0.25));
+}
+
+TEST(Show, StarsTakeAnySpectralTypeAndLuminosityClassOfTheTablesOrATemperature) {
+    // Issue 22 item 3: giants, supergiants and subtypes between the tables' entries
+    // (optics/spectral_types.h), as a key or per key of an animated temperature.
+    const Show show = parseShow(R"(
+show: {name: t, duration: 1}
+stars:
+  - {name: a, spectral_type: K3III}
+  - {name: b, spectral_type: M2Iab}
+  - {name: c, spectral_type: B1V}
+  - {name: d, temperature: 5800}
+  - name: e
+    temperature: {keys: [{t: 0, value: K0V}, {t: 1, value: B0.5Ia}]}
+)");
+    const scene::SceneState s = show.evaluateTime(0.0);
+    ASSERT_EQ(s.stars.size(), 5u);
+    EXPECT_EQ(s.stars[0].spectralType, "K3III");
+    EXPECT_EQ(s.stars[0].temperatureK, *optics::spectralTypeTemperature("K3III"));
+    EXPECT_NEAR(s.stars[0].temperatureK, 4273.6, 0.1);  // a third of the way from K2III to K5III in ln T
+    EXPECT_EQ(s.stars[1].temperatureK, 3370.0);
+    EXPECT_EQ(s.stars[2].temperatureK, 26000.0);
+    EXPECT_EQ(s.stars[3].temperatureK, 5800.0);
+    EXPECT_EQ(s.stars[4].temperatureK, 5280.0);
+    EXPECT_EQ(show.evaluateTime(1.0).stars[4].temperatureK, *optics::spectralTypeTemperature("B0.5Ia"));
 }
 
 TEST(Show, ReportsEveryErrorInFileOrder) {

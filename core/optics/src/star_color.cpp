@@ -65,14 +65,10 @@ void StarColorSpec::validate() const {
                         shortNumber(color->b) + ") must be finite and non-negative");
         return;  // an explicit color overrides temperature and type
     }
-    if (spectralType && !spectralTypeTemperature(*spectralType)) {
-        std::vector<std::string> names;
-        for (const SpectralType& t : k_spectralTypes) names.emplace_back(t.name);
-        std::string list;
-        for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+    if (spectralType && !spectralTypeTemperature(*spectralType))
         throw Error("unknown spectral type '" + *spectralType + "'" +
-                    didYouMean(*spectralType, names) + " (known: " + list + ")");
-    }
+                    spectralTypeDidYouMean(*spectralType) + " (known: " +
+                    spectralTypeCoverage() + ")");
     if (temperatureK) checkTemperature(*temperatureK);
     if (!temperatureK && !spectralType)
         throw Error("a star needs a temperature, a spectral type or a color");

@@ -100,10 +100,10 @@ TEST(StarColor, BadSpecsAreNamed) {
         return std::string("(no error)");
     };
     StarColorSpec s;
-    s.spectralType = "B6V";
+    s.spectralType = "B6X";
     EXPECT_EQ(message(s),
-              "unknown spectral type 'B6V' (did you mean 'B0V'?) (known: O5V, O7V, O9V, B0V, "
-              "B5V, B9V, A0V, F0V, G0V, G2V, K0V, M0V)");
+              "unknown spectral type 'B6X' (did you mean 'B6V'?) (known: O3-M9 V, O3-M5 IV, III, "
+              "II, Ib, Iab, Ia, I; e.g. B1V, K3III, M2Iab)");
     s = {};
     EXPECT_EQ(message(s), "a star needs a temperature, a spectral type or a color");
     s.temperatureK = 500.0;
