@@ -46,7 +46,7 @@ double haloIntegral() {
 
 TEST(StarImage, TheProfileIsTheDocumentedFunctionOfAngle) {
     // A star at the centre of a 512² perspective image of 4.3° (0.5 arcmin pixels, so that the
-    // core, σ ≈ 3 pixels, and the halo, α = 12 pixels, are well resolved and their discrete sums
+    // core, σ ≈ 3 pixels, and the glare, α = 20 pixels, are well resolved and their discrete sums
     // equal their integrals): each pixel's radiance over the flux is
     //     P(θ) = (1 − h) G(θ) / (2πσ²) + h H(θ) / ∫H dΩ
     // with θ the angle between the pixel's direction and the star's and G, H, σ the formulas of
@@ -88,7 +88,7 @@ TEST(StarImage, TheProfileIsTheDocumentedFunctionOfAngle) {
                 ASSERT_EQ(img.at(x, y, 1), 0.0f) << "beyond θ_max at " << x << ", " << y;
                 continue;
             }
-            // The discrete sums are the integrals to the midpoint rule's O((Δ/α)²/24) ≈ 7e-5 and
+            // The discrete sums are the integrals to the midpoint rule's O((Δ/α)²/24) ≈ 1e-4 and
             // the Gaussian's 2πσ² to its sphere's (1 − σ²/3) ≈ 1 − 6e-9; the image holds floats.
             // Where P is below 1e-9 of its peak the float's absolute rounding is what remains.
             if (P < 1e-9 * (1.0 / (2.0 * k_pi * sigma * sigma))) continue;

@@ -10,9 +10,9 @@
 // pixel (Δ = √Ω of the pixel at the star, k_pixel of it: a Gaussian stand-in for the pixel's
 // reconstruction filter, so that a star smaller than a pixel is not point-sampled and does not
 // twinkle as it drifts). H is the glare of the optics and the eye: a Moffat profile (Moffat 1969,
-// A&A 3, 455, eq. 7) whose θ^(−2β) = θ^(−3) wing follows the CIE disability-glare spread
-// function's 10/θ³ term (CIE 135/1-1999, Vos & van den Berg), windowed to zero at θ_max by a
-// smooth taper so that no edge shows however bright the star. h is the fraction of the flux in the
+// A&A 3, 455) whose θ^(−2β) = θ^(−2.5) wing lies between the 10/θ³ and 5/θ² terms of the CIE
+// disability-glare spread function (CIE 135/1-1999, Vos & van den Berg), windowed to zero at
+// θ_max by a smooth taper so that no edge shows however bright the star. h is the fraction of the flux in the
 // glare. The profile is fixed in angle; a brighter star's glare stays above the display's black
 // (and its core above white) out to a larger angle, which is how real optics look. Each part is
 // normalized by its discrete sum over the pixels it lands on (star_image.h), so a frame's pixels
@@ -23,10 +23,10 @@
 
 DD_CONST k_starCoreSigma = 4.363323129985824e-4;   // σ_core: 1.5 arcmin
 DD_CONST k_starPixelFilter = 0.5;                  // k_pixel: σ of the pixel filter, in pixels
-DD_CONST k_starHaloFraction = 0.05;                // h
-DD_CONST k_starHaloAlpha = 1.7453292519943296e-3;  // α: 6 arcmin
-DD_CONST k_starHaloBeta = 1.5;                     // β
-DD_CONST k_starHaloRadius = 3.490658503988659e-2;  // θ_max: 2 degrees
+DD_CONST k_starHaloFraction = 0.08;                // h
+DD_CONST k_starHaloAlpha = 0.0029088820866572155;  // α: 10 arcmin
+DD_CONST k_starHaloBeta = 1.25;                    // β
+DD_CONST k_starHaloRadius = 0.069813170079773182;  // θ_max: 4 degrees
 
 // σ of the core for a display pixel of angular size pixelAngle (√Ω).
 DD_FUNC DD_REAL starCoreSigma(DD_REAL pixelAngle) {
