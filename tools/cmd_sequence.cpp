@@ -152,6 +152,28 @@ void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
         }
         std::fputs(sequence::formatFrameBench(sequence::runFrameBench(*show, *bo)).c_str(), stdout);
     });
+
+    auto so = std::make_shared<sequence::StarBenchOptions>();
+    auto starShow = std::make_shared<std::string>();
+    auto* sb = bench.add_subcommand("stars", "Seconds to draw stars on a domemaster (render::starImages), by size and count");
+    sb->add_option("--show", *starShow, "the show whose dust and first star are used (default: the embedded default show)")
+        ->check(CLI::ExistingFile);
+    sb->add_option("--sizes", so->sizes, "domemaster sizes")->check(CLI::Range(16, 8192));
+    sb->add_option("--stars", so->starCounts, "star counts")->check(CLI::Range(1, 100000));
+    sb->add_option("--repetitions", so->repetitions, "timed runs per configuration (median)")->check(CLI::Range(1, 100));
+    sb->add_option("--frame", so->frame, "the show frame");
+    sb->callback([so, starShow] {
+        std::optional<timeline::Show> show;
+        if (starShow->empty()) {
+            const EmbeddedFile* f = findEmbeddedFile(embedded_shows::embeddedFiles(), "default.yaml");
+            DD_CHECK(f != nullptr);
+            show.emplace(timeline::Show::parse(f->source, std::string(f->path) + " (embedded)",
+                                               std::filesystem::current_path()));
+        } else {
+            show.emplace(timeline::Show::load(*starShow));
+        }
+        std::fputs(sequence::formatStarBench(sequence::runStarBench(*show, *so)).c_str(), stdout);
+    });
 }
 
 }  // namespace dustdome::tools

@@ -126,8 +126,11 @@ std::vector<StarImage> starImages(const RenderScene& scene, const View& view, co
         // a star at the edge keeps the part of its light that falls inside, as it drifts out.
         const std::size_t w = std::size_t(out.x1 - out.x0), h = std::size_t(out.y1 - out.y0);
         std::vector<double> core(w * h, 0.0), halo(w * h, 0.0);
-        double coreSum = 0.0, haloSum = 0.0;
-        for (int y = box.y0; y < box.y1; ++y)
+        // Rows in parallel, each with its own partial sums, added in row order afterwards (the
+        // same result whatever the threads do).
+        std::vector<double> rowCore(std::size_t(box.y1 - box.y0), 0.0), rowHalo(rowCore.size(), 0.0);
+        tbb::parallel_for(box.y0, box.y1, [&](int y) {
+            double cs = 0.0, hs = 0.0;
             for (int x = box.x0; x < box.x1; ++x) {
                 const double u = 2.0 * (x + 0.5) / view.width - 1.0, v = 2.0 * (y + 0.5) / view.height - 1.0;
                 glm::dvec3 pixelDir;
@@ -135,15 +138,25 @@ std::vector<StarImage> starImages(const RenderScene& scene, const View& view, co
                 const double theta = angleBetween(pixelDir, dir);
                 if (theta >= star_psf::k_starHaloRadius) continue;
                 const double omega = view.pixelSolidAngle(x, y);
-                const double g = star_psf::starCoreShape(theta, sigma), hh = star_psf::starHaloShape(theta);
-                coreSum += g * omega;
-                haloSum += hh * omega;
+                // Beyond 9σ the core is below 3e-18 of its peak: not worth an exp.
+                const double g = theta < 9.0 * sigma ? star_psf::starCoreShape(theta, sigma) : 0.0;
+                const double hh = star_psf::starHaloShape(theta);
+                cs += g * omega;
+                hs += hh * omega;
                 if (out.contains(x, y) && view.hasRay(u, v)) {
                     const std::size_t k = std::size_t(y - out.y0) * w + std::size_t(x - out.x0);
                     core[k] = g;
                     halo[k] = hh;
                 }
             }
+            rowCore[std::size_t(y - box.y0)] = cs;
+            rowHalo[std::size_t(y - box.y0)] = hs;
+        });
+        double coreSum = 0.0, haloSum = 0.0;
+        for (std::size_t r = 0; r < rowCore.size(); ++r) {
+            coreSum += rowCore[r];
+            haloSum += rowHalo[r];
+        }
         if (!(coreSum > 0.0) || !(haloSum > 0.0)) return;
 
         // The flux at the camera, Φ_c / (4π d²) (paper 000 eq. 2), times the dust's transmittance

@@ -46,4 +46,29 @@ struct FrameBenchResult {
 FrameBenchResult runFrameBench(const timeline::Show& show, const FrameBenchOptions& options);
 std::string formatFrameBench(const FrameBenchResult& result);  // a Markdown table
 
+// `dustdome bench stars`: the time to draw stars on a domemaster (render::starImages and their
+// addition, as FrameRenderer draws them after resampling) at several sizes and star counts, with
+// the show's dust between the camera and the stars (each star's transmittance is a CPU march).
+// The stars are copies of the show's first star, spread over the dome at its distance. The
+// baseline, timed in the same run: one pass over the frame's pixels (adding a constant), the
+// least any full-frame step costs.
+struct StarBenchOptions {
+    std::vector<int> sizes{1024, 2048, 4096};
+    std::vector<int> starCounts{1, 5, 40};
+    int repetitions = 7;
+    std::int64_t frame = 0;
+};
+struct StarBenchRow {
+    int size = 0;
+    int stars = 0;
+    double seconds = 0;      // median
+    double passSeconds = 0;  // the baseline's median
+    long long pixels = 0;    // pixels the footprints cover
+};
+struct StarBenchResult {
+    std::vector<StarBenchRow> rows;
+};
+StarBenchResult runStarBench(const timeline::Show& show, const StarBenchOptions& options);
+std::string formatStarBench(const StarBenchResult& result);  // a Markdown table
+
 }  // namespace dustdome::sequence
