@@ -70,7 +70,7 @@ struct MarchSettings {
     // this fraction of the brightest radiance the rest of the ray could deliver unattenuated.
     double minTransmittance = 1e-4;
     int multiresLevels = 0;  // wide-range multiple scattering levels (paper 000 section 4.2); 0: off
-    bool drawStars = true;   // stars as point sources with a footprint of about a pixel
+    bool drawStars = true;   // stars as point sources (render/star_image.h)
     // The single-scattered source per ray sample (paper 000 section 5's kernel) instead of the
     // lit volume baked at the voxel centres for the camera's position (DESIGN.md "Where the model
     // is evaluated"; docs/rendering.md "The lit volume"): the reference of the lit volume's error.
