@@ -1,10 +1,10 @@
-# The default show (README, `dustdome demo`): a generated reflection nebula, 128^3 voxels, lit by
-# one B star at its centre; the camera swings 60 degrees around it at constant speed, close
-# enough that the nebula fills the lower half of the dome, always looking at the star. The dust is
-# dense enough (tau_sct 1 per pc at the shell's peak) that light reaching the outer layers is
-# reddened, so the nebula goes from blue-white near the star to brown at its edges.
-# 24 frames of a 1024^2 domemaster at 24 fps, draft quality: the whole show renders in under two
-# minutes on the 2-core development machine (docs/performance.md, "Sequence").
+# The default show (README, `dustdome demo`): a fly-in through a reflection nebula. The camera
+# enters a cavity in a turbulent cloud (the `cavity` recipe, docs/volumes.md) through its open
+# mouth and flies toward the B0V star inside, ending 0.5 pc beside it: the cavity's walls fill the
+# dome with wisps and dark lanes, the forward-scattering glow grows around the star ahead, and
+# the thin dust between is a blue veil. The exposure is metered (camera.metering: auto, the
+# default) with 0.7 stops of compensation.
+# 24 frames of a 1024^2 domemaster at 24 fps, draft quality (docs/performance.md, "Sequence").
 version: 1
 show:
   name: default
@@ -13,41 +13,32 @@ show:
 dome:
   size: 1024
   fov: 180
-  tilt: 25             # the star appears 25 degrees above the front horizon
+  tilt: 30             # the camera's forward direction 30 degrees above the front horizon
 camera:
-  position:            # 60 degrees of a circle of radius 6.5 pc, 1.5 pc above the star's plane
-    keys:                # (further round, the far-side cloud's cut at the box face shows)
-      - {t: 0, value: [0, 1.5, 6.5]}
-      - {t: 0.3333, value: [2.223, 1.5, 6.108]}
-      - {t: 0.6667, value: [4.178, 1.5, 4.979]}
-      - {t: 1, value: [5.629, 1.5, 3.25]}
+  position:
+    keys:
+      - {t: 0, value: [0.4, 0.5, 4.3]}
+      - {t: 0.5, value: [0.45, 0.4, 2.4]}
+      - {t: 1, value: [0.7, 0.35, 0.9]}
     interp: catmull_rom
     constant_speed: true
-  look_at: [0, 0, 0]
+  look_at: [-0.2, -0.1, -2.5]
   up: [0, 1, 0]
-  exposure: -0.5
+  exposure: 0.7        # stops over the metered exposure: the glow around the star may bloom
 nebula:
   dust:
     density: 1.0       # tau_sct per pc at relative density 1
     box: {origin: [-5, -5, -5], size: [10, 10, 10]}
     generator:
+      recipe: cavity
       resolution: 128
-      seed: 7
-      bubble_radius: 0.28
-      falloff_length: 0.35
-      cloud_direction: [0.4, 0.3, -1]
-      # The turbulence is lognormal: ln(density) has standard deviation noise_amplitude
-      # (docs/volumes.md), here a decade and a half of density between clumps and lanes.
-      noise_amplitude: 1.1
-      noise_frequency: 5
-      noise_octaves: 5
-      noise_persistence: 0.6
+      seed: 2
   optics: {albedo: 0.6, g: 0.6, rv: 3.1}
 stars:
   - name: central
-    position: [0, 0, 0]
+    position: [0, 0, 0.5]
     spectral_type: B0V
-    luminosity: 3000
+    luminosity: 5000
 quality:
   preset: draft
 output:

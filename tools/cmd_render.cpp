@@ -77,14 +77,13 @@ void printMeter(sequence::ExposureMeter& meter, const timeline::Show& show, cons
         return;
     }
     std::printf("  this frame: key %+.2f stops (log-average luminance %.4g -> %.2f), white %+.2f stops "
-                "(99.9th percentile %.4g -> %.4g, %g stop below display white); %s limits; nebula on %.1f%% of the dome\n",
+                "(99.9th percentile %.4g -> %.4g, shown at %g of full code value); %s limits; nebula on %.1f%% of the dome\n",
                 r.keyStops, r.logAverage, sequence::k_meterKey, r.whiteStops, r.bright,
-                r.bright * std::exp2(r.whiteStops), sequence::k_meterHeadroomStops,
+                r.bright * std::exp2(r.whiteStops), sequence::k_meterBrightDisplay,
                 r.keyStops <= r.whiteStops ? "the key" : "the white",
                 100.0 * r.nebulaFraction);
-    std::printf("  with %+.2f stops: log-average at %.3f, 99.9th percentile at %.3f of display white\n", e,
-                r.logAverage * std::exp2(e - r.whiteStops - sequence::k_meterHeadroomStops) / r.bright,
-                std::exp2(e - r.whiteStops - sequence::k_meterHeadroomStops));
+    std::printf("  with %+.2f stops: log-average %.4g, 99.9th percentile %.4g (scene-linear, exposed)\n", e,
+                r.logAverage * std::exp2(e), r.bright * std::exp2(e));
 }
 
 // Every view through the frame pipeline (sequence::FrameRenderer), so that a still and a frame

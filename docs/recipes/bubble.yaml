@@ -4,7 +4,7 @@
 version: 1
 show: {name: recipe_bubble, duration: 1}
 dome: {size: 512, tilt: 90}
-camera: {position: [0.5, 0.8, 3.8], look_at: [0, 0, 0], exposure: -2.5}
+camera: {position: [0.5, 0.8, 3.8], look_at: [0, 0, 0]}
 nebula:
   dust:
     density: 0.6

@@ -4,7 +4,7 @@
 version: 1
 show: {name: recipe_cavity, duration: 1}
 dome: {size: 512, tilt: 90}
-camera: {position: [0.3, 0.4, 3.8], look_at: [0, 0, 0.5], exposure: -1.8}
+camera: {position: [0.3, 0.4, 3.8], look_at: [0, 0, 0.5]}
 nebula:
   dust:
     density: 0.6

@@ -4,7 +4,7 @@
 version: 1
 show: {name: recipe_filaments, duration: 1}
 dome: {size: 512, tilt: 90}
-camera: {position: [0.2, 0.3, 4.6], look_at: [0.8, 0.5, -1.0], exposure: -0.3}
+camera: {position: [0.2, 0.3, 4.6], look_at: [0.8, 0.5, -1.0]}
 nebula:
   dust:
     density: 0.3

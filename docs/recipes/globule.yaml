@@ -4,7 +4,7 @@
 version: 1
 show: {name: recipe_globule, duration: 1}
 dome: {size: 512, tilt: 90}
-camera: {position: [0.3, 0.3, 4.0], look_at: [0, 0, 0], exposure: -2}
+camera: {position: [0.3, 0.3, 4.0], look_at: [0, 0, 0]}
 nebula:
   dust:
     density: 0.6

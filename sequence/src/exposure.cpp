@@ -12,7 +12,7 @@
 
 namespace dustdome::sequence {
 
-MeterReading meterImage(const image::Image& frame, double viewWhite) {
+MeterReading meterImage(const image::Image& frame, double brightTarget) {
     const auto r = frame.channelIndex("R"), g = frame.channelIndex("G"), b = frame.channelIndex("B");
     const auto a = frame.channelIndex("A");
     DD_CHECK(r && g && b);
@@ -44,12 +44,12 @@ MeterReading meterImage(const image::Image& frame, double viewWhite) {
     m.logAverage = std::exp(sumLog / double(count));  // Reinhard et al. 2002 eq. 1
     m.nebulaFraction = double(count) / double(lum.size());
     m.keyStops = std::log2(k_meterKey / m.logAverage);
-    m.whiteStops = std::log2(viewWhite / m.bright) - k_meterHeadroomStops;
+    m.whiteStops = std::log2(brightTarget / m.bright);
     m.stops = std::min(m.keyStops, m.whiteStops);
     return m;
 }
 
-double displayWhite(const color::ColorConfig& config, const scene::SceneState& state) {
+double displayLevel(const color::ColorConfig& config, const scene::SceneState& state, double level) {
     // Greys 2^(k/8) from 2^-10 to 2^25, through the view with no exposure.
     constexpr int lo = -80, hi = 200;
     image::Image ramp(hi - lo + 1, 1, {"R", "G", "B"});
@@ -61,7 +61,7 @@ double displayWhite(const color::ColorConfig& config, const scene::SceneState& s
     color::DisplayTransform(config, o).apply(ramp);
     for (int k = lo; k <= hi; ++k) {
         const float v = std::min({ramp.at(k - lo, 0, 0), ramp.at(k - lo, 0, 1), ramp.at(k - lo, 0, 2)});
-        if (v >= 0.995f) return std::exp2(k / 8.0);
+        if (v >= float(level)) return std::exp2(k / 8.0);
     }
     return 1.0;
 }
@@ -135,9 +135,10 @@ MeterReading ExposureMeter::read(const scene::SceneState& state) {
     const image::Image frame = m_renderer.render(s, request);
     ++m_rendered;
     const std::string view = s.output.ocioDisplay + "\n" + s.output.ocioView;
-    auto white = m_white.find(view);
-    if (white == m_white.end()) white = m_white.emplace(view, displayWhite(m_renderer.colorConfig(), s)).first;
-    return m_readings[key] = meterImage(frame, white->second);
+    auto target = m_target.find(view);
+    if (target == m_target.end())
+        target = m_target.emplace(view, displayLevel(m_renderer.colorConfig(), s, k_meterBrightDisplay)).first;
+    return m_readings[key] = meterImage(frame, target->second);
 }
 
 void ExposureMeter::meter(const timeline::Show& show, scene::SceneState& state) {

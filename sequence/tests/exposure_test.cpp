@@ -30,10 +30,10 @@ image::Image disc(int n, float value) {
 
 TEST(Meter, AUniformNebulaIsBroughtToTheKey) {
     const MeterReading r = meterImage(disc(64, 0.02f), 16.0);
-    ASSERT_FALSE(r.empty);
+    ASSERT_FALSE(r.empty);  // 16: a bright target far above the key's exposure
     EXPECT_NEAR(r.logAverage, 0.02, 1e-6);
-    EXPECT_NEAR(r.keyStops, std::log2(0.18 / 0.02), 1e-5);
-    EXPECT_NEAR(r.whiteStops, std::log2(16.0 / 0.02) - k_meterHeadroomStops, 1e-5);
+    EXPECT_NEAR(r.keyStops, std::log2(k_meterKey / 0.02), 1e-5);
+    EXPECT_NEAR(r.whiteStops, std::log2(16.0 / 0.02), 1e-5);
     EXPECT_DOUBLE_EQ(r.stops, r.keyStops);
     EXPECT_DOUBLE_EQ(r.nebulaFraction, 1.0);
 }
@@ -57,7 +57,7 @@ TEST(Meter, OutsideTheDomeAndEmptySkyAreNotMetered) {
 
 TEST(Meter, TheBrightEndLimitsTheExposureSoThatAtMostATenthOfAPercentClips) {
     // 1% of the dome 500 times brighter than the rest: the key would clip it all; the white
-    // limit brings the 99.9th percentile, inside that patch, to the headroom below display white.
+    // limit brings the 99.9th percentile, inside that patch, to the bright target.
     image::Image img = disc(100, 0.02f);
     int bright = 0, dome = 0;
     for (int y = 0; y < 100; ++y)
@@ -71,7 +71,7 @@ TEST(Meter, TheBrightEndLimitsTheExposureSoThatAtMostATenthOfAPercentClips) {
         }
     const MeterReading r = meterImage(img, 16.0);
     EXPECT_NEAR(r.bright, 10.0, 1e-5);
-    EXPECT_NEAR(r.whiteStops, std::log2(16.0 / 10.0) - k_meterHeadroomStops, 1e-5);
+    EXPECT_NEAR(r.whiteStops, std::log2(16.0 / 10.0), 1e-5);
     EXPECT_LT(r.whiteStops, r.keyStops);
     EXPECT_DOUBLE_EQ(r.stops, r.whiteStops);
     // The geometric mean over both populations (all within three decades of the bright end).
@@ -84,17 +84,17 @@ TEST(Meter, ABlackFrameHasNothingToMeter) {
     EXPECT_EQ(r.stops, 0.0);
 }
 
-TEST(Meter, DisplayWhiteIsWhereTheViewSaturates) {
+TEST(Meter, TheBrightTargetIsWhereTheViewReachesItsLevel) {
     const color::ColorConfig config = color::ColorConfig::builtin();
     scene::SceneState s;
     // The un-tone-mapped sRGB view encodes 1.0 as full code value and 2^(-1/8) as 0.96
     // (IEC 61966-2-1): its white is exactly 1.
     s.output.ocioView = "Un-tone-mapped";
-    EXPECT_DOUBLE_EQ(displayWhite(config, s), 1.0);
-    // The default view (ACES 1.0 SDR) rolls off: its white is the first probe grey that reaches
-    // 0.995 in every channel, and the probe below it does not.
+    EXPECT_DOUBLE_EQ(displayLevel(config, s, 0.995), 1.0);
+    // The default view (ACES 1.0 SDR) rolls off: the meter's target is the first probe grey that
+    // reaches k_meterBrightDisplay in every channel, and the probe below it does not.
     s.output.ocioView.clear();
-    const double w = displayWhite(config, s);
+    const double w = displayLevel(config, s, k_meterBrightDisplay);
     image::Image probe(2, 1, {"R", "G", "B"});
     for (std::size_t c = 0; c < 3; ++c) {
         probe.at(0, 0, c) = float(w);
@@ -103,11 +103,14 @@ TEST(Meter, DisplayWhiteIsWhereTheViewSaturates) {
     color::DisplayOptions o;
     o.premultipliedAlpha = false;
     color::DisplayTransform(config, o).apply(probe);
-    EXPECT_GT(w, 4.0) << "ACES's white is far above scene 1";
+    EXPECT_GT(w, 1.0) << "ACES's shoulder lies above scene 1";
+    EXPECT_LT(w, displayLevel(config, s, 0.995));
+    bool below = false;
     for (std::size_t c = 0; c < 3; ++c) {
-        EXPECT_GE(probe.at(0, 0, c), 0.995f);
-        EXPECT_LT(probe.at(1, 0, c), 0.995f);
+        EXPECT_GE(probe.at(0, 0, c), float(k_meterBrightDisplay));
+        below = below || probe.at(1, 0, c) < float(k_meterBrightDisplay);
     }
+    EXPECT_TRUE(below);
 }
 
 const char* k_show = R"(version: 1

@@ -32,12 +32,15 @@ class Show;
 
 namespace dustdome::sequence {
 
-inline constexpr double k_meterKey = 0.18;                // Reinhard et al. 2002, sec. 3.1
+// A nebula on a black sky is a low-key scene: Reinhard et al. 2002, sec. 3.1, key 0.18 for a
+// normal scene and 0.09 (one stop less) for a low-key one.
+inline constexpr double k_meterKey = 0.09;
 inline constexpr double k_meterBrightPercentile = 0.999;  // at most 0.1% of the nebula clips
-// The bright end is placed this many stops below display white: the meter's small frames smooth
-// the brightest peaks that a full-size frame resolves (docs/look.md: without it, 0.3-0.5% of the
-// shipped shows' domes clipped outside the stars' cores at 256²).
-inline constexpr double k_meterHeadroomStops = 1.0;
+// The bright end is shown at this display-encoded level, below the view's shoulder: the meter's
+// small frames smooth the brightest peaks that a full-size frame resolves, and the ACES view's
+// roll-off above 0.9 reads as white (docs/look.md: with the bright end at display white, 0.3-0.5%
+// of the shipped shows' domes clipped outside the stars' cores at 256²).
+inline constexpr double k_meterBrightDisplay = 0.9;
 inline constexpr double k_meterDecades = 3.0;             // the nebula: within 10^3 of the bright end
 inline constexpr double k_meterSmoothingSeconds = 0.5;    // σ of the temporal Gaussian
 inline constexpr double k_meterSampleSeconds = 0.25;      // the meter's sample spacing
@@ -52,20 +55,20 @@ struct MeterReading {
     bool empty = true;          // no light to meter (a black frame): stops 0
     double stops = 0;           // min(keyStops, whiteStops)
     double keyStops = 0;        // log2(k_meterKey / logAverage)
-    double whiteStops = 0;      // log2(viewWhite / bright) − k_meterHeadroomStops
+    double whiteStops = 0;      // log2(brightTarget / bright)
     double logAverage = 0;      // geometric mean luminance of the nebula's pixels
     double bright = 0;          // the k_meterBrightPercentile luminance of the dome's pixels
     double nebulaFraction = 0;  // of the dome's pixels, those counted as nebula
 };
 
 // The meter's reading of a working-space frame (R, G, B, premultiplied, and A: the domemaster's
-// coverage; pixels with A < 0.5 are outside the dome). viewWhite: displayWhite().
-MeterReading meterImage(const image::Image& frame, double viewWhite);
+// coverage; pixels with A < 0.5 are outside the dome). brightTarget: the scene grey the bright end
+// goes to, displayLevel(…, k_meterBrightDisplay).
+MeterReading meterImage(const image::Image& frame, double brightTarget);
 
-// The smallest scene-linear grey that the state's preview display and view (with no exposure)
-// show at display white (every channel ≥ 0.995 of full code value); 1 when the view never
-// saturates (a raw view).
-double displayWhite(const color::ColorConfig& config, const scene::SceneState& state);
+// The smallest scene-linear grey 2^(k/8) that the state's preview display and view (with no
+// exposure) show at `level` of full code value or more in every channel; 1 when none does.
+double displayLevel(const color::ColorConfig& config, const scene::SceneState& state, double level);
 
 // The sample frames whose readings make frame f's metered exposure, and their weights.
 struct MeterSample {
@@ -95,7 +98,7 @@ public:
 private:
     FrameRenderer& m_renderer;
     std::map<std::uint64_t, MeterReading> m_readings;
-    std::map<std::string, double> m_white;  // displayWhite by display/view
+    std::map<std::string, double> m_target;  // the bright target by display/view
     int m_rendered = 0;
 };
 
