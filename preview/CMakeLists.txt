@@ -4,7 +4,7 @@
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
 pkg_check_modules(LIBYAML REQUIRED IMPORTED_TARGET yaml-0.1)
 
-dustdome_add_library(preview src/show_edit.cpp src/parameters.cpp src/playback.cpp
+dustdome_add_library(preview src/show_edit.cpp src/camera_import.cpp src/parameters.cpp src/playback.cpp
   src/display.cpp src/app.cpp src/bench.cpp)
 # The default --shader-dir: this source tree, when it is there (hot reload while developing).
 target_compile_definitions(dustdome_preview PRIVATE DUSTDOME_PREVIEW_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -17,7 +17,7 @@ target_link_libraries(dustdome_preview
   PRIVATE PkgConfig::GLFW PkgConfig::LIBYAML PkgConfig::OCIO dustdome_warnings dustdome_opt)
 
 if(DUSTDOME_BUILD_TESTS)
-  dustdome_add_test(NAME preview_tests SOURCES tests/show_edit_test.cpp tests/playback_test.cpp
+  dustdome_add_test(NAME preview_tests SOURCES tests/show_edit_test.cpp tests/playback_test.cpp tests/camera_import_test.cpp
                     LIBS dustdome_preview)
   dustdome_add_test(NAME preview_gl_tests SOURCES tests/display_test.cpp
                     LIBS dustdome_preview

@@ -3,13 +3,63 @@
 #include "dustdome/gl/context.h"
 #include "dustdome/preview/app.h"
 #include "dustdome/preview/bench.h"
+#include "dustdome/preview/camera_import.h"
+#include "dustdome/preview/show_edit.h"
+#include "dustdome/timeline/show.h"
+
+#include <glm/geometric.hpp>
+#include <glm/gtc/quaternion.hpp>
+
+#include <algorithm>
 
 #include <cstdio>
 #include <memory>
 
 namespace dustdome::tools {
 
+namespace {
+
+// `dustdome camera import PATH --show SHOW`: a camera path's keys into the show (issue 20 item 9).
+void importCamera(const std::string& pathFile, const std::string& showFile, const std::string& order) {
+    const timeline::Show show = timeline::Show::load(showFile);
+    const std::vector<preview::CameraPathSample> path =
+        preview::readCameraPath(pathFile, show.info().fps, order);
+    std::vector<preview::CameraKey> keys;
+    for (const preview::CameraPathSample& s : path) {
+        preview::CameraKey k;
+        k.frame = s.frame;
+        k.position = s.position;
+        k.orientation = s.orientation;
+        // A look-at show keeps aiming at a point: on the imported view axis, at the distance of
+        // the show's target at that frame (as the preview's keys).
+        const scene::SceneState st = show.evaluateFrame(s.frame);
+        const double d = std::max(1e-3, glm::length(st.camera.target - st.camera.position));
+        k.lookAt = s.position + s.orientation * glm::dvec3(0, 0, -d);
+        keys.push_back(k);
+    }
+    preview::writeCameraKeyframes(showFile, keys);
+    std::printf("wrote %zu camera keys (frames %lld to %lld) from %s into %s\n", keys.size(),
+                static_cast<long long>(keys.front().frame), static_cast<long long>(keys.back().frame),
+                pathFile.c_str(), showFile.c_str());
+}
+
+}  // namespace
+
 void addPreviewCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
+    {
+        auto* camera = app.add_subcommand("camera", "Camera paths from other tools");
+        camera->require_subcommand(1);
+        auto* imp = camera->add_subcommand(
+            "import", "A Nuke/Houdini .chan file or a CSV of time, position and rotation as keys in a show "
+                      "(docs/rendering-shows.md)");
+        auto pathFile = std::make_shared<std::string>(), showFile = std::make_shared<std::string>();
+        auto order = std::make_shared<std::string>("zxy");
+        imp->add_option("path", *pathFile, "the camera path (.chan or .csv)")->required()->check(CLI::ExistingFile);
+        imp->add_option("--show", *showFile, "the show file to write the keys into")->required()->check(CLI::ExistingFile);
+        imp->add_option("--rotation-order", *order, "Euler order, the first axis applied first (Nuke's default: zxy)")
+            ->capture_default_str();
+        imp->callback([pathFile, showFile, order] { importCamera(*pathFile, *showFile, *order); });
+    }
     struct Options {
         preview::PreviewOptions preview;
         std::string show, ocio, shaderDir, script;

@@ -379,10 +379,15 @@ std::vector<std::int64_t> keyFrames(std::string_view text, const std::string& fi
 }
 
 timeline::Show writeCameraKeyframe(const std::filesystem::path& file, const CameraKey& key) {
+    return writeCameraKeyframes(file, {key});
+}
+
+timeline::Show writeCameraKeyframes(const std::filesystem::path& file, const std::vector<CameraKey>& keys) {
     const std::string text = readFile(file);
     const std::filesystem::path dir = file.parent_path().empty() ? "." : file.parent_path();
     const timeline::Show before = timeline::Show::parse(text, file.string(), dir);
-    const std::string edited = insertCameraKey(text, file.string(), before.info(), key);
+    std::string edited = text;
+    for (const CameraKey& key : keys) edited = insertCameraKey(edited, file.string(), before.info(), key);
     // The edit must give a valid show before it replaces the file.
     (void)timeline::Show::parse(edited, file.string() + " (with the new camera key)", dir);
     writeFileAtomically(file, edited);

@@ -894,9 +894,12 @@ private:
         if (ext != ".vdb" && ext != ".json")
             error(*given(path), "'" + path + "' (" + v.text +
                                     ") must be a .vdb file or a raw grid's .json sidecar");
-        else if (!std::filesystem::exists(p))
-            error(*given(path), "'" + path + "' (" + v.text + ") does not exist (looked for " +
-                                    p.generic_string() + ")");
+        else if (std::error_code ec; !std::filesystem::exists(p, ec))
+            // The non-throwing form: a name the system cannot look up (too long, a component
+            // that is a file) is the user's error too (Fuzz.show found ENAMETOOLONG escaping).
+            error(*given(path), "'" + path + "' (" + v.text + ") " +
+                                    (ec ? "cannot be looked up: " + ec.message()
+                                        : "does not exist (looked for " + p.generic_string() + ")"));
         return p.generic_string();
     }
 

@@ -2,6 +2,7 @@
 
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/base/error.h"
+#include "c_file.h"
 #include "quantize.h"
 
 #include <cerrno>
@@ -134,12 +135,7 @@ bool decompress(std::FILE* in, JpegRead& r, JpegErrors& errors) {
     return true;
 }
 
-struct FileCloser {
-    void operator()(std::FILE* f) const {
-        if (f) std::fclose(f);
-    }
-};
-using File = std::unique_ptr<std::FILE, FileCloser>;
+using detail::File;
 }  // namespace
 
 void writeJpeg(const fs::path& path, const Image& img, const JpegWriteOptions& options) {

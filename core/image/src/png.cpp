@@ -2,6 +2,7 @@
 
 #include "dustdome/base/atomic_file.h"
 #include "dustdome/base/error.h"
+#include "c_file.h"
 #include "quantize.h"
 
 #include <png.h>
@@ -112,12 +113,7 @@ bool readRows(std::FILE* in, PngRead& r, PngErrors& errors) {
     return true;
 }
 
-struct FileCloser {
-    void operator()(std::FILE* f) const {
-        if (f) std::fclose(f);
-    }
-};
-using File = std::unique_ptr<std::FILE, FileCloser>;
+using detail::File;
 }  // namespace
 
 void writePng(const fs::path& path, const Image& img, const PngWriteOptions& options) {

@@ -46,5 +46,7 @@ std::vector<std::int64_t> keyFrames(std::string_view text, const std::string& fi
 // insertCameraKey on the file, checked by timeline::Show::parse before the file is replaced
 // (atomically), then loaded again with Show::load; returns the loaded show.
 timeline::Show writeCameraKeyframe(const std::filesystem::path& file, const CameraKey& key);
+// The same for several keys, one atomic replacement of the file (an imported camera path).
+timeline::Show writeCameraKeyframes(const std::filesystem::path& file, const std::vector<CameraKey>& keys);
 
 }  // namespace dustdome::preview
