@@ -12,8 +12,8 @@ target_include_directories(dustdome_fisheye PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME fisheye_tests SOURCES tests/domemaster_test.cpp tests/resample_test.cpp
-                    tests/nonfinite_test.cpp tests/dome_stars_test.cpp
-                    LIBS dustdome_fisheye dustdome_render_testing)
+                    tests/nonfinite_test.cpp tests/dome_stars_test.cpp tests/dome_sky_test.cpp
+                    LIBS dustdome_fisheye dustdome_render_testing dustdome_sky)
   dustdome_add_test(NAME fisheye_gpu_tests SOURCES tests/gpu_resample_test.cpp
                     tests/domemaster_rays_test.cpp
                     LIBS dustdome_fisheye dustdome_render_testing LABELS gl)

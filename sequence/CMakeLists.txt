@@ -5,7 +5,7 @@ find_package(nlohmann_json 3 CONFIG REQUIRED)
 dustdome_add_library(sequence src/frames.cpp src/frame_renderer.cpp src/sequence.cpp
   src/frame_bench.cpp)
 target_link_libraries(dustdome_sequence
-  PUBLIC dustdome_timeline dustdome_render dustdome_fisheye dustdome_color dustdome_image
+  PUBLIC dustdome_timeline dustdome_render dustdome_sky dustdome_fisheye dustdome_color dustdome_image
          dustdome_scene dustdome_base
   PRIVATE OpenEXR::OpenEXR nlohmann_json::nlohmann_json dustdome_gl dustdome_warnings dustdome_opt)
 

@@ -16,10 +16,12 @@
 #include "dustdome/optics/table_cache.h"
 #include "dustdome/render/auto_quality.h"
 #include "dustdome/render/cpu_renderer.h"
+#include "dustdome/render/sky_image.h"
 #include "dustdome/render/star_image.h"
 #include "dustdome/render/view.h"
 #include "dustdome/scene/scene_json.h"
 #include "dustdome/sequence/frames.h"
+#include "dustdome/sky/sky.h"
 #include "dustdome/timeline/show.h"
 
 #include <glm/matrix.hpp>
@@ -31,6 +33,8 @@
 #include <cstdio>
 #include <limits>
 #include <mutex>
+#include <numbers>
+#include <optional>
 
 namespace dustdome::sequence {
 
@@ -143,6 +147,7 @@ struct FrameRenderer::Impl {
         std::vector<image::Image> images;
         std::vector<int> tilesLeft;  // per view
         std::vector<Tile> tiles;
+        std::vector<render::DistantStar> sky;  // the catalog's stars (docs/sky.md)
         std::size_t next = 0;
         FrameTimings timings;
     };
@@ -158,6 +163,9 @@ struct FrameRenderer::Impl {
     gl::Texture texture;
     int textureWidth = 0, textureHeight = 0;
     bool textureCurrent = false;
+    // The last sky catalog read from a file, kept while the show names it.
+    std::string skyFile;
+    std::optional<sky::StarCatalog> skyFromFile;
     render::MarchSettings settings;
     FrameTimings timings;
 
@@ -246,12 +254,40 @@ struct FrameRenderer::Impl {
     // of angle on the final image, so a star on a cube face's edge or corner keeps all its flux.
     static bool starsOnViews(const Job& j) { return j.view != FrameView::Dome || j.direct; }
 
+    // The catalog stars of the show's sky, as directions and fluxes in the world (sky/sky.h).
+    std::vector<render::DistantStar> skyStars(const scene::Sky& s) {
+        if (s.catalog == scene::SkyCatalog::None) return {};
+        const sky::StarCatalog* catalog = &sky::StarCatalog::builtin();
+        if (s.catalog == scene::SkyCatalog::File) {
+            if (!skyFromFile || skyFile != s.file) {
+                skyFromFile = sky::StarCatalog::read(s.file);
+                skyFile = s.file;
+            }
+            catalog = &*skyFromFile;
+        }
+        constexpr double k_rad = std::numbers::pi / 180.0;
+        std::vector<render::DistantStar> out;
+        for (const sky::SkyPoint& p : sky::skyPoints(*catalog, s.magnitudeLimit, s.gainStops, s.raDeg * k_rad, s.decDeg * k_rad))
+            out.push_back({p.direction, p.flux});
+        return out;
+    }
+
+    // The show's stars and the sky's on one view (the stars' images, star_image.h and sky_image.h).
+    static std::vector<render::StarImage> viewStars(const Job& j, const render::View& view) {
+        std::vector<render::StarImage> stars = render::starImages(*j.scene, view, j.settings);
+        if (!j.sky.empty()) {
+            render::StarImage sky = render::distantStarImage(*j.scene, j.sky, view, j.settings);
+            if (!sky.rect.empty()) stars.push_back(std::move(sky));
+        }
+        return stars;
+    }
+
     // Adds the stars' images to the resampled domemaster (render/star_image.h), on the CPU
     // (`frame`) or in the resampler's buffer on the GPU (`pixels`), premultiplied by the rim's
     // alpha as the resampler's colour is.
     void addDomeStars(const Job& j) {
         const render::View dome = fisheye::domemasterView(j.views[0].camera, j.spec);
-        const std::vector<render::StarImage> stars = render::starImages(*j.scene, dome, j.settings);
+        const std::vector<render::StarImage> stars = viewStars(j, dome);
         const int n = j.spec.size;
         if (frameOnGpu) glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
         std::vector<float> row;
@@ -388,6 +424,7 @@ void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& re
     job->settings = s;
 
     m.planViews(*job, state, request);
+    if (request.drawStars) job->sky = m.skyStars(state.sky);
     for (const render::View& v : job->views)
         job->images.emplace_back(v.width, v.height, std::vector<std::string>{"R", "G", "B"});
     job->tiles = planTiles(job->views, job->keep, s.multiresLevels, request.tileSize);
@@ -428,7 +465,7 @@ bool FrameRenderer::refine(double budgetSeconds) {
             if (--job.tilesLeft[std::size_t(t.view)] == 0 && job.settings.drawStars && Impl::starsOnViews(job)) {
                 render::View whole = job.views[std::size_t(t.view)];
                 whole.region = job.keep[std::size_t(t.view)];
-                render::drawStarsCpu(*job.scene, whole, job.settings, out);
+                render::addStarImages(Impl::viewStars(job, whole), out);
             }
             ++job.next;
             if (job.onTile) job.onTile(int(job.next), int(job.tiles.size()));

@@ -10,12 +10,14 @@
 #include "dustdome/fisheye/domemaster_rays.h"
 #include "dustdome/fisheye/gpu_resample.h"
 #include "dustdome/render/scene_preparer.h"
+#include "dustdome/sky/sky.h"
 #include "dustdome/image/exr.h"
 #include "dustdome/image/png.h"
 #include "dustdome/timeline/show.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <optional>
@@ -400,6 +402,66 @@ TEST_F(Pipeline, TheContactSheetHasEveryFrame) {
     const SequenceReport r2 = renderSequence(s, again);
     EXPECT_TRUE(r2.rendered.empty());
     EXPECT_TRUE(fs::exists(r2.contactSheet));
+}
+
+}  // namespace
+}  // namespace dustdome::sequence
+
+namespace dustdome::sequence {
+namespace {
+
+// Issue 23: the catalog's stars come through the frame pipeline on both dome paths (drawn on the
+// domemaster after resampling, or on the direct fisheye) and on a perspective view, with their
+// V flux: the frame's Σ ΔL_V Ω (sky minus no sky; the dust's light cancels) is the same by both
+// dome paths within 1% (the float frame's rounding; docs/sky.md), and it is the catalog's flux
+// above the horizon within the 2% that the stars cut by the rim take with them.
+TEST_F(Pipeline, TheSkysCatalogStarsKeepTheirFluxOnEveryDomePath) {
+    const timeline::Show s = show();
+    scene::SceneState state = s.evaluateFrame(0);
+    state.dome.size = 256;
+    state.dome.tiltDeg = -90;  // the camera's forward (to the dust) at the nadir: no dust in view
+    state.stars.clear();
+    scene::SceneState withSky = state;
+    withSky.sky.catalog = scene::SkyCatalog::Builtin;
+    withSky.sky.magnitudeLimit = 2.0;
+    withSky.sky.raDeg = 84.104, withSky.sky.decDeg = -6.716;
+    // The expected flux: the catalog's stars whose footprint (4°) lies inside the dome.
+    const render::RenderCamera camera = render::renderCamera(state.camera);
+    const fisheye::DomemasterSpec spec{256, state.dome.fovDeg, state.dome.tiltDeg};
+    const render::View dome = fisheye::domemasterView(camera, spec);
+    const glm::dvec3 zenith = camera.orientation * (glm::transpose(fisheye::domeFromCamera(spec)) * glm::dvec3(0, 1, 0));
+    double inside = 0.0, rim = 0.0;
+    for (const sky::SkyPoint& p : sky::skyPoints(sky::StarCatalog::builtin(), 2.0, 0.0, 84.104 * std::numbers::pi / 180,
+                                                 -6.716 * std::numbers::pi / 180)) {
+        const double elevation = std::asin(std::clamp(glm::dot(p.direction, zenith), -1.0, 1.0)) * 180 / std::numbers::pi;
+        if (elevation > 4.0) inside += p.flux.g;
+        else if (elevation > -4.0) rim += p.flux.g;
+    }
+    ASSERT_GT(inside, 0.0);
+    std::vector<double> flux;
+    for (const DomePath path : {DomePath::CubeFaces, DomePath::Direct}) {
+        FrameRendererOptions o = rendererOptions(0);
+        o.domePath = path;
+        FrameRenderer r(o);
+        const image::Image with = r.render(withSky), without = r.render(state);
+        double f = 0.0;
+        for (int y = 0; y < 256; ++y)
+            for (int x = 0; x < 256; ++x) f += double(with.at(x, y, 1) - without.at(x, y, 1)) * dome.pixelSolidAngle(x, y);
+        EXPECT_GE(f, 0.99 * inside) << (path == DomePath::Direct ? "direct" : "cube faces");
+        EXPECT_LE(f, 1.01 * (inside + rim)) << (path == DomePath::Direct ? "direct" : "cube faces");
+        flux.push_back(f);
+    }
+    EXPECT_NEAR(flux[0], flux[1], 0.01 * flux[1]);
+    // A perspective view (toward the dust) shows catalog stars too.
+    FrameRenderer r(rendererOptions(0));
+    FrameRequest perspective;
+    perspective.view = FrameView::Perspective;
+    perspective.width = perspective.height = 64;
+    const image::Image p = r.render(withSky, perspective), q = r.render(state, perspective);
+    double diff = 0.0;
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 64; ++x) diff += double(p.at(x, y, 1) - q.at(x, y, 1));
+    EXPECT_NE(diff, 0.0);
 }
 
 }  // namespace

@@ -287,6 +287,24 @@ std::vector<ParamDecl> makeParameters() {
      "turn of the background about world +Y: +90 moves what was along -Z to +X", {},
      DD_NUM(s.background.rotationDeg)},
 
+    {"sky", "catalog", P::Enum, false, k_any, "none", false, "",
+     "the real sky's stars at infinity: none, the embedded catalog to V = 6.5 (builtin), or `file`",
+     {"none", "builtin", "file"},
+     Binding{.choice = [](Scene& s, std::size_t, int c) { s.sky.catalog = scene::SkyCatalog(c); }}},
+    {"sky", "file", P::Path, false, k_any, "", false, "",
+     "a catalog made by `dustdome sky convert` (with catalog: file)", {}, DD_TEXT(s.sky.file)},
+    {"sky", "magnitude_limit", P::Number, true, closed(-2, 20), "6.5", false, "mag",
+     "faintest V magnitude drawn", {}, DD_NUM(s.sky.magnitudeLimit)},
+    {"sky", "gain", P::Number, true, closed(-64, 64), "0", false, "stops",
+     "the catalog stars' flux times 2^gain (0: their real flux beside the show's stars)", {},
+     DD_NUM(s.sky.gainStops)},
+    {"sky", "ra", P::Number, false, closed(0, 360), "0", false, "deg",
+     "right ascension (J2000) of the sky direction along world -Z, e.g. a real nebula's", {},
+     DD_NUM(s.sky.raDeg)},
+    {"sky", "dec", P::Number, false, closed(-90, 90), "0", false, "deg",
+     "declination (J2000) of the sky direction along world -Z; celestial north leans to +Y", {},
+     DD_NUM(s.sky.decDeg)},
+
     {"quality", "preset", P::Enum, false, k_any, "preview", false, "",
      "render quality; the ray-caster defines what each preset means",
      {"draft", "preview", "final"},
@@ -354,6 +372,10 @@ constexpr SectionDecl k_sections[] = {
      "by its transmittance, not scattered). Column u = 0.5 + atan2(x, -z)/360deg, row v from the "
      "zenith (+Y) at the top (docs/rendering.md, Background). Not animatable: changing it reloads "
      "the image."},
+    {"sky", false,
+     "The real sky: catalog stars at infinity (directions only), drawn with the stars' "
+     "point-spread function and dimmed by the dust on their line of sight (docs/sky.md). "
+     "Flux from V (the Sun's M_V = 4.83 as the zero point), colour from B-V."},
     {"quality", false, "Render quality."},
     {"output", false, "Where and how frames are written."},
 };

@@ -1020,6 +1020,20 @@ void Parser::finish() {
                           " (looked for " + p.generic_string() + ")");
     }
 
+    // sky: a catalog file only with `catalog: file`, and it must be there (docs/sky.md).
+    if (const yaml::Node* n = given("sky.file"); n && base.sky.catalog != scene::SkyCatalog::File)
+        error(*n, "'sky.file' is given but 'sky.catalog' is not 'file'");
+    if (const yaml::Node* n = given("sky.catalog"); n && base.sky.catalog == scene::SkyCatalog::File) {
+        std::error_code ec;
+        if (base.sky.file.empty())
+            error(*n, "'sky.catalog' is 'file' but 'sky.file' is not given");
+        else if (!std::filesystem::is_regular_file(base.sky.file, ec))
+            error(*given("sky.file"), "'sky.file' (" + shown(given("sky.file")->Scalar()) + ") " +
+                                          (std::filesystem::exists(base.sky.file, ec) ? "is not a regular file"
+                                                                                      : "does not exist") +
+                                          " (looked for " + base.sky.file + ")");
+    }
+
     // output.directory: relative to the show's folder (docs/show-format.md "Output file names").
     if (const yaml::Node* n = given("output.directory"); n && n->IsScalar()) {
         if (std::filesystem::path(n->Scalar()).is_absolute())

@@ -24,6 +24,18 @@ std::string_view toString(CameraAim a) {
 std::string_view toString(StarColorMode m) {
     return m == StarColorMode::Rgb ? "rgb" : "temperature";
 }
+std::string_view toString(SkyCatalog c) {
+    switch (c) {
+        case SkyCatalog::None:
+            return "none";
+        case SkyCatalog::Builtin:
+            return "builtin";
+        case SkyCatalog::File:
+            return "file";
+    }
+    return "?";
+}
+
 std::string_view toString(QualityPreset q) {
     switch (q) {
         case QualityPreset::Draft:

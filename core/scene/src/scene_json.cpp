@@ -224,6 +224,15 @@ std::string toJson(const SceneState& s) {
     w.value("rotation", s.background.rotationDeg);
     w.endObject();
 
+    w.beginObject("sky");
+    w.value("catalog", toString(s.sky.catalog));
+    w.value("file", s.sky.file);
+    w.value("magnitude_limit", s.sky.magnitudeLimit);
+    w.value("gain", s.sky.gainStops);
+    w.value("ra", s.sky.raDeg);
+    w.value("dec", s.sky.decDeg);
+    w.endObject();
+
     w.beginObject("quality");
     w.value("preset", toString(s.quality));
     w.endObject();

@@ -113,6 +113,18 @@ struct Background {
     double rotationDeg = 0.0;  // turn about world +Y: +90 moves what was along -Z to +X
 };
 
+// The real sky's stars behind the nebula (issue 23; docs/sky.md): a catalog at infinity,
+// oriented so that the sky direction (ra, dec) lies along world -Z with celestial north toward +Y.
+enum class SkyCatalog { None = 0, Builtin = 1, File = 2 };
+struct Sky {
+    SkyCatalog catalog = SkyCatalog::None;
+    std::string file;             // SkyCatalog::File: a `dustdome sky convert` file (resolved)
+    double magnitudeLimit = 6.5;  // V: fainter stars are left out
+    double gainStops = 0.0;       // the stars' flux times 2^gain
+    double raDeg = 0.0;           // the sky direction along world -Z: right ascension (J2000)
+    double decDeg = 0.0;          // and declination
+};
+
 enum class QualityPreset { Draft = 0, Preview = 1, Final = 2 };
 
 enum class ImageFormat { Exr = 0, Png = 1 };
@@ -138,6 +150,7 @@ struct SceneState {
     Nebula nebula;
     std::vector<Star> stars;
     Background background;
+    Sky sky;
     QualityPreset quality = QualityPreset::Preview;
     Output output;
 };
@@ -147,6 +160,7 @@ std::string_view toString(VolumeSourceKind k);
 std::string_view toString(CameraAim a);
 std::string_view toString(StarColorMode m);
 std::string_view toString(QualityPreset q);
+std::string_view toString(SkyCatalog c);
 std::string_view toString(ImageFormat f);  // also the file extension
 std::string_view toString(ExrPixelType t);
 

@@ -1,0 +1,2 @@
+show: {name: t, duration: 1}
+sky: {catalog: tycho}

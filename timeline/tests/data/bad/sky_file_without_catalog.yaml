@@ -1,0 +1,4 @@
+show: {name: t, duration: 1}
+sky:
+  catalog: builtin
+  file: stars.ddstars
