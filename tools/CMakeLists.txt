@@ -12,6 +12,7 @@ add_executable(dustdome
   cmd_farm.cpp
   cmd_preview.cpp
   cmd_reconstruct.cpp
+  cmd_sky.cpp
 )
 target_link_libraries(dustdome PRIVATE dustdome_core dustdome_render dustdome_color dustdome_fisheye dustdome_optics TBB::tbb dustdome_timeline dustdome_volumes CLI11::CLI11 dustdome_warnings dustdome_opt)
 # The README's main job renders the default show from the binary itself.
@@ -23,4 +24,5 @@ target_link_libraries(dustdome PRIVATE dustdome_accuracy)
 target_link_libraries(dustdome PRIVATE dustdome_farm)
 target_link_libraries(dustdome PRIVATE dustdome_preview)
 target_link_libraries(dustdome PRIVATE dustdome_reconstruct)
+target_link_libraries(dustdome PRIVATE dustdome_sky)
 install(TARGETS dustdome EXPORT dustdomeTargets)

@@ -33,5 +33,6 @@ void addAccuracyCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
 void addFarmCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
 void addPreviewCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
 void addReconstructCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
+void addSkyCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx);
 
 }  // namespace dustdome::tools

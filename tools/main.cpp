@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
     addFarmCommands(app, *bench, ctx);
     addPreviewCommands(app, *bench, ctx);
     addReconstructCommands(app, *bench, ctx);
+    addSkyCommands(app, *bench, ctx);
 
     // Exit statuses, the same for every command (README "Exit status"; issue 20: a missing
     // file exited 105, other errors 1).
