@@ -30,14 +30,16 @@ render::View dome(int size) {
 }
 
 std::unique_ptr<TestScene> noDust() {
-    return makeScene({{10, 10, 10}, {1, 1, 1}}, {2, 2, 2}, [](glm::dvec3) { return 0.0; }, {}, 0.6, 0.6);
+    return makeScene(
+        {{10, 10, 10}, {1, 1, 1}}, {2, 2, 2}, [](glm::dvec3) { return 0.0; }, {}, 0.6, 0.6);
 }
 
 // Σ L Ω of channel c over the image.
 double drawnFlux(const render::StarImage& img, const render::View& v, int c) {
     double f = 0.0;
     for (int y = img.rect.y0; y < img.rect.y1; ++y)
-        for (int x = img.rect.x0; x < img.rect.x1; ++x) f += double(img.at(x, y, c)) * v.pixelSolidAngle(x, y);
+        for (int x = img.rect.x0; x < img.rect.x1; ++x)
+            f += double(img.at(x, y, c)) * v.pixelSolidAngle(x, y);
     return f;
 }
 
@@ -79,10 +81,12 @@ TEST(DomeSky, BrightStarsLandWithinAPixelOfTheirHandComputedPositions) {
     sky::StarCatalog one;
     for (const NamedStar& n : k_stars) {
         one.stars = {catalogStar(n.raDeg, n.decDeg)};
-        const std::vector<sky::SkyPoint> p = sky::skyPoints(one, 10.0, 0.0, 90.0 * k_rad, -55.0 * k_rad);
+        const std::vector<sky::SkyPoint> p =
+            sky::skyPoints(one, 10.0, 0.0, 90.0 * k_rad, -55.0 * k_rad);
         ASSERT_EQ(p.size(), 1u);
         const render::DistantStar star{p[0].direction, p[0].flux};
-        const render::StarImage img = distantStarImage(scene->scene, {&star, 1}, v, render::MarchSettings{});
+        const render::StarImage img =
+            distantStarImage(scene->scene, {&star, 1}, v, render::MarchSettings{});
         ASSERT_FALSE(img.rect.empty()) << n.name;
         // The brightest pixel, then the centroid of the 5x5 pixels around it (the core:
         // σ ≈ 0.6 px at 2K, the halo nearly flat across them).
@@ -109,9 +113,11 @@ TEST(DomeSky, DrawnFluxIsTheStarsVFluxAtAnySubPixelPosition) {
     // A star drifting by 1/8-pixel steps near 40° elevation (1 px = 0.176° at 1K).
     for (int k = 0; k < 8; ++k) {
         const double a = (30.0 + k * 0.176 / 8.0) * k_rad, e = 40.0 * k_rad;
-        const render::DistantStar s{{std::cos(e) * std::sin(a), std::sin(e), -std::cos(e) * std::cos(a)},
-                                    {expected, expected, expected}};
-        const render::StarImage img = distantStarImage(scene->scene, {&s, 1}, v, render::MarchSettings{});
+        const render::DistantStar s{
+            {std::cos(e) * std::sin(a), std::sin(e), -std::cos(e) * std::cos(a)},
+            {expected, expected, expected}};
+        const render::StarImage img =
+            distantStarImage(scene->scene, {&s, 1}, v, render::MarchSettings{});
         // Exact by construction up to the float image: 1e-5.
         EXPECT_NEAR(drawnFlux(img, v, 1) / expected, 1.0, 1e-5) << k;
     }
@@ -120,18 +126,22 @@ TEST(DomeSky, DrawnFluxIsTheStarsVFluxAtAnySubPixelPosition) {
 TEST(DomeSky, DustColumnDimsEachChannelByExpMinusKTauOverA) {
     // A slab 2 pc thick across the zenith, τ_sct,V = 0.4 per pc → τ = 0.8; albedo 0.6.
     const double rho = 0.4, a = 0.6, tau = rho * 2.0;
-    auto dusty = makeScene({{-1, 1, -1}, {2, 2, 2}}, {8, 8, 8}, [&](glm::dvec3) { return rho; }, {}, a, 0.6);
+    auto dusty = makeScene(
+        {{-1, 1, -1}, {2, 2, 2}}, {8, 8, 8}, [&](glm::dvec3) { return rho; }, {}, a, 0.6);
     auto clear = noDust();
     const render::View v = dome(512);
     const render::DistantStar zenith{{0, 1, 0}, {1.0, 1.0, 1.0}};
-    const render::StarImage seen = distantStarImage(dusty->scene, {&zenith, 1}, v, render::MarchSettings{});
-    const render::StarImage bare = distantStarImage(clear->scene, {&zenith, 1}, v, render::MarchSettings{});
+    const render::StarImage seen =
+        distantStarImage(dusty->scene, {&zenith, 1}, v, render::MarchSettings{});
+    const render::StarImage bare =
+        distantStarImage(clear->scene, {&zenith, 1}, v, render::MarchSettings{});
     const optics::Rgb k = dusty->scene.optics.extinctionRatio;
     const double kc[3] = {k.r, k.g, k.b};
     for (int c = 0; c < 3; ++c) {
         // DESIGN.md "Illumination": exp(−k_c τ_path / a). The march of a uniform slab is exact
         // up to its sums (1e-9) and the float image (1e-5).
-        EXPECT_NEAR(drawnFlux(seen, v, c) / drawnFlux(bare, v, c), std::exp(-kc[c] * tau / a), 1e-5) << c;
+        EXPECT_NEAR(drawnFlux(seen, v, c) / drawnFlux(bare, v, c), std::exp(-kc[c] * tau / a), 1e-5)
+            << c;
     }
     EXPECT_LT(drawnFlux(seen, v, 2) / drawnFlux(seen, v, 0), 1.0);  // redder behind the dust
 }

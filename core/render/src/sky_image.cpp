@@ -13,7 +13,8 @@
 
 namespace dustdome::render {
 
-std::vector<optics::Rgb> distantStarTransmittance(const RenderScene& scene, const glm::dvec3& origin,
+std::vector<optics::Rgb> distantStarTransmittance(const RenderScene& scene,
+                                                  const glm::dvec3& origin,
                                                   std::span<const DistantStar> stars,
                                                   const MarchSettings& settings) {
     // The dust alone: the march's radiance (scattered light of the show's stars) is not wanted
@@ -23,7 +24,8 @@ std::vector<optics::Rgb> distantStarTransmittance(const RenderScene& scene, cons
     dust.emission = nullptr;
     std::vector<optics::Rgb> t(stars.size());
     tbb::parallel_for(std::size_t(0), stars.size(), [&](std::size_t i) {
-        t[i] = marchRayCpu(dust, 0, origin, stars[i].direction, std::numeric_limits<double>::infinity(), settings)
+        t[i] = marchRayCpu(dust, 0, origin, stars[i].direction,
+                           std::numeric_limits<double>::infinity(), settings)
                    .transmittance;
     });
     return t;
@@ -54,14 +56,16 @@ struct Footprint {
 
 // The pixel box that directions within θ_max of dir can fall on: the rim of the cone as the view
 // projects it (32 points), and where part of the rim is not shown, the box the local scale gives.
-image::PixelRect coneBox(const View& view, const glm::dvec3& dir, double px, double py, double radius) {
+image::PixelRect coneBox(const View& view, const glm::dvec3& dir, double px, double py,
+                         double radius) {
     const glm::dvec3 helper = std::abs(dir.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
     const glm::dvec3 e1 = glm::normalize(glm::cross(dir, helper)), e2 = glm::cross(dir, e1);
     double x0 = px, x1 = px, y0 = py, y1 = py;
     bool partial = false;
     for (int k = 0; k < 32; ++k) {
         const double phi = 2.0 * std::numbers::pi * k / 32.0;
-        const glm::dvec3 q = std::cos(radius) * dir + std::sin(radius) * (std::cos(phi) * e1 + std::sin(phi) * e2);
+        const glm::dvec3 q =
+            std::cos(radius) * dir + std::sin(radius) * (std::cos(phi) * e1 + std::sin(phi) * e2);
         double qx, qy;
         if (!pixelPoint(view, q, qx, qy)) {
             partial = true;
@@ -81,15 +85,17 @@ image::PixelRect coneBox(const View& view, const glm::dvec3& dir, double px, dou
         y0 = std::min(y0, py - radius * scale), y1 = std::max(y1, py + radius * scale);
     }
     const int w = view.width, h = view.height;
-    auto clampTo = [](double v, int lo, int hi) { return int(std::clamp(v, double(lo), double(hi))); };
+    auto clampTo = [](double v, int lo, int hi) {
+        return int(std::clamp(v, double(lo), double(hi)));
+    };
     return {clampTo(std::floor(x0) - 1, -w, 2 * w), clampTo(std::floor(y0) - 1, -h, 2 * h),
             clampTo(std::ceil(x1) + 2, -w, 2 * w), clampTo(std::ceil(y1) + 2, -h, 2 * h)};
 }
 
 // The function's two unnormalized parts at a pixel, or false where the pixel has no direction
 // or lies beyond θ_max.
-bool psfAt(const View& view, const StarPsfConstants& k, const Footprint& f, int x, int y, double cosMax, double& g,
-           double& hh) {
+bool psfAt(const View& view, const StarPsfConstants& k, const Footprint& f, int x, int y,
+           double cosMax, double& g, double& hh) {
     const double u = 2.0 * (x + 0.5) / view.width - 1.0, v = 2.0 * (y + 0.5) / view.height - 1.0;
     glm::dvec3 d;
     if (!view.directionPastEdge(u, v, d)) return false;
@@ -104,13 +110,15 @@ bool psfAt(const View& view, const StarPsfConstants& k, const Footprint& f, int 
 
 }  // namespace
 
-StarImage distantStarImage(const RenderScene& scene, std::span<const DistantStar> stars, const View& view,
-                           const MarchSettings& settings) {
+StarImage distantStarImage(const RenderScene& scene, std::span<const DistantStar> stars,
+                           const View& view, const MarchSettings& settings) {
     const StarPsfConstants k = starPsfConstants();
     const double cosMax = std::cos(k.haloRadius);
     const image::PixelRect writable{std::max(0, view.region.x0), std::max(0, view.region.y0),
-                                    std::min(view.width, view.region.x1), std::min(view.height, view.region.y1)};
-    const std::vector<optics::Rgb> trans = distantStarTransmittance(scene, view.camera.position, stars, settings);
+                                    std::min(view.width, view.region.x1),
+                                    std::min(view.height, view.region.y1)};
+    const std::vector<optics::Rgb> trans =
+        distantStarTransmittance(scene, view.camera.position, stars, settings);
 
     // Pass 1, per star: the footprint and the sums that normalize each part (star_image.h).
     std::vector<Footprint> fp(stars.size());
@@ -121,9 +129,11 @@ StarImage distantStarImage(const RenderScene& scene, std::span<const DistantStar
         if (!pixelPoint(view, f.dir, px, py)) return;
         f.box = coneBox(view, f.dir, px, py, k.haloRadius);
         const image::PixelRect out{std::max(f.box.x0, writable.x0), std::max(f.box.y0, writable.y0),
-                                   std::min(f.box.x1, writable.x1), std::min(f.box.y1, writable.y1)};
+                                   std::min(f.box.x1, writable.x1),
+                                   std::min(f.box.y1, writable.y1)};
         if (out.empty()) return;
-        f.sigma = starPsfCoreSigma(std::sqrt(view.pixelSolidAngle(int(std::floor(px)), int(std::floor(py)))));
+        f.sigma = starPsfCoreSigma(
+            std::sqrt(view.pixelSolidAngle(int(std::floor(px)), int(std::floor(py)))));
         double cs = 0.0, hs = 0.0;
         for (int y = f.box.y0; y < f.box.y1; ++y)
             for (int x = f.box.x0; x < f.box.x1; ++x) {
@@ -136,7 +146,8 @@ StarImage distantStarImage(const RenderScene& scene, std::span<const DistantStar
         if (!(cs > 0.0) || !(hs > 0.0)) return;
         f.coreWeight = (1.0 - k.haloFraction) / cs;
         f.haloWeight = k.haloFraction / hs;
-        f.flux = {stars[i].flux.r * trans[i].r, stars[i].flux.g * trans[i].g, stars[i].flux.b * trans[i].b};
+        f.flux = {stars[i].flux.r * trans[i].r, stars[i].flux.g * trans[i].g,
+                  stars[i].flux.b * trans[i].b};
         f.box = out;  // from here on, the pixels written
         f.drawn = true;
     });
@@ -145,8 +156,8 @@ StarImage distantStarImage(const RenderScene& scene, std::span<const DistantStar
     image::PixelRect all{std::numeric_limits<int>::max(), std::numeric_limits<int>::max(), 0, 0};
     for (const Footprint& f : fp)
         if (f.drawn)
-            all = {std::min(all.x0, f.box.x0), std::min(all.y0, f.box.y0), std::max(all.x1, f.box.x1),
-                   std::max(all.y1, f.box.y1)};
+            all = {std::min(all.x0, f.box.x0), std::min(all.y0, f.box.y0),
+                   std::max(all.x1, f.box.x1), std::max(all.y1, f.box.y1)};
     if (all.x0 >= all.x1) return img;
     img.rect = all;
     img.radiance.assign(std::size_t(all.x1 - all.x0) * std::size_t(all.y1 - all.y0) * 3, 0.0f);
@@ -160,7 +171,8 @@ StarImage distantStarImage(const RenderScene& scene, std::span<const DistantStar
             if (!f.drawn || f.box.y1 <= yb || f.box.y0 >= ye) continue;
             for (int y = std::max(yb, f.box.y0); y < std::min(ye, f.box.y1); ++y)
                 for (int x = f.box.x0; x < f.box.x1; ++x) {
-                    const double u = 2.0 * (x + 0.5) / view.width - 1.0, v = 2.0 * (y + 0.5) / view.height - 1.0;
+                    const double u = 2.0 * (x + 0.5) / view.width - 1.0,
+                                 v = 2.0 * (y + 0.5) / view.height - 1.0;
                     if (!view.hasRay(u, v)) continue;
                     double g, hh;
                     if (!psfAt(view, k, f, x, y, cosMax, g, hh)) continue;

@@ -38,37 +38,42 @@ StarCatalog StarCatalog::fromBytes(std::span<const std::byte> bytes, std::string
     const std::string where(origin);
     if (bytes.size() < k_catalogHeaderBytes)
         throw Error(where + ": not a dustdome star catalog (" + std::to_string(bytes.size()) +
-                    " bytes, shorter than the " + std::to_string(k_catalogHeaderBytes) + "-byte header)");
+                    " bytes, shorter than the " + std::to_string(k_catalogHeaderBytes) +
+                    "-byte header)");
     if (std::memcmp(bytes.data(), k_catalogMagic, sizeof k_catalogMagic) != 0)
-        throw Error(where + ": not a dustdome star catalog (no DDSTARS header; make one with "
-                            "`dustdome sky convert`)");
+        throw Error(where +
+                    ": not a dustdome star catalog (no DDSTARS header; make one with "
+                    "`dustdome sky convert`)");
     const auto version = load<std::uint32_t>(bytes, 8);
     if (version != k_catalogVersion)
-        throw Error(where + ": star catalog version " + std::to_string(version) + ", this dustdome reads version " +
-                    std::to_string(k_catalogVersion));
+        throw Error(where + ": star catalog version " + std::to_string(version) +
+                    ", this dustdome reads version " + std::to_string(k_catalogVersion));
     const auto recordBytes = load<std::uint32_t>(bytes, 12);
     if (recordBytes != k_catalogRecordBytes)
-        throw Error(where + ": star catalog records of " + std::to_string(recordBytes) + " bytes, version 1 has " +
-                    std::to_string(k_catalogRecordBytes));
+        throw Error(where + ": star catalog records of " + std::to_string(recordBytes) +
+                    " bytes, version 1 has " + std::to_string(k_catalogRecordBytes));
     const auto count = load<std::uint64_t>(bytes, 16);
     const std::uint64_t available = (bytes.size() - k_catalogHeaderBytes) / k_catalogRecordBytes;
     if (count > k_maxCatalogStars)
-        throw Error(where + ": the header says " + std::to_string(count) + " stars, more than the " +
-                    std::to_string(k_maxCatalogStars) + " read");
+        throw Error(where + ": the header says " + std::to_string(count) +
+                    " stars, more than the " + std::to_string(k_maxCatalogStars) + " read");
     if (count != available || (bytes.size() - k_catalogHeaderBytes) % k_catalogRecordBytes != 0)
         throw Error(where + ": the header says " + std::to_string(count) + " stars (" +
-                    std::to_string(k_catalogHeaderBytes + count * k_catalogRecordBytes) + " bytes), the file has " +
-                    std::to_string(bytes.size()) + " bytes");
+                    std::to_string(k_catalogHeaderBytes + count * k_catalogRecordBytes) +
+                    " bytes), the file has " + std::to_string(bytes.size()) + " bytes");
     StarCatalog c;
     c.magnitudeLimit = load<float>(bytes, 24);
     c.stars.resize(std::size_t(count));
-    if (count > 0) std::memcpy(c.stars.data(), bytes.data() + k_catalogHeaderBytes, std::size_t(count) * k_catalogRecordBytes);
+    if (count > 0)
+        std::memcpy(c.stars.data(), bytes.data() + k_catalogHeaderBytes,
+                    std::size_t(count) * k_catalogRecordBytes);
     for (std::size_t i = 0; i < c.stars.size(); ++i) {
         const CatalogStar& s = c.stars[i];
         if (!std::isfinite(s.raRad) || !std::isfinite(s.decRad) || !std::isfinite(s.vMag) ||
             std::abs(s.decRad) > float(std::numbers::pi / 2 + 1e-6))
-            throw Error(where + ": star " + std::to_string(i) + " has a position or magnitude that is not finite "
-                                "or a declination beyond a pole");
+            throw Error(where + ": star " + std::to_string(i) +
+                        " has a position or magnitude that is not finite "
+                        "or a declination beyond a pole");
     }
     return c;
 }
@@ -87,7 +92,9 @@ std::vector<std::byte> StarCatalog::toBytes() const {
     store<std::uint64_t>(out, 16, std::uint64_t(stars.size()));
     store<float>(out, 24, magnitudeLimit);
     store<std::uint32_t>(out, 28, 0);
-    if (!stars.empty()) std::memcpy(out.data() + k_catalogHeaderBytes, stars.data(), stars.size() * k_catalogRecordBytes);
+    if (!stars.empty())
+        std::memcpy(out.data() + k_catalogHeaderBytes, stars.data(),
+                    stars.size() * k_catalogRecordBytes);
     return out;
 }
 
@@ -100,11 +107,12 @@ namespace {
 
 // A fixed-width numeric field of a stars.dat line: columns [col, col + width), blanks allowed
 // around the number; nullopt when the field is all blank.
-std::optional<double> field(std::string_view line, std::size_t col, std::size_t width, const SourceLocation& at,
-                            std::string_view what) {
+std::optional<double> field(std::string_view line, std::size_t col, std::size_t width,
+                            const SourceLocation& at, std::string_view what) {
     SourceLocation here = at;
     here.column = int(col) + 1;
-    if (line.size() < col + width) throw InputError(here, std::string(what) + ": the line ends before this field");
+    if (line.size() < col + width)
+        throw InputError(here, std::string(what) + ": the line ends before this field");
     std::string_view f = line.substr(col, width);
     while (!f.empty() && f.front() == ' ') f.remove_prefix(1);
     while (!f.empty() && f.back() == ' ') f.remove_suffix(1);
@@ -113,7 +121,8 @@ std::optional<double> field(std::string_view line, std::size_t col, std::size_t 
     double v = 0.0;
     const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), v);
     if (ec != std::errc() || end != f.data() + f.size() || !std::isfinite(v))
-        throw InputError(here, std::string(what) + " '" + printable(line.substr(col, width)) + "' is not a number");
+        throw InputError(here, std::string(what) + " '" + printable(line.substr(col, width)) +
+                                   "' is not a number");
     return v;
 }
 
@@ -144,21 +153,25 @@ StarCatalog parseKStarsCatalog(std::istream& in, std::string_view origin, double
         const SourceLocation at{std::string(origin), lineNo, 0};
         const double vMag = required(line, 46, 5, at, "V magnitude");
         if (vMag > magnitudeLimit) continue;  // brightest first, but do not rely on it
-        const double h = required(line, 0, 2, at, "RA hours"), m = required(line, 2, 2, at, "RA minutes"),
+        const double h = required(line, 0, 2, at, "RA hours"),
+                     m = required(line, 2, 2, at, "RA minutes"),
                      s = required(line, 4, 5, at, "RA seconds");
         SourceLocation decAt = at;
         decAt.column = 11;
         const char sign = line.size() > 10 ? line[10] : ' ';
-        if (sign != '+' && sign != '-') throw InputError(decAt, "declination sign '" + printable(std::string(1, sign)) + "' is not + or -");
-        const double dd = required(line, 11, 2, at, "Dec degrees"), dm = required(line, 13, 2, at, "Dec minutes"),
+        if (sign != '+' && sign != '-')
+            throw InputError(
+                decAt, "declination sign '" + printable(std::string(1, sign)) + "' is not + or -");
+        const double dd = required(line, 11, 2, at, "Dec degrees"),
+                     dm = required(line, 13, 2, at, "Dec minutes"),
                      ds = required(line, 15, 4, at, "Dec seconds");
         const double raDeg = k_degPerHour * (h + m / 60.0 + s / 3600.0);
         const double decDeg = (sign == '-' ? -1.0 : 1.0) * (dd + dm / 60.0 + ds / 3600.0);
         if (!(raDeg >= 0.0 && raDeg < 360.0) || !(std::abs(decDeg) <= 90.0)) {
             SourceLocation here = at;
             here.column = 1;
-            throw InputError(here, "position out of range (RA " + std::to_string(raDeg) + " deg, Dec " +
-                                       std::to_string(decDeg) + " deg)");
+            throw InputError(here, "position out of range (RA " + std::to_string(raDeg) +
+                                       " deg, Dec " + std::to_string(decDeg) + " deg)");
         }
         const std::optional<double> bv = field(line, 51, 5, at, "B-V");
         c.stars.push_back({float(raDeg * k_rad), float(decDeg * k_rad), float(vMag),

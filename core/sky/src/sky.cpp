@@ -24,7 +24,8 @@ double temperatureFromBMinusV(double bMinusV) {
 }
 
 glm::dvec3 equatorialDirection(double raRad, double decRad) {
-    return {std::cos(decRad) * std::cos(raRad), std::cos(decRad) * std::sin(raRad), std::sin(decRad)};
+    return {std::cos(decRad) * std::cos(raRad), std::cos(decRad) * std::sin(raRad),
+            std::sin(decRad)};
 }
 
 glm::dmat3 skyToWorld(double raRad, double decRad) {
@@ -33,7 +34,8 @@ glm::dmat3 skyToWorld(double raRad, double decRad) {
     // east → −X (north up, east to the left, seen from inside; a proper rotation since
     // (−X) = (+Y) × (−Z) as east = n × e).
     const glm::dvec3 e = equatorialDirection(raRad, decRad);
-    const glm::dvec3 n{-std::sin(decRad) * std::cos(raRad), -std::sin(decRad) * std::sin(raRad), std::cos(decRad)};
+    const glm::dvec3 n{-std::sin(decRad) * std::cos(raRad), -std::sin(decRad) * std::sin(raRad),
+                       std::cos(decRad)};
     const glm::dvec3 east = glm::cross(n, e);
     // world = M · sky with rows: M = [x-row; y-row; z-row]; world x = −east·v, y = n·v, z = −e·v.
     glm::dmat3 m;  // column-major: m[col][row]
@@ -58,10 +60,14 @@ std::vector<SkyPoint> skyPoints(const StarCatalog& catalog, double magnitudeLimi
         if (!(double(s.vMag) <= magnitudeLimit)) continue;
         const double f = gain * fluxFromMagnitude(s.vMag);
         // starColor's V channel is 1: the flux is the V-band flux (optics/star_color.h).
-        optics::Rgb& slot = std::isnan(s.bMinusV) ? unknown : colours.try_emplace(s.bMinusV, optics::Rgb{-1.0, -1.0, -1.0}).first->second;
+        optics::Rgb& slot =
+            std::isnan(s.bMinusV)
+                ? unknown
+                : colours.try_emplace(s.bMinusV, optics::Rgb{-1.0, -1.0, -1.0}).first->second;
         if (slot.g < 0.0) slot = optics::starColor(temperatureFromBMinusV(s.bMinusV));
         const optics::Rgb c = slot;
-        out.push_back({glm::normalize(toWorld * equatorialDirection(s.raRad, s.decRad)), {c.r * f, c.g * f, c.b * f}});
+        out.push_back({glm::normalize(toWorld * equatorialDirection(s.raRad, s.decRad)),
+                       {c.r * f, c.g * f, c.b * f}});
     }
     return out;
 }

@@ -1,10 +1,10 @@
 // The catalog's file and converter, and the sky's brightness, colour and orientation (issue 23
 // item 7; docs/sky.md). Dome positions and extinction are tested with the renderer
 // (core/render/tests/sky_image_test.cpp).
+#include "dustdome/sky/sky.h"
 #include "dustdome/base/error.h"
 #include "dustdome/optics/star_color.h"
 #include "dustdome/sky/catalog.h"
-#include "dustdome/sky/sky.h"
 #include "dustdome/testing/error_of.h"
 
 #include <gtest/gtest.h>
@@ -77,7 +77,8 @@ TEST(SkyCatalog, FileRoundTripAndSizeChecks) {
     std::vector<std::byte> other = b;
     other[0] = std::byte{'X'};
     EXPECT_EQ(testing::errorOf([&] { StarCatalog::fromBytes(other, "t.ddstars"); }),
-              "t.ddstars: not a dustdome star catalog (no DDSTARS header; make one with `dustdome sky convert`)");
+              "t.ddstars: not a dustdome star catalog (no DDSTARS header; make one with `dustdome "
+              "sky convert`)");
 }
 
 TEST(SkyCatalog, BuiltinIsCompleteToMagnitude6_5) {
@@ -86,7 +87,8 @@ TEST(SkyCatalog, BuiltinIsCompleteToMagnitude6_5) {
     EXPECT_EQ(c.stars.size(), 8874u);
     EXPECT_FLOAT_EQ(c.magnitudeLimit, 6.5f);
     EXPECT_FLOAT_EQ(c.stars.front().vMag, -1.44f);  // Sirius, brightest first
-    for (std::size_t i = 1; i < c.stars.size(); ++i) ASSERT_LE(c.stars[i - 1].vMag, c.stars[i].vMag);
+    for (std::size_t i = 1; i < c.stars.size(); ++i)
+        ASSERT_LE(c.stars[i - 1].vMag, c.stars[i].vMag);
 }
 
 TEST(SkyFlux, FiveMagnitudesAreAHundredfold) {

@@ -15,8 +15,11 @@ int main(int argc, char** argv) {
     }
     try {
         std::ifstream in(argv[1]);
-        if (!in) throw dustdome::Error(std::string(argv[1]) + ": cannot open (install kstars-data: scripts/setup)");
-        const dustdome::sky::StarCatalog c = dustdome::sky::parseKStarsCatalog(in, argv[1], std::stod(argv[2]));
+        if (!in)
+            throw dustdome::Error(std::string(argv[1]) +
+                                  ": cannot open (install kstars-data: scripts/setup)");
+        const dustdome::sky::StarCatalog c =
+            dustdome::sky::parseKStarsCatalog(in, argv[1], std::stod(argv[2]));
         c.write(argv[3]);
         std::printf("%zu stars to V = %s in %s\n", c.stars.size(), argv[2], argv[3]);
     } catch (const std::exception& e) {

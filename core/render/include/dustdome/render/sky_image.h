@@ -19,7 +19,8 @@ struct DistantStar {
 // The transmittance of the scene's dust from `origin` toward each star: the march of the frame's
 // dust at level 0 (marchRayCpu, the same function the show's stars and the background use), the
 // interstellar depth included, along rays that end past the dust box.
-std::vector<optics::Rgb> distantStarTransmittance(const RenderScene& scene, const glm::dvec3& origin,
+std::vector<optics::Rgb> distantStarTransmittance(const RenderScene& scene,
+                                                  const glm::dvec3& origin,
                                                   std::span<const DistantStar> stars,
                                                   const MarchSettings& settings);
 
@@ -28,7 +29,7 @@ std::vector<optics::Rgb> distantStarTransmittance(const RenderScene& scene, cons
 // of star_image.h: P(θ) = (1 − h) G / ΣGΩ + h H / ΣHΩ over its footprint's pixels (those past
 // the image's edge or the fisheye's rim included), so its pixels' radiance times solid angle sums
 // to its flux where the whole footprint is shown. Deterministic: rows are summed in star order.
-StarImage distantStarImage(const RenderScene& scene, std::span<const DistantStar> stars, const View& view,
-                           const MarchSettings& settings);
+StarImage distantStarImage(const RenderScene& scene, std::span<const DistantStar> stars,
+                           const View& view, const MarchSettings& settings);
 
 }  // namespace dustdome::render

@@ -26,10 +26,10 @@
 namespace dustdome::sky {
 
 struct CatalogStar {
-    float raRad = 0.0f;   // right ascension, J2000
-    float decRad = 0.0f;  // declination, J2000
-    float vMag = 0.0f;    // Johnson V
-    float bMinusV = 0.0f; // Johnson B−V; NaN when unknown
+    float raRad = 0.0f;    // right ascension, J2000
+    float decRad = 0.0f;   // declination, J2000
+    float vMag = 0.0f;     // Johnson V
+    float bMinusV = 0.0f;  // Johnson B−V; NaN when unknown
 };
 
 inline constexpr char k_catalogMagic[8] = {'D', 'D', 'S', 'T', 'A', 'R', 'S', '\0'};
