@@ -23,7 +23,7 @@ double fluxFromMagnitude(double vMag);
 // The effective temperature of a star of colour B−V (Ballesteros 2012, EPL 97, 34008, the formula
 // of its abstract): T = 4600 K · (1 / (0.92 (B−V) + 1.7) + 1 / (0.92 (B−V) + 0.62)). B−V is clamped
 // to [k_minBMinusV, k_maxBMinusV], where the formula stays in the range of real stars (−0.4: about
-// 22,000 K; 2.5: about 2,600 K); an unknown (NaN) B−V gives the white point 5772 K.
+// 22,000 K; 2.5: about 2,700 K); an unknown (NaN) B−V gives the white point 5772 K.
 double temperatureFromBMinusV(double bMinusV);
 inline constexpr double k_minBMinusV = -0.4;
 inline constexpr double k_maxBMinusV = 2.5;
