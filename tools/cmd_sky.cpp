@@ -45,6 +45,11 @@ struct SkyBenchOptions {
     std::vector<int> counts{9000, 40000};
     int repeat = 3;
     std::string from{sky::k_kstarsCatalogPath};
+    // The frame's exposure times the sky's gain, in stops, that sets where the glare is cut
+    // (render::skyMinRadiance): shows/sky_example.yaml's exposure 1 and gain −9.
+    double stops = -8.0;
+    bool fullGlare =
+        false;  // every star's whole 4° glare (minRadiance 0), as before issue 23's cut
 };
 
 double seconds(std::chrono::steady_clock::time_point t) {
@@ -82,8 +87,9 @@ void runSkyBench(const SkyBenchOptions& o) {
     scene.dust = &pyramid;
     scene.optics.albedo = 0.6;
     scene.optics.extinctionRatio = optics::channelExtinctionRatios(3.1);
-    std::printf("bench sky: %zu catalog stars to V = 9.5 (%s); %d runs, median\n", all.size(),
-                o.from.c_str(), o.repeat);
+    std::printf("bench sky: %zu catalog stars to V = 9.5 (%s); %d runs, median; glare %s\n",
+                all.size(), o.from.c_str(), o.repeat,
+                o.fullGlare ? "whole" : ("cut at " + std::to_string(o.stops) + " stops").c_str());
     std::printf("%6s %7s %12s %12s %12s %10s\n", "size", "stars", "sky_s", "march_s",
                 "frame_pass_s", "sky/pass");
     for (int count : o.counts) {
@@ -106,9 +112,11 @@ void runSkyBench(const SkyBenchOptions& o) {
                 (void)render::distantStarTransmittance(scene, view.camera.position, stars,
                                                        settings);
             });
+            const double minRadiance =
+                o.fullGlare ? 0.0 : render::skyMinRadiance(std::exp2(o.stops));
             const double draw = medianSeconds(o.repeat, [&] {
                 const render::StarImage img =
-                    render::distantStarImage(scene, stars, view, settings);
+                    render::distantStarImage(scene, stars, view, settings, minRadiance);
                 render::addStarImages({img}, frame);
             });
             std::printf("%6d %7zu %12.3f %12.3f %12.4f %10.1f\n", size, stars.size(), draw, march,
@@ -142,6 +150,12 @@ void addSkyCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     b->add_option("--repeat", options->repeat, "Runs per measurement (the median is printed)")
         ->check(CLI::Range(1, 100));
     b->add_option("--from", options->from, "kstars-data's star catalog")->capture_default_str();
+    b->add_option(
+         "--stops", options->stops,
+         "Exposure plus sky gain in stops, for where the glare is cut (render::skyMinRadiance)")
+        ->capture_default_str();
+    b->add_flag("--full-glare", options->fullGlare,
+                "Draw every star's whole 4 degree glare (no cut)");
     b->callback([options] { runSkyBench(*options); });
 }
 

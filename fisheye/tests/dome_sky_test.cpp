@@ -86,7 +86,7 @@ TEST(DomeSky, BrightStarsLandWithinAPixelOfTheirHandComputedPositions) {
         ASSERT_EQ(p.size(), 1u);
         const render::DistantStar star{p[0].direction, p[0].flux};
         const render::StarImage img =
-            distantStarImage(scene->scene, {&star, 1}, v, render::MarchSettings{});
+            distantStarImage(scene->scene, {&star, 1}, v, render::MarchSettings{}, 0.0);
         ASSERT_FALSE(img.rect.empty()) << n.name;
         // The brightest pixel, then the centroid of the 5x5 pixels around it (the core:
         // σ ≈ 0.6 px at 2K, the halo nearly flat across them).
@@ -117,7 +117,7 @@ TEST(DomeSky, DrawnFluxIsTheStarsVFluxAtAnySubPixelPosition) {
             {std::cos(e) * std::sin(a), std::sin(e), -std::cos(e) * std::cos(a)},
             {expected, expected, expected}};
         const render::StarImage img =
-            distantStarImage(scene->scene, {&s, 1}, v, render::MarchSettings{});
+            distantStarImage(scene->scene, {&s, 1}, v, render::MarchSettings{}, 0.0);
         // Exact by construction up to the float image: 1e-5.
         EXPECT_NEAR(drawnFlux(img, v, 1) / expected, 1.0, 1e-5) << k;
     }
@@ -132,9 +132,9 @@ TEST(DomeSky, DustColumnDimsEachChannelByExpMinusKTauOverA) {
     const render::View v = dome(512);
     const render::DistantStar zenith{{0, 1, 0}, {1.0, 1.0, 1.0}};
     const render::StarImage seen =
-        distantStarImage(dusty->scene, {&zenith, 1}, v, render::MarchSettings{});
+        distantStarImage(dusty->scene, {&zenith, 1}, v, render::MarchSettings{}, 0.0);
     const render::StarImage bare =
-        distantStarImage(clear->scene, {&zenith, 1}, v, render::MarchSettings{});
+        distantStarImage(clear->scene, {&zenith, 1}, v, render::MarchSettings{}, 0.0);
     const optics::Rgb k = dusty->scene.optics.extinctionRatio;
     const double kc[3] = {k.r, k.g, k.b};
     for (int c = 0; c < 3; ++c) {

@@ -148,6 +148,7 @@ struct FrameRenderer::Impl {
         std::vector<int> tilesLeft;  // per view
         std::vector<Tile> tiles;
         std::vector<render::DistantStar> sky;  // the catalog's stars (docs/sky.md)
+        double skyMinRadiance = 0.0;           // where their glare is cut (render::skyMinRadiance)
         std::size_t next = 0;
         FrameTimings timings;
     };
@@ -276,7 +277,7 @@ struct FrameRenderer::Impl {
     static std::vector<render::StarImage> viewStars(const Job& j, const render::View& view) {
         std::vector<render::StarImage> stars = render::starImages(*j.scene, view, j.settings);
         if (!j.sky.empty()) {
-            render::StarImage sky = render::distantStarImage(*j.scene, j.sky, view, j.settings);
+            render::StarImage sky = render::distantStarImage(*j.scene, j.sky, view, j.settings, j.skyMinRadiance);
             if (!sky.rect.empty()) stars.push_back(std::move(sky));
         }
         return stars;
@@ -424,7 +425,10 @@ void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& re
     job->settings = s;
 
     m.planViews(*job, state, request);
-    if (request.drawStars) job->sky = m.skyStars(state.sky);
+    if (request.drawStars) {
+        job->sky = m.skyStars(state.sky);
+        job->skyMinRadiance = render::skyMinRadiance(std::exp2(state.camera.exposure));
+    }
     for (const render::View& v : job->views)
         job->images.emplace_back(v.width, v.height, std::vector<std::string>{"R", "G", "B"});
     job->tiles = planTiles(job->views, job->keep, s.multiresLevels, request.tileSize);

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numbers>
 
@@ -22,12 +23,18 @@ using std::sqrt;
 }  // namespace star_psf
 
 StarPsfConstants starPsfConstants() {
-    return {star_psf::k_starCoreSigma,  star_psf::k_starPixelFilter, star_psf::k_starHaloFraction,
-            star_psf::k_starHaloAlpha,  star_psf::k_starHaloBeta,    star_psf::k_starHaloRadius};
+    return {star_psf::k_starCoreSigma, star_psf::k_starPixelFilter, star_psf::k_starHaloFraction,
+            star_psf::k_starHaloAlpha, star_psf::k_starHaloBeta,    star_psf::k_starHaloRadius};
 }
-double starPsfCoreSigma(double pixelAngle) { return star_psf::starCoreSigma(pixelAngle); }
-double starPsfCore(double theta, double sigma) { return star_psf::starCoreShape(theta, sigma); }
-double starPsfHalo(double theta) { return star_psf::starHaloShape(theta); }
+double starPsfCoreSigma(double pixelAngle) {
+    return star_psf::starCoreSigma(pixelAngle);
+}
+double starPsfCore(double theta, double sigma) {
+    return star_psf::starCoreShape(theta, sigma);
+}
+double starPsfHalo(double theta) {
+    return star_psf::starHaloShape(theta);
+}
 
 namespace {
 
@@ -54,13 +61,14 @@ bool pixelPoint(const View& view, const glm::dvec3& dir, double& px, double& py)
     return std::isfinite(px) && std::isfinite(py);
 }
 
-// The pixels that directions within θ_max of `dir` (which lands at (px, py)) can fall on: the
-// bounding box of the cone's rim as the view projects it, widened by a pixel. Where part of the
-// rim is not shown (beyond a fisheye's field of view, behind a linear view's plane), the box the
-// local scale at the star gives is added. The box may reach beyond the image: the normalization
-// counts those pixels where the view's projection extends there.
-image::PixelRect footprint(const View& view, const glm::dvec3& dir, double px, double py) {
-    const double R = star_psf::k_starHaloRadius;
+// The pixels that directions within `radius` (≤ θ_max) of `dir` (which lands at (px, py)) can
+// fall on: the bounding box of the cone's rim as the view projects it, widened by a pixel. Where
+// part of the rim is not shown (beyond a fisheye's field of view, behind a linear view's plane),
+// the box the local scale at the star gives is added. The box may reach beyond the image: the
+// normalization counts those pixels where the view's projection extends there.
+image::PixelRect footprint(const View& view, const glm::dvec3& dir, double px, double py,
+                           double radius) {
+    const double R = radius;
     glm::dvec3 e1, e2;
     perpendiculars(dir, e1, e2);
     double x0 = px, x1 = px, y0 = py, y1 = py;
@@ -68,7 +76,8 @@ image::PixelRect footprint(const View& view, const glm::dvec3& dir, double px, d
     constexpr int k_rimPoints = 32;
     for (int k = 0; k < k_rimPoints; ++k) {
         const double phi = 2.0 * std::numbers::pi * k / k_rimPoints;
-        const glm::dvec3 q = std::cos(R) * dir + std::sin(R) * (std::cos(phi) * e1 + std::sin(phi) * e2);
+        const glm::dvec3 q =
+            std::cos(R) * dir + std::sin(R) * (std::cos(phi) * e1 + std::sin(phi) * e2);
         double qx, qy;
         if (!pixelPoint(view, q, qx, qy)) {
             partial = true;
@@ -90,19 +99,178 @@ image::PixelRect footprint(const View& view, const glm::dvec3& dir, double px, d
     }
     // At most the image's own size beyond each edge: a linear view's rim near its plane's horizon
     // projects arbitrarily far.
-    auto clampTo = [](double v, int lo, int hi) { return int(std::clamp(v, double(lo), double(hi))); };
+    auto clampTo = [](double v, int lo, int hi) {
+        return int(std::clamp(v, double(lo), double(hi)));
+    };
     const int w = view.width, h = view.height;
     return {clampTo(std::floor(x0) - 1, -w, 2 * w), clampTo(std::floor(y0) - 1, -h, 2 * h),
             clampTo(std::ceil(x1) + 2, -w, 2 * w), clampTo(std::ceil(y1) + 2, -h, 2 * h)};
 }
 
+// The glare's integral over the cap of angle θ, C(θ) = 2π ∫₀^θ H(t) sin t dt (dΩ = 2π sin t dt),
+// tabulated at k_haloNodes + 1 equal steps of θ to θ_max (Simpson's rule on each step), with H at
+// the nodes (H decreases monotonically: the Moffat profile times a decreasing taper).
+struct HaloTable {
+    static constexpr int k_haloNodes = 4096;
+    std::vector<double> theta, shape, cumulative;
+    HaloTable() : theta(k_haloNodes + 1), shape(k_haloNodes + 1), cumulative(k_haloNodes + 1, 0.0) {
+        const double R = star_psf::k_starHaloRadius, dt = R / k_haloNodes;
+        auto f = [](double t) {
+            return 2.0 * std::numbers::pi * star_psf::starHaloShape(t) * std::sin(t);
+        };
+        for (int k = 0; k <= k_haloNodes; ++k) {
+            theta[std::size_t(k)] = k * dt;
+            shape[std::size_t(k)] = star_psf::starHaloShape(k * dt);
+            if (k > 0) {
+                const double t0 = (k - 1) * dt, t1 = k * dt;
+                cumulative[std::size_t(k)] = cumulative[std::size_t(k - 1)] +
+                                             dt / 6.0 * (f(t0) + 4.0 * f(0.5 * (t0 + t1)) + f(t1));
+            }
+        }
+        shape.back() = 0.0;  // the taper's zero at θ_max
+    }
+    double total() const { return cumulative.back(); }
+    // C(θ), linear between the nodes.
+    double integral(double t) const {
+        if (t >= theta.back()) return total();
+        const double s = t / theta[1];
+        const std::size_t k = std::size_t(s);
+        return cumulative[k] + (s - double(k)) * (cumulative[k + 1] - cumulative[k]);
+    }
+};
+
+const HaloTable& haloTable() {
+    static const HaloTable table;
+    return table;
+}
+
 }  // namespace
 
-std::vector<StarImage> starImages(const RenderScene& scene, const View& view, const MarchSettings& settings) {
+double pointHaloRadius(double flux, double minRadiance) {
+    if (!(minRadiance > 0.0)) return star_psf::k_starHaloRadius;
+    if (!(flux > 0.0)) return 0.0;
+    // The glare's radiance at θ, h F H(θ) / ∫H dΩ (star_psf.glsl), is minRadiance where H(θ) is:
+    const HaloTable& t = haloTable();
+    const double target = minRadiance * t.total() / (star_psf::k_starHaloFraction * flux);
+    if (target >= 1.0) return 0.0;
+    // The first node where H falls to the target (H decreases), then linear between the nodes.
+    const auto it =
+        std::lower_bound(t.shape.begin(), t.shape.end(), target, std::greater<double>());
+    if (it == t.shape.end()) return star_psf::k_starHaloRadius;
+    const std::size_t k = std::size_t(it - t.shape.begin());
+    if (k == 0) return 0.0;
+    // The node past the crossing: the cut is never inside the radius where H ≥ target.
+    return t.theta[k];
+}
+
+double pointCoreRadius(double flux, double sigma, double minRadiance) {
+    if (!(minRadiance > 0.0)) return 9.0 * sigma;
+    // The core's peak radiance (1 − h) F / (2πσ²) (a Gaussian's ∫G dΩ = 2πσ² for σ ≪ 1), and
+    // (1 − h) F G(θ) / (2πσ²) = minRadiance at θ = σ √(2 ln(peak / minRadiance)).
+    const double peak =
+        (1.0 - star_psf::k_starHaloFraction) * flux / (2.0 * std::numbers::pi * sigma * sigma);
+    const double ratio = peak / minRadiance;
+    if (!(ratio > std::exp(4.5))) return 3.0 * sigma;
+    return std::clamp(sigma * std::sqrt(2.0 * std::log(ratio)), 3.0 * sigma, 9.0 * sigma);
+}
+
+bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux,
+                const PointFootprint& options, StarImage& result) {
+    double px, py;
+    if (!pixelPoint(view, dir, px, py)) return false;
+    const image::PixelRect writable{std::max(0, view.region.x0), std::max(0, view.region.y0),
+                                    std::min(view.width, view.region.x1),
+                                    std::min(view.height, view.region.y1)};
+
+    // The core's width for the display pixel at the star (its solid angle's square root), and how
+    // far each part is drawn.
+    const int sx = int(std::floor(px)), sy = int(std::floor(py));
+    const double sigma = star_psf::starCoreSigma(std::sqrt(view.pixelSolidAngle(sx, sy)));
+    const double brightest = std::max({flux.r, flux.g, flux.b});
+    const double haloRadius = pointHaloRadius(brightest, options.minRadiance);
+    const double coreRadius = pointCoreRadius(brightest, sigma, options.minRadiance);
+    const double radius = std::max(haloRadius, coreRadius);
+
+    const image::PixelRect box = footprint(view, dir, px, py, radius);
+    const image::PixelRect out{std::max(box.x0, writable.x0), std::max(box.y0, writable.y0),
+                               std::min(box.x1, writable.x1), std::min(box.y1, writable.y1)};
+    if (out.empty()) return false;
+
+    // Pass over the footprint: the unnormalized shapes of the written pixels, and each shape's
+    // sum weighted by solid angle (Σ G Ω, Σ H Ω) over every pixel of the footprint, those
+    // past the image's edge or a fisheye's rim included where the view's mapping continues:
+    // a star at the edge keeps the part of its light that falls inside, as it drifts out.
+    const std::size_t w = std::size_t(out.x1 - out.x0), h = std::size_t(out.y1 - out.y0);
+    std::vector<double> core(w * h, 0.0), halo(w * h, 0.0);
+    // Rows (in parallel for a large footprint), each with its own partial sums, added in row order
+    // afterwards (the same result whatever the threads do).
+    std::vector<double> rowCore(std::size_t(box.y1 - box.y0), 0.0), rowHalo(rowCore.size(), 0.0);
+    auto row = [&](int y) {
+        double cs = 0.0, hs = 0.0;
+        for (int x = box.x0; x < box.x1; ++x) {
+            const double u = 2.0 * (x + 0.5) / view.width - 1.0,
+                         v = 2.0 * (y + 0.5) / view.height - 1.0;
+            glm::dvec3 pixelDir;
+            if (!view.directionPastEdge(u, v, pixelDir)) continue;
+            const double theta = angleBetween(pixelDir, dir);
+            if (theta >= radius) continue;
+            const double omega = view.pixelSolidAngle(x, y);
+            const double g = theta < coreRadius ? star_psf::starCoreShape(theta, sigma) : 0.0;
+            const double hh = theta < haloRadius ? star_psf::starHaloShape(theta) : 0.0;
+            cs += g * omega;
+            hs += hh * omega;
+            if (out.contains(x, y) && view.hasRay(u, v)) {
+                const std::size_t k = std::size_t(y - out.y0) * w + std::size_t(x - out.x0);
+                core[k] = g;
+                halo[k] = hh;
+            }
+        }
+        rowCore[std::size_t(y - box.y0)] = cs;
+        rowHalo[std::size_t(y - box.y0)] = hs;
+    };
+    if (std::size_t(box.x1 - box.x0) * rowCore.size() > 4096)
+        tbb::parallel_for(box.y0, box.y1, row);
+    else
+        for (int y = box.y0; y < box.y1; ++y) row(y);
+    double coreSum = 0.0, haloSum = 0.0;
+    for (std::size_t r = 0; r < rowCore.size(); ++r) {
+        coreSum += rowCore[r];
+        haloSum += rowHalo[r];
+    }
+    if (!(coreSum > 0.0)) return false;
+
+    // L = F · (c G / ΣGΩ + h H / (ΣHΩ + T)): T = C(θ_max) − C(θ_h) is the glare's integral beyond
+    // its cut (0 for the whole glare), the glare keeps its radiance h F H / ∫H dΩ where drawn and
+    // the core takes the rest, c = 1 − h ΣHΩ / (ΣHΩ + T). Σ L Ω = F over the footprint by
+    // construction.
+    const double hf = star_psf::k_starHaloFraction;
+    double coreWeight = 0.0, haloWeight = 0.0;
+    if (haloRadius >= star_psf::k_starHaloRadius) {
+        if (!(haloSum > 0.0)) return false;
+        coreWeight = (1.0 - hf) / coreSum;
+        haloWeight = hf / haloSum;
+    } else {
+        const HaloTable& t = haloTable();
+        const double tail = t.total() - t.integral(haloRadius);
+        const double all = haloSum + tail;
+        if (!(all > 0.0)) return false;
+        haloWeight = hf / all;
+        coreWeight = (1.0 - hf * haloSum / all) / coreSum;
+    }
+    const double f[3] = {flux.r, flux.g, flux.b};
+    result.rect = out;
+    result.radiance.assign(w * h * 3, 0.0f);
+    for (std::size_t k = 0; k < w * h; ++k) {
+        const double p = coreWeight * core[k] + haloWeight * halo[k];
+        for (std::size_t c = 0; c < 3; ++c) result.radiance[k * 3 + c] = float(f[c] * p);
+    }
+    return true;
+}
+
+std::vector<StarImage> starImages(const RenderScene& scene, const View& view,
+                                  const MarchSettings& settings) {
     std::vector<StarImage> images(scene.stars.size());
     std::vector<char> drawn(scene.stars.size(), 0);
-    const image::PixelRect writable{std::max(0, view.region.x0), std::max(0, view.region.y0),
-                                    std::min(view.width, view.region.x1), std::min(view.height, view.region.y1)};
     tbb::parallel_for(std::size_t(0), scene.stars.size(), [&](std::size_t i) {
         const RenderStar& star = scene.stars[i];
         const glm::dvec3 toStar = star.position - view.camera.position;
@@ -111,73 +279,16 @@ std::vector<StarImage> starImages(const RenderScene& scene, const View& view, co
         const glm::dvec3 dir = toStar / dist;
         double px, py;
         if (!pixelPoint(view, dir, px, py)) return;
-        const image::PixelRect box = footprint(view, dir, px, py);
-        const image::PixelRect out{std::max(box.x0, writable.x0), std::max(box.y0, writable.y0),
-                                   std::min(box.x1, writable.x1), std::min(box.y1, writable.y1)};
-        if (out.empty()) return;
-
-        // The core's width for the display pixel at the star (its solid angle's square root).
-        const int sx = int(std::floor(px)), sy = int(std::floor(py));
-        const double sigma = star_psf::starCoreSigma(std::sqrt(view.pixelSolidAngle(sx, sy)));
-
-        // Pass over the footprint: the unnormalized shapes of the written pixels, and each shape's
-        // sum weighted by solid angle (Σ G Ω, Σ H Ω) over every pixel of the footprint, those
-        // past the image's edge or a fisheye's rim included where the view's mapping continues:
-        // a star at the edge keeps the part of its light that falls inside, as it drifts out.
-        const std::size_t w = std::size_t(out.x1 - out.x0), h = std::size_t(out.y1 - out.y0);
-        std::vector<double> core(w * h, 0.0), halo(w * h, 0.0);
-        // Rows in parallel, each with its own partial sums, added in row order afterwards (the
-        // same result whatever the threads do).
-        std::vector<double> rowCore(std::size_t(box.y1 - box.y0), 0.0), rowHalo(rowCore.size(), 0.0);
-        tbb::parallel_for(box.y0, box.y1, [&](int y) {
-            double cs = 0.0, hs = 0.0;
-            for (int x = box.x0; x < box.x1; ++x) {
-                const double u = 2.0 * (x + 0.5) / view.width - 1.0, v = 2.0 * (y + 0.5) / view.height - 1.0;
-                glm::dvec3 pixelDir;
-                if (!view.directionPastEdge(u, v, pixelDir)) continue;
-                const double theta = angleBetween(pixelDir, dir);
-                if (theta >= star_psf::k_starHaloRadius) continue;
-                const double omega = view.pixelSolidAngle(x, y);
-                // Beyond 9σ the core is below 3e-18 of its peak: not worth an exp.
-                const double g = theta < 9.0 * sigma ? star_psf::starCoreShape(theta, sigma) : 0.0;
-                const double hh = star_psf::starHaloShape(theta);
-                cs += g * omega;
-                hs += hh * omega;
-                if (out.contains(x, y) && view.hasRay(u, v)) {
-                    const std::size_t k = std::size_t(y - out.y0) * w + std::size_t(x - out.x0);
-                    core[k] = g;
-                    halo[k] = hh;
-                }
-            }
-            rowCore[std::size_t(y - box.y0)] = cs;
-            rowHalo[std::size_t(y - box.y0)] = hs;
-        });
-        double coreSum = 0.0, haloSum = 0.0;
-        for (std::size_t r = 0; r < rowCore.size(); ++r) {
-            coreSum += rowCore[r];
-            haloSum += rowHalo[r];
-        }
-        if (!(coreSum > 0.0) || !(haloSum > 0.0)) return;
-
         // The flux at the camera, Φ_c / (4π d²) (paper 000 eq. 2), times the dust's transmittance
         // between the camera and the star (the interstellar offset included).
         const RaySample s = marchRayCpu(scene, 0, view.camera.position, toStar, dist, settings);
         const double d = std::max(dist, settings.minStarDistance);
         const double spread = 1.0 / (4.0 * std::numbers::pi * d * d);
-        const double flux[3] = {star.luminosity.r * spread * s.transmittance.r,
-                                star.luminosity.g * spread * s.transmittance.g,
-                                star.luminosity.b * spread * s.transmittance.b};
-        // L = F · ((1 − h) G / ΣGΩ + h H / ΣHΩ): Σ L Ω = F over the footprint by construction.
-        const double hf = star_psf::k_starHaloFraction;
-        const double coreWeight = (1.0 - hf) / coreSum, haloWeight = hf / haloSum;
-        StarImage& img = images[i];
-        img.rect = out;
-        img.radiance.assign(w * h * 3, 0.0f);
-        for (std::size_t k = 0; k < w * h; ++k) {
-            const double p = coreWeight * core[k] + haloWeight * halo[k];
-            for (std::size_t c = 0; c < 3; ++c) img.radiance[k * 3 + c] = float(flux[c] * p);
-        }
-        drawn[i] = 1;
+        const optics::Rgb flux{star.luminosity.r * spread * s.transmittance.r,
+                               star.luminosity.g * spread * s.transmittance.g,
+                               star.luminosity.b * spread * s.transmittance.b};
+        // The show's stars: their whole glare (PointFootprint{}).
+        drawn[i] = pointImage(view, dir, flux, PointFootprint{}, images[i]) ? 1 : 0;
     });
     std::vector<StarImage> result;
     for (std::size_t i = 0; i < images.size(); ++i)
@@ -188,14 +299,16 @@ std::vector<StarImage> starImages(const RenderScene& scene, const View& view, co
 void addStarImages(const std::vector<StarImage>& stars, image::Image& img) {
     DD_CHECK(img.channelCount() >= 3);
     for (const StarImage& s : stars) {
-        DD_CHECK(s.rect.x0 >= 0 && s.rect.y0 >= 0 && s.rect.x1 <= img.width && s.rect.y1 <= img.height);
+        DD_CHECK(s.rect.x0 >= 0 && s.rect.y0 >= 0 && s.rect.x1 <= img.width &&
+                 s.rect.y1 <= img.height);
         for (int y = s.rect.y0; y < s.rect.y1; ++y)
             for (int x = s.rect.x0; x < s.rect.x1; ++x)
                 for (int c = 0; c < 3; ++c) img.at(x, y, std::size_t(c)) += s.at(x, y, c);
     }
 }
 
-void drawStarsCpu(const RenderScene& scene, const View& view, const MarchSettings& settings, image::Image& img) {
+void drawStarsCpu(const RenderScene& scene, const View& view, const MarchSettings& settings,
+                  image::Image& img) {
     addStarImages(starImages(scene, view, settings), img);
 }
 

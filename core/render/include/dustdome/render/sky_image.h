@@ -24,12 +24,18 @@ std::vector<optics::Rgb> distantStarTransmittance(const RenderScene& scene,
                                                   std::span<const DistantStar> stars,
                                                   const MarchSettings& settings);
 
+// The radiance below which a star's glare is not drawn (PointFootprint::minRadiance) for a frame
+// whose radiance is multiplied by `exposure` (2^stops) before the display's view: a quarter of an
+// 8-bit display step above black, linear (sRGB's linear segment; docs/sky.md "Drawing").
+double skyMinRadiance(double exposure);
+
 // The images of the stars in the view, dimmed by distantStarTransmittance, added together into
-// one image over the pixels they touch (an empty rect when none lands). Each star's image is that
-// of star_image.h: P(θ) = (1 − h) G / ΣGΩ + h H / ΣHΩ over its footprint's pixels (those past
-// the image's edge or the fisheye's rim included), so its pixels' radiance times solid angle sums
-// to its flux where the whole footprint is shown. Deterministic: rows are summed in star order.
+// one image over the pixels they touch (an empty rect when none lands). Each star's image is
+// pointImage's (star_image.h) with PointFootprint{minRadiance}: its glare drawn only as far as it
+// stays above minRadiance (0: the whole 4° disc), the rest of its flux in the core, so its
+// pixels' radiance times solid angle sums to its flux where the whole footprint is shown.
+// Deterministic: stars are added in star order.
 StarImage distantStarImage(const RenderScene& scene, std::span<const DistantStar> stars,
-                           const View& view, const MarchSettings& settings);
+                           const View& view, const MarchSettings& settings, double minRadiance);
 
 }  // namespace dustdome::render

@@ -13,12 +13,12 @@ namespace dustdome::render {
 
 // The point-spread function's constants (star_psf.glsl).
 struct StarPsfConstants {
-    double coreSigma;    // σ_core, rad
-    double pixelFilter;  // k_pixel, in pixels
-    double haloFraction; // h
-    double haloAlpha;    // α, rad
-    double haloBeta;     // β
-    double haloRadius;   // θ_max, rad
+    double coreSigma;     // σ_core, rad
+    double pixelFilter;   // k_pixel, in pixels
+    double haloFraction;  // h
+    double haloAlpha;     // α, rad
+    double haloBeta;      // β
+    double haloRadius;    // θ_max, rad
 };
 StarPsfConstants starPsfConstants();
 
@@ -40,17 +40,45 @@ struct StarImage {
     image::PixelRect rect;
     std::vector<float> radiance;
     std::size_t index(int x, int y, int c) const {
-        return (std::size_t(y - rect.y0) * std::size_t(rect.x1 - rect.x0) + std::size_t(x - rect.x0)) * 3 +
+        return (std::size_t(y - rect.y0) * std::size_t(rect.x1 - rect.x0) +
+                std::size_t(x - rect.x0)) *
+                   3 +
                std::size_t(c);
     }
     float& at(int x, int y, int c) { return radiance[index(x, y, c)]; }
     float at(int x, int y, int c) const { return radiance[index(x, y, c)]; }
 };
 
+// How much of a point image is drawn. With minRadiance 0 the whole function: the core to 9σ and
+// the glare to θ_max (the show's stars). With minRadiance > 0 (radiance, the image's units) each
+// part is drawn only as far as it stays above minRadiance (pointHaloRadius, pointCoreRadius), and
+// the flux of the glare beyond its cut goes into the core, so the image still carries the whole
+// flux: a faint star is a few pixels of core (docs/rendering.md "Stars").
+struct PointFootprint {
+    double minRadiance = 0.0;
+};
+
+// The angle out to which the glare of a point of flux F (its brightest channel) is drawn:
+// where h F H(θ) / ∫H dΩ falls to minRadiance (∫H dΩ over the whole 4° cap); 0 where even the
+// glare's centre is below it, θ_max where minRadiance is 0 (or the glare reaches it).
+double pointHaloRadius(double flux, double minRadiance);
+// The angle out to which the core is drawn: where (1 − h) F G(θ) / (2πσ²) falls to minRadiance,
+// within [3σ, 9σ] (9σ where minRadiance is 0; beyond 9σ G is below 3e-18).
+double pointCoreRadius(double flux, double sigma, double minRadiance);
+
+// The image of one point source in direction dir (a world unit vector) of flux `flux` per channel
+// at the camera (its pixels' radiance times solid angle sums to it, for the part of the footprint
+// inside the view, as for starImages). False, and `out` untouched, where the view does not show
+// it. The one function that draws a point: the show's stars (starImages) and the sky's
+// (sky_image.h) both call it.
+bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux,
+                const PointFootprint& options, StarImage& out);
+
 // The images of the scene's stars that land in the view (a star behind a linear view's image
 // plane, or beyond a fisheye's field of view, has none), each dimmed by the dust between the
 // camera and the star (a level-0 CPU march).
-std::vector<StarImage> starImages(const RenderScene& scene, const View& view, const MarchSettings& settings);
+std::vector<StarImage> starImages(const RenderScene& scene, const View& view,
+                                  const MarchSettings& settings);
 
 // Adds star images to an image of the view (its first three channels).
 void addStarImages(const std::vector<StarImage>& stars, image::Image& img);
