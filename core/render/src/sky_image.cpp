@@ -90,6 +90,15 @@ StarImage distantStarImage(const RenderScene& scene, std::span<const DistantStar
     // at a time (a bounded number of images in memory), added in star order.
     constexpr std::size_t k_chunk = 2048;
     StarImage sum;
+    if (stars.size() > k_chunk) {
+        // Several chunks: the view's writable pixels at once, rather than growing the sum.
+        sum.rect = {std::max(0, view.region.x0), std::max(0, view.region.y0),
+                    std::min(view.width, view.region.x1), std::min(view.height, view.region.y1)};
+        if (sum.rect.empty()) return StarImage{};
+        sum.radiance.assign(
+            std::size_t(sum.rect.x1 - sum.rect.x0) * std::size_t(sum.rect.y1 - sum.rect.y0) * 3,
+            0.0f);
+    }
     std::vector<StarImage> images;
     std::vector<char> drawn;
     for (std::size_t first = 0; first < stars.size(); first += k_chunk) {

@@ -190,6 +190,8 @@ bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux
     const double haloRadius = pointHaloRadius(brightest, options.minRadiance);
     const double coreRadius = pointCoreRadius(brightest, sigma, options.minRadiance);
     const double radius = std::max(haloRadius, coreRadius);
+    // Slightly below cos(radius): the rejection never drops a pixel the angle would keep.
+    const double cosRadius = std::cos(radius) - 1e-12;
 
     const image::PixelRect box = footprint(view, dir, px, py, radius);
     const image::PixelRect out{std::max(box.x0, writable.x0), std::max(box.y0, writable.y0),
@@ -212,6 +214,7 @@ bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux
                          v = 2.0 * (y + 0.5) / view.height - 1.0;
             glm::dvec3 pixelDir;
             if (!view.directionPastEdge(u, v, pixelDir)) continue;
+            if (glm::dot(pixelDir, dir) <= cosRadius) continue;  // cheap rejection before the angle
             const double theta = angleBetween(pixelDir, dir);
             if (theta >= radius) continue;
             const double omega = view.pixelSolidAngle(x, y);

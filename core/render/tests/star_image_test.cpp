@@ -3,8 +3,8 @@
 // footprint cut by the image's edge keeps only the part inside. The domemaster's cases (a star
 // on a cube corner, dome sizes) are in fisheye/tests/dome_stars_test.cpp and the frame
 // pipeline's (sequence/tests/pipeline_test.cpp).
-#include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/star_image.h"
+#include "dustdome/render/cpu_renderer.h"
 
 #include "test_scenes.h"
 
@@ -25,7 +25,8 @@ const volumes::Box k_box{{-1, -1, -1}, {2, 2, 2}};
 double imageFlux(const image::Image& img, const View& view, std::size_t c) {
     double f = 0.0;
     for (int y = 0; y < view.height; ++y)
-        for (int x = 0; x < view.width; ++x) f += double(img.at(x, y, c)) * view.pixelSolidAngle(x, y);
+        for (int x = 0; x < view.width; ++x)
+            f += double(img.at(x, y, c)) * view.pixelSolidAngle(x, y);
     return f;
 }
 
@@ -57,19 +58,23 @@ TEST(StarImage, TheProfileIsTheDocumentedFunctionOfAngle) {
     const double fov = 2.0 * std::atan(0.5 * n * std::tan(pixel)) * 180.0 / k_pi;
     const RenderCamera camera{{0, 0, 5}, glm::dmat3(1.0)};
     const View view = perspectiveView(camera, fov, n, n);
-    auto empty = makeScene(k_box, {4, 4, 4}, [](glm::dvec3) { return 0.0; }, {{{0, 0, 0}, {1, 1, 1}}}, 0.6, 0.6);
+    auto empty = makeScene(
+        k_box, {4, 4, 4}, [](glm::dvec3) { return 0.0; }, {{{0, 0, 0}, {1, 1, 1}}}, 0.6, 0.6);
     MarchSettings s;
     image::Image img(n, n, {"R", "G", "B"});
     drawStarsCpu(empty->scene, view, s, img);
 
     const double flux = 1.0 / (4.0 * k_pi * 25.0);
     const double sigma = starPsfCoreSigma(std::sqrt(view.pixelSolidAngle(n / 2, n / 2)));
-    EXPECT_NEAR(sigma * sigma, k.coreSigma * k.coreSigma + std::pow(k.pixelFilter * pixel, 2), 1e-3 * sigma * sigma);
+    EXPECT_NEAR(sigma * sigma, k.coreSigma * k.coreSigma + std::pow(k.pixelFilter * pixel, 2),
+                1e-3 * sigma * sigma);
     const double haloNorm = haloIntegral();
     // Against the closed forms: H = (1 + θ²/α²)^−β (1 − θ²/θmax²)², G = exp(−θ²/2σ²).
     for (const double t : {0.0, 1e-4, 1e-3, 1e-2, 3e-2}) {
         const double w = 1.0 - (t / k.haloRadius) * (t / k.haloRadius);
-        EXPECT_NEAR(starPsfHalo(t), std::pow(1.0 + t * t / (k.haloAlpha * k.haloAlpha), -k.haloBeta) * w * w, 1e-12);
+        EXPECT_NEAR(starPsfHalo(t),
+                    std::pow(1.0 + t * t / (k.haloAlpha * k.haloAlpha), -k.haloBeta) * w * w,
+                    1e-12);
         EXPECT_NEAR(starPsfCore(t, sigma), std::exp(-t * t / (2 * sigma * sigma)), 1e-12);
     }
     EXPECT_EQ(starPsfHalo(k.haloRadius), 0.0);
@@ -79,10 +84,13 @@ TEST(StarImage, TheProfileIsTheDocumentedFunctionOfAngle) {
     double worst = 0.0;
     for (int y = 0; y < n; ++y)
         for (int x = 0; x < n; ++x) {
-            const glm::dvec3 d = view.direction(2.0 * (x + 0.5) / n - 1.0, 2.0 * (y + 0.5) / n - 1.0);
-            const double theta = std::atan2(glm::length(glm::cross(d, toStar)), glm::dot(d, toStar));
-            const double P = (1.0 - k.haloFraction) * starPsfCore(theta, sigma) / (2.0 * k_pi * sigma * sigma) +
-                             k.haloFraction * starPsfHalo(theta) / haloNorm;
+            const glm::dvec3 d =
+                view.direction(2.0 * (x + 0.5) / n - 1.0, 2.0 * (y + 0.5) / n - 1.0);
+            const double theta =
+                std::atan2(glm::length(glm::cross(d, toStar)), glm::dot(d, toStar));
+            const double P =
+                (1.0 - k.haloFraction) * starPsfCore(theta, sigma) / (2.0 * k_pi * sigma * sigma) +
+                k.haloFraction * starPsfHalo(theta) / haloNorm;
             const double got = double(img.at(x, y, 1)) / flux;
             if (theta >= k.haloRadius) {
                 ASSERT_EQ(img.at(x, y, 1), 0.0f) << "beyond θ_max at " << x << ", " << y;
@@ -110,13 +118,15 @@ TEST(StarImage, TheFluxIsExactAtEverySubPixelPosition) {
     MarchSettings s;
     for (int step = 0; step <= 8; ++step) {
         const glm::dvec3 star{pixelPc * (0.3 + step / 8.0), pixelPc * 0.2 * step / 8.0, 0.0};
-        auto empty = makeScene(k_box, {4, 4, 4}, [](glm::dvec3) { return 0.0; }, {{star, {2, 1, 0.5}}}, 0.6, 0.6);
+        auto empty = makeScene(
+            k_box, {4, 4, 4}, [](glm::dvec3) { return 0.0; }, {{star, {2, 1, 0.5}}}, 0.6, 0.6);
         image::Image img(n, n, {"R", "G", "B"});
         drawStarsCpu(empty->scene, view, s, img);
         const double d2 = glm::dot(star - view.camera.position, star - view.camera.position);
         for (std::size_t c = 0; c < 3; ++c) {
             const double expected = (c == 0 ? 2.0 : c == 1 ? 1.0 : 0.5) / (4 * k_pi * d2);
-            EXPECT_NEAR(imageFlux(img, view, c), expected, 1e-5 * expected) << "step " << step << " channel " << c;
+            EXPECT_NEAR(imageFlux(img, view, c), expected, 1e-5 * expected)
+                << "step " << step << " channel " << c;
         }
     }
 }
@@ -128,12 +138,134 @@ TEST(StarImage, AFootprintCutByTheImageEdgeKeepsOnlyThePartInside) {
     const int n = 128;
     const View view = perspectiveView({{0, 0, 5}, glm::dmat3(1.0)}, 128 * 5.0 / 60.0, n, n);
     const double halfWidthPc = 5.0 * std::tan(0.5 * 128 * 5.0 / 60.0 * k_pi / 180.0) * 1.0;
-    auto onEdge = makeScene(k_box, {4, 4, 4}, [](glm::dvec3) { return 0.0; }, {{{-halfWidthPc, 0, 0}}}, 0.6, 0.6);
+    auto onEdge = makeScene(
+        k_box, {4, 4, 4}, [](glm::dvec3) { return 0.0; }, {{{-halfWidthPc, 0, 0}}}, 0.6, 0.6);
     image::Image img(n, n, {"R", "G", "B"});
     drawStarsCpu(onEdge->scene, view, MarchSettings{}, img);
     const double expected = 1.0 / (4 * k_pi * (25.0 + halfWidthPc * halfWidthPc));
     // Symmetric about the edge to the projection's change of scale over θ_max (≈ 0.1% here).
     EXPECT_NEAR(imageFlux(img, view, 1), 0.5 * expected, 0.01 * expected);
+}
+
+// A perspective view with pixels of about 2.64 arcmin at its centre, those of a 4K domemaster
+// (π/4096 rad), n² pixels, looking along −z from the origin.
+View fourKPixels(int n) {
+    const double pixel = k_pi / 4096.0;
+    const double fov = 2.0 * std::atan(0.5 * n * std::tan(pixel)) * 180.0 / k_pi;
+    return perspectiveView({{0, 0, 0}, glm::dmat3(1.0)}, fov, n, n);
+}
+
+// Σ L_c Ω over a point's image.
+double pointFlux(const StarImage& img, const View& view, int c) {
+    double f = 0.0;
+    for (int y = img.rect.y0; y < img.rect.y1; ++y)
+        for (int x = img.rect.x0; x < img.rect.x1; ++x)
+            f += double(img.at(x, y, c)) * view.pixelSolidAngle(x, y);
+    return f;
+}
+
+TEST(StarImage, AFaintStarsShortFootprintKeepsItsFluxAtEverySubPixelPosition) {
+    // minRadiance 1 and a star whose core peaks at about 10 (a V ≈ 9 star at the sky example's
+    // exposure): its glare is below minRadiance everywhere, so none is drawn (radius 0) and all its
+    // flux is in a core cut at ≈ 3σ, a few pixels. Drifting by 1/8 pixel: Σ L Ω is the flux to
+    // the float image's rounding (1e-5), so frame to frame far within 1%, and the image's centroid
+    // follows the star (the core is renormalized over the pixels within the cut, symmetric about
+    // the star to a pixel's staircase: 0.05 pixel).
+    const int n = 64;
+    const View view = fourKPixels(n);
+    const double sigma = starPsfCoreSigma(std::sqrt(view.pixelSolidAngle(n / 2, n / 2)));
+    const double flux = 10.0 * 2.0 * k_pi * sigma * sigma / (1.0 - starPsfConstants().haloFraction);
+    const PointFootprint cut{1.0};
+    ASSERT_EQ(pointHaloRadius(flux, cut.minRadiance), 0.0);
+    const double pixel = k_pi / 4096.0;
+    for (int step = 0; step <= 8; ++step) {
+        const double ax = (0.3 + step / 8.0) * pixel, ay = 0.2 * step / 8.0 * pixel;
+        const glm::dvec3 dir = glm::normalize(glm::dvec3(std::tan(ax), -std::tan(ay), -1.0));
+        StarImage img;
+        ASSERT_TRUE(pointImage(view, dir, {2.0 * flux, flux, 0.5 * flux}, cut, img));
+        EXPECT_LE((img.rect.x1 - img.rect.x0) * (img.rect.y1 - img.rect.y0), 100)
+            << "a few pixels of core";
+        for (int c = 0; c < 3; ++c) {
+            const double expected = (c == 0 ? 2.0 : c == 1 ? 1.0 : 0.5) * flux;
+            EXPECT_NEAR(pointFlux(img, view, c), expected, 1e-5 * expected)
+                << "step " << step << " channel " << c;
+        }
+        double sx = 0.0, sy = 0.0, sw = 0.0;
+        for (int y = img.rect.y0; y < img.rect.y1; ++y)
+            for (int x = img.rect.x0; x < img.rect.x1; ++x) {
+                const double w = img.at(x, y, 1);
+                sx += w * (x + 0.5), sy += w * (y + 0.5), sw += w;
+            }
+        double u, v;
+        ASSERT_TRUE(view.project(dir, u, v));
+        EXPECT_NEAR(sx / sw, (u + 1.0) * 0.5 * n, 0.05) << "step " << step;
+        EXPECT_NEAR(sy / sw, (v + 1.0) * 0.5 * n, 0.05) << "step " << step;
+    }
+}
+
+TEST(StarImage, TheGlaresRadiusGrowsWithBrightnessAndEndsWhereItsRadianceIsTheThreshold) {
+    // Fluxes over twelve decades at minRadiance 1: the glare's radius never shrinks, is 0 for the
+    // faintest, θ_max for a very bright one (the taper takes H to 0 there), and where it is cut the
+    // glare's radiance there, h F H(θ) / ∫H dΩ, is at most minRadiance, and above it one table step
+    // (θ_max / 4096) in. Each image carries its flux (1e-5) and its footprint grows with it.
+    const StarPsfConstants k = starPsfConstants();
+    const double norm = haloIntegral();
+    const int n = 256;
+    const View view = fourKPixels(n);
+    const glm::dvec3 dir{0.0, 0.0, -1.0};
+    double previous = -1.0;
+    long previousArea = 0;
+    for (double lg = -6.0; lg <= 6.0; lg += 0.5) {
+        const double flux = std::pow(10.0, lg);
+        const double r = pointHaloRadius(flux, 1.0);
+        EXPECT_GE(r, previous) << "flux " << flux;
+        previous = r;
+        if (r > 0.0 && r < k.haloRadius) {
+            EXPECT_LE(k.haloFraction * flux * starPsfHalo(r) / norm, 1.0 * (1.0 + 1e-3)) << flux;
+            EXPECT_GT(k.haloFraction * flux * starPsfHalo(r - k.haloRadius / 4096.0) / norm, 1.0)
+                << flux;
+        }
+        StarImage img;
+        ASSERT_TRUE(pointImage(view, dir, {flux, flux, flux}, PointFootprint{1.0}, img));
+        const long area = long(img.rect.x1 - img.rect.x0) * long(img.rect.y1 - img.rect.y0);
+        EXPECT_GE(area, previousArea) << "flux " << flux;
+        previousArea = area;
+        EXPECT_NEAR(pointFlux(img, view, 1), flux, 1e-5 * flux) << "flux " << flux;
+    }
+    EXPECT_EQ(pointHaloRadius(1e-6, 1.0), 0.0);
+    EXPECT_EQ(pointHaloRadius(1e9, 1.0), k.haloRadius)
+        << "the taper: only a very bright glare reaches θ_max";
+    EXPECT_EQ(pointHaloRadius(1e-6, 0.0), k.haloRadius) << "no threshold: the whole glare";
+}
+
+TEST(StarImage, ABrightStarsImageIsUnchangedByTheCut) {
+    // A star whose glare stays above minRadiance out to θ_max: drawn with the cut, every pixel is
+    // that of the whole function (PointFootprint{}) to below minRadiance (the core, cut where it
+    // falls below minRadiance, is renormalized by 1 + O(minRadiance / peak)), and the flux is the
+    // same.
+    const int n = 256;
+    const View view = fourKPixels(n);
+    const glm::dvec3 dir = glm::normalize(glm::dvec3(0.01, 0.02, -1.0));
+    const double minRadiance = 1.0, flux = 1e9;
+    ASSERT_EQ(pointHaloRadius(flux, minRadiance), starPsfConstants().haloRadius);
+    StarImage full, cut;
+    ASSERT_TRUE(pointImage(view, dir, {flux, flux, flux}, PointFootprint{}, full));
+    ASSERT_TRUE(pointImage(view, dir, {flux, flux, flux}, PointFootprint{minRadiance}, cut));
+    ASSERT_EQ(full.rect.x0, cut.rect.x0);
+    ASSERT_EQ(full.rect.y0, cut.rect.y0);
+    ASSERT_EQ(full.rect.x1, cut.rect.x1);
+    ASSERT_EQ(full.rect.y1, cut.rect.y1);
+    double worst = 0.0, peak = 0.0;
+    for (int y = full.rect.y0; y < full.rect.y1; ++y)
+        for (int x = full.rect.x0; x < full.rect.x1; ++x) {
+            const double a = full.at(x, y, 1), b = cut.at(x, y, 1);
+            peak = std::max(peak, a);
+            worst = std::max(
+                worst, std::abs(a - b) - 1e-6 * a);  // 1e-6: the floats and the renormalization
+        }
+    EXPECT_GT(peak, 1e6 * minRadiance);
+    EXPECT_LT(worst, minRadiance);
+    EXPECT_NEAR(pointFlux(cut, view, 1), pointFlux(full, view, 1), 1e-6 * flux);
 }
 
 }  // namespace
