@@ -68,12 +68,16 @@ bool pixelPoint(const View& view, const glm::dvec3& dir, double& px, double& py)
 // normalization counts those pixels where the view's projection extends there.
 image::PixelRect footprint(const View& view, const glm::dvec3& dir, double px, double py,
                            double radius) {
-    const double R = radius;
+    // The whole glare's rim (the show's stars) by 32 points; a cut footprint's (the sky's, most of
+    // them a few pixels) by 8 on the circumscribed octagon, radius / cos(π/8), which contains the
+    // circle where the projection is locally linear.
+    const bool whole = radius >= star_psf::k_starHaloRadius;
+    const int k_rimPoints = whole ? 32 : 8;
+    const double R = whole ? radius : radius / std::cos(std::numbers::pi / 8.0);
     glm::dvec3 e1, e2;
     perpendiculars(dir, e1, e2);
     double x0 = px, x1 = px, y0 = py, y1 = py;
     bool partial = false;
-    constexpr int k_rimPoints = 32;
     for (int k = 0; k < k_rimPoints; ++k) {
         const double phi = 2.0 * std::numbers::pi * k / k_rimPoints;
         const glm::dvec3 q =
@@ -203,10 +207,24 @@ bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux
     // past the image's edge or a fisheye's rim included where the view's mapping continues:
     // a star at the edge keeps the part of its light that falls inside, as it drifts out.
     const std::size_t w = std::size_t(out.x1 - out.x0), h = std::size_t(out.y1 - out.y0);
-    std::vector<double> core(w * h, 0.0), halo(w * h, 0.0);
+    // A small footprint is drawn by this thread alone, in scratch kept per thread (the sky draws
+    // tens of thousands of them); a large one by rows in parallel, in its own buffers (a thread
+    // waiting on its rows may run another star's drawing meanwhile).
+    struct Scratch {
+        std::vector<double> core, halo, rowCore, rowHalo;
+    };
+    const bool serial = std::size_t(box.x1 - box.x0) * std::size_t(box.y1 - box.y0) <= 4096;
+    thread_local Scratch perThread;
+    Scratch own;
+    Scratch& buffers = serial ? perThread : own;
+    std::vector<double>&core = buffers.core, &halo = buffers.halo, &rowCore = buffers.rowCore,
+    &rowHalo = buffers.rowHalo;
+    core.assign(w * h, 0.0);
+    halo.assign(w * h, 0.0);
     // Rows (in parallel for a large footprint), each with its own partial sums, added in row order
     // afterwards (the same result whatever the threads do).
-    std::vector<double> rowCore(std::size_t(box.y1 - box.y0), 0.0), rowHalo(rowCore.size(), 0.0);
+    rowCore.assign(std::size_t(box.y1 - box.y0), 0.0);
+    rowHalo.assign(rowCore.size(), 0.0);
     auto row = [&](int y) {
         double cs = 0.0, hs = 0.0;
         for (int x = box.x0; x < box.x1; ++x) {
@@ -231,10 +249,10 @@ bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux
         rowCore[std::size_t(y - box.y0)] = cs;
         rowHalo[std::size_t(y - box.y0)] = hs;
     };
-    if (std::size_t(box.x1 - box.x0) * rowCore.size() > 4096)
-        tbb::parallel_for(box.y0, box.y1, row);
-    else
+    if (serial)
         for (int y = box.y0; y < box.y1; ++y) row(y);
+    else
+        tbb::parallel_for(box.y0, box.y1, row);
     double coreSum = 0.0, haloSum = 0.0;
     for (std::size_t r = 0; r < rowCore.size(); ++r) {
         coreSum += rowCore[r];
