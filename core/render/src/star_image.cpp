@@ -157,7 +157,7 @@ double pointHaloRadius(double flux, double minRadiance) {
     const HaloTable& t = haloTable();
     const double target = minRadiance * t.total() / (star_psf::k_starHaloFraction * flux);
     if (target >= 1.0) return 0.0;
-    // The first node where H falls to the target (H decreases), then linear between the nodes.
+    // The first node where H has fallen to the target (H decreases along the table).
     const auto it =
         std::lower_bound(t.shape.begin(), t.shape.end(), target, std::greater<double>());
     if (it == t.shape.end()) return star_psf::k_starHaloRadius;
