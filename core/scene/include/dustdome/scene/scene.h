@@ -129,6 +129,18 @@ struct Background {
     double rotationDeg = 0.0;  // turn about world +Y: +90 moves what was along -Z to +X
 };
 
+// The real sky's stars behind the nebula (issue 23; docs/sky.md): a catalog at infinity,
+// oriented so that the sky direction (ra, dec) lies along world -Z with celestial north toward +Y.
+enum class SkyCatalog { None = 0, Builtin = 1, File = 2 };
+struct Sky {
+    SkyCatalog catalog = SkyCatalog::None;
+    std::string file;             // SkyCatalog::File: a `dustdome sky convert` file (resolved)
+    double magnitudeLimit = 6.5;  // V: fainter stars are left out
+    double gainStops = 0.0;       // the stars' flux times 2^gain
+    double raDeg = 0.0;           // the sky direction along world -Z: right ascension (J2000)
+    double decDeg = 0.0;          // and declination
+};
+
 enum class QualityPreset { Draft = 0, Preview = 1, Final = 2 };
 
 // Stored enum: only add (STYLE.md). Exr is the scene-linear delivery; the others hold the
@@ -160,6 +172,7 @@ struct SceneState {
     Nebula nebula;
     std::vector<Star> stars;
     Background background;
+    Sky sky;
     QualityPreset quality = QualityPreset::Preview;
     // The exact per-sample source term instead of the lit volume (quality.source: exact; the
     // reference of the lit volume's error, docs/rendering.md "The lit volume").
@@ -173,6 +186,7 @@ std::string_view toString(CameraAim a);
 std::string_view toString(Metering m);
 std::string_view toString(StarColorMode m);
 std::string_view toString(QualityPreset q);
+std::string_view toString(SkyCatalog c);
 std::string_view toString(ImageFormat f);       // exr, png, tiff, jpeg (show files, JSON)
 std::string_view extensionOf(ImageFormat f);    // exr, png, tif, jpg ({ext} of output.pattern)
 std::string_view toString(ExrPixelType t);
