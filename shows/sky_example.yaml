@@ -18,6 +18,7 @@ camera:
   look_at: [0, 0, -12]
   up: [0, 1, 0]
   exposure: 1
+  metering: off        # the exposure and sky.gain below were chosen together by eye
 nebula:
   dust:
     density: 0.4      # a veil: the stars behind it dimmed and reddened, not hidden
@@ -28,7 +29,7 @@ nebula:
       bubble_radius: 0.2
       falloff_length: 0.3
       cloud_direction: [0, 0, 1]
-      noise_amplitude: 5.0
+      noise_amplitude: 1.2   # the SD of ln density (docs/volumes.md)
       noise_frequency: 4
       noise_octaves: 4
       noise_persistence: 0.6
