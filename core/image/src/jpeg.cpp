@@ -159,25 +159,20 @@ void writeJpeg(const fs::path& path, const Image& img, const JpegWriteOptions& o
                     static_cast<unsigned char>(quantize(img.at(x, y, ch.index[s]), x, y, s));
 
     AtomicFile file(path);
-    File out(std::fopen(file.tempPath().c_str(), "wb"));
-    if (!out) throw Error("cannot write " + what + ": " + std::strerror(errno));
+    File out = detail::openForWriting(file.tempPath(), what);
     JpegErrors errors;
     if (!compress(out.get(),
                   {JDIMENSION(img.width), JDIMENSION(img.height), int(samples), options.quality,
                    options.comment.data(), options.comment.size(), data.data()},
                   errors))
         throw Error("cannot write " + what + ": " + errors.message);
-    if (std::fflush(out.get()) != 0 || std::ferror(out.get()))
-        throw Error("cannot write " + what + ": " + std::strerror(errno));
-    out.reset();
+    detail::closeWritten(out, what);
     file.commit();
 }
 
 Image readJpeg(const fs::path& path, JpegInfo* info) {
     const std::string what = "cannot read JPEG '" + path.string() + "': ";
-    File in(std::fopen(path.c_str(), "rb"));
-    if (!in)
-        throw Error(what + (errno == ENOENT ? std::string("no such file") : std::strerror(errno)));
+    File in = detail::openForReading(path, what);
     JpegErrors errors;
     JpegRead r;
     if (!decompress(in.get(), r, errors)) throw Error(what + errors.message);

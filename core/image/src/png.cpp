@@ -161,25 +161,20 @@ void writePng(const fs::path& path, const Image& img, const PngWriteOptions& opt
                                    : (ch.alpha ? PNG_COLOR_TYPE_GRAY_ALPHA : PNG_COLOR_TYPE_GRAY);
 
     AtomicFile file(path);
-    File out(std::fopen(file.tempPath().c_str(), "wb"));
-    if (!out) throw Error("cannot write " + what + ": " + std::strerror(errno));
+    File out = detail::openForWriting(file.tempPath(), what);
     PngErrors errors;
     if (!writeRows(out.get(),
                    {png_uint_32(img.width), png_uint_32(img.height), options.bitDepth, colorType,
                     text.data(), int(text.size()), rows.data()},
                    errors))
         throw Error("cannot write " + what + ": " + errors.message);
-    if (std::fflush(out.get()) != 0 || std::ferror(out.get()))
-        throw Error("cannot write " + what + ": " + std::strerror(errno));
-    out.reset();
+    detail::closeWritten(out, what);
     file.commit();
 }
 
 Image readPng(const fs::path& path, PngInfo* infoOut) {
     const std::string what = "cannot read PNG '" + path.string() + "': ";
-    File in(std::fopen(path.c_str(), "rb"));
-    if (!in)
-        throw Error(what + (errno == ENOENT ? std::string("no such file") : std::strerror(errno)));
+    File in = detail::openForReading(path, what);
     unsigned char signature[8] = {};
     if (std::fread(signature, 1, 8, in.get()) != 8 || png_sig_cmp(signature, 0, 8) != 0)
         throw Error(what + "not a PNG file");
