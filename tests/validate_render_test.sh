@@ -30,4 +30,10 @@ grep -q "^$src/tests/data/validate/good.yaml: ok" <<<"$(v good.yaml)"
 grep -qF "colorspace_unknown.yaml:5:26: error: 'output.exr_colorspace': the OCIO built-in config has no color space 'ACES2065' for the EXR frames (did you mean 'ACES2065-1'?)" <<<"$(v colorspace_unknown.yaml)"
 grep -qF "display_unknown.yaml:6:17: error: 'output.ocio_display': the OCIO built-in config has no display 'sRGB Display' (did you mean 'sRGB - Display'?)" <<<"$(v display_unknown.yaml)"
 grep -qF "view_unknown.yaml:5:51: error: 'output.ocio_view': display 'sRGB - Display' of the OCIO built-in config has no view 'ACES SDR'" <<<"$(v view_unknown.yaml)"
-echo "validate_render_test.sh: ok ($n fixtures)"
+# The complete example of docs/show-format.md validates against the built-in config, colour
+# names included (issue 20: it named the display "sRGB", which the config does not have).
+awk '/<!-- complete example -->/ { f = 1; next } f && /^```yaml/ { g = 1; next } g && /^```/ { exit } g' \
+    "$src/docs/show-format.md" > "$work/example.yaml"
+grep -q "^version: 1" "$work/example.yaml"
+"$exe" validate "$work/example.yaml"
+echo "validate_render_test.sh: ok ($n fixtures and the docs' complete example)"
