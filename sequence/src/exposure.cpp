@@ -108,23 +108,42 @@ scene::SceneState meterState(scene::SceneState s) {
     return s;
 }
 
-std::uint64_t meterKey(const scene::SceneState& s) { return frameStateHash(scene::toJson(meterState(s))); }
+std::uint64_t meterKey(const scene::SceneState& meterState) { return frameStateHash(scene::toJson(meterState)); }
+
+// A frame's samples with the states the meter renders for them and their keys, each evaluated
+// once for both the reading and the window's hash.
+struct WindowSample {
+    MeterSample sample;
+    scene::SceneState state;  // meterState of the show at sample.frame
+    std::uint64_t key;
+};
+std::vector<WindowSample> windowSamples(const timeline::Show& show, std::int64_t frame) {
+    std::vector<WindowSample> out;
+    for (const MeterSample& m : meterSamples(show, frame)) {
+        scene::SceneState s = meterState(show.evaluateFrame(m.frame));
+        const std::uint64_t key = meterKey(s);
+        out.push_back({m, std::move(s), key});
+    }
+    return out;
+}
+std::uint64_t windowHash(const std::vector<WindowSample>& samples) {
+    StableHash h;
+    for (const WindowSample& w : samples) h.add(w.sample.frame).add(w.sample.weight).add(w.key);
+    return h.value();
+}
 
 }  // namespace
 
 std::uint64_t meteringWindow(const timeline::Show& show, std::int64_t frame) {
-    StableHash h;
-    scene::SceneState s;
-    for (const MeterSample& m : meterSamples(show, frame)) {
-        show.evaluateFrame(m.frame, s);
-        h.add(m.frame).add(m.weight).add(meterKey(s));
-    }
-    return h.value();
+    return windowHash(windowSamples(show, frame));
 }
 
 MeterReading ExposureMeter::read(const scene::SceneState& state) {
     const scene::SceneState s = meterState(state);
-    const std::uint64_t key = meterKey(state);
+    return readMeterState(s, meterKey(s));
+}
+
+MeterReading ExposureMeter::readMeterState(const scene::SceneState& s, std::uint64_t key) {
     if (auto it = m_readings.find(key); it != m_readings.end()) return it->second;
     FrameRequest request;
     request.view = FrameView::Dome;
@@ -144,16 +163,15 @@ MeterReading ExposureMeter::read(const scene::SceneState& state) {
 void ExposureMeter::meter(const timeline::Show& show, scene::SceneState& state) {
     if (state.camera.metering != scene::Metering::Auto) return;
     double sum = 0, weights = 0;
-    scene::SceneState s;
-    for (const MeterSample& m : meterSamples(show, state.time.frame)) {
-        show.evaluateFrame(m.frame, s);
-        const MeterReading r = read(s);
+    const std::vector<WindowSample> samples = windowSamples(show, state.time.frame);
+    for (const WindowSample& w : samples) {
+        const MeterReading r = readMeterState(w.state, w.key);
         if (r.empty) continue;
-        sum += m.weight * r.stops;
-        weights += m.weight;
+        sum += w.sample.weight * r.stops;
+        weights += w.sample.weight;
     }
     state.camera.meteredExposure = weights > 0 ? sum / weights : 0.0;
-    state.camera.meteringWindow = meteringWindow(show, state.time.frame);
+    state.camera.meteringWindow = windowHash(samples);
 }
 
 }  // namespace dustdome::sequence

@@ -1,6 +1,7 @@
 #include "dustdome/sequence/look.h"
 
 #include "dustdome/base/check.h"
+#include "dustdome/image/display.h"
 #include "dustdome/sequence/exposure.h"
 
 #include <glm/geometric.hpp>
@@ -24,11 +25,7 @@ std::vector<glm::dvec3> starDomeDirections(const scene::SceneState& state, const
 }
 
 namespace {
-// IEC 61966-2-1: display-encoded to linear.
-double srgbDecode(double v) {
-    v = std::clamp(v, 0.0, 1.0);
-    return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
-}
+double srgbDecode(double v) { return image::srgbToLinear(std::clamp(v, 0.0, 1.0)); }
 }  // namespace
 
 LookMetrics measureLook(const image::Image& preview, const fisheye::DomemasterSpec& spec,

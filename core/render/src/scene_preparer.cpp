@@ -5,6 +5,7 @@
 #include "dustdome/optics/extinction.h"
 #include "dustdome/optics/star_color.h"
 #include "dustdome/volumes/generator.h"
+#include "dustdome/image/display.h"
 #include "dustdome/image/png.h"
 #include "dustdome/image/tiff.h"
 #include "dustdome/volumes/volume_io.h"
@@ -70,10 +71,6 @@ std::uint64_t dustKey(const scene::DustSource& d, int levels) {
 
 volumes::Box toBox(const scene::VolumeBox& b) { return {b.origin, b.size}; }
 
-// The sRGB EOTF (IEC 61966-2-1): display-encoded value to linear.
-float srgbToLinear(float v) {
-    return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
-}
 }  // namespace
 
 image::Image loadBackground(const scene::Background& bg) {
@@ -121,8 +118,8 @@ image::Image loadBackground(const scene::Background& bg) {
             for (std::size_t c = 0; c < 3; ++c) {
                 float v0 = src.at(x0, row, ch[c]), v1 = src.at(x1, row, ch[c]);
                 if (encoded) {
-                    v0 = srgbToLinear(v0);
-                    v1 = srgbToLinear(v1);
+                    v0 = float(image::srgbToLinear(v0));
+                    v1 = float(image::srgbToLinear(v1));
                 }
                 out.at(x, row, c) = float((1.0 - t) * double(v0) + t * double(v1));
             }

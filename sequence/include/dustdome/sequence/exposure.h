@@ -96,6 +96,9 @@ public:
     int framesRendered() const { return m_rendered; }
 
 private:
+    // The reading of a state already made the meter's (exposure.cpp meterState), by its key.
+    MeterReading readMeterState(const scene::SceneState& meterState, std::uint64_t key);
+
     FrameRenderer& m_renderer;
     std::map<std::uint64_t, MeterReading> m_readings;
     std::map<std::string, double> m_target;  // the bright target by display/view

@@ -2,9 +2,16 @@
 // Display-referred review images: what PNG, TIFF and JPEG previews hold besides the EXR delivery.
 #include "dustdome/image/exr.h"
 
+#include <cmath>
 #include <string_view>
 
 namespace dustdome::image {
+
+// The sRGB EOTF (IEC 61966-2-1): a display-encoded value in [0, 1] to linear light (8/16-bit
+// backgrounds are read through it; `dustdome look` measures previews with it).
+inline double srgbToLinear(double v) {
+    return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
+}
 
 // Makes a premultiplied image opaque over black: alpha becomes 1 and the colour stays, since
 // Porter & Duff's "over" (Compositing Digital Images, SIGGRAPH 1984, table 1) of premultiplied
