@@ -11,6 +11,12 @@ add_test(NAME Still.RendersEveryViewOfTheDefaultShow
                  ${CMAKE_CURRENT_BINARY_DIR}/still_test)
 set_tests_properties(Still.RendersEveryViewOfTheDefaultShow PROPERTIES LABELS "integration;gl" TIMEOUT 900)
 
+# dustdome look --reddening: the demo's reddened dust measured and mapped (docs/look.md).
+add_test(NAME Look.MeasuresTheDemosReddenedDust
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/look_cli_test.sh $<TARGET_FILE:dustdome> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/look_cli_test)
+set_tests_properties(Look.MeasuresTheDemosReddenedDust PROPERTIES LABELS "integration;gl" TIMEOUT 300)
+
 # dustdome bench render --quick: the paper's table, with the two reference kernels, each row
 # with a positive frame rate.
 add_test(NAME Bench.RenderQuickPrintsThePapersTableAndBothReferenceKernels

@@ -208,6 +208,8 @@ struct LookOptions {
     std::string quality = "draft";
     double starCore = sequence::k_lookStarCoreDegrees;
     bool cpu = false;
+    bool reddening = false;
+    std::string reddeningMaps;  // a folder for the E(B−R) maps, or empty
 };
 
 void runLook(const LookOptions& o) {
@@ -217,14 +219,19 @@ void runLook(const LookOptions& o) {
     ro.size = o.size;
     sequence::FrameRenderer renderer(ro);
     sequence::ExposureMeter meter(renderer);
-    std::printf("%-28s %6s %12s %12s %12s %16s\n", "show", "frames", ">=5% white", "clipped", "spread",
-                "exposure");
-    std::printf("%-28s %6s %12s %12s %12s %16s\n", "", "", "(mean)", "(max)", "(mean, dec)", "(min..max)");
+    const bool reddening = o.reddening || !o.reddeningMaps.empty();
+    if (!o.reddeningMaps.empty()) std::filesystem::create_directories(o.reddeningMaps);
+    std::printf("%-28s %6s %12s %12s %12s %16s", "show", "frames", ">=5% white", "clipped", "spread", "exposure");
+    if (reddening) std::printf(" %12s %12s %14s", "E(B-R)>=0.1", "E(B-R)>=0.3", "E(B-R) median");
+    std::printf("\n%-28s %6s %12s %12s %12s %16s", "", "", "(mean)", "(max)", "(mean, dec)", "(min..max)");
+    if (reddening) std::printf(" %12s %12s %14s", "(mean)", "(mean)", "(.. p95), mag");
+    std::printf("\n");
     for (const std::string& file : o.shows) {
         const timeline::Show show = timeline::Show::load(file);
         const std::int64_t first = show.firstFrame(), count = show.frameCount();
         const int n = int(std::min<std::int64_t>(o.frames, count));
         double bright = 0, clipped = 0, spread = 0, eMin = 1e300, eMax = -1e300;
+        double reddened = 0, deep = 0, median = 0, p95 = 0;
         for (int i = 0; i < n; ++i) {
             const std::int64_t f = n == 1 ? first : first + (count - 1) * i / (n - 1);
             scene::SceneState state = show.evaluateFrame(f);
@@ -232,17 +239,41 @@ void runLook(const LookOptions& o) {
             const image::Image frame = renderer.render(state);
             const image::Image preview = renderer.preview(state, frame);
             fisheye::DomemasterSpec spec{preview.width, state.dome.fovDeg, state.dome.tiltDeg};
-            const sequence::LookMetrics m =
-                sequence::measureLook(preview, spec, sequence::starDomeDirections(state, spec), o.starCore);
+            const std::vector<glm::dvec3> stars = sequence::starDomeDirections(state, spec);
+            const sequence::LookMetrics m = sequence::measureLook(preview, spec, stars, o.starCore);
             bright += m.brightFraction / n;
             clipped = std::max(clipped, m.clippedFraction);
             spread += m.spreadDecades / n;
             eMin = std::min(eMin, scene::appliedExposure(state.camera));
             eMax = std::max(eMax, scene::appliedExposure(state.camera));
+            if (!reddening) continue;
+            // The dust alone, as is and optically thin (sequence/look.h measureReddening).
+            sequence::FrameRequest dust;
+            dust.drawStars = false;
+            dust.drawBackground = false;
+            scene::SceneState thin = state;
+            thin.nebula.dust.densityScale *= sequence::k_lookThinDust;
+            const image::Image dense = renderer.render(state, dust);
+            const image::Image thinFrame = renderer.render(thin, dust);
+            image::Image map;
+            const sequence::ReddeningMetrics r = sequence::measureReddening(
+                dense, thinFrame, preview, spec, stars, o.starCore, o.reddeningMaps.empty() ? nullptr : &map);
+            reddened += r.reddened / n;
+            deep += r.deeplyReddened / n;
+            median += r.medianExcess / n;
+            p95 += r.p95Excess / n;
+            if (!o.reddeningMaps.empty()) {
+                // Grey: E(B−R) from 0 (black; also what was not measured) to 1 magnitude (white).
+                for (float& v : map.pixels) v = std::isnan(v) ? 0.0f : std::clamp(v, 0.0f, 1.0f);
+                const std::string name = std::filesystem::path(file).stem().string() + "_" + std::to_string(f) + ".png";
+                image::writePng(std::filesystem::path(o.reddeningMaps) / name, map, {.dither = false});
+            }
         }
-        std::printf("%-28s %6d %11.1f%% %11.3f%% %12.2f %7.2f..%-7.2f\n",
+        std::printf("%-28s %6d %11.1f%% %11.3f%% %12.2f %7.2f..%-7.2f",
                     std::filesystem::path(file).filename().string().c_str(), n, 100 * bright, 100 * clipped,
                     spread, eMin, eMax);
+        if (reddening) std::printf(" %11.1f%% %11.1f%% %7.2f..%-6.2f", 100 * reddened, 100 * deep, median, p95);
+        std::printf("\n");
     }
 }
 
@@ -260,6 +291,10 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
     lk->add_option("--star-core", look->starCore, "degrees around each star left out as its core")
         ->check(CLI::Range(0.0, 90.0))->capture_default_str();
     lk->add_flag("--cpu", look->cpu, "render with the CPU reference instead of the GPU");
+    lk->add_flag("--reddening", look->reddening,
+                 "also measure how much the dust reddens the nebula: E(B-R) against the same frame's dust made optically thin (docs/look.md)");
+    lk->add_option("--reddening-maps", look->reddeningMaps,
+                   "write each measured frame's E(B-R) as a grey PNG (0 to 1 magnitude) in this folder; implies --reddening");
     lk->callback([look] { runLook(*look); });
 
     auto still = std::make_shared<StillOptions>();

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 namespace dustdome::sequence {
 namespace {
@@ -62,6 +63,40 @@ TEST(Look, AStarIsWhereTheDomemasterPutsIt) {
     EXPECT_NEAR(above->y, 256, 1e-6);
     EXPECT_NEAR(ahead->x, 256, 1e-6);
     EXPECT_NEAR(ahead->y, 512, 1e-6);
+}
+
+// E(B−R) against the thin twin: the preview above picks the pixels (its bright left half; the
+// right half is below 5% of white and left out). In the left half's top quarter of rows the
+// frame's R/B is twice the thin frame's (E = 2.5 log10 2 = 0.7526 mag), in the rest of the left
+// half 1.1 times (0.1035 mag: reddened, not deeply), whatever the thin frame's own colour.
+TEST(Look, ReddeningIsTheColourExcessOverTheThinDust) {
+    const fisheye::DomemasterSpec spec{200, 180, 0};
+    const image::Image shown = preview(spec);
+    image::Image frame(spec.size, spec.size, {"R", "G", "B", "A"}), thin = frame;
+    for (int y = 0; y < spec.size; ++y)
+        for (int x = 0; x < spec.size; ++x) {
+            const float thinR = 0.02f + 0.001f * float(x), thinB = 0.05f;  // a bluish, varying veil
+            const float ratio = y < spec.size / 4 ? 2.0f : 1.1f;
+            thin.at(x, y, 0) = thinR, thin.at(x, y, 2) = thinB;
+            frame.at(x, y, 0) = 300.0f * ratio * thinR, frame.at(x, y, 2) = 300.0f * thinB;  // any brightness
+        }
+    image::Image map;
+    const ReddeningMetrics r = measureReddening(frame, thin, shown, spec, {}, k_lookStarCoreDegrees, &map);
+    // The left half of the dome, within a few rim pixels of π·100²/2.
+    EXPECT_NEAR(r.measured, std::numbers::pi * 100 * 100 / 2, 150);
+    // Rows y < 50: the left half of the circular segment beyond 50 pixels (d = R/2) from the
+    // centre, R²(acos(d/R) − (d/R)√(1 − d²/R²))/2, over the half-disc's πR²/2.
+    const double segment = std::acos(0.5) - 0.5 * std::sqrt(0.75);
+    const double topShare = segment / std::numbers::pi;
+    EXPECT_NEAR(r.deeplyReddened, topShare, 0.01);
+    EXPECT_NEAR(r.reddened, 1.0, 1e-12);
+    EXPECT_NEAR(r.medianExcess, 2.5 * std::log10(1.1), 1e-5);
+    EXPECT_NEAR(r.p95Excess, 2.5 * std::log10(2.0), 1e-5);
+    ASSERT_EQ(map.width, spec.size);
+    EXPECT_NEAR(map.at(60, 30, 0), 2.5 * std::log10(2.0), 1e-5);
+    EXPECT_NEAR(map.at(60, 100, 0), 2.5 * std::log10(1.1), 1e-5);
+    EXPECT_TRUE(std::isnan(map.at(150, 100, 0))) << "the dim half is not measured";
+    EXPECT_TRUE(std::isnan(map.at(0, 0, 0))) << "outside the dome";
 }
 
 }  // namespace

@@ -36,4 +36,36 @@ LookMetrics measureLook(const image::Image& preview, const fisheye::DomemasterSp
                         const std::vector<glm::dvec3>& starDirections,
                         double starCoreDegrees = k_lookStarCoreDegrees);
 
+// How much the dust's own column reddens what the dome shows (issue 22 item 5, "reddened dense
+// dust"; docs/look.md "Reddening"). The nebula's colour is compared, pixel by pixel, with the
+// same frame's dust made optically thin (its density times k_lookThinDust, nothing else
+// changed): thin dust scatters in proportion to k_c and shows the stars' light bluer than the
+// stars (the blue veils), and the colour excess
+//
+//     E(B−R) = 2.5 log10[(R / B)_frame / (R / B)_thin]   (magnitudes; R, B the Johnson R and B
+//                                                         channels, config.h)
+//
+// is how much redder the dense dust makes each pixel: the extinction exp(−k_c τ) of the light on
+// its way in and out (paper 000 eq. 2), and the shadows it casts on one star's light and not
+// another's. Zero where the dust is thin, whatever the stars' colours.
+inline constexpr double k_lookThinDust = 1e-3;
+inline constexpr double k_lookReddened = 0.1;  // magnitudes: a 10% change of R/B, visible
+inline constexpr double k_lookDeeplyReddened = 0.3;
+
+struct ReddeningMetrics {
+    double measured = 0;      // pixels measured: the nebula above 5% of white, outside star cores
+    double reddened = 0;      // of those, the share with E(B−R) ≥ k_lookReddened
+    double deeplyReddened = 0;  // the share with E(B−R) ≥ k_lookDeeplyReddened
+    double medianExcess = 0;  // E(B−R), magnitudes
+    double p95Excess = 0;
+};
+
+// frame, thin: linear R, G, B (FrameRenderer::render with no stars and no background) of the
+// state and of its optically thin twin; preview: the frame's display image as for measureLook,
+// which picks the pixels. map, when given, receives E(B−R) per pixel as channel Y (NaN where
+// nothing was measured).
+ReddeningMetrics measureReddening(const image::Image& frame, const image::Image& thin, const image::Image& preview,
+                                  const fisheye::DomemasterSpec& spec, const std::vector<glm::dvec3>& starDirections,
+                                  double starCoreDegrees = k_lookStarCoreDegrees, image::Image* map = nullptr);
+
 }  // namespace dustdome::sequence
