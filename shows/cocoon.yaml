@@ -32,6 +32,13 @@ stars:
   - {name: b, position: [-1.1, -0.2, 0.3], spectral_type: B5V, luminosity: 800}
   - {name: c, position: [0.2, -1.0, -0.4], temperature: 9000, luminosity: 50}
   - {name: d, position: [-0.3, 1.2, 0.9], color: [1.0, 0.85, 0.7], luminosity: 5}
+sky:                 # the real sky behind the nebula (docs/sky.md)
+  catalog: builtin   # the embedded catalog, dimmed and reddened by the dust in front
+  ra: 328.37         # along world -Z, the camera's forward: where the Cocoon nebula (IC 5146) in Cygnus is,
+  dec: 47.27         # RA 21h53m29s, Dec +47d16m (J2000)
+  magnitude_limit: 6.5
+  exposure: 4        # stops over the sky's reference (a V = 0 core at white on a 4K dome):
+                     # at 2K about what the reference shows at 4K: +1.2 for the pixel, +3 by eye (docs/sky.md)
 quality: {preset: final}
 output:
   directory: ../renders/cocoon

@@ -5,7 +5,8 @@
 # lighting the walls (as Antares lights the yellow nebula beside rho Ophiuchi's blue one). The
 # walls fill the dome with filaments, sheets and dark lanes: blue where the B star lights thin
 # dust, warm where the supergiant does, the forward-scattering glow ahead of each star. The exposure is metered (camera.metering: auto, the default) with 0.3 stops of
-# compensation. docs/look.md measures it: over 40% of the dome lit above 5% of white.
+# compensation. docs/look.md measures it: over 40% of the dome lit above 5% of white. The real sky
+# is behind it, placed where M78 is in Orion; its stars show through gaps in the walls (docs/sky.md).
 # 20 frames of a 1024^2 domemaster at 24 fps, draft quality (docs/performance.md, "Sequence").
 version: 1
 show:
@@ -47,6 +48,13 @@ nebula:
 stars:
   - {name: central, position: [0, 0, 0], spectral_type: B1V, luminosity: 5000}
   - {name: supergiant, position: [-1.2, 0.6, -0.8], spectral_type: M1Iab, luminosity: 6000}
+sky:                 # the real sky behind the nebula (docs/sky.md)
+  catalog: builtin   # the embedded catalog, dimmed and reddened by the dust in front
+  ra: 86.695         # along world -Z, the camera's forward: where M78 (NGC 2068) in Orion is,
+  dec: 0.014         # RA 5h46m47s, Dec +0d00m50s (J2000)
+  magnitude_limit: 6.5
+  exposure: 8        # stops over the sky's reference (a V = 0 core at white on a 4K dome):
+                     # at 1K: the outside shows' +6, and 2 more so that stars show through the walls' gaps
 quality:
   preset: draft
 output:

@@ -34,6 +34,13 @@ stars:
       interp: step
       keys: [{t: 0, value: O7V}, {t: 2, value: G2V}, {t: 3, value: O7V}]
     luminosity: 2000
+sky:                 # the real sky behind the nebula (docs/sky.md)
+  catalog: builtin   # the embedded catalog, dimmed and reddened by the dust in front
+  ra: 75.5           # along world -Z, the camera's forward: where the Witch Head nebula (IC 2118) by Rigel is,
+  dec: -7.9          # RA 5h02m00s, Dec -7d54m (J2000)
+  magnitude_limit: 6.5
+  exposure: 6        # stops over the sky's reference (a V = 0 core at white on a 4K dome):
+                     # at 1K about what the reference shows at 4K: +2.9 for the pixel, +3 by eye (docs/sky.md)
 quality: {preset: preview}
 output:
   directory: ../renders/fig12_parameters

@@ -30,5 +30,12 @@ stars:
   - {name: c, position: [-1.0, -0.5, 0.8], spectral_type: B9V, luminosity: 200}
   - {name: d, position: [0.3, -1.1, -0.9], spectral_type: A0V, luminosity: 60}
   - {name: e, position: [-0.6, 1.0, -1.2], spectral_type: B5V, luminosity: 400}
+sky:                 # the real sky behind the nebula (docs/sky.md)
+  catalog: builtin   # the embedded catalog, dimmed and reddened by the dust in front
+  ra: 56.58          # along world -Z, the camera's forward: where the Merope nebula (NGC 1435) is,
+  dec: 23.95         # RA 3h46m20s, Dec +23d57m (J2000), in the Pleiades
+  magnitude_limit: 6.5
+  exposure: 4        # stops over the sky's reference (a V = 0 core at white on a 4K dome):
+                     # at 2K about what the reference shows at 4K: +1.2 for the pixel, +3 by eye (docs/sky.md)
 quality: {preset: preview}
 output: {directory: ../renders/fly_around}

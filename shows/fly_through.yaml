@@ -39,5 +39,12 @@ stars:
   - {name: central, position: [0, 0, 0], spectral_type: B3V, luminosity: 3000}
   - {name: companion, position: [1.4, 0.9, 0.6], spectral_type: G8III, luminosity: 1200}
   - {name: third, position: [-1.3, -0.6, -0.9], spectral_type: B8V, luminosity: 800}
+sky:                 # the real sky behind the nebula (docs/sky.md)
+  catalog: builtin   # the embedded catalog, dimmed and reddened by the dust in front
+  ra: 315.4          # along world -Z, the camera's forward: where the Iris nebula (NGC 7023) in Cepheus is,
+  dec: 68.17         # RA 21h01m37s, Dec +68d10m (J2000)
+  magnitude_limit: 6.5
+  exposure: 6        # stops over the sky's reference (a V = 0 core at white on a 4K dome):
+                     # at 2K: the outside shows' +4, and 2 more so that stars show through the walls' gaps
 quality: {preset: preview}
 output: {directory: ../renders/fly_through}

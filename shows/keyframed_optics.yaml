@@ -32,5 +32,12 @@ stars:
       interp: step
       keys: [{t: 0, value: B5V}, {t: 1, value: G2V}, {t: 2, value: B5V}]
     luminosity: 800
+sky:                 # the real sky behind the nebula (docs/sky.md)
+  catalog: builtin   # the embedded catalog, dimmed and reddened by the dust in front
+  ra: 52.3           # along world -Z, the camera's forward: where NGC 1333 in Perseus is,
+  dec: 31.42         # RA 3h29m11s, Dec +31d25m (J2000)
+  magnitude_limit: 6.5
+  exposure: 6        # stops over the sky's reference (a V = 0 core at white on a 4K dome):
+                     # at 1K about what the reference shows at 4K: +2.9 for the pixel, +3 by eye (docs/sky.md)
 quality: {preset: draft}
 output: {directory: ../renders/keyframed_optics, formats: [png], png_bits: 16}
