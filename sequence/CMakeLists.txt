@@ -7,7 +7,7 @@ dustdome_add_library(sequence src/exposure.cpp src/look.cpp src/frames.cpp src/f
 target_link_libraries(dustdome_sequence
   PUBLIC dustdome_timeline dustdome_render dustdome_sky dustdome_fisheye dustdome_color dustdome_image
          dustdome_scene dustdome_base
-  PRIVATE OpenEXR::OpenEXR nlohmann_json::nlohmann_json dustdome_gl dustdome_warnings dustdome_opt)
+  PRIVATE dustdome_accuracy OpenEXR::OpenEXR nlohmann_json::nlohmann_json dustdome_gl dustdome_warnings dustdome_opt)
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME sequence_tests SOURCES tests/frames_test.cpp tests/exposure_test.cpp tests/look_test.cpp

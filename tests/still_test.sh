@@ -70,3 +70,13 @@ grep -q "^dustdome: error: --time must be a finite number of seconds" "$work/err
 grep -q "^dustdome: error: frame 9999 is outside the show (frames 0 to 19)$" "$work/err.txt"
 "$exe" eval "$src/shows/default.yaml" --frame 9999 > /dev/null 2> "$work/err_eval.txt" || true
 grep -q "^dustdome: error: frame 9999 is outside the show (frames 0 to 19)$" "$work/err_eval.txt"
+# quality: reference (issue 21 item 8): the Monte-Carlo path tracer through the same frame
+# pipeline, down to a noise target, its noise and paths stamped, its progress on stderr.
+"$exe" still "$src/shows/sky_example.yaml" --reference --noise 15 --size 64 --out "$work/ref.exr" 2> "$work/ref_err.txt"
+header=$(exrheader "$work/ref.exr")
+grep -q 'dustdome:quality (type string): "reference"' <<<"$header"
+noise=$(sed -n 's/.*dustdome:referenceNoise (type string): "\(.*\)"/\1/p' <<<"$header")
+awk -v n="$noise" 'BEGIN { exit !(n > 0 && n <= 0.15) }' || { echo "reference noise '$noise' not in (0, 0.15]"; exit 1; }
+grep -q 'dustdome:referenceSamples (type string): "16-' <<<"$header"
+grep -q '^dustdome: reference: tile 1 of 5, 16 paths per pixel, noise' "$work/ref_err.txt"
+check_domemaster "$work/ref.exr"

@@ -42,6 +42,8 @@ struct StillOptions {
     int faceSize = 0;  // 0: from the dome size
     int size = 0;      // 0: the show's dome.size
     bool cpu = false, allowCpuFallback = false, exactSource = false;
+    bool reference = false;          // --reference: quality reference
+    std::optional<double> noise;     // --noise: quality.noise, per cent
     bool meter = false;  // print the metered exposure and where the frame's histogram sits
     bool floatExr = false;  // --float: 32-bit channels, as render's --float
     bool guides = false;    // --guides: on the PNG only
@@ -52,10 +54,8 @@ struct StillOptions {
 };
 
 scene::QualityPreset parseQuality(const std::string& q) {
-    if (q == "draft") return scene::QualityPreset::Draft;
-    if (q == "preview") return scene::QualityPreset::Preview;
-    if (q == "final") return scene::QualityPreset::Final;
-    throw Error("--quality must be draft, preview or final (got '" + q + "')");
+    if (const auto preset = scene::qualityPresetFromString(q)) return *preset;
+    throw Error("--quality must be draft, preview, final or reference (got '" + q + "')");
 }
 
 sequence::FrameView parseView(const std::string& v) {
@@ -109,6 +109,8 @@ void runStill(const StillOptions& o) {
     ro.exactSource = o.exactSource;
     if (!o.ocio.empty()) ro.ocioConfig = o.ocio;
     if (!o.quality.empty()) ro.quality = parseQuality(o.quality);
+    if (o.reference) ro.quality = scene::QualityPreset::Reference;
+    if (o.noise) state.referenceNoisePercent = *o.noise;
     ro.faceSize = o.faceSize;
     if (o.size > 0) ro.size = o.size;
     const bool domeSim = o.view == "dome-sim";
@@ -326,8 +328,13 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
     s->add_option("--png", still->png, "also write a display-referred PNG preview (OCIO view)");
     s->add_option("--ocio", still->ocio, "a studio's OCIO config instead of $OCIO or the built-in one")
         ->check(CLI::ExistingFile);
-    s->add_option("--quality", still->quality, "draft, preview or final (default: the show's)")
-        ->check(CLI::IsMember({"draft", "preview", "final"}));
+    s->add_option("--quality", still->quality, "draft, preview, final or reference (default: the show's)")
+        ->check(CLI::IsMember({"draft", "preview", "final", "reference"}));
+    s->add_flag("--reference", still->reference,
+                "render with the Monte-Carlo path tracer (quality reference: every order of "
+                "scattering, on the CPU, slow) down to --noise or the show's quality.noise");
+    s->add_option("--noise", still->noise, "with --reference: the noise target in per cent (default: the show's quality.noise, 2)")
+        ->check(CLI::Range(0.1, 50.0));
     s->add_option("--width", still->width, "perspective and dome-sim image width")->check(CLI::Range(1, 16384));
     s->add_option("--height", still->height, "perspective and dome-sim image height")->check(CLI::Range(1, 16384));
     s->add_option("--size", still->size, "domemaster edge in pixels (default: the show's dome.size)")

@@ -25,10 +25,8 @@ namespace dustdome::tools {
 namespace {
 
 scene::QualityPreset qualityFromName(const std::string& q) {
-    if (q == "draft") return scene::QualityPreset::Draft;
-    if (q == "preview") return scene::QualityPreset::Preview;
-    if (q == "final") return scene::QualityPreset::Final;
-    throw Error("--quality must be draft, preview or final (got '" + q + "')");
+    if (const auto preset = scene::qualityPresetFromString(q)) return *preset;
+    throw Error("--quality must be draft, preview, final or reference (got '" + q + "')");
 }
 
 struct RenderArgs {
@@ -130,8 +128,8 @@ void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
     auto* r = app.add_subcommand("render", "Render a show as a numbered domemaster sequence (EXR; PNG, TIFF, JPEG previews)");
     r->add_option("show", a->show, "the show file")->required()->check(CLI::ExistingFile);
     r->add_option("--frames", a->frames, "frames to render: N, A-B or A-B,C-D (default: the whole show)");
-    r->add_option("--quality", a->quality, "draft, preview or final (default: the show's)")
-        ->check(CLI::IsMember({"draft", "preview", "final"}));
+    r->add_option("--quality", a->quality, "draft, preview, final or reference (default: the show's)")
+        ->check(CLI::IsMember({"draft", "preview", "final", "reference"}));
     r->add_option("--out", a->out, "output folder (default: the show's output.directory)");
     r->add_option("--pattern", a->pattern,
                   "file pattern with {show}, {frame} or {frame:0Nd}, {ext} (default: the show's "

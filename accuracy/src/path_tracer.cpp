@@ -12,6 +12,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 namespace dustdome::accuracy {
 
@@ -223,6 +225,79 @@ ReferenceImage renderReference(const render::RenderScene& scene, const optics::P
     out.stats.cappedPaths = capped;
     out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return out;
+}
+
+double relativeNoise(const ReferenceImage& image, const image::PixelRect& r) {
+    std::vector<std::pair<double, double>> pixels;  // |L|, |standard error|
+    for (int y = r.y0; y < r.y1; ++y)
+        for (int x = r.x0; x < r.x1; ++x) {
+            double l2 = 0, e2 = 0;
+            for (std::size_t c = 0; c < 3; ++c) {
+                const double l = image.radiance.at(x, y, c), e = image.standardError.at(x, y, c);
+                l2 += l * l;
+                e2 += e * e;
+            }
+            pixels.emplace_back(std::sqrt(l2), std::sqrt(e2));
+        }
+    if (pixels.empty()) return 0.0;
+    auto quantile = [](std::vector<double>& v, double q) {
+        const std::size_t k = std::min(v.size() - 1, std::size_t(q * double(v.size())));
+        std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(k), v.end());
+        return v[k];
+    };
+    std::vector<double> level;
+    for (const auto& [l, e] : pixels) level.push_back(l);
+    const double lit = k_noiseLitFraction * quantile(level, 0.99);
+    std::vector<double> relative;
+    for (const auto& [l, e] : pixels)
+        if (l > 0 && l >= lit) relative.push_back(e / l);
+    return relative.empty() ? 0.0 : quantile(relative, 0.9);
+}
+
+ProgressiveReference renderReferenceToNoise(const render::RenderScene& scene, const optics::PhaseFunction& phase,
+                                            const render::View& view, const ReferenceSettings& settings,
+                                            const NoiseTarget& target, const std::function<void(int, double)>& onPass) {
+    if (!(target.relative > 0) || target.firstSamples < 1 || target.maxSamples < target.firstSamples)
+        throw Error("reference: the noise target needs relative > 0 and 1 <= firstSamples <= maxSamples");
+    ProgressiveReference out;
+    const image::PixelRect r = view.region;
+    int next = target.firstSamples;
+    for (std::uint64_t pass = 0;; ++pass) {
+        ReferenceSettings s = settings;
+        s.samplesPerPixel = next;
+        s.seed = settings.seed + pass;
+        ReferenceImage part = renderReference(scene, phase, view, s);
+        if (pass == 0) {
+            out.image = std::move(part);
+        } else {
+            // Pooled: mean (n1 m1 + n2 m2)/(n1 + n2); the standard error of that mean,
+            // √(n1² e1² + n2² e2²)/(n1 + n2), independent passes.
+            const double n1 = out.samplesPerPixel, n2 = next, n = n1 + n2;
+            for (int y = r.y0; y < r.y1; ++y)
+                for (int x = r.x0; x < r.x1; ++x)
+                    for (std::size_t c = 0; c < 3; ++c) {
+                        float& m = out.image.radiance.at(x, y, c);
+                        float& e = out.image.standardError.at(x, y, c);
+                        const double m1 = m, e1 = e;
+                        const double m2 = part.radiance.at(x, y, c), e2 = part.standardError.at(x, y, c);
+                        m = float((n1 * m1 + n2 * m2) / n);
+                        e = float(std::sqrt(n1 * n1 * e1 * e1 + n2 * n2 * e2 * e2) / n);
+                    }
+            out.image.stats.paths += part.stats.paths;
+            out.image.stats.realCollisions += part.stats.realCollisions;
+            out.image.stats.cappedPaths += part.stats.cappedPaths;
+            out.image.stats.seconds += part.stats.seconds;
+        }
+        out.samplesPerPixel += next;
+        out.noise = relativeNoise(out.image, r);
+        out.met = out.noise <= target.relative;
+        if (onPass) onPass(out.samplesPerPixel, out.noise);
+        if (out.met || out.samplesPerPixel >= target.maxSamples) return out;
+        // Noise ∝ 1/√n: the paths that are missing, with 10% to spare, between 1× and 3× those so far.
+        const double wanted = out.samplesPerPixel * (out.noise / target.relative) * (out.noise / target.relative) * 1.1;
+        const double more = std::clamp(wanted - out.samplesPerPixel, double(out.samplesPerPixel), 3.0 * out.samplesPerPixel);
+        next = int(std::min(more, double(target.maxSamples - out.samplesPerPixel)));
+    }
 }
 
 ReferenceRay traceReferenceRay(const render::RenderScene& scene, const optics::PhaseFunction& phase,

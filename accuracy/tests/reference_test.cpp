@@ -211,6 +211,67 @@ TEST(ReferenceRender, DeterministicWhateverTheThreadCount) {
     EXPECT_NE(one.radiance.pixels, other.radiance.pixels);
 }
 
+// relativeNoise: the 90th percentile of |standard error| / |L| over the lit pixels (|L| ≥ 5% of
+// the 99th percentile). 80 lit pixels (L = 1 in each channel): 76 with relative error 1%, 4 with
+// 20%; 20 dark ones (L = 0.01, error 100×) left out. The 90th percentile of the 80 is 1%.
+TEST(ReferenceRender, TheNoiseIsThatOfTheLitPixels) {
+    ReferenceImage img;
+    img.radiance = image::Image(10, 10, {"R", "G", "B"});
+    img.standardError = img.radiance;
+    for (int y = 0; y < 10; ++y)
+        for (int x = 0; x < 10; ++x) {
+            const int i = y * 10 + x;
+            const bool dark = i >= 80;
+            for (std::size_t c = 0; c < 3; ++c) {
+                img.radiance.at(x, y, c) = dark ? 0.01f : 1.0f;
+                img.standardError.at(x, y, c) = dark ? 1.0f : i < 4 ? 0.2f : 0.01f;
+            }
+        }
+    EXPECT_NEAR(relativeNoise(img, {0, 0, 10, 10}), 0.01, 1e-6);
+    // Only the rows with the noisy pixels and the dark ones: 6 lit pixels (4 at 20%), 20 dark.
+    EXPECT_NEAR(relativeNoise(img, {0, 0, 10, 1}), 0.2, 1e-6);
+    EXPECT_EQ(relativeNoise(img, {0, 8, 10, 10}), relativeNoise(img, {0, 8, 10, 10}));
+}
+
+// renderReferenceToNoise (quality: reference): the passes stop once the noise is under the
+// target; the pooled image agrees with one independent render of as many paths within the
+// statistics; it is the same on a second run. The star is behind the dust (τ ≈ 1 across the
+// box): next-event estimation from collisions close to a point star has a heavy tail (the 1/r²
+// of the connection), which makes a star inside the dust need 10⁴ paths for 25% here.
+TEST(ReferenceRender, RendersDownToANoiseTarget) {
+    auto s = thinScene(0.5, 0.8);
+    s->scene.stars[0].position = {0.0, 0.0, -2.5};
+    const optics::HenyeyGreenstein phase(0.3);
+    const render::View view = render::perspectiveView({{0.0, 0.0, 3.0}, glm::dmat3(1.0)}, 50, 16, 12);
+    const ReferenceSettings settings{.seed = 5};
+    const NoiseTarget target{.relative = 0.1, .firstSamples = 4, .maxSamples = 4096};
+    std::vector<std::pair<int, double>> passes;
+    const ProgressiveReference r =
+        renderReferenceToNoise(s->scene, phase, view, settings, target, [&](int n, double noise) { passes.emplace_back(n, noise); });
+    ASSERT_TRUE(r.met);
+    EXPECT_LE(r.noise, 0.1);
+    ASSERT_GE(passes.size(), 2u) << "the first pass of 4 paths is not enough: the test has power";
+    EXPECT_GT(passes.front().second, 0.1);
+    EXPECT_EQ(passes.back().first, r.samplesPerPixel);
+    EXPECT_EQ(relativeNoise(r.image, view.region), r.noise);
+    for (std::size_t i = 1; i < passes.size(); ++i) EXPECT_GE(passes[i].first, 2 * passes[i - 1].first);
+
+    ReferenceSettings other{.samplesPerPixel = r.samplesPerPixel, .seed = 1000};
+    const ReferenceImage single = renderReference(s->scene, phase, view, other);
+    int far = 0, values = 0;
+    for (std::size_t i = 0; i < single.radiance.pixels.size(); ++i) {
+        const double se = std::hypot(double(r.image.standardError.pixels[i]), double(single.standardError.pixels[i]));
+        const double d = double(r.image.radiance.pixels[i]) - double(single.radiance.pixels[i]);
+        if (se > 0) ++values, far += std::abs(d) > 4 * se;
+    }
+    ASSERT_GT(values, 400);  // the box covers 12 of the 16 columns: 432 values
+    EXPECT_LE(far, values / 100) << "pooled passes and one render differ beyond 4 sigma too often";
+
+    const ProgressiveReference again = renderReferenceToNoise(s->scene, phase, view, settings, target);
+    EXPECT_EQ(again.image.radiance.pixels, r.image.radiance.pixels);
+    EXPECT_EQ(again.samplesPerPixel, r.samplesPerPixel);
+}
+
 TEST(ReferenceRender, EmissionAndInterstellarExtinction) {
     // Emission only (no stars, no dust): the radiance is ∫ j ds along the chord, exactly, dimmed by
     // exp(−k_c τ_ISM). A 2 pc chord through a uniform j = (1, 2, 3)/pc gives (2, 4, 6).

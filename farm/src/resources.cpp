@@ -28,6 +28,8 @@ double secondsPerReferenceFrame(scene::QualityPreset q) {
             return 12.0;
         case scene::QualityPreset::Final:
             return 60.0;
+        case scene::QualityPreset::Reference:
+            return 3600.0;  // the path tracer to its noise target: an allowance, not measured
     }
     return 60.0;
 }

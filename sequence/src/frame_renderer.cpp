@@ -1,5 +1,6 @@
 #include "dustdome/sequence/frame_renderer.h"
 
+#include "dustdome/accuracy/path_tracer.h"
 #include "dustdome/base/check.h"
 #include "dustdome/base/error.h"
 #include "dustdome/base/hash.h"
@@ -15,6 +16,7 @@
 #include "dustdome/fisheye/guides.h"
 #include "dustdome/image/display.h"
 #include "dustdome/image/jpeg.h"
+#include "dustdome/optics/phase_function.h"
 #include "dustdome/image/png.h"
 #include "dustdome/image/tiff.h"
 #include "dustdome/optics/table_cache.h"
@@ -160,6 +162,11 @@ struct FrameRenderer::Impl {
         std::vector<render::DistantStar> sky;  // the catalog's stars (docs/sky.md)
         double skyMinRadiance = 0.0;           // where their glare is cut (render::skyMinRadiance)
         double glareCeiling = 0.0;             // the show's stars' (render::PointFootprint)
+        // quality: reference: the path tracer's phase function and noise target, and how the
+        // views came out.
+        std::unique_ptr<optics::PhaseFunction> referencePhase;
+        accuracy::NoiseTarget referenceTarget;
+        std::optional<ReferenceResult> reference;
         std::size_t next = 0;
         FrameTimings timings;
     };
@@ -234,8 +241,29 @@ struct FrameRenderer::Impl {
     }
 
     image::Image renderTile(const render::View& view, const render::MarchSettings& s) {
+        if (job->referencePhase) return referenceTile(view);
         return gpu ? gpu->render(*job->scene, view, s) : render::renderCpu(*job->scene, view, s);
     }
+
+    // quality: reference (docs/rendering-shows.md "The reference quality"): the Monte-Carlo
+    // path tracer, every order of scattering, on the CPU, down to the frame's noise target; its
+    // progress on stderr, its noise kept for the frame's stamps.
+    image::Image referenceTile(const render::View& view) {
+        Job& j = *job;
+        const accuracy::ReferenceSettings rs;
+        const accuracy::ProgressiveReference r = accuracy::renderReferenceToNoise(
+            *j.scene, *j.referencePhase, view, rs, j.referenceTarget, [&](int samples, double noise) {
+                std::fprintf(stderr, "dustdome: reference: tile %zu of %zu, %d paths per pixel, noise %.2f%% (target %.2f%%)\n",
+                             j.next + 1, j.tiles.size(), samples, 100 * noise, 100 * j.referenceTarget.relative);
+            });
+        ReferenceResult& out = *j.reference;
+        out.noise = std::max(out.noise, r.noise);
+        out.minSamples = out.minSamples == 0 ? r.samplesPerPixel : std::min(out.minSamples, r.samplesPerPixel);
+        out.maxSamples = std::max(out.maxSamples, r.samplesPerPixel);
+        out.met = out.met && r.met;
+        return r.image.radiance;
+    }
+    std::optional<ReferenceResult> lastReference;
 
     // The views of the frame and the pixels of each that it uses.
     void planViews(Job& j, const scene::SceneState& state, const FrameRequest& request) {
@@ -413,6 +441,7 @@ struct FrameRenderer::Impl {
         j.timings.resampling = since(t0);
         settings = j.settings;
         timings = j.timings;
+        lastReference = j.reference;
     }
 };
 
@@ -462,9 +491,16 @@ void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& re
 
     // The one decision of the march settings (render/auto_quality.h); the coarse level and an
     // explicit multires choice on top.
-    render::MarchSettings s = render::frameMarchSettings(request.quality.value_or(m.quality(state)),
-                                                         *job->scene, state.camera.position);
-    if (request.multiresLevels) s.multiresLevels = *request.multiresLevels;
+    const scene::QualityPreset preset = request.quality.value_or(m.quality(state));
+    render::MarchSettings s = render::frameMarchSettings(preset, *job->scene, state.camera.position);
+    if (preset == scene::QualityPreset::Reference) {
+        // The path tracer takes every order of scattering itself: no multires levels.
+        s.multiresLevels = 0;
+        job->referencePhase = std::make_unique<optics::HenyeyGreenstein>(state.nebula.optics.g);
+        job->referenceTarget.relative = state.referenceNoisePercent / 100.0;
+        job->reference = ReferenceResult{.target = job->referenceTarget.relative, .met = true};
+    }
+    if (request.multiresLevels && !job->referencePhase) s.multiresLevels = *request.multiresLevels;
     s.stepVoxels *= double(1 << request.coarseLevel);
     s.drawStars = request.drawStars;
     s.exactSource = m.options.exactSource || state.exactSource;
@@ -554,6 +590,8 @@ void FrameRenderer::renderInPlace(const scene::SceneState& state, const FrameReq
         timings->resampling = m_impl->timings.resampling;
     }
 }
+
+std::optional<ReferenceResult> FrameRenderer::lastReference() const { return m_impl->lastReference; }
 
 image::Image FrameRenderer::lastFrame() const {
     const Impl& m = *m_impl;
@@ -717,6 +755,15 @@ void FrameRenderer::deliver(const scene::SceneState& state, const image::Image& 
         char stops[32];
         std::snprintf(stops, sizeof stops, "%.4f", scene::appliedExposure(state.camera));
         stamps[k_stampExposure] = stops;
+    }
+    if (m.lastReference) {
+        // The path tracer's own noise (accuracy::relativeNoise), the worst view's, and its paths.
+        char noise[32];
+        std::snprintf(noise, sizeof noise, "%.5f", m.lastReference->noise);
+        stamps["dustdome:referenceNoise"] = noise;
+        stamps["dustdome:referenceSamples"] = m.lastReference->minSamples == m.lastReference->maxSamples
+            ? std::to_string(m.lastReference->minSamples)
+            : std::to_string(m.lastReference->minSamples) + "-" + std::to_string(m.lastReference->maxSamples);
     }
     if (view == FrameView::Cube)
         stamps["dustdome:cubeFaces"] =

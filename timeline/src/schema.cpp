@@ -343,9 +343,15 @@ std::vector<ParamDecl> makeParameters() {
      DD_NUM(s.sky.decDeg)},
 
     {"quality", "preset", P::Enum, false, k_any, "preview", false, "",
-     "render quality; the ray-caster defines what each preset means",
-     {"draft", "preview", "final"},
+     "render quality: draft, preview and final are the ray-caster's presets; reference is the "
+     "Monte-Carlo path tracer, every order of scattering, rendered down to quality.noise (slow: "
+     "docs/rendering-shows.md The reference quality)",
+     {"draft", "preview", "final", "reference"},
      Binding{.choice = [](Scene& s, std::size_t, int c) { s.quality = QualityPreset(c); }}},
+    {"quality", "noise", P::Number, false, closed(0.1, 50), "2", false, "%",
+     "quality: reference: each view's paths are doubled until the Monte-Carlo noise (the 90th "
+     "percentile of the standard error over the value, among the lit pixels) is at most this",
+     {}, DD_NUM(s.referenceNoisePercent)},
     {"quality", "source", P::Enum, false, k_any, "lit", false, "",
      "the single-scattered source: lit (baked once per camera position, one fetch per sample) or "
      "exact (evaluated per sample, the reference; docs/rendering.md The lit volume)",

@@ -32,6 +32,7 @@ MarchSettings presetSettings(scene::QualityPreset preset) {
             s.multiresLevels = 1;
             break;
         case scene::QualityPreset::Final:
+        case scene::QualityPreset::Reference:  // the march of the stars' transmittance, as final's
             s.stepVoxels = 0.25;
             s.minTransmittance = 1e-5;
             s.multiresLevels = 3;

@@ -47,8 +47,16 @@ std::string_view toString(QualityPreset q) {
             return "preview";
         case QualityPreset::Final:
             return "final";
+        case QualityPreset::Reference:
+            return "reference";
     }
     return "?";
+}
+
+std::optional<QualityPreset> qualityPresetFromString(std::string_view name) {
+    for (QualityPreset q : {QualityPreset::Draft, QualityPreset::Preview, QualityPreset::Final, QualityPreset::Reference})
+        if (toString(q) == name) return q;
+    return std::nullopt;
 }
 std::string_view toString(ImageFormat f) {
     switch (f) {

@@ -28,6 +28,7 @@
 #include "dustdome/render/view.h"
 
 #include <cstdint>
+#include <functional>
 
 namespace dustdome::accuracy {
 
@@ -57,6 +58,37 @@ struct ReferenceImage {
 // Throws dustdome::Error for an invalid scene or settings.
 ReferenceImage renderReference(const render::RenderScene& scene, const optics::PhaseFunction& phase,
                                const render::View& view, const ReferenceSettings& settings);
+
+// The Monte-Carlo noise of a reference image over a region: among its lit pixels (|L| at least
+// k_noiseLitFraction of the region's 99th percentile of |L|, |·| the norm of R, G, B), the 90th
+// percentile of |standard error| / |L|. 0 when nothing is lit. The measure `quality: reference`
+// renders down to and stamps (docs/rendering-shows.md "The reference quality").
+inline constexpr double k_noiseLitFraction = 0.05;
+double relativeNoise(const ReferenceImage& image, const image::PixelRect& region);
+
+struct NoiseTarget {
+    double relative = 0.02;  // relativeNoise to reach
+    int firstSamples = 16;   // paths per pixel and channel of the first pass
+    int maxSamples = 4096;   // and of all passes together, at most
+};
+
+struct ProgressiveReference {
+    ReferenceImage image;     // every pass's paths, pooled
+    int samplesPerPixel = 0;  // paths per pixel and channel in all
+    double noise = 0;         // relativeNoise(image, view.region)
+    bool met = false;         // noise <= target.relative (else maxSamples ended it)
+};
+
+// renderReference in passes until relativeNoise reaches the target: each pass adds the paths
+// that the 1/√n fall of the noise says are missing (at least as many as so far, at most three
+// times as many, within maxSamples), with a seed of its own (settings.seed + pass), and is pooled
+// with the ones before (sample means weighted by their paths; the standard errors combined as
+// those of independent means). onPass(samplesPerPixel, noise) after each pass, for progress.
+// Deterministic for settings.seed.
+ProgressiveReference renderReferenceToNoise(const render::RenderScene& scene, const optics::PhaseFunction& phase,
+                                            const render::View& view, const ReferenceSettings& settings,
+                                            const NoiseTarget& target,
+                                            const std::function<void(int, double)>& onPass = {});
 
 // The radiance along one ray, averaged over `paths` paths (for tests and probes): mean and
 // standard error per channel.

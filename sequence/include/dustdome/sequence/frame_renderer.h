@@ -132,6 +132,15 @@ std::vector<std::pair<std::string, std::string>> showFileErrors(const scene::Sce
 void checkShowFiles(const timeline::Show& show);
 
 // Wall-clock seconds per phase of one frame.
+// How a `quality: reference` frame came out (accuracy::renderReferenceToNoise per view): the
+// worst view's noise, and the paths per pixel and channel the views took.
+struct ReferenceResult {
+    double noise = 0;   // the largest accuracy::relativeNoise of the frame's views
+    double target = 0;  // quality.noise, as a fraction
+    int minSamples = 0, maxSamples = 0;
+    bool met = false;   // every view reached the target (else the paths' cap stopped one)
+};
+
 struct FrameTimings {
     double prepare = 0;     // ScenePreparer (volumes, depths, tables when they changed)
     double rayCasting = 0;  // the views (cube faces, fisheye or perspective) and the stars
@@ -199,6 +208,9 @@ public:
 
     // The last complete frame (render() or a finished refinement), channels R, G, B, A.
     image::Image lastFrame() const;
+    // The last complete frame's, when it was rendered at quality: reference; stamped in its files
+    // (dustdome:referenceNoise, dustdome:referenceSamples) by deliver().
+    std::optional<ReferenceResult> lastReference() const;
     // The same as an RGBA32F texture, row 0 the top row, without leaving the GPU where the frame
     // was made there; 0 on the CPU. Valid until the next frame completes.
     GLuint texture();

@@ -11,6 +11,7 @@
 #include "dustdome/scene/generator_recipe.h"
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -143,7 +144,11 @@ struct Sky {
     double decDeg = 0.0;          // and declination
 };
 
-enum class QualityPreset { Draft = 0, Preview = 1, Final = 2 };
+// Stored enum: only add (STYLE.md). Draft, Preview and Final are the ray-caster's presets
+// (render/auto_quality.h); Reference is the Monte-Carlo path tracer (accuracy/path_tracer.h)
+// rendered to a noise target (SceneState::referenceNoisePercent; docs/accuracy.md "The reference as a
+// quality preset").
+enum class QualityPreset { Draft = 0, Preview = 1, Final = 2, Reference = 3 };
 
 // Stored enum: only add (STYLE.md). Exr is the scene-linear delivery; the others hold the
 // display-referred preview (docs/rendering-shows.md "Delivery formats").
@@ -190,6 +195,9 @@ struct SceneState {
     // The exact per-sample source term instead of the lit volume (quality.source: exact; the
     // reference of the lit volume's error, docs/rendering.md "The lit volume").
     bool exactSource = false;
+    // quality: reference: the relative noise, in per cent, each view is rendered down to
+    // (quality.noise).
+    double referenceNoisePercent = 2.0;
     Output output;
     Guides guides;
 };
@@ -200,6 +208,8 @@ std::string_view toString(CameraAim a);
 std::string_view toString(Metering m);
 std::string_view toString(StarColorMode m);
 std::string_view toString(QualityPreset q);
+// The preset named as toString writes it; nothing for any other name.
+std::optional<QualityPreset> qualityPresetFromString(std::string_view name);
 std::string_view toString(SkyCatalog c);
 std::string_view toString(ImageFormat f);       // exr, png, tiff, jpeg (show files, JSON)
 std::string_view extensionOf(ImageFormat f);    // exr, png, tif, jpg ({ext} of output.pattern)
