@@ -17,6 +17,6 @@ if(DUSTDOME_BUILD_TESTS)
                     tests/dome_interior_test.cpp
                     LIBS dustdome_fisheye dustdome_render_testing dustdome_sky)
   dustdome_add_test(NAME fisheye_gpu_tests SOURCES tests/gpu_resample_test.cpp
-                    tests/domemaster_rays_test.cpp
+                    tests/domemaster_rays_test.cpp tests/gpu_point_images_test.cpp
                     LIBS dustdome_fisheye dustdome_render_testing LABELS gl)
 endif()

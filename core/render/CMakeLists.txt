@@ -2,10 +2,11 @@
 # (the truth for the tests, and the fallback without GL) and the GPU path on OpenGL 4.5 compute.
 dustdome_add_library(render src/render_scene.cpp src/view.cpp src/cpu_renderer.cpp src/channel_table.cpp
   src/gpu_renderer.cpp src/bench.cpp src/scene_preparer.cpp src/auto_quality.cpp
-  src/lit_volume.cpp src/star_image.cpp src/sky_image.cpp)
+  src/lit_volume.cpp src/star_image.cpp src/sky_image.cpp src/gpu_point_images.cpp)
 dustdome_embed_files(dustdome_render NAMESPACE render_shaders ROOT shaders
   FILES shaders/render/march.comp shaders/render/march_shared.glsl shaders/render/rays.glsl
-        shaders/render/star_light.glsl shaders/render/star_psf.glsl shaders/render/bake.comp shaders/render/trivial_march.comp)
+        shaders/render/star_light.glsl shaders/render/star_psf.glsl shaders/render/bake.comp shaders/render/trivial_march.comp
+        shaders/render/point_images.comp)
 target_link_libraries(dustdome_render
   PUBLIC dustdome_base dustdome_image dustdome_gl dustdome_optics dustdome_volumes dustdome_scene glm::glm
   PRIVATE TBB::tbb dustdome_warnings dustdome_opt)

@@ -41,7 +41,8 @@ std::span<const EmbeddedFile> DomemasterRays::shaderFiles() const {
 }
 
 glm::vec4 DomemasterRays::shaderParameters() const {
-    return {float(0.5 * m_spec.fovDegrees * std::numbers::pi / 180.0), 0.0f, 0.0f, 0.0f};
+    return {float(0.5 * m_spec.fovDegrees * std::numbers::pi / 180.0), float(m_spec.rimFeather),
+            0.0f, 0.0f};
 }
 
 render::View domemasterView(const render::RenderCamera& camera, const DomemasterSpec& spec) {

@@ -47,27 +47,39 @@ double skyFluxGain(double zeroPointFlux, double skyExposureStops, double cameraE
     return k * std::exp2(skyExposureStops - cameraExposureStops);
 }
 
+std::vector<PointSource> distantStarPoints(const RenderScene& scene,
+                                           std::span<const DistantStar> stars, const View& view,
+                                           const MarchSettings& settings, double minRadiance) {
+    const std::vector<optics::Rgb> trans =
+        distantStarTransmittance(scene, view.camera.position, stars, settings);
+    std::vector<PointSource> points(stars.size());
+    tbb::parallel_for(std::size_t(0), stars.size(), [&](std::size_t i) {
+        const DistantStar& s = stars[i];
+        const optics::Rgb& t = trans[i];
+        points[i] = {glm::normalize(s.direction),
+                     {s.flux.r * t.r, s.flux.g * t.g, s.flux.b * t.b},
+                     PointFootprint{minRadiance}};
+    });
+    return points;
+}
+
 void distantStarImages(const RenderScene& scene, std::span<const DistantStar> stars,
                        const View& view, const MarchSettings& settings, double minRadiance,
                        const std::function<void(std::span<const StarImage>)>& add) {
-    const std::vector<optics::Rgb> trans =
-        distantStarTransmittance(scene, view.camera.position, stars, settings);
+    const std::vector<PointSource> points = distantStarPoints(scene, stars, view, settings, minRadiance);
     // Each star's image by the one function that draws a point (star_image.h), a chunk of stars
     // at a time. The chunk's images are kept from one chunk to the next, so that their buffers
     // are reused rather than allocated again.
     constexpr std::size_t k_chunk = 4096;
     std::vector<StarImage> images;
     std::vector<char> drawn;
-    for (std::size_t first = 0; first < stars.size(); first += k_chunk) {
-        const std::size_t n = std::min(k_chunk, stars.size() - first);
+    for (std::size_t first = 0; first < points.size(); first += k_chunk) {
+        const std::size_t n = std::min(k_chunk, points.size() - first);
         images.resize(n);
         drawn.assign(n, 0);
         tbb::parallel_for(std::size_t(0), n, [&](std::size_t j) {
-            const DistantStar& s = stars[first + j];
-            const optics::Rgb& t = trans[first + j];
-            const optics::Rgb flux{s.flux.r * t.r, s.flux.g * t.g, s.flux.b * t.b};
-            drawn[j] = pointImage(view, glm::normalize(s.direction), flux,
-                                  PointFootprint{minRadiance}, images[j]);
+            const PointSource& p = points[first + j];
+            drawn[j] = pointImage(view, p.direction, p.flux, p.footprint, images[j]);
             if (!drawn[j]) images[j].rect = {};
         });
         add(std::span<const StarImage>(images.data(), n));

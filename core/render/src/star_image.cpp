@@ -17,7 +17,9 @@
 namespace dustdome::render {
 
 namespace star_psf {
+using std::asin;
 using std::exp;
+using std::min;
 using std::pow;
 using std::sqrt;
 #include "render/star_psf.glsl"
@@ -38,17 +40,6 @@ double starPsfHalo(double theta) {
 }
 
 namespace {
-
-// The angle between two unit vectors a chord c = |a − b| apart, θ = 2 asin(c / 2), accurate at
-// small angles. Below c = 0.1 (5.7°: every sky star's footprint, and the whole 4° glare) by its
-// Taylor series, 2 asin(c/2) = c + c³/24 + 3c⁵/640 + 5c⁷/7168 + ... (Abramowitz & Stegun 4.4.40),
-// whose next term is 1.2e-4 c⁸ ≤ 1.2e-12 of θ there; asin beyond (acos of the dot product would
-// lose half the digits at small angles).
-double angleFromChord(double c) {
-    if (c >= 0.1) return 2.0 * std::asin(std::min(1.0, 0.5 * c));
-    const double c2 = c * c;
-    return c * (1.0 + c2 * (1.0 / 24.0 + c2 * (3.0 / 640.0 + c2 * (5.0 / 7168.0))));
-}
 
 // Two unit vectors that make an orthonormal basis with unit vector d.
 void perpendiculars(const glm::dvec3& d, glm::dvec3& e1, glm::dvec3& e2) {
@@ -205,8 +196,8 @@ double pointCoreRadius(double flux, double sigma, double minRadiance) {
     return std::clamp(sigma * std::sqrt(2.0 * std::log(ratio)), 3.0 * sigma, 9.0 * sigma);
 }
 
-bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux,
-                const PointFootprint& options, StarImage& result) {
+bool pointSetup(const View& view, const glm::dvec3& dir, const optics::Rgb& flux,
+                const PointFootprint& options, PointSetup& setup) {
     double px, py;
     if (!pixelPoint(view, dir, px, py)) return false;
     const image::PixelRect writable{std::max(0, view.region.x0), std::max(0, view.region.y0),
@@ -216,18 +207,46 @@ bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux
     // The core's width for the display pixel at the star (its solid angle's square root), and how
     // far each part is drawn.
     const int sx = int(std::floor(px)), sy = int(std::floor(py));
-    const double sigma = star_psf::starCoreSigma(std::sqrt(view.pixelSolidAngle(sx, sy)));
-    const double brightest = std::max({flux.r, flux.g, flux.b});
-    const double haloRadius = pointHaloRadius(brightest, options.minRadiance);
-    const double coreRadius = pointCoreRadius(brightest, sigma, options.minRadiance);
-    const double radius = std::max(haloRadius, coreRadius);
+    setup.px = px;
+    setup.py = py;
+    setup.sigma = star_psf::starCoreSigma(std::sqrt(view.pixelSolidAngle(sx, sy)));
+    setup.brightest = std::max({flux.r, flux.g, flux.b});
+    setup.haloRadius = pointHaloRadius(setup.brightest, options.minRadiance);
+    setup.coreRadius = pointCoreRadius(setup.brightest, setup.sigma, options.minRadiance);
+    setup.radius = std::max(setup.haloRadius, setup.coreRadius);
+    // The glare's integral beyond its cut (0 for the whole glare).
+    if (setup.haloRadius < star_psf::k_starHaloRadius) {
+        const HaloTable& t = haloTable();
+        setup.tail = t.total() - t.integral(setup.haloRadius);
+    } else {
+        setup.tail = 0.0;
+    }
+    // The glare ceiling (PointFootprint::glareCeiling): the glare's level at most
+    // k_glarePeakOverCeiling M at its centre (H(0) = 1), so that the shoulder flattens it only
+    // within ~0.6° and its Moffat wing falls off smoothly beyond, rather than holding M out to the
+    // taper's edge at θ_max (a disc with a rim); then the shoulder, per pixel.
+    setup.glareCeiling = options.glareCeiling > 0.0 ? options.glareCeiling : 0.0;
+    setup.glareCap = setup.glareCeiling > 0.0 ? k_glarePeakOverCeiling * setup.glareCeiling / setup.brightest : 0.0;
+
+    setup.box = footprint(view, dir, px, py, setup.radius);
+    setup.out = {std::max(setup.box.x0, writable.x0), std::max(setup.box.y0, writable.y0),
+                 std::min(setup.box.x1, writable.x1), std::min(setup.box.y1, writable.y1)};
+    // Pixels are compared with the star where the view's mapping gives them: in the basis frame
+    // of a ray generator (rayBasis a rotation there, so angles are the world's), without turning
+    // each pixel to the world; a linear view's in the world.
+    setup.target = view.rays ? glm::transpose(view.rayBasis) * dir : dir;
+    return !setup.out.empty();
+}
+
+bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux,
+                const PointFootprint& options, StarImage& result) {
+    PointSetup setup;
+    if (!pointSetup(view, dir, flux, options, setup)) return false;
+    const image::PixelRect &box = setup.box, &out = setup.out;
+    const double sigma = setup.sigma, coreRadius = setup.coreRadius,
+                 haloRadius = setup.haloRadius, radius = setup.radius;
     // Slightly below cos(radius): the rejection never drops a pixel the angle would keep.
     const double cosRadius = std::cos(radius) - 1e-12;
-
-    const image::PixelRect box = footprint(view, dir, px, py, radius);
-    const image::PixelRect out{std::max(box.x0, writable.x0), std::max(box.y0, writable.y0),
-                               std::min(box.x1, writable.x1), std::min(box.y1, writable.y1)};
-    if (out.empty()) return false;
 
     // Pass over the footprint: the unnormalized shapes of the written pixels, and each shape's
     // sum weighted by solid angle (Σ G Ω, Σ H Ω) over every pixel of the footprint, those
@@ -252,11 +271,8 @@ bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux
     // afterwards (the same result whatever the threads do).
     rowCore.assign(std::size_t(box.y1 - box.y0), 0.0);
     rowHalo.assign(rowCore.size(), 0.0);
-    // Pixels are compared with the star where the view's mapping gives them: in the basis frame
-    // of a ray generator (rayBasis a rotation there, so angles are the world's), without turning
-    // each pixel to the world; a linear view's in the world.
     const RayGenerator* rays = view.rays.get();
-    const glm::dvec3 target = rays ? glm::transpose(view.rayBasis) * dir : dir;
+    const glm::dvec3 target = setup.target;
     const double du = 2.0 / view.width, dv = 2.0 / view.height;
     auto row = [&](int y) {
         double cs = 0.0, hs = 0.0;
@@ -270,7 +286,7 @@ bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux
                 pixelDir = glm::normalize(view.rayBasis * glm::dvec3(u, v, 1.0));
             }
             if (glm::dot(pixelDir, target) <= cosRadius) continue;  // cheap rejection first
-            const double theta = angleFromChord(glm::length(pixelDir - target));
+            const double theta = star_psf::starAngleFromChord(glm::length(pixelDir - target));
             if (theta >= radius) continue;
             const double omega = view.pixelSolidAngle(x, y);
             const double g = theta < coreRadius ? star_psf::starCoreShape(theta, sigma) : 0.0;
@@ -295,47 +311,24 @@ bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux
         coreSum += rowCore[r];
         haloSum += rowHalo[r];
     }
-    if (!(coreSum > 0.0)) return false;
 
-    // L = F · (c G / ΣGΩ + h H / (ΣHΩ + T)): T = C(θ_max) − C(θ_h) is the glare's integral beyond
-    // its cut (0 for the whole glare), the glare keeps its radiance h F H / ∫H dΩ where drawn and
-    // the core takes the rest, c = 1 − h ΣHΩ / (ΣHΩ + T). Σ L Ω = F over the footprint by
-    // construction.
-    const double hf = star_psf::k_starHaloFraction;
-    double coreWeight = 0.0, haloWeight = 0.0;
-    if (haloRadius >= star_psf::k_starHaloRadius) {
-        if (!(haloSum > 0.0)) return false;
-        coreWeight = (1.0 - hf) / coreSum;
-        haloWeight = hf / haloSum;
-    } else {
-        const HaloTable& t = haloTable();
-        const double tail = t.total() - t.integral(haloRadius);
-        const double all = haloSum + tail;
-        if (!(all > 0.0)) return false;
-        haloWeight = hf / all;
-        coreWeight = (1.0 - hf * haloSum / all) / coreSum;
-    }
+    // L = F · (c G + g H), the weights from the sums (star_psf.glsl's starPartWeights), the
+    // glare's level capped under a ceiling.
+    const glm::dvec2 weights = star_psf::starPartWeights(coreSum, haloSum, setup.tail, setup.glareCap);
+    double coreWeight = weights.x;
+    const double haloWeight = weights.y;
+    if (!(coreWeight > 0.0)) return false;
     // The glare's soft ceiling (PointFootprint::glareCeiling): each written pixel's glare scaled
-    // by s = M (1 − e^(−L/M)) / L of its brightest channel L, and the flux it loses, summed by
-    // solid angle, moved into the core, so that Σ L Ω = F still holds.
+    // by s = M (1 − e^(−L/M)) / L of its brightest channel L (starGlareShoulder), and the flux it
+    // loses, summed by solid angle, moved into the core, so that Σ L Ω = F still holds.
     std::vector<double>& scale = buffers.rowCore;  // reused: the row sums are spent
     scale.assign(w * h, 1.0);
-    if (options.glareCeiling > 0.0) {
-        const double M = options.glareCeiling;
-        // First the glare's level: at most k_glarePeakOverCeiling M at its centre (H(0) = 1), so
-        // that the shoulder below flattens it only within ~0.6° and its Moffat wing falls off
-        // smoothly beyond, rather than holding M out to the taper's edge at θ_max (a disc with a
-        // rim). The flux taken off goes into the core.
-        const double cap = k_glarePeakOverCeiling * M / brightest;
-        if (haloWeight > cap) {
-            coreWeight += (haloWeight - cap) * haloSum / coreSum;
-            haloWeight = cap;
-        }
+    if (setup.glareCeiling > 0.0) {
+        const double M = setup.glareCeiling;
         double lost = 0.0;
         for (std::size_t k = 0; k < w * h; ++k) {
-            const double L = haloWeight * halo[k] * brightest;
-            if (!(L > 1e-6 * M)) continue;
-            scale[k] = -M * std::expm1(-L / M) / L;
+            scale[k] = star_psf::starGlareShoulder(haloWeight * halo[k] * setup.brightest, M);
+            if (scale[k] == 1.0) continue;
             const int x = out.x0 + int(k % w), y = out.y0 + int(k / w);
             lost += (1.0 - scale[k]) * haloWeight * halo[k] * view.pixelSolidAngle(x, y);
         }
@@ -351,10 +344,10 @@ bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux
     return true;
 }
 
-std::vector<StarImage> starImages(const RenderScene& scene, const View& view,
-                                  const MarchSettings& settings, double glareCeiling) {
-    std::vector<StarImage> images(scene.stars.size());
-    std::vector<char> drawn(scene.stars.size(), 0);
+std::vector<PointSource> starPoints(const RenderScene& scene, const View& view,
+                                    const MarchSettings& settings, double glareCeiling) {
+    std::vector<PointSource> points(scene.stars.size());
+    std::vector<char> shown(scene.stars.size(), 0);
     tbb::parallel_for(std::size_t(0), scene.stars.size(), [&](std::size_t i) {
         const RenderStar& star = scene.stars[i];
         const glm::dvec3 toStar = star.position - view.camera.position;
@@ -368,11 +361,28 @@ std::vector<StarImage> starImages(const RenderScene& scene, const View& view,
         const RaySample s = marchRayCpu(scene, 0, view.camera.position, toStar, dist, settings);
         const double d = std::max(dist, settings.minStarDistance);
         const double spread = 1.0 / (4.0 * std::numbers::pi * d * d);
-        const optics::Rgb flux{star.luminosity.r * spread * s.transmittance.r,
-                               star.luminosity.g * spread * s.transmittance.g,
-                               star.luminosity.b * spread * s.transmittance.b};
         // The show's stars: their whole glare (minRadiance 0), under the frame's ceiling.
-        drawn[i] = pointImage(view, dir, flux, {0.0, glareCeiling}, images[i]) ? 1 : 0;
+        points[i] = {dir,
+                     {star.luminosity.r * spread * s.transmittance.r,
+                      star.luminosity.g * spread * s.transmittance.g,
+                      star.luminosity.b * spread * s.transmittance.b},
+                     {0.0, glareCeiling}};
+        shown[i] = 1;
+    });
+    std::vector<PointSource> result;
+    for (std::size_t i = 0; i < points.size(); ++i)
+        if (shown[i]) result.push_back(points[i]);
+    return result;
+}
+
+std::vector<StarImage> starImages(const RenderScene& scene, const View& view,
+                                  const MarchSettings& settings, double glareCeiling) {
+    const std::vector<PointSource> points = starPoints(scene, view, settings, glareCeiling);
+    std::vector<StarImage> images(points.size());
+    std::vector<char> drawn(points.size(), 0);
+    tbb::parallel_for(std::size_t(0), points.size(), [&](std::size_t i) {
+        const PointSource& p = points[i];
+        drawn[i] = pointImage(view, p.direction, p.flux, p.footprint, images[i]) ? 1 : 0;
     });
     std::vector<StarImage> result;
     for (std::size_t i = 0; i < images.size(); ++i)

@@ -21,7 +21,7 @@ public:
     double solidAngleDensity(double u, double v) const override;
     std::string_view shaderName() const override { return "fisheye/domemaster_rays.glsl"; }
     std::span<const EmbeddedFile> shaderFiles() const override;
-    glm::vec4 shaderParameters() const override;  // x: FOV/2 in radians
+    glm::vec4 shaderParameters() const override;  // x: FOV/2 in radians, y: rim feather (px)
 
 private:
     DomemasterSpec m_spec;

@@ -40,6 +40,13 @@ double skyMinRadiance(double exposure);
 // sRGB codes above black: just visible in a dark dome.
 double skyFluxGain(double zeroPointFlux, double skyExposureStops, double cameraExposureStops);
 
+// The stars as points (star_image.h), in star order, each dimmed by distantStarTransmittance,
+// with PointFootprint{minRadiance}; stars of no flux are kept (they draw nothing). What
+// distantStarImages draws, for a drawing of its own (GpuPointImages, gpu_point_images.h).
+std::vector<PointSource> distantStarPoints(const RenderScene& scene,
+                                           std::span<const DistantStar> stars, const View& view,
+                                           const MarchSettings& settings, double minRadiance);
+
 // The images of the stars in the view, dimmed by distantStarTransmittance, handed to `add` a chunk
 // at a time (a bounded number of images in memory), in star order, those that land nowhere left
 // out: addStarImages(chunk, img) or forEachStarRow add them deterministically. Each star's image

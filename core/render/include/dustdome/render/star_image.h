@@ -83,6 +83,39 @@ double pointHaloRadius(double flux, double minRadiance);
 // within [3σ, 9σ] (9σ where minRadiance is 0; beyond 9σ G is below 3e-18).
 double pointCoreRadius(double flux, double sigma, double minRadiance);
 
+// A point source to draw: a world unit direction, its flux at the camera per channel (its pixels'
+// radiance times solid angle sums to it, for the part of its footprint inside the view) and how
+// much of its image is drawn. The show's stars (starPoints) and the sky's (sky_image.h) are these.
+struct PointSource {
+    glm::dvec3 direction{0.0, 0.0, -1.0};
+    optics::Rgb flux{0.0, 0.0, 0.0};
+    PointFootprint footprint;
+};
+
+// What drawing a point needs before its pixels, worked out once per point on the CPU for both
+// executions of the drawing (pointImage here, GpuPointImages on the GPU, gpu_point_images.h):
+// where it lands, its core's width, how far each part is drawn, and the pixels it touches.
+struct PointSetup {
+    // The point's direction where pixels are compared with it: in the basis frame of the view's
+    // ray generator (View::rayBasis a rotation there, so angles are the world's), else the world.
+    glm::dvec3 target{0.0};
+    double px = 0.0, py = 0.0;  // the pixel point where it lands (x right, y down)
+    double sigma = 0.0;         // σ of the core (starPsfCoreSigma of the pixel at the point)
+    double coreRadius = 0.0;    // the core is drawn where θ < coreRadius (pointCoreRadius)
+    double haloRadius = 0.0;    // the glare where θ < haloRadius (pointHaloRadius)
+    double radius = 0.0;        // max of the two: the footprint's
+    double tail = 0.0;          // T, the glare's integral beyond haloRadius (star_psf.glsl)
+    double brightest = 0.0;     // the flux's brightest channel
+    double glareCap = 0.0;      // starPartWeights' glareCap (0: no ceiling)
+    double glareCeiling = 0.0;  // M (PointFootprint::glareCeiling)
+    // The pixels whose shapes enter the sums (those past the image's edge or a fisheye's rim
+    // included), and those written: box ∩ the view's region ∩ the image.
+    image::PixelRect box, out;
+};
+// False where the view does not show the point or none of its footprint is written.
+bool pointSetup(const View& view, const glm::dvec3& dir, const optics::Rgb& flux,
+                const PointFootprint& options, PointSetup& setup);
+
 // The image of one point source in direction dir (a world unit vector) of flux `flux` per channel
 // at the camera (its pixels' radiance times solid angle sums to it, for the part of the footprint
 // inside the view, as for starImages). False, and `out` untouched, where the view does not show
@@ -98,6 +131,10 @@ bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux
 // (PointFootprint::glareCeiling; the frame renderer passes the frame's, 0: linear glare).
 std::vector<StarImage> starImages(const RenderScene& scene, const View& view,
                                   const MarchSettings& settings, double glareCeiling = 0.0);
+// The same stars as points, in the scene's order, those the view does not show left out: what
+// starImages draws (each with its dust-dimmed flux and PointFootprint{0, glareCeiling}).
+std::vector<PointSource> starPoints(const RenderScene& scene, const View& view,
+                                    const MarchSettings& settings, double glareCeiling = 0.0);
 
 // Calls add(image, y) for every row y of every image, by bands of rows in parallel and, within a
 // band, in the images' order: each pixel sees the images in order, whatever the threads, so sums

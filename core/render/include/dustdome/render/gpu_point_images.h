@@ -1,0 +1,63 @@
+#pragma once
+// The stars' point images drawn on the GPU (issue 23 item 5, issue 19 item 5; docs/rendering.md
+// "Stars"): the twin of pointImage (star_image.h), the reference, for a frame that stays on the
+// GPU. Each point's setup (PointSetup: where it lands, its radii, its footprint) is worked out on
+// the CPU, cheaply; the GPU evaluates the point-spread function (shaders/render/star_psf.glsl,
+// the same file the CPU compiles in double) at every pixel of every footprint twice: once for
+// the discrete sums that normalize each part (per footprint row, then per point in row order,
+// and the glare ceiling's lost flux the same way), once to add the images to the frame, by 8 x 8
+// tiles, each pixel adding its points in their order. The result is deterministic and agrees
+// with the CPU's to float rounding (fisheye/tests/gpu_point_images_test.cpp).
+//
+// Views with a ray generator only (a domemaster, fisheye::domemasterView): the pixels' directions
+// come from its GLSL (RayGenerator::shaderName), which must define, besides generateRay,
+// generateRayPastEdge, raySolidAngleDensity, rayAtPixel and rayCoverage
+// (fisheye/shaders/fisheye/domemaster_rays.glsl). Linear views keep the CPU path.
+#include "dustdome/gl/buffer.h"
+#include "dustdome/gl/shader.h"
+#include "dustdome/render/star_image.h"
+
+#include <map>
+#include <memory>
+#include <span>
+#include <string>
+
+namespace dustdome::render {
+
+// What the last add() did, for the bench.
+struct GpuPointImageStats {
+    std::size_t points = 0;       // points drawn (those with a written pixel)
+    std::size_t rows = 0;         // footprint rows summed
+    std::size_t tiles = 0;        // 8 x 8 tiles drawn
+    double setupSeconds = 0.0;    // the CPU's part: setups, row tasks, tiles, uploads
+};
+
+class GpuPointImages {
+public:
+    // Needs a current GL 4.5 context; compiles on the first add() per ray generator.
+    GpuPointImages();
+    ~GpuPointImages();
+    GpuPointImages(const GpuPointImages&) = delete;
+    GpuPointImages& operator=(const GpuPointImages&) = delete;
+
+    // Adds the images of `points` (pointImage's, each point's radiance times solid angle summing
+    // to its flux for the part of its footprint inside the view) to `frame`, view.width ×
+    // view.height RGBA float pixels, row-major, top row first (fisheye::GpuResampler's output),
+    // its first three channels, in the points' order. With premultiplyCoverage each image is
+    // multiplied by the view's coverage of the pixel (fisheye::rimAlpha for a domemaster), as the
+    // resampler's premultiplied colour is. Asynchronous: no wait for the GPU. Throws
+    // dustdome::Error for a view without a ray generator or wider than 32768 pixels.
+    void add(const View& view, std::span<const PointSource> points, const gl::Buffer& frame,
+             bool premultiplyCoverage);
+
+    const GpuPointImageStats& stats() const { return m_stats; }
+
+private:
+    struct Programs;
+    const Programs& programs(const RayGenerator& rays);
+    gl::ShaderLibrary m_library;
+    std::map<std::string, std::unique_ptr<Programs>> m_programs;
+    GpuPointImageStats m_stats;
+};
+
+}  // namespace dustdome::render

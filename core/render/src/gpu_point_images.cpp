@@ -1,0 +1,226 @@
+#include "dustdome/render/gpu_point_images.h"
+
+#include "dustdome/base/check.h"
+#include "dustdome/base/error.h"
+#include "dustdome/gl/embedded_shader.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+namespace dustdome::render_shaders {
+std::span<const EmbeddedFile> embeddedFiles();  // core/render/shaders, embedded by CMake
+}
+
+namespace dustdome::render {
+
+namespace {
+
+// point_images.comp's Star (std430: seven vec4-sized members).
+struct GpuStar {
+    float target[4];
+    float flux[4];
+    float radii[4];
+    float glare[4];
+    std::int32_t box[4];
+    std::int32_t written[4];
+    std::uint32_t rows[4];
+};
+static_assert(sizeof(GpuStar) == 112);
+
+constexpr int k_tile = 8;          // point_images.comp's DRAW work group: 8 x 8 pixels
+constexpr GLuint k_localSize = 64;  // its other passes' work group
+constexpr GLuint k_maxGroups = 65535;  // GL 4.5's least GL_MAX_COMPUTE_WORK_GROUP_COUNT
+
+template <class T>
+void upload(gl::Buffer& buffer, const std::vector<T>& data) {
+    // At least one element: an empty buffer cannot be bound.
+    const std::size_t bytes = std::max<std::size_t>(1, data.size()) * sizeof(T);
+    if (!buffer.id()) buffer = gl::Buffer::ofSize(bytes, GL_DYNAMIC_DRAW);
+    glNamedBufferData(buffer.id(), GLsizeiptr(bytes), data.empty() ? nullptr : data.data(), GL_DYNAMIC_DRAW);
+}
+void reserve(gl::Buffer& buffer, std::size_t bytes) {
+    bytes = std::max<std::size_t>(16, bytes);
+    if (!buffer.id()) buffer = gl::Buffer::ofSize(bytes, GL_DYNAMIC_COPY);
+    glNamedBufferData(buffer.id(), GLsizeiptr(bytes), nullptr, GL_DYNAMIC_COPY);
+}
+
+// Work groups for `groups` groups: two-dimensional past 65535 (point_images.comp's taskIndex).
+void dispatchGroups(std::size_t groups) {
+    if (groups == 0) return;
+    const GLuint x = GLuint(std::min<std::size_t>(groups, k_maxGroups));
+    const GLuint y = GLuint((groups + x - 1) / x);
+    glDispatchCompute(x, y, 1);
+}
+
+}  // namespace
+
+struct GpuPointImages::Programs {
+    gl::ComputeProgram pass[5];
+};
+
+GpuPointImages::GpuPointImages()
+    : m_library({gl_shaders::embeddedFiles(), render_shaders::embeddedFiles()}) {}
+GpuPointImages::~GpuPointImages() = default;
+
+const GpuPointImages::Programs& GpuPointImages::programs(const RayGenerator& rays) {
+    const std::string name(rays.shaderName());
+    auto it = m_programs.find(name);
+    if (it == m_programs.end()) {
+        m_library.addSet(rays.shaderFiles());
+        const gl::ShaderAliases aliases{{"render/rays.glsl", name}};
+        auto make = [&](int pass) {
+            return gl::ComputeProgram(m_library, "render/point_images.comp",
+                                      {{"STAR_PASS", std::to_string(pass)}}, aliases);
+        };
+        it = m_programs
+                 .emplace(name, std::make_unique<Programs>(
+                                    Programs{{make(1), make(2), make(3), make(4), make(5)}}))
+                 .first;
+    }
+    return *it->second;
+}
+
+void GpuPointImages::add(const View& view, std::span<const PointSource> points,
+                         const gl::Buffer& frame, bool premultiplyCoverage) {
+    const auto start = std::chrono::steady_clock::now();
+    if (!view.rays)
+        throw Error("the stars' GPU drawing needs a view with a ray generator (a domemaster); "
+                    "a linear view's stars are drawn on the CPU");
+    if (view.width > 32768 || view.height > 32768)
+        throw Error("the stars' GPU drawing takes images up to 32768 pixels wide (got " +
+                    std::to_string(view.width) + " x " + std::to_string(view.height) + ")");
+    m_stats = {};
+
+    // Each point's setup, on the CPU (the one pointSetup the CPU drawing uses).
+    std::vector<GpuStar> all(points.size());
+    std::vector<char> shown(points.size(), 0);
+    tbb::parallel_for(std::size_t(0), points.size(), [&](std::size_t i) {
+        const PointSource& p = points[i];
+        PointSetup s;
+        if (!pointSetup(view, p.direction, p.flux, p.footprint, s)) return;
+        GpuStar& g = all[i];
+        const glm::dvec3 t = glm::normalize(s.target);
+        g = {{float(t.x), float(t.y), float(t.z), float(s.sigma)},
+             {float(p.flux.r), float(p.flux.g), float(p.flux.b), float(s.brightest)},
+             // The float dot product of two unit vectors is within a few 1e-7 of the double
+             // one: the rejection's cosine is lowered by 1e-6 so that it never drops a pixel
+             // the angle keeps (the angle decides, as on the CPU).
+             {float(s.coreRadius), float(s.haloRadius), float(s.radius), float(std::cos(s.radius) - 1e-6)},
+             {float(s.tail), float(s.glareCeiling), float(s.glareCap), 0.0f},
+             {s.box.x0, s.box.y0, s.box.x1, s.box.y1},
+             {s.out.x0, s.out.y0, s.out.x1, s.out.y1},
+             {0, std::uint32_t(s.box.y1 - s.box.y0), 0, 0}};
+        shown[i] = 1;
+    });
+    std::vector<GpuStar> stars;
+    stars.reserve(points.size());
+    for (std::size_t i = 0; i < all.size(); ++i)
+        if (shown[i]) stars.push_back(all[i]);
+    all = {};
+    if (stars.empty()) return;
+
+    // Row tasks: every footprint row for the sums, the written rows of the points under a
+    // glare ceiling for its lost flux.
+    std::vector<std::uint32_t> rowTasks, ceilingTasks;  // (point, y) pairs
+    for (std::size_t i = 0; i < stars.size(); ++i) {
+        GpuStar& g = stars[i];
+        g.rows[0] = std::uint32_t(rowTasks.size() / 2);
+        for (int y = g.box[1]; y < g.box[3]; ++y) rowTasks.insert(rowTasks.end(), {std::uint32_t(i), std::uint32_t(y)});
+        g.rows[2] = std::uint32_t(ceilingTasks.size() / 2);
+        if (g.glare[1] > 0.0f)
+            for (int y = g.written[1]; y < g.written[3]; ++y)
+                ceilingTasks.insert(ceilingTasks.end(), {std::uint32_t(i), std::uint32_t(y)});
+    }
+    const std::size_t rows = rowTasks.size() / 2, ceilingRows = ceilingTasks.size() / 2;
+
+    // The tiles the points' written rectangles touch, each with its points in their order (a
+    // counting sort over the image's tiles).
+    const int tx = (view.width + k_tile - 1) / k_tile, ty = (view.height + k_tile - 1) / k_tile;
+    std::vector<std::uint32_t> perTile(std::size_t(tx) * std::size_t(ty) + 1, 0);
+    auto forTiles = [&](const GpuStar& g, auto&& f) {
+        for (int b = g.written[1] / k_tile; b <= (g.written[3] - 1) / k_tile; ++b)
+            for (int a = g.written[0] / k_tile; a <= (g.written[2] - 1) / k_tile; ++a)
+                f(std::size_t(b) * std::size_t(tx) + std::size_t(a));
+    };
+    for (const GpuStar& g : stars) forTiles(g, [&](std::size_t t) { ++perTile[t]; });
+    std::vector<std::uint32_t> tiles;  // (x, y, first, count) per tile with points
+    std::vector<std::uint32_t> first(perTile.size(), 0);
+    std::uint32_t total = 0;
+    for (std::size_t t = 0; t + 1 < perTile.size(); ++t) {
+        first[t] = total;
+        if (perTile[t] == 0) continue;
+        tiles.insert(tiles.end(), {std::uint32_t(int(t % std::size_t(tx)) * k_tile),
+                                   std::uint32_t(int(t / std::size_t(tx)) * k_tile), total, perTile[t]});
+        total += perTile[t];
+    }
+    std::vector<std::uint32_t> tileStars(total);
+    for (std::size_t i = 0; i < stars.size(); ++i)
+        forTiles(stars[i], [&](std::size_t t) { tileStars[first[t]++] = std::uint32_t(i); });
+
+    gl::Buffer starBuffer, weightBuffer, rowTaskBuffer, rowSumBuffer, ceilingTaskBuffer, rowLostBuffer,
+        tileBuffer, tileStarBuffer;
+    upload(starBuffer, stars);
+    reserve(weightBuffer, stars.size() * 4 * sizeof(float));
+    upload(rowTaskBuffer, rowTasks);
+    reserve(rowSumBuffer, rows * 2 * sizeof(float));
+    upload(ceilingTaskBuffer, ceilingTasks);
+    reserve(rowLostBuffer, ceilingRows * sizeof(float));
+    upload(tileBuffer, tiles);
+    upload(tileStarBuffer, tileStars);
+    m_stats.points = stars.size();
+    m_stats.rows = rows;
+    m_stats.tiles = tiles.size() / 4;
+    m_stats.setupSeconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+    const Programs& p = programs(*view.rays);
+    const glm::vec4 parameters = view.rays->shaderParameters();
+    const float pixelArea = float((2.0 / view.width) * (2.0 / view.height));
+    auto use = [&](const gl::ComputeProgram& program, std::size_t count) {
+        program.use();
+        glUniform2i(program.uniform("u_size"), view.width, view.height);
+        glUniform4f(program.uniform("u_parameters"), parameters.x, parameters.y, parameters.z, parameters.w);
+        glUniform1f(program.uniform("u_pixelArea"), pixelArea);
+        glUniform1ui(program.uniform("u_count"), GLuint(count));
+        glUniform1i(program.uniform("u_premultiply"), premultiplyCoverage ? 1 : 0);
+    };
+    starBuffer.bindStorage(0);
+    weightBuffer.bindStorage(1);
+    rowSumBuffer.bindStorage(3);
+    rowLostBuffer.bindStorage(4);
+    tileBuffer.bindStorage(5);
+    tileStarBuffer.bindStorage(6);
+    frame.bindStorage(7);
+    auto groups = [](std::size_t n) { return (n + k_localSize - 1) / k_localSize; };
+
+    rowTaskBuffer.bindStorage(2);
+    use(p.pass[0], rows);  // ROW_SUMS
+    dispatchGroups(groups(rows));
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    use(p.pass[1], stars.size());  // WEIGHTS
+    dispatchGroups(groups(stars.size()));
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    if (ceilingRows > 0) {
+        ceilingTaskBuffer.bindStorage(2);
+        use(p.pass[2], ceilingRows);  // ROW_LOST
+        dispatchGroups(groups(ceilingRows));
+        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+        use(p.pass[3], stars.size());  // LOST
+        dispatchGroups(groups(stars.size()));
+        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    }
+    use(p.pass[4], tiles.size() / 4);  // DRAW
+    dispatchGroups(tiles.size() / 4);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT |
+                    GL_PIXEL_BUFFER_BARRIER_BIT);
+    if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+        throw Error("OpenGL error 0x" + std::to_string(e) + " while drawing " +
+                    std::to_string(stars.size()) + " stars on the GPU");
+}
+
+}  // namespace dustdome::render
