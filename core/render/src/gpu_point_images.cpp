@@ -32,21 +32,22 @@ struct GpuStar {
 };
 static_assert(sizeof(GpuStar) == 112);
 
-constexpr int k_tile = 8;          // point_images.comp's DRAW work group: 8 x 8 pixels
+constexpr int k_segment = 32;       // point_images.comp's SEGMENT_WIDTH: pixels per DRAW task
 constexpr GLuint k_localSize = 64;  // its other passes' work group
 constexpr GLuint k_maxGroups = 65535;  // GL 4.5's least GL_MAX_COMPUTE_WORK_GROUP_COUNT
 
-template <class T>
-void upload(gl::Buffer& buffer, const std::vector<T>& data) {
-    // At least one element: an empty buffer cannot be bound.
-    const std::size_t bytes = std::max<std::size_t>(1, data.size()) * sizeof(T);
-    if (!buffer.id()) buffer = gl::Buffer::ofSize(bytes, GL_DYNAMIC_DRAW);
-    glNamedBufferData(buffer.id(), GLsizeiptr(bytes), data.empty() ? nullptr : data.data(), GL_DYNAMIC_DRAW);
-}
-void reserve(gl::Buffer& buffer, std::size_t bytes) {
+// A buffer kept from one add() to the next, reallocated only to grow (llvmpipe's allocation of
+// the footprints' shapes, tens of MB at 4K, took as long as a pass).
+void reserve(gl::Buffer& buffer, std::size_t& capacity, std::size_t bytes) {
     bytes = std::max<std::size_t>(16, bytes);
-    if (!buffer.id()) buffer = gl::Buffer::ofSize(bytes, GL_DYNAMIC_COPY);
-    glNamedBufferData(buffer.id(), GLsizeiptr(bytes), nullptr, GL_DYNAMIC_COPY);
+    if (buffer.id() && capacity >= bytes) return;
+    capacity = std::max(bytes, capacity + capacity / 2);
+    buffer = gl::Buffer::ofSize(capacity, GL_DYNAMIC_COPY);
+}
+template <class T>
+void upload(gl::Buffer& buffer, std::size_t& capacity, const std::vector<T>& data) {
+    reserve(buffer, capacity, data.size() * sizeof(T));
+    if (!data.empty()) glNamedBufferSubData(buffer.id(), 0, GLsizeiptr(data.size() * sizeof(T)), data.data());
 }
 
 // Work groups for `groups` groups: two-dimensional past 65535 (point_images.comp's taskIndex).
@@ -63,8 +64,15 @@ struct GpuPointImages::Programs {
     gl::ComputeProgram pass[5];
 };
 
+// point_images.comp's buffers, kept between frames.
+struct GpuPointImages::Buffers {
+    gl::Buffer stars, weights, rowTasks, rowSums, ceilingTasks, rowLost, segments, segmentStars, shapes;
+    std::size_t capacity[9] = {};
+};
+
 GpuPointImages::GpuPointImages()
-    : m_library({gl_shaders::embeddedFiles(), render_shaders::embeddedFiles()}) {}
+    : m_library({gl_shaders::embeddedFiles(), render_shaders::embeddedFiles()}),
+      m_buffers(std::make_unique<Buffers>()) {}
 GpuPointImages::~GpuPointImages() = default;
 
 const GpuPointImages::Programs& GpuPointImages::programs(const RayGenerator& rays) {
@@ -75,7 +83,9 @@ const GpuPointImages::Programs& GpuPointImages::programs(const RayGenerator& ray
         const gl::ShaderAliases aliases{{"render/rays.glsl", name}};
         auto make = [&](int pass) {
             return gl::ComputeProgram(m_library, "render/point_images.comp",
-                                      {{"STAR_PASS", std::to_string(pass)}}, aliases);
+                                      {{"STAR_PASS", std::to_string(pass)},
+                                       {"SEGMENT_WIDTH", std::to_string(k_segment)}},
+                                      aliases);
         };
         it = m_programs
                  .emplace(name, std::make_unique<Programs>(
@@ -127,9 +137,13 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     // Row tasks: every footprint row for the sums, the written rows of the points under a
     // glare ceiling for its lost flux.
     std::vector<std::uint32_t> rowTasks, ceilingTasks;  // (point, y) pairs
+    std::size_t shapeCount = 0;  // the boxes' pixels
     for (std::size_t i = 0; i < stars.size(); ++i) {
         GpuStar& g = stars[i];
         g.rows[0] = std::uint32_t(rowTasks.size() / 2);
+        g.rows[3] = std::uint32_t(shapeCount);
+        shapeCount += std::size_t(g.box[2] - g.box[0]) * std::size_t(g.box[3] - g.box[1]);
+        DD_CHECK(shapeCount < (std::size_t(1) << 32));
         for (int y = g.box[1]; y < g.box[3]; ++y) rowTasks.insert(rowTasks.end(), {std::uint32_t(i), std::uint32_t(y)});
         g.rows[2] = std::uint32_t(ceilingTasks.size() / 2);
         if (g.glare[1] > 0.0f)
@@ -138,43 +152,43 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     }
     const std::size_t rows = rowTasks.size() / 2, ceilingRows = ceilingTasks.size() / 2;
 
-    // The tiles the points' written rectangles touch, each with its points in their order (a
-    // counting sort over the image's tiles).
-    const int tx = (view.width + k_tile - 1) / k_tile, ty = (view.height + k_tile - 1) / k_tile;
-    std::vector<std::uint32_t> perTile(std::size_t(tx) * std::size_t(ty) + 1, 0);
-    auto forTiles = [&](const GpuStar& g, auto&& f) {
-        for (int b = g.written[1] / k_tile; b <= (g.written[3] - 1) / k_tile; ++b)
-            for (int a = g.written[0] / k_tile; a <= (g.written[2] - 1) / k_tile; ++a)
-                f(std::size_t(b) * std::size_t(tx) + std::size_t(a));
+    // The row segments the points' written rectangles touch, each with its points in their order
+    // (a counting sort over the image's segments).
+    const std::size_t perRow = std::size_t((view.width + k_segment - 1) / k_segment);
+    std::vector<std::uint32_t> perSegment(perRow * std::size_t(view.height) + 1, 0);
+    auto forSegments = [&](const GpuStar& g, auto&& f) {
+        for (int y = g.written[1]; y < g.written[3]; ++y)
+            for (int a = g.written[0] / k_segment; a <= (g.written[2] - 1) / k_segment; ++a)
+                f(std::size_t(y) * perRow + std::size_t(a));
     };
-    for (const GpuStar& g : stars) forTiles(g, [&](std::size_t t) { ++perTile[t]; });
-    std::vector<std::uint32_t> tiles;  // (x, y, first, count) per tile with points
-    std::vector<std::uint32_t> first(perTile.size(), 0);
+    for (const GpuStar& g : stars) forSegments(g, [&](std::size_t t) { ++perSegment[t]; });
+    std::vector<std::uint32_t> segments;  // (x, y, first, count) per segment with points
     std::uint32_t total = 0;
-    for (std::size_t t = 0; t + 1 < perTile.size(); ++t) {
-        first[t] = total;
-        if (perTile[t] == 0) continue;
-        tiles.insert(tiles.end(), {std::uint32_t(int(t % std::size_t(tx)) * k_tile),
-                                   std::uint32_t(int(t / std::size_t(tx)) * k_tile), total, perTile[t]});
-        total += perTile[t];
+    for (std::size_t t = 0; t + 1 < perSegment.size(); ++t) {
+        const std::uint32_t count = perSegment[t];
+        perSegment[t] = total;  // now the segment's first entry
+        if (count == 0) continue;
+        segments.insert(segments.end(), {std::uint32_t(int(t % perRow) * k_segment), std::uint32_t(t / perRow), total, count});
+        total += count;
     }
-    std::vector<std::uint32_t> tileStars(total);
+    std::vector<std::uint32_t> segmentStars(total);
     for (std::size_t i = 0; i < stars.size(); ++i)
-        forTiles(stars[i], [&](std::size_t t) { tileStars[first[t]++] = std::uint32_t(i); });
+        forSegments(stars[i], [&](std::size_t t) { segmentStars[perSegment[t]++] = std::uint32_t(i); });
+    const std::size_t segmentCount = segments.size() / 4;
 
-    gl::Buffer starBuffer, weightBuffer, rowTaskBuffer, rowSumBuffer, ceilingTaskBuffer, rowLostBuffer,
-        tileBuffer, tileStarBuffer;
-    upload(starBuffer, stars);
-    reserve(weightBuffer, stars.size() * 4 * sizeof(float));
-    upload(rowTaskBuffer, rowTasks);
-    reserve(rowSumBuffer, rows * 2 * sizeof(float));
-    upload(ceilingTaskBuffer, ceilingTasks);
-    reserve(rowLostBuffer, ceilingRows * sizeof(float));
-    upload(tileBuffer, tiles);
-    upload(tileStarBuffer, tileStars);
+    Buffers& b = *m_buffers;
+    upload(b.stars, b.capacity[0], stars);
+    reserve(b.weights, b.capacity[1], stars.size() * 4 * sizeof(float));
+    upload(b.rowTasks, b.capacity[2], rowTasks);
+    reserve(b.rowSums, b.capacity[3], rows * 2 * sizeof(float));
+    upload(b.ceilingTasks, b.capacity[4], ceilingTasks);
+    reserve(b.rowLost, b.capacity[5], ceilingRows * sizeof(float));
+    upload(b.segments, b.capacity[6], segments);
+    upload(b.segmentStars, b.capacity[7], segmentStars);
+    reserve(b.shapes, b.capacity[8], shapeCount * 2 * sizeof(float));
     m_stats.points = stars.size();
     m_stats.rows = rows;
-    m_stats.tiles = tiles.size() / 4;
+    m_stats.segments = segmentCount;
     m_stats.setupSeconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -189,16 +203,16 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
         glUniform1ui(program.uniform("u_count"), GLuint(count));
         glUniform1i(program.uniform("u_premultiply"), premultiplyCoverage ? 1 : 0);
     };
-    starBuffer.bindStorage(0);
-    weightBuffer.bindStorage(1);
-    rowSumBuffer.bindStorage(3);
-    rowLostBuffer.bindStorage(4);
-    tileBuffer.bindStorage(5);
-    tileStarBuffer.bindStorage(6);
+    b.stars.bindStorage(0);
+    b.weights.bindStorage(1);
+    b.rowSums.bindStorage(3);
+    b.rowLost.bindStorage(4);
+    b.segments.bindStorage(5);
+    b.segmentStars.bindStorage(6);
     frame.bindStorage(7);
+    b.shapes.bindStorage(8);
     auto groups = [](std::size_t n) { return (n + k_localSize - 1) / k_localSize; };
-
-    rowTaskBuffer.bindStorage(2);
+    b.rowTasks.bindStorage(2);
     use(p.pass[0], rows);  // ROW_SUMS
     dispatchGroups(groups(rows));
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
@@ -206,7 +220,7 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     dispatchGroups(groups(stars.size()));
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     if (ceilingRows > 0) {
-        ceilingTaskBuffer.bindStorage(2);
+        b.ceilingTasks.bindStorage(2);
         use(p.pass[2], ceilingRows);  // ROW_LOST
         dispatchGroups(groups(ceilingRows));
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
@@ -214,8 +228,8 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
         dispatchGroups(groups(stars.size()));
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     }
-    use(p.pass[4], tiles.size() / 4);  // DRAW
-    dispatchGroups(tiles.size() / 4);
+    use(p.pass[4], segmentCount);  // DRAW
+    dispatchGroups(groups(segmentCount));
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT |
                     GL_PIXEL_BUFFER_BARRIER_BIT);
     if (const GLenum e = glGetError(); e != GL_NO_ERROR)

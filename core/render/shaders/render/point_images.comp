@@ -3,26 +3,24 @@
 // twin of star_image.cpp's pointImage: the same point-spread function (star_psf.glsl), the same
 // footprints and per-point setup (PointSetup, worked out on the CPU), the same normalization by
 // discrete sums over the footprint's pixels, in float. Five passes, chosen by STAR_PASS:
-//   1 ROW_SUMS  one invocation per row of a footprint: ΣGΩ and ΣHΩ over the row's pixels;
+//   1 ROW_SUMS  one invocation per row of a footprint: each pixel's shapes G and H (kept in
+//               `shapes` for the passes below, so that the point-spread function is evaluated
+//               once per pixel of a footprint), and ΣGΩ and ΣHΩ over the row;
 //   2 WEIGHTS   one per point: the rows' sums in row order, then starPartWeights;
-//   3 ROW_LOST  one per row of a footprint under a glare ceiling: the flux the shoulder takes
-//               off the row's written pixels;
+//   3 ROW_LOST  one per written row of a footprint under a glare ceiling: the flux the
+//               shoulder takes off the row's written pixels;
 //   4 LOST      one per point: that flux, in row order, moved into the core;
-//   5 DRAW      one work group per 8 x 8 tile of the image, one invocation per pixel: the
-//               points whose written rectangle holds the pixel, in the points' order, added to
-//               the frame's pixel (deterministic: each pixel is one invocation's, and it adds
-//               the points in the order the CPU does).
+//   5 DRAW      one invocation per row segment of SEGMENT_WIDTH pixels: the points whose
+//               written rectangle meets it, in the points' order, added to its pixels
+//               (deterministic: each pixel is one invocation's, and it adds the points in the
+//               order the CPU does).
 // The pixels' directions come from the view's ray generator, pasted where this file includes
 // render/rays.glsl (fisheye/domemaster_rays.glsl for a domemaster: the one definition of the
 // fisheye, domemaster_mapping.glsl).
 #include "render/star_psf.glsl"
 #include "render/rays.glsl"
 
-#if STAR_PASS == 5
-layout(local_size_x = 8, local_size_y = 8) in;
-#else
 layout(local_size_x = 64) in;
-#endif
 
 // One point (GpuPointImages::upload; PointSetup's fields).
 struct Star {
@@ -32,7 +30,8 @@ struct Star {
     vec4 glare;   // x: the tail T; y: the ceiling M (0: none); z: starPartWeights' glareCap
     ivec4 box;    // the footprint's pixels, x0 y0 x1 y1
     ivec4 written;  // the pixels written (box ∩ the image)
-    uvec4 rows;   // x: the point's first row task, y: its rows, z: its first ceiling row task
+    uvec4 rows;   // x: the point's first row task, y: its rows, z: its first ceiling row task,
+                  // w: its first entry in `shapes` (the box's pixels, row-major)
 };
 
 layout(std430, binding = 0) readonly buffer Stars { Star stars[]; };
@@ -42,16 +41,19 @@ layout(std430, binding = 1) buffer Weights { vec4 weights[]; };
 layout(std430, binding = 2) readonly buffer RowTasks { uvec2 rowTasks[]; };
 layout(std430, binding = 3) buffer RowSums { vec2 rowSums[]; };
 layout(std430, binding = 4) buffer RowLost { float rowLost[]; };
-// Tiles: x, y its first pixel; z, w the first and count of its points in tileStars.
-layout(std430, binding = 5) readonly buffer Tiles { uvec4 tiles[]; };
-layout(std430, binding = 6) readonly buffer TileStars { uint tileStars[]; };
+// Row segments of SEGMENT_WIDTH pixels: x, y the first pixel; z, w the first and count of its
+// points in segmentStars.
+layout(std430, binding = 5) readonly buffer Segments { uvec4 segments[]; };
+layout(std430, binding = 6) readonly buffer SegmentStars { uint segmentStars[]; };
 // The frame: row-major RGBA, top row first (the resampler's buffer).
 layout(std430, binding = 7) buffer Frame { vec4 pixels[]; };
+// G and H at each pixel of each footprint's box (0 where the pixel is past the footprint).
+layout(std430, binding = 8) buffer Shapes { vec2 shapes[]; };
 
 uniform ivec2 u_size;        // the view's width and height
 uniform vec4 u_parameters;   // the ray generator's
 uniform float u_pixelArea;   // a pixel's area in normalized units, (2 / W)(2 / H)
-uniform uint u_count;        // tasks of this pass (points, rows or tiles)
+uniform uint u_count;        // tasks of this pass (points, rows or row segments)
 uniform int u_premultiply;   // 1: the points' radiance times rayCoverage (the frame's alpha)
 
 // The task of this invocation: dispatches are two-dimensional past 65535 groups.
@@ -75,6 +77,7 @@ bool starAngle(Star s, ivec2 xy, out float theta) {
     return theta < s.radii.z;
 }
 
+// G and H at angle θ, 0 past each part's radius.
 float coreShape(Star s, float theta) {
     return theta < s.radii.x ? starCoreShape(theta, s.target.w) : 0.0;
 }
@@ -84,9 +87,9 @@ float haloShape(Star s, float theta) {
 float pixelSolidAngle(ivec2 xy) {
     return raySolidAngleDensity(pixelPoint(xy), u_parameters) * u_pixelArea;
 }
-bool written(Star s, ivec2 xy) {
-    return all(greaterThanEqual(xy, s.written.xy)) && all(lessThan(xy, s.written.zw)) &&
-           rayAtPixel(xy, u_size);
+// Where pixel xy of point s's box keeps its shapes.
+uint shapeIndex(Star s, ivec2 xy) {
+    return s.rows.w + uint((xy.y - s.box.y) * (s.box.z - s.box.x) + (xy.x - s.box.x));
 }
 
 void main() {
@@ -95,13 +98,19 @@ void main() {
     if (task >= u_count) return;
     Star s = stars[rowTasks[task].x];
     int y = int(rowTasks[task].y);
+    uint k = s.rows.w + uint((y - s.box.y) * (s.box.z - s.box.x));
     float cs = 0.0, hs = 0.0;
-    for (int x = s.box.x; x < s.box.z; ++x) {
+    for (int x = s.box.x; x < s.box.z; ++x, ++k) {
         float theta;
-        if (!starAngle(s, ivec2(x, y), theta)) continue;
+        if (!starAngle(s, ivec2(x, y), theta)) {
+            shapes[k] = vec2(0.0);
+            continue;
+        }
         float omega = pixelSolidAngle(ivec2(x, y));
-        cs += coreShape(s, theta) * omega;
-        hs += haloShape(s, theta) * omega;
+        vec2 gh = vec2(coreShape(s, theta), haloShape(s, theta));
+        shapes[k] = gh;
+        cs += gh.x * omega;
+        hs += gh.y * omega;
     }
     rowSums[task] = vec2(cs, hs);
 #elif STAR_PASS == 2
@@ -125,9 +134,8 @@ void main() {
     float lost = 0.0;
     if (w.x > 0.0)
         for (int x = s.written.x; x < s.written.z; ++x) {
-            float theta;
-            if (!written(s, ivec2(x, y)) || !starAngle(s, ivec2(x, y), theta)) continue;
-            float glare = w.y * haloShape(s, theta);
+            if (!rayAtPixel(ivec2(x, y), u_size)) continue;
+            float glare = w.y * shapes[shapeIndex(s, ivec2(x, y))].y;
             float shoulder = starGlareShoulder(glare * s.flux.w, s.glare.y);
             lost += (1.0 - shoulder) * glare * pixelSolidAngle(ivec2(x, y));
         }
@@ -143,25 +151,29 @@ void main() {
     for (int r = 0; r < s.written.w - s.written.y; ++r) lost += rowLost[s.rows.z + uint(r)];
     weights[i].x = w.x + lost / w.z;
 #else
-    uint t = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+    // One invocation per row segment: its pixels are this invocation's alone, so it adds each
+    // point's image to them in the points' order with no race. (Segments rather than one
+    // invocation per pixel: on llvmpipe an invocation has a cost of its own, about 40 ns
+    // measured, more than a sparse pixel's work.)
+    uint t = taskIndex();
     if (t >= u_count) return;
-    uvec4 tile = tiles[t];
-    ivec2 xy = ivec2(tile.xy) + ivec2(gl_LocalInvocationID.xy);
-    if (xy.x >= u_size.x || xy.y >= u_size.y || !rayAtPixel(xy, u_size)) return;
-    float alpha = u_premultiply != 0 ? rayCoverage(xy, u_size, u_parameters) : 1.0;
-    vec4 value = pixels[xy.y * u_size.x + xy.x];
-    for (uint k = 0u; k < tile.w; ++k) {
-        uint i = tileStars[tile.z + k];
+    uvec4 segment = segments[t];
+    int y = int(segment.y), x0 = int(segment.x), x1 = min(x0 + SEGMENT_WIDTH, u_size.x);
+    for (uint k = 0u; k < segment.w; ++k) {
+        uint i = segmentStars[segment.z + k];
         Star s = stars[i];
-        if (any(lessThan(xy, s.written.xy)) || any(greaterThanEqual(xy, s.written.zw))) continue;
         vec4 w = weights[i];
-        float theta;
-        if (!(w.x > 0.0) || !starAngle(s, xy, theta)) continue;
-        float glare = w.y * haloShape(s, theta);
-        float shoulder = s.glare.y > 0.0 ? starGlareShoulder(glare * s.flux.w, s.glare.y) : 1.0;
-        float p = w.x * coreShape(s, theta) + shoulder * glare;
-        value.rgb += alpha * (s.flux.rgb * p);
+        if (!(w.x > 0.0)) continue;
+        for (int x = max(x0, s.written.x); x < min(x1, s.written.z); ++x) {
+            ivec2 xy = ivec2(x, y);
+            if (!rayAtPixel(xy, u_size)) continue;
+            vec2 gh = shapes[shapeIndex(s, xy)];
+            float glare = w.y * gh.y;
+            float shoulder = s.glare.y > 0.0 ? starGlareShoulder(glare * s.flux.w, s.glare.y) : 1.0;
+            float p = w.x * gh.x + shoulder * glare;
+            float alpha = u_premultiply != 0 ? rayCoverage(xy, u_size, u_parameters) : 1.0;
+            pixels[y * u_size.x + x].rgb += alpha * (s.flux.rgb * p);
+        }
     }
-    pixels[xy.y * u_size.x + xy.x] = value;
 #endif
 }

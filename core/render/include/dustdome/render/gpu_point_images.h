@@ -3,11 +3,12 @@
 // "Stars"): the twin of pointImage (star_image.h), the reference, for a frame that stays on the
 // GPU. Each point's setup (PointSetup: where it lands, its radii, its footprint) is worked out on
 // the CPU, cheaply; the GPU evaluates the point-spread function (shaders/render/star_psf.glsl,
-// the same file the CPU compiles in double) at every pixel of every footprint twice: once for
-// the discrete sums that normalize each part (per footprint row, then per point in row order,
-// and the glare ceiling's lost flux the same way), once to add the images to the frame, by 8 x 8
-// tiles, each pixel adding its points in their order. The result is deterministic and agrees
-// with the CPU's to float rounding (fisheye/tests/gpu_point_images_test.cpp).
+// the same file the CPU compiles in double) once at every pixel of every footprint, keeping the
+// shapes, and sums them for the discrete normalization of each part (per footprint row, then per
+// point in row order, and the glare ceiling's lost flux the same way); then it adds the images
+// to the frame by row segments of 32 pixels, each adding its points to its own pixels in their
+// order. The result is deterministic and agrees with the CPU's to float rounding
+// (fisheye/tests/gpu_point_images_test.cpp).
 //
 // Views with a ray generator only (a domemaster, fisheye::domemasterView): the pixels' directions
 // come from its GLSL (RayGenerator::shaderName), which must define, besides generateRay,
@@ -28,8 +29,8 @@ namespace dustdome::render {
 struct GpuPointImageStats {
     std::size_t points = 0;       // points drawn (those with a written pixel)
     std::size_t rows = 0;         // footprint rows summed
-    std::size_t tiles = 0;        // 8 x 8 tiles drawn
-    double setupSeconds = 0.0;    // the CPU's part: setups, row tasks, tiles, uploads
+    std::size_t segments = 0;     // row segments drawn (point_images.comp's DRAW tasks)
+    double setupSeconds = 0.0;    // the CPU's part: setups, row tasks, segments, uploads
 };
 
 class GpuPointImages {
@@ -54,9 +55,11 @@ public:
 
 private:
     struct Programs;
+    struct Buffers;
     const Programs& programs(const RayGenerator& rays);
     gl::ShaderLibrary m_library;
     std::map<std::string, std::unique_ptr<Programs>> m_programs;
+    std::unique_ptr<Buffers> m_buffers;
     GpuPointImageStats m_stats;
 };
 
