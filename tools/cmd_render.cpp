@@ -42,6 +42,7 @@ struct StillOptions {
     int faceSize = 0;  // 0: from the dome size
     int size = 0;      // 0: the show's dome.size
     bool cpu = false, allowCpuFallback = false, exactSource = false;
+    bool cpuStars = false;  // --cpu-stars: a GPU frame's stars drawn on the CPU (the reference)
     bool meter = false;  // print the metered exposure and where the frame's histogram sits
     bool floatExr = false;  // --float: 32-bit channels, as render's --float
     bool guides = false;    // --guides: on the PNG only
@@ -107,6 +108,7 @@ void runStill(const StillOptions& o) {
     ro.cpuOnly = o.cpu;
     ro.allowCpuFallback = o.allowCpuFallback;
     ro.exactSource = o.exactSource;
+    ro.cpuStars = o.cpuStars;
     if (!o.ocio.empty()) ro.ocioConfig = o.ocio;
     if (!o.quality.empty()) ro.quality = parseQuality(o.quality);
     ro.faceSize = o.faceSize;
@@ -307,6 +309,9 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
     s->add_flag("--cpu", still->cpu, "render with the CPU reference instead of the GPU");
     s->add_flag("--exact-source", still->exactSource,
                 "the exact per-sample source instead of the lit volume (docs/rendering.md)");
+    s->add_flag("--cpu-stars", still->cpuStars,
+                "draw a GPU frame's stars on the CPU (render::pointImage, the reference) instead "
+                "of on the GPU (docs/rendering.md \"Stars\")");
     s->add_flag("--allow-cpu-fallback", still->allowCpuFallback,
                 "render on the CPU when no GPU context can be made (default: an error)");
     s->callback([still] { runStill(*still); });

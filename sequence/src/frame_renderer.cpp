@@ -21,6 +21,7 @@
 #include "dustdome/render/auto_quality.h"
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/sky_image.h"
+#include "dustdome/render/gpu_point_images.h"
 #include "dustdome/render/star_image.h"
 #include "dustdome/render/view.h"
 #include "dustdome/scene/scene_json.h"
@@ -139,6 +140,7 @@ struct FrameRenderer::Impl {
     std::shared_ptr<gl::HeadlessContext> context;  // none with useCurrentContext or the CPU
     std::unique_ptr<render::GpuRenderer> gpu;
     std::unique_ptr<fisheye::GpuResampler> resampler;
+    std::unique_ptr<render::GpuPointImages> gpuStars;  // null with cpuStars
     std::string rendererName = "cpu";
 
     // The frame being made.
@@ -200,8 +202,10 @@ struct FrameRenderer::Impl {
             if (!o.useCurrentContext) context = sharedContext();
             gpu = std::make_unique<render::GpuRenderer>();
             resampler = std::make_unique<fisheye::GpuResampler>();
+            if (!o.cpuStars) gpuStars = std::make_unique<render::GpuPointImages>();
             rendererName = glString(GL_VENDOR) + " " + glString(GL_RENDERER);
         } catch (const Error& e) {
+            gpuStars.reset();
             resampler.reset();
             gpu.reset();
             context.reset();
@@ -305,13 +309,25 @@ struct FrameRenderer::Impl {
         if (!j.sky.empty()) render::distantStarImages(*j.scene, j.sky, view, j.settings, j.skyMinRadiance, add);
     }
 
-    // Adds the stars' images to the resampled domemaster (render/star_image.h), on the CPU
-    // (`frame`) or in the resampler's buffer on the GPU (`pixels`: the rows the stars span read
-    // back, the window grown as batches need it, and written back once), premultiplied by the
-    // rim's alpha as the resampler's colour is.
+    // Adds the stars' images to the resampled domemaster, premultiplied by the rim's alpha as the
+    // resampler's colour is: on the GPU into the resampler's buffer (`pixels`) by
+    // render::GpuPointImages, the frame staying there; on the CPU (render/star_image.h) into
+    // `frame`, or, with cpuStars, into the GPU's buffer (the rows the stars span read back, the
+    // window grown as batches need it, and written back once).
     void addDomeStars(const Job& j) {
         const render::View dome = fisheye::domemasterView(j.views[0].camera, j.spec);
         const int n = j.spec.size;
+        if (frameOnGpu && gpuStars) {
+            // The same points in the same order as viewStars: the show's, then the sky's.
+            std::vector<render::PointSource> points = render::starPoints(*j.scene, dome, j.settings, j.glareCeiling);
+            if (!j.sky.empty()) {
+                const std::vector<render::PointSource> sky =
+                    render::distantStarPoints(*j.scene, j.sky, dome, j.settings, j.skyMinRadiance);
+                points.insert(points.end(), sky.begin(), sky.end());
+            }
+            gpuStars->add(dome, points, pixels, true);
+            return;
+        }
         if (frameOnGpu) glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
         const std::size_t rowFloats = std::size_t(n) * 4;
         auto rowBytes = [&](int rows) { return GLsizeiptr(std::size_t(rows) * rowFloats * sizeof(float)); };

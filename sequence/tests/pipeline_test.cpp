@@ -705,5 +705,49 @@ TEST_F(Pipeline, TheShowsStarAndTheSkyAddOnTheDomemaster) {
     EXPECT_GT(starFlux, 0.0);
 }
 
+TEST_F(Pipeline, TheStarsDrawnOnTheGpuAreTheCpusOnTheDomemaster) {
+    // Issue 19 item 5: on the cube-face dome path the stars are drawn into the resampler's buffer
+    // on the GPU (render::GpuPointImages), the frame read back once; --cpu-stars draws them on
+    // the CPU (the rows read back and written again). The show's star (its whole glare under the
+    // frame's ceiling) and the sky's stars to V = 4 agree pixel by pixel: within 1e-5 of the
+    // value plus 1e-3 of the brightest pixel's value (the float angle's bound,
+    // fisheye/tests/gpu_point_images_test.cpp), and the stars' flux (the frame minus the frame
+    // without stars) within 1e-4 (1e-5 per star, stars the rim cuts a little more).
+    const timeline::Show s = show();
+    scene::SceneState state = s.evaluateFrame(0);
+    state.dome.size = 512;
+    state.sky.catalog = scene::SkyCatalog::Builtin;
+    state.sky.magnitudeLimit = 4.0;
+    state.sky.exposureStops = 4.0;
+    FrameRendererOptions o = rendererOptions(0);
+    o.domePath = DomePath::CubeFaces;
+    FrameRenderer gpu(o);
+    ASSERT_TRUE(gpu.usesGpu()) << "this test checks the GPU's drawing of the stars; it needs a GL context";
+    o.cpuStars = true;
+    FrameRenderer cpu(o);
+    FrameRequest noStars;
+    noStars.drawStars = false;
+    const image::Image a = gpu.render(state), b = cpu.render(state), none = gpu.render(state, noStars);
+    const fisheye::DomemasterSpec spec{512, state.dome.fovDeg, state.dome.tiltDeg};
+    const render::View dome = fisheye::domemasterView(render::renderCamera(state.camera), spec);
+    double brightest = 0.0;
+    for (float v : b.pixels) brightest = std::max(brightest, double(v));
+    double fa = 0.0, fb = 0.0;
+    int differ = 0;
+    for (int y = 0; y < 512; ++y)
+        for (int x = 0; x < 512; ++x) {
+            for (std::size_t c = 0; c < 4; ++c) {
+                const double va = a.at(x, y, c), vb = b.at(x, y, c);
+                differ += va != vb ? 1 : 0;
+                EXPECT_NEAR(va, vb, 1e-5 * std::abs(vb) + 1e-3 * brightest) << x << "," << y << "," << c;
+            }
+            fa += double(a.at(x, y, 1) - none.at(x, y, 1)) * dome.pixelSolidAngle(x, y);
+            fb += double(b.at(x, y, 1) - none.at(x, y, 1)) * dome.pixelSolidAngle(x, y);
+        }
+    EXPECT_GT(fb, 0.0);
+    EXPECT_NEAR(fa, fb, 1e-4 * fb);
+    EXPECT_GT(differ, 0) << "the two renderers drew the stars by different paths";
+}
+
 }  // namespace
 }  // namespace dustdome::sequence
