@@ -221,6 +221,8 @@ void addSequenceCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
     b->add_flag("--cpu", bo->cpu, "the CPU reference instead of the GPU");
     auto litOnly = std::make_shared<bool>(false);
     b->add_flag("--lit-only", *litOnly, "only the lit volume (not also the exact per-sample source)");
+    b->add_flag("--compare-stars", bo->compareStars,
+                "each configuration also with the stars drawn on the CPU (--cpu-stars), beside the GPU's drawing");
     b->callback([bo, benchShow, presets, litOnly] {
         bo->compareSources = !*litOnly;
         std::optional<timeline::Show> show;

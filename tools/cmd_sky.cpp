@@ -5,7 +5,10 @@
 #include "dustdome/base/error.h"
 #include "dustdome/fisheye/domemaster.h"
 #include "dustdome/fisheye/domemaster_rays.h"
+#include "dustdome/gl/buffer.h"
+#include "dustdome/gl/context.h"
 #include "dustdome/optics/extinction.h"
+#include "dustdome/render/gpu_point_images.h"
 #include "dustdome/render/sky_image.h"
 #include "dustdome/sky/sky.h"
 #include "dustdome/volumes/generator.h"
@@ -53,6 +56,7 @@ struct SkyBenchOptions {
     // their glare is drawn (render::skyMinRadiance at the display): shows/sky_example.yaml's.
     double skyExposure = 6.0;
     bool fullGlare = false;  // every star's whole 4° glare (minRadiance 0), as before issue 23's cut
+    bool gpu = true;         // also the GPU drawing (render::GpuPointImages), in the same run
 };
 
 double seconds(std::chrono::steady_clock::time_point t) {
@@ -143,8 +147,21 @@ void runSkyBench(const SkyBenchOptions& o) {
                 "median; sky.exposure %g, glare %s\n",
                 real, o.from.c_str(), faint.size(), o.repeat, o.skyExposure,
                 o.fullGlare ? "whole" : "cut where invisible");
-    std::printf("%6s %7s %10s %10s %10s %12s %10s\n", "size", "stars", "sky_s", "sky_cpu_s",
-                "march_s", "frame_pass_s", "sky/pass");
+    // The GPU drawing's context (llvmpipe here: the same cores), when one can be made.
+    std::unique_ptr<gl::HeadlessContext> context;
+    std::unique_ptr<render::GpuPointImages> drawer;
+    if (o.gpu) {
+        try {
+            context = gl::HeadlessContext::create();
+            drawer = std::make_unique<render::GpuPointImages>();
+            std::printf("GPU: %s\n", reinterpret_cast<const char*>(glGetString(GL_RENDERER)));
+        } catch (const Error& e) {
+            std::printf("GPU: none (%s)\n", e.what());
+        }
+    }
+    std::printf("%6s %7s %10s %10s %10s %12s %10s %10s %10s %10s %8s\n", "size", "stars", "sky_s",
+                "sky_cpu_s", "march_s", "frame_pass_s", "sky/pass", "gpu_s", "gpu_cpu_s",
+                "setup_s", "cpu/gpu");
     for (int count : o.counts) {
         std::vector<render::DistantStar> stars;
         for (std::size_t i = 0; i < std::min(all.size(), std::size_t(count)); ++i)
@@ -173,8 +190,30 @@ void runSkyBench(const SkyBenchOptions& o) {
                                               render::addStarImages(chunk, frame);
                                           });
             });
-            std::printf("%6d %7zu %10.3f %10.3f %10.3f %12.4f %10.1f\n", size, stars.size(),
-                        draw.wall, draw.cpu, march.wall, pass.wall, draw.wall / pass.wall);
+            // The GPU drawing, as the frame pipeline draws a frame on the GPU: the points (the
+            // same march), their setup on the CPU, then GpuPointImages into the frame's buffer,
+            // waited for (glFinish).
+            Timing gpu;
+            double setup = 0.0;
+            if (drawer) {
+                const gl::Buffer buffer = gl::Buffer::ofSize(std::size_t(size) * std::size_t(size) * 4 * sizeof(float), GL_DYNAMIC_COPY);
+                const float zero = 0.0f;
+                glClearNamedBufferData(buffer.id(), GL_R32F, GL_RED, GL_FLOAT, &zero);
+                std::vector<double> setups;
+                gpu = medianSeconds(o.repeat, [&] {
+                    const std::vector<render::PointSource> points =
+                        render::distantStarPoints(scene, stars, view, settings, minRadiance);
+                    drawer->add(view, points, buffer, true);
+                    glFinish();
+                    setups.push_back(drawer->stats().setupSeconds);
+                });
+                std::sort(setups.begin(), setups.end());
+                setup = setups[setups.size() / 2];
+            }
+            std::printf("%6d %7zu %10.3f %10.3f %10.3f %12.4f %10.1f %10.3f %10.3f %10.3f %8.2f\n",
+                        size, stars.size(), draw.wall, draw.cpu, march.wall, pass.wall,
+                        draw.wall / pass.wall, gpu.wall, gpu.cpu, setup,
+                        gpu.wall > 0.0 ? draw.wall / gpu.wall : 0.0);
             std::fflush(stdout);
         }
     }
@@ -210,6 +249,7 @@ void addSkyCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
         ->capture_default_str();
     b->add_flag("--full-glare", options->fullGlare,
                 "Draw every star's whole 4 degree glare (no cut)");
+    b->add_flag("!--no-gpu", options->gpu, "Time the CPU drawing alone (no GPU drawing beside it)");
     b->callback([options] { runSkyBench(*options); });
 }
 

@@ -29,12 +29,15 @@ FrameBenchResult runFrameBench(const timeline::Show& show, const FrameBenchOptio
     FrameRendererOptions ro;
     ro.cpuOnly = o.cpu;
     const std::vector<bool> sources = o.compareSources ? std::vector<bool>{false, true} : std::vector<bool>{false};
+    const std::vector<bool> starPaths = o.compareStars ? std::vector<bool>{false, true} : std::vector<bool>{false};
     for (int size : o.sizes) {
         for (scene::QualityPreset preset : o.presets)
-        for (const bool exact : sources) {
+        for (const bool exact : sources)
+        for (const bool cpuStars : starPaths) {
             ro.size = size;
             ro.quality = preset;
             ro.exactSource = exact;
+            ro.cpuStars = cpuStars;
             FrameRenderer renderer(ro);  // one per configuration: quality and size are fixed per renderer
             result.device = renderer.usesGpu() ? "GPU ray-caster and resampler" : "CPU reference";
             scene::SceneState state;
@@ -51,11 +54,11 @@ FrameBenchResult runFrameBench(const timeline::Show& show, const FrameBenchOptio
             }
             std::sort(totals.begin(), totals.end());
             const std::size_t n = totals.size();
-            FrameBenchRow row{size, preset, exact, medianTimings(t),
+            FrameBenchRow row{size, preset, exact, cpuStars, medianTimings(t),
                               n % 2 ? totals[n / 2] : 0.5 * (totals[n / 2 - 1] + totals[n / 2])};
-            std::fprintf(stderr, "bench frame: %d px %s%s: %.3f s\n", size,
+            std::fprintf(stderr, "bench frame: %d px %s%s%s: %.3f s\n", size,
                          std::string(scene::toString(preset)).c_str(), exact ? " (exact source)" : "",
-                         row.medianTotal);
+                         cpuStars ? " (stars on the CPU)" : "", row.medianTotal);
             result.rows.push_back(row);
         }
     }
@@ -64,20 +67,38 @@ FrameBenchResult runFrameBench(const timeline::Show& show, const FrameBenchOptio
     return result;
 }
 
+namespace {
+// Whether the run compared the two drawings of the stars (a row with cpuStars).
+bool comparesStars(const FrameBenchResult& r) {
+    for (const FrameBenchRow& row : r.rows)
+        if (row.cpuStars) return true;
+    return false;
+}
+}  // namespace
+
 std::string formatFrameBench(const FrameBenchResult& r) {
     std::string out = "Device: " + r.device + "\n\n";
-    out += "| size | preset | source | prepare s | ray-casting s | resampling s | color s | EXR writing s | total s | speed-up |\n";
-    out += "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+    out += "| size | preset | source | stars | prepare s | ray-casting s | resampling s | color s | EXR writing s | total s | speed-up |\n";
+    out += "|---:|---|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
     char buf[320];
     for (std::size_t i = 0; i < r.rows.size(); ++i) {
         const FrameBenchRow& row = r.rows[i];
-        // The lit volume's row against the exact source's of the same configuration, when both ran.
+        // The lit volume's row against the exact source's of the same configuration, when both
+        // ran; with --compare-stars, the GPU's drawing of the stars against the CPU's.
         char speedup[32] = "";
-        if (!row.exactSource && i + 1 < r.rows.size() && r.rows[i + 1].exactSource && row.medianTotal > 0)
-            std::snprintf(speedup, sizeof speedup, "%.2fx", r.rows[i + 1].medianTotal / row.medianTotal);
-        std::snprintf(buf, sizeof buf, "| %d | %s | %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %s |\n",
+        for (std::size_t j = i + 1; j < r.rows.size() && row.medianTotal > 0; ++j) {
+            const FrameBenchRow& other = r.rows[j];
+            if (other.size != row.size || other.preset != row.preset) break;
+            const bool pair = comparesStars(r) ? (!row.cpuStars && other.cpuStars && other.exactSource == row.exactSource)
+                                                : (!row.exactSource && other.exactSource);
+            if (pair) {
+                std::snprintf(speedup, sizeof speedup, "%.2fx", other.medianTotal / row.medianTotal);
+                break;
+            }
+        }
+        std::snprintf(buf, sizeof buf, "| %d | %s | %s | %s | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %s |\n",
                       row.size, std::string(scene::toString(row.preset)).c_str(),
-                      row.exactSource ? "exact" : "lit volume", row.median.prepare,
+                      row.exactSource ? "exact" : "lit volume", row.cpuStars ? "CPU" : "GPU", row.median.prepare,
                       row.median.rayCasting, row.median.resampling, row.median.color,
                       row.median.writing, row.medianTotal, speedup);
         out += buf;

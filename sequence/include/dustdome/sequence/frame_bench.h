@@ -27,6 +27,9 @@ struct FrameBenchOptions {
     // Each configuration with the lit volume and with the exact per-sample source, side by side
     // (the lit volume's speed-up measured in one run).
     bool compareSources = true;
+    // Each configuration also with the stars drawn on the CPU (FrameRendererOptions::cpuStars,
+    // the rows they span read back and written again), beside the GPU's drawing.
+    bool compareStars = false;
     std::filesystem::path scratch;  // where the EXR files are written (removed afterwards)
 };
 
@@ -34,6 +37,7 @@ struct FrameBenchRow {
     int size = 0;
     scene::QualityPreset preset{};
     bool exactSource = false;
+    bool cpuStars = false;
     FrameTimings median;
     double medianTotal = 0;  // median of the per-frame totals (not the sum of the medians)
 };
