@@ -182,7 +182,7 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     upload(b.rowTasks, b.capacity[2], rowTasks);
     reserve(b.rowSums, b.capacity[3], rows * 2 * sizeof(float));
     upload(b.ceilingTasks, b.capacity[4], ceilingTasks);
-    reserve(b.rowLost, b.capacity[5], ceilingRows * sizeof(float));
+    reserve(b.rowLost, b.capacity[5], ceilingRows * 2 * sizeof(float));
     upload(b.segments, b.capacity[6], segments);
     upload(b.segmentStars, b.capacity[7], segmentStars);
     reserve(b.shapes, b.capacity[8], shapeCount * 2 * sizeof(float));
@@ -206,11 +206,10 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     b.stars.bindStorage(0);
     b.weights.bindStorage(1);
     b.rowSums.bindStorage(3);
-    b.rowLost.bindStorage(4);
+    b.shapes.bindStorage(4);
     b.segments.bindStorage(5);
     b.segmentStars.bindStorage(6);
     frame.bindStorage(7);
-    b.shapes.bindStorage(8);
     auto groups = [](std::size_t n) { return (n + k_localSize - 1) / k_localSize; };
     b.rowTasks.bindStorage(2);
     use(p.pass[0], rows);  // ROW_SUMS
@@ -221,6 +220,7 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     if (ceilingRows > 0) {
         b.ceilingTasks.bindStorage(2);
+        b.rowLost.bindStorage(3);
         use(p.pass[2], ceilingRows);  // ROW_LOST
         dispatchGroups(groups(ceilingRows));
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);

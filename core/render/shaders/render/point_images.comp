@@ -37,10 +37,11 @@ struct Star {
 layout(std430, binding = 0) readonly buffer Stars { Star stars[]; };
 // x: the core's weight (0: not drawn), y: the glare's, z: ΣGΩ.
 layout(std430, binding = 1) buffer Weights { vec4 weights[]; };
-// Row tasks: (point, row y); their sums (ROW_SUMS) and the ceiling's lost flux (ROW_LOST).
+// Row tasks: (point, row y), and their results: ΣGΩ and ΣHΩ (ROW_SUMS), or in x the ceiling's
+// lost flux (ROW_LOST; the caller binds other buffers here for passes 3 and 4). Bindings 0-7
+// only: GL 4.5's least GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS is 8.
 layout(std430, binding = 2) readonly buffer RowTasks { uvec2 rowTasks[]; };
 layout(std430, binding = 3) buffer RowSums { vec2 rowSums[]; };
-layout(std430, binding = 4) buffer RowLost { float rowLost[]; };
 // Row segments of SEGMENT_WIDTH pixels: x, y the first pixel; z, w the first and count of its
 // points in segmentStars.
 layout(std430, binding = 5) readonly buffer Segments { uvec4 segments[]; };
@@ -48,7 +49,7 @@ layout(std430, binding = 6) readonly buffer SegmentStars { uint segmentStars[]; 
 // The frame: row-major RGBA, top row first (the resampler's buffer).
 layout(std430, binding = 7) buffer Frame { vec4 pixels[]; };
 // G and H at each pixel of each footprint's box (0 where the pixel is past the footprint).
-layout(std430, binding = 8) buffer Shapes { vec2 shapes[]; };
+layout(std430, binding = 4) buffer Shapes { vec2 shapes[]; };
 
 uniform ivec2 u_size;        // the view's width and height
 uniform vec4 u_parameters;   // the ray generator's
@@ -139,7 +140,7 @@ void main() {
             float shoulder = starGlareShoulder(glare * s.flux.w, s.glare.y);
             lost += (1.0 - shoulder) * glare * pixelSolidAngle(ivec2(x, y));
         }
-    rowLost[task] = lost;
+    rowSums[task] = vec2(lost, 0.0);
 #elif STAR_PASS == 4
     uint i = taskIndex();
     if (i >= u_count) return;
@@ -148,7 +149,7 @@ void main() {
     if (!(s.glare.y > 0.0) || !(w.x > 0.0)) return;
     float lost = 0.0;
     // The written rows, from the first: pass 3's tasks for this point.
-    for (int r = 0; r < s.written.w - s.written.y; ++r) lost += rowLost[s.rows.z + uint(r)];
+    for (int r = 0; r < s.written.w - s.written.y; ++r) lost += rowSums[s.rows.z + uint(r)].x;
     weights[i].x = w.x + lost / w.z;
 #else
     // One invocation per row segment: its pixels are this invocation's alone, so it adds each
