@@ -137,6 +137,9 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     // Row tasks: every footprint row for the sums, the written rows of the points under a
     // glare ceiling for its lost flux.
     std::vector<std::uint32_t> rowTasks, ceilingTasks;  // (point, y) pairs
+    std::size_t rowCount = 0;
+    for (const GpuStar& g : stars) rowCount += std::size_t(g.box[3] - g.box[1]);
+    rowTasks.reserve(2 * rowCount);
     std::size_t shapeCount = 0;  // the boxes' pixels
     for (std::size_t i = 0; i < stars.size(); ++i) {
         GpuStar& g = stars[i];
