@@ -22,7 +22,7 @@
 
 layout(local_size_x = 64) in;
 
-// One point (GpuPointImages::upload; PointSetup's fields).
+// One point: its PointSetup as GpuPointImages::add packs it (gpu_point_images.cpp's GpuStar).
 struct Star {
     vec4 target;  // xyz: the direction in the generator's basis frame; w: σ of the core
     vec4 flux;    // rgb: flux per channel; w: the brightest
