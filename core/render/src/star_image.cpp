@@ -312,8 +312,8 @@ bool pointImage(const View& view, const glm::dvec3& dir, const optics::Rgb& flux
         haloSum += rowHalo[r];
     }
 
-    // L = F · (c G + g H), the weights from the sums (star_psf.glsl's starPartWeights), the
-    // glare's level capped under a ceiling.
+    // L = F · (x G + y H), the parts' weights x, y from the sums (star_psf.glsl's
+    // starPartWeights: the normalization, the glare's tail, and its cap under a ceiling).
     const glm::dvec2 weights = star_psf::starPartWeights(coreSum, haloSum, setup.tail, setup.glareCap);
     double coreWeight = weights.x;
     const double haloWeight = weights.y;
