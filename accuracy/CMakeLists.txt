@@ -1,6 +1,6 @@
 # dustdome_accuracy: the exact Monte-Carlo reference (a volumetric path tracer), the fast
 # renderer's error measured against it, and the accuracy report (issue 10).
-dustdome_add_library(accuracy src/path_tracer.cpp src/slab.cpp src/image_error.cpp src/measure.cpp src/gate.cpp
+dustdome_add_library(accuracy src/path_tracer.cpp src/slab.cpp src/sphere.cpp src/image_error.cpp src/measure.cpp src/gate.cpp
                       src/report.cpp)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 target_link_libraries(dustdome_accuracy
@@ -8,7 +8,7 @@ target_link_libraries(dustdome_accuracy
   PRIVATE TBB::tbb nlohmann_json::nlohmann_json dustdome_warnings dustdome_opt)
 
 if(DUSTDOME_BUILD_TESTS)
-  dustdome_add_test(NAME accuracy_tests SOURCES tests/reference_test.cpp tests/lit_volume_test.cpp
+  dustdome_add_test(NAME accuracy_tests SOURCES tests/reference_test.cpp tests/lit_volume_test.cpp tests/sphere_test.cpp
                     LIBS dustdome_accuracy dustdome_fisheye TBB::tbb)
 endif()
 

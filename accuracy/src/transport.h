@@ -3,7 +3,7 @@
 // the camera paths of path_tracer.cpp), so that the slab benchmarks validate the code that renders
 // images: a random-number stream, direction sampling from a phase function, delta (Woodcock)
 // tracking to the next real collision, and ratio tracking for transmittance. Independent of
-// core/optics' voxel-table walk (photon_walk.h), which is what this reference checks.
+// core/optics' voxel-table walk (optics/photon_walk.h), which is what this reference checks.
 //
 // A Medium provides, for one channel:
 //   bool clip(o, d, t0, t1) const  -- the ray's parameter interval inside the medium's support

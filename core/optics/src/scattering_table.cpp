@@ -5,7 +5,7 @@
 #include "dustdome/base/error.h"
 #include "dustdome/base/progress.h"
 #include "dustdome/base/version.h"
-#include "photon_walk.h"
+#include "dustdome/optics/photon_walk.h"
 #include "table_mu.h"
 
 #include <tbb/parallel_for.h>

@@ -1,7 +1,7 @@
 // Phase functions: normalization, mean cosine, CDF, the inverse-CDF sampler (chi-square), the
 // small-g branch, the tabulated phase function and its file errors.
 #include "dustdome/optics/phase_function.h"
-#include "../src/photon_walk.h"
+#include "dustdome/optics/photon_walk.h"
 #include "dustdome/base/error.h"
 #include "statistics.h"
 

@@ -1,7 +1,7 @@
 // The Monte-Carlo voxel scattering table: its walk against published slab results, the thin
 // limit, energy conservation, the trends of paper 000 Fig. 4, extremes, determinism, lookups.
 #include "dustdome/optics/scattering_table.h"
-#include "../src/photon_walk.h"
+#include "dustdome/optics/photon_walk.h"
 #include "dustdome/base/error.h"
 
 #include <gtest/gtest.h>

@@ -1,6 +1,7 @@
 #pragma once
-// The photon random walk shared by the voxel table (scattering_table.cpp) and the slab used to
-// validate it against published results (tests). Internal header.
+// The photon random walk shared by the voxel table (scattering_table.cpp), the slab used to
+// validate it against published results (tests) and the renderer's object-space multiple
+// scattering (render/multiple_scattering.cpp): its random streams and its scattering rotation.
 #include "dustdome/base/random.h"
 
 #include <algorithm>
