@@ -2,7 +2,7 @@
 # (the truth for the tests, and the fallback without GL) and the GPU path on OpenGL 4.5 compute.
 dustdome_add_library(render src/render_scene.cpp src/view.cpp src/cpu_renderer.cpp src/channel_table.cpp
   src/gpu_renderer.cpp src/bench.cpp src/scene_preparer.cpp src/auto_quality.cpp
-  src/lit_volume.cpp src/star_image.cpp src/sky_image.cpp)
+  src/lit_volume.cpp src/multiple_scattering.cpp src/star_image.cpp src/sky_image.cpp)
 dustdome_embed_files(dustdome_render NAMESPACE render_shaders ROOT shaders
   FILES shaders/render/march.comp shaders/render/march_shared.glsl shaders/render/rays.glsl
         shaders/render/star_light.glsl shaders/render/star_psf.glsl shaders/render/bake.comp shaders/render/trivial_march.comp)
@@ -23,6 +23,6 @@ if(DUSTDOME_BUILD_TESTS)
                         PRIVATE dustdome_warnings dustdome_opt)
   dustdome_add_test(NAME render_tests
     SOURCES tests/cpu_renderer_test.cpp tests/gpu_renderer_test.cpp tests/channel_table_test.cpp
-            tests/scene_preparer_test.cpp tests/star_image_test.cpp
+            tests/scene_preparer_test.cpp tests/star_image_test.cpp tests/multiple_scattering_test.cpp
     LIBS dustdome_render dustdome_render_testing TBB::tbb LABELS gl)
 endif()

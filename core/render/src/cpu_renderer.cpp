@@ -2,6 +2,7 @@
 
 #include "dustdome/render/channel_table.h"
 #include "dustdome/render/gpu_renderer.h"
+#include "dustdome/render/multiple_scattering.h"
 #include "lit_volume.h"
 #include "march_shared.h"
 
@@ -180,6 +181,17 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
                 const glm::vec3 e = scene.emission->sample(x);
                 emitted = {o.emissionScale.r * double(e.x), o.emissionScale.g * double(e.y),
                            o.emissionScale.b * double(e.z)};
+            }
+            if (emission && scene.multipleScattering && sigma > 0.0) {
+                // The light scattered more than once, a source like the emission's (in the
+                // first pass, as the GPU): σ_sct,c = k_c σ times the moments' source toward the
+                // camera (march_shared.glsl).
+                const MultipleScattering& ms = *scene.multipleScattering;
+                for (std::size_t c = 0; c < 3; ++c) {
+                    const glm::vec4 m = ms.moments[c].sample(x);
+                    emitted[c] += k[c] * sigma *
+                                  march::multipleScatteringSource(double(m.w), glm::dvec3(m.x, m.y, m.z), -d, ms.g);
+                }
             }
             if (sigma > 0.0) {
                 if (exactHere) {

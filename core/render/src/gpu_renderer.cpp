@@ -7,6 +7,7 @@
 #include "dustdome/gl/shader.h"
 #include "dustdome/render/channel_table.h"
 #include "dustdome/render/cpu_renderer.h"
+#include "dustdome/render/multiple_scattering.h"
 #include "lit_volume.h"
 #include "march_shared.h"
 
@@ -108,18 +109,20 @@ gl::Texture uploadPacked(const std::array<const volumes::DustGrid*, 4>& grids) {
 struct GpuRenderer::Impl {
     gl::ShaderLibrary library{
         {gl_shaders::embeddedFiles(), optics_shaders::embeddedFiles(), render_shaders::embeddedFiles()}};
-    // One march program per (stars in the pass, emission, exact source, the view's ray
-    // generator's shader), compiled when first needed; one bake program per star count.
-    std::map<std::tuple<int, bool, bool, std::string>, gl::ComputeProgram> marchPrograms;
+    // One march program per (stars in the pass, emission, multiple scattering, exact source, the
+    // view's ray generator's shader), compiled when first needed; one bake program per star count.
+    std::map<std::tuple<int, bool, bool, bool, std::string>, gl::ComputeProgram> marchPrograms;
     std::map<int, gl::ComputeProgram> bakePrograms;
 
-    const gl::ComputeProgram& marchProgram(int stars, bool withEmission, bool exact, const RayGenerator* rays) {
+    const gl::ComputeProgram& marchProgram(int stars, bool withEmission, bool withMultiple, bool exact,
+                                           const RayGenerator* rays) {
         const std::string raysFile = rays ? std::string(rays->shaderName()) : std::string();
-        const auto key = std::tuple{stars, withEmission, exact, raysFile};
+        const auto key = std::tuple{stars, withEmission, withMultiple, exact, raysFile};
         auto it = marchPrograms.find(key);
         if (it == marchPrograms.end()) {
             const gl::ShaderDefines defines{{"NUM_STARS", std::to_string(stars)},
                                             {"HAS_EMISSION", withEmission ? "1" : "0"},
+                                            {"HAS_MULTIPLE", withMultiple ? "1" : "0"},
                                             {"EXACT_SOURCE", exact ? "1" : "0"}};
             gl::ShaderAliases aliases;
             if (rays) {
@@ -168,6 +171,9 @@ struct GpuRenderer::Impl {
     std::map<std::pair<int, int>, PassTextures> passes;  // by (level, pass)
     std::uint64_t emissionGeneration = 0;
     gl::Texture emission;
+    // The multiple scattering's moments per channel (RGBA32F), uploaded when a new solution comes.
+    std::uint64_t multipleGeneration = 0;
+    std::array<gl::Texture, 3> multiple;
     std::uint64_t tableGeneration = 0;
     // T_c(τ_V, μ) = S(k_c τ_V, μ), RGBA32F, for the extinction ratios tableK.
     gl::Texture table;
@@ -270,6 +276,22 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         m.emission = scene.emission ? upload3D(*scene.emission, GL_LINEAR) : gl::Texture();
         if (scene.emission) ++m_stats.volumeUploads;
     }
+    const std::uint64_t multipleGeneration = scene.multipleScattering ? scene.multipleScattering->generation.value() : 0;
+    if (m.multipleGeneration != multipleGeneration) {
+        m.multipleGeneration = multipleGeneration;
+        for (std::size_t c = 0; c < 3; ++c) {
+            m.multiple[c] = gl::Texture();
+            if (!scene.multipleScattering) continue;
+            const volumes::Grid<glm::vec4>& g = scene.multipleScattering->moments[c];
+            m.multiple[c] = makeTexture(GL_TEXTURE_3D);
+            glTextureStorage3D(m.multiple[c].id(), 1, GL_RGBA32F, g.dims().nx, g.dims().ny, g.dims().nz);
+            glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+            glTextureSubImage3D(m.multiple[c].id(), 0, 0, 0, 0, g.dims().nx, g.dims().ny, g.dims().nz, GL_RGBA, GL_FLOAT,
+                                g.values().data());
+            setFilter(m.multiple[c].id(), GL_LINEAR);
+        }
+        if (scene.multipleScattering) ++m_stats.volumeUploads;
+    }
     const RenderOptics& o = scene.optics;
     const glm::vec3 k(float(o.extinctionRatio.r), float(o.extinctionRatio.g), float(o.extinctionRatio.b));
     if (m.tableGeneration != scene.optics.table->generation()) {
@@ -322,6 +344,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         image::Image sum(lv.width, lv.height, {"R", "G", "B"});
         for (int pass = 0; pass < passCount; ++pass) {
             const bool emission = pass == 0 && m.emission.id();
+            const bool multiple = pass == 0 && scene.multipleScattering;
             const int first = pass * k_starsPerPass;
             const int count = std::max(0, std::min(k_starsPerPass, int(scene.stars.size()) - first));
             // The lit volume at level 0, unless the exact per-sample source is asked for (or there
@@ -408,7 +431,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
             if (w == 0 || h == 0) continue;
             // One march program over the region; zoneSplit as march.comp's u_zoneSplit.
             auto march = [&](bool exactProgram, int zoneSplit) {
-                const gl::ComputeProgram& prog = m.marchProgram(count, emission, exactProgram, lv.rays.get());
+                const gl::ComputeProgram& prog = m.marchProgram(count, emission, multiple, exactProgram, lv.rays.get());
                 prog.use();
                 setSource(prog);
                 auto loc = [&](const char* name) { return prog.uniform(name); };
@@ -439,6 +462,14 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                 glBindTextureUnit(1, emission ? m.emission.id() : m.dummy3D.id());
                 glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
                 glBindTextureUnit(6, lit ? lit->texture.id() : m.dummy3D.id());
+                for (int c = 0; c < 3; ++c)
+                    glBindTextureUnit(GLuint(7 + c), multiple ? m.multiple[std::size_t(c)].id() : m.dummy3D.id());
+                if (multiple) {
+                    const volumes::Box& mbox = scene.multipleScattering->moments[0].box();
+                    glUniform3fv(loc("u_multipleBoxOrigin"), 1, glm::value_ptr(glm::vec3(mbox.origin - cam)));
+                    glUniform3fv(loc("u_multipleInvBoxSize"), 1, glm::value_ptr(glm::vec3(1.0 / mbox.size)));
+                    glUniform1f(loc("u_multipleG"), float(scene.multipleScattering->g));
+                }
                 glDispatchCompute(GLuint((w + 7) / 8), GLuint((h + 7) / 8), 1);
                 ++m_stats.dispatches;
             };

@@ -7,6 +7,7 @@
 #include "dustdome/render/channel_table.h"
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/gpu_renderer.h"
+#include "dustdome/render/multiple_scattering.h"
 
 #include "gpu_agreement.h"
 #include "test_scenes.h"
@@ -111,6 +112,52 @@ TEST_F(GpuRendererTest, ManyStarsEmissionAndMultires) {
     expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), "10 stars + emission");
     s.multiresLevels = 2;
     expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), "multires 2");
+}
+
+TEST_F(GpuRendererTest, ObjectSpaceMultipleScatteringAgreesWithTheCpu) {
+    // The multiple scattering's moments (multiple_scattering.h) are one grid that both marches
+    // sample trilinearly, added in the first pass only: 10 stars (two passes), with and without
+    // emission, lit volume and exact source, outside and inside the dust. What is not tested
+    // here: the solution's accuracy (accuracy/tests/sphere_test.cpp) and its cost.
+    std::vector<TestStar> stars;
+    for (int i = 0; i < 10; ++i)
+        stars.push_back({{0.6 * std::cos(i * 0.7), 0.3 * std::sin(i * 1.3), 0.6 * std::sin(i * 0.7)},
+                         {0.2 + 0.05 * i, 0.3, 0.5 - 0.03 * i}});
+    auto t = makeScene(k_box, {32, 32, 32}, [](glm::dvec3 p) { return 20.0 * clumpy(p); }, stars, 0.6, 0.6);
+    MultipleScatteringParams mp;
+    mp.photons = 40000;
+    mp.maxGridEdge = 16;
+    const MultipleScattering ms = computeMultipleScattering(t->scene, optics::HenyeyGreenstein(0.6), mp);
+    t->scene.multipleScattering = &ms;
+    volumes::EmissionGrid emission({16, 16, 16}, k_box, volumes::MemoryBudget::system(), "emission");
+    for (int k = 0; k < 16; ++k)
+        for (int j = 0; j < 16; ++j)
+            for (int i = 0; i < 16; ++i) {
+                const glm::dvec3 p = emission.voxelCenter(i, j, k);
+                const float e = float(0.05 * std::exp(-glm::dot(p, p) / 0.1));
+                emission.at(i, j, k) = glm::vec3(e * 2, e, e * 0.5f);
+            }
+    MarchSettings s;
+    s.drawStars = false;
+    const View outside = perspectiveView({{0.2, 0.1, 3.0}, glm::dmat3(1.0)}, 55, 32, 32);
+    const View inside = perspectiveView({{0.1, -0.2, 0.3}, glm::dmat3(1.0)}, 70, 32, 32);
+    // The source matters: without it the image is darker by more than the bound.
+    const image::Image with = gpu->render(t->scene, outside, s);
+    RenderScene single = t->scene;
+    single.multipleScattering = nullptr;
+    const image::Image without = gpu->render(single, outside, s);
+    double sumWith = 0, sumWithout = 0;
+    for (std::size_t i = 0; i < with.pixels.size(); ++i) sumWith += double(with.pixels[i]), sumWithout += double(without.pixels[i]);
+    EXPECT_GT(sumWith, 1.05 * sumWithout) << "the multiple scattering adds light";
+    for (const bool withEmission : {false, true}) {
+        t->scene.emission = withEmission ? &emission : nullptr;
+        for (const bool exact : {false, true}) {
+            s.exactSource = exact;
+            const std::string what = std::string(withEmission ? "emission, " : "") + (exact ? "exact source" : "lit volume");
+            expectAgreement(gpuAgainstCpu(*gpu, t->scene, outside, s), ("outside, " + what).c_str());
+            expectAgreement(gpuAgainstCpu(*gpu, t->scene, inside, s), ("inside, " + what).c_str());
+        }
+    }
 }
 
 TEST_F(GpuRendererTest, CubeFacesRenderOnlyTheirRegion) {

@@ -76,6 +76,28 @@ DD_FUNC bool rayMeetsBall(DD_VEC3 d, DD_REAL t0, DD_REAL t1, DD_VEC3 c, DD_REAL 
 // behind a star came out bluer than the star, B/R 1.31 against 1.1).
 DD_FUNC DD_REAL litSaturation(DD_REAL beta, DD_REAL tau) { return 1.0 / (1.0 + beta * tau); }
 
+// The object-space multiple scattering's source per unit of V-band scattering depth in one
+// channel (render/multiple_scattering.h), toward the unit direction ω (to the camera), from the
+// scattered light's fluence φ0 and flux vector φ1. Its radiance is taken as a Henyey-Greenstein
+// lobe about φ1 with mean cosine m = |φ1|/φ0 (the two moments it has: our closure); the phase
+// function is HG with g, and on the sphere the convolution of two zonal functions multiplies
+// their Legendre coefficients (the Funk-Hecke theorem), HG's being g^l (Henyey & Greenstein
+// 1941): the in-scattered light is the HG lobe of g·m about φ1,
+//     j_c / σ_sct,c = φ0 (1 − G²) / (4π (1 + G² − 2 G μ)^{3/2}),  G = g m,  μ = ω·φ1/|φ1|.
+// Its l = 0 and 1 terms are the exact (φ0 + 3g φ1·ω)/(4π), it is never negative and it integrates
+// to φ0 over ω. The truncated series alone, its negative part cut where 3g|φ1| > φ0, made the
+// sphere's outer layers, where the light streams outward, 11% too dark at τ = 5 (docs/accuracy.md).
+DD_CONST k_inverseFourPi = 0.07957747154594767;
+DD_CONST k_maxFluxRatio = 0.999;  // |φ1|/φ0 ≤ 1 for any radiance; rounding kept below 1
+DD_FUNC DD_REAL multipleScatteringSource(DD_REAL phi0, DD_VEC3 phi1, DD_VEC3 towardCamera, DD_REAL g) {
+    if (!(phi0 > 0.0)) return 0.0;
+    DD_REAL flux = sqrt(dot(phi1, phi1));
+    DD_REAL G = g * min(flux / phi0, k_maxFluxRatio);
+    DD_REAL mu = flux > 0.0 ? dot(phi1, towardCamera) / flux : 0.0;
+    DD_REAL q = 1.0 + G * G - 2.0 * G * mu;
+    return phi0 * k_inverseFourPi * (1.0 - G * G) / (q * sqrt(q));
+}
+
 // The baked log Ĵ (bake.comp) is stored relative to its bound, and no lower than this: e^−60 of
 // the brightest source the bake can produce is black in any exposure.
 DD_CONST k_litLogFloor = -60.0;

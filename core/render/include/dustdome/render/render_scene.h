@@ -18,6 +18,7 @@
 namespace dustdome::render {
 
 struct ChannelTable;
+struct MultipleScattering;
 
 struct RenderStar {
     glm::dvec3 position{0.0};  // world, pc
@@ -60,6 +61,10 @@ struct RenderScene {
     const image::Image* background = nullptr;
     // The background's values times this where it is composited (scene_preparer.h).
     double backgroundGain = 1.0;
+    // Optional: the light scattered more than once, in object space (multiple_scattering.h),
+    // computed for these stars, dust and optics. The march adds its source to the voxel table's;
+    // null: single scattering (and whatever the multires levels add, paper 000 section 4.2).
+    const MultipleScattering* multipleScattering = nullptr;
 
     // Throws dustdome::Error when something is missing or inconsistent (level counts, albedo).
     void validate() const;

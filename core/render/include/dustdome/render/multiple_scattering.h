@@ -1,0 +1,68 @@
+#pragma once
+// Multiple scattering in object space (issue 21 items 1, 2; docs/rendering.md "Multiple
+// scattering"): the radiance of the light that has scattered at least once, reduced to its two
+// lowest angular moments per channel on a coarse grid, computed by forward Monte-Carlo photons
+// from the stars through the dust. The march adds the source it implies,
+//     j_c(x, ω) = σ_sct,c(x) (φ0 + 3g φ1·ω) / (4π)
+// (the Henyey-Greenstein phase function's Legendre expansion p = Σ (2l+1) g^l P_l / 4π,
+// Henyey & Greenstein 1941, truncated at l = 1; e.g. Pharr, Jakob & Humphreys, "Physically Based
+// Rendering", 4th ed., section 11.3, and Jensen, "Realistic Image Synthesis Using Photon Mapping",
+// ch. 10), to the single-scattered source of the voxel table: the two together are every order of
+// scattering. It depends on the dust, the stars and the optics, never on the camera: the frame
+// pipeline computes it once per change (ScenePreparer) and both ray-casters read the same grid.
+#include "dustdome/base/generation.h"
+#include "dustdome/optics/phase_function.h"
+#include "dustdome/volumes/grid.h"
+
+#include <glm/vec4.hpp>
+
+#include <array>
+#include <cstdint>
+
+namespace dustdome::render {
+
+struct RenderScene;
+
+struct MultipleScatteringParams {
+    // Photons per channel, shared among the stars (in proportion to their luminosity in the
+    // channel, at least a quarter of an equal share each).
+    std::uint64_t photons = 400000;
+    // The tally grid: the first pyramid level of the dust whose every edge is at most this many
+    // voxels (the dust averaged as the pyramid averages it; paper 000 section 4.2's levels).
+    int maxGridEdge = 64;
+    std::uint64_t seed = 1;
+    // Throws dustdome::Error naming the bad field.
+    void validate() const;
+};
+
+struct MultipleScatteringStats {
+    std::uint64_t photons = 0;       // traced, all channels
+    std::uint64_t interactions = 0;  // collisions, all channels
+    std::uint64_t cellSteps = 0;     // grid cells crossed, all channels
+    double seconds = 0.0;
+};
+
+// The moments of the scattered light's radiance L_s per channel R, V, B (RenderScene's order),
+// for the scene's star luminosities: a = φ0 = ∫ L_s dΩ (the fluence rate), rgb = φ1 = ∫ L_s ω dΩ
+// (the flux vector), in the units of the stars' flux Φ/(4π r²) (luminosity per pc²), as cell
+// means sampled trilinearly at the cell centres (volumes::Grid).
+struct MultipleScattering {
+    std::array<volumes::Grid<glm::vec4>, 3> moments;
+    double g = 0.0;  // the phase function's mean cosine, for the l = 1 term
+    // Changes with every new solution (base/generation.h): the GPU's upload key.
+    Generation generation;
+};
+
+// Forward photons from each star (isotropic, first collision forced inside the dust), free paths
+// through the tally grid's piecewise-constant extinction k_c σ / a (σ scaled by the scene's
+// density scale), weight times a at each collision, Russian roulette below a tenth of the
+// starting weight (optics/photon_walk.h), the phase function sampled by its inverse CDF; every
+// path after the first collision is tallied by its track length in each cell crossed
+// (Lux & Koblinger, "Monte Carlo Particle Transport Methods", 1991, ch. 6: φ = Σ w ℓ / V).
+// Deterministic: photon blocks have their own random streams from (seed, channel, star, block)
+// and the tallies are fixed-point integer sums, the same whatever the thread count or order.
+MultipleScattering computeMultipleScattering(const RenderScene& scene, const optics::PhaseFunction& phase,
+                                             const MultipleScatteringParams& params,
+                                             MultipleScatteringStats* stats = nullptr);
+
+}  // namespace dustdome::render
