@@ -452,7 +452,7 @@ void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& re
         throw Error("coarse level must be in [0, 8] (got " + std::to_string(request.coarseLevel) + ")");
     auto job = std::make_unique<Impl::Job>();
     const auto t0 = Clock::now();
-    job->sceneStorage = m.preparer.prepare(state);
+    job->sceneStorage = m.preparer.prepare(state, request.quality.value_or(m.quality(state)));
     if (!request.drawBackground) job->sceneStorage.background = nullptr;
     job->scene = &job->sceneStorage;
     job->timings.prepare = since(t0);

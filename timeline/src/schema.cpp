@@ -351,6 +351,12 @@ std::vector<ParamDecl> makeParameters() {
      "exact (evaluated per sample, the reference; docs/rendering.md The lit volume)",
      {"lit", "exact"},
      Binding{.choice = [](Scene& s, std::size_t, int c) { s.exactSource = c == 1; }}},
+    {"quality", "multiple_scattering", P::Enum, false, k_any, "object", false, "",
+     "light scattered more than once: object (every order, photons from the stars through the "
+     "dust, conserving energy) or hierarchy (paper 000 section 4.2's image-space levels; "
+     "docs/rendering.md Multiple scattering)",
+     {"object", "hierarchy"},
+     Binding{.choice = [](Scene& s, std::size_t, int c) { s.multipleScattering = scene::MultipleScattering(c); }}},
 
     {"output", "directory", P::Path, false, k_any, "renders", false, "",
      "where frames go, relative to the show file's folder", {}, DD_TEXT(s.output.directory)},

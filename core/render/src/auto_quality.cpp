@@ -46,6 +46,12 @@ int recommendedMultiresLevels(const RenderScene& scene, const glm::dvec3& camera
 
 MarchSettings autoMarchSettings(const MarchSettings& preset, const RenderScene& scene, const glm::dvec3& camera) {
     MarchSettings s = preset;
+    // Multiple scattering in object space holds every order: the hierarchy would add its
+    // light a second time.
+    if (scene.multipleScattering) {
+        s.multiresLevels = 0;
+        return s;
+    }
     s.multiresLevels = std::min(preset.multiresLevels, recommendedMultiresLevels(scene, camera, preset.multiresLevels));
     return s;
 }

@@ -40,6 +40,25 @@ MarchSettings presetSettings(scene::QualityPreset preset) {
     return s;
 }
 
+MultipleScatteringParams multipleScatteringParams(scene::QualityPreset preset) {
+    MultipleScatteringParams p;
+    switch (preset) {
+        case scene::QualityPreset::Draft:
+            p.photons = 40000;
+            p.maxGridEdge = 32;
+            break;
+        case scene::QualityPreset::Preview:
+            p.photons = 100000;
+            p.maxGridEdge = 32;
+            break;
+        case scene::QualityPreset::Final:
+            p.photons = 400000;
+            p.maxGridEdge = 64;
+            break;
+    }
+    return p;
+}
+
 RenderCamera renderCamera(const scene::Camera& camera) {
     return {camera.position, glm::mat3_cast(glm::normalize(camera.orientation))};
 }
@@ -143,6 +162,8 @@ struct ScenePreparer::Impl {
     std::unique_ptr<optics::ScatteringTable> table;
     std::string backgroundKey;
     std::unique_ptr<image::Image> background;
+    std::uint64_t multipleKey = 0;
+    std::unique_ptr<MultipleScattering> multiple;
     RenderScene scene;
 
     Impl(optics::ScatteringTableCache& c, int l, optics::ScatteringTableParams p, volumes::MemoryBudget b)
@@ -155,7 +176,8 @@ ScenePreparer::ScenePreparer(optics::ScatteringTableCache& cache, int pyramidLev
 
 ScenePreparer::~ScenePreparer() = default;
 
-const RenderScene& ScenePreparer::prepare(const scene::SceneState& state) {
+const RenderScene& ScenePreparer::prepare(const scene::SceneState& state,
+                                          std::optional<scene::QualityPreset> quality) {
     Impl& m = *m_impl;
     const scene::Nebula& neb = state.nebula;
 
@@ -258,6 +280,29 @@ const RenderScene& ScenePreparer::prepare(const scene::SceneState& state) {
         m.backgroundKey = bkey;
     }
     rs.background = m.background.get();
+
+    // Multiple scattering in object space: solved again only when what it depends on changes
+    // (the dust, every star's position and luminosity, the optics, the preset), never for the
+    // camera. Star luminosity and colour, albedo, g, R_V and the density scale are keys too: an
+    // animation of them costs one solve per frame (docs/performance.md "Multiple scattering").
+    rs.multipleScattering = nullptr;
+    if (state.multipleScattering == scene::MultipleScattering::Object && !rs.stars.empty()) {
+        const MultipleScatteringParams mp = multipleScatteringParams(quality.value_or(state.quality));
+        StableHash h;
+        h.add(m.dustKey).add(rs.optics.albedo).add(neb.optics.g).add(rs.optics.densityScale);
+        h.add(rs.optics.extinctionRatio.r).add(rs.optics.extinctionRatio.g).add(rs.optics.extinctionRatio.b);
+        h.add(std::int64_t(mp.photons)).add(mp.maxGridEdge).add(std::int64_t(mp.seed));
+        for (const RenderStar& st : rs.stars)
+            h.add(st.position.x).add(st.position.y).add(st.position.z)
+                .add(st.luminosity.r).add(st.luminosity.g).add(st.luminosity.b);
+        if (!m.multiple || h.value() != m.multipleKey) {
+            const optics::HenyeyGreenstein phase(neb.optics.g);
+            m.multiple = std::make_unique<MultipleScattering>(computeMultipleScattering(rs, phase, mp));
+            m.multipleKey = h.value();
+            ++m_stats.multipleScatteringSolves;
+        }
+        rs.multipleScattering = m.multiple.get();
+    }
     // Shown on the display at its own values times 2^background.exposure whatever the camera's
     // exposure (docs/color.md "Exposure"): the camera's gain is undone here.
     rs.backgroundGain = std::exp2(bg.exposure - scene::appliedExposure(state.camera));

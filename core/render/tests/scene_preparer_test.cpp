@@ -125,6 +125,31 @@ TEST(ScenePreparer, AnimatedAlbedoAndGInterpolateCachedLatticeTables) {
     EXPECT_EQ(f.preparer.stats().illuminationBuilds, 1);
 }
 
+TEST(ScenePreparer, MultipleScatteringIsSolvedWhenTheLightChangesNeverForTheCamera) {
+    // Issue 21 item 1: the object-space solution depends on the dust, the stars and the optics,
+    // never on the camera; quality.multiple_scattering: hierarchy leaves it out.
+    Fixture f;
+    scene::SceneState s = baseState();
+    const RenderScene& first = f.preparer.prepare(s);
+    ASSERT_NE(first.multipleScattering, nullptr);
+    const MultipleScattering* ms = first.multipleScattering;
+    EXPECT_EQ(f.preparer.stats().multipleScatteringSolves, 1);
+    s.camera.position = {3, 2, 1};
+    s.camera.orientation = glm::angleAxis(0.3, glm::dvec3(0, 1, 0));
+    s.dome.tiltDeg = 20;
+    EXPECT_EQ(f.preparer.prepare(s).multipleScattering, ms);
+    EXPECT_EQ(f.preparer.stats().multipleScatteringSolves, 1) << "a camera move solves nothing";
+    s.stars[0].position = {0.3, 0, 0};
+    EXPECT_NE(f.preparer.prepare(s).multipleScattering, nullptr);
+    EXPECT_EQ(f.preparer.stats().multipleScatteringSolves, 2) << "a moved star";
+    s.nebula.optics.albedo = 0.7;
+    f.preparer.prepare(s);
+    EXPECT_EQ(f.preparer.stats().multipleScatteringSolves, 3) << "another albedo";
+    s.multipleScattering = scene::MultipleScattering::Hierarchy;
+    EXPECT_EQ(f.preparer.prepare(s).multipleScattering, nullptr) << "the paper's hierarchy instead";
+    EXPECT_EQ(f.preparer.stats().multipleScatteringSolves, 3);
+}
+
 TEST(ScenePreparer, AShowsPerFrameAnimationRecomputesNothingOverManyFrames) {
     // A sequence of frames in which the camera flies, the star changes colour (temperature, then
     // an RGB tint) and luminosity, and R_V, density and density scale are animated: after the

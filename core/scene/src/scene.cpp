@@ -39,6 +39,10 @@ std::string_view toString(SkyCatalog c) {
     return "?";
 }
 
+std::string_view toString(MultipleScattering m) {
+    return m == MultipleScattering::Hierarchy ? "hierarchy" : "object";
+}
+
 std::string_view toString(QualityPreset q) {
     switch (q) {
         case QualityPreset::Draft:

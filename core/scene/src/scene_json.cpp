@@ -249,6 +249,7 @@ std::string toJson(const SceneState& s) {
     w.beginObject("quality");
     w.value("preset", toString(s.quality));
     w.value("source", s.exactSource ? "exact" : "lit");
+    w.value("multiple_scattering", toString(s.multipleScattering));
     w.endObject();
 
     w.beginObject("output");

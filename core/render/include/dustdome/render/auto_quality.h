@@ -53,7 +53,8 @@ int recommendedMultiresLevels(const RenderScene& scene, const glm::dvec3& camera
                               double starClearance = k_multiresStarClearance);
 
 // A preset's settings with the multires levels lowered to what the scene and the camera need
-// (never raised).
+// (never raised); none when the scene carries the object-space multiple scattering
+// (RenderScene::multipleScattering), which holds every order already.
 MarchSettings autoMarchSettings(const MarchSettings& preset, const RenderScene& scene,
                                 const glm::dvec3& camera);
 

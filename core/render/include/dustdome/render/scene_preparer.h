@@ -7,18 +7,23 @@
 // (optics::AnimatedScatteringTables).
 #include "dustdome/optics/animated_tables.h"
 #include "dustdome/optics/table_cache.h"
+#include "dustdome/render/multiple_scattering.h"
 #include "dustdome/render/render_scene.h"
 #include "dustdome/render/view.h"
 #include "dustdome/scene/scene.h"
 
 #include <map>
 #include <memory>
+#include <optional>
 
 namespace dustdome::render {
 
 // What each quality preset means for the ray march. Their measured cost and error are in
 // docs/rendering.md ("Quality presets"), docs/accuracy.md and docs/performance.md.
 MarchSettings presetSettings(scene::QualityPreset preset);
+// What each preset asks of the object-space multiple scattering (multiple_scattering.h), chosen
+// by measurement on the uniform sphere (docs/accuracy.md "Multiple scattering").
+MultipleScatteringParams multipleScatteringParams(scene::QualityPreset preset);
 
 struct PrepareStats {
     int dustBuilds = 0;          // volume generated or read, pyramid built
@@ -26,6 +31,9 @@ struct PrepareStats {
     int illuminationBuilds = 0;  // per star
     int tableBuilds = 0;         // tables produced (interpolated or loaded)
     int backgroundLoads = 0;     // background image read (file, exposure or rotation changed)
+    // Object-space multiple scattering solved (the dust, the stars, the optics or the preset
+    // changed; never the camera).
+    int multipleScatteringSolves = 0;
 };
 
 class ScenePreparer {
@@ -38,8 +46,11 @@ public:
     ~ScenePreparer();
 
     // The render scene for this state; valid until the next call. Throws dustdome::Error for
-    // unreadable volume files, bad optics, ...
-    const RenderScene& prepare(const scene::SceneState& state);
+    // unreadable volume files, bad optics, ... quality: the preset the frame is rendered at, when
+    // not the state's (a command's --quality), for what the preset asks of the multiple
+    // scattering (multipleScatteringParams).
+    const RenderScene& prepare(const scene::SceneState& state,
+                               std::optional<scene::QualityPreset> quality = std::nullopt);
 
     const PrepareStats& stats() const { return m_stats; }
 

@@ -144,6 +144,10 @@ struct Sky {
 };
 
 enum class QualityPreset { Draft = 0, Preview = 1, Final = 2 };
+// How light scattered more than once is rendered (quality.multiple_scattering; docs/rendering.md
+// "Multiple scattering"). Stored enum: only add (STYLE.md). Object: every order in object space
+// (render/multiple_scattering.h); Hierarchy: paper 000 section 4.2's image-space multires levels.
+enum class MultipleScattering { Object = 0, Hierarchy = 1 };
 
 // Stored enum: only add (STYLE.md). Exr is the scene-linear delivery; the others hold the
 // display-referred preview (docs/rendering-shows.md "Delivery formats").
@@ -190,6 +194,7 @@ struct SceneState {
     // The exact per-sample source term instead of the lit volume (quality.source: exact; the
     // reference of the lit volume's error, docs/rendering.md "The lit volume").
     bool exactSource = false;
+    MultipleScattering multipleScattering = MultipleScattering::Object;
     Output output;
     Guides guides;
 };
@@ -200,6 +205,7 @@ std::string_view toString(CameraAim a);
 std::string_view toString(Metering m);
 std::string_view toString(StarColorMode m);
 std::string_view toString(QualityPreset q);
+std::string_view toString(MultipleScattering m);
 std::string_view toString(SkyCatalog c);
 std::string_view toString(ImageFormat f);       // exr, png, tiff, jpeg (show files, JSON)
 std::string_view extensionOf(ImageFormat f);    // exr, png, tif, jpg ({ext} of output.pattern)
