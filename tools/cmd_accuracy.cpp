@@ -2,6 +2,15 @@
 
 #include "dustdome/accuracy/report.h"
 #include "dustdome/accuracy/slab.h"
+#include "dustdome/accuracy/sphere.h"
+#include "dustdome/gl/context.h"
+#include "dustdome/optics/extinction.h"
+#include "dustdome/optics/table_cache.h"
+#include "dustdome/render/gpu_renderer.h"
+
+#include <algorithm>
+#include <memory>
+#include <vector>
 
 #include <cstdio>
 #include <iostream>
@@ -50,6 +59,115 @@ void addAccuracyCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
             "Mphotons/s\n",
             r.reflected, r.reflectedError, r.transmittedDiffuse, r.transmittedDiffuseError,
             r.seconds, double(r.photons) / r.seconds * 1e-6);
+    });
+
+    // Issue 21 item 7: the object-space multiple scattering's cost per preset, voxels and stars.
+    CLI::App* msBench = bench.add_subcommand(
+        "multiple-scattering", "The object-space multiple scattering's solution time per preset, grid and star count "
+                               "(the uniform sphere at tau 1; median of --runs)");
+    struct MsBenchOptions {
+        std::vector<int> grids{64, 128};
+        std::vector<int> stars{1, 5};
+        std::vector<std::string> presets{"draft", "preview", "final"};
+        int runs = 3;
+    };
+    auto mo = std::make_shared<MsBenchOptions>();
+    msBench->add_option("--grid", mo->grids, "Dust voxels per edge");
+    msBench->add_option("--stars", mo->stars, "Star counts");
+    msBench->add_option("--preset", mo->presets, "Presets")->check(CLI::IsMember({"draft", "preview", "final"}));
+    msBench->add_option("--runs", mo->runs, "Runs per case (the median is reported)");
+    msBench->callback([mo] {
+        std::printf("%-8s %6s %6s %6s %10s %12s %9s\n", "preset", "dust", "stars", "tally", "photons", "cell steps", "median s");
+        for (const std::string& preset : mo->presets)
+            for (int grid : mo->grids)
+                for (int stars : mo->stars) {
+                    const scene::QualityPreset p = preset == "draft" ? scene::QualityPreset::Draft
+                                                   : (preset == "preview" ? scene::QualityPreset::Preview : scene::QualityPreset::Final);
+                    const accuracy::MultipleScatteringTiming t = accuracy::timeMultipleScattering(grid, stars, p, mo->runs);
+                    std::printf("%-8s %5d³ %6d %5d³ %10llu %12llu %9.2f\n", preset.c_str(), grid, stars, t.gridEdge,
+                                static_cast<unsigned long long>(t.photons), static_cast<unsigned long long>(t.cellSteps),
+                                t.medianSeconds);
+                    std::fflush(stdout);
+                }
+    });
+
+    // Issue 21: the uniform sphere's escaping fraction per preset and multiple-scattering method
+    // against the exact one (docs/accuracy.md "Multiple scattering").
+    CLI::App* sphere = bench.add_subcommand(
+        "sphere", "The uniform dust sphere with a central star: the light escaping after scattering, "
+                  "per preset and multiple-scattering method, against an exact Monte-Carlo");
+    struct SphereOptions {
+        std::vector<double> taus{0.1, 0.5, 1.0, 2.0, 5.0};
+        double albedo = 0.6, g = 0.6;
+        int grid = 64, image = 256;
+        std::vector<std::string> presets{"draft", "preview", "final"};
+        std::vector<std::string> methods{"object", "hierarchy"};
+        bool cpu = false, single = false;
+        std::uint64_t exactPhotons = 1u << 20, photons = 0;
+        int msGrid = 0;
+    };
+    auto so = std::make_shared<SphereOptions>();
+    sphere->add_option("--tau", so->taus, "Radial extinction optical depths");
+    sphere->add_option("--albedo", so->albedo, "Albedo");
+    sphere->add_option("--g", so->g, "Henyey-Greenstein g");
+    sphere->add_option("--grid", so->grid, "Voxels per edge of the box [-1, 1]^3 (the sphere's radius is 0.9 pc)");
+    sphere->add_option("--image", so->image, "Pixels per edge of the view");
+    sphere->add_option("--preset", so->presets, "Presets")->check(CLI::IsMember({"draft", "preview", "final"}));
+    sphere->add_option("--method", so->methods, "Multiple scattering methods")->check(CLI::IsMember({"object", "hierarchy"}));
+    sphere->add_option("--exact-photons", so->exactPhotons, "Photons of the exact Monte-Carlo per depth and channel");
+    sphere->add_flag("--cpu", so->cpu, "Render on the CPU reference instead of the GPU");
+    sphere->add_flag("--single", so->single, "Also the single-scattered light alone per preset");
+    sphere->add_option("--ms-photons", so->photons, "Photons of the object-space solution (default: the preset's)");
+    sphere->add_option("--ms-grid", so->msGrid, "Its tally grid's largest edge (default: the preset's)");
+    sphere->callback([so] {
+        std::unique_ptr<gl::HeadlessContext> context;
+        std::unique_ptr<render::GpuRenderer> gpu;
+        if (!so->cpu) {
+            context = gl::HeadlessContext::create();
+            gpu = std::make_unique<render::GpuRenderer>();
+        }
+        optics::ScatteringTableCache cache(optics::defaultCacheDirectory());
+        optics::ScatteringTableParams tp;  // the scene preparer's table
+        tp.albedo = so->albedo;
+        tp.phase = std::make_shared<optics::HenyeyGreenstein>(so->g);
+        const std::shared_ptr<const optics::ScatteringTable> table = cache.get(tp);
+        const optics::HenyeyGreenstein phase(so->g);
+        const optics::Rgb k = optics::channelExtinctionRatios(3.1);
+        std::printf("a = %g, g = %g, %d^3 voxels, %d^2 pixels, %s\n", so->albedo, so->g, so->grid, so->image,
+                    so->cpu ? "CPU" : "GPU");
+        std::printf("%-6s %-8s %-9s %-7s %9s %9s %8s %8s %8s %7s %7s\n", "tau", "preset", "method", "levels",
+                    "exact V", "got V", "err R", "err V", "err B", "ms s", "render s");
+        for (double tau : so->taus) {
+            const double kc[3] = {k.r, k.g, k.b};
+            double exact[3];
+            for (int c = 0; c < 3; ++c)
+                exact[c] = accuracy::simulateSphere({.opticalDepth = kc[c] * tau, .albedo = so->albedo, .phase = &phase},
+                                                    so->exactPhotons, 11)
+                               .escapedScattered;
+            std::vector<std::string> methods = so->methods;
+            if (so->single) methods.push_back("single");
+            for (const std::string& preset : so->presets)
+                for (const std::string& method : methods) {
+                    accuracy::SphereRenderCase rc;
+                    rc.opticalDepth = tau;
+                    rc.albedo = so->albedo;
+                    rc.g = so->g;
+                    rc.grid = so->grid;
+                    rc.image = so->image;
+                    rc.preset = preset == "draft" ? scene::QualityPreset::Draft
+                                                  : (preset == "preview" ? scene::QualityPreset::Preview : scene::QualityPreset::Final);
+                    rc.method = method == "hierarchy" ? scene::MultipleScattering::Hierarchy : scene::MultipleScattering::Object;
+                    rc.singleOnly = method == "single";
+                    rc.photons = so->photons;
+                    rc.maxGridEdge = so->msGrid;
+                    const accuracy::SphereRenderResult r = accuracy::renderSphereEscape(rc, *table, gpu.get());
+                    std::printf("%-6g %-8s %-9s %-7d %9.4f %9.4f %+7.1f%% %+7.1f%% %+7.1f%% %7.2f %7.2f\n", tau, preset.c_str(),
+                                method.c_str(), r.multiresLevels, exact[1], r.escaped[1], 100 * (r.escaped[0] / exact[0] - 1),
+                                100 * (r.escaped[1] / exact[1] - 1), 100 * (r.escaped[2] / exact[2] - 1), r.multipleSeconds,
+                                r.renderSeconds);
+                    std::fflush(stdout);
+                }
+        }
     });
 }
 
