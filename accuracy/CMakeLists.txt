@@ -52,3 +52,9 @@ if(DUSTDOME_BUILD_TESTS)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(accuracy_gate PROPERTIES LABELS integration TIMEOUT 900)
 endif()
+
+if(DUSTDOME_BUILD_TESTS)
+  # Issue 21: the uniform sphere's escaping light on the GPU against the exact values (~10 s a case).
+  dustdome_add_test(NAME accuracy_sphere_tests SOURCES tests/sphere_render_test.cpp
+                    LIBS dustdome_accuracy dustdome_gl LABELS gl)
+endif()
