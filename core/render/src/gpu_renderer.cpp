@@ -290,7 +290,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                                 g.values().data());
             setFilter(m.multiple[c].id(), GL_LINEAR);
         }
-        if (scene.multipleScattering) ++m_stats.volumeUploads;
+        if (scene.multipleScattering) ++m_stats.multipleScatteringUploads;
     }
     const RenderOptics& o = scene.optics;
     const glm::vec3 k(float(o.extinctionRatio.r), float(o.extinctionRatio.g), float(o.extinctionRatio.b));

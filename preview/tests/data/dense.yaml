@@ -29,3 +29,6 @@ stars:
     luminosity: 400
 quality:
   preset: final
+  # These tests check the paper's image-space hierarchy (its levels must agree between the preview,
+  # the views and the batch frame); the default object-space multiple scattering has no levels.
+  multiple_scattering: hierarchy

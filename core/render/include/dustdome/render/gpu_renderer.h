@@ -25,6 +25,9 @@ struct GpuRenderStats {
     // Lit volumes baked (per level and star batch): once per camera position, and again when
     // the stars, the dust, the optics or the table change.
     int litBakes = 0;
+    // Object-space multiple scattering solutions uploaded (multiple_scattering.h): one per new
+    // solution, which the scene preparer makes when the dust, the stars or the optics change.
+    int multipleScatteringUploads = 0;
 };
 
 class GpuRenderer {
