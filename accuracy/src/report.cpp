@@ -1,4 +1,5 @@
 #include "dustdome/accuracy/report.h"
+#include "dustdome/accuracy/sphere.h"
 
 #include "dustdome/accuracy/gate.h"
 #include "dustdome/accuracy/slab.h"
@@ -18,6 +19,8 @@
 #include <cstdarg>
 #include <cstdio>
 #include <ctime>
+#include <map>
+#include <memory>
 #include <numeric>
 #include <set>
 #include <sstream>
@@ -78,6 +81,69 @@ std::string slabSection(bool quick, const std::function<void(const std::string&)
     md << "\n"
        << photons << " photons per problem (" << (quick ? "the quick count" : "the full count")
        << "); dev = MC / reference − 1. At a = 1 R + T + T_direct = 1 photon by photon.\n";
+    return md.str();
+}
+
+// Issue 21 items 3 and 5: the uniform sphere's escaping fraction per preset with the object-space
+// multiple scattering and with paper 000's hierarchy, against the exact Monte-Carlo (sphere.h).
+// Full runs only: the final preset's solutions take tens of seconds on 2 cores.
+std::string sphereSection(const std::function<void(const std::string&)>& log) {
+    const int grid = 64, image = 128;
+    const optics::Rgb k = optics::channelExtinctionRatios(3.1);
+    std::ostringstream md;
+    md << "The uniform dust sphere of issue 21: radius 0.9 pc in a 2 pc box of " << grid << "³ voxels, "
+       << "a star at its centre, a = g = 0.6 (and a = 1), seen whole from 40 pc in " << image << "² pixels "
+       << "(`render::renderCpu`); escaping fraction 4πD²F/L in the V band against the sphere's own exact "
+          "Monte-Carlo (`accuracy::simulateSphere`, 2^21 photons; it reproduces the published DIRTY values "
+          "within 1.1%, accuracy_tests UniformSphere.*). *object*: `quality.multiple_scattering: object` "
+          "(the default); *hierarchy*: paper 000 section 4.2 with the automatic levels. "
+          "`dustdome bench sphere` gives the same on the GPU at any size.\n\n"
+       << "| a | τ | exact | draft object | draft hierarchy | preview object | preview hierarchy | final object "
+          "| final hierarchy | final solve s |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    struct Case {
+        double albedo, tau;
+    };
+    std::map<double, std::unique_ptr<optics::ScatteringTable>> tables;
+    const optics::HenyeyGreenstein hg(0.6);
+    for (const Case& c : {Case{0.6, 0.1}, Case{0.6, 0.5}, Case{0.6, 1.0}, Case{0.6, 2.0}, Case{0.6, 5.0}, Case{1.0, 1.0}}) {
+        auto& table = tables[c.albedo];
+        if (!table) {
+            // The sphere's voxels have τ_sct below 0.2: rows to τ = 1.
+            optics::ScatteringTableParams p;
+            p.albedo = c.albedo;
+            p.phase = std::make_shared<optics::HenyeyGreenstein>(0.6);
+            p.grid = {.tauCount = 101, .tauMin = 0.0, .tauMax = 1.0, .muBins = 72};
+            p.photons = 200000;
+            p.seed = 5;
+            table = std::make_unique<optics::ScatteringTable>(optics::computeScatteringTable(p));
+        }
+        const double exact = c.albedo == 1.0 ? -std::expm1(-k.g * c.tau)
+                                             : simulateSphere({.opticalDepth = k.g * c.tau, .albedo = c.albedo, .phase = &hg},
+                                                              1u << 21, 11)
+                                                   .escapedScattered;
+        md << "| " << c.albedo << " | " << c.tau << " | " << fmt("%.4f", exact);
+        double finalSeconds = 0.0;
+        for (const scene::QualityPreset preset :
+             {scene::QualityPreset::Draft, scene::QualityPreset::Preview, scene::QualityPreset::Final})
+            for (const scene::MultipleScattering method : {scene::MultipleScattering::Object, scene::MultipleScattering::Hierarchy}) {
+                SphereRenderCase rc;
+                rc.opticalDepth = c.tau;
+                rc.albedo = c.albedo;
+                rc.grid = grid;
+                rc.image = image;
+                rc.preset = preset;
+                rc.method = method;
+                const SphereRenderResult r = renderSphereEscape(rc, *table);
+                if (preset == scene::QualityPreset::Final && method == scene::MultipleScattering::Object)
+                    finalSeconds = r.multipleSeconds;
+                md << " | " << fmt("%+.1f%%", 100.0 * (r.escaped[1] / exact - 1.0));
+            }
+        md << " | " << fmt("%.1f", finalSeconds) << " |\n";
+        if (log) log("sphere a " + fmt("%g", c.albedo) + " tau " + fmt("%g", c.tau));
+    }
+    md << "\nThe hierarchy holds multiple scattering only up to its coarsest voxel (8 voxels at 3 levels) "
+          "while this sphere is 29 voxels in radius, and at a = 1 it does not conserve energy; the "
+          "object-space source holds every order (docs/rendering.md \"Multiple scattering\").\n";
     return md.str();
 }
 
@@ -416,6 +482,7 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
     }
 
     const std::string slabs = slabSection(quick, log);
+    const std::string spheres = quick ? std::string() : sphereSection(log);
     mo.seed = options.seed;
     mo.timingRuns = quick ? 1 : 3;
     mo.log = options.log;
@@ -513,6 +580,8 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
           "photons with 4σ "
           "tolerances.\n\n";
     md << slabs << "\n";
+
+    if (!spheres.empty()) md << "## Multiple scattering: the uniform sphere\n\n" << spheres << "\n";
 
     md << "## Scenes and method\n\n"
        << "Generated nebulae (paper 000 section 4.3, `volumes::generateNebula`, the bubble "
