@@ -146,9 +146,13 @@ struct Sky {
 
 // Stored enum: only add (STYLE.md). Draft, Preview and Final are the ray-caster's presets
 // (render/auto_quality.h); Reference is the Monte-Carlo path tracer (accuracy/path_tracer.h)
-// rendered to a noise target (SceneState::referenceNoisePercent; docs/accuracy.md "The reference as a
-// quality preset").
+// rendered to a noise target (SceneState::referenceNoisePercent; docs/rendering-shows.md "The
+// reference quality").
 enum class QualityPreset { Draft = 0, Preview = 1, Final = 2, Reference = 3 };
+// How light scattered more than once is rendered (quality.multiple_scattering; docs/rendering.md
+// "Multiple scattering"). Stored enum: only add (STYLE.md). Object: every order in object space
+// (render/multiple_scattering.h); Hierarchy: paper 000 section 4.2's image-space multires levels.
+enum class MultipleScattering { Object = 0, Hierarchy = 1 };
 
 // Stored enum: only add (STYLE.md). Exr is the scene-linear delivery; the others hold the
 // display-referred preview (docs/rendering-shows.md "Delivery formats").
@@ -198,6 +202,7 @@ struct SceneState {
     // quality: reference: the relative noise, in per cent, each view is rendered down to
     // (quality.noise).
     double referenceNoisePercent = 2.0;
+    MultipleScattering multipleScattering = MultipleScattering::Object;
     Output output;
     Guides guides;
 };
@@ -210,6 +215,7 @@ std::string_view toString(StarColorMode m);
 std::string_view toString(QualityPreset q);
 // The preset named as toString writes it; nothing for any other name.
 std::optional<QualityPreset> qualityPresetFromString(std::string_view name);
+std::string_view toString(MultipleScattering m);
 std::string_view toString(SkyCatalog c);
 std::string_view toString(ImageFormat f);       // exr, png, tiff, jpeg (show files, JSON)
 std::string_view extensionOf(ImageFormat f);    // exr, png, tif, jpg ({ext} of output.pattern)
