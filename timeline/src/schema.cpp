@@ -349,8 +349,8 @@ std::vector<ParamDecl> makeParameters() {
      {"draft", "preview", "final", "reference"},
      Binding{.choice = [](Scene& s, std::size_t, int c) { s.quality = QualityPreset(c); }}},
     {"quality", "noise", P::Number, false, closed(0.1, 50), "2", false, "%",
-     "quality: reference: each view's paths are doubled until the Monte-Carlo noise (the 90th "
-     "percentile of the standard error over the value, among the lit pixels) is at most this",
+     "quality: reference: each view takes passes of more paths until its Monte-Carlo noise (the "
+     "90th percentile of the standard error over the value, among the lit pixels) is at most this",
      {}, DD_NUM(s.referenceNoisePercent)},
     {"quality", "source", P::Enum, false, k_any, "lit", false, "",
      "the single-scattered source: lit (baked once per camera position, one fetch per sample) or "
