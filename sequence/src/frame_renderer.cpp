@@ -516,7 +516,11 @@ void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& re
         job->referenceTarget.relative = state.referenceNoisePercent / 100.0;
         job->reference = ReferenceResult{.target = job->referenceTarget.relative, .met = true};
     }
-    if (request.multiresLevels && !job->referencePhase) s.multiresLevels = *request.multiresLevels;
+    // An explicit multires choice (the preview's key) for the paper's hierarchy only: the path
+    // tracer and the object-space source take every order of scattering themselves, and levels
+    // on top would add that light a second time.
+    if (request.multiresLevels && !job->referencePhase && !job->scene->multipleScattering)
+        s.multiresLevels = *request.multiresLevels;
     s.stepVoxels *= double(1 << request.coarseLevel);
     s.drawStars = request.drawStars;
     s.exactSource = m.options.exactSource || state.exactSource;

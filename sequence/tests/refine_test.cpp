@@ -22,6 +22,14 @@ namespace {
 
 const char* k_orbit = "preview/tests/data/orbit.yaml";  // 24³ voxels, one star, dome 64, tilt 30
 
+// A frame of it with paper 000's hierarchy for light scattered more than once: the multires
+// levels under test are the hierarchy's (the object-space source takes none).
+scene::SceneState orbitFrame(std::int64_t frame) {
+    scene::SceneState s = timeline::Show::load(k_orbit).evaluateFrame(frame);
+    s.multipleScattering = scene::MultipleScattering::Hierarchy;
+    return s;
+}
+
 // Largest absolute difference over all channels; the images must have the same shape.
 double maxDifference(const image::Image& a, const image::Image& b) {
     EXPECT_EQ(a.width, b.width);
@@ -60,7 +68,7 @@ FrameRendererOptions draft(DomePath path = DomePath::CubeFaces) {
 }
 
 TEST(Refine, TiledDomeFramesAreTheBlockingRendersPixelForPixel) {
-    const scene::SceneState state = timeline::Show::load(k_orbit).evaluateFrame(7);
+    const scene::SceneState state = orbitFrame(7);
     FrameRenderer blocking(draft()), tiled(draft());
     // Without multires every pixel is independent; with 2 levels (a 4-pixel alignment and
     // margin) the levels' box and bilinear filters reach across tile edges.
@@ -89,7 +97,7 @@ TEST(Refine, TiledDomeFramesAreTheBlockingRendersPixelForPixel) {
 }
 
 TEST(Refine, TiledPerspectiveFramesAreTheBlockingRendersAndCanBeAbandoned) {
-    const scene::SceneState state = timeline::Show::load(k_orbit).evaluateFrame(7);
+    const scene::SceneState state = orbitFrame(7);
     FrameRenderer blocking(draft()), tiled(draft());
     FrameRequest request;
     request.view = FrameView::Perspective;
@@ -122,7 +130,7 @@ TEST(Refine, CoarseLevelsHalveTheImageAndDoubleTheStep) {
     // The preview's quality ladder (FrameRequest::coarseLevel): level k marches 2^k longer steps
     // over 1/2^k of the pixels per axis; a domemaster keeps its size (its faces shrink), never
     // below 16 texels a face.
-    const scene::SceneState state = timeline::Show::load(k_orbit).evaluateFrame(3);
+    const scene::SceneState state = orbitFrame(3);
     FrameRenderer r(draft());
     FrameRequest request;
     request.view = FrameView::Perspective;
@@ -147,7 +155,7 @@ TEST(Refine, AFrameReportsItsFacesAsTheyAreDone) {
     // Progress inside a frame (issue 20 item 4): render() calls onTile after each view's tile,
     // for a dome frame through cube faces the five a 180° dome samples (not the face behind),
     // in order, the last when all are done; with tiles, once per tile.
-    const scene::SceneState state = timeline::Show::load(k_orbit).evaluateFrame(3);
+    const scene::SceneState state = orbitFrame(3);
     FrameRenderer r(draft());
     std::vector<std::pair<int, int>> calls;
     FrameRequest request;
@@ -167,7 +175,7 @@ TEST(Refine, AFrameReportsItsFacesAsTheyAreDone) {
 TEST(Refine, DirectDomeFramesAreTheFisheyeRayCastWithTheRimAlphaAndTileExactly) {
     // DomePath::Direct: the domemaster ray-cast through fisheye::domemasterView, premultiplied
     // by the circle's coverage (fisheye::rimAlpha), black with alpha 0 outside; tiled as blocking.
-    scene::SceneState state = timeline::Show::load(k_orbit).evaluateFrame(7);
+    scene::SceneState state = orbitFrame(7);
     state.dome.size = 48;
     state.dome.tiltDeg = 20.0;
     FrameRenderer blocking(draft(DomePath::Direct)), tiled(draft(DomePath::Direct));
