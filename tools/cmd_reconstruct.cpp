@@ -37,6 +37,8 @@ struct ReconstructOptions {
     int iterations = 80;
     double albedo = 0.6, g = 0.6;
     double inclination = -1.0, orientation = -1000.0;
+    std::string inclinationFrom =
+        reconstruct::ReconstructionSettings{}.inclinationFromVisible ? "visible" : "first";
     std::string gasMask, visibleMask, backgroundMask;
     bool noBackground = false, gridCenter = false, symmetric = false;
     int volumeResolution = 128;
@@ -102,6 +104,9 @@ void runReconstruct(const ReconstructOptions& o) {
     s.dustTvWeight = o.dustTv;
     s.dustMassWeight = o.dustMass;
     s.dustToGasWeight = o.dustToGas;
+    if (o.inclinationFrom != "first" && o.inclinationFrom != "visible")
+        throw Error("--inclination-from: '" + o.inclinationFrom + "' must be first or visible");
+    s.inclinationFromVisible = o.inclinationFrom == "visible";
     if (o.dustTemperature > 0.0) {
         if (radio)
             throw Error("--dust-temperature: only the infrared pipeline has a dust image to correct");
@@ -139,6 +144,7 @@ struct BenchOptions {
     int repeat = 3;
     int levels = 4;
     bool search = true;
+    bool inclinationFromVisible = reconstruct::ReconstructionSettings{}.inclinationFromVisible;
 };
 
 // End to end on a synthetic 128x128 pair: read, align, reconstruct (with the angle search),
@@ -159,7 +165,10 @@ void runBench(const BenchOptions& o) {
     write(pair.visible, dir / "halpha.exr");
     std::printf(
         "synthetic nebula (reconstruct/synthetic.h) at i = 73, o = 20, %dx%d, %d levels%s\n",
-        o.size, o.size, o.levels, o.search ? ", angles searched" : ", angles given");
+        o.size, o.size, o.levels,
+        !o.search                    ? ", angles given"
+        : o.inclinationFromVisible ? ", angles searched, inclination from the visible image"
+                                   : ", angles searched");
     {
         // Side by side at the finest level (64x128 map), medians of 5: the precomputed ray plan
         // and τ*'s operator (once per stage), one render of the full model, one loss + adjoint
@@ -219,6 +228,7 @@ void runBench(const BenchOptions& o) {
             reconstruct::alignImages(a, b, {.size = o.size, .radioFrequencyGHz = 5.0});
         reconstruct::ReconstructionSettings s;
         s.levels = o.levels;
+        s.inclinationFromVisible = o.inclinationFromVisible;
         if (!o.search) {
             s.inclinationDeg = 73.0;
             s.orientationDeg = 20.0;
@@ -289,6 +299,10 @@ void addReconstructCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     cmd->add_option("--g", o->g, "Henyey-Greenstein g")->capture_default_str();
     cmd->add_option("--inclination", o->inclination,
                     "fix the inclination (deg) instead of searching");
+    cmd->add_option("--inclination-from", o->inclinationFrom,
+                    "the searched inclination from the first image's profile or the visible "
+                    "image's (docs/reconstruct.md \"Angles\")")
+        ->capture_default_str();
     cmd->add_option("--orientation", o->orientation,
                     "fix the orientation (deg) instead of searching");
     cmd->add_option("--gas-mask", o->gasMask, "mask for GAS_IMAGE (0: excluded)");
@@ -315,6 +329,8 @@ void addReconstructCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     bc->add_option("--repeat", b->repeat, "runs (median reported)")->capture_default_str();
     bc->add_option("--levels", b->levels, "coarse-to-fine levels")->capture_default_str();
     bc->add_flag("!--no-search", b->search, "give the angles instead of searching them");
+    bc->add_flag("--inclination-from-visible", b->inclinationFromVisible,
+                 "search the inclination with the visible image's profile");
     bc->callback([b] { runBench(*b); });
 }
 

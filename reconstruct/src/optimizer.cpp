@@ -40,6 +40,11 @@ constexpr double k_noiseFloor = 1e-4;
 // absolute (in χ² units, δ / k_solverScale) wherever χ² < 1 / k_solverScale.
 constexpr double k_solverScale = 1e-6;
 
+// A first-image trial whose χ² exceeds the profile's best by more than this has failed: the
+// scan stops after two running, and the visible profile skips them (below the truth the fit
+// fails fast, Rybicki 1987; measured, the test set at 64 px: Δχ² > 3000 15° below it).
+constexpr double k_failedChi2 = 1e4;
+
 struct Level {
     ObservedImage first, visible;
     ImageGeometry geometry;
@@ -632,9 +637,11 @@ void validateImages(const ObservedImage& first, const ObservedImage& visible) {
 // trial reaches (noise-free data count the model's own error as their noise); the angles within
 // Δχ² ≤ threshold + 2√2 s of the best, s the trials' own scatter of χ², each end interpolated
 // between the outermost trial inside and its neighbour outside. Fills the Δχ² of the
-// profile and of the orientation trials, and the noises used.
+// profile and of the orientation trials, and the noises used. useFirst: χ² of both images (the
+// first image's profile, whose trials fit it alone); else of the visible image alone (the
+// visible profile, whose first image's χ² follows its map's discretisation).
 void intervalFromProfile(Reconstruction& out, const Level& lv, int level,
-                         const ReconstructionSettings& s) {
+                         const ReconstructionSettings& s, bool useFirst) {
     const double pixels = double(lv.geometry.width) * double(lv.geometry.height);
     double wFirst = 0.0, wVisible = 0.0;
     for (double w : lv.first.weights) wFirst += w;
@@ -649,10 +656,11 @@ void intervalFromProfile(Reconstruction& out, const Level& lv, int level,
         std::max({out.backgroundNoiseFirst * out.backgroundNoiseFirst * down, minFirst, 1e-30});
     const double varVisible = std::max(
         {out.backgroundNoiseVisible * out.backgroundNoiseVisible * down, minVisible, 1e-30});
-    out.noiseFirst = std::sqrt(varFirst / down);
+    if (useFirst) out.noiseFirst = std::sqrt(varFirst / down);
     out.noiseVisible = std::sqrt(varVisible / down);
     const auto chi2 = [&](const AngleTrial& t) {
-        return 2.0 * pixels * (t.firstLoss / varFirst + t.visibleLoss / varVisible);
+        return 2.0 * pixels *
+               ((useFirst ? t.firstLoss / varFirst : 0.0) + t.visibleLoss / varVisible);
     };
     double bestChi2 = std::numeric_limits<double>::infinity();
     double inclination = 0.0;
@@ -1033,7 +1041,31 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
     std::optional<Map> firstMap;  // stage 1's map at the chosen angles, from the profile
     int firstMapLevel = coarsest;
     std::optional<Nebula> visibleStart;  // the chosen end's visible fit, at endLevel
+    std::optional<Trial> endTrial;       // that fit, as a trial
+    bool flipFirst = false;              // the chosen end is o + 180°: first maps flipped in z
     const bool search = s.refineAngles && !(s.inclinationDeg && s.orientationDeg);
+    // The orientation the first image's profile trials are made at (before the end is chosen).
+    double profileOrientation = orientation;
+    // The profile likelihood in the inclination at the profile level (the full resolution
+    // by default: coarser levels average the data 2x2 while the model samples pixel
+    // centres, and their maps cannot hold thin shells), the first image's map fitted to
+    // convergence at every trial. Its fit is a non-negative linear least-squares problem,
+    // convex, so a warm start changes the cost of a trial, not its result: each trial
+    // starts from the converged trial nearest in inclination.
+    std::vector<Trial> profile;
+    const auto profileTrial = [&](double inc) {
+        const Map* warm = nullptr;
+        double nearest = std::numeric_limits<double>::infinity();
+        for (const Trial& t : profile)
+            if (std::abs(t.inclination - inc) < nearest) {
+                nearest = std::abs(t.inclination - inc);
+                warm = &t.fit.firstMap;
+            }
+        profile.push_back(
+            warm ? firstTrial(inc, profileOrientation, profileLevel, profileLevel, warm)
+                 : firstTrial(inc, profileOrientation, coarsest, profileLevel, nullptr));
+        return profile.back().chi2;
+    };
     if (search) {
         // The inclination and the orientation's axis (mod 180°) from the first image alone: its
         // model is linear in its map (eq. 4 / 5) and its fits converge; the visible image's free
@@ -1080,25 +1112,7 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
             for (const Trial& t : ori) out.orientationProfile.push_back(angleTrialOf(t));
             phase("orientation");
         }
-        // The profile likelihood in the inclination at the profile level (the full resolution
-        // by default: coarser levels average the data 2x2 while the model samples pixel
-        // centres, and their maps cannot hold thin shells), the first image's map fitted to
-        // convergence at every trial. Its fit is a non-negative linear least-squares problem,
-        // convex, so a warm start changes the cost of a trial, not its result: each trial
-        // starts from the converged trial nearest in inclination.
-        std::vector<Trial> profile;
-        const auto profileTrial = [&](double inc) {
-            const Map* warm = nullptr;
-            double nearest = std::numeric_limits<double>::infinity();
-            for (const Trial& t : profile)
-                if (std::abs(t.inclination - inc) < nearest) {
-                    nearest = std::abs(t.inclination - inc);
-                    warm = &t.fit.firstMap;
-                }
-            profile.push_back(warm ? firstTrial(inc, orientation, profileLevel, profileLevel, warm)
-                                   : firstTrial(inc, orientation, coarsest, profileLevel, nullptr));
-            return profile.back().chi2;
-        };
+        profileOrientation = orientation;
         if (s.inclinationDeg) {
             profileTrial(inclination);
         } else {
@@ -1112,11 +1126,12 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
             for (double inc = 90.0; inc >= s.inclinationMin - 1e-9; inc -= s.inclinationScanStep) {
                 const double c = profileTrial(inc);
                 bestChi2 = std::min(bestChi2, c);
-                rising = c > bestChi2 + 1e4 ? rising + 1 : 0;
+                rising = c > bestChi2 + k_failedChi2 ? rising + 1 : 0;
                 if (rising >= 2) break;
             }
             // The two lowest local minima of the scan, each refined by a golden section within
-            // a scan step; the lower wins.
+            // a scan step; the lower wins (settings.inclinationFromVisible off: the estimate is
+            // the first image's; on, the visible profile below refines it instead).
             std::vector<Trial> scan = profile;
             std::sort(scan.begin(), scan.end(), [](const Trial& x, const Trial& y) {
                 return x.inclination < y.inclination;
@@ -1128,14 +1143,23 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
                     minima.push_back(&scan[k]);
             std::sort(minima.begin(), minima.end(),
                       [](const Trial* x, const Trial* y) { return x->chi2 < y->chi2; });
-            for (std::size_t m = 0; m < std::min<std::size_t>(2, minima.size()); ++m) {
+            const std::size_t refined = s.inclinationFromVisible ? 0 : 2;
+            for (std::size_t m = 0; m < std::min(refined, minima.size()); ++m) {
                 const double c = minima[m]->inclination;
                 golden(std::max(s.inclinationMin, c - s.inclinationScanStep),
                        std::min(90.0, c + s.inclinationScanStep), profileTrial);
             }
         }
         phase("inclination profile");
-        const Trial pb = best(profile);
+        Trial pb = best(profile);
+        if (s.inclinationFromVisible && !s.inclinationDeg && pb.inclination >= 90.0 - 1e-9) {
+            // The ends are chosen below 90°, where they differ (at 90° they are one nebula,
+            // mirrored): at the best scan trial below it.
+            std::vector<Trial> below;
+            for (const Trial& t : profile)
+                if (t.inclination < 90.0 - 1e-9) below.push_back(t);
+            if (!below.empty()) pb = best(below);
+        }
         inclination = pb.inclination;
         firstMap = pb.fit.firstMap;
         firstMapLevel = profileLevel;
@@ -1148,7 +1172,7 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
                   [](const AngleTrial& x, const AngleTrial& y) {
                       return x.orientationDeg < y.orientationDeg;
                   });
-        intervalFromProfile(out, levels[std::size_t(profileLevel)], profileLevel, s);
+        intervalFromProfile(out, levels[std::size_t(profileLevel)], profileLevel, s, true);
     }
     if (out.inclinationProfile.empty()) out.inclinationLowDeg = out.inclinationHighDeg = inclination;
 
@@ -1178,7 +1202,125 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
         orientation = c.orientation;
         if (chosenEnd == 1) *firstMap = flippedZ(*firstMap);
         visibleStart = c.fit.nebula;
+        flipFirst = chosenEnd == 1;
+        endTrial = c;
         phase("axis ends");
+    }
+
+    // The inclination from the visible image (settings.inclinationFromVisible, off by
+    // default; docs/reconstruct.md "Angles"). The first image's profile is flat above the
+    // lowest inclination it allows, to within its map's own discretisation (measured,
+    // noise-free, 64 px: the test set's hourglass at 45° fitted to an RMS of 0.0018-0.0023 of
+    // the peak at every inclination from 35° to 90° with one map cell per pixel, to 2e-6 or
+    // less from 45° to 90° with two; the bench's pair at 73° to 3.1-3.4e-5 from 73° to 84°),
+    // the deprojection's degeneracy (Rybicki 1987: an axisymmetric body seen at i is matched
+    // by others at larger inclinations, up to positivity), so its minimum there follows the
+    // discretisation, not the truth. The visible image is not symmetric between the near and
+    // far sides (forward scattering, the dust's absorption of what lies behind it): its χ²,
+    // with the first map fitted at each trial and the end prior on its free map, fitted from
+    // zero as the ends' fits are (warm starts from a neighbour's fit ended 100-140 higher in
+    // χ² after 40 iterations, with a scatter of 10-20 between trials 0.3° apart: measured,
+    // hourglass at 45°), at each scan inclination the first image allows (χ² within
+    // k_failedChi2 of its best); the estimate is the vertex of the parabola through the best
+    // trial and its two neighbours (a profile likelihood is quadratic about its minimum).
+    // Measured on the test set at 64 px, 1% noise: the hourglass at 45° found at 42.5° (the
+    // first image's profile: 68.5°), at 90° at 86.0° (85.8°), the barrel at 45° at 52.4°
+    // (49.2°): these end-level fits are not converged enough for the profile's curvature
+    // (Δχ² of 20-40 over 5°), and each case takes 40-70 s instead of 6 s.
+    if (search && s.inclinationFromVisible && !s.inclinationDeg && !profile.empty()) {
+        out.firstProfile = std::move(out.inclinationProfile);
+        out.inclinationProfile.clear();
+        const Level& lv = levels[std::size_t(endLevel)];
+        const double pixels = double(lv.geometry.width) * double(lv.geometry.height);
+        std::vector<Trial> visibleTrials;
+        if (endTrial) visibleTrials.push_back(*endTrial);
+        const auto firstMapAt = [&](double inc) {
+            const Trial* f = nullptr;
+            for (const Trial& t : profile)
+                if (std::abs(t.inclination - inc) < 1e-9) f = &t;
+            if (!f) {
+                profileTrial(inc);
+                f = &profile.back();
+            }
+            return flipFirst ? flippedZ(f->fit.firstMap) : f->fit.firstMap;
+        };
+        // Each trial's first map refitted with the final fit's TV prior (settings.firstTvWeight)
+        // before the visible stage: without it the map fits the first image's noise where the
+        // projection leaves it free (the missing cone, wide at 45°), and the visible profile
+        // follows that noise (measured: the barrel at 45°, 64 px, found at 52.4° with the
+        // scan's maps, at the truth with the prior's).
+        ReconstructionSettings tvSettings = trialSettings;
+        tvSettings.tvWeight = s.tvWeight + s.firstTvWeight;
+        SequentialFit tvFirst(levels, pipeline, tvSettings, out.evaluations);
+        const auto visibleTrial = [&](double inc) {
+            const Map raw = firstMapAt(inc);  // (a new first trial sets the angles)
+            setAngles(inc, orientation);
+            const Map m = tvFirst.first(profileLevel, profileLevel, &raw).firstMap;
+            Trial u;
+            u.inclination = inc;
+            u.orientation = wrapDegrees(orientation);
+            u.level = endLevel;
+            u.fit = endFit.visible(coarsest, endLevel, m, nullptr);
+            u.chi2 = 2.0 * pixels * u.fit.visibleLoss / (lv.noiseVisible * lv.noiseVisible);
+            if (s.progress)
+                s.progress({"visible i=" + std::to_string(inc).substr(0, 5), endLevel, levelCount,
+                            lv.geometry.width, lv.geometry.height, 0, u.chi2});
+            visibleTrials.push_back(std::move(u));
+        };
+        double firstBest = std::numeric_limits<double>::infinity();
+        for (const Trial& t : profile) firstBest = std::min(firstBest, t.chi2);
+        for (const Trial& t : std::vector<Trial>(profile))
+            if (t.chi2 <= firstBest + k_failedChi2 &&
+                !(endTrial && std::abs(t.inclination - endTrial->inclination) < 1e-9))
+                visibleTrial(t.inclination);
+        std::sort(visibleTrials.begin(), visibleTrials.end(),
+                  [](const Trial& x, const Trial& y) { return x.inclination < y.inclination; });
+        std::size_t b = 0;
+        for (std::size_t k = 1; k < visibleTrials.size(); ++k)
+            if (visibleTrials[k].chi2 < visibleTrials[b].chi2) b = k;
+        // The best trial and its neighbours continued with the final fit's budget
+        // (settings.maxIterations), each from its own fit: the parabola's three points
+        // converged alike.
+        if (s.profileRefineIterations > 0) {
+            ReconstructionSettings refineSettings = endSettings;
+            refineSettings.maxIterations = s.profileRefineIterations;
+            SequentialFit refineFit(levels, pipeline, refineSettings, out.evaluations);
+            const std::size_t lo = b > 0 ? b - 1 : b,
+                              hi = std::min(b + 1, visibleTrials.size() - 1);
+            for (std::size_t k = lo; k <= hi; ++k) {
+                Trial& t = visibleTrials[k];
+                setAngles(t.inclination, orientation);
+                t.fit = refineFit.visible(endLevel, endLevel, t.fit.firstMap, &t.fit.nebula);
+                t.chi2 = 2.0 * pixels * t.fit.visibleLoss / (lv.noiseVisible * lv.noiseVisible);
+            }
+            b = lo;
+            for (std::size_t k = lo + 1; k <= hi; ++k)
+                if (visibleTrials[k].chi2 < visibleTrials[b].chi2) b = k;
+        }
+        double vertex = visibleTrials[b].inclination;
+        if (b > 0 && b + 1 < visibleTrials.size()) {
+            // The parabola's vertex through three points (x_k, f_k), unequal spacing allowed.
+            const double x0 = visibleTrials[b - 1].inclination, x1 = vertex,
+                         x2 = visibleTrials[b + 1].inclination;
+            const double f0 = visibleTrials[b - 1].chi2, f1 = visibleTrials[b].chi2,
+                         f2 = visibleTrials[b + 1].chi2;
+            const double num =
+                (x1 - x0) * (x1 - x0) * (f1 - f2) - (x1 - x2) * (x1 - x2) * (f1 - f0);
+            const double den = (x1 - x0) * (f1 - f2) - (x1 - x2) * (f1 - f0);
+            if (den != 0.0) vertex = std::clamp(x1 - 0.5 * num / den, x0, x2);
+        }
+        for (const Trial& t : visibleTrials) out.inclinationProfile.push_back(angleTrialOf(t));
+        intervalFromProfile(out, lv, endLevel, s, false);
+        const Trial& vb = visibleTrials[b];
+        inclination = vertex;
+        // The interval is the trials' (interpolated); the vertex, between two of them, is kept
+        // inside it.
+        out.inclinationLowDeg = std::min(out.inclinationLowDeg, vertex);
+        out.inclinationHighDeg = std::max(out.inclinationHighDeg, vertex);
+        firstMap = std::abs(vertex - vb.inclination) < 1e-9 ? vb.fit.firstMap : firstMapAt(vertex);
+        firstMapLevel = std::abs(vertex - vb.inclination) < 1e-9 ? endLevel : profileLevel;
+        visibleStart = vb.fit.nebula;
+        phase("visible profile");
     }
     setAngles(inclination, wrapDegrees(orientation));
 

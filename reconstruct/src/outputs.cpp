@@ -126,7 +126,15 @@ std::string reportText(const Reconstruction& r) {
               << t.visibleLoss << " " << t.chi2 << " " << t.deltaChi2 << " "
               << (t.converged ? "yes" : "no") << "\n";
     };
-    table("inclination profile of the first image, at the profile level", r.inclinationProfile);
+    if (r.firstProfile.empty()) {
+        table("inclination profile of the first image, at the profile level", r.inclinationProfile);
+    } else {
+        table(
+            "inclination profile of the visible image (the first map fitted at each trial), at "
+            "the end level",
+            r.inclinationProfile);
+        table("inclination scan of the first image, at the profile level", r.firstProfile);
+    }
     table("orientation trials of the first image, at the search level", r.orientationProfile);
     return s.str();
 }

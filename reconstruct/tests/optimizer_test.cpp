@@ -1,12 +1,14 @@
 // Reconstructions of a known axisymmetric nebula (dustdome/reconstruct/synthetic.h) by both
 // pipelines of paper 001 and the joint optimization, with and without noise, at known
 // inclinations. Images are 32x32 (levels 8, 16, 32; angle trials at 16) to keep the suite short.
+#include "dustdome/reconstruct/outputs.h"
 #include "dustdome/reconstruct/synthetic.h"
 
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <iostream>
+#include <limits>
 #include <random>
 
 namespace dustdome::reconstruct {
@@ -195,6 +197,70 @@ INSTANTIATE_TEST_SUITE_P(Reconstruct, InclinationSearch,
                                          ? "Noise" + std::to_string(int(std::lround(100.0 * param.param.noise))) + "Percent"
                                          : std::string("NoiseFree"));
                          });
+
+// Why the first image's profile can be fooled (docs/reconstruct.md "Why the first image's
+// profile is fooled"): an axisymmetric body seen at i is matched by others at larger
+// inclinations up to positivity (Rybicki 1987), so the emission image bounds the inclination
+// from below only. The synthetic pair at 73° (noise-free), its first image fitted alone at fixed
+// angles without a prior: at 80° as well as at the truth, to within what 1% noise could tell
+// apart (Δχ² < 4, Wilks), while 15° below the truth the fit fails by far more.
+TEST(Reconstruct, FirstImageAloneBoundsTheInclinationFromBelowOnly) {
+    const auto p = syntheticPair(32, 73.0, 20.0, true);
+    const auto firstRms = [&](double inclination) {
+        ReconstructionSettings s = testSettings();
+        s.inclinationDeg = inclination;
+        s.orientationDeg = 20.0;
+        s.firstTvWeight = 0.0;
+        s.maxIterations = 400;
+        const Reconstruction r =
+            reconstruct(p.first, p.visible, p.centerX, p.centerY, Pipeline::Radio, s);
+        return r.first.rms;
+    };
+    const double atTruth = firstRms(73.0), above = firstRms(80.0), below = firstRms(58.0);
+    std::cout << "[ first image alone ] rms at 58, 73, 80 deg: " << below << ", " << atTruth << ", "
+              << above << "\n";
+    // Δχ² at 1% noise between two fits of N pixels: N (rms_a² - rms_b²) / σ².
+    const double pixels = 32.0 * 32.0, sigma2 = 1e-4;
+    EXPECT_LT(pixels * std::abs(above * above - atTruth * atTruth) / sigma2, 4.0);
+    EXPECT_GT(pixels * (below * below - atTruth * atTruth) / sigma2, 4.0);
+}
+
+// --inclination-from visible (docs/reconstruct.md "Angles" item 6): the visible image's profile,
+// the first image's scan kept beside it, both in the report; the interval relations of the
+// first image's profile hold for it (its Δχ² is the visible image's alone).
+TEST(Reconstruct, InclinationFromTheVisibleImage) {
+    const auto p = syntheticPair(32, 73.0, 20.0, true, 0.01, 3);
+    ReconstructionSettings s = testSettings();
+    s.inclinationFromVisible = true;
+    const Reconstruction r = run("radio search, visible profile", p, Pipeline::Radio, s);
+    ASSERT_FALSE(r.firstProfile.empty());
+    ASSERT_GE(r.inclinationProfile.size(), 3u);
+    EXPECT_GE(r.chi2Threshold, 4.0);
+    EXPECT_LE(r.inclinationLowDeg, r.geometry.inclinationDeg);
+    EXPECT_GE(r.inclinationHighDeg, r.geometry.inclinationDeg);
+    double best = std::numeric_limits<double>::infinity();
+    for (const AngleTrial& t : r.inclinationProfile) {
+        EXPECT_GE(t.deltaChi2, 0.0);
+        best = std::min(best, t.deltaChi2);
+        const bool inside =
+            t.inclinationDeg >= r.inclinationLowDeg && t.inclinationDeg <= r.inclinationHighDeg;
+        if (!inside) {
+            EXPECT_GT(t.deltaChi2, r.chi2Threshold) << t.inclinationDeg;
+        }
+    }
+    EXPECT_EQ(best, 0.0);
+    // Every visible trial is at an inclination the first image allows (its Δχ² within 1e4).
+    for (const AngleTrial& t : r.inclinationProfile) {
+        bool allowed = false;
+        for (const AngleTrial& f : r.firstProfile)
+            allowed = allowed ||
+                      (std::abs(f.inclinationDeg - t.inclinationDeg) < 1e-9 && f.deltaChi2 <= 1e4);
+        EXPECT_TRUE(allowed || t.inclinationDeg == r.chosenEnd->inclinationDeg) << t.inclinationDeg;
+    }
+    const std::string report = reportText(r);
+    EXPECT_NE(report.find("inclination profile of the visible image"), std::string::npos);
+    EXPECT_NE(report.find("inclination scan of the first image"), std::string::npos);
+}
 
 TEST(Reconstruct, InfraredPipelineWithNoiseSearchesTheInclination) {
     const double noise = 0.01;

@@ -17,6 +17,7 @@
 #include <iostream>
 #include <numbers>
 #include <random>
+#include <string>
 
 namespace dustdome::reconstruct {
 namespace {
@@ -28,6 +29,14 @@ constexpr double k_arcsecPerPixel = 0.1;  // the working grid's scale (any: the 
 int testSetSize() {
     const char* s = std::getenv("DUSTDOME_TEST_SET_SIZE");
     return s ? std::max(16, std::atoi(s)) : 64;
+}
+
+// DUSTDOME_TEST_SET_INCLINATION_FROM=visible measures --inclination-from visible on the test set
+// (docs/reconstruct.md records it; not in CI: 40-70 s a case at 64 px). Its shortfalls are not
+// listed: every target is asserted and the misses are the table's.
+bool inclinationFromVisible() {
+    const char* s = std::getenv("DUSTDOME_TEST_SET_INCLINATION_FROM");
+    return s && std::string(s) == "visible";
 }
 
 // One shape's sky images: each normalized to its peak, 1% noise added, with a TAN WCS whose
@@ -164,7 +173,8 @@ class TestSet : public ::testing::TestWithParam<TestSetCase> {};
 // and every case the bounds that hold for all.
 enum Target { Inclination = 1, Interval = 2, End = 4, Gas = 8 };
 int shortfalls(const TestSetCase& c) {
-    if (testSetSize() != 64) return 0;  // other sizes: the table is printed, every target asserted
+    // Other sizes and the visible profile: the table is printed, every target asserted.
+    if (testSetSize() != 64 || inclinationFromVisible()) return 0;
     const std::string name = testset::shapes()[std::size_t(c.shape)].name;
     // A thin smooth shell: its first image's profile has a dip about 2° wide near 68-73° that
     // does not follow the truth (measured: 68.5° and 72.6° for 45°, gas L2 0.76-0.78; 85.8° and
@@ -199,6 +209,7 @@ TEST_P(TestSet, RadioPipelineFindsTheAnglesAndTheGas) {
     s.levels = 4;
     s.backgroundNoiseFirst = pair.firstBackground.sigma;
     s.backgroundNoiseVisible = pair.visibleBackground.sigma;
+    s.inclinationFromVisible = inclinationFromVisible();
     const Reconstruction r =
         reconstruct(pair.first, pair.visible, pair.centerX, pair.centerY, Pipeline::Radio, s);
 

@@ -101,6 +101,12 @@ struct ReconstructionSettings {
     // Search both ends of the axis (orientation + 180°, equivalently i ↔ 180° − i): they give
     // the same first image but not the same visible one.
     bool bothAxisEnds = true;
+    // The inclination from the visible image's profile (docs/reconstruct.md "Angles"): the
+    // visible stage fitted at the end level at each inclination the first image allows, with
+    // the first map fitted there; off: the first image's profile minimum (its golden sections).
+    bool inclinationFromVisible = false;
+    // Its best trial and neighbours are continued for this many iterations (0: not).
+    int profileRefineIterations = 80;
     double inclinationScanStep = 5.0;  // the scan over [inclinationMin, 90]
     double inclinationMin = 10.0;
     double angleTolerance = 1.0;  // golden-section stopping width (degrees)
@@ -158,7 +164,10 @@ struct Reconstruction {
     // inclinationProfile: the profile likelihood in the inclination at the profile level, the
     // scan and the golden section, the map fitted to convergence at every trial (sorted by
     // angle; Δχ² to the best, with the noise below).
-    std::vector<AngleTrial> orientationProfile, inclinationProfile;
+    // With settings.inclinationFromVisible the inclination profile is the visible image's
+    // (chi2 and deltaChi2 of the visible image alone, at the end level, the first map fitted at
+    // each trial), and firstProfile holds the first image's scan (its Δχ² to its best).
+    std::vector<AngleTrial> orientationProfile, inclinationProfile, firstProfile;
     // The two ends of the axis (orientation and orientation + 180°) at the chosen inclination:
     // the visible image's fit of each at the end level (visibleLoss, chi2 of the visible image
     // alone), the other end's deltaChi2 against the chosen one (the evidence for the end).
