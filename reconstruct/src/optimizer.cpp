@@ -1223,10 +1223,9 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
     // hourglass at 45°), at each scan inclination the first image allows (χ² within
     // k_failedChi2 of its best); the estimate is the vertex of the parabola through the best
     // trial and its two neighbours (a profile likelihood is quadratic about its minimum).
-    // Measured on the test set at 64 px, 1% noise: the hourglass at 45° found at 42.5° (the
-    // first image's profile: 68.5°), at 90° at 86.0° (85.8°), the barrel at 45° at 52.4°
-    // (49.2°): these end-level fits are not converged enough for the profile's curvature
-    // (Δχ² of 20-40 over 5°), and each case takes 40-70 s instead of 6 s.
+    // Measured on 11 cases of the test set at 64 px (docs/reconstruct.md): better than the
+    // first image's profile on the hourglass and the barrel at 45°, worse on both at 73° and on
+    // the ring at 45°, at several times the cost, so off by default.
     if (search && s.inclinationFromVisible && !s.inclinationDeg && !profile.empty()) {
         out.firstProfile = std::move(out.inclinationProfile);
         out.inclinationProfile.clear();
@@ -1248,7 +1247,7 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
         // before the visible stage: without it the map fits the first image's noise where the
         // projection leaves it free (the missing cone, wide at 45°), and the visible profile
         // follows that noise (measured: the barrel at 45°, 64 px, found at 52.4° with the
-        // scan's maps, at the truth with the prior's).
+        // scan's maps, at 47.4° with an interval of 44.9-47.4° with the prior's).
         ReconstructionSettings tvSettings = trialSettings;
         tvSettings.tvWeight = s.tvWeight + s.firstTvWeight;
         SequentialFit tvFirst(levels, pipeline, tvSettings, out.evaluations);

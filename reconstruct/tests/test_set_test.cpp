@@ -7,6 +7,7 @@
 #include "independent_model.h"
 
 #include "dustdome/reconstruct/inputs.h"
+#include "dustdome/reconstruct/synthetic.h"
 
 #include <glm/geometric.hpp>
 #include <gtest/gtest.h>
@@ -176,11 +177,13 @@ int shortfalls(const TestSetCase& c) {
     // Other sizes and the visible profile: the table is printed, every target asserted.
     if (testSetSize() != 64 || inclinationFromVisible()) return 0;
     const std::string name = testset::shapes()[std::size_t(c.shape)].name;
-    // A thin smooth shell: its first image's profile has a dip about 2° wide near 68-73° that
-    // does not follow the truth (measured: 68.5° and 72.6° for 45°, gas L2 0.76-0.78; 85.8° and
-    // 72.9° for 90°; Δχ² 40-170 below the truth's; with maps of 2 cells per pixel the minimum
-    // moves to 90° for every truth instead), and at 73° the dip is found 2.8° off, its interval
-    // (73.5-77.3°) 0.5° short of the truth.
+    // A thin smooth shell: its first image's profile is flat above its lower bound (32.5-35°
+    // for the truth 45°) to within the one-cell-per-pixel map's error of the shell, and that
+    // error dips (about 2° wide) near 68-73° whatever the truth (docs/reconstruct.md "Why the
+    // first image's profile is fooled"), so the dip, not the truth, is found (measured: 68.5°
+    // and 72.6° for 45°, gas L2 0.76-0.78; 85.8° and 72.9° for 90°; Δχ² 40-170 below the truth's;
+    // with maps of 2 cells per pixel the minimum moves to 90° for every truth instead), and at 73°
+    // the dip is found 2.8° off, its interval (73.5-77.3°) 0.5° short of the truth.
     if (name == "hourglass" && c.inclination == 45.0) return Inclination | Interval | Gas;
     if (name == "hourglass" && c.inclination == 73.0 && c.orientation == 30.0) return Interval;
     if (name == "hourglass" && c.inclination == 90.0 && c.orientation == 30.0) return Inclination;
@@ -347,6 +350,51 @@ TEST(TestSetPriors, DISABLED_VisibleStageAtTheTrueAngles) {
                       << t.rms << " | " << mapError(r.nebula.dust, shape.dust, false) << " | "
                       << emissionRatio << " | "
                       << r.nebula.scalars.starLuminosity / t.starLuminosity << " |\n";
+        }
+}
+
+// A measurement, not run by default (docs/reconstruct.md "Why the first image's profile is
+// fooled" was made with it): the first image fitted alone (no prior, 1500 iterations per level)
+// at fixed angles over a range of inclinations, noise-free, for the bench's pair at 73° (made
+// at the test set's size) and the hourglass at 45°, with one and two map cells per pixel.
+// Prints the fitted RMS per inclination.
+TEST(TestSetProfile, DISABLED_FirstImageAloneAtEachInclination) {
+    const int n = testSetSize();
+    const testset::Shape hourglass = testset::shapes()[0];
+    const testset::Images im = testset::observe(hourglass, {45.0, 30.0}, n);
+    const auto normalizedImage = [&](std::vector<double> v) {
+        double peak = 0.0;
+        for (double x : v) peak = std::max(peak, x);
+        for (double& x : v) x /= peak;
+        return ObservedImage{n, n, std::move(v), {}};
+    };
+    const auto bench = synthetic::syntheticPair(n, 73.0, 20.0, true);
+    struct Case {
+        const char* name;
+        ObservedImage first;
+        double orientation;
+        int cellsPerPixel;
+    };
+    const std::vector<Case> cases = {
+        {"bench pair, 73 deg", bench.first, 20.0, 1},
+        {"hourglass, 45 deg", normalizedImage(im.radio), 30.0, 1},
+        {"hourglass, 45 deg, 2 cells per pixel", normalizedImage(im.radio), 30.0, 2},
+    };
+    for (const Case& c : cases)
+        for (double inclination = 30.0; inclination <= 90.0; inclination += 5.0) {
+            ReconstructionSettings s;
+            s.levels = 4;
+            s.inclinationDeg = inclination;
+            s.orientationDeg = c.orientation;
+            s.firstTvWeight = 0.0;
+            s.maxIterations = 1500;
+            s.mapCellsPerPixel = c.cellsPerPixel;
+            // A dark visible image: its stage stops at once (the first map is what is measured).
+            const ObservedImage dark{n, n, std::vector<double>(std::size_t(n) * n, 0.0), {}};
+            const Reconstruction r =
+                reconstruct(c.first, dark, n / 2.0, n / 2.0, Pipeline::Radio, s);
+            std::cout << "[ first image alone ] " << c.name << ": i " << inclination << " rms "
+                      << r.first.rms << "\n";
         }
 }
 
