@@ -1223,7 +1223,7 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
     // hourglass at 45°), at each scan inclination the first image allows (χ² within
     // k_failedChi2 of its best); the estimate is the vertex of the parabola through the best
     // trial and its two neighbours (a profile likelihood is quadratic about its minimum).
-    // Measured on 11 cases of the test set at 64 px (docs/reconstruct.md): better than the
+    // Measured on the 18 cases of the test set at 64 px (docs/reconstruct.md): better than the
     // first image's profile on the hourglass and the barrel at 45°, worse on both at 73° and on
     // the ring at 45°, at several times the cost, so off by default.
     if (search && s.inclinationFromVisible && !s.inclinationDeg && !profile.empty()) {
@@ -1319,6 +1319,26 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
         firstMap = std::abs(vertex - vb.inclination) < 1e-9 ? vb.fit.firstMap : firstMapAt(vertex);
         firstMapLevel = std::abs(vertex - vb.inclination) < 1e-9 ? endLevel : profileLevel;
         visibleStart = vb.fit.nebula;
+        if (endTrial && vertex < 90.0 - 1e-9) {
+            // The ends compared again at the estimate: compared at a scan trial 2-3° from the
+            // truth they can swap (measured: the ring and lobes at 73°, o 130°, 64 px: the
+            // other end preferred by Δχ² 304 at the scan's best).
+            const Map atVertex = flipFirst ? flippedZ(firstMapAt(vertex)) : firstMapAt(vertex);
+            Trial t;
+            t.inclination = vertex;
+            t.orientation = wrapDegrees(profileOrientation);
+            t.level = profileLevel;
+            t.fit.firstMap = atVertex;
+            const std::vector<Trial> ends = endTrials(t, endLevel);
+            const std::size_t e = ends[1].chi2 < ends[0].chi2 ? 1 : 0;
+            out.chosenEnd = angleTrialOf(ends[e]);
+            out.otherEnd = angleTrialOf(ends[1 - e]);
+            out.otherEnd->deltaChi2 = ends[1 - e].chi2 - ends[e].chi2;
+            orientation = ends[e].orientation;
+            firstMap = e == 1 ? flippedZ(atVertex) : atVertex;
+            firstMapLevel = profileLevel;
+            visibleStart = ends[e].fit.nebula;
+        }
         phase("visible profile");
     }
     setAngles(inclination, wrapDegrees(orientation));
