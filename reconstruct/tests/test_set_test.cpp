@@ -7,6 +7,7 @@
 #include "independent_model.h"
 
 #include "dustdome/reconstruct/inputs.h"
+#include "dustdome/reconstruct/synthetic.h"
 
 #include <glm/geometric.hpp>
 #include <gtest/gtest.h>
@@ -17,6 +18,7 @@
 #include <iostream>
 #include <numbers>
 #include <random>
+#include <string>
 
 namespace dustdome::reconstruct {
 namespace {
@@ -28,6 +30,14 @@ constexpr double k_arcsecPerPixel = 0.1;  // the working grid's scale (any: the 
 int testSetSize() {
     const char* s = std::getenv("DUSTDOME_TEST_SET_SIZE");
     return s ? std::max(16, std::atoi(s)) : 64;
+}
+
+// DUSTDOME_TEST_SET_INCLINATION_FROM=visible measures --inclination-from visible on the test set
+// (docs/reconstruct.md records it; not in CI: 40-70 s a case at 64 px). Its shortfalls are not
+// listed: every target is asserted and the misses are the table's.
+bool inclinationFromVisible() {
+    const char* s = std::getenv("DUSTDOME_TEST_SET_INCLINATION_FROM");
+    return s && std::string(s) == "visible";
 }
 
 // One shape's sky images: each normalized to its peak, 1% noise added, with a TAN WCS whose
@@ -164,13 +174,16 @@ class TestSet : public ::testing::TestWithParam<TestSetCase> {};
 // and every case the bounds that hold for all.
 enum Target { Inclination = 1, Interval = 2, End = 4, Gas = 8 };
 int shortfalls(const TestSetCase& c) {
-    if (testSetSize() != 64) return 0;  // other sizes: the table is printed, every target asserted
+    // Other sizes and the visible profile: the table is printed, every target asserted.
+    if (testSetSize() != 64 || inclinationFromVisible()) return 0;
     const std::string name = testset::shapes()[std::size_t(c.shape)].name;
-    // A thin smooth shell: its first image's profile has a dip about 2° wide near 68-73° that
-    // does not follow the truth (measured: 68.5° and 72.6° for 45°, gas L2 0.76-0.78; 85.8° and
-    // 72.9° for 90°; Δχ² 40-170 below the truth's; with maps of 2 cells per pixel the minimum
-    // moves to 90° for every truth instead), and at 73° the dip is found 2.8° off, its interval
-    // (73.5-77.3°) 0.5° short of the truth.
+    // A thin smooth shell: its first image's profile is flat above its lower bound (32.5-35°
+    // for the truth 45°) to within the one-cell-per-pixel map's error of the shell, and that
+    // error dips (about 2° wide) near 68-73° whatever the truth (docs/reconstruct.md "Why the
+    // first image's profile is fooled"), so the dip, not the truth, is found (measured: 68.5°
+    // and 72.6° for 45°, gas L2 0.76-0.78; 85.8° and 72.9° for 90°; Δχ² 40-170 below the truth's;
+    // with maps of 2 cells per pixel the minimum moves to 90° for every truth instead), and at 73°
+    // the dip is found 2.8° off, its interval (73.5-77.3°) 0.5° short of the truth.
     if (name == "hourglass" && c.inclination == 45.0) return Inclination | Interval | Gas;
     if (name == "hourglass" && c.inclination == 73.0 && c.orientation == 30.0) return Interval;
     if (name == "hourglass" && c.inclination == 90.0 && c.orientation == 30.0) return Inclination;
@@ -199,6 +212,7 @@ TEST_P(TestSet, RadioPipelineFindsTheAnglesAndTheGas) {
     s.levels = 4;
     s.backgroundNoiseFirst = pair.firstBackground.sigma;
     s.backgroundNoiseVisible = pair.visibleBackground.sigma;
+    s.inclinationFromVisible = inclinationFromVisible();
     const Reconstruction r =
         reconstruct(pair.first, pair.visible, pair.centerX, pair.centerY, Pipeline::Radio, s);
 
@@ -336,6 +350,51 @@ TEST(TestSetPriors, DISABLED_VisibleStageAtTheTrueAngles) {
                       << t.rms << " | " << mapError(r.nebula.dust, shape.dust, false) << " | "
                       << emissionRatio << " | "
                       << r.nebula.scalars.starLuminosity / t.starLuminosity << " |\n";
+        }
+}
+
+// A measurement, not run by default (docs/reconstruct.md "Why the first image's profile is
+// fooled" was made with it): the first image fitted alone (no prior, 1500 iterations per level)
+// at fixed angles over a range of inclinations, noise-free, for the bench's pair at 73° (made
+// at the test set's size) and the hourglass at 45°, with one and two map cells per pixel.
+// Prints the fitted RMS per inclination.
+TEST(TestSetProfile, DISABLED_FirstImageAloneAtEachInclination) {
+    const int n = testSetSize();
+    const testset::Shape hourglass = testset::shapes()[0];
+    const testset::Images im = testset::observe(hourglass, {45.0, 30.0}, n);
+    const auto normalizedImage = [&](std::vector<double> v) {
+        double peak = 0.0;
+        for (double x : v) peak = std::max(peak, x);
+        for (double& x : v) x /= peak;
+        return ObservedImage{n, n, std::move(v), {}};
+    };
+    const auto bench = synthetic::syntheticPair(n, 73.0, 20.0, true);
+    struct Case {
+        const char* name;
+        ObservedImage first;
+        double orientation;
+        int cellsPerPixel;
+    };
+    const std::vector<Case> cases = {
+        {"bench pair, 73 deg", bench.first, 20.0, 1},
+        {"hourglass, 45 deg", normalizedImage(im.radio), 30.0, 1},
+        {"hourglass, 45 deg, 2 cells per pixel", normalizedImage(im.radio), 30.0, 2},
+    };
+    for (const Case& c : cases)
+        for (double inclination = 30.0; inclination <= 90.0; inclination += 5.0) {
+            ReconstructionSettings s;
+            s.levels = 4;
+            s.inclinationDeg = inclination;
+            s.orientationDeg = c.orientation;
+            s.firstTvWeight = 0.0;
+            s.maxIterations = 1500;
+            s.mapCellsPerPixel = c.cellsPerPixel;
+            // A dark visible image: its stage stops at once (the first map is what is measured).
+            const ObservedImage dark{n, n, std::vector<double>(std::size_t(n) * n, 0.0), {}};
+            const Reconstruction r =
+                reconstruct(c.first, dark, n / 2.0, n / 2.0, Pipeline::Radio, s);
+            std::cout << "[ first image alone ] " << c.name << ": i " << inclination << " rms "
+                      << r.first.rms << "\n";
         }
 }
 
