@@ -57,6 +57,11 @@ sky:                 # the real sky behind the nebula (docs/sky.md)
                      # at 1K: the outside shows' +6, and 2 more so that stars show through the walls' gaps
 quality:
   preset: draft
+  # Single scattering with the table's in-voxel multiple scattering, as the draft preset was
+  # before the object-space source (docs/rendering.md "Multiple scattering"): that source's three
+  # extra fetches per sample double the draft march on llvmpipe (1.5 -> 3.1 s of ray casting a
+  # frame) and would take the demo from 50 s to 80 s, over its 60 s (docs/performance.md).
+  multiple_scattering: hierarchy
 output:
   directory: ../renders/default
   formats: [exr, png]

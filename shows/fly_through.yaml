@@ -46,5 +46,10 @@ sky:                 # the real sky behind the nebula (docs/sky.md)
   magnitude_limit: 6.5
   exposure: 6        # stops over the sky's reference (a V = 0 core at white on a 4K dome):
                      # at 2K: the outside shows' +4, and 2 more so that stars show through the walls' gaps
-quality: {preset: preview}
+quality:
+  preset: preview
+  # Paper 000's hierarchy (docs/rendering.md "Multiple scattering"): with the object-space source
+  # the light scattered many times fills the walls' dark lanes, and the nebula's brightness spread
+  # fell from 1.52 to 1.32 decades, under docs/look.md's 1.5 (1.50 with denser, rougher walls).
+  multiple_scattering: hierarchy
 output: {directory: ../renders/fly_through}

@@ -95,8 +95,8 @@ std::string sphereSection(const std::function<void(const std::string&)>& log) {
        << "a star at its centre, a = g = 0.6 (and a = 1), seen whole from 40 pc in " << image << "² pixels "
        << "(`render::renderCpu`); escaping fraction 4πD²F/L in the V band against the sphere's own exact "
           "Monte-Carlo (`accuracy::simulateSphere`, 2^21 photons; it reproduces the published DIRTY values "
-          "within 1.1%, accuracy_tests UniformSphere.*). *object*: `quality.multiple_scattering: object` "
-          "(the default); *hierarchy*: paper 000 section 4.2 with the automatic levels. "
+          "within 1.1%, accuracy_tests UniformSphere.*). *object*: `quality.multiple_scattering: object`; "
+          "*hierarchy* (the default): paper 000 section 4.2 with the automatic levels. "
           "`dustdome bench sphere` gives the same on the GPU at any size.\n\n"
        << "| a | τ | exact | draft object | draft hierarchy | preview object | preview hierarchy | final object "
           "| final hierarchy | final solve s |\n|---|---|---|---|---|---|---|---|---|---|\n";

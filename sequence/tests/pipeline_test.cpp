@@ -121,11 +121,15 @@ TEST_F(Pipeline, OnlyRaysAreRecomputedWhenPerFrameParametersChange) {
     FrameRenderer r(rendererOptions(16));
     scene::SceneState state;
     s.evaluateFrame(0, state);
+    // The object-space source by name (the default is the hierarchy): its solves are counted.
+    const auto objectSpace = [](scene::SceneState& st) { st.multipleScattering = scene::MultipleScattering::Object; };
+    objectSpace(state);
     r.render(state);
     const render::PrepareStats prep = r.prepareStats();
     const std::optional<render::GpuRenderStats> gpu = r.gpuStats();
     for (std::int64_t f = 1; f <= 3; ++f) {
         s.evaluateFrame(f, state);
+        objectSpace(state);
         r.render(state);
     }
     EXPECT_EQ(r.prepareStats().dustBuilds, prep.dustBuilds);

@@ -357,7 +357,7 @@ std::vector<ParamDecl> makeParameters() {
      "exact (evaluated per sample, the reference; docs/rendering.md The lit volume)",
      {"lit", "exact"},
      Binding{.choice = [](Scene& s, std::size_t, int c) { s.exactSource = c == 1; }}},
-    {"quality", "multiple_scattering", P::Enum, false, k_any, "object", false, "",
+    {"quality", "multiple_scattering", P::Enum, false, k_any, "hierarchy", false, "",
      "light scattered more than once: object (every order, photons from the stars through the "
      "dust, conserving energy) or hierarchy (paper 000 section 4.2's image-space levels; "
      "docs/rendering.md Multiple scattering)",

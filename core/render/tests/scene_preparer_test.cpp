@@ -130,6 +130,7 @@ TEST(ScenePreparer, MultipleScatteringIsSolvedWhenTheLightChangesNeverForTheCame
     // never on the camera; quality.multiple_scattering: hierarchy leaves it out.
     Fixture f;
     scene::SceneState s = baseState();
+    s.multipleScattering = scene::MultipleScattering::Object;
     const RenderScene& first = f.preparer.prepare(s);
     ASSERT_NE(first.multipleScattering, nullptr);
     const MultipleScattering* ms = first.multipleScattering;

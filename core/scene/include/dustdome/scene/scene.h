@@ -202,7 +202,7 @@ struct SceneState {
     // quality: reference: the relative noise, in per cent, each view is rendered down to
     // (quality.noise).
     double referenceNoisePercent = 2.0;
-    MultipleScattering multipleScattering = MultipleScattering::Object;
+    MultipleScattering multipleScattering = MultipleScattering::Hierarchy;
     Output output;
     Guides guides;
 };
