@@ -3,6 +3,7 @@
 // every dome size, at every sub-pixel position, and wherever the star is on the dome; near the
 // rim, only the part of the footprint inside the circle is shown.
 #include "dustdome/fisheye/domemaster.h"
+#include "dustdome/fisheye/guides.h"
 #include "dustdome/fisheye/domemaster_rays.h"
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/star_image.h"
@@ -25,11 +26,8 @@ constexpr double k_pi = std::numbers::pi;
 constexpr double k_degree = k_pi / 180.0;
 
 // The dome-space direction at elevation e above the horizon and azimuth a from the front toward
-// the right.
-glm::dvec3 domeDirection(double elevationDeg, double azimuthDeg) {
-    const double e = elevationDeg * k_degree, a = azimuthDeg * k_degree;
-    return {std::cos(e) * std::sin(a), std::sin(e), -std::cos(e) * std::cos(a)};
-}
+// the right (fisheye/guides.h).
+glm::dvec3 domeDirection(double elevationDeg, double azimuthDeg) { return fisheye::domeDirectionAt(elevationDeg, azimuthDeg); }
 
 struct DomeStar {
     double flux = 0.0;  // Σ L_V Ω over the frame

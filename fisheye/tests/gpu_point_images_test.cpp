@@ -7,6 +7,7 @@
 // the CPU), a hardware GPU's sin/cos/exp (llvmpipe's are within a few float ulps; a GPU's
 // approximate transcendentals may be less exact: the bound below assumes δθ ≤ 5e-7 rad).
 #include "dustdome/fisheye/domemaster.h"
+#include "dustdome/fisheye/guides.h"
 #include "dustdome/fisheye/domemaster_rays.h"
 #include "dustdome/gl/context.h"
 #include "dustdome/render/gpu_point_images.h"
@@ -31,11 +32,8 @@ constexpr double k_pi = std::numbers::pi;
 constexpr double k_degree = k_pi / 180.0;
 
 // The dome-space direction at elevation e above the horizon and azimuth a from the front toward
-// the right.
-glm::dvec3 domeDirection(double elevationDeg, double azimuthDeg) {
-    const double e = elevationDeg * k_degree, a = azimuthDeg * k_degree;
-    return {std::cos(e) * std::sin(a), std::sin(e), -std::cos(e) * std::cos(a)};
-}
+// the right (fisheye/guides.h).
+glm::dvec3 domeDirection(double elevationDeg, double azimuthDeg) { return fisheye::domeDirectionAt(elevationDeg, azimuthDeg); }
 
 class GpuPointImagesTest : public ::testing::Test {
 protected:

@@ -43,6 +43,21 @@ protected:
 };
 }  // namespace
 
+namespace {
+// A red-tinted Gaussian glow of emission at the box's centre, 16³ (the emission tests' source).
+volumes::EmissionGrid centralEmission() {
+    volumes::EmissionGrid emission({16, 16, 16}, k_box, volumes::MemoryBudget::system(), "emission");
+    for (int k = 0; k < 16; ++k)
+        for (int j = 0; j < 16; ++j)
+            for (int i = 0; i < 16; ++i) {
+                const glm::dvec3 p = emission.voxelCenter(i, j, k);
+                const float e = float(0.05 * std::exp(-glm::dot(p, p) / 0.1));
+                emission.at(i, j, k) = glm::vec3(e * 2, e, e * 0.5f);
+            }
+    return emission;
+}
+}  // namespace
+
 TEST_F(GpuRendererTest, AgreesWithTheCpuReferenceOutsideAndInside) {
     auto t = makeScene(k_box, {32, 32, 32}, clumpy, {{{0.05, 0.0, 0.02}, {1.0, 0.9, 0.7}}}, 0.6, 0.6);
     MarchSettings s;
@@ -97,14 +112,7 @@ TEST_F(GpuRendererTest, ManyStarsEmissionAndMultires) {
         stars.push_back({{0.6 * std::cos(i * 0.7), 0.3 * std::sin(i * 1.3), 0.6 * std::sin(i * 0.7)},
                          {0.2 + 0.05 * i, 0.3, 0.5 - 0.03 * i}});
     auto t = makeScene(k_box, {32, 32, 32}, clumpy, stars, 0.6, 0.6, 3);
-    volumes::EmissionGrid emission({16, 16, 16}, k_box, volumes::MemoryBudget::system(), "emission");
-    for (int k = 0; k < 16; ++k)
-        for (int j = 0; j < 16; ++j)
-            for (int i = 0; i < 16; ++i) {
-                const glm::dvec3 p = emission.voxelCenter(i, j, k);
-                const float e = float(0.05 * std::exp(-glm::dot(p, p) / 0.1));
-                emission.at(i, j, k) = glm::vec3(e * 2, e, e * 0.5f);
-            }
+    const volumes::EmissionGrid emission = centralEmission();
     t->scene.emission = &emission;
     MarchSettings s;
     s.drawStars = false;
@@ -129,14 +137,7 @@ TEST_F(GpuRendererTest, ObjectSpaceMultipleScatteringAgreesWithTheCpu) {
     mp.maxGridEdge = 16;
     const MultipleScattering ms = computeMultipleScattering(t->scene, optics::HenyeyGreenstein(0.6), mp);
     t->scene.multipleScattering = &ms;
-    volumes::EmissionGrid emission({16, 16, 16}, k_box, volumes::MemoryBudget::system(), "emission");
-    for (int k = 0; k < 16; ++k)
-        for (int j = 0; j < 16; ++j)
-            for (int i = 0; i < 16; ++i) {
-                const glm::dvec3 p = emission.voxelCenter(i, j, k);
-                const float e = float(0.05 * std::exp(-glm::dot(p, p) / 0.1));
-                emission.at(i, j, k) = glm::vec3(e * 2, e, e * 0.5f);
-            }
+    const volumes::EmissionGrid emission = centralEmission();
     MarchSettings s;
     s.drawStars = false;
     const View outside = perspectiveView({{0.2, 0.1, 3.0}, glm::dmat3(1.0)}, 55, 32, 32);
