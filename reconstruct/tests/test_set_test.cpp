@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <cstdlib>
 #include <functional>
 #include <iostream>
@@ -357,7 +358,11 @@ TEST(TestSetPriors, DISABLED_VisibleStageAtTheTrueAngles) {
 // fooled" was made with it): the first image fitted alone (no prior, 1500 iterations per level)
 // at fixed angles over a range of inclinations, noise-free, for the bench's pair at 73° (made
 // at the test set's size) and the hourglass at 45°, with one and two map cells per pixel.
-// Prints the fitted RMS per inclination.
+// Prints the fitted RMS per inclination, and checks the two findings the docs draw from it
+// (64 px, 2026-12-18): the bench pair fits as well at 75-85° as at its true 73° (within 20%,
+// measured 3.2-3.7e-5) and at least 5× better than at 70° and below (3.1e-4 at 70°): the first
+// image bounds the inclination from below only; with two cells per pixel the hourglass at 45°
+// fits to ≤ 1e-5 everywhere from 40° to 90° (measured ≤ 6.6e-6) and 100× worse at 30° (6.8e-3).
 TEST(TestSetProfile, DISABLED_FirstImageAloneAtEachInclination) {
     const int n = testSetSize();
     const testset::Shape hourglass = testset::shapes()[0];
@@ -380,6 +385,7 @@ TEST(TestSetProfile, DISABLED_FirstImageAloneAtEachInclination) {
         {"hourglass, 45 deg", normalizedImage(im.radio), 30.0, 1},
         {"hourglass, 45 deg, 2 cells per pixel", normalizedImage(im.radio), 30.0, 2},
     };
+    std::map<std::pair<std::string, int>, double> rms;  // (case, inclination) → fitted RMS
     for (const Case& c : cases)
         for (double inclination = 30.0; inclination <= 90.0; inclination += 5.0) {
             ReconstructionSettings s;
@@ -395,7 +401,19 @@ TEST(TestSetProfile, DISABLED_FirstImageAloneAtEachInclination) {
                 reconstruct(c.first, dark, n / 2.0, n / 2.0, Pipeline::Radio, s);
             std::cout << "[ first image alone ] " << c.name << ": i " << inclination << " rms "
                       << r.first.rms << "\n";
+            rms[{c.name, int(inclination)}] = r.first.rms;
         }
+    const auto range = [&](const char* name, int from, int to, bool largest) {
+        double v = largest ? 0.0 : 1e300;
+        for (int i = from; i <= to; i += 5) v = largest ? std::max(v, rms.at({name, i})) : std::min(v, rms.at({name, i}));
+        return v;
+    };
+    const char* pair = "bench pair, 73 deg";
+    EXPECT_LT(range(pair, 75, 85, true), 1.2 * range(pair, 75, 85, false)) << "flat above the truth";
+    EXPECT_LT(5.0 * range(pair, 75, 85, true), range(pair, 30, 70, false)) << "bounded from below";
+    const char* fine = "hourglass, 45 deg, 2 cells per pixel";
+    EXPECT_LE(range(fine, 40, 90, true), 1e-5);
+    EXPECT_GT(rms.at({fine, 30}), 100.0 * range(fine, 40, 90, true));
 }
 
 // The infrared pipeline on the test set's thermal dust images (independent_model.h: grains in
