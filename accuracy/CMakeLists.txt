@@ -1,11 +1,13 @@
 # dustdome_accuracy: the exact Monte-Carlo reference (a volumetric path tracer), the fast
 # renderer's error measured against it, and the accuracy report (issue 10).
 dustdome_add_library(accuracy src/path_tracer.cpp src/slab.cpp src/sphere.cpp src/image_error.cpp src/measure.cpp src/gate.cpp
-                      src/report.cpp)
+                      src/report.cpp src/gl_path_tracer.cpp)
+dustdome_embed_files(dustdome_accuracy NAMESPACE accuracy_shaders ROOT shaders
+  FILES shaders/accuracy/path_trace.comp)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 target_link_libraries(dustdome_accuracy
   PUBLIC dustdome_base dustdome_image dustdome_optics dustdome_volumes dustdome_render dustdome_color dustdome_scene glm::glm
-  PRIVATE TBB::tbb nlohmann_json::nlohmann_json dustdome_warnings dustdome_opt)
+  PRIVATE TBB::tbb nlohmann_json::nlohmann_json dustdome_gl dustdome_warnings dustdome_opt)
 
 if(DUSTDOME_BUILD_TESTS)
   dustdome_add_test(NAME accuracy_tests SOURCES tests/reference_test.cpp tests/lit_volume_test.cpp tests/sphere_test.cpp
@@ -56,5 +58,11 @@ endif()
 if(DUSTDOME_BUILD_TESTS)
   # Issue 21: the uniform sphere's escaping light on the GPU against the exact values (~10 s a case).
   dustdome_add_test(NAME accuracy_sphere_tests SOURCES tests/sphere_render_test.cpp
+                    LIBS dustdome_accuracy dustdome_gl LABELS gl)
+endif()
+
+if(DUSTDOME_BUILD_TESTS)
+  # Issue 21 item 8: the reference's GL port against the CPU reference (~10 s).
+  dustdome_add_test(NAME accuracy_gl_reference_tests SOURCES tests/gl_path_tracer_test.cpp
                     LIBS dustdome_accuracy dustdome_gl LABELS gl)
 endif()

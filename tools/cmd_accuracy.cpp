@@ -1,15 +1,21 @@
 #include "commands.h"
 
+#include "dustdome/accuracy/gl_path_tracer.h"
+#include "dustdome/accuracy/path_tracer.h"
 #include "dustdome/accuracy/report.h"
 #include "dustdome/accuracy/slab.h"
 #include "dustdome/accuracy/sphere.h"
+#include "dustdome/farm/bench.h"
 #include "dustdome/gl/context.h"
 #include "dustdome/optics/extinction.h"
+#include "dustdome/optics/scattering_table.h"
 #include "dustdome/optics/table_cache.h"
 #include "dustdome/render/gpu_renderer.h"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <cstdio>
@@ -59,6 +65,72 @@ void addAccuracyCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
             "Mphotons/s\n",
             r.reflected, r.reflectedError, r.transmittedDiffuse, r.transmittedDiffuseError,
             r.seconds, double(r.photons) / r.seconds * 1e-6);
+    });
+
+    // Issue 21 item 8: the reference's camera paths on the CPU and ported to the GL, side by side
+    // on the accuracy report's scenes (docs/performance.md "The reference on the GL").
+    CLI::App* refGl = bench.add_subcommand(
+        "reference-gl", "The Monte-Carlo reference on the CPU and its GL compute port, side by side on the "
+                        "accuracy report's scenes: paths per second and their agreement");
+    struct RefGlOptions {
+        int grid = 32, image = 48, paths = 64, repeat = 3;
+        std::vector<std::string> scenes{"tau 1 clumpy outside", "tau 1 clumpy inside", "tau 10 clumpy outside"};
+    };
+    auto ro = std::make_shared<RefGlOptions>();
+    refGl->add_option("--grid", ro->grid, "Dust voxels per edge");
+    refGl->add_option("--image", ro->image, "Pixels per edge");
+    refGl->add_option("--paths", ro->paths, "Paths per pixel and channel");
+    refGl->add_option("--repeat", ro->repeat, "Runs per renderer and scene (medians reported)");
+    refGl->add_option("--scene", ro->scenes, "Scenes by the report's names");
+    refGl->callback([ro] {
+        const std::unique_ptr<gl::HeadlessContext> context = gl::HeadlessContext::create();
+        // The scenes need a table to be built; the reference does not read it.
+        optics::ScatteringTableParams tp;
+        tp.albedo = 0.6;
+        tp.phase = std::make_shared<optics::HenyeyGreenstein>(0.6);
+        tp.photons = 20000;
+        tp.grid.tauCount = 200;
+        const optics::ScatteringTable table = optics::computeScatteringTable(tp);
+        const optics::HenyeyGreenstein phase(0.6);
+        std::printf("%d^3 voxels, %d^2 pixels, %d paths per pixel and channel, median of %d; GL: %s\n", ro->grid,
+                    ro->image, ro->paths, ro->repeat, context->info().renderer.c_str());
+        std::printf("%-24s %9s %9s %12s %12s %7s %8s %9s\n", "scene", "cpu s", "gl s", "cpu Mpath/s", "gl Mpath/s",
+                    "gl/cpu", "|z|>4", "sum gl/cpu");
+        for (const std::string& name : ro->scenes) {
+            std::optional<accuracy::AccuracySceneSpec> spec;
+            for (const accuracy::AccuracySceneSpec& sp : accuracy::accuracyScenes())
+                if (sp.name() == name) spec = sp;
+            if (!spec) throw Error("bench reference-gl: no accuracy scene named '" + name + "'");
+            auto sc = accuracy::makeAccuracyScene(*spec, table, ro->grid, ro->image);
+            const accuracy::ReferenceSettings rs{.samplesPerPixel = ro->paths, .seed = 7};
+            std::vector<double> cpuS, glS;
+            accuracy::ReferenceImage cpu, gpu;
+            for (int k = 0; k < ro->repeat; ++k) {
+                cpu = accuracy::renderReference(sc->scene, phase, sc->view, rs);
+                cpuS.push_back(cpu.stats.seconds);
+                gpu = accuracy::renderReferenceGl(sc->scene, phase, sc->view, rs);
+                glS.push_back(gpu.stats.seconds);
+            }
+            // Agreement: z per pixel and channel over both standard errors; the summed radiance's
+            // ratio (independent estimators of one image).
+            std::size_t beyond = 0, values = 0;
+            double sumCpu = 0, sumGl = 0;
+            for (int y = 0; y < sc->view.height; ++y)
+                for (int x = 0; x < sc->view.width; ++x)
+                    for (std::size_t c = 0; c < 3; ++c) {
+                        const double a = cpu.radiance.at(x, y, c), b = gpu.radiance.at(x, y, c);
+                        const double e = std::hypot(double(cpu.standardError.at(x, y, c)), double(gpu.standardError.at(x, y, c)));
+                        sumCpu += a;
+                        sumGl += b;
+                        ++values;
+                        if (e > 0 ? std::abs(a - b) > 4.0 * e : a != b) ++beyond;
+                    }
+            const double mc = farm::median(cpuS), mg = farm::median(glS);
+            const double paths = double(cpu.stats.paths);
+            std::printf("%-24s %9.3f %9.3f %12.3f %12.3f %7.2f %7.2f%% %9.4f\n", name.c_str(), mc, mg, paths / mc * 1e-6,
+                        paths / mg * 1e-6, mc / mg, 100.0 * double(beyond) / double(values), sumGl / sumCpu);
+            std::fflush(stdout);
+        }
     });
 
     // Issue 21 item 7: the object-space multiple scattering's cost per preset, voxels and stars.
