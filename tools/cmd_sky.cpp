@@ -57,6 +57,7 @@ struct SkyBenchOptions {
     double skyExposure = 6.0;
     bool fullGlare = false;  // every star's whole 4° glare (minRadiance 0), as before issue 23's cut
     bool gpu = true;         // also the GPU drawing (render::GpuPointImages), in the same run
+    bool profile = false;    // the GPU drawing's parts timed (GpuPointImages::setProfiling)
 };
 
 double seconds(std::chrono::steady_clock::time_point t) {
@@ -154,6 +155,7 @@ void runSkyBench(const SkyBenchOptions& o) {
         try {
             context = gl::HeadlessContext::create();
             drawer = std::make_unique<render::GpuPointImages>();
+            drawer->setProfiling(o.profile);
             std::printf("GPU: %s\n", reinterpret_cast<const char*>(glGetString(GL_RENDERER)));
         } catch (const Error& e) {
             std::printf("GPU: none (%s)\n", e.what());
@@ -200,15 +202,39 @@ void runSkyBench(const SkyBenchOptions& o) {
                 const float zero = 0.0f;
                 glClearNamedBufferData(buffer.id(), GL_R32F, GL_RED, GL_FLOAT, &zero);
                 std::vector<double> setups;
+                std::vector<render::GpuPointImageStats> parts;
                 gpu = medianSeconds(o.repeat, [&] {
                     const std::vector<render::PointSource> points =
                         render::distantStarPoints(scene, stars, view, settings, minRadiance);
                     drawer->add(view, points, buffer, true);
                     glFinish();
                     setups.push_back(drawer->stats().setupSeconds);
+                    parts.push_back(drawer->stats());
                 });
                 std::sort(setups.begin(), setups.end());
                 setup = setups[setups.size() / 2];
+                if (o.profile) {
+                    auto median = [&](auto&& field) {
+                        std::vector<double> v;
+                        for (const render::GpuPointImageStats& s : parts) v.push_back(field(s));
+                        std::sort(v.begin(), v.end());
+                        return v[v.size() / 2];
+                    };
+                    using S = render::GpuPointImageStats;
+                    std::printf("  GPU parts (medians, s): pointSetup %.4f, bins %.4f, upload %.4f, "
+                                "ROW_SUMS %.4f, WEIGHTS %.4f, ROW_LOST %.4f, LOST %.4f, DRAW %.4f; "
+                                "%zu points, %zu rows, %zu pixels, %zu segments\n",
+                                median([](const S& s) { return s.pointSetupSeconds; }),
+                                median([](const S& s) { return s.binSeconds; }),
+                                median([](const S& s) { return s.uploadSeconds; }),
+                                median([](const S& s) { return s.passSeconds[0]; }),
+                                median([](const S& s) { return s.passSeconds[1]; }),
+                                median([](const S& s) { return s.passSeconds[2]; }),
+                                median([](const S& s) { return s.passSeconds[3]; }),
+                                median([](const S& s) { return s.passSeconds[4]; }),
+                                parts.back().points, parts.back().rows, parts.back().pixels,
+                                parts.back().segments);
+                }
             }
             std::printf("%6d %7zu %10.3f %10.3f %10.3f %12.4f %10.1f %10.3f %10.3f %10.3f %8.2f\n",
                         size, stars.size(), draw.wall, draw.cpu, march.wall, pass.wall,
@@ -250,6 +276,8 @@ void addSkyCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     b->add_flag("--full-glare", options->fullGlare,
                 "Draw every star's whole 4 degree glare (no cut)");
     b->add_flag("!--no-gpu", options->gpu, "Time the CPU drawing alone (no GPU drawing beside it)");
+    b->add_flag("--profile", options->profile,
+                "Time the GPU drawing's parts (a wait for the GPU around each pass)");
     b->callback([options] { runSkyBench(*options); });
 }
 

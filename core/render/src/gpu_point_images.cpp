@@ -50,6 +50,10 @@ void upload(gl::Buffer& buffer, std::size_t& capacity, const std::vector<T>& dat
     if (!data.empty()) glNamedBufferSubData(buffer.id(), 0, GLsizeiptr(data.size() * sizeof(T)), data.data());
 }
 
+double seconds(std::chrono::steady_clock::time_point since) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
 // Work groups for `groups` groups: two-dimensional past 65535 (point_images.comp's taskIndex).
 void dispatchGroups(std::size_t groups) {
     if (groups == 0) return;
@@ -132,6 +136,7 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     for (std::size_t i = 0; i < all.size(); ++i)
         if (shown[i]) stars.push_back(all[i]);
     all = {};
+    if (m_profiling) m_stats.pointSetupSeconds = seconds(start);
     if (stars.empty()) return;
 
     // Row tasks: every footprint row for the sums, the written rows of the points under a
@@ -178,6 +183,7 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     for (std::size_t i = 0; i < stars.size(); ++i)
         forSegments(stars[i], [&](std::size_t t) { segmentStars[perSegment[t]++] = std::uint32_t(i); });
     const std::size_t segmentCount = segments.size() / 4;
+    if (m_profiling) m_stats.binSeconds = seconds(start) - m_stats.pointSetupSeconds;
 
     Buffers& b = *m_buffers;
     upload(b.stars, b.capacity[0], stars);
@@ -192,8 +198,12 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     m_stats.points = stars.size();
     m_stats.rows = rows;
     m_stats.segments = segmentCount;
-    m_stats.setupSeconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    m_stats.pixels = shapeCount;
+    if (m_profiling) {
+        glFinish();
+        m_stats.uploadSeconds = seconds(start) - m_stats.pointSetupSeconds - m_stats.binSeconds;
+    }
+    m_stats.setupSeconds = seconds(start);
 
     const Programs& p = programs(*view.rays);
     const glm::vec4 parameters = view.rays->shaderParameters();
@@ -214,27 +224,40 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     b.segmentStars.bindStorage(6);
     frame.bindStorage(7);
     auto groups = [](std::size_t n) { return (n + k_localSize - 1) / k_localSize; };
+    // With profiling, each pass waited for and timed (GpuPointImageStats::passSeconds).
+    auto passStart = std::chrono::steady_clock::now();
+    auto timed = [&](int pass) {
+        if (!m_profiling) return;
+        glFinish();
+        m_stats.passSeconds[pass] = seconds(passStart);
+        passStart = std::chrono::steady_clock::now();
+    };
     b.rowTasks.bindStorage(2);
     use(p.pass[0], rows);  // ROW_SUMS
     dispatchGroups(groups(rows));
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    timed(0);
     use(p.pass[1], stars.size());  // WEIGHTS
     dispatchGroups(groups(stars.size()));
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    timed(1);
     if (ceilingRows > 0) {
         b.ceilingTasks.bindStorage(2);
         b.rowLost.bindStorage(3);
         use(p.pass[2], ceilingRows);  // ROW_LOST
         dispatchGroups(groups(ceilingRows));
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+        timed(2);
         use(p.pass[3], stars.size());  // LOST
         dispatchGroups(groups(stars.size()));
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+        timed(3);
     }
     use(p.pass[4], segmentCount);  // DRAW
     dispatchGroups(groups(segmentCount));
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT |
                     GL_PIXEL_BUFFER_BARRIER_BIT);
+    timed(4);
     if (const GLenum e = glGetError(); e != GL_NO_ERROR)
         throw Error("OpenGL error 0x" + std::to_string(e) + " while drawing " +
                     std::to_string(stars.size()) + " stars on the GPU");

@@ -30,7 +30,13 @@ struct GpuPointImageStats {
     std::size_t points = 0;       // points drawn (those with a written pixel)
     std::size_t rows = 0;         // footprint rows summed
     std::size_t segments = 0;     // row segments drawn (point_images.comp's DRAW tasks)
+    std::size_t pixels = 0;       // the footprints' boxes' pixels (ROW_SUMS' shapes)
     double setupSeconds = 0.0;    // the CPU's part: setups, row tasks, segments, uploads
+    // With GpuPointImages::setProfiling: the CPU's part split (each point's pointSetup; the row
+    // tasks and segments; the uploads), and each pass's wall time from a glFinish before and
+    // after it (ROW_SUMS, WEIGHTS, ROW_LOST, LOST, DRAW); 0 otherwise.
+    double pointSetupSeconds = 0.0, binSeconds = 0.0, uploadSeconds = 0.0;
+    double passSeconds[5] = {};
 };
 
 class GpuPointImages {
@@ -52,6 +58,8 @@ public:
              bool premultiplyCoverage);
 
     const GpuPointImageStats& stats() const { return m_stats; }
+    // Waits for the GPU around each pass to time it (GpuPointImageStats), for the bench only.
+    void setProfiling(bool on) { m_profiling = on; }
 
 private:
     struct Programs;
@@ -61,6 +69,7 @@ private:
     std::map<std::string, std::unique_ptr<Programs>> m_programs;
     std::unique_ptr<Buffers> m_buffers;
     GpuPointImageStats m_stats;
+    bool m_profiling = false;
 };
 
 }  // namespace dustdome::render
