@@ -223,7 +223,7 @@ void runSkyBench(const SkyBenchOptions& o) {
                     using S = render::GpuPointImageStats;
                     std::printf("  GPU parts (medians, s): pointSetup %.4f, bins %.4f, upload %.4f, "
                                 "ROW_SUMS %.4f, WEIGHTS %.4f, ROW_LOST %.4f, LOST %.4f, DRAW %.4f; "
-                                "%zu points, %zu rows, %zu pixels, %zu segments\n",
+                                "%zu points, %zu rows, %zu pixels, %zu layers of %zu rows\n",
                                 median([](const S& s) { return s.pointSetupSeconds; }),
                                 median([](const S& s) { return s.binSeconds; }),
                                 median([](const S& s) { return s.uploadSeconds; }),
@@ -233,7 +233,7 @@ void runSkyBench(const SkyBenchOptions& o) {
                                 median([](const S& s) { return s.passSeconds[3]; }),
                                 median([](const S& s) { return s.passSeconds[4]; }),
                                 parts.back().points, parts.back().rows, parts.back().pixels,
-                                parts.back().segments);
+                                parts.back().layers, parts.back().drawRows);
                 }
             }
             std::printf("%6d %7zu %10.3f %10.3f %10.3f %12.4f %10.1f %10.3f %10.3f %10.3f %8.2f\n",

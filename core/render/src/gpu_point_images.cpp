@@ -32,7 +32,7 @@ struct GpuStar {
 };
 static_assert(sizeof(GpuStar) == 112);
 
-constexpr int k_segment = 32;       // point_images.comp's SEGMENT_WIDTH: pixels per DRAW task
+constexpr int k_layerTile = 8;      // the drawing's layers meet on tiles of 8 x 8 pixels
 constexpr GLuint k_localSize = 64;  // its other passes' work group
 constexpr GLuint k_maxGroups = 65535;  // GL 4.5's least GL_MAX_COMPUTE_WORK_GROUP_COUNT
 
@@ -70,7 +70,7 @@ struct GpuPointImages::Programs {
 
 // point_images.comp's buffers, kept between frames.
 struct GpuPointImages::Buffers {
-    gl::Buffer stars, weights, rowTasks, rowSums, ceilingTasks, rowLost, segments, segmentStars, shapes;
+    gl::Buffer stars, weights, rowTasks, rowSums, ceilingTasks, rowLost, drawTasks, shapes, rowExtents;
     std::size_t capacity[9] = {};
 };
 
@@ -87,8 +87,7 @@ const GpuPointImages::Programs& GpuPointImages::programs(const RayGenerator& ray
         const gl::ShaderAliases aliases{{"render/rays.glsl", name}};
         auto make = [&](int pass) {
             return gl::ComputeProgram(m_library, "render/point_images.comp",
-                                      {{"STAR_PASS", std::to_string(pass)},
-                                       {"SEGMENT_WIDTH", std::to_string(k_segment)}},
+                                      {{"STAR_PASS", std::to_string(pass)}},
                                       aliases);
         };
         it = m_programs
@@ -160,29 +159,47 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     }
     const std::size_t rows = rowTasks.size() / 2, ceilingRows = ceilingTasks.size() / 2;
 
-    // The row segments the points' written rectangles touch, each with its points in their order
-    // (a counting sort over the image's segments).
-    const std::size_t perRow = std::size_t((view.width + k_segment - 1) / k_segment);
-    std::vector<std::uint32_t> perSegment(perRow * std::size_t(view.height) + 1, 0);
-    auto forSegments = [&](const GpuStar& g, auto&& f) {
-        for (int y = g.written[1]; y < g.written[3]; ++y)
-            for (int a = g.written[0] / k_segment; a <= (g.written[2] - 1) / k_segment; ++a)
-                f(std::size_t(y) * perRow + std::size_t(a));
-    };
-    for (const GpuStar& g : stars) forSegments(g, [&](std::size_t t) { ++perSegment[t]; });
-    std::vector<std::uint32_t> segments;  // (x, y, first, count) per segment with points
-    std::uint32_t total = 0;
-    for (std::size_t t = 0; t + 1 < perSegment.size(); ++t) {
-        const std::uint32_t count = perSegment[t];
-        perSegment[t] = total;  // now the segment's first entry
-        if (count == 0) continue;
-        segments.insert(segments.end(), {std::uint32_t(int(t % perRow) * k_segment), std::uint32_t(t / perRow), total, count});
-        total += count;
+    // The drawing's layers: each point goes into the first layer after those of the earlier
+    // points whose written rectangles meet its own (on tiles of k_layerTile² pixels: a shared
+    // tile counts as meeting), so that within a layer no two points write one pixel and a pixel's
+    // points are added in the points' order, layer after layer (deterministic, and the CPU's
+    // order). Then DRAW takes one invocation per written row of a point, a layer per dispatch:
+    // its lanes are rows of one point, alike in length (by row segments, one invocation per 32
+    // pixels with every point that met them, the lanes diverged and each pixel was loaded and
+    // stored once per point: the drawing took 0.36 s of the 0.64 s, measured at 4K with 40,000
+    // stars at sky.exposure 6, docs/performance.md "The GPU drawing").
+    const int tilesX = (view.width + k_layerTile - 1) / k_layerTile;
+    const int tilesY = (view.height + k_layerTile - 1) / k_layerTile;
+    std::vector<std::uint32_t> tileLayers(std::size_t(tilesX) * std::size_t(tilesY), 0);  // layers so far
+    std::vector<std::uint32_t> layerOf(stars.size());
+    std::vector<std::uint32_t> layerRows;  // written rows per layer, then each layer's first task
+    for (std::size_t i = 0; i < stars.size(); ++i) {
+        const GpuStar& g = stars[i];
+        const int tx0 = g.written[0] / k_layerTile, tx1 = (g.written[2] - 1) / k_layerTile;
+        const int ty0 = g.written[1] / k_layerTile, ty1 = (g.written[3] - 1) / k_layerTile;
+        std::uint32_t layer = 0;
+        for (int ty = ty0; ty <= ty1; ++ty)
+            for (int tx = tx0; tx <= tx1; ++tx)
+                layer = std::max(layer, tileLayers[std::size_t(ty) * std::size_t(tilesX) + std::size_t(tx)]);
+        for (int ty = ty0; ty <= ty1; ++ty)
+            for (int tx = tx0; tx <= tx1; ++tx)
+                tileLayers[std::size_t(ty) * std::size_t(tilesX) + std::size_t(tx)] = layer + 1;
+        layerOf[i] = layer;
+        if (layerRows.size() <= layer) layerRows.resize(layer + 1, 0);
+        layerRows[layer] += std::uint32_t(g.written[3] - g.written[1]);
     }
-    std::vector<std::uint32_t> segmentStars(total);
-    for (std::size_t i = 0; i < stars.size(); ++i)
-        forSegments(stars[i], [&](std::size_t t) { segmentStars[perSegment[t]++] = std::uint32_t(i); });
-    const std::size_t segmentCount = segments.size() / 4;
+    std::vector<std::uint32_t> layerFirst(layerRows.size() + 1, 0);
+    for (std::size_t l = 0; l < layerRows.size(); ++l) layerFirst[l + 1] = layerFirst[l] + layerRows[l];
+    std::vector<std::uint32_t> drawTasks(2 * std::size_t(layerFirst.back()));  // (point, y) pairs
+    {
+        std::vector<std::uint32_t> next(layerFirst.begin(), layerFirst.end() - 1);
+        for (std::size_t i = 0; i < stars.size(); ++i)
+            for (int y = stars[i].written[1]; y < stars[i].written[3]; ++y) {
+                const std::size_t t = next[layerOf[i]]++;
+                drawTasks[2 * t] = std::uint32_t(i);
+                drawTasks[2 * t + 1] = std::uint32_t(y);
+            }
+    }
     if (m_profiling) m_stats.binSeconds = seconds(start) - m_stats.pointSetupSeconds;
 
     Buffers& b = *m_buffers;
@@ -192,12 +209,13 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     reserve(b.rowSums, b.capacity[3], rows * 2 * sizeof(float));
     upload(b.ceilingTasks, b.capacity[4], ceilingTasks);
     reserve(b.rowLost, b.capacity[5], ceilingRows * 2 * sizeof(float));
-    upload(b.segments, b.capacity[6], segments);
-    upload(b.segmentStars, b.capacity[7], segmentStars);
-    reserve(b.shapes, b.capacity[8], shapeCount * 2 * sizeof(float));
+    upload(b.drawTasks, b.capacity[6], drawTasks);
+    reserve(b.shapes, b.capacity[7], shapeCount * 2 * sizeof(float));
+    reserve(b.rowExtents, b.capacity[8], rows * 2 * sizeof(std::int32_t));
     m_stats.points = stars.size();
     m_stats.rows = rows;
-    m_stats.segments = segmentCount;
+    m_stats.layers = layerRows.size();
+    m_stats.drawRows = drawTasks.size() / 2;
     m_stats.pixels = shapeCount;
     if (m_profiling) {
         glFinish();
@@ -214,14 +232,14 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
         glUniform4f(program.uniform("u_parameters"), parameters.x, parameters.y, parameters.z, parameters.w);
         glUniform1f(program.uniform("u_pixelArea"), pixelArea);
         glUniform1ui(program.uniform("u_count"), GLuint(count));
+        glUniform1ui(program.uniform("u_first"), 0u);
         glUniform1i(program.uniform("u_premultiply"), premultiplyCoverage ? 1 : 0);
     };
     b.stars.bindStorage(0);
     b.weights.bindStorage(1);
     b.rowSums.bindStorage(3);
     b.shapes.bindStorage(4);
-    b.segments.bindStorage(5);
-    b.segmentStars.bindStorage(6);
+    b.rowExtents.bindStorage(5);
     frame.bindStorage(7);
     auto groups = [](std::size_t n) { return (n + k_localSize - 1) / k_localSize; };
     // With profiling, each pass waited for and timed (GpuPointImageStats::passSeconds).
@@ -253,8 +271,16 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
         timed(3);
     }
-    use(p.pass[4], segmentCount);  // DRAW
-    dispatchGroups(groups(segmentCount));
+    // DRAW, a layer at a time, each after the last.
+    b.drawTasks.bindStorage(2);
+    use(p.pass[4], 0);
+    for (std::size_t l = 0; l + 1 < layerFirst.size(); ++l) {
+        const GLuint count = layerFirst[l + 1] - layerFirst[l];
+        glUniform1ui(p.pass[4].uniform("u_first"), layerFirst[l]);
+        glUniform1ui(p.pass[4].uniform("u_count"), count);
+        dispatchGroups(groups(count));
+        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    }
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT |
                     GL_PIXEL_BUFFER_BARRIER_BIT);
     timed(4);

@@ -5,15 +5,17 @@
 // discrete sums over the footprint's pixels, in float. Five passes, chosen by STAR_PASS:
 //   1 ROW_SUMS  one invocation per row of a footprint: each pixel's shapes G and H (kept in
 //               `shapes` for the passes below, so that the point-spread function is evaluated
-//               once per pixel of a footprint), and ΣGΩ and ΣHΩ over the row;
+//               once per pixel of a footprint), ΣGΩ and ΣHΩ over the row, and the row's pixels
+//               from the first to the last where G or H is not 0 (the passes below add
+//               nothing elsewhere: the box's corners, some 40% of a small footprint's pixels);
 //   2 WEIGHTS   one per point: the rows' sums in row order, then starPartWeights;
 //   3 ROW_LOST  one per written row of a footprint under a glare ceiling: the flux the
 //               shoulder takes off the row's written pixels;
 //   4 LOST      one per point: that flux, in row order, moved into the core;
-//   5 DRAW      one invocation per row segment of SEGMENT_WIDTH pixels: the points whose
-//               written rectangle meets it, in the points' order, added to its pixels
-//               (deterministic: each pixel is one invocation's, and it adds the points in the
-//               order the CPU does).
+//   5 DRAW      one invocation per written row of a point, dispatched a layer of points at a
+//               time: within a layer no two points write one pixel, and the layers come in
+//               order, so each pixel adds its points in the order the CPU does (deterministic;
+//               GpuPointImages::add makes the layers).
 // The pixels' directions come from the view's ray generator, pasted where this file includes
 // render/rays.glsl (fisheye/domemaster_rays.glsl for a domemaster: the one definition of the
 // fisheye, domemaster_mapping.glsl).
@@ -37,24 +39,23 @@ struct Star {
 layout(std430, binding = 0) readonly buffer Stars { Star stars[]; };
 // x: the core's weight (0: not drawn), y: the glare's, z: ΣGΩ.
 layout(std430, binding = 1) buffer Weights { vec4 weights[]; };
-// Row tasks: (point, row y), and their results: ΣGΩ and ΣHΩ (ROW_SUMS), or in x the ceiling's
+// Row tasks: (point, row y) (DRAW's: the written rows of a layer's points), and their results: ΣGΩ and ΣHΩ (ROW_SUMS), or in x the ceiling's
 // lost flux (ROW_LOST; the caller binds other buffers here for passes 3 and 4). Bindings 0-7
 // only: GL 4.5's least GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS is 8.
 layout(std430, binding = 2) readonly buffer RowTasks { uvec2 rowTasks[]; };
 layout(std430, binding = 3) buffer RowSums { vec2 rowSums[]; };
-// Row segments of SEGMENT_WIDTH pixels: x, y the first pixel; z, w the first and count of its
-// points in segmentStars.
-layout(std430, binding = 5) readonly buffer Segments { uvec4 segments[]; };
-layout(std430, binding = 6) readonly buffer SegmentStars { uint segmentStars[]; };
 // The frame: row-major RGBA, top row first (the resampler's buffer).
 layout(std430, binding = 7) buffer Frame { vec4 pixels[]; };
 // G and H at each pixel of each footprint's box (0 where the pixel is past the footprint).
 layout(std430, binding = 4) buffer Shapes { vec2 shapes[]; };
+// Per row task of ROW_SUMS: the pixels [x, y) of the row where G or H is not 0 (x ≥ y: none).
+layout(std430, binding = 5) buffer RowExtents { ivec2 rowExtents[]; };
 
 uniform ivec2 u_size;        // the view's width and height
 uniform vec4 u_parameters;   // the ray generator's
 uniform float u_pixelArea;   // a pixel's area in normalized units, (2 / W)(2 / H)
-uniform uint u_count;        // tasks of this pass (points, rows or row segments)
+uniform uint u_count;        // tasks of this pass (points or rows)
+uniform uint u_first;        // the first of them (DRAW: the layer's first row task)
 uniform int u_premultiply;   // 1: the points' radiance times rayCoverage (the frame's alpha)
 
 // The task of this invocation: dispatches are two-dimensional past 65535 groups.
@@ -93,6 +94,13 @@ uint shapeIndex(Star s, ivec2 xy) {
     return s.rows.w + uint((xy.y - s.box.y) * (s.box.z - s.box.x) + (xy.x - s.box.x));
 }
 
+// The pixels of row y of point s that are written and where its shapes are not 0 (ROW_SUMS'
+// extent, within the written rectangle): adding 0 elsewhere would change no pixel.
+ivec2 drawnPixels(Star s, int y) {
+    ivec2 extent = rowExtents[s.rows.x + uint(y - s.box.y)];
+    return ivec2(max(s.written.x, extent.x), min(s.written.z, extent.y));
+}
+
 void main() {
 #if STAR_PASS == 1
     uint task = taskIndex();
@@ -101,6 +109,7 @@ void main() {
     int y = int(rowTasks[task].y);
     uint k = s.rows.w + uint((y - s.box.y) * (s.box.z - s.box.x));
     float cs = 0.0, hs = 0.0;
+    ivec2 extent = ivec2(s.box.z, s.box.x);
     for (int x = s.box.x; x < s.box.z; ++x, ++k) {
         float theta;
         if (!starAngle(s, ivec2(x, y), theta)) {
@@ -112,8 +121,10 @@ void main() {
         shapes[k] = gh;
         cs += gh.x * omega;
         hs += gh.y * omega;
+        if (gh != vec2(0.0)) extent = ivec2(min(extent.x, x), x + 1);
     }
     rowSums[task] = vec2(cs, hs);
+    rowExtents[task] = extent;
 #elif STAR_PASS == 2
     uint i = taskIndex();
     if (i >= u_count) return;
@@ -133,8 +144,9 @@ void main() {
     int y = int(rowTasks[task].y);
     vec4 w = weights[i];
     float lost = 0.0;
+    ivec2 drawn = drawnPixels(s, y);
     if (w.x > 0.0)
-        for (int x = s.written.x; x < s.written.z; ++x) {
+        for (int x = drawn.x; x < drawn.y; ++x) {
             if (!rayAtPixel(ivec2(x, y), u_size)) continue;
             float glare = w.y * shapes[shapeIndex(s, ivec2(x, y))].y;
             float shoulder = starGlareShoulder(glare * s.flux.w, s.glare.y);
@@ -152,29 +164,26 @@ void main() {
     for (int r = 0; r < s.written.w - s.written.y; ++r) lost += rowSums[s.rows.z + uint(r)].x;
     weights[i].x = w.x + lost / w.z;
 #else
-    // One invocation per row segment: its pixels are this invocation's alone, so it adds each
-    // point's image to them in the points' order with no race. (Segments rather than one
-    // invocation per pixel: on llvmpipe an invocation has a cost of its own, about 40 ns
-    // measured, more than a sparse pixel's work.)
-    uint t = taskIndex();
-    if (t >= u_count) return;
-    uvec4 segment = segments[t];
-    int y = int(segment.y), x0 = int(segment.x), x1 = min(x0 + SEGMENT_WIDTH, u_size.x);
-    for (uint k = 0u; k < segment.w; ++k) {
-        uint i = segmentStars[segment.z + k];
-        Star s = stars[i];
-        vec4 w = weights[i];
-        if (!(w.x > 0.0)) continue;
-        for (int x = max(x0, s.written.x); x < min(x1, s.written.z); ++x) {
-            ivec2 xy = ivec2(x, y);
-            if (!rayAtPixel(xy, u_size)) continue;
-            vec2 gh = shapes[shapeIndex(s, xy)];
-            float glare = w.y * gh.y;
-            float shoulder = s.glare.y > 0.0 ? starGlareShoulder(glare * s.flux.w, s.glare.y) : 1.0;
-            float p = w.x * gh.x + shoulder * glare;
-            float alpha = u_premultiply != 0 ? rayCoverage(xy, u_size, u_parameters) : 1.0;
-            pixels[y * u_size.x + x].rgb += alpha * (s.flux.rgb * p);
-        }
+    // One invocation per written row of a point of this layer: no other invocation of the
+    // dispatch writes its pixels, and the earlier layers' points are in already.
+    uint task = taskIndex();
+    if (task >= u_count) return;
+    uvec2 rowTask = rowTasks[u_first + task];
+    uint i = rowTask.x;
+    Star s = stars[i];
+    vec4 w = weights[i];
+    if (!(w.x > 0.0)) return;
+    int y = int(rowTask.y);
+    ivec2 drawn = drawnPixels(s, y);
+    for (int x = drawn.x; x < drawn.y; ++x) {
+        ivec2 xy = ivec2(x, y);
+        if (!rayAtPixel(xy, u_size)) continue;
+        vec2 gh = shapes[shapeIndex(s, xy)];
+        float glare = w.y * gh.y;
+        float shoulder = s.glare.y > 0.0 ? starGlareShoulder(glare * s.flux.w, s.glare.y) : 1.0;
+        float p = w.x * gh.x + shoulder * glare;
+        float alpha = u_premultiply != 0 ? rayCoverage(xy, u_size, u_parameters) : 1.0;
+        pixels[y * u_size.x + x].rgb += alpha * (s.flux.rgb * p);
     }
 #endif
 }

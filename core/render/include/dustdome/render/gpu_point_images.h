@@ -6,8 +6,8 @@
 // the same file the CPU compiles in double) once at every pixel of every footprint, keeping the
 // shapes, and sums them for the discrete normalization of each part (per footprint row, then per
 // point in row order, and the glare ceiling's lost flux the same way); then it adds the images
-// to the frame by row segments of 32 pixels, each adding its points to its own pixels in their
-// order. The result is deterministic and agrees with the CPU's to float rounding
+// to the frame a row of a point per invocation, in layers of points whose pixels do not meet,
+// one layer after the other, so that each pixel adds its points in their order. The result is deterministic and agrees with the CPU's to float rounding
 // (fisheye/tests/gpu_point_images_test.cpp).
 //
 // Views with a ray generator only (a domemaster, fisheye::domemasterView): the pixels' directions
@@ -29,11 +29,12 @@ namespace dustdome::render {
 struct GpuPointImageStats {
     std::size_t points = 0;       // points drawn (those with a written pixel)
     std::size_t rows = 0;         // footprint rows summed
-    std::size_t segments = 0;     // row segments drawn (point_images.comp's DRAW tasks)
+    std::size_t layers = 0;       // the drawing's layers (dispatches of point_images.comp's DRAW)
+    std::size_t drawRows = 0;     // written rows drawn (DRAW's tasks)
     std::size_t pixels = 0;       // the footprints' boxes' pixels (ROW_SUMS' shapes)
-    double setupSeconds = 0.0;    // the CPU's part: setups, row tasks, segments, uploads
+    double setupSeconds = 0.0;    // the CPU's part: setups, row tasks, layers, uploads
     // With GpuPointImages::setProfiling: the CPU's part split (each point's pointSetup; the row
-    // tasks and segments; the uploads), and each pass's wall time from a glFinish before and
+    // tasks and layers; the uploads), and each pass's wall time from a glFinish before and
     // after it (ROW_SUMS, WEIGHTS, ROW_LOST, LOST, DRAW); 0 otherwise.
     double pointSetupSeconds = 0.0, binSeconds = 0.0, uploadSeconds = 0.0;
     double passSeconds[5] = {};
