@@ -143,6 +143,8 @@ struct FrameRenderer::Impl {
     std::unique_ptr<render::GpuRenderer> gpu;
     std::unique_ptr<fisheye::GpuResampler> resampler;
     std::unique_ptr<render::GpuPointImages> gpuStars;  // null with cpuStars
+    gl::Buffer viewPixels;  // a ray-cast view's rows for the GPU's stars (addViewStars)
+    std::size_t viewPixelBytes = 0;
     std::string rendererName = "cpu";
 
     // The frame being made.
@@ -337,6 +339,45 @@ struct FrameRenderer::Impl {
         if (!j.sky.empty()) render::distantStarImages(*j.scene, j.sky, view, j.settings, j.skyMinRadiance, add);
     }
 
+    // The same stars as points in the same order (star_image.h, sky_image.h), for the GPU's
+    // drawing (render::GpuPointImages).
+    static std::vector<render::PointSource> viewPoints(const Job& j, const render::View& view) {
+        std::vector<render::PointSource> points = render::starPoints(*j.scene, view, j.settings, j.glareCeiling);
+        if (!j.sky.empty()) {
+            const std::vector<render::PointSource> sky =
+                render::distantStarPoints(*j.scene, j.sky, view, j.settings, j.skyMinRadiance);
+            points.insert(points.end(), sky.begin(), sky.end());
+        }
+        return points;
+    }
+
+    // Adds the stars to a ray-cast view's image (a perspective image, a cube image's face, a
+    // domemaster ray-cast directly) over view.region: on the GPU (render::GpuPointImages) into
+    // the region's rows, uploaded and read back, or, with cpuStars or without a GL context, on
+    // the CPU (render::addStarImages), the reference.
+    void addViewStars(const Job& j, const render::View& view, image::Image& img) {
+        if (!gpuStars) {
+            viewStars(j, view, [&](std::span<const render::StarImage> stars) { render::addStarImages(stars, img); });
+            return;
+        }
+        const std::vector<render::PointSource> points = viewPoints(j, view);
+        const int y0 = std::max(0, view.region.y0), y1 = std::min(img.height, view.region.y1);
+        if (points.empty() || y0 >= y1) return;
+        const std::size_t rowFloats = std::size_t(img.width) * img.channelCount();
+        const std::size_t bytes = std::size_t(y1 - y0) * rowFloats * sizeof(float);
+        float* rows = img.pixels.data() + std::size_t(y0) * rowFloats;
+        if (bytes > viewPixelBytes) {
+            viewPixels = gl::Buffer::ofSize(bytes, GL_DYNAMIC_COPY);
+            viewPixelBytes = bytes;
+        }
+        glNamedBufferSubData(viewPixels.id(), 0, GLsizeiptr(bytes), rows);
+        gpuStars->add(view, points, viewPixels, false, {int(img.channelCount()), y0});
+        glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+        glGetNamedBufferSubData(viewPixels.id(), 0, GLsizeiptr(bytes), rows);
+        if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+            throw Error("OpenGL error 0x" + std::to_string(e) + " while drawing a view's stars on the GPU");
+    }
+
     // Adds the stars' images to the resampled domemaster, premultiplied by the rim's alpha as the
     // resampler's colour is: on the GPU into the resampler's buffer (`pixels`) by
     // render::GpuPointImages, the frame staying there; on the CPU (render/star_image.h) into
@@ -346,14 +387,7 @@ struct FrameRenderer::Impl {
         const render::View dome = fisheye::domemasterView(j.views[0].camera, j.spec);
         const int n = j.spec.size;
         if (frameOnGpu && gpuStars) {
-            // The same points in the same order as viewStars: the show's, then the sky's.
-            std::vector<render::PointSource> points = render::starPoints(*j.scene, dome, j.settings, j.glareCeiling);
-            if (!j.sky.empty()) {
-                const std::vector<render::PointSource> sky =
-                    render::distantStarPoints(*j.scene, j.sky, dome, j.settings, j.skyMinRadiance);
-                points.insert(points.end(), sky.begin(), sky.end());
-            }
-            gpuStars->add(dome, points, pixels, true);
+            gpuStars->add(dome, viewPoints(j, dome), pixels, true);
             return;
         }
         if (frameOnGpu) glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
@@ -573,7 +607,7 @@ bool FrameRenderer::refine(double budgetSeconds) {
             if (--job.tilesLeft[std::size_t(t.view)] == 0 && job.settings.drawStars && Impl::starsOnViews(job)) {
                 render::View whole = job.views[std::size_t(t.view)];
                 whole.region = job.keep[std::size_t(t.view)];
-                Impl::viewStars(job, whole, [&](std::span<const render::StarImage> stars) { render::addStarImages(stars, out); });
+                m.addViewStars(job, whole, out);
             }
             ++job.next;
             if (job.onTile) job.onTile(int(job.next), int(job.tiles.size()));

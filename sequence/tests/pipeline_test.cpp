@@ -22,6 +22,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <numbers>
 #include <optional>
@@ -713,48 +714,84 @@ TEST_F(Pipeline, TheShowsStarAndTheSkyAddOnTheDomemaster) {
     EXPECT_GT(starFlux, 0.0);
 }
 
-TEST_F(Pipeline, TheStarsDrawnOnTheGpuAreTheCpusOnTheDomemaster) {
-    // Issue 19 item 5: on the cube-face dome path the stars are drawn into the resampler's buffer
-    // on the GPU (render::GpuPointImages), the frame read back once; --cpu-stars draws them on
-    // the CPU (the rows read back and written again). The show's star (its whole glare under the
-    // frame's ceiling) and the sky's stars to V = 4 agree pixel by pixel: within 1e-5 of the
-    // value plus 1e-3 of the brightest pixel's value (the float angle's bound,
+TEST_F(Pipeline, TheStarsDrawnOnTheGpuAreTheCpusOnEveryView) {
+    // Issues 19 item 5 and 23 item 5: on every view the stars are drawn on the GPU
+    // (render::GpuPointImages): on the cube-face dome path into the resampler's buffer, the frame
+    // read back once; on the views that are ray-cast (the direct domemaster, a perspective image,
+    // a cube image's faces) into the view's image, its rows uploaded and read back. --cpu-stars
+    // draws them on the CPU, the reference. The show's star (its whole glare under the frame's
+    // ceiling) and the sky's stars to V = 4 agree pixel by pixel: within 1e-5 of the value plus
+    // 1e-3 of the brightest pixel's value (the float angle's bound,
     // fisheye/tests/gpu_point_images_test.cpp), and the stars' flux (the frame minus the frame
-    // without stars) within 1e-4 (1e-5 per star, stars the rim cuts a little more).
+    // without stars) within 1e-4 (1e-5 per star, stars the rim or an edge cuts a little more).
     const timeline::Show s = show();
     scene::SceneState state = s.evaluateFrame(0);
     state.dome.size = 512;
     state.sky.catalog = scene::SkyCatalog::Builtin;
     state.sky.magnitudeLimit = 4.0;
     state.sky.exposureStops = 4.0;
-    FrameRendererOptions o = rendererOptions(0);
-    o.domePath = DomePath::CubeFaces;
-    FrameRenderer gpu(o);
-    ASSERT_TRUE(gpu.usesGpu()) << "this test checks the GPU's drawing of the stars; it needs a GL context";
-    o.cpuStars = true;
-    FrameRenderer cpu(o);
-    FrameRequest noStars;
-    noStars.drawStars = false;
-    const image::Image a = gpu.render(state), b = cpu.render(state), none = gpu.render(state, noStars);
+    const render::RenderCamera camera = render::renderCamera(state.camera);
     const fisheye::DomemasterSpec spec{512, state.dome.fovDeg, state.dome.tiltDeg};
-    const render::View dome = fisheye::domemasterView(render::renderCamera(state.camera), spec);
-    double brightest = 0.0;
-    for (float v : b.pixels) brightest = std::max(brightest, double(v));
-    double fa = 0.0, fb = 0.0;
-    int differ = 0;
-    for (int y = 0; y < 512; ++y)
-        for (int x = 0; x < 512; ++x) {
-            for (std::size_t c = 0; c < 4; ++c) {
-                const double va = a.at(x, y, c), vb = b.at(x, y, c);
-                differ += va != vb ? 1 : 0;
-                EXPECT_NEAR(va, vb, 1e-5 * std::abs(vb) + 1e-3 * brightest) << x << "," << y << "," << c;
-            }
-            fa += double(a.at(x, y, 1) - none.at(x, y, 1)) * dome.pixelSolidAngle(x, y);
-            fb += double(b.at(x, y, 1) - none.at(x, y, 1)) * dome.pixelSolidAngle(x, y);
+    struct Case {
+        const char* name;
+        DomePath path;
+        FrameView view;
+    };
+    for (const Case& k : {Case{"cube-face dome", DomePath::CubeFaces, FrameView::Dome},
+                          Case{"direct dome", DomePath::Direct, FrameView::Dome},
+                          Case{"perspective", DomePath::CubeFaces, FrameView::Perspective},
+                          Case{"cube image", DomePath::CubeFaces, FrameView::Cube}}) {
+        SCOPED_TRACE(k.name);
+        FrameRendererOptions o = rendererOptions(k.view == FrameView::Cube ? 128 : 0);
+        o.domePath = k.path;
+        FrameRenderer gpu(o);
+        ASSERT_TRUE(gpu.usesGpu()) << "this test checks the GPU's drawing of the stars; it needs a GL context";
+        o.cpuStars = true;
+        FrameRenderer cpu(o);
+        FrameRequest request, noStars;
+        request.view = noStars.view = k.view;
+        request.width = noStars.width = 400;
+        request.height = noStars.height = 300;
+        noStars.drawStars = false;
+        const image::Image a = gpu.render(state, request), b = cpu.render(state, request),
+                           none = gpu.render(state, noStars);
+        ASSERT_EQ(a.width, b.width);
+        ASSERT_EQ(a.height, b.height);
+        // The solid angle of each frame pixel: the domemaster's, the perspective image's, or its
+        // cube face's (the faces side by side in CubeFace order).
+        std::function<double(int, int)> solidAngle;
+        if (k.view == FrameView::Dome) {
+            const render::View dome = fisheye::domemasterView(camera, spec);
+            solidAngle = [dome](int x, int y) { return dome.pixelSolidAngle(x, y); };
+        } else if (k.view == FrameView::Perspective) {
+            const render::View p = render::perspectiveView(camera, state.camera.perspectiveFovDeg, 400, 300);
+            solidAngle = [p](int x, int y) { return p.pixelSolidAngle(x, y); };
+        } else {
+            const render::View face = render::cubeFaceView(camera, glm::transpose(fisheye::domeFromCamera(spec)),
+                                                           image::CubeFace::PosX, a.height);
+            solidAngle = [face](int x, int y) { return face.pixelSolidAngle(x % face.width, y); };
         }
-    EXPECT_GT(fb, 0.0);
-    EXPECT_NEAR(fa, fb, 1e-4 * fb);
-    EXPECT_GT(differ, 0) << "the two renderers drew the stars by different paths";
+        double brightest = 0.0;
+        for (float v : b.pixels) brightest = std::max(brightest, double(v));
+        double fa = 0.0, fb = 0.0;
+        int differ = 0, outside = 0;
+        const std::size_t channels = a.channelCount();
+        for (int y = 0; y < a.height; ++y)
+            for (int x = 0; x < a.width; ++x) {
+                for (std::size_t c = 0; c < channels; ++c) {
+                    const double va = a.at(x, y, c), vb = b.at(x, y, c);
+                    differ += va != vb ? 1 : 0;
+                    if (std::abs(va - vb) > 1e-5 * std::abs(vb) + 1e-3 * brightest && ++outside <= 5)
+                        ADD_FAILURE() << x << "," << y << "," << c << ": GPU " << va << ", CPU " << vb;
+                }
+                fa += double(a.at(x, y, 1) - none.at(x, y, 1)) * solidAngle(x, y);
+                fb += double(b.at(x, y, 1) - none.at(x, y, 1)) * solidAngle(x, y);
+            }
+        EXPECT_EQ(outside, 0);
+        EXPECT_GT(fb, 0.0);
+        EXPECT_NEAR(fa, fb, 1e-4 * fb);
+        EXPECT_GT(differ, 0) << "the two renderers drew the stars by different paths";
+    }
 }
 
 }  // namespace

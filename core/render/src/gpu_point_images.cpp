@@ -4,6 +4,7 @@
 #include "dustdome/base/error.h"
 #include "dustdome/gl/embedded_shader.h"
 
+#include <glm/matrix.hpp>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -79,16 +80,20 @@ GpuPointImages::GpuPointImages()
       m_buffers(std::make_unique<Buffers>()) {}
 GpuPointImages::~GpuPointImages() = default;
 
-const GpuPointImages::Programs& GpuPointImages::programs(const RayGenerator& rays) {
-    const std::string name(rays.shaderName());
+const GpuPointImages::Programs& GpuPointImages::programs(const RayGenerator* rays) {
+    // A linear view's programs under render/rays.glsl's own name (no generator has it).
+    const std::string name(rays ? rays->shaderName() : "render/rays.glsl");
     auto it = m_programs.find(name);
     if (it == m_programs.end()) {
-        m_library.addSet(rays.shaderFiles());
-        const gl::ShaderAliases aliases{{"render/rays.glsl", name}};
+        gl::ShaderAliases aliases;
+        if (rays) {
+            m_library.addSet(rays->shaderFiles());
+            aliases = {{"render/rays.glsl", name}};
+        }
         auto make = [&](int pass) {
-            return gl::ComputeProgram(m_library, "render/point_images.comp",
-                                      {{"STAR_PASS", std::to_string(pass)}},
-                                      aliases);
+            gl::ShaderDefines defines{{"STAR_PASS", std::to_string(pass)}};
+            if (!rays) defines.emplace_back("LINEAR_VIEW", "1");
+            return gl::ComputeProgram(m_library, "render/point_images.comp", defines, aliases);
         };
         it = m_programs
                  .emplace(name, std::make_unique<Programs>(
@@ -99,14 +104,14 @@ const GpuPointImages::Programs& GpuPointImages::programs(const RayGenerator& ray
 }
 
 void GpuPointImages::add(const View& view, std::span<const PointSource> points,
-                         const gl::Buffer& frame, bool premultiplyCoverage) {
+                         const gl::Buffer& frame, bool premultiplyCoverage, PointFrame layout) {
     const auto start = std::chrono::steady_clock::now();
-    if (!view.rays)
-        throw Error("the stars' GPU drawing needs a view with a ray generator (a domemaster); "
-                    "a linear view's stars are drawn on the CPU");
     if (view.width > 32768 || view.height > 32768)
         throw Error("the stars' GPU drawing takes images up to 32768 pixels wide (got " +
                     std::to_string(view.width) + " x " + std::to_string(view.height) + ")");
+    if (layout.channels != 3 && layout.channels != 4)
+        throw Error("the stars' GPU drawing adds to frames of 3 or 4 channels (got " +
+                    std::to_string(layout.channels) + ")");
     m_stats = {};
 
     // Each point's setup, on the CPU (the one pointSetup the CPU drawing uses).
@@ -223,8 +228,11 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     }
     m_stats.setupSeconds = seconds(start);
 
-    const Programs& p = programs(*view.rays);
-    const glm::vec4 parameters = view.rays->shaderParameters();
+    const Programs& p = programs(view.rays.get());
+    // A linear view's parameters: |det rayBasis| (linear_point_rays.glsl).
+    const glm::vec4 parameters = view.rays ? view.rays->shaderParameters()
+                                           : glm::vec4(float(std::abs(glm::determinant(view.rayBasis))), 0, 0, 0);
+    const glm::mat3 basis(view.rayBasis);
     const float pixelArea = float((2.0 / view.width) * (2.0 / view.height));
     auto use = [&](const gl::ComputeProgram& program, std::size_t count) {
         program.use();
@@ -234,6 +242,9 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
         glUniform1ui(program.uniform("u_count"), GLuint(count));
         glUniform1ui(program.uniform("u_first"), 0u);
         glUniform1i(program.uniform("u_premultiply"), premultiplyCoverage ? 1 : 0);
+        glUniform1i(program.uniform("u_channels"), layout.channels);
+        glUniform1i(program.uniform("u_firstRow"), layout.firstRow);
+        if (!view.rays) glUniformMatrix3fv(program.uniform("u_rayBasis"), 1, GL_FALSE, &basis[0][0]);
     };
     b.stars.bindStorage(0);
     b.weights.bindStorage(1);

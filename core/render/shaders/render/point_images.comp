@@ -18,9 +18,13 @@
 //               GpuPointImages::add makes the layers).
 // The pixels' directions come from the view's ray generator, pasted where this file includes
 // render/rays.glsl (fisheye/domemaster_rays.glsl for a domemaster: the one definition of the
-// fisheye, domemaster_mapping.glsl).
+// fisheye, domemaster_mapping.glsl); a linear view's (LINEAR_VIEW: perspective images, cube
+// faces) from render/rays.glsl and render/linear_point_rays.glsl.
 #include "render/star_psf.glsl"
 #include "render/rays.glsl"
+#ifdef LINEAR_VIEW
+#include "render/linear_point_rays.glsl"
+#endif
 
 layout(local_size_x = 64) in;
 
@@ -44,8 +48,9 @@ layout(std430, binding = 1) buffer Weights { vec4 weights[]; };
 // only: GL 4.5's least GL_MAX_SHADER_STORAGE_BUFFER_BINDINGS is 8.
 layout(std430, binding = 2) readonly buffer RowTasks { uvec2 rowTasks[]; };
 layout(std430, binding = 3) buffer RowSums { vec2 rowSums[]; };
-// The frame: row-major RGBA, top row first (the resampler's buffer).
-layout(std430, binding = 7) buffer Frame { vec4 pixels[]; };
+// The frame: row-major, top row first, u_channels floats per pixel (RGBA: the resampler's buffer;
+// RGB: a ray-cast view's image), its rows from u_firstRow on.
+layout(std430, binding = 7) buffer Frame { float pixels[]; };
 // G and H at each pixel of each footprint's box (0 where the pixel is past the footprint).
 layout(std430, binding = 4) buffer Shapes { vec2 shapes[]; };
 // Per row task of ROW_SUMS: the pixels [x, y) of the row where G or H is not 0 (x ≥ y: none).
@@ -57,6 +62,8 @@ uniform float u_pixelArea;   // a pixel's area in normalized units, (2 / W)(2 / 
 uniform uint u_count;        // tasks of this pass (points or rows)
 uniform uint u_first;        // the first of them (DRAW: the layer's first row task)
 uniform int u_premultiply;   // 1: the points' radiance times rayCoverage (the frame's alpha)
+uniform int u_channels;      // the frame's floats per pixel (its first three are R, G, B)
+uniform int u_firstRow;      // the view's row that the frame's first row holds
 
 // The task of this invocation: dispatches are two-dimensional past 65535 groups.
 uint taskIndex() {
@@ -183,7 +190,12 @@ void main() {
         float shoulder = s.glare.y > 0.0 ? starGlareShoulder(glare * s.flux.w, s.glare.y) : 1.0;
         float p = w.x * gh.x + shoulder * glare;
         float alpha = u_premultiply != 0 ? rayCoverage(xy, u_size, u_parameters) : 1.0;
-        pixels[y * u_size.x + x].rgb += alpha * (s.flux.rgb * p);
+        vec3 add = alpha * (s.flux.rgb * p);
+        // Unsigned: 32768² RGBA floats index up to 2^32 − 1.
+        uint k = (uint(y - u_firstRow) * uint(u_size.x) + uint(x)) * uint(u_channels);
+        pixels[k] += add.r;
+        pixels[k + 1u] += add.g;
+        pixels[k + 2u] += add.b;
     }
 #endif
 }

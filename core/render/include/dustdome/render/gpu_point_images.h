@@ -10,10 +10,11 @@
 // one layer after the other, so that each pixel adds its points in their order. The result is deterministic and agrees with the CPU's to float rounding
 // (fisheye/tests/gpu_point_images_test.cpp).
 //
-// Views with a ray generator only (a domemaster, fisheye::domemasterView): the pixels' directions
+// Every view: with a ray generator (a domemaster, fisheye::domemasterView) the pixels' directions
 // come from its GLSL (RayGenerator::shaderName), which must define, besides generateRay,
 // generateRayPastEdge, raySolidAngleDensity, rayAtPixel and rayCoverage
-// (fisheye/shaders/fisheye/domemaster_rays.glsl). Linear views keep the CPU path.
+// (fisheye/shaders/fisheye/domemaster_rays.glsl); a linear view's (a perspective image, a cube
+// face) from render/rays.glsl and render/linear_point_rays.glsl, with the view's rayBasis.
 #include "dustdome/gl/buffer.h"
 #include "dustdome/gl/shader.h"
 #include "dustdome/render/star_image.h"
@@ -40,6 +41,15 @@ struct GpuPointImageStats {
     double passSeconds[5] = {};
 };
 
+// The frame the points are added to: a buffer of float pixels, row-major, top row first,
+// `channels` per pixel (4: RGBA, the resampler's buffer; 3: RGB, a ray-cast view's image), which
+// holds the view's rows from firstRow on (those the points' written pixels lie in: the view's
+// region's).
+struct PointFrame {
+    int channels = 4;
+    int firstRow = 0;
+};
+
 class GpuPointImages {
 public:
     // Needs a current GL 4.5 context; compiles on the first add() per ray generator.
@@ -49,14 +59,16 @@ public:
     GpuPointImages& operator=(const GpuPointImages&) = delete;
 
     // Adds the images of `points` (pointImage's, each point's radiance times solid angle summing
-    // to its flux for the part of its footprint inside the view) to `frame`, view.width ×
-    // view.height RGBA float pixels, row-major, top row first (fisheye::GpuResampler's output),
-    // its first three channels, in the points' order. With premultiplyCoverage each image is
+    // to its flux for the part of its footprint inside the view) to `frame`, view.width-wide
+    // float pixels laid out as `layout` says (by default view.width × view.height RGBA,
+    // fisheye::GpuResampler's output), its first three channels, in the points' order. Only
+    // pixels of view.region are written (pointSetup). With premultiplyCoverage each image is
     // multiplied by the view's coverage of the pixel (fisheye::rimAlpha for a domemaster), as the
     // resampler's premultiplied colour is. Asynchronous: no wait for the GPU. Throws
-    // dustdome::Error for a view without a ray generator or wider than 32768 pixels.
+    // dustdome::Error for a view wider or taller than 32768 pixels or a layout of other than 3
+    // or 4 channels.
     void add(const View& view, std::span<const PointSource> points, const gl::Buffer& frame,
-             bool premultiplyCoverage);
+             bool premultiplyCoverage, PointFrame layout = {});
 
     const GpuPointImageStats& stats() const { return m_stats; }
     // Waits for the GPU around each pass to time it (GpuPointImageStats), for the bench only.
@@ -65,7 +77,7 @@ public:
 private:
     struct Programs;
     struct Buffers;
-    const Programs& programs(const RayGenerator& rays);
+    const Programs& programs(const RayGenerator* rays);  // null: a linear view's
     gl::ShaderLibrary m_library;
     std::map<std::string, std::unique_ptr<Programs>> m_programs;
     std::unique_ptr<Buffers> m_buffers;
