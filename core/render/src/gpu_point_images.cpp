@@ -252,6 +252,7 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     b.shapes.bindStorage(4);
     b.rowExtents.bindStorage(5);
     frame.bindStorage(7);
+    frame.bindStorage(6);  // point_images.comp's FrameRgba: the same buffer
     auto groups = [](std::size_t n) { return (n + k_localSize - 1) / k_localSize; };
     // With profiling, each pass waited for and timed (GpuPointImageStats::passSeconds).
     auto passStart = std::chrono::steady_clock::now();

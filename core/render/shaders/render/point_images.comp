@@ -51,6 +51,10 @@ layout(std430, binding = 3) buffer RowSums { vec2 rowSums[]; };
 // The frame: row-major, top row first, u_channels floats per pixel (RGBA: the resampler's buffer;
 // RGB: a ray-cast view's image), its rows from u_firstRow on.
 layout(std430, binding = 7) buffer Frame { float pixels[]; };
+// The same buffer as RGBA pixels (bound twice): a 4-channel frame's pixel read and written as one
+// vec4 (its alpha plus 0, unchanged), which llvmpipe does faster than three floats (DRAW 8-10%
+// shorter, 4K, 40,000 stars, sky.exposure 6).
+layout(std430, binding = 6) buffer FrameRgba { vec4 rgbaPixels[]; };
 // G and H at each pixel of each footprint's box (0 where the pixel is past the footprint).
 layout(std430, binding = 4) buffer Shapes { vec2 shapes[]; };
 // Per row task of ROW_SUMS: the pixels [x, y) of the row where G or H is not 0 (x ≥ y: none).
@@ -193,9 +197,13 @@ void main() {
         vec3 add = alpha * (s.flux.rgb * p);
         // Unsigned: 32768² RGBA floats index up to 2^32 − 1.
         uint k = (uint(y - u_firstRow) * uint(u_size.x) + uint(x)) * uint(u_channels);
-        pixels[k] += add.r;
-        pixels[k + 1u] += add.g;
-        pixels[k + 2u] += add.b;
+        if (u_channels == 4) {
+            rgbaPixels[k >> 2] += vec4(add, 0.0);
+        } else {
+            pixels[k] += add.r;
+            pixels[k + 1u] += add.g;
+            pixels[k + 2u] += add.b;
+        }
     }
 #endif
 }

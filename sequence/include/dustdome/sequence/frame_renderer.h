@@ -74,9 +74,10 @@ struct FrameRendererOptions {
     // The exact per-sample source instead of the lit volume (render::MarchSettings::exactSource):
     // --exact-source, the reference of the lit volume's error and speed.
     bool exactSource = false;
-    // The stars of a domemaster resampled on the GPU drawn on the CPU (render::pointImage, the
-    // rows they span read back and written again) instead of on the GPU
-    // (render::GpuPointImages): --cpu-stars, the reference of the GPU drawing's speed and pixels.
+    // The stars drawn on the CPU (render::pointImage: on a domemaster resampled on the GPU the
+    // rows they span read back and written again; on a ray-cast view into its image) instead of
+    // on the GPU (render::GpuPointImages, every view): --cpu-stars, the reference of the GPU
+    // drawing's speed and pixels.
     bool cpuStars = false;
     // The scattering tables' grid, photons and seed (tests use small ones); the cache folder
     // is $DUSTDOME_CACHE_DIR or the default (optics/table_cache.h) unless set.
