@@ -181,22 +181,26 @@ void main() {
     if (task >= u_count) return;
     uvec2 rowTask = rowTasks[u_first + task];
     uint i = rowTask.x;
-    Star s = stars[i];
     vec4 w = weights[i];
     if (!(w.x > 0.0)) return;
     int y = int(rowTask.y);
-    ivec2 drawn = drawnPixels(s, y);
-    for (int x = drawn.x; x < drawn.y; ++x) {
+    vec4 flux = stars[i].flux;
+    float ceiling = stars[i].glare.y;
+    ivec4 box = stars[i].box;
+    uvec4 rows = stars[i].rows;
+    ivec2 extent = rowExtents[rows.x + uint(y - box.y)];
+    int x0 = max(stars[i].written.x, extent.x), x1 = min(stars[i].written.z, extent.y);
+    uint shape = rows.w + uint((y - box.y) * (box.z - box.x) - box.x);
+    uint k = (uint(y - u_firstRow) * uint(u_size.x) + uint(x0)) * uint(u_channels);
+    for (int x = x0; x < x1; ++x, k += uint(u_channels)) {
         ivec2 xy = ivec2(x, y);
         if (!rayAtPixel(xy, u_size)) continue;
-        vec2 gh = shapes[shapeIndex(s, xy)];
+        vec2 gh = shapes[shape + uint(x)];
         float glare = w.y * gh.y;
-        float shoulder = s.glare.y > 0.0 ? starGlareShoulder(glare * s.flux.w, s.glare.y) : 1.0;
+        float shoulder = ceiling > 0.0 ? starGlareShoulder(glare * flux.w, ceiling) : 1.0;
         float p = w.x * gh.x + shoulder * glare;
         float alpha = u_premultiply != 0 ? rayCoverage(xy, u_size, u_parameters) : 1.0;
-        vec3 add = alpha * (s.flux.rgb * p);
-        // Unsigned: 32768² RGBA floats index up to 2^32 − 1.
-        uint k = (uint(y - u_firstRow) * uint(u_size.x) + uint(x)) * uint(u_channels);
+        vec3 add = alpha * (flux.rgb * p);
         if (u_channels == 4) {
             rgbaPixels[k >> 2] += vec4(add, 0.0);
         } else {
