@@ -116,7 +116,13 @@ void main() {
 #if STAR_PASS == 1
     uint task = taskIndex();
     if (task >= u_count) return;
-    Star s = stars[rowTasks[task].x];
+    // The fields this pass uses, loaded alone (as DRAW does: llvmpipe loads each field per lane).
+    uint i = rowTasks[task].x;
+    Star s;
+    s.target = stars[i].target;
+    s.radii = stars[i].radii;
+    s.box = stars[i].box;
+    s.rows = stars[i].rows;
     int y = int(rowTasks[task].y);
     uint k = s.rows.w + uint((y - s.box.y) * (s.box.z - s.box.x));
     float cs = 0.0, hs = 0.0;
