@@ -73,6 +73,20 @@ struct Timing {
     double wall = 0.0, cpu = 0.0;  // medians
 };
 
+// One run's wall and CPU seconds.
+template <class F>
+Timing timeOnce(F&& fn) {
+    const auto start = std::chrono::steady_clock::now();
+    const double c0 = cpuSeconds();
+    fn();
+    const double cpu = cpuSeconds() - c0;
+    return {seconds(start), cpu};
+}
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
 template <class F>
 Timing medianSeconds(int repeat, F&& fn) {
     std::vector<double> wall, cpu;
@@ -186,31 +200,50 @@ void runSkyBench(const SkyBenchOptions& o) {
             });
             const double minRadiance = o.fullGlare ? 0.0 : render::skyMinRadiance(1.0);
             // As the frame pipeline draws the sky: each chunk of images added into the frame.
-            const Timing draw = medianSeconds(o.repeat, [&] {
+            auto cpuDrawing = [&] {
                 render::distantStarImages(scene, stars, view, settings, minRadiance,
                                           [&](std::span<const render::StarImage> chunk) {
                                               render::addStarImages(chunk, frame);
                                           });
-            });
+            };
             // The GPU drawing, as the frame pipeline draws a frame on the GPU: the points (the
             // same march), their setup on the CPU, then GpuPointImages into the frame's buffer,
             // waited for (glFinish).
-            Timing gpu;
-            double setup = 0.0;
+            gl::Buffer buffer;
             if (drawer) {
-                const gl::Buffer buffer = gl::Buffer::ofSize(std::size_t(size) * std::size_t(size) * 4 * sizeof(float), GL_DYNAMIC_COPY);
+                buffer = gl::Buffer::ofSize(std::size_t(size) * std::size_t(size) * 4 * sizeof(float), GL_DYNAMIC_COPY);
                 const float zero = 0.0f;
                 glClearNamedBufferData(buffer.id(), GL_R32F, GL_RED, GL_FLOAT, &zero);
-                std::vector<double> setups;
-                std::vector<render::GpuPointImageStats> parts;
-                gpu = medianSeconds(o.repeat, [&] {
-                    const std::vector<render::PointSource> points =
-                        render::distantStarPoints(scene, stars, view, settings, minRadiance);
-                    drawer->add(view, points, buffer, true);
-                    glFinish();
-                    setups.push_back(drawer->stats().setupSeconds);
-                    parts.push_back(drawer->stats());
-                });
+            }
+            std::vector<double> setups;
+            std::vector<render::GpuPointImageStats> parts;
+            auto gpuDrawing = [&] {
+                const std::vector<render::PointSource> points =
+                    render::distantStarPoints(scene, stars, view, settings, minRadiance);
+                drawer->add(view, points, buffer, true);
+                glFinish();
+                setups.push_back(drawer->stats().setupSeconds);
+                parts.push_back(drawer->stats());
+            };
+            // The two drawings run by turns, so that a machine whose load changes (other users'
+            // builds) weighs on both alike; the ratio is the median of each turn's.
+            std::vector<double> cpuWall, cpuCpu, gpuWall, gpuCpu, ratios;
+            for (int r = 0; r < std::max(1, o.repeat); ++r) {
+                const Timing c = timeOnce(cpuDrawing);
+                cpuWall.push_back(c.wall);
+                cpuCpu.push_back(c.cpu);
+                if (!drawer) continue;
+                const Timing g = timeOnce(gpuDrawing);
+                gpuWall.push_back(g.wall);
+                gpuCpu.push_back(g.cpu);
+                ratios.push_back(c.wall / g.wall);
+            }
+            const Timing draw{median(cpuWall), median(cpuCpu)};
+            Timing gpu;
+            double setup = 0.0, ratio = 0.0;
+            if (drawer) {
+                gpu = {median(gpuWall), median(gpuCpu)};
+                ratio = median(ratios);
                 std::sort(setups.begin(), setups.end());
                 setup = setups[setups.size() / 2];
                 if (o.profile) {
@@ -238,8 +271,7 @@ void runSkyBench(const SkyBenchOptions& o) {
             }
             std::printf("%6d %7zu %10.3f %10.3f %10.3f %12.4f %10.1f %10.3f %10.3f %10.3f %8.2f\n",
                         size, stars.size(), draw.wall, draw.cpu, march.wall, pass.wall,
-                        draw.wall / pass.wall, gpu.wall, gpu.cpu, setup,
-                        gpu.wall > 0.0 ? draw.wall / gpu.wall : 0.0);
+                        draw.wall / pass.wall, gpu.wall, gpu.cpu, setup, ratio);
             std::fflush(stdout);
         }
     }
