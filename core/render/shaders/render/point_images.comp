@@ -52,8 +52,8 @@ layout(std430, binding = 3) buffer RowSums { vec2 rowSums[]; };
 // RGB: a ray-cast view's image), its rows from u_firstRow on.
 layout(std430, binding = 7) buffer Frame { float pixels[]; };
 // The same buffer as RGBA pixels (bound twice): a 4-channel frame's pixel read and written as one
-// vec4 (its alpha plus 0, unchanged), which llvmpipe does faster than three floats (DRAW 8-10%
-// shorter, 4K, 40,000 stars, sky.exposure 6).
+// vec4 (its alpha plus 0, unchanged), which llvmpipe does faster than three floats (DRAW about
+// 10% shorter, 4K, 40,000 stars, sky.exposure 6).
 layout(std430, binding = 6) buffer FrameRgba { vec4 rgbaPixels[]; };
 // G and H at each pixel of each footprint's box (0 where the pixel is past the footprint).
 layout(std430, binding = 4) buffer Shapes { vec2 shapes[]; };
