@@ -374,8 +374,11 @@ struct FrameRenderer::Impl {
         gpuStars->add(view, points, viewPixels, false, {int(img.channelCount()), y0});
         glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
         glGetNamedBufferSubData(viewPixels.id(), 0, GLsizeiptr(bytes), rows);
-        if (const GLenum e = glGetError(); e != GL_NO_ERROR)
-            throw Error("OpenGL error 0x" + std::to_string(e) + " while drawing a view's stars on the GPU");
+        if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
+            char code[16];
+            std::snprintf(code, sizeof code, "0x%04x", unsigned(e));
+            throw Error(std::string("OpenGL error ") + code + " while drawing a view's stars on the GPU");
+        }
     }
 
     // Adds the stars' images to the resampled domemaster, premultiplied by the rim's alpha as the

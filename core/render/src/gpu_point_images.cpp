@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <vector>
 
 namespace dustdome::render_shaders {
@@ -207,6 +208,17 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     }
     if (m_profiling) m_stats.binSeconds = seconds(start) - m_stats.pointSetupSeconds;
 
+    // The footprints' shapes are the largest buffer: refused with a reason where a shader's
+    // storage block cannot hold them (the driver's GL_MAX_SHADER_STORAGE_BLOCK_SIZE), rather
+    // than an out-of-memory error after the passes.
+    GLint64 maxBlock = 0;
+    glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &maxBlock);
+    if (maxBlock > 0 && shapeCount * 2 * sizeof(float) > std::size_t(maxBlock))
+        throw Error("the stars' GPU drawing needs " + std::to_string(shapeCount * 2 * sizeof(float)) +
+                    " bytes for " + std::to_string(stars.size()) + " footprints of " +
+                    std::to_string(shapeCount) + " pixels, more than a shader storage block holds (" +
+                    std::to_string(maxBlock) + "); draw the stars on the CPU (--cpu-stars)");
+
     Buffers& b = *m_buffers;
     upload(b.stars, b.capacity[0], stars);
     reserve(b.weights, b.capacity[1], stars.size() * 4 * sizeof(float));
@@ -296,9 +308,12 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT |
                     GL_PIXEL_BUFFER_BARRIER_BIT);
     timed(4);
-    if (const GLenum e = glGetError(); e != GL_NO_ERROR)
-        throw Error("OpenGL error 0x" + std::to_string(e) + " while drawing " +
-                    std::to_string(stars.size()) + " stars on the GPU");
+    if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
+        char code[16];
+        std::snprintf(code, sizeof code, "0x%04x", unsigned(e));
+        throw Error(std::string("OpenGL error ") + code + " while drawing " + std::to_string(stars.size()) +
+                    " stars on the GPU");
+    }
 }
 
 }  // namespace dustdome::render

@@ -228,6 +228,27 @@ bool pointSetup(const View& view, const glm::dvec3& dir, const optics::Rgb& flux
     setup.glareCeiling = options.glareCeiling > 0.0 ? options.glareCeiling : 0.0;
     setup.glareCap = setup.glareCeiling > 0.0 ? k_glarePeakOverCeiling * setup.glareCeiling / setup.brightest : 0.0;
 
+    // A linear view's star far off its axis (toward 90°, where its projection runs off to
+    // infinity) gets a footprint box clamped to three times the image each way, 5760 × 3240
+    // pixels for a 1920 × 1080 image, though no written pixel is within its radius: shown where
+    // no pixel of the region can be. The region's directions lie within δ of the direction c
+    // through its centre, δ the largest angle to its corners (the angle from c is quasi-convex
+    // where below 90°: its sublevel sets are caps, convex, so its largest value over the
+    // region's spherical rectangle is at a corner), so a star more than δ + radius from c
+    // draws nothing, and is left out (the same image, without the box's pixels).
+    if (!view.rays && !writable.empty()) {
+        auto through = [&](double x, double y) {
+            return glm::normalize(view.rayBasis * glm::dvec3(2.0 * x / view.width - 1.0, 2.0 * y / view.height - 1.0, 1.0));
+        };
+        const glm::dvec3 c = through(0.5 * (writable.x0 + writable.x1), 0.5 * (writable.y0 + writable.y1));
+        double delta = 0.0;
+        for (const double x : {double(writable.x0), double(writable.x1)})
+            for (const double y : {double(writable.y0), double(writable.y1)})
+                delta = std::max(delta, star_psf::starAngleFromChord(glm::length(through(x, y) - c)));
+        if (delta < 0.5 * std::numbers::pi &&
+            star_psf::starAngleFromChord(glm::length(dir - c)) > delta + setup.radius + 1e-9)
+            return false;
+    }
     setup.box = footprint(view, dir, px, py, setup.radius);
     setup.out = {std::max(setup.box.x0, writable.x0), std::max(setup.box.y0, writable.y0),
                  std::min(setup.box.x1, writable.x1), std::min(setup.box.y1, writable.y1)};

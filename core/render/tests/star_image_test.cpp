@@ -147,6 +147,33 @@ TEST(StarImage, AFootprintCutByTheImageEdgeKeepsOnlyThePartInside) {
     EXPECT_NEAR(imageFlux(img, view, 1), 0.5 * expected, 0.01 * expected);
 }
 
+TEST(StarImage, AStarFarOffALinearViewsAxisIsNotSetUpWhereNoPixelIsWithinItsRadius) {
+    // The bug this catches: on a 1920 × 1080 perspective image (60° high: 49° from the axis to
+    // a corner), a show star 88° off the axis (its whole 4° glare, part of it behind the image
+    // plane) projects far past the edge, and its footprint's box, grown by the scale at the star
+    // where the rim is not shown and clamped to three times the image each way, took 5760 × 3240
+    // pixels that the CPU visited and the GPU's drawing kept shapes for (5.8 GB for the sky
+    // example: out of memory), though no pixel of the image is within 4° of it. Now it is not
+    // set up; a star whose glare reaches in from just past the edge still is, and keeps the
+    // part of its flux that the image shows.
+    const View view = perspectiveView({{0, 0, 0}, glm::dmat3(1.0)}, 60.0, 1920, 1080);
+    const double a = 88.0 * k_pi / 180.0;
+    PointSetup setup;
+    EXPECT_FALSE(pointSetup(view, {std::sin(a), 0.0, -std::cos(a)}, {1, 1, 1}, PointFootprint{}, setup));
+    // Past the right edge (46.8° from the axis horizontally) by 2°: its glare reaches 2° in.
+    const double b = (std::atan(std::tan(30.0 * k_pi / 180.0) * 1920.0 / 1080.0) * 180.0 / k_pi + 2.0) * k_pi / 180.0;
+    const glm::dvec3 past{std::sin(b), 0.0, -std::cos(b)};
+    ASSERT_TRUE(pointSetup(view, past, {1, 1, 1}, PointFootprint{}, setup));
+    EXPECT_LE(std::size_t(setup.box.x1 - setup.box.x0) * std::size_t(setup.box.y1 - setup.box.y0), std::size_t(500000));
+    StarImage img;
+    ASSERT_TRUE(pointImage(view, past, {1, 1, 1}, PointFootprint{}, img));
+    double f = 0.0;
+    for (int y = img.rect.y0; y < img.rect.y1; ++y)
+        for (int x = img.rect.x0; x < img.rect.x1; ++x) f += double(img.at(x, y, 1)) * view.pixelSolidAngle(x, y);
+    EXPECT_GT(f, 0.0);
+    EXPECT_LT(f, 0.08);  // the glare's part only (h = 8% of the flux), the core outside
+}
+
 // A perspective view with pixels of about 2.64 arcmin at its centre, those of a 4K domemaster
 // (π/4096 rad), n² pixels, looking along −z from the origin.
 View fourKPixels(int n) {
