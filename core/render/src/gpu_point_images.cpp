@@ -173,12 +173,12 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     // its lanes are rows of one point, alike in length (by row segments, one invocation per 32
     // pixels with every point that met them, the lanes diverged and each pixel was loaded and
     // stored once per point: the drawing took 0.36 s of the 0.64 s, measured at 4K with 40,000
-    // stars at sky.exposure 6, docs/performance.md "The GPU drawing").
+    // stars at sky.exposure 6, docs/performance.md "The GPU drawing by layers").
     const int tilesX = (view.width + k_layerTile - 1) / k_layerTile;
     const int tilesY = (view.height + k_layerTile - 1) / k_layerTile;
     std::vector<std::uint32_t> tileLayers(std::size_t(tilesX) * std::size_t(tilesY), 0);  // layers so far
     std::vector<std::uint32_t> layerOf(stars.size());
-    std::vector<std::uint32_t> layerRows;  // written rows per layer, then each layer's first task
+    std::vector<std::uint32_t> layerRows;  // written rows per layer
     for (std::size_t i = 0; i < stars.size(); ++i) {
         const GpuStar& g = stars[i];
         const int tx0 = g.written[0] / k_layerTile, tx1 = (g.written[2] - 1) / k_layerTile;
