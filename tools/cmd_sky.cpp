@@ -57,6 +57,7 @@ struct SkyBenchOptions {
     double skyExposure = 6.0;
     bool fullGlare = false;  // every star's whole 4° glare (minRadiance 0), as before issue 23's cut
     bool gpu = true;         // also the GPU drawing (render::GpuPointImages), in the same run
+    bool profile = false;    // the GPU drawing's parts timed (GpuPointImages::setProfiling)
 };
 
 double seconds(std::chrono::steady_clock::time_point t) {
@@ -71,6 +72,20 @@ double cpuSeconds() {
 struct Timing {
     double wall = 0.0, cpu = 0.0;  // medians
 };
+
+// One run's wall and CPU seconds.
+template <class F>
+Timing timeOnce(F&& fn) {
+    const auto start = std::chrono::steady_clock::now();
+    const double c0 = cpuSeconds();
+    fn();
+    const double cpu = cpuSeconds() - c0;
+    return {seconds(start), cpu};
+}
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
 
 template <class F>
 Timing medianSeconds(int repeat, F&& fn) {
@@ -154,6 +169,7 @@ void runSkyBench(const SkyBenchOptions& o) {
         try {
             context = gl::HeadlessContext::create();
             drawer = std::make_unique<render::GpuPointImages>();
+            drawer->setProfiling(o.profile);
             std::printf("GPU: %s\n", reinterpret_cast<const char*>(glGetString(GL_RENDERER)));
         } catch (const Error& e) {
             std::printf("GPU: none (%s)\n", e.what());
@@ -184,36 +200,78 @@ void runSkyBench(const SkyBenchOptions& o) {
             });
             const double minRadiance = o.fullGlare ? 0.0 : render::skyMinRadiance(1.0);
             // As the frame pipeline draws the sky: each chunk of images added into the frame.
-            const Timing draw = medianSeconds(o.repeat, [&] {
+            auto cpuDrawing = [&] {
                 render::distantStarImages(scene, stars, view, settings, minRadiance,
                                           [&](std::span<const render::StarImage> chunk) {
                                               render::addStarImages(chunk, frame);
                                           });
-            });
+            };
             // The GPU drawing, as the frame pipeline draws a frame on the GPU: the points (the
             // same march), their setup on the CPU, then GpuPointImages into the frame's buffer,
             // waited for (glFinish).
-            Timing gpu;
-            double setup = 0.0;
+            gl::Buffer buffer;
             if (drawer) {
-                const gl::Buffer buffer = gl::Buffer::ofSize(std::size_t(size) * std::size_t(size) * 4 * sizeof(float), GL_DYNAMIC_COPY);
+                buffer = gl::Buffer::ofSize(std::size_t(size) * std::size_t(size) * 4 * sizeof(float), GL_DYNAMIC_COPY);
                 const float zero = 0.0f;
                 glClearNamedBufferData(buffer.id(), GL_R32F, GL_RED, GL_FLOAT, &zero);
-                std::vector<double> setups;
-                gpu = medianSeconds(o.repeat, [&] {
-                    const std::vector<render::PointSource> points =
-                        render::distantStarPoints(scene, stars, view, settings, minRadiance);
-                    drawer->add(view, points, buffer, true);
-                    glFinish();
-                    setups.push_back(drawer->stats().setupSeconds);
-                });
+            }
+            std::vector<double> setups;
+            std::vector<render::GpuPointImageStats> parts;
+            auto gpuDrawing = [&] {
+                const std::vector<render::PointSource> points =
+                    render::distantStarPoints(scene, stars, view, settings, minRadiance);
+                drawer->add(view, points, buffer, true);
+                glFinish();
+                setups.push_back(drawer->stats().setupSeconds);
+                parts.push_back(drawer->stats());
+            };
+            // The two drawings run by turns, so that a machine whose load changes (other users'
+            // builds) weighs on both alike; the ratio is the median of each turn's.
+            std::vector<double> cpuWall, cpuCpu, gpuWall, gpuCpu, ratios;
+            for (int r = 0; r < std::max(1, o.repeat); ++r) {
+                const Timing c = timeOnce(cpuDrawing);
+                cpuWall.push_back(c.wall);
+                cpuCpu.push_back(c.cpu);
+                if (!drawer) continue;
+                const Timing g = timeOnce(gpuDrawing);
+                gpuWall.push_back(g.wall);
+                gpuCpu.push_back(g.cpu);
+                ratios.push_back(c.wall / g.wall);
+            }
+            const Timing draw{median(cpuWall), median(cpuCpu)};
+            Timing gpu;
+            double setup = 0.0, ratio = 0.0;
+            if (drawer) {
+                gpu = {median(gpuWall), median(gpuCpu)};
+                ratio = median(ratios);
                 std::sort(setups.begin(), setups.end());
                 setup = setups[setups.size() / 2];
+                if (o.profile) {
+                    auto median = [&](auto&& field) {
+                        std::vector<double> v;
+                        for (const render::GpuPointImageStats& s : parts) v.push_back(field(s));
+                        std::sort(v.begin(), v.end());
+                        return v[v.size() / 2];
+                    };
+                    using S = render::GpuPointImageStats;
+                    std::printf("  GPU parts (medians, s): pointSetup %.4f, bins %.4f, upload %.4f, "
+                                "ROW_SUMS %.4f, WEIGHTS %.4f, ROW_LOST %.4f, LOST %.4f, DRAW %.4f; "
+                                "%zu points, %zu rows, %zu pixels, %zu layers of %zu rows\n",
+                                median([](const S& s) { return s.pointSetupSeconds; }),
+                                median([](const S& s) { return s.binSeconds; }),
+                                median([](const S& s) { return s.uploadSeconds; }),
+                                median([](const S& s) { return s.passSeconds[0]; }),
+                                median([](const S& s) { return s.passSeconds[1]; }),
+                                median([](const S& s) { return s.passSeconds[2]; }),
+                                median([](const S& s) { return s.passSeconds[3]; }),
+                                median([](const S& s) { return s.passSeconds[4]; }),
+                                parts.back().points, parts.back().rows, parts.back().pixels,
+                                parts.back().layers, parts.back().drawRows);
+                }
             }
             std::printf("%6d %7zu %10.3f %10.3f %10.3f %12.4f %10.1f %10.3f %10.3f %10.3f %8.2f\n",
                         size, stars.size(), draw.wall, draw.cpu, march.wall, pass.wall,
-                        draw.wall / pass.wall, gpu.wall, gpu.cpu, setup,
-                        gpu.wall > 0.0 ? draw.wall / gpu.wall : 0.0);
+                        draw.wall / pass.wall, gpu.wall, gpu.cpu, setup, ratio);
             std::fflush(stdout);
         }
     }
@@ -250,6 +308,8 @@ void addSkyCommands(CLI::App& app, CLI::App& bench, CommandContext&) {
     b->add_flag("--full-glare", options->fullGlare,
                 "Draw every star's whole 4 degree glare (no cut)");
     b->add_flag("!--no-gpu", options->gpu, "Time the CPU drawing alone (no GPU drawing beside it)");
+    b->add_flag("--profile", options->profile,
+                "Time the GPU drawing's parts (a wait for the GPU around each pass)");
     b->callback([options] { runSkyBench(*options); });
 }
 
