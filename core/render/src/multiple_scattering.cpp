@@ -11,6 +11,8 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <glm/geometric.hpp>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -31,18 +33,19 @@ namespace {
 using optics::detail::Rng;
 using optics::detail::Vec3;
 
-// Photons per random stream (a block is one unit of parallel work).
-constexpr std::uint64_t k_photonsPerBlock = 4096;
+// Photons per random stream (a block is one unit of parallel work): a multiple of 3, so that
+// every block gives each channel the same number of hero photons (below).
+constexpr std::uint64_t k_photonsPerBlock = 4095;
 
-// The tally grid of one channel: its extinction per cell, and per cell the fixed-point sums of
-// w ℓ ω (x, y, z) and w ℓ. Integer sums are exact and associative, so each thread adds into its
-// own copy and the copies' total does not depend on which thread traced which block (an atomic
-// add per cell crossed cost half the walk on 2 cores).
+// The tally grid: the V-band extinction per cell, and per channel its fixed-point unit.
+// Per cell and channel the sums of w ℓ ω (x, y, z) and w ℓ are integers: exact and associative,
+// so each thread adds into its own copy and the copies' total does not depend on which thread
+// traced which block (an atomic add per cell crossed cost half the walk on 2 cores).
 struct Tally {
     volumes::GridDims n;
     glm::dvec3 origin{0.0}, voxel{1.0};
-    std::vector<double> kappa;  // k_c σ / a per pc
-    double quantum = 1.0;       // weight × pc per integer unit
+    std::vector<double> kappa;  // σ / a per pc: the V band's extinction; channel c's is k_c times it
+    std::array<double, 3> quantum{1.0, 1.0, 1.0};  // weight × pc per integer unit, per channel
 
     std::size_t cell(int i, int j, int k) const {
         return std::size_t(i) + std::size_t(n.nx) * (std::size_t(j) + std::size_t(n.ny) * std::size_t(k));
@@ -57,7 +60,7 @@ inline std::int64_t roundToInteger(double x) {
     return static_cast<std::int64_t>((x + k_shift) - k_shift);
 }
 
-// One thread's sums for the three channels: 4 per cell per channel.
+// One thread's sums: 4 per cell per channel.
 struct Sums {
     std::array<std::vector<std::int64_t>, 3> values;
     void add(std::size_t channel, std::size_t c, double q, const Vec3& d) {
@@ -70,14 +73,15 @@ struct Sums {
 };
 
 // Follows a path from pos (inside the grid's box or on its surface) along the unit direction d
-// through the piecewise-constant extinction, cell by cell (Amanatides & Woo 1987, "A fast voxel
-// traversal algorithm for ray tracing"), until it has crossed the optical depth tau (a collision:
-// pos moves there, true) or leaves the box (false). With sums each cell crossed is tallied
-// with the weight w times its track length; `crossed`, if given, receives the depth crossed (with tau = ∞:
-// the path's whole depth to the box's edge).
-bool track(const Tally& t, Vec3& pos, const Vec3& d, double tau, double w, std::uint64_t& steps,
-           Sums* sums = nullptr, std::size_t channel = 0, double* crossed = nullptr) {
-    const double q = w / t.quantum;  // the weight in integer units per pc
+// through the piecewise-constant V-band extinction, cell by cell (Amanatides & Woo 1987, "A fast
+// voxel traversal algorithm for ray tracing"), until it has crossed the V-band optical depth tau
+// (a collision: pos moves there, true) or leaves the box (false). deposit(cell, length, depth,
+// dTau) is called for each cell crossed, with the track length in it, the depth crossed before
+// it and its own depth; `crossed`, if given, receives the depth crossed (with tau = ∞: the
+// path's whole depth to the box's edge).
+template <class Deposit>
+bool track(const Tally& t, Vec3& pos, const Vec3& d, double tau, std::uint64_t& steps, Deposit&& deposit,
+           double* crossed = nullptr) {
     const double p[3] = {pos.x - t.origin.x, pos.y - t.origin.y, pos.z - t.origin.z};
     const double dir[3] = {d.x, d.y, d.z};
     const double vs[3] = {t.voxel.x, t.voxel.y, t.voxel.z};
@@ -110,13 +114,13 @@ bool track(const Tally& t, Vec3& pos, const Vec3& d, double tau, double w, std::
         const double dTau = kappa * seg;
         if (kappa > 0.0 && dTau >= tau) {
             const double s = tau / kappa;
-            if (sums) sums->add(channel, c, q * s, d);
+            deposit(c, s, depth, tau);
             tNow += s;
             pos = {pos.x + tNow * d.x, pos.y + tNow * d.y, pos.z + tNow * d.z};
             if (crossed) *crossed = depth + tau;
             return true;
         }
-        if (sums && seg > 0.0) sums->add(channel, c, q * seg, d);
+        if (seg > 0.0) deposit(c, seg, depth, dTau);
         tau -= dTau;
         depth += dTau;
         tNow = tMax[axis];
@@ -137,10 +141,46 @@ Vec3 isotropic(Rng& rng) {
     return {s * std::cos(phi), s * std::sin(phi), z};
 }
 
+// The 2-point Gauss-Legendre nodes on [0, 1]: (1 ∓ 1/√3)/2.
+constexpr double k_gaussNode0 = 0.21132486540518711775, k_gaussNode1 = 0.78867513459481288225;
+
 struct Job {
-    std::size_t channel, star;
+    std::size_t star;
     std::uint64_t block;
-    double weight;  // the starting weight of each photon: Φ_c / N_s
+    std::array<double, 3> weight;  // the starting weight of each photon per channel: Φ_c / N_s
+};
+
+// One photon carries the three channels along one path (hero-wavelength sampling, Wilkie,
+// Nawaz, Droske, Weidlich & Hanika, "Hero Wavelength Spectral Sampling", EGSR 2014): photon i of
+// a block samples its free paths with channel h = i mod 3's extinction (the hero), and each
+// channel c weighs the path by the balance heuristic over the three channels' sampling
+// densities (Veach 1997, "Robust Monte Carlo Methods for Light Transport Simulation", eq. 9.10,
+// with equal sample counts), f_c / ((p_0 + p_1 + p_2)/3): unbiased for every channel, its weight
+// at most 3 times its own walk's, and the channels' noise correlated, since they share the paths
+// (independent walks per channel left coloured blotches where the light is faint).
+// Every channel's extinction is k_c times the V band's (paper 000 section 5), so a path prefix
+// of n collisions that has crossed the V-band extinction depth D has the density
+// p_c ∝ k_c^n e^{−k_c D} / F_c in channel c, F_c = 1 − e^{−k_c T} the forced first collision's
+// normalization over the entry path's depth T, the factors the channels share left out; f_c is
+// p_c F_c times the starting weight and a^n. The prefix's channel weights are
+//     W_c = w_c a^n · 3 F_c e^{L_c} / Σ_j e^{L_j},   L_j = n ln k_j − k_j D − ln F_j.
+struct HeroPath {
+    std::array<double, 3> logK{}, logF{}, F{}, k{};
+    int collisions = 0;
+    double depth = 0.0;  // D: the V-band extinction depth crossed since the entry
+
+    // The ratios W_c / (w_c a^n) at the depth D + extra.
+    std::array<double, 3> ratios(double extra) const {
+        const double D = depth + extra;
+        double L[3], top = -std::numeric_limits<double>::infinity();
+        for (std::size_t c = 0; c < 3; ++c) {
+            L[c] = collisions * logK[c] - k[c] * D - logF[c];
+            top = std::max(top, L[c]);
+        }
+        double e[3], sum = 0.0;
+        for (std::size_t c = 0; c < 3; ++c) sum += e[c] = std::exp(L[c] - top);
+        return {3.0 * F[0] * e[0] / sum, 3.0 * F[1] * e[1] / sum, 3.0 * F[2] * e[2] / sum};
+    }
 };
 
 }  // namespace
@@ -170,49 +210,55 @@ MultipleScattering computeMultipleScattering(const RenderScene& scene, const opt
     }
     const RenderOptics& o = scene.optics;
     const double a = std::max(o.albedo, march::k_minAlbedo);
-    const double k[3] = {o.extinctionRatio.r, o.extinctionRatio.g, o.extinctionRatio.b};
+    const std::array<double, 3> k{o.extinctionRatio.r, o.extinctionRatio.g, o.extinctionRatio.b};
 
     MultipleScattering out;
     out.g = phase.meanCosine();
-    std::array<Tally, 3> tallies;
+    Tally t;
     const volumes::GridDims& n = level->dims();
     const double cellVolume = level->voxelSize().x * level->voxelSize().y * level->voxelSize().z;
     const double minEdge = std::min({level->voxelSize().x, level->voxelSize().y, level->voxelSize().z});
-
-    // Photons per star and channel, in proportion to the star's share of the channel's
-    // luminosity but at least a quarter of an equal share (a faint star's light still converges),
-    // rounded up to whole blocks; each photon then starts with Φ_c,s / N_s.
-    std::vector<Job> jobs;
-    for (std::size_t c = 0; c < 3; ++c) {
-        Tally& t = tallies[c];
-        t.n = n;
-        t.origin = level->box().origin;
-        t.voxel = level->voxelSize();
-        t.kappa.resize(level->values().size());
-        for (std::size_t i = 0; i < t.kappa.size(); ++i) {
-            const double v = double(level->values()[i]);
-            t.kappa[i] = std::isfinite(v) && v > 0.0 ? k[c] * o.densityScale * v / a : 0.0;  // τ_opt = τ_sct / a
-        }
-        double total = 0.0;
-        auto phi = [&](std::size_t s) {
-            const optics::Rgb& l = scene.stars[s].luminosity;
-            return std::max(0.0, c == 0 ? l.r : (c == 1 ? l.g : l.b));
-        };
-        for (std::size_t s = 0; s < scene.stars.size(); ++s) total += phi(s);
-        double maxWeight = 0.0;
-        for (std::size_t s = 0; s < scene.stars.size() && total > 0.0; ++s) {
-            if (!(phi(s) > 0.0)) continue;
-            const double share = 0.25 / double(scene.stars.size()) + 0.75 * phi(s) / total;
-            const std::uint64_t blocks =
-                std::max<std::uint64_t>(1, std::uint64_t(std::ceil(share * double(params.photons) / double(k_photonsPerBlock))));
-            const double weight = phi(s) / double(blocks * k_photonsPerBlock);
-            maxWeight = std::max(maxWeight, weight);
-            for (std::uint64_t b = 0; b < blocks; ++b) jobs.push_back({c, s, b, weight});
-        }
-        // A deposit of the largest starting weight over the smallest cell edge is 2^32 units:
-        // rounding costs 2^-33 of it, and ~10^9 such deposits fit in one cell's int64.
-        t.quantum = maxWeight > 0.0 ? maxWeight * minEdge * 0x1.0p-32 : 1.0;
+    t.n = n;
+    t.origin = level->box().origin;
+    t.voxel = level->voxelSize();
+    t.kappa.resize(level->values().size());
+    for (std::size_t i = 0; i < t.kappa.size(); ++i) {
+        const double v = double(level->values()[i]);
+        t.kappa[i] = std::isfinite(v) && v > 0.0 ? o.densityScale * v / a : 0.0;  // τ_opt = τ_sct / a
     }
+
+    // Photons per star, in proportion to the star's share of the luminosity summed over the
+    // channels but at least a quarter of an equal share (a faint star's light still converges),
+    // rounded up to whole blocks; each photon then starts with Φ_c,s / N_s in channel c.
+    std::vector<Job> jobs;
+    auto phi = [&](std::size_t s, std::size_t c) {
+        const optics::Rgb& l = scene.stars[s].luminosity;
+        return std::max(0.0, c == 0 ? l.r : (c == 1 ? l.g : l.b));
+    };
+    auto starTotal = [&](std::size_t s) { return phi(s, 0) + phi(s, 1) + phi(s, 2); };
+    double total = 0.0;
+    for (std::size_t s = 0; s < scene.stars.size(); ++s) total += starTotal(s);
+    std::array<double, 3> maxWeight{};
+    for (std::size_t s = 0; s < scene.stars.size() && total > 0.0; ++s) {
+        if (!(starTotal(s) > 0.0)) continue;
+        const double share = 0.25 / double(scene.stars.size()) + 0.75 * starTotal(s) / total;
+        const std::uint64_t blocks =
+            std::max<std::uint64_t>(1, std::uint64_t(std::ceil(share * double(params.photons) / double(k_photonsPerBlock))));
+        Job job{s, 0, {}};
+        for (std::size_t c = 0; c < 3; ++c) {
+            job.weight[c] = phi(s, c) / double(blocks * k_photonsPerBlock);
+            maxWeight[c] = std::max(maxWeight[c], job.weight[c]);
+        }
+        for (std::uint64_t b = 0; b < blocks; ++b) {
+            job.block = b;
+            jobs.push_back(job);
+        }
+    }
+    // A deposit of the largest channel weight (at most 3 times the starting weight, HeroPath)
+    // over the smallest cell edge is 2^32 units: rounding costs 2^-33 of it, and ~10^9 such
+    // deposits fit in one cell's int64.
+    for (std::size_t c = 0; c < 3; ++c) t.quantum[c] = maxWeight[c] > 0.0 ? 3.0 * maxWeight[c] * minEdge * 0x1.0p-32 : 1.0;
+    const double kSpread = std::max({k[0], k[1], k[2]}) - std::min({k[0], k[1], k[2]});
 
     std::atomic<std::uint64_t> photons{0}, interactions{0}, cellSteps{0};
     tbb::enumerable_thread_specific<Sums> threadSums([&] {
@@ -220,43 +266,73 @@ MultipleScattering computeMultipleScattering(const RenderScene& scene, const opt
         for (auto& v : s.values) v.assign(4 * level->values().size(), 0);
         return s;
     });
+    auto noDeposit = [](std::size_t, double, double, double) {};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, jobs.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t j = r.begin(); j != r.end(); ++j) {
             const Job& job = jobs[j];
-            const Tally& t = tallies[job.channel];
             Sums& sums = threadSums.local();
             const glm::dvec3 star = scene.stars[job.star].position;
-            Rng rng(params.seed, job.channel * 0x10000 + job.star, job.block);
+            Rng rng(params.seed, job.star, job.block);
             std::uint64_t collisions = 0, steps = 0;
             for (std::uint64_t i = 0; i < k_photonsPerBlock; ++i) {
+                const std::size_t hero = std::size_t(i % 3);
                 Vec3 dir = isotropic(rng);
                 double t0, t1;
                 if (!level->box().clipRay(star, {dir.x, dir.y, dir.z}, t0, t1)) continue;
                 const Vec3 entry{star.x + t0 * dir.x, star.y + t0 * dir.y, star.z + t0 * dir.z};
                 // The first collision forced inside the dust (the direct light is not tallied):
-                // the path's whole depth τ, then a depth from the exponential truncated to it,
-                // the weight times the probability 1 − e^{−τ} of colliding at all (Cashwell &
-                // Everett 1959; Lux & Koblinger ch. 5).
+                // the path's whole depth T, then a depth from the hero's exponential truncated to
+                // it, each channel's weight times its probability 1 − e^{−k_c T} of colliding at
+                // all (Cashwell & Everett 1959; Lux & Koblinger ch. 5), through HeroPath's F_c.
                 Vec3 pos = entry;
                 double through = 0.0;
                 {
                     Vec3 p = entry;
-                    track(t, p, dir, std::numeric_limits<double>::infinity(), 0.0, steps, nullptr, 0, &through);
+                    track(t, p, dir, std::numeric_limits<double>::infinity(), steps, noDeposit, &through);
                 }
                 if (!(through > 0.0)) continue;
-                const double collide = -std::expm1(-through);
-                if (!track(t, pos, dir, -std::log1p(-rng.uniform() * collide), 0.0, steps)) continue;  // rounding at the far edge
-                double w = job.weight * collide;
-                const double rouletteWeight = optics::detail::k_rouletteThreshold * w;
+                HeroPath path;
+                for (std::size_t c = 0; c < 3; ++c) {
+                    path.k[c] = k[c];
+                    path.logK[c] = std::log(k[c]);
+                    path.F[c] = -std::expm1(-k[c] * through);
+                    path.logF[c] = std::log(path.F[c]);
+                }
+                const double first = -std::log1p(-rng.uniform() * path.F[hero]) / k[hero];
+                if (!track(t, pos, dir, first, steps, noDeposit)) continue;  // rounding at the far edge
+                path.depth = first;
+                // The weight every channel shares: a per collision and the roulette's factor.
+                double w = 1.0;
                 for (;;) {
                     ++collisions;
+                    ++path.collisions;
                     w *= a;  // each interaction keeps the fraction a (DESIGN.md)
-                    if (w < rouletteWeight) {
-                        if (rng.uniform() * rouletteWeight >= w) break;
-                        w = rouletteWeight;
+                    if (w < optics::detail::k_rouletteThreshold) {
+                        if (rng.uniform() * optics::detail::k_rouletteThreshold >= w) break;
+                        w = optics::detail::k_rouletteThreshold;
                     }
                     dir = optics::detail::scatterDirection(dir, phase.sampleMu(rng.uniform()), rng);
-                    if (!track(t, pos, dir, -std::log(rng.uniformOpenZero()), w, steps, &sums, job.channel)) break;  // left the dust's box
+                    // Each cell crossed is tallied per channel with ∫ W_c ds over its track, W_c
+                    // changing with the depth along it: 2-point Gauss-Legendre per panel, a panel
+                    // at most 1/(k_max − k_min) of depth, over which ln W_c bends by at most 1/4
+                    // (its second derivative in D is a variance of the k_j, ≤ (k_max − k_min)²/4):
+                    // quadrature error below 1e-4 of the deposit (Abramowitz & Stegun 25.4.30).
+                    auto deposit = [&](std::size_t cell, double length, double before, double dTau) {
+                        const int panels = std::min(16, 1 + int(dTau * kSpread));
+                        const double h = dTau / panels;
+                        std::array<double, 3> integral{};
+                        for (int pIdx = 0; pIdx < panels; ++pIdx)
+                            for (double node : {k_gaussNode0, k_gaussNode1}) {
+                                const std::array<double, 3> ratio = path.ratios(before + (pIdx + node) * h);
+                                for (std::size_t c = 0; c < 3; ++c) integral[c] += ratio[c];
+                            }
+                        const double scale = w * length / (2.0 * panels);
+                        for (std::size_t c = 0; c < 3; ++c)
+                            if (job.weight[c] > 0.0) sums.add(c, cell, integral[c] * scale * job.weight[c] / t.quantum[c], dir);
+                    };
+                    const double flight = -std::log(rng.uniformOpenZero()) / k[hero];
+                    if (!track(t, pos, dir, flight, steps, deposit)) break;  // left the dust's box
+                    path.depth += flight;
                 }
             }
             photons += k_photonsPerBlock;
@@ -266,23 +342,30 @@ MultipleScattering computeMultipleScattering(const RenderScene& scene, const opt
     });
 
     // The threads' integer sums: exact, so in any order.
-    std::array<std::vector<std::int64_t>, 3> total;
-    for (auto& v : total) v.assign(4 * level->values().size(), 0);
+    std::array<std::vector<std::int64_t>, 3> sums;
+    for (auto& v : sums) v.assign(4 * level->values().size(), 0);
     for (const Sums& s : threadSums)
         for (std::size_t c = 0; c < 3; ++c)
-            for (std::size_t i = 0; i < total[c].size(); ++i) total[c][i] += s.values[c][i];
+            for (std::size_t i = 0; i < sums[c].size(); ++i) sums[c][i] += s.values[c][i];
     for (std::size_t c = 0; c < 3; ++c) {
-        const Tally& t = tallies[c];
-        const std::vector<std::int64_t>& sums = total[c];
         volumes::Grid<glm::vec4> g(n, level->box(), volumes::MemoryBudget::system(), "multiple scattering");
-        const double scale = t.quantum / cellVolume;  // φ = Σ w ℓ / V
+        const double scale = t.quantum[c] / cellVolume;  // φ = Σ w ℓ / V
+        const std::vector<std::int64_t>& s = sums[c];
         for (int z = 0; z < n.nz; ++z)
             for (int y = 0; y < n.ny; ++y)
                 for (int x = 0; x < n.nx; ++x) {
                     const std::size_t i = t.cell(x, y, z);
-                    g.at(x, y, z) = glm::vec4(float(double(sums[4 * i + 0]) * scale), float(double(sums[4 * i + 1]) * scale),
-                                              float(double(sums[4 * i + 2]) * scale), float(double(sums[4 * i + 3]) * scale));
+                    g.at(x, y, z) = glm::vec4(float(double(s[4 * i + 0]) * scale), float(double(s[4 * i + 1]) * scale),
+                                              float(double(s[4 * i + 2]) * scale), float(double(s[4 * i + 3]) * scale));
                 }
+        double phi0 = 0.0, ratio = 0.0;
+        for (const glm::vec4& v : g.values())
+            if (v.w > 0.0f) {
+                phi0 = std::max(phi0, double(v.w));
+                ratio = std::max(ratio, double(glm::length(glm::vec3(v))) / double(v.w));
+            }
+        const double G = std::abs(out.g) * std::min(ratio, march::k_maxFluxRatio);
+        out.maxSource[c] = phi0 * march::k_inverseFourPi * (1.0 + G) / ((1.0 - G) * (1.0 - G));
         out.moments[c] = std::move(g);
     }
     if (stats) {

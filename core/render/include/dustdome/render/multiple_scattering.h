@@ -24,8 +24,9 @@ namespace dustdome::render {
 struct RenderScene;
 
 struct MultipleScatteringParams {
-    // Photons per channel, shared among the stars (in proportion to their luminosity in the
-    // channel, at least a quarter of an equal share each).
+    // Photons, each carrying the three channels along one path (multiple_scattering.cpp's
+    // HeroPath), shared among the stars (in proportion to their luminosity summed over the
+    // channels, at least a quarter of an equal share each).
     std::uint64_t photons = 400000;
     // The tally grid: the first pyramid level of the dust whose every edge is at most this many
     // voxels (the dust averaged as the pyramid averages it; paper 000 section 4.2's levels).
@@ -36,9 +37,9 @@ struct MultipleScatteringParams {
 };
 
 struct MultipleScatteringStats {
-    std::uint64_t photons = 0;       // traced, all channels
-    std::uint64_t interactions = 0;  // collisions, all channels
-    std::uint64_t cellSteps = 0;     // grid cells crossed, all channels
+    std::uint64_t photons = 0;       // traced (each carries the three channels)
+    std::uint64_t interactions = 0;  // collisions
+    std::uint64_t cellSteps = 0;     // grid cells crossed
     double seconds = 0.0;
 };
 
@@ -49,17 +50,25 @@ struct MultipleScatteringStats {
 struct MultipleScattering {
     std::array<volumes::Grid<glm::vec4>, 3> moments;
     double g = 0.0;  // the phase function's mean cosine, for the l = 1 term
+    // Per channel, a bound of march_shared.glsl's multipleScatteringSource over the grid's
+    // trilinear interpolant and every direction: the largest φ0 times the lobe's peak
+    // (1 + G)/(4π (1 − G)²) at the largest |φ1|/φ0 (interpolation cannot raise that ratio:
+    // |Σ w_i φ1_i| ≤ Σ w_i |φ1_i|). The lit volume's scale (lit_volume.h).
+    std::array<double, 3> maxSource{};
     // Changes with every new solution (base/generation.h): the GPU's upload key.
     Generation generation;
 };
 
 // Forward photons from each star (isotropic, first collision forced inside the dust), free paths
-// through the tally grid's piecewise-constant extinction k_c σ / a (σ scaled by the scene's
-// density scale), weight times a at each collision, Russian roulette below a tenth of the
+// through the tally grid's piecewise-constant extinction k_h σ / a of one channel h per photon (σ
+// scaled by the scene's density scale), every channel weighted by the balance heuristic over the
+// three channels' densities (hero-wavelength sampling: the channels share the paths, so their
+// noise is correlated and the light's colour is far less noisy than its brightness),
+// weight times a at each collision, Russian roulette below a tenth of the
 // starting weight (optics/photon_walk.h), the phase function sampled by its inverse CDF; every
 // path after the first collision is tallied by its track length in each cell crossed
 // (Lux & Koblinger, "Monte Carlo Particle Transport Methods", 1991, ch. 6: φ = Σ w ℓ / V).
-// Deterministic: photon blocks have their own random streams from (seed, channel, star, block)
+// Deterministic: photon blocks have their own random streams from (seed, star, block)
 // and the tallies are fixed-point integer sums, the same whatever the thread count or order.
 MultipleScattering computeMultipleScattering(const RenderScene& scene, const optics::PhaseFunction& phase,
                                              const MultipleScatteringParams& params,
