@@ -87,7 +87,7 @@ Channels starSource(const RenderScene& scene, const RenderStar& star, int level,
     return out;
 }
 
-LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const glm::dvec3& camera) {
+LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const glm::dvec3& camera, double step) {
     const volumes::DustGrid& dust = scene.dust->level(level);
     const RenderOptics& o = scene.optics;
     const Channels k = toChannels(o.extinctionRatio);
@@ -95,12 +95,14 @@ LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const 
     const double l = dust.voxelLength(), R = march::k_voxelSphereRadius * l;
     const double beta = litSaturationSlope(*o.table);
     LitGrid g{volumes::Grid<glm::vec4>(dust.dims(), dust.box(), volumes::MemoryBudget::system(), "lit volume"),
-              litScales(scene, level, pass, storedRatio(o, k, beta)),
+              litScales(scene, level, pass, storedRatio(o, k, beta), beta, step),
               {beta * k[0] * l, beta * k[1] * l, beta * k[2] * l}};
     // The interstellar extinction in front of the nebula is in the GPU's star flux (u_starFlux),
     // hence in its bake: the same here.
     const Channels interstellar{std::exp(-k[0] * o.interstellarDepthV), std::exp(-k[1] * o.interstellarDepthV),
                                 std::exp(-k[2] * o.interstellarDepthV)};
+    // The first pass holds the multiple scattering too (bake.comp).
+    const MultipleScattering* ms = pass.first == 0 ? scene.multipleScattering : nullptr;
     const volumes::GridDims& n = dust.dims();
     tbb::parallel_for(0, n.nz, [&](int kz) {
         for (int j = 0; j < n.ny; ++j)
@@ -115,6 +117,14 @@ LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const 
                 for (int s = pass.first; s < pass.first + pass.count; ++s) {
                     const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, sigma, tau, R, l, k, a);
                     for (std::size_t ch = 0; ch < 3; ++ch) perDust[ch] += c[ch] * l / tau * interstellar[ch];
+                }
+                for (std::size_t ch = 0; ms && ch < 3; ++ch) {
+                    // k_c m_c toward the camera, weighted as the lit march weighs it
+                    // (march_shared.glsl's litMultipleFactor), dimmed as the stars' light.
+                    const glm::vec4 m = ms->moments[ch].sample(x);
+                    perDust[ch] += interstellar[ch] * k[ch] *
+                                   march::multipleScatteringSource(double(m.w), glm::dvec3(m.x, m.y, m.z), -d, ms->g) *
+                                   march::litMultipleFactor(k[ch] * sigma / a, R, step);
                 }
                 // The table's saturation taken out at the voxel's σ (march_shared.glsl).
                 for (std::size_t ch = 0; ch < 3; ++ch) perDust[ch] /= march::litSaturation(1.0, g.saturation[ch] * sigma);
@@ -182,10 +192,10 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
                 emitted = {o.emissionScale.r * double(e.x), o.emissionScale.g * double(e.y),
                            o.emissionScale.b * double(e.z)};
             }
-            if (emission && scene.multipleScattering && sigma > 0.0) {
+            if (emission && scene.multipleScattering && sigma > 0.0 && exactHere) {
                 // The light scattered more than once, a source like the emission's (in the
                 // first pass, as the GPU): σ_sct,c = k_c σ times the moments' source toward the
-                // camera (march_shared.glsl).
+                // camera (march_shared.glsl). Outside the exact zones the lit volume holds it.
                 const MultipleScattering& ms = *scene.multipleScattering;
                 for (std::size_t c = 0; c < 3; ++c) {
                     const glm::vec4 m = ms.moments[c].sample(x);
@@ -262,7 +272,8 @@ image::Image renderLevel(const RenderScene& scene, const View& view, int level,
     } else {
         for (int first = 0; first < int(scene.stars.size()); first += GpuRenderer::k_starsPerPass) {
             passes.push_back({first, std::min(GpuRenderer::k_starsPerPass, int(scene.stars.size()) - first)});
-            lits.emplace_back(bakeLitVolume(scene, level, passes.back(), view.camera.position));
+            lits.emplace_back(bakeLitVolume(scene, level, passes.back(), view.camera.position,
+                                            settings.stepVoxels * scene.dust->level(level).voxelLength()));
         }
     }
     const image::PixelRect r = view.region;

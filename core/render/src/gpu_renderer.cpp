@@ -110,9 +110,10 @@ struct GpuRenderer::Impl {
     gl::ShaderLibrary library{
         {gl_shaders::embeddedFiles(), optics_shaders::embeddedFiles(), render_shaders::embeddedFiles()}};
     // One march program per (stars in the pass, emission, multiple scattering, exact source, the
-    // view's ray generator's shader), compiled when first needed; one bake program per star count.
+    // view's ray generator's shader), compiled when first needed; one bake program per star count
+    // and multiple scattering (folded into the first pass's lit volume).
     std::map<std::tuple<int, bool, bool, bool, std::string>, gl::ComputeProgram> marchPrograms;
-    std::map<int, gl::ComputeProgram> bakePrograms;
+    std::map<std::pair<int, bool>, gl::ComputeProgram> bakePrograms;
 
     const gl::ComputeProgram& marchProgram(int stars, bool withEmission, bool withMultiple, bool exact,
                                            const RayGenerator* rays) {
@@ -133,11 +134,13 @@ struct GpuRenderer::Impl {
         }
         return it->second;
     }
-    const gl::ComputeProgram& bakeProgram(int stars) {
-        auto it = bakePrograms.find(stars);
+    const gl::ComputeProgram& bakeProgram(int stars, bool withMultiple) {
+        auto it = bakePrograms.find({stars, withMultiple});
         if (it == bakePrograms.end())
-            it = bakePrograms.emplace(stars, gl::ComputeProgram(library, "render/bake.comp",
+            it = bakePrograms.emplace(std::pair{stars, withMultiple},
+                                      gl::ComputeProgram(library, "render/bake.comp",
                                                                 {{"NUM_STARS", std::to_string(stars)},
+                                                                 {"HAS_MULTIPLE", withMultiple ? "1" : "0"},
                                                                  {"BAKE_RUN", std::to_string(k_bakeRun)}})).first;
         return it->second;
     }
@@ -383,6 +386,14 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                 glBindTextureUnit(4, tex.depths1.id() ? tex.depths1.id() : m.dummy3D.id());
                 glBindTextureUnit(5, tex.depths2.id() ? tex.depths2.id() : m.dummy3D.id());
             };
+            // The multiple scattering's moments (multiple_source.glsl), for the bake and the march.
+            auto setMultiple = [&](const gl::ComputeProgram& prog) {
+                for (int c = 0; c < 3; ++c) glBindTextureUnit(GLuint(7 + c), m.multiple[std::size_t(c)].id());
+                const volumes::Box& mbox = scene.multipleScattering->moments[0].box();
+                glUniform3fv(prog.uniform("u_multipleBoxOrigin"), 1, glm::value_ptr(glm::vec3(mbox.origin - cam)));
+                glUniform3fv(prog.uniform("u_multipleInvBoxSize"), 1, glm::value_ptr(glm::vec3(1.0 / mbox.size)));
+                glUniform1f(prog.uniform("u_multipleG"), float(scene.multipleScattering->g));
+            };
             Impl::LitTextures* lit = nullptr;
             if (!exact) {
                 // Baked once per camera position (every face and tile of a frame shares it),
@@ -398,6 +409,9 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                 key.add(o.densityScale).add(o.albedo).add(o.interstellarDepthV)
                     .add(o.extinctionRatio.r).add(o.extinctionRatio.g).add(o.extinctionRatio.b)
                     .add(m.tableGeneration);
+                // The first pass's volume holds the multiple scattering too, weighted for the
+                // march's step (bake.comp).
+                if (multiple) key.add(scene.multipleScattering->generation.value()).add(settings.stepVoxels);
                 lit = &m.lits[{level, pass}];
                 if (!lit->texture.id() || lit->key != key.value()) {
                     const volumes::GridDims& n = dust.dims();
@@ -407,10 +421,17 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                         setFilter(lit->texture.id(), GL_LINEAR);
                         lit->dims = n;
                     }
-                    lit->scales = litScales(scene, level, {first, count}, m.storedRatio);
-                    const gl::ComputeProgram& bake = m.bakeProgram(count);
+                    const double step = settings.stepVoxels * dust.voxelLength();
+                    lit->scales = litScales(scene, level, {first, count}, m.storedRatio, m.saturationSlope, step);
+                    const gl::ComputeProgram& bake = m.bakeProgram(count, multiple);
                     bake.use();
                     setSource(bake);
+                    if (multiple) {
+                        setMultiple(bake);
+                        glUniform1f(bake.uniform("u_step"), float(step));
+                        glUniform3f(bake.uniform("u_interstellarTransmittance"), float(interstellar[0]),
+                                    float(interstellar[1]), float(interstellar[2]));
+                    }
                     glUniform3i(bake.uniform("u_dims"), n.nx, n.ny, n.nz);
                     glUniform3fv(bake.uniform("u_voxelSize"), 1, glm::value_ptr(glm::vec3(dust.voxelSize())));
                     glUniform1f(bake.uniform("u_logScale"), lit->scales.logScale);
@@ -430,8 +451,11 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
             }
             if (w == 0 || h == 0) continue;
             // One march program over the region; zoneSplit as march.comp's u_zoneSplit.
+            // The lit program reads the multiple scattering from the lit volume; the exact one
+            // adds it per sample (the zones' samples, or every sample with the exact source).
             auto march = [&](bool exactProgram, int zoneSplit) {
-                const gl::ComputeProgram& prog = m.marchProgram(count, emission, multiple, exactProgram, lv.rays.get());
+                const bool perSample = multiple && exactProgram;
+                const gl::ComputeProgram& prog = m.marchProgram(count, emission, perSample, exactProgram, lv.rays.get());
                 prog.use();
                 setSource(prog);
                 auto loc = [&](const char* name) { return prog.uniform(name); };
@@ -462,14 +486,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                 glBindTextureUnit(1, emission ? m.emission.id() : m.dummy3D.id());
                 glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
                 glBindTextureUnit(6, lit ? lit->texture.id() : m.dummy3D.id());
-                for (int c = 0; c < 3; ++c)
-                    glBindTextureUnit(GLuint(7 + c), multiple ? m.multiple[std::size_t(c)].id() : m.dummy3D.id());
-                if (multiple) {
-                    const volumes::Box& mbox = scene.multipleScattering->moments[0].box();
-                    glUniform3fv(loc("u_multipleBoxOrigin"), 1, glm::value_ptr(glm::vec3(mbox.origin - cam)));
-                    glUniform3fv(loc("u_multipleInvBoxSize"), 1, glm::value_ptr(glm::vec3(1.0 / mbox.size)));
-                    glUniform1f(loc("u_multipleG"), float(scene.multipleScattering->g));
-                }
+                if (perSample) setMultiple(prog);
                 glDispatchCompute(GLuint((w + 7) / 8), GLuint((h + 7) / 8), 1);
                 ++m_stats.dispatches;
             };

@@ -4,6 +4,7 @@
 
 #include "dustdome/base/minimize.h"
 #include "dustdome/render/channel_table.h"
+#include "dustdome/render/multiple_scattering.h"
 
 #include <glm/geometric.hpp>
 
@@ -16,7 +17,8 @@
 
 namespace dustdome::render {
 
-LitScales litScales(const RenderScene& scene, int level, StarPass pass, double maxStoredRatio) {
+LitScales litScales(const RenderScene& scene, int level, StarPass pass, double maxStoredRatio, double beta,
+                    double step) {
     const volumes::DustGrid& dust = scene.dust->level(level);
     const double R = march::k_voxelSphereRadius * dust.voxelLength();
     // Ĵ' ≤ Σ Φ_c/(4π) · max(1/r²) · max(T/τ (1 + β k τ)), with max(1/r²) = 3/R² (starInverseSquare) and the
@@ -26,7 +28,29 @@ LitScales litScales(const RenderScene& scene, int level, StarPass pass, double m
         const optics::Rgb& phi = scene.stars[std::size_t(s)].luminosity;
         flux += std::max({phi.r, phi.g, phi.b}) / (4.0 * std::numbers::pi);
     }
-    const double bound = flux * march::starInverseSquare(0.0, R) * maxStoredRatio;
+    double bound = flux * march::starInverseSquare(0.0, R) * maxStoredRatio;
+    if (pass.first == 0 && scene.multipleScattering) {
+        // The multiple scattering's part (bake.comp): k_c m_c (1 + β τ_c) litMultipleFactor, with
+        // m_c ≤ its largest value (MultipleScattering::maxSource) and the factor at most
+        // e^{−κ(R − h/2)} = e^{−c τ_c}, c = (R − h/2)/(a l) (emissionStepWeight ≤ h):
+        // (1 + β τ) e^{−c τ} peaks at 1 (c ≥ β) or (β/c) e^{c/β − 1} (0 < c < β). A step longer
+        // than the voxel sphere's diameter (c ≤ 0) is bounded at the densest voxel's τ.
+        const RenderOptics& o = scene.optics;
+        const double a = std::max(o.albedo, march::k_minAlbedo), l = dust.voxelLength();
+        const double k[3] = {o.extinctionRatio.r, o.extinctionRatio.g, o.extinctionRatio.b};
+        const double c = (R - 0.5 * step) / (a * l);
+        double densest = 0.0;
+        if (!(c > 0.0))
+            for (float v : dust.values()) densest = std::max(densest, o.densityScale * double(v) * l);
+        for (std::size_t ch = 0; ch < 3; ++ch) {
+            const double tauMax = k[ch] * densest;
+            const double peak = c >= beta ? 1.0
+                                : c > 0.0 ? beta / c * std::exp(c / beta - 1.0)
+                                          : (1.0 + beta * tauMax) * std::exp(-c * tauMax);
+            bound = std::max(bound, flux * march::starInverseSquare(0.0, R) * maxStoredRatio +
+                                        k[ch] * scene.multipleScattering->maxSource[ch] * peak);
+        }
+    }
     LitScales s;
     if (bound > 0.0 && std::isfinite(bound)) s.logScale = float(std::log(bound));
     return s;

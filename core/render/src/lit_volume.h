@@ -22,8 +22,10 @@ struct LitScales {
     float logScale = 0.0f;
 };
 // maxStoredRatio: the largest T/τ_V · (1 + β k_c τ_V) of the table the bake reads (any channel and
-// row).
-LitScales litScales(const RenderScene& scene, int level, StarPass pass, double maxStoredRatio);
+// row). The first pass of a scene with multiple scattering holds its source too (bake.comp), whose
+// bound needs the table's saturation slope beta and the march's step (pc).
+LitScales litScales(const RenderScene& scene, int level, StarPass pass, double maxStoredRatio, double beta,
+                    double step);
 
 // The largest T_c(τ_V, μ)/τ_V · (1 + β k_c τ_V) of the GPU's resampled table or of the exact one
 // (T_c(τ_V) = S(k_c τ_V)), over every channel and row with τ > 0: the bake's largest stored ratio.

@@ -335,36 +335,73 @@ TEST_F(GpuRendererTest, TheLitVolumeIsBakedOncePerCameraPositionAndWhatItHolds) 
     s.exactSource = true;
     gpu->render(t->scene, perspectiveView({{0.1, 0.2, 2.5}, glm::dmat3(1.0)}, 50, 16, 16), s);
     EXPECT_EQ(gpu->stats().litBakes, 5) << "the exact source bakes nothing";
+    // The first pass's volume holds the object-space multiple scattering (bake.comp), weighted
+    // for the march's step: a new solution or step bakes that pass again, nothing else.
+    s.exactSource = false;
+    const View moved = perspectiveView({{0.1, 0.2, 2.9}, glm::dmat3(1.0)}, 50, 16, 16);
+    MultipleScatteringParams mp;
+    mp.photons = 4095;
+    mp.maxGridEdge = 8;
+    const MultipleScattering ms = computeMultipleScattering(t->scene, optics::HenyeyGreenstein(0.6), mp);
+    t->scene.multipleScattering = &ms;
+    gpu->render(t->scene, moved, s);
+    EXPECT_EQ(gpu->stats().litBakes, 6) << "a multiple-scattering solution bakes the first pass";
+    gpu->render(t->scene, moved, s);
+    EXPECT_EQ(gpu->stats().litBakes, 6) << "the same solution bakes nothing";
+    s.stepVoxels = 0.25;  // from the default 0.5
+    gpu->render(t->scene, moved, s);
+    EXPECT_EQ(gpu->stats().litBakes, 7) << "another step bakes the first pass";
 }
 
 TEST_F(GpuRendererTest, TheLitVolumeIsTheExactSourceWithinItsMeasuredError) {
     // Issue 19's error targets, on a generated-looking clumpy shell at 64³ (the error shrinks
     // with the voxel: docs/rendering.md "The lit volume"), one star and five, the camera
     // outside, inside the dust, and close to a star: the lit volume's image against the exact
-    // per-sample source's, at most 1% relative RMS and 3% in the worst 8×8 block.
+    // per-sample source's, at most 1% relative RMS and 3% in the worst 8×8 block. Likewise with
+    // the object-space multiple scattering (issue 21), which the lit volume holds outside the
+    // exact zones (bake.comp) and the exact program adds per sample inside them, once: the whole
+    // image, and the multiply scattered light alone (the image with it less the image without).
     const std::vector<TestStar> five = {{{0, 0, 0}}, {{0.3, 0.1, 0.1}}, {{-0.25, -0.1, 0.2}},
                                         {{0.1, -0.3, -0.15}}, {{-0.1, 0.25, -0.2}}};
     MarchSettings s;
     s.drawStars = false;
     s.stepVoxels = 1.0;  // the draft preset's
+    auto minus = [](image::Image a, const image::Image& b) {
+        for (std::size_t i = 0; i < a.pixels.size(); ++i) a.pixels[i] -= b.pixels[i];
+        return a;
+    };
     for (const std::size_t stars : {std::size_t(1), std::size_t(5)}) {
         auto t = makeScene(k_box, {64, 64, 64}, clumpy, {five.begin(), five.begin() + std::ptrdiff_t(stars)}, 0.6, 0.6);
+        MultipleScatteringParams mp;
+        mp.photons = 40000;
+        mp.maxGridEdge = 16;
+        const MultipleScattering ms = computeMultipleScattering(t->scene, optics::HenyeyGreenstein(0.6), mp);
+        RenderScene withMultiple = t->scene;
+        withMultiple.multipleScattering = &ms;
         for (const RenderCamera& cam :
              {RenderCamera{{0.4, 0.3, 3.0}, glm::dmat3(1.0)},
               RenderCamera{{0.15, -0.1, 0.75}, glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.3, glm::dvec3(0, 1, 0)))},
               RenderCamera{{0.05, 0.05, 0.35}, glm::dmat3(1.0)}}) {
             const View view = perspectiveView(cam, 60, 64, 64);
-            s.exactSource = false;
-            const image::Image lit = gpu->render(t->scene, view, s);
-            s.exactSource = true;
-            const image::Image exact = gpu->render(t->scene, view, s);
-            const ImageError e = imageError(lit, exact);
-            std::ostringstream what;
-            what << stars << " stars from " << cam.position.x << ", " << cam.position.y << ", " << cam.position.z;
-            ::testing::Test::RecordProperty(what.str() + " rms", std::to_string(e.rms));
-            ::testing::Test::RecordProperty(what.str() + " worst block", std::to_string(e.worstBlock));
-            EXPECT_LE(e.rms, 0.01) << what.str();
-            EXPECT_LE(e.worstBlock, 0.03) << what.str();
+            auto render = [&](const RenderScene& scene, bool exact) {
+                s.exactSource = exact;
+                return gpu->render(scene, view, s);
+            };
+            const image::Image lit = render(t->scene, false), exact = render(t->scene, true);
+            const image::Image litAll = render(withMultiple, false), exactAll = render(withMultiple, true);
+            std::ostringstream where;
+            where << stars << " stars from " << cam.position.x << ", " << cam.position.y << ", " << cam.position.z;
+            for (const auto& [what, e] : {std::pair{"single", imageError(lit, exact)},
+                                          std::pair{"with multiple scattering", imageError(litAll, exactAll)},
+                                          std::pair{"multiple scattering alone",
+                                                    imageError(minus(litAll, lit), minus(exactAll, exact))}}) {
+                const std::string name = where.str() + ", " + what;
+                ::testing::Test::RecordProperty(name + " rms", std::to_string(e.rms));
+                ::testing::Test::RecordProperty(name + " worst block", std::to_string(e.worstBlock));
+                std::printf("%s: rms %.4f, worst block %.4f\n", name.c_str(), e.rms, e.worstBlock);
+                EXPECT_LE(e.rms, 0.01) << name;
+                EXPECT_LE(e.worstBlock, 0.03) << name;
+            }
         }
     }
 }

@@ -16,12 +16,27 @@
 // logarithm is linear in τ_path, which the exact term interpolates linearly too, and 1/r² and
 // T/τ are smooth in it. Ĵ is finite where there is no dust (T/τ → its thin limit), so voxels at
 // the edge of the dust interpolate as well as those inside.
+//
+// With HAS_MULTIPLE (the first pass of a scene with object-space multiple scattering, issue 21)
+// the multiply-scattered source toward the camera is added to Ĵ here too, per unit of dust and
+// converted from an emissivity to the lit volume's weighting (march_shared.glsl's
+// litMultipleFactor), so that the lit march reads every order of scattering with its one fetch
+// per sample; the exact zones' samples add it per sample instead (march.comp).
 #include "common/constants.glsl"
 #include "render/march_shared.glsl"
 #include "render/star_light.glsl"
 
 #ifndef NUM_STARS
 #error "NUM_STARS must be defined (1 to 8)"
+#endif
+
+#ifndef HAS_MULTIPLE
+#error "HAS_MULTIPLE must be defined (0 or 1)"
+#endif
+#if HAS_MULTIPLE
+#include "render/multiple_source.glsl"
+uniform float u_step;           // the march's step h (pc), litMultipleFactor's
+uniform vec3 u_interstellarTransmittance;  // exp(−k_c τ_interstellar), as in u_starFlux
 #endif
 
 #ifndef BAKE_RUN
@@ -72,8 +87,15 @@ void bakeVoxel(ivec3 v) {
 #endif
     // T/τ at the voxel's τ_V, or its thin limit (the first table row's slope) below half a row.
     float tau = max(sigma * u_voxelLength, 0.5 / u_tableInvStep);
-    vec3 perDust = passLight(depths0, depths1, depths2, x, d, sigma, R, u_k * u_invAlbedo, 0.0,
-                             tableCoordinate(tau)) / tau * (1.0 + u_saturation * sigma);
+    vec3 kOverA = u_k * u_invAlbedo;
+    vec3 perDust = passLight(depths0, depths1, depths2, x, d, sigma, R, kOverA, 0.0, tableCoordinate(tau)) / tau;
+#if HAS_MULTIPLE
+    vec3 kappa = kOverA * sigma;
+    perDust += u_interstellarTransmittance * u_k * multipleSource(x, -d) *
+               vec3(litMultipleFactor(kappa.r, R, u_step), litMultipleFactor(kappa.g, R, u_step),
+                    litMultipleFactor(kappa.b, R, u_step));
+#endif
+    perDust *= 1.0 + u_saturation * sigma;
     vec3 logged = max(log(max(perDust, vec3(1e-38))) - u_logScale, vec3(k_litLogFloor));
     imageStore(u_litOut, v, vec4(logged, sigma));
 }

@@ -19,8 +19,9 @@
 //
 // Program variants (gpu_renderer.cpp compiles one per combination): NUM_STARS, 0 to 8, the stars
 // of this pass, HAS_EMISSION, 0 or 1, HAS_MULTIPLE, 0 or 1 (the object-space multiple
-// scattering's source in the first pass, render/multiple_scattering.h; like the stars' light it
-// is zero where there is no dust, so empty-space skipping stays), and EXACT_SOURCE. With these
+// scattering's source per sample in the first pass, render/multiple_scattering.h; like the stars'
+// light it is zero where there is no dust, so empty-space skipping stays; with the lit volume it
+// is baked into the volume instead and only the exact program has it), and EXACT_SOURCE. With these
 // constant, every star's code and texture are fixed at compile time: on llvmpipe a runtime star loop and a sampler chosen by a
 // runtime index (an if-chain over eight samplers) ran 5-10 times slower (docs/performance.md
 // "Render").
@@ -60,14 +61,10 @@ layout(binding = 4) uniform sampler3D u_depths1;    // r, g, b, a: stars 3, 4, 5
 layout(binding = 5) uniform sampler3D u_depths2;    // r: star 7
 // The lit volume of this level and pass: rgb log Ĵ' − u_logScale, a σ (bake.comp).
 layout(binding = 6) uniform sampler3D u_lit;
-// The multiple scattering's moments per channel R, V, B: rgb φ1, a φ0 (multiple_scattering.h), on
-// their own grid's box.
-layout(binding = 7) uniform sampler3D u_multipleR;
-layout(binding = 8) uniform sampler3D u_multipleV;
-layout(binding = 9) uniform sampler3D u_multipleB;
-uniform vec3 u_multipleBoxOrigin;  // camera-relative
-uniform vec3 u_multipleInvBoxSize;
-uniform float u_multipleG;         // the phase function's mean cosine
+#if HAS_MULTIPLE
+// The multiple scattering's moments (multiple_scattering.h), units 7-9.
+#include "render/multiple_source.glsl"
+#endif
 
 uniform mat3 u_rayBasis;        // direction = u_rayBasis * generateRay(u, v)
 uniform vec4 u_rayParameters;   // the ray generator's (RayGenerator::shaderParameters)
@@ -131,13 +128,10 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
 #endif
 #if HAS_MULTIPLE
     // The light scattered more than once: a source like the emission's, σ_sct,c = k_c σ times
-    // the moments' source toward the camera (march_shared.glsl; as the CPU reference).
-    vec3 muvw = (x - u_multipleBoxOrigin) * u_multipleInvBoxSize;
-    vec4 mR = textureLod(u_multipleR, muvw, 0.0), mV = textureLod(u_multipleV, muvw, 0.0),
-         mB = textureLod(u_multipleB, muvw, 0.0);
-    emitted += u_k * sigma * vec3(multipleScatteringSource(mR.a, mR.rgb, -d, u_multipleG),
-                                  multipleScatteringSource(mV.a, mV.rgb, -d, u_multipleG),
-                                  multipleScatteringSource(mB.a, mB.rgb, -d, u_multipleG));
+    // the moments' source toward the camera (multiple_source.glsl; as the CPU reference). Only
+    // the exact source's program adds it per sample: the lit volume holds it (bake.comp), so
+    // the lit program is compiled without it and the zones' samples get it here, once.
+    emitted += u_k * sigma * multipleSource(x, -d);
 #endif
     vec3 kappa = kOverA * sigma;
     vec3 transmittance = exp(-(kOverA * depth + u_interstellar));

@@ -98,6 +98,18 @@ DD_FUNC DD_REAL multipleScatteringSource(DD_REAL phi0, DD_VEC3 phi1, DD_VEC3 tow
     return phi0 * k_inverseFourPi * (1.0 - G * G) / (q * sqrt(q));
 }
 
+// The multiple scattering folded into the lit volume (bake.comp, issue 21): the march adds the
+// lit volume's source as σ ds Ĵ'_c litSaturation(β k_c σ l) exp(−κ_c (D − σ(R − ds/2))), with the
+// voxel sphere's front transmittance (its self-shielding is the table's), where the
+// multiply-scattered source, a plain emissivity j_c = k_c σ m_c (m_c: multipleScatteringSource),
+// takes T_c(D) · j_c · emissionStepWeight(κ_c, ds), κ_c = k_c σ / a. So the bake adds to Ĵ_c,
+// before the saturation is taken out, k_c m_c times this factor at the voxel's own σ and the
+// march's step h: the two agree exactly where σ is uniform and ds = h, and to first order in
+// σ's change across a voxel elsewhere (≈ e^{−κR} · (1 + O(κ²h²/24)), so hardly in h).
+DD_FUNC DD_REAL litMultipleFactor(DD_REAL kappa, DD_REAL R, DD_REAL h) {
+    return emissionStepWeight(kappa, h) / h * exp(-kappa * (R - 0.5 * h));
+}
+
 // The baked log Ĵ (bake.comp) is stored relative to its bound, and no lower than this: e^−60 of
 // the brightest source the bake can produce is black in any exposure.
 DD_CONST k_litLogFloor = -60.0;
