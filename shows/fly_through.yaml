@@ -51,5 +51,7 @@ quality:
   # Paper 000's hierarchy (docs/rendering.md "Multiple scattering"): with the object-space source
   # the light scattered many times fills the walls' dark lanes, and the nebula's brightness spread
   # fell from 1.52 to 1.32 decades, under docs/look.md's 1.5 (1.50 with denser, rougher walls).
+  # With the channels on shared photon paths (session 5) still 1.32; density 30 and
+  # noise_amplitude 2.6: 1.41 (`dustdome look --samples 8 --size 512`).
   multiple_scattering: hierarchy
 output: {directory: ../renders/fly_through}
