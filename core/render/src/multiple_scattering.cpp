@@ -143,6 +143,8 @@ Vec3 isotropic(Rng& rng) {
 
 // The 2-point Gauss-Legendre nodes on [0, 1]: (1 ∓ 1/√3)/2.
 constexpr double k_gaussNode0 = 0.21132486540518711775, k_gaussNode1 = 0.78867513459481288225;
+// The largest (k_max − k_min) × depth of a track tallied by its midpoint alone (deposit, below).
+constexpr double k_midpointSpread = 0.05;
 
 struct Job {
     std::size_t star;
@@ -169,17 +171,20 @@ struct HeroPath {
     int collisions = 0;
     double depth = 0.0;  // D: the V-band extinction depth crossed since the entry
 
-    // The ratios W_c / (w_c a^n) at the depth D + extra.
+    // The ratios W_c / (w_c a^n) at the depth D + extra: e^{L_c − L_top} for the largest L_top
+    // (which is 1, so two exponentials).
     std::array<double, 3> ratios(double extra) const {
         const double D = depth + extra;
-        double L[3], top = -std::numeric_limits<double>::infinity();
+        double L[3];
+        std::size_t top = 0;
         for (std::size_t c = 0; c < 3; ++c) {
             L[c] = collisions * logK[c] - k[c] * D - logF[c];
-            top = std::max(top, L[c]);
+            if (L[c] > L[top]) top = c;
         }
         double e[3], sum = 0.0;
-        for (std::size_t c = 0; c < 3; ++c) sum += e[c] = std::exp(L[c] - top);
-        return {3.0 * F[0] * e[0] / sum, 3.0 * F[1] * e[1] / sum, 3.0 * F[2] * e[2] / sum};
+        for (std::size_t c = 0; c < 3; ++c) sum += e[c] = c == top ? 1.0 : std::exp(L[c] - L[top]);
+        const double scale = 3.0 / sum;
+        return {scale * F[0] * e[0], scale * F[1] * e[1], scale * F[2] * e[2]};
     }
 };
 
@@ -313,20 +318,27 @@ MultipleScattering computeMultipleScattering(const RenderScene& scene, const opt
                     }
                     dir = optics::detail::scatterDirection(dir, phase.sampleMu(rng.uniform()), rng);
                     // Each cell crossed is tallied per channel with ∫ W_c ds over its track, W_c
-                    // changing with the depth along it: 2-point Gauss-Legendre per panel, a panel
-                    // at most 1/(k_max − k_min) of depth, over which ln W_c bends by at most 1/4
-                    // (its second derivative in D is a variance of the k_j, ≤ (k_max − k_min)²/4):
-                    // quadrature error below 1e-4 of the deposit (Abramowitz & Stegun 25.4.30).
+                    // changing with the depth along it. ln W_c's derivatives in D are bounded by
+                    // k_max − k_min (its second is a variance of the k_j, ≤ (k_max − k_min)²/4), so
+                    // over a depth h with (k_max − k_min) h ≤ k_midpointSpread the midpoint rule is
+                    // within k_midpointSpread²/24 ≈ 1e-4 of the deposit; longer tracks take 2-point
+                    // Gauss-Legendre per panel of at most 1/(k_max − k_min) of depth, over which
+                    // ln W_c bends by at most 1/4: error below 1e-4 (Abramowitz & Stegun 25.4.30).
                     auto deposit = [&](std::size_t cell, double length, double before, double dTau) {
-                        const int panels = std::min(16, 1 + int(dTau * kSpread));
-                        const double h = dTau / panels;
                         std::array<double, 3> integral{};
-                        for (int pIdx = 0; pIdx < panels; ++pIdx)
-                            for (double node : {k_gaussNode0, k_gaussNode1}) {
-                                const std::array<double, 3> ratio = path.ratios(before + (pIdx + node) * h);
-                                for (std::size_t c = 0; c < 3; ++c) integral[c] += ratio[c];
-                            }
-                        const double scale = w * length / (2.0 * panels);
+                        double scale = w * length;
+                        if (dTau * kSpread <= k_midpointSpread) {
+                            integral = path.ratios(before + 0.5 * dTau);
+                        } else {
+                            const int panels = std::min(16, 1 + int(dTau * kSpread));
+                            const double h = dTau / panels;
+                            for (int panel = 0; panel < panels; ++panel)
+                                for (double node : {k_gaussNode0, k_gaussNode1}) {
+                                    const std::array<double, 3> ratio = path.ratios(before + (panel + node) * h);
+                                    for (std::size_t c = 0; c < 3; ++c) integral[c] += ratio[c];
+                                }
+                            scale /= 2.0 * panels;
+                        }
                         for (std::size_t c = 0; c < 3; ++c)
                             if (job.weight[c] > 0.0) sums.add(c, cell, integral[c] * scale * job.weight[c] / t.quantum[c], dir);
                     };
