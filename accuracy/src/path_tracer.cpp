@@ -30,9 +30,13 @@ namespace {
 // τ_opt = τ_sct / a would divide by zero at a = 0.
 constexpr double k_minAlbedo = 1e-6;
 
-// Direct-light connections per crossing of the scene's bounds (at most, on average): a cost bound
-// that keeps dense scenes affordable and thin ones well sampled (tracePath).
-constexpr double k_directPerCrossing = 16.0;
+// The floor of the delta-tracking majorant, in tentative collisions per crossing of the scene's
+// bounds: where there is little or no dust the tentative collisions still estimate emission (j/σ̄,
+// tracePath), so they must not thin out to nothing.
+constexpr double k_tentativePerCrossing = 16.0;
+
+// Equiangular samples per star and path segment for the direct light (tracePath), stratified.
+constexpr int k_equiangularSamples = 2;
 
 
 // One channel of the scene as a Medium (transport.h): σ_ext(x) = s_c · dust(x), with
@@ -102,9 +106,8 @@ Prepared prepare(const render::RenderScene& scene) {
         ch.emissionScale = channelOf(o.emissionScale, c);
         // Trilinear samples never exceed the largest voxel (float rounding: a relative 1e-6 more).
         // Where there is no dust the tentative collisions still estimate emission (j/σ̄), so σ̄
-        // has a floor of k_directPerCrossing per crossing of the bounds (these also gather the
-        // direct light in thin dust, see tracePath).
-        ch.sigmaMajorant = std::max(ch.scale * double(peak) * (1.0 + 1e-6), k_directPerCrossing / ch.extent);
+        // has a floor of k_tentativePerCrossing per crossing of the bounds.
+        ch.sigmaMajorant = std::max(ch.scale * double(peak) * (1.0 + 1e-6), k_tentativePerCrossing / ch.extent);
         p.interstellar[std::size_t(c)] = std::exp(-channelOf(o.extinctionRatio, c) * o.interstellarDepthV);
     }
     return p;
@@ -124,48 +127,60 @@ double tracePath(const SceneChannel& m, const optics::PhaseFunction& phase, glm:
         return channelOf(render::sampleBackground(*scene.background, dir), m.channel);
     };
     const double invMajorant = 1.0 / m.majorant();
-    // Next-event estimation to every star from x, the path arriving along d: p(μ)/(2π) per
-    // steradian (p normalized over μ, paper 000 eq. 1) times the flux Φ_c/(4πr²) T (paper 000
-    // eq. 2 with the exact transmittance, by ratio tracking).
-    auto direct = [&](const glm::dvec3& x0, const glm::dvec3& dir) {
+    // The direct light from the stars scattered once more along the segment [s0, s1) of the path
+    // from x0 along dir, ∫ σ_sct(s) p(μ)/(2π) Φ_c/(4π r²) T_star ds (paper 000 eq. 1-2 with the
+    // exact transmittance to the star, by ratio tracking), without the transmittance from x0:
+    // s1 is the path's next real collision (or its exit), sampled by delta tracking with
+    // P(s1 > s) = T(x0, s), so the integral up to s1 estimates ∫ T σ_sct L_direct ds without bias
+    // (the track-length estimator: Lux & Koblinger, "Monte Carlo Particle Transport Methods",
+    // 1991, ch. 6).
+    // Each star's integral is sampled equiangularly (Kulla & Fajardo 2012, "Importance sampling
+    // techniques for path tracing in participating media", eq. 4-6): s = Δ + b tan θ with θ
+    // uniform between the ends' angles, pdf(s) = b / ((θ1 − θ0) r²), which cancels the 1/r² of
+    // the point star. Next-event estimation at points instead weighs each by 1/r², whose variance
+    // diverges near a point star in 3D (∫ r⁻⁴ r² dr); this estimator weighs a segment by
+    // (θ1 − θ0)/b, b its distance to the star, and the primary ray's 1/b peak is sampled exactly.
+    auto direct = [&](const glm::dvec3& x0, const glm::dvec3& dir, double s0, double s1) {
         double sum = 0.0;
         for (const render::RenderStar& star : scene.stars) {
             const glm::dvec3 v = star.position - x0;
-            const double r2 = glm::dot(v, v);
-            if (!(r2 > 0.0)) continue;
-            const double r = std::sqrt(r2);
-            const glm::dvec3 w = v / r;
-            // μ: starlight's direction of travel (−w) against the direction back along the path
-            // (−dir), DESIGN.md; +1 is forward scattering.
-            const double mu = glm::dot(w, dir);
-            double s0, s1, T = 1.0;
-            if (m.clip(x0, w, s0, s1) && s0 < r) T = detail::ratioTrack(m, x0, w, s0, std::min(s1, r), rng);
-            if (T > 0.0)
-                sum += phase.pdf(mu) / (2.0 * std::numbers::pi) * channelOf(star.luminosity, m.channel) /
-                       (4.0 * std::numbers::pi * r2) * T;
+            const double delta = glm::dot(v, dir);
+            const double b = glm::length(v - delta * dir);
+            // A segment through the star itself (b = 0) has probability zero.
+            if (!(b > 0.0) || !(s1 > s0)) continue;
+            const double th0 = std::atan((s0 - delta) / b), th1 = std::atan((s1 - delta) / b);
+            const double lum = channelOf(star.luminosity, m.channel);
+            for (int k = 0; k < k_equiangularSamples; ++k) {
+                const double th = th0 + (k + rng.uniform()) / k_equiangularSamples * (th1 - th0);
+                const double s = std::clamp(delta + b * std::tan(th), s0, s1);
+                const glm::dvec3 p = x0 + s * dir;
+                const double sigma = m.sigmaExt(p);
+                if (!(sigma > 0.0)) continue;
+                const glm::dvec3 toStar = star.position - p;
+                const double r = glm::length(toStar);
+                if (!(r > 0.0)) continue;
+                const glm::dvec3 w = toStar / r;
+                // μ: starlight's direction of travel (−w) against the direction back along the
+                // path (−dir), DESIGN.md; +1 is forward scattering.
+                const double mu = glm::dot(w, dir);
+                double c0, c1, T = 1.0;
+                if (m.clip(p, w, c0, c1) && c0 < r) T = detail::ratioTrack(m, p, w, c0, std::min(c1, r), rng);
+                if (!(T > 0.0)) continue;
+                // f/pdf: σ_sct p(μ)/(2π) Φ/(4π r²) T · (θ1 − θ0) r²/b, the r² cancelled.
+                sum += m.albedo * sigma * phase.pdf(mu) / (2.0 * std::numbers::pi) * lum / (4.0 * std::numbers::pi) * T *
+                       (th1 - th0) / (b * k_equiangularSamples);
+            }
         }
         return sum;
     };
     for (int scatterings = 0;; ++scatterings) {
         double t0, t1;
         if (!m.clip(x, d, t0, t1)) return L + throughput * background(d);
-        // The direct light from the stars is gathered at tentative collisions, not only at real
-        // ones: in the null-collision form of the RTE (Novák et al. 2018 eq. 16) every tentative
-        // collision at x carries (σ_sct(x)/σ̄) L_direct(x) in expectation, so adding that term at
-        // each of them (the expected value of the event choice) and letting the random real
-        // collisions carry only the indirect light is unbiased, and thin dust, where real
-        // collisions are rare, converges at the rate of dense dust. At most about
-        // k_directPerCrossing such connections per crossing of the bounds: each tentative
-        // collision connects with probability P and weight 1/P.
-        const double connectProbability = std::min(1.0, k_directPerCrossing * invMajorant / m.extent);
         const double t = detail::deltaTrack(m, x, d, t0, t1, rng, [&](const glm::dvec3& p) {
             // Null-collision emission estimator j/σ̄ (Novák et al. 2018 eq. 16).
             if (scene.emission) L += throughput * m.emission(p) * invMajorant;
-            if (scene.stars.empty()) return;
-            const double sigma = m.sigmaExt(p);
-            if (!(sigma > 0.0) || rng.uniform() >= connectProbability) return;
-            L += throughput * m.albedo * sigma * invMajorant / connectProbability * direct(p, d);
         });
+        if (!scene.stars.empty()) L += throughput * direct(x, d, t0, std::min(t, t1));
         if (!std::isfinite(t)) return L + throughput * background(d);
         ++counters.collisions;
         x += t * d;

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <memory>
 #include <numbers>
+#include <vector>
 
 using namespace dustdome;
 using namespace dustdome::accuracy;
@@ -143,9 +144,8 @@ std::unique_ptr<OwnedScene> thinScene(double sigmaPerPc, double albedo) {
 // Exact single scattering along a ray by fine quadrature, with the depths from the volumes
 // library's brute-force ray march (independent of the reference's tracking).
 optics::Rgb singleScattering(const render::RenderScene& scene, const optics::PhaseFunction& phase,
-                             glm::dvec3 o, glm::dvec3 d, double length) {
+                             glm::dvec3 o, glm::dvec3 d, double length, int n = 400) {
     const volumes::DustGrid& dust = scene.dust->level(0);
-    const int n = 400;
     const double ds = length / n, a = scene.optics.albedo;
     const double k[3] = {scene.optics.extinctionRatio.r, scene.optics.extinctionRatio.g, scene.optics.extinctionRatio.b};
     const optics::Rgb& phi = scene.stars[0].luminosity;
@@ -194,6 +194,42 @@ TEST(ReferenceRender, ThinDustIsExactSingleScattering) {
         EXPECT_NEAR(ref.mean.b, ss.b, 4 * ref.standardError.b + 0.01 * ss.b);
         EXPECT_LT(ref.standardError.g, 0.05 * ss.g);  // the test has power
     }
+}
+
+TEST(ReferenceRender, NextToAStarIsExactSingleScattering) {
+    // Rays that pass the star at b = 0.02 and 0.005 pc, where the single-scattered light peaks as
+    // 1/b (the line integral of 1/r²): the equiangular segments (path_tracer.h) must resolve the
+    // peak without bias. The quadrature's step, 2e-4 pc, is 25 steps over the narrower peak
+    // (midpoint rule on 1/(b² + s²): relative error below 1e-3). The 1% allowance is the multiple
+    // scattering of the thin test (as above).
+    auto s = thinScene(0.005, 0.6);
+    const optics::HenyeyGreenstein phase(0.6);
+    const glm::dvec3 star = s->scene.stars[0].position;
+    const glm::dvec3 o{0.0, 0.0, 3.0};
+    std::vector<double> relativeError;
+    for (const double b : {0.02, 0.005}) {
+        // Aim past the star at distance b, perpendicular in x.
+        const glm::dvec3 axis = glm::normalize(star - o);
+        const glm::dvec3 side = glm::normalize(glm::cross(axis, glm::dvec3(0, 1, 0)));
+        const glm::dvec3 d = glm::normalize(star + b * side - o);
+        double t0 = 0, t1 = 0;
+        ASSERT_TRUE(s->scene.dust->level(0).box().clipRay(o, d, t0, t1));
+        const optics::Rgb ss = singleScattering(s->scene, phase, o + t0 * d, d, t1 - t0, int((t1 - t0) / 2e-4));
+        const ReferenceRay ref = traceReferenceRay(s->scene, phase, o, d, 4000, 5);
+        SCOPED_TRACE(b);
+        EXPECT_NEAR(ref.mean.r, ss.r, 4 * ref.standardError.r + 0.01 * ss.r);
+        EXPECT_NEAR(ref.mean.g, ss.g, 4 * ref.standardError.g + 0.01 * ss.g);
+        EXPECT_NEAR(ref.mean.b, ss.b, 4 * ref.standardError.b + 0.01 * ss.b);
+        EXPECT_LT(ref.standardError.g, 0.05 * ss.g);  // the test has power
+        relativeError.push_back(ref.standardError.g / ss.g);
+        RecordProperty("b " + std::to_string(b) + " reference / exact (V)", std::to_string(ref.mean.g / ss.g));
+        RecordProperty("b " + std::to_string(b) + " relative standard error (V)", std::to_string(ref.standardError.g / ss.g));
+    }
+    // The equiangular estimator is bounded along a ray however near the star it passes: the
+    // relative error stays put as b falls 4× (measured 1.42% and 1.43%). Next-event estimation
+    // from points weighs a point at r by 1/r², so its relative variance grows as 1/b: its
+    // relative error would grow as 1/√b, twice as large at the nearer ray.
+    EXPECT_LT(relativeError[1], 1.25 * relativeError[0]);
 }
 
 TEST(ReferenceRender, DeterministicWhateverTheThreadCount) {
