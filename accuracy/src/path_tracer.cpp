@@ -35,7 +35,10 @@ constexpr double k_minAlbedo = 1e-6;
 // tracePath), so they must not thin out to nothing.
 constexpr double k_tentativePerCrossing = 16.0;
 
-// Equiangular samples per star and path segment for the direct light (tracePath), stratified.
+// Samples per star and path segment for the direct light (tracePath), each set stratified:
+// uniform along the segment, and equiangular about the star. Chosen by measurement
+// (docs/accuracy.md "Variance near a star").
+constexpr int k_uniformSamples = 8;
 constexpr int k_equiangularSamples = 2;
 
 
@@ -127,60 +130,75 @@ double tracePath(const SceneChannel& m, const optics::PhaseFunction& phase, glm:
         return channelOf(render::sampleBackground(*scene.background, dir), m.channel);
     };
     const double invMajorant = 1.0 / m.majorant();
-    // The direct light from the stars scattered once more along the segment [s0, s1) of the path
-    // from x0 along dir, ∫ σ_sct(s) p(μ)/(2π) Φ_c/(4π r²) T_star ds (paper 000 eq. 1-2 with the
-    // exact transmittance to the star, by ratio tracking), without the transmittance from x0:
-    // s1 is the path's next real collision (or its exit), sampled by delta tracking with
-    // P(s1 > s) = T(x0, s), so the integral up to s1 estimates ∫ T σ_sct L_direct ds without bias
-    // (the track-length estimator: Lux & Koblinger, "Monte Carlo Particle Transport Methods",
-    // 1991, ch. 6).
-    // Each star's integral is sampled equiangularly (Kulla & Fajardo 2012, "Importance sampling
-    // techniques for path tracing in participating media", eq. 4-6): s = Δ + b tan θ with θ
-    // uniform between the ends' angles, pdf(s) = b / ((θ1 − θ0) r²), which cancels the 1/r² of
-    // the point star. Next-event estimation at points instead weighs each by 1/r², whose variance
-    // diverges near a point star in 3D (∫ r⁻⁴ r² dr); this estimator weighs a segment by
-    // (θ1 − θ0)/b, b its distance to the star, and the primary ray's 1/b peak is sampled exactly.
+    // The direct light from the stars scattered once along the path's straight line from x0 in
+    // direction dir through the medium, [s0, s1): ∫ T(x0, s) σ_sct(s) p(μ)/(2π) Φ_c/(4π r²) T_star ds
+    // (paper 000 eq. 1-2 with the exact transmittances, by ratio tracking on the camera's side
+    // and on the star's). Two samplings of s per star, combined by multiple importance sampling
+    // with the balance heuristic over their sample densities (Veach & Guibas 1995, "Optimally
+    // combining sampling techniques for Monte Carlo rendering", eq. 8; for a point light in a
+    // medium, Kulla & Fajardo 2012, "Importance sampling techniques for path tracing in
+    // participating media", section 4): k_uniformSamples stratified uniform ones (density
+    // n_u/(s1 − s0)), which find the dust wherever it lies along the line, and
+    // k_equiangularSamples stratified equiangular ones (Kulla & Fajardo eq. 4-6: s = Δ + b tan θ,
+    // θ uniform between the ends' angles, density n_e b/((θ1 − θ0) r²)), whose density cancels
+    // the star's 1/r². Next-event estimation from points weighs each by 1/r², whose variance
+    // diverges near a point star in 3D (∫ r⁻⁴ r² dr); with the equiangular samples in the mix a
+    // line that passes at b from the star scores at most its equiangular bound (θ1 − θ0)/b.
     auto direct = [&](const glm::dvec3& x0, const glm::dvec3& dir, double s0, double s1) {
         double sum = 0.0;
+        if (!(s1 > s0)) return sum;
+        const double uniformDensity = k_uniformSamples / (s1 - s0);
         for (const render::RenderStar& star : scene.stars) {
             const glm::dvec3 v = star.position - x0;
             const double delta = glm::dot(v, dir);
             const double b = glm::length(v - delta * dir);
-            // A segment through the star itself (b = 0) has probability zero.
-            if (!(b > 0.0) || !(s1 > s0)) continue;
-            const double th0 = std::atan((s0 - delta) / b), th1 = std::atan((s1 - delta) / b);
+            // A line through the star itself (b = 0) has probability zero: uniform samples only.
+            const bool equiangular = b > 0.0;
+            const double th0 = equiangular ? std::atan((s0 - delta) / b) : 0.0;
+            const double th1 = equiangular ? std::atan((s1 - delta) / b) : 0.0;
             const double lum = channelOf(star.luminosity, m.channel);
-            for (int k = 0; k < k_equiangularSamples; ++k) {
-                const double th = th0 + (k + rng.uniform()) / k_equiangularSamples * (th1 - th0);
-                const double s = std::clamp(delta + b * std::tan(th), s0, s1);
+            auto score = [&](double s) {
                 const glm::dvec3 p = x0 + s * dir;
                 const double sigma = m.sigmaExt(p);
-                if (!(sigma > 0.0)) continue;
+                if (!(sigma > 0.0)) return 0.0;
                 const glm::dvec3 toStar = star.position - p;
-                const double r = glm::length(toStar);
-                if (!(r > 0.0)) continue;
+                const double r2 = glm::dot(toStar, toStar);
+                if (!(r2 > 0.0)) return 0.0;
+                const double r = std::sqrt(r2);
                 const glm::dvec3 w = toStar / r;
+                const double density =
+                    uniformDensity + (equiangular ? k_equiangularSamples * b / ((th1 - th0) * r2) : 0.0);
+                const double Tcam = detail::ratioTrack(m, x0, dir, s0, s, rng);
+                if (!(Tcam > 0.0)) return 0.0;
+                double c0, c1, T = 1.0;
+                if (m.clip(p, w, c0, c1) && c0 < r) T = detail::ratioTrack(m, p, w, c0, std::min(c1, r), rng);
+                if (!(T > 0.0)) return 0.0;
                 // μ: starlight's direction of travel (−w) against the direction back along the
                 // path (−dir), DESIGN.md; +1 is forward scattering.
                 const double mu = glm::dot(w, dir);
-                double c0, c1, T = 1.0;
-                if (m.clip(p, w, c0, c1) && c0 < r) T = detail::ratioTrack(m, p, w, c0, std::min(c1, r), rng);
-                if (!(T > 0.0)) continue;
-                // f/pdf: σ_sct p(μ)/(2π) Φ/(4π r²) T · (θ1 − θ0) r²/b, the r² cancelled.
-                sum += m.albedo * sigma * phase.pdf(mu) / (2.0 * std::numbers::pi) * lum / (4.0 * std::numbers::pi) * T *
-                       (th1 - th0) / (b * k_equiangularSamples);
-            }
+                return Tcam * m.albedo * sigma * phase.pdf(mu) / (2.0 * std::numbers::pi) * lum /
+                       (4.0 * std::numbers::pi * r2) * T / density;
+            };
+            for (int k = 0; k < k_uniformSamples; ++k)
+                sum += score(s0 + (k + rng.uniform()) / k_uniformSamples * (s1 - s0));
+            if (equiangular)
+                for (int k = 0; k < k_equiangularSamples; ++k) {
+                    const double th = th0 + (k + rng.uniform()) / k_equiangularSamples * (th1 - th0);
+                    sum += score(std::clamp(delta + b * std::tan(th), s0, s1));
+                }
         }
         return sum;
     };
     for (int scatterings = 0;; ++scatterings) {
         double t0, t1;
         if (!m.clip(x, d, t0, t1)) return L + throughput * background(d);
+        // The direct light along the whole line (its own transmittance), then the real collision
+        // that carries the indirect light.
+        if (!scene.stars.empty()) L += throughput * direct(x, d, t0, t1);
         const double t = detail::deltaTrack(m, x, d, t0, t1, rng, [&](const glm::dvec3& p) {
             // Null-collision emission estimator j/σ̄ (Novák et al. 2018 eq. 16).
             if (scene.emission) L += throughput * m.emission(p) * invMajorant;
         });
-        if (!scene.stars.empty()) L += throughput * direct(x, d, t0, std::min(t, t1));
         if (!std::isfinite(t)) return L + throughput * background(d);
         ++counters.collisions;
         x += t * d;

@@ -7,11 +7,12 @@
 // time, with the direct light of the point stars gathered along every path segment.
 //  - Point stars cannot be hit by a path, so light from them can only be gathered by connecting
 //    to them; a forward photon scheme would need a density estimate at the camera instead
-//    (biased). Each segment of a path, from its vertex to its next real collision, gathers each
-//    star's singly scattered light by equiangular sampling (Kulla & Fajardo 2012), whose density
-//    cancels the star's 1/r²: next-event estimation from points, weighted by 1/r², has a variance
-//    that diverges near a point star, and views of dust around their star converged slower than
-//    1/√n with it (docs/accuracy.md "Variance near a star").
+//    (biased). Each segment of a path gathers each star's singly scattered light along its whole
+//    line through the medium by multiple importance sampling of uniform and equiangular
+//    positions (Kulla & Fajardo 2012), the latter with a density that cancels the star's 1/r²:
+//    next-event estimation from points, weighted by 1/r², has a variance that diverges near a
+//    point star, and views of dust around their star were the noisiest with it
+//    (docs/accuracy.md "Variance near a star").
 //  - Free paths through the trilinear dust grid are sampled by delta tracking against a global
 //    majorant, and the transmittance of each connection by ratio tracking: both unbiased for any
 //    density field, with no step size (the fast renderer's step is one of the things measured).
