@@ -13,7 +13,9 @@ if(DUSTDOME_BUILD_TESTS)
 endif()
 
 if(DUSTDOME_BUILD_TESTS)
-  # The gate's bound, its baseline file, and perturbed renderers that it must catch (~1 min).
+  # The gate's bound, its baseline file, and perturbed renderers that it must catch: 411 s on the
+  # shared machine at a load of 9 (18 scenes, the object-space solutions of 12 dusts × 3 presets,
+  # again for the faults that change the optics; before them about 1 min).
   dustdome_add_test(NAME accuracy_gate_tests SOURCES tests/gate_test.cpp LIBS dustdome_accuracy)
 endif()
 
@@ -45,7 +47,10 @@ endif()
 if(DUSTDOME_BUILD_TESTS)
   # The accuracy gate (issue 17 item 6, docs/accuracy.md "The gate"): the report at its quick sizes
   # compared with the committed baseline; fails when an error grows beyond the reference's noise or
-  # when one of the deliberate renderer faults would pass (30 s on 2 quiet cores, 60 s loaded).
+  # when one of the deliberate renderer faults would pass. 18 scenes × 10 configurations, the
+  # object-space solutions and the faults: 420 s of CPU (917 s wall on the shared machine at a load
+  # of 8-13; before the spheres, the object rows and the reference's equiangular sampling, 158 s of
+  # CPU and 290 s wall at a load of 7), so about 3.5 min of 2 quiet cores.
   add_test(NAME accuracy_gate
            COMMAND dustdome accuracy report --quick --check accuracy/baseline/quick.json
                    --out ${PROJECT_BINARY_DIR}/accuracy-quick/accuracy.md

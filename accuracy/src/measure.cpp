@@ -9,6 +9,8 @@
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/scene_preparer.h"
 #include "dustdome/volumes/generator.h"
+#include "dustdome/accuracy/sphere.h"
+#include "dustdome/render/multiple_scattering.h"
 
 #include <glm/geometric.hpp>
 
@@ -17,6 +19,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <numbers>
 
 namespace dustdome::accuracy {
 
@@ -49,8 +52,15 @@ std::string AccuracySizes::describe() const {
 std::string AccuracySceneSpec::name() const {
     char tau[32];
     std::snprintf(tau, sizeof tau, "%g", tauAcross);
-    return std::string("tau ") + tau + (clumpy ? " clumpy" : " smooth") +
-           (inside ? " inside" : " outside");
+    if (kind == AccuracySceneKind::Nebula)
+        return std::string("tau ") + tau + (clumpy ? " clumpy" : " smooth") +
+               (inside ? " inside" : " outside");
+    std::string n = std::string(kind == AccuracySceneKind::Sphere ? "sphere" : "half sphere") +
+                    " tau " + tau;
+    char v[32];
+    if (albedo != 0.6) std::snprintf(v, sizeof v, " a %g", albedo), n += v;
+    if (g != 0.6) std::snprintf(v, sizeof v, " g %g", g), n += v;
+    return n;
 }
 
 std::vector<AccuracySceneSpec> accuracyScenes() {
@@ -58,63 +68,98 @@ std::vector<AccuracySceneSpec> accuracyScenes() {
     for (double tau : {0.1, 1.0, 10.0})
         for (bool clumpy : {false, true})
             for (bool inside : {false, true}) specs.push_back({tau, clumpy, inside});
+    using K = AccuracySceneKind;
+    for (double tau : {0.1, 1.0, 5.0}) specs.push_back({.tauAcross = tau, .kind = K::Sphere});
+    specs.push_back({.tauAcross = 1.0, .kind = K::Sphere, .albedo = 1.0});
+    // Issue 21 item 4: the forward peak, where 72 equal μ bins made thin dust 2× too bright.
+    specs.push_back({.tauAcross = 0.1, .kind = K::Sphere, .g = 0.95});
+    specs.push_back({.tauAcross = 1.0, .kind = K::HalfSphere});
     return specs;
+}
+
+optics::ScatteringTableParams accuracyTableParams(const AccuracySceneSpec& spec, const AccuracySizes& sizes) {
+    if (spec.albedo == 0.6 && spec.g == 0.6) {
+        // The scene preparer's grid (τ rows to 10, 72 μ bins): every scene of these optics.
+        optics::ScatteringTableParams tp;
+        tp.albedo = 0.6;
+        tp.phase = std::make_shared<optics::HenyeyGreenstein>(0.6);
+        tp.photons = std::uint64_t(sizes.tablePhotons);
+        tp.grid.tauCount = sizes.tableTauRows;
+        return tp;
+    }
+    // Only spheres have other optics; their voxels are thin (sphere.h).
+    return sphereTableParams(spec.albedo, spec.g, std::uint64_t(sizes.tablePhotons), 5);
 }
 
 std::unique_ptr<AccuracyScene> makeAccuracyScene(const AccuracySceneSpec& spec,
                                                  const optics::ScatteringTable& table,
                                                  int gridResolution, int imageSize) {
     const volumes::MemoryBudget budget = volumes::MemoryBudget::system();
-    const volumes::Box box{{-1, -1, -1}, {2, 2, 2}};
-    scene::DustGeneratorRecipe recipe;
-    recipe.resolution = gridResolution;
-    recipe.seed = 3;
-    // The field the baseline (accuracy/baseline/) was measured on, from before issue 22: 4 octaves
-    // of unwarped fBm, no fade at the box's faces, and the contrast of the former
-    // density *= 1 + 0.9 * fractal (the 4-octave fractal's RMS is 0.168, so ln density's standard
-    // deviation is 0.9 * 0.168 = 0.15; to first order in it the same realization).
-    recipe.edgeFalloff = 0.0;
-    recipe.noiseRidge = 0.0;
-    recipe.noiseWarp = 0.0;
-    recipe.noiseOctaves = 4;
-    recipe.noisePersistence = 0.5;
-    recipe.noiseAmplitude = spec.clumpy ? 0.15 : 0.0;
-    recipe.noiseFrequency = 5.0;
-    volumes::DustGrid grid = volumes::generateNebula(recipe, box, 1.0, budget);
-    constexpr double albedo = 0.6;
-    // Scale to the asked τ across: mean σ_sct / a · edge (DESIGN.md: τ_opt = τ_sct / a).
-    double mean = 0.0;
-    for (float v : grid.values()) mean += double(v);
-    mean /= double(grid.values().size());
-    const double scale = spec.tauAcross * albedo / (mean * box.size.x);
-    for (float& v : grid.values()) v = float(double(v) * scale);
     auto s = std::make_unique<AccuracyScene>();
     s->spec = spec;
-    s->pyramid = std::make_unique<volumes::DustPyramid>(std::move(grid), 4, budget);
+    s->phase = std::make_shared<optics::HenyeyGreenstein>(spec.g);
     const glm::dvec3 star{0.0, 0.0, 0.0};
-    s->illumination = std::make_unique<volumes::StarIllumination>(*s->pyramid, star, budget);
-    s->scene.dust = s->pyramid.get();
-    // A B5V-like colour: bluer than white, so that reddening shows in the channels.
-    s->scene.stars.push_back({star, {0.8, 1.0, 1.3}, s->illumination.get()});
-    s->scene.optics.albedo = albedo;
+    if (spec.kind != AccuracySceneKind::Nebula) {
+        // sphere.h's sphere and view (renderSphereEscape): radius 0.9 pc, V-band τ_sct per pc
+        // a τ / R, a luminosity of 1 in every channel, seen from 40 pc on +z in a square view
+        // that just frames the box.
+        constexpr double radius = 0.9, D = 40.0;
+        s->pyramid = uniformSpherePyramid(gridResolution, radius, spec.albedo * spec.tauAcross / radius,
+                                          spec.kind == AccuracySceneKind::HalfSphere);
+        s->illumination = std::make_unique<volumes::StarIllumination>(*s->pyramid, star, budget);
+        s->scene.dust = s->pyramid.get();
+        s->scene.stars.push_back({star, {1.0, 1.0, 1.0}, s->illumination.get()});
+        const double fov = 2.0 * std::atan(1.0 / (D - 1.0)) * 180.0 / std::numbers::pi;
+        s->view = render::perspectiveView({{0.0, 0.0, D}, glm::dmat3(1.0)}, fov, imageSize, imageSize);
+    } else {
+        const volumes::Box box{{-1, -1, -1}, {2, 2, 2}};
+        scene::DustGeneratorRecipe recipe;
+        recipe.resolution = gridResolution;
+        recipe.seed = 3;
+        // The field the baseline (accuracy/baseline/) was measured on, from before issue 22: 4
+        // octaves of unwarped fBm, no fade at the box's faces, and the contrast of the former
+        // density *= 1 + 0.9 * fractal (the 4-octave fractal's RMS is 0.168, so ln density's
+        // standard deviation is 0.9 * 0.168 = 0.15; to first order in it the same realization).
+        recipe.edgeFalloff = 0.0;
+        recipe.noiseRidge = 0.0;
+        recipe.noiseWarp = 0.0;
+        recipe.noiseOctaves = 4;
+        recipe.noisePersistence = 0.5;
+        recipe.noiseAmplitude = spec.clumpy ? 0.15 : 0.0;
+        recipe.noiseFrequency = 5.0;
+        volumes::DustGrid grid = volumes::generateNebula(recipe, box, 1.0, budget);
+        // Scale to the asked τ across: mean σ_sct / a · edge (DESIGN.md: τ_opt = τ_sct / a).
+        double mean = 0.0;
+        for (float v : grid.values()) mean += double(v);
+        mean /= double(grid.values().size());
+        const double scale = spec.tauAcross * spec.albedo / (mean * box.size.x);
+        for (float& v : grid.values()) v = float(double(v) * scale);
+        s->pyramid = std::make_unique<volumes::DustPyramid>(std::move(grid), 4, budget);
+        s->illumination = std::make_unique<volumes::StarIllumination>(*s->pyramid, star, budget);
+        s->scene.dust = s->pyramid.get();
+        // A B5V-like colour: bluer than white, so that reddening shows in the channels.
+        s->scene.stars.push_back({star, {0.8, 1.0, 1.3}, s->illumination.get()});
+        if (spec.inside) {
+            // Inside the bubble (radius 0.35 pc), 0.2 pc from the star, looking past it at the
+            // cloud: the −z cube face, as a dome frame renders it.
+            s->view = render::cubeFaceView({{0.05, 0.08, 0.2}, glm::dmat3(1.0)}, glm::dmat3(1.0),
+                                           image::CubeFace::NegZ, imageSize);
+        } else {
+            s->view = render::perspectiveView({{0.0, 0.0, 3.6}, glm::dmat3(1.0)}, 42.0, imageSize,
+                                              imageSize);
+        }
+    }
+    s->scene.optics.albedo = spec.albedo;
     s->scene.optics.extinctionRatio = optics::channelExtinctionRatios(3.1);
     s->scene.optics.table = &table;
-    if (spec.inside) {
-        // Inside the bubble (radius 0.35 pc), 0.2 pc from the star, looking past it at the cloud:
-        // the −z cube face, as a dome frame renders it.
-        s->view = render::cubeFaceView({{0.05, 0.08, 0.2}, glm::dmat3(1.0)}, glm::dmat3(1.0),
-                                       image::CubeFace::NegZ, imageSize);
-    } else {
-        s->view =
-            render::perspectiveView({{0.0, 0.0, 3.6}, glm::dmat3(1.0)}, 42.0, imageSize, imageSize);
-    }
     return s;
 }
 
-render::MarchSettings AccuracyConfig::settings(const AccuracyScene& s) const {
+render::MarchSettings AccuracyConfig::settings(const render::RenderScene& scene,
+                                               const glm::dvec3& camera) const {
     render::MarchSettings m;
     if (preset) {
-        m = render::frameMarchSettings(*preset, s.scene, s.view.camera.position);
+        m = render::frameMarchSettings(*preset, scene, camera);
     } else {
         m = render::presetSettings(scene::QualityPreset::Final);
         m.multiresLevels = fixedMultires;
@@ -125,14 +170,16 @@ render::MarchSettings AccuracyConfig::settings(const AccuracyScene& s) const {
 }
 
 std::vector<AccuracyConfig> accuracyConfigs() {
+    using MS = scene::MultipleScattering;
     std::vector<AccuracyConfig> configs;
-    for (auto [name, p] : {std::pair{"draft", scene::QualityPreset::Draft},
-                           std::pair{"preview", scene::QualityPreset::Preview},
-                           std::pair{"final", scene::QualityPreset::Final}})
-        configs.push_back({name, p, 0});
+    for (MS method : {MS::Hierarchy, MS::Object})
+        for (auto [name, p] : {std::pair{"draft", scene::QualityPreset::Draft},
+                               std::pair{"preview", scene::QualityPreset::Preview},
+                               std::pair{"final", scene::QualityPreset::Final}})
+            configs.push_back({std::string(name) + " " + std::string(scene::toString(method)), p, 0, method});
     for (int levels = 0; levels <= 3; ++levels)
-        configs.push_back(
-            {"final step, fixed multires " + std::to_string(levels), std::nullopt, levels});
+        configs.push_back({"final step, fixed multires " + std::to_string(levels), std::nullopt,
+                           levels, MS::Hierarchy});
     return configs;
 }
 
@@ -188,6 +235,89 @@ double median(std::vector<double> v) {
 }
 }  // namespace
 
+namespace {
+
+// The object-space solution of a scene for a preset, solved once per dust, optics and preset
+// (MeasureCache::multiple). dustKey names the dust (the inside and outside views of a nebula
+// share it).
+const render::MultipleScattering& objectSource(MeasureCache& cache, const std::string& dustKey,
+                                               const render::RenderScene& scene,
+                                               const optics::PhaseFunction& phase,
+                                               scene::QualityPreset preset, double* seconds) {
+    std::string key = dustKey + "|" + std::string(scene::toString(preset));
+    char v[160];
+    const render::RenderOptics& o = scene.optics;
+    std::snprintf(v, sizeof v, "|%.17g|%.17g|%.17g|%.17g|%.17g", o.albedo, o.densityScale,
+                  o.extinctionRatio.r, o.extinctionRatio.g, o.extinctionRatio.b);
+    key += v;
+    for (const render::RenderStar& st : scene.stars) {
+        std::snprintf(v, sizeof v, "|%.17g,%.17g,%.17g", st.luminosity.r, st.luminosity.g,
+                      st.luminosity.b);
+        key += v;
+    }
+    auto& slot = cache.multiple[key];
+    if (!slot) {
+        render::MultipleScatteringStats stats;
+        slot = std::make_unique<render::MultipleScattering>(render::computeMultipleScattering(
+            scene, phase, render::multipleScatteringParams(preset), &stats));
+        cache.multipleSeconds[key] = stats.seconds;
+    }
+    *seconds = cache.multipleSeconds[key];
+    return *slot;
+}
+
+// The escaping fraction an image of a sphere scene shows (sphere.h, renderSphereEscape): by
+// spherical symmetry 4π D² F / L with the flux F = Σ I Ω over the pixels and L = 1; channel V.
+// With the pixels' standard errors when given (independent pixels).
+std::pair<double, double> imageEscaped(const image::Image& img, const image::Image* error,
+                                       const render::View& view) {
+    const double D = glm::length(view.camera.position);
+    double sum = 0.0, var = 0.0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const double omega = view.pixelSolidAngle(x, y);
+            sum += double(img.at(x, y, 1)) * omega;
+            if (error) var += std::pow(double(error->at(x, y, 1)) * omega, 2);
+        }
+    const double k = 4.0 * std::numbers::pi * D * D;
+    return {k * sum, k * std::sqrt(var)};
+}
+
+// The means of k × k blocks of an image (its sides divisible by k).
+image::Image blockMeans(const image::Image& img, int k) {
+    image::Image out(img.width / k, img.height / k, {"R", "G", "B"});
+    for (int y = 0; y < out.height; ++y)
+        for (int x = 0; x < out.width; ++x)
+            for (std::size_t c = 0; c < 3; ++c) {
+                double sum = 0.0;
+                for (int j = 0; j < k; ++j)
+                    for (int i = 0; i < k; ++i) sum += double(img.at(x * k + i, y * k + j, c));
+                out.at(x, y, c) = float(sum / (k * k));
+            }
+    return out;
+}
+
+// The reference's block means, their standard errors those of means of independent pixels:
+// √(Σ σ²)/k².
+ReferenceImage blockMeans(const ReferenceImage& ref, int k) {
+    ReferenceImage out;
+    out.radiance = blockMeans(ref.radiance, k);
+    out.standardError = image::Image(out.radiance.width, out.radiance.height, {"R", "G", "B"});
+    for (int y = 0; y < out.radiance.height; ++y)
+        for (int x = 0; x < out.radiance.width; ++x)
+            for (std::size_t c = 0; c < 3; ++c) {
+                double var = 0.0;
+                for (int j = 0; j < k; ++j)
+                    for (int i = 0; i < k; ++i)
+                        var += std::pow(double(ref.standardError.at(x * k + i, y * k + j, c)), 2);
+                out.standardError.at(x, y, c) = float(std::sqrt(var) / (k * k));
+            }
+    out.stats = ref.stats;
+    return out;
+}
+
+}  // namespace
+
 AccuracyMeasurements measureAccuracy(const MeasureOptions& options) {
     auto log = [&](const std::string& s) {
         if (options.log) options.log(s);
@@ -205,24 +335,23 @@ AccuracyMeasurements measureAccuracy(const MeasureOptions& options) {
 
     MeasureCache local;
     MeasureCache& cache = options.cache ? *options.cache : local;
-    // The table the fast renderer uses: the scene preparer's grid (τ rows to 10, 72 μ bins).
-    optics::ScatteringTableParams tp;
-    tp.albedo = 0.6;
-    tp.phase = std::make_shared<optics::HenyeyGreenstein>(0.6);
-    tp.photons = std::uint64_t(sizes.tablePhotons);
-    tp.grid.tauCount = sizes.tableTauRows;
-    if (!cache.table) {
-        const auto tableStart = std::chrono::steady_clock::now();
-        cache.table = optics::computeScatteringTable(tp);
-        log("scattering table: " +
-            shortNumber(std::chrono::duration<double>(std::chrono::steady_clock::now() - tableStart)
-                            .count()) +
-            " s");
-    }
-    const optics::ScatteringTable& table = *cache.table;
-
     const std::vector<AccuracyConfig> configs = accuracyConfigs();
     const std::vector<AccuracySceneSpec> specs = accuracyScenes();
+    // The tables the fast renderer uses, per optics (accuracyTableParams).
+    auto tableFor = [&](const AccuracySceneSpec& spec) -> const optics::ScatteringTable& {
+        const bool main = spec.albedo == 0.6 && spec.g == 0.6;
+        std::optional<optics::ScatteringTable>* slot = main ? &cache.table : nullptr;
+        if (main ? cache.table.has_value() : cache.otherTables.contains({spec.albedo, spec.g}))
+            return main ? *cache.table : cache.otherTables.at({spec.albedo, spec.g});
+        const auto tableStart = std::chrono::steady_clock::now();
+        optics::ScatteringTable t = optics::computeScatteringTable(accuracyTableParams(spec, sizes));
+        log("scattering table a " + shortNumber(spec.albedo) + " g " + shortNumber(spec.g) + ": " +
+            shortNumber(std::chrono::duration<double>(std::chrono::steady_clock::now() - tableStart).count()) +
+            " s");
+        if (slot) return slot->emplace(std::move(t));
+        return cache.otherTables.emplace(std::pair{spec.albedo, spec.g}, std::move(t)).first->second;
+    };
+
     for (const AccuracyConfig& c : configs) out.configs.push_back(c.name);
     const color::DisplayTransform display(color::ColorConfig::builtin(),
                                           {.premultipliedAlpha = false});
@@ -233,27 +362,68 @@ AccuracyMeasurements measureAccuracy(const MeasureOptions& options) {
                     std::to_string(specs.size()) + " scenes");
     out.results.assign(specs.size(), std::vector<AccuracyMeasurement>(configs.size()));
     for (std::size_t si = 0; si < specs.size(); ++si) {
-        out.scenes.push_back(specs[si].name());
-        auto scene = makeAccuracyScene(specs[si], table, sizes.gridResolution, sizes.imageSize);
+        const AccuracySceneSpec& spec = specs[si];
+        out.scenes.push_back(spec.name());
+        auto scene = makeAccuracyScene(spec, tableFor(spec), sizes.gridResolution, sizes.imageSize);
         if (!reuse) {
             references.push_back(renderReference(
-                scene->scene, *tp.phase, scene->view,
+                scene->scene, *scene->phase, scene->view,
                 {.samplesPerPixel = sizes.samplesPerPixel, .seed = options.seed + si}));
             out.referenceSeconds += references.back().stats.seconds;
-            log(specs[si].name() + ": reference " + shortNumber(references.back().stats.seconds) +
-                " s");
+            log(spec.name() + ": reference " + shortNumber(references.back().stats.seconds) + " s");
         }
         const ReferenceImage& ref = references[si];
+        const ReferenceImage coarseRef = blockMeans(ref, k_coarsePixels);
+        const bool sphere = spec.kind == AccuracySceneKind::Sphere;
+        {
+            const auto [e, se] = sphere ? imageEscaped(ref.radiance, &ref.standardError, scene->view)
+                                        : std::pair{0.0, 0.0};
+            out.referenceEscaped.push_back(e);
+            out.referenceEscapedError.push_back(se);
+            std::pair<double, double> exact{0.0, 0.0};
+            if (sphere) {
+                auto it = cache.exactEscaped.find(spec.name());
+                if (it == cache.exactEscaped.end()) {
+                    // The V band sees the radial depth k_V τ (k_V = 1 by the definition of k).
+                    const optics::Rgb k = optics::channelExtinctionRatios(3.1);
+                    const SphereResult r = simulateSphere(
+                        {.opticalDepth = k.g * spec.tauAcross, .albedo = spec.albedo, .phase = scene->phase.get()},
+                        1u << 21, 11);
+                    it = cache.exactEscaped.emplace(spec.name(), std::pair{r.escapedScattered, r.escapedScatteredError})
+                             .first;
+                }
+                exact = it->second;
+            }
+            out.exactEscaped.push_back(exact.first);
+            out.exactEscapedError.push_back(exact.second);
+        }
         std::array<double, 4> depth{};
         for (int l = 0; l < 4; ++l)
             depth[std::size_t(l)] =
                 render::levelDepthStats(scene->pyramid->level(l), scene->scene.optics)
                     .weightedVoxelDepth;
         out.levelDepth.push_back(depth);
+        // The dust this scene shares with others: a nebula's inside and outside views.
+        AccuracySceneSpec dust = spec;
+        dust.inside = false;
+        const std::string dustKey = dust.name() + "|" + std::to_string(sizes.gridResolution);
         for (std::size_t ci = 0; ci < configs.size(); ++ci) {
-            render::MarchSettings s = configs[ci].settings(*scene);
+            const AccuracyConfig& config = configs[ci];
+            const bool object = config.method == scene::MultipleScattering::Object;
             render::RenderScene fastScene = scene->scene;
-            if (options.perturbFast) options.perturbFast(fastScene, s);
+            double solveSeconds = 0.0;
+            if (object)
+                fastScene.multipleScattering =
+                    &objectSource(cache, dustKey, fastScene, *scene->phase, *config.preset, &solveSeconds);
+            render::MarchSettings s = config.settings(fastScene, scene->view.camera.position);
+            if (options.perturbFast) {
+                options.perturbFast(fastScene, s);
+                // The source solved for what the fault changed (luminosity, albedo), as the
+                // frame pipeline would (ScenePreparer's key).
+                if (object)
+                    fastScene.multipleScattering = &objectSource(cache, dustKey, fastScene, *scene->phase,
+                                                                 *config.preset, &solveSeconds);
+            }
             std::vector<double> times;
             image::Image img;
             for (int run = 0; run < std::max(1, options.timingRuns); ++run) {
@@ -263,9 +433,14 @@ AccuracyMeasurements measureAccuracy(const MeasureOptions& options) {
                     std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                         .count());
             }
-            out.results[si][ci] = {compareToReference(img, ref, display),
-                                   starDiscError(img, ref, scene->scene, scene->view),
-                                   median(times), s.multiresLevels};
+            AccuracyMeasurement& m = out.results[si][ci];
+            m.error = compareToReference(img, ref, display);
+            m.starDisc = starDiscError(img, ref, scene->scene, scene->view);
+            m.ms = median(times);
+            m.levels = s.multiresLevels;
+            m.solveSeconds = solveSeconds;
+            m.coarse = compareToReference(blockMeans(img, k_coarsePixels), coarseRef, display);
+            if (sphere) m.escaped = imageEscaped(img, nullptr, scene->view).first;
         }
     }
     return out;

@@ -108,14 +108,8 @@ std::string sphereSection(const std::function<void(const std::string&)>& log) {
     for (const Case& c : {Case{0.6, 0.1}, Case{0.6, 0.5}, Case{0.6, 1.0}, Case{0.6, 2.0}, Case{0.6, 5.0}, Case{1.0, 1.0}}) {
         auto& table = tables[c.albedo];
         if (!table) {
-            // The sphere's voxels have τ_sct below 0.2: rows to τ = 1.
-            optics::ScatteringTableParams p;
-            p.albedo = c.albedo;
-            p.phase = std::make_shared<optics::HenyeyGreenstein>(0.6);
-            p.grid = {.tauCount = 101, .tauMin = 0.0, .tauMax = 1.0, .muBins = 72};
-            p.photons = 200000;
-            p.seed = 5;
-            table = std::make_unique<optics::ScatteringTable>(optics::computeScatteringTable(p));
+            table = std::make_unique<optics::ScatteringTable>(
+                optics::computeScatteringTable(sphereTableParams(c.albedo, 0.6, 200000, 5)));
         }
         const double exact = c.albedo == 1.0 ? -std::expm1(-k.g * c.tau)
                                              : simulateSphere({.opticalDepth = k.g * c.tau, .albedo = c.albedo, .phase = &hg},
@@ -464,6 +458,92 @@ std::string insideSection(const AccuracyMeasurements& run,
     return md.str();
 }
 
+// The spheres' escaping fractions (issue 21 item 6): the reference's and each preset's, against
+// the sphere's exact Monte-Carlo.
+std::string sphereScenesSection(const AccuracyMeasurements& run,
+                                const std::vector<AccuracyConfig>& configs,
+                                const std::vector<AccuracySceneSpec>& specs) {
+    std::ostringstream md;
+    md << "## The spheres: escaping fractions against the exact values\n\n"
+       << "The sphere scenes' images integrated as `bench sphere` integrates them (sphere.h: 4πD² Σ I Ω "
+          "in V, the star's luminosity 1), against the sphere's exact Monte-Carlo "
+          "(`accuracy::simulateSphere`, 2^21 photons, the exact sphere rather than its "
+       << run.sizes.gridResolution
+       << "³ voxels). The reference's own deviation is what the voxelized sphere (trilinear "
+          "occupancy) and the images' pixel-centre quadrature cost; the rows' deviations include "
+          "it. ± : the standard errors of the exact value and of the reference's sum.\n\n"
+       << "| scene | exact | reference | reference − exact";
+    std::vector<std::size_t> presetRows;
+    for (std::size_t ci = 0; ci < configs.size(); ++ci)
+        if (configs[ci].preset) {
+            presetRows.push_back(ci);
+            md << " | " << configs[ci].name;
+        }
+    md << " |\n|---|---|---|---";
+    for (std::size_t i = 0; i < presetRows.size(); ++i) md << "|---";
+    md << "|\n";
+    for (std::size_t si = 0; si < specs.size(); ++si) {
+        if (specs[si].kind != AccuracySceneKind::Sphere) continue;
+        const double exact = run.exactEscaped[si];
+        md << "| " << specs[si].name() << " | " << fmt("%.4f", exact) << " ± "
+           << fmt("%.4f", run.exactEscapedError[si]) << " | " << fmt("%.4f", run.referenceEscaped[si])
+           << " ± " << fmt("%.4f", run.referenceEscapedError[si]) << " | "
+           << fmt("%+.1f%%", 100.0 * (run.referenceEscaped[si] / exact - 1.0));
+        for (std::size_t ci : presetRows)
+            md << " | " << fmt("%+.1f%%", 100.0 * (run.results[si][ci].escaped / exact - 1.0));
+        md << " |\n";
+    }
+    md << "\n";
+    return md.str();
+}
+
+// Final against issue 21's 3% target, per scene and method, on the coarse comparison
+// (k_coarsePixels² block means): resolved where the reference's noise there is at most 1%.
+std::string finalTargetSection(const AccuracyMeasurements& run,
+                               const std::vector<AccuracyConfig>& configs,
+                               const std::vector<AccuracySceneSpec>& specs) {
+    std::ostringstream md;
+    const int k = k_coarsePixels, n = run.sizes.imageSize / k_coarsePixels;
+    md << "## Final against the 3% target\n\n"
+       << "Issue 21's target for the final preset, 3%, read on the V error. Per pixel the reference's "
+          "noise is the column \"noise (V)\" of the tables above; compared in larger pixels, the "
+          "means of "
+       << k << " × " << k << " blocks (" << n << "² of them), the noise falls by " << k
+       << " where the model's error is smooth over a block, and the reference resolves a few "
+          "percent. The measured error is about sqrt(model error² + noise²), so the model error "
+          "is estimated as sqrt(max(0, E² − noise²)); a scene resolves the target where its noise "
+          "in the larger pixels is at most 1%. From inside, the star's own voxel dominates the V "
+          "error (\"The camera inside\" below), a term of the voxel model that no "
+          "multiple-scattering method changes; the display error weighs the frame as seen.\n\n"
+       << "| scene | noise (V), pixels | noise (V), " << k << "×" << k
+       << " | final hierarchy: V | model | display | final object: V | model | display | object ≤ 3% "
+          "|\n|---|---|---|---|---|---|---|---|---|---|\n";
+    std::size_t fh = 0, fo = 0;
+    for (std::size_t ci = 0; ci < configs.size(); ++ci)
+        if (configs[ci].preset == scene::QualityPreset::Final)
+            (configs[ci].method == scene::MultipleScattering::Object ? fo : fh) = ci;
+    int resolved = 0, met = 0;
+    for (std::size_t si = 0; si < specs.size(); ++si) {
+        const ImageError& h = run.results[si][fh].coarse;
+        const ImageError& o = run.results[si][fo].coarse;
+        const double noise = o.noise[1];
+        auto model = [&](const ImageError& e) {
+            return std::sqrt(std::max(0.0, e.channel[1] * e.channel[1] - noise * noise));
+        };
+        const bool isResolved = noise <= 0.01;
+        resolved += isResolved;
+        met += isResolved && model(o) <= 0.03;
+        md << "| " << specs[si].name() << " | " << pct(run.results[si][fo].error.noise[1]) << " | "
+           << pct(noise) << " | " << pct(h.channel[1]) << " ± " << pct(h.channelSd[1]) << " | "
+           << pct(model(h)) << " | " << pct(h.display) << " | " << pct(o.channel[1]) << " ± "
+           << pct(o.channelSd[1]) << " | " << pct(model(o)) << " | " << pct(o.display) << " | "
+           << (!isResolved ? "not resolved" : model(o) <= 0.03 ? "yes" : "**no**") << " |\n";
+    }
+    md << "\nResolved (noise at most 1% in the larger pixels): " << resolved << " of " << specs.size()
+       << " scenes; final with the object-space source within 3% on " << met << " of them.\n\n";
+    return md.str();
+}
+
 }  // namespace
 
 ReportResult writeAccuracyReport(const ReportOptions& options) {
@@ -564,15 +644,39 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
           "Monte-Carlo volumetric path tracer that solves the full radiative transfer equation "
           "in the scenes the fast renderer takes (`render::RenderScene`): backward paths from "
           "the camera per channel, delta tracking through the trilinear dust grid against a "
-          "global majorant, next-event estimation to every point star at the tentative "
-          "collisions with ratio-tracked transmittance, phase sampling by the scene's phase "
+          "global majorant, the direct light of every point star gathered along each path segment "
+          "up to its next collision by equiangular sampling (Kulla & Fajardo 2012) with "
+          "ratio-tracked transmittance to the star, phase sampling by the scene's phase "
           "function, Russian roulette. Point stars can only be reached by connecting to them, "
           "which is why the scheme is backward with next-event estimation rather than forward "
           "photons (which would need a biased density estimate at the camera). It has no step "
           "size, no voxel table, no pyramid: the fast renderer's approximations are what it "
           "measures. Deterministic for a seed whatever the thread count (a random stream per "
           "pixel and channel). "
-          "The scheme is argued in the header, path_tracer.h.\n\n";
+          "The scheme is argued in the header, path_tracer.h.\n\n"
+       << "**Variance near a star.** Next-event estimation from points weighs each by the star's "
+          "1/r², whose variance diverges near a point star in 3D (∫ r⁻⁴ · r² dr). With it, "
+          "connecting the tentative collisions to the star, the views of dust around its star were "
+          "the noisiest: V noise 13-15% at 64 paths and 6.7-7.9% at 256 (the views from outside "
+          "6-12% and 3.0-6.4%). Each path segment now gathers the direct light along its whole "
+          "line by multiple importance sampling (the balance heuristic: Veach & Guibas 1995) of 8 "
+          "stratified uniform positions and 2 stratified equiangular ones (Kulla & Fajardo 2012 "
+          "eq. 4-6: s = Δ + b tan θ, θ uniform between the ends' angles, density "
+          "b/((θ1 − θ0) r²), which cancels the 1/r²), with the transmittance ratio-tracked on "
+          "both sides. Chosen by measurement, V noise at 64 paths (next-event / equiangular alone "
+          "up to the next collision / the two split by a ball of an eighth of the box about the "
+          "star / this): τ 0.1 outside 6.0 / 24.8 / 6.0 / 4.6%, τ 0.1 inside 13.7 / 16.4 / 9.1 / "
+          "5.3%, τ 1 outside 7.0 / 26.7 / 6.9 / 5.5%, τ 10 outside 12.5 / 33.8 / 12.2 / 8.2%, at "
+          "2-3 times the reference's time (a sixth of the quick gate's). Equiangular samples alone "
+          "miss the bubbles' shells (the star's closest approach lies in the empty bubble); the "
+          "uniform ones find them. It is unbiased and clamps nothing: accuracy_tests "
+          "ReferenceRender.NextToAStarIsExactSingleScattering checks rays 0.02 to 0.00125 pc from "
+          "the star against exact single scattering, whose relative error grows 1.4× and 1.25× "
+          "per 4× nearer ray where the 1/r² tail gives 2×. What remains heavy-tailed is the dust "
+          "that the star's light reaches only through much dust (the sphere at τ 5, the thick "
+          "nebulae): backward paths find the star's surroundings rarely there, and their "
+          "escaping light is checked against the sphere's exact forward Monte-Carlo instead "
+          "(\"The spheres\").\n\n";
 
     md << "## Validation: plane-parallel slabs\n\n"
        << "The same transport kernels (accuracy/src/transport.h) against shared/DESIGN.md's van de "
@@ -601,12 +705,25 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
           "grid ("
        << sizes.tableTauRows << " τ rows to τ = 10, 72 μ bins, " << sizes.tablePhotons
        << " photons per row).\n\n"
+       << "Spheres (issue 21): the uniform sphere of \"Multiple scattering: the uniform sphere\" "
+          "above at the same sizes as the nebulae (radius 0.9 pc in the 2 pc box, the star at its "
+          "centre with a luminosity of 1, seen whole from 40 pc): radial τ 0.1, 1, 5 at "
+          "a = g = 0.6, τ 1 at a = 1 (every photon that interacts escapes), τ 0.1 at g = 0.95 "
+          "(the forward peak of issue 21 item 4), and the half sphere x ≥ 0 at τ 1, whose plane "
+          "through the star is a sharp edge seen edge-on (where image-space multiple scattering "
+          "adds light). Scenes of other optics than a = g = 0.6 get their own table "
+          "(`accuracyTableParams`: 101 rows to τ = 1).\n\n"
        << "Configurations. The rows named after a preset (draft, preview, final) render what users "
           "get: `render::frameMarchSettings(preset, scene, camera)` "
           "(core/render/include/dustdome/render/auto_quality.h), the preset's settings with "
-          "the automatic multires rule, the one function that decides a frame's settings. The "
-          "rows \"final step, fixed multires N\" vary one knob: final's step and termination "
-          "with N multires levels forced, whatever the rule would choose.\n\n"
+          "the automatic multires rule, the one function that decides a frame's settings, once "
+          "with each `quality.multiple_scattering`: *hierarchy* (paper 000 section 4.2) and "
+          "*object* (the object-space source, solved for the preset with "
+          "`render::multipleScatteringParams` and attached to the scene as the frame pipeline "
+          "does; its solution time is the column \"solve s\", once per change of the dust, "
+          "stars or optics, not per frame). The report holds both whichever is the default. The "
+          "rows \"final step, fixed multires N\" vary one knob of the hierarchy: final's step "
+          "and termination with N multires levels forced, whatever the rule would choose.\n\n"
        << "Error: relative RMS over the pixels, sqrt(Σ(fast − ref)²/Σ ref²), per channel (R, V, B "
           "bands) and of the display images (built-in OCIO config, default display and view, "
           "the same exposure for both: the reference's mean V radiance at 0.18). noise: the "
@@ -636,8 +753,8 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
     md << "## Error per scene and configuration\n\n";
     for (std::size_t si = 0; si < specs.size(); ++si) {
         md << "### " << specs[si].name()
-           << "\n\n| configuration | levels | R | V | B | display | noise (V) | ms/frame "
-              "|\n|---|---|---|---|---|---|---|---|\n";
+           << "\n\n| configuration | levels | R | V | B | display | noise (V) | ms/frame | solve s "
+              "|\n|---|---|---|---|---|---|---|---|---|\n";
         for (std::size_t ci = 0; ci < configs.size(); ++ci) {
             const AccuracyMeasurement& m = run.results[si][ci];
             md << "| " << configs[ci].name << " | " << m.levels << " | " << pct(m.error.channel[0])
@@ -645,10 +762,15 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
                << pct(m.error.channelSd[1]) << " | " << pct(m.error.channel[2]) << " ± "
                << pct(m.error.channelSd[2]) << " | " << pct(m.error.display) << " ± "
                << pct(m.error.displaySd) << " | " << pct(m.error.noise[1]) << " | "
-               << fmt("%.1f", m.ms) << " |\n";
+               << fmt("%.1f", m.ms) << " | "
+               << (configs[ci].method == scene::MultipleScattering::Object ? fmt("%.2f", m.solveSeconds)
+                                                                           : std::string("—"))
+               << " |\n";
         }
         md << "\n";
     }
+
+    md << sphereScenesSection(run, configs, specs) << finalTargetSection(run, configs, specs);
 
     // Summary per configuration: mean over scenes.
     md << "## Summary: what each preset costs and is worth\n\n| configuration | mean R | mean V | "
@@ -681,16 +803,18 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
        << "From this run (mean display error, mean CPU time relative to draft), each preset as "
           "`dustdome render` renders it (`render::frameMarchSettings`: never more multires "
           "levels than the preset's).\n\n"
-       << "| preset | step (voxels) | min transmittance | multires levels | display error | time "
-          "|\n|---|---|---|---|---|---|\n";
+       << "| preset | multiple scattering | step (voxels) | min transmittance | multires levels | "
+          "display error | time |\n|---|---|---|---|---|---|---|\n";
     const double draftMs = std::max(meanOf(0, true), 1e-9);
     for (std::size_t ci = 0; ci < configs.size(); ++ci) {
         if (!configs[ci].preset) continue;
         const render::MarchSettings m = render::presetSettings(*configs[ci].preset);
-        md << "| " << configs[ci].name << " | " << fmt("%g", m.stepVoxels) << " | "
-           << fmt("%g", m.minTransmittance) << " | "
-           << (m.multiresLevels == 0 ? std::string("0")
-                                     : "automatic, at most " + std::to_string(m.multiresLevels))
+        const bool object = configs[ci].method == scene::MultipleScattering::Object;
+        md << "| " << configs[ci].name << " | " << scene::toString(configs[ci].method) << " | "
+           << fmt("%g", m.stepVoxels) << " | " << fmt("%g", m.minTransmittance) << " | "
+           << (object                  ? std::string("none (the source holds every order)")
+               : m.multiresLevels == 0 ? std::string("0")
+                                       : "automatic, at most " + std::to_string(m.multiresLevels))
            << " | " << pct(meanOf(ci, false)) << " | " << fmt("%.1fx", meanOf(ci, true) / draftMs)
            << " |\n";
     }
@@ -717,7 +841,9 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
           "|\n|---|---|---|\n";
     std::size_t finalIndex = 0;
     for (std::size_t ci = 0; ci < configs.size(); ++ci)
-        if (configs[ci].preset == scene::QualityPreset::Final) finalIndex = ci;
+        if (configs[ci].preset == scene::QualityPreset::Final &&
+            configs[ci].method == scene::MultipleScattering::Hierarchy)
+            finalIndex = ci;
     for (std::size_t si = 0; si < specs.size(); ++si) {
         md << "| " << specs[si].name() << " | ";
         for (std::size_t l = 0; l < 4; ++l)

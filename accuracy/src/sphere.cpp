@@ -112,15 +112,10 @@ SphereResult simulateSphere(const SphereProblem& p, std::uint64_t photons, std::
     return out;
 }
 
-namespace {
-
-// The box [−1, 1]³ with the uniform sphere (V-band τ_sct per pc sigma inside radius), each voxel
-// holding the sphere's share of its volume (4³ sub-samples) so that its mass and radial depth do
-// not jump with the grid, as a pyramid of 4 levels.
-std::unique_ptr<volumes::DustPyramid> spherePyramid(int n, double radius, double sigma) {
+std::unique_ptr<volumes::DustPyramid> uniformSpherePyramid(int n, double radius, double sigma, bool half) {
     const volumes::MemoryBudget budget = volumes::MemoryBudget::system();
     const volumes::Box box{{-1, -1, -1}, {2, 2, 2}};
-    volumes::DustGrid grid({n, n, n}, box, budget, "uniform sphere");
+    volumes::DustGrid grid({n, n, n}, box, budget, half ? "uniform half sphere" : "uniform sphere");
     const glm::dvec3 v = grid.voxelSize();
     tbb::parallel_for(0, n, [&](int k) {
         for (int j = 0; j < n; ++j)
@@ -128,7 +123,7 @@ std::unique_ptr<volumes::DustPyramid> spherePyramid(int n, double radius, double
                 int inside = 0;
                 for (int s = 0; s < 64; ++s) {
                     const glm::dvec3 x = box.origin + (glm::dvec3(i, j, k) + (glm::dvec3(s % 4, (s / 4) % 4, s / 16) + 0.5) / 4.0) * v;
-                    inside += glm::length(x) < radius;
+                    inside += glm::length(x) < radius && (!half || x.x >= 0.0);
                 }
                 grid.at(i, j, k) = float(sigma * inside / 64.0);
             }
@@ -136,13 +131,21 @@ std::unique_ptr<volumes::DustPyramid> spherePyramid(int n, double radius, double
     return std::make_unique<volumes::DustPyramid>(std::move(grid), 4, budget);
 }
 
-}  // namespace
+optics::ScatteringTableParams sphereTableParams(double albedo, double g, std::uint64_t photons, std::uint64_t seed) {
+    optics::ScatteringTableParams p;
+    p.albedo = albedo;
+    p.phase = std::make_shared<optics::HenyeyGreenstein>(g);
+    p.grid = {.tauCount = 101, .tauMin = 0.0, .tauMax = 1.0, .muBins = 72};
+    p.photons = photons;
+    p.seed = seed;
+    return p;
+}
 
 SphereRenderResult renderSphereEscape(const SphereRenderCase& c, const optics::ScatteringTable& table,
                                       render::GpuRenderer* gpu) {
     const volumes::MemoryBudget budget = volumes::MemoryBudget::system();
     // V-band τ_sct per pc: τ_ext = τ_sct / a along the radius.
-    const auto pyramid = spherePyramid(c.grid, c.radius, c.albedo * c.opticalDepth / c.radius);
+    const auto pyramid = uniformSpherePyramid(c.grid, c.radius, c.albedo * c.opticalDepth / c.radius);
     const volumes::StarIllumination depths(*pyramid, {0, 0, 0}, budget);
     render::RenderScene scene;
     scene.dust = pyramid.get();
@@ -187,7 +190,7 @@ SphereRenderResult renderSphereEscape(const SphereRenderCase& c, const optics::S
 
 MultipleScatteringTiming timeMultipleScattering(int grid, int stars, scene::QualityPreset preset, int runs) {
     // The uniform sphere at τ = 1 (a = 0.6), the stars at the centre and on a ring of 0.4 pc.
-    const auto pyramid = spherePyramid(grid, 0.9, 0.6 / 0.9);
+    const auto pyramid = uniformSpherePyramid(grid, 0.9, 0.6 / 0.9);
     render::RenderScene scene;
     scene.dust = pyramid.get();
     scene.optics.albedo = 0.6;

@@ -1,6 +1,7 @@
 // The lit volume (issue 19; DESIGN.md "Where the model is evaluated") against the exact
-// per-sample source on every scene of the accuracy report (docs/accuracy.md: τ 0.1, 1, 10 ×
-// smooth, clumpy × camera outside, inside): the same CPU reference renderer both ways, so that
+// per-sample source on every scene of the accuracy report with the table's optics (a = g = 0.6,
+// docs/accuracy.md: the nebulae at τ 0.1, 1, 10 × smooth, clumpy × camera outside, inside, the
+// spheres and the half sphere): the same CPU reference renderer both ways, so that
 // what differs is only where the source is evaluated. Issue 19's bar: at most 1% relative RMS
 // over the image and 3% in its worst 8×8 block (render::imageError).
 #include "dustdome/accuracy/report.h"
@@ -25,6 +26,7 @@ TEST(LitVolume, MatchesTheExactSourceOnEveryAccuracyScene) {
     p.photons = 20000;
     const auto table = cache.get(p);
     for (const accuracy::AccuracySceneSpec& spec : accuracy::accuracyScenes()) {
+        if (spec.albedo != 0.6 || spec.g != 0.6) continue;  // another table's optics
         const auto scene = accuracy::makeAccuracyScene(spec, *table, 32, 48);
         for (const scene::QualityPreset preset : {scene::QualityPreset::Draft, scene::QualityPreset::Final}) {
             render::MarchSettings s = render::presetSettings(preset);

@@ -5,6 +5,7 @@
 // compares a run with a committed baseline is in gate.h (issue 17 item 6).
 #include "dustdome/accuracy/path_tracer.h"
 #include "dustdome/color/processors.h"
+#include "dustdome/render/multiple_scattering.h"
 #include "dustdome/render/render_scene.h"
 #include "dustdome/render/view.h"
 #include "dustdome/scene/scene.h"
@@ -13,6 +14,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -39,26 +41,43 @@ struct ImageError {
 ImageError compareToReference(const image::Image& fast, const ReferenceImage& reference,
                               const color::DisplayTransform& display);
 
-// The measured scenes: a generated nebula (paper 000 section 4.3) in a 2 pc box with its star at
-// the bubble's centre. tauAcross: the mean V-band extinction optical depth along the box's edge
-// (mean σ_sct / a times the edge length).
+// The measured scenes. Nebula: a generated nebula (paper 000 section 4.3) in a 2 pc box with its
+// star at the bubble's centre; tauAcross is the mean V-band extinction optical depth along the
+// box's edge (mean σ_sct / a times the edge length). Sphere: the uniform dust sphere of issue 21
+// (radius 0.9 pc in the same box, the star at its centre, uniformSpherePyramid in sphere.h) seen
+// whole from 40 pc, whose escaping fraction has an exact value (simulateSphere); tauAcross is its
+// radial V-band extinction depth. HalfSphere: the sphere's half x ≥ 0, its sharp plane through the
+// star seen edge-on (where image-space multiple scattering adds light, issue 21).
+enum class AccuracySceneKind { Nebula, Sphere, HalfSphere };
 struct AccuracySceneSpec {
     double tauAcross = 1.0;
-    bool clumpy = false;  // Perlin noise amplitude 0.9 (smooth: 0)
-    bool inside = false;  // camera inside the bubble looking at a cube face, or outside the box
+    bool clumpy = false;  // nebula: ln density's standard deviation 0.15 (smooth: 0)
+    bool inside = false;  // nebula: camera inside the bubble looking at a cube face, or outside
+    AccuracySceneKind kind = AccuracySceneKind::Nebula;
+    double albedo = 0.6, g = 0.6;  // the dust's optics (HG phase function)
     std::string name() const;
 };
-// The twelve scenes of the report: τ across 0.1, 1, 10 × smooth, clumpy × outside, inside.
+// The report's scenes: the twelve nebulae (τ across 0.1, 1, 10 × smooth, clumpy × outside,
+// inside), then the spheres at radial τ 0.1, 1, 5 (a = g = 0.6), at τ 1 with a = 1, at τ 0.1 with
+// g = 0.95, and the half sphere at τ 1.
 std::vector<AccuracySceneSpec> accuracyScenes();
 
 struct AccuracyScene {
     AccuracySceneSpec spec;
     std::unique_ptr<volumes::DustPyramid> pyramid;
     std::unique_ptr<volumes::StarIllumination> illumination;
+    std::shared_ptr<const optics::PhaseFunction> phase;  // HG(spec.g), for the reference
     render::RenderScene scene;
     render::View view;
 };
+// The fast renderer's scattering table for a scene's optics at a run's sizes: the scene
+// preparer's grid (τ rows to 10, 72 μ bins) for a = g = 0.6, sphere.h's (rows to τ = 1) for the
+// spheres of other optics.
+struct AccuracySizes;
+optics::ScatteringTableParams accuracyTableParams(const AccuracySceneSpec& spec, const AccuracySizes& sizes);
+
 // gridResolution voxels along each edge, imageSize² pixels, 4 pyramid levels (multires 0-3).
+// table: the scattering table for the spec's albedo and g (accuracyTableParams).
 std::unique_ptr<AccuracyScene> makeAccuracyScene(const AccuracySceneSpec& spec,
                                                  const optics::ScatteringTable& table,
                                                  int gridResolution, int imageSize);
@@ -79,15 +98,22 @@ struct AccuracySizes {
 };
 
 // One configuration of the fast renderer. A preset's row renders what users get: the preset
-// through render::frameMarchSettings (the preset with the automatic multires rule). A knob row
-// varies one setting of the final preset and says so in its name.
+// through render::frameMarchSettings (the preset with the automatic multires rule), with the
+// multiple scattering named in the row (quality.multiple_scattering: paper 000's hierarchy, or
+// the object-space source solved for the row's preset, render::multipleScatteringParams), so the
+// report holds whichever is the default. A knob row varies one setting of the final preset with
+// the hierarchy and says so in its name.
 struct AccuracyConfig {
     std::string name;
     std::optional<scene::QualityPreset> preset;  // set: frameMarchSettings(preset, ...)
     int fixedMultires = 0;  // otherwise: final's settings with this many levels
-    render::MarchSettings settings(const AccuracyScene& scene) const;  // stars' point images off
+    scene::MultipleScattering method = scene::MultipleScattering::Hierarchy;
+    // scene: with its object-space solution attached when method is Object (frameMarchSettings
+    // then renders no multires levels); stars' point images off.
+    render::MarchSettings settings(const render::RenderScene& scene, const glm::dvec3& camera) const;
 };
-// draft, preview, final (the presets), then final with 0, 1, 2, 3 fixed multires levels.
+// draft, preview, final with the hierarchy, the same with the object-space source, then final
+// with 0, 1, 2, 3 fixed multires levels (the hierarchy).
 std::vector<AccuracyConfig> accuracyConfigs();
 
 // The V error split at the star's own voxel (docs/accuracy.md "The camera inside: the star's own
@@ -111,11 +137,22 @@ struct StarDiscError {
 StarDiscError starDiscError(const image::Image& fast, const ReferenceImage& reference,
                             const render::RenderScene& scene, const render::View& view);
 
+// The side, in pixels, of the larger pixels of the coarse comparison (AccuracyMeasurement::coarse):
+// both images averaged over k × k blocks, which divides the reference's noise by k where the
+// model's error is smooth over a block.
+inline constexpr int k_coarsePixels = 4;
+
 struct AccuracyMeasurement {
     ImageError error;
+    // The same comparison of k_coarsePixels² block means (not part of the baseline): where the
+    // reference resolves a few percent (docs/accuracy.md "Final against the 3% target").
+    ImageError coarse;
     StarDiscError starDisc;  // not part of the baseline
     double ms = 0.0;         // renderCpu wall time per frame, median of the timing runs
     int levels = 0;          // the multires levels rendered
+    double solveSeconds = 0.0;  // the object-space solution's time (0: the hierarchy)
+    // Sphere scenes: the escaping fraction the image shows in V, 4π D² Σ I Ω / L (0 otherwise).
+    double escaped = 0.0;
 };
 
 // A run: every configuration on every scene.
@@ -126,6 +163,9 @@ struct AccuracyMeasurements {
     std::vector<std::vector<AccuracyMeasurement>> results;  // [scene][config]
     // Per scene: the weighted voxel scattering depth (B) of pyramid levels 0-3.
     std::vector<std::array<double, 4>> levelDepth;
+    // Per scene: the reference image's escaping fraction in V and its standard error (sphere
+    // scenes; 0 otherwise), and the sphere's exact value (simulateSphere) with its error.
+    std::vector<double> referenceEscaped, referenceEscapedError, exactEscaped, exactEscapedError;
     double referenceSeconds = 0.0;
     std::string date;  // UTC, "YYYY-MM-DD HH:MM UTC"
 };
@@ -133,8 +173,16 @@ struct AccuracyMeasurements {
 // What a run computes before it renders the fast images: the fast renderer's scattering table and
 // the references. Runs of the same sizes and seed can share it.
 struct MeasureCache {
-    std::optional<optics::ScatteringTable> table;
+    std::optional<optics::ScatteringTable> table;  // a = g = 0.6
+    // The tables of scenes with other optics, by (albedo, g).
+    std::map<std::pair<double, double>, optics::ScatteringTable> otherTables;
     std::vector<ReferenceImage> references;  // one per scene of accuracyScenes()
+    // The object-space solutions, by dust, optics and preset (a fault that changes the optics
+    // gets its own solution: the source depends on them).
+    std::map<std::string, std::unique_ptr<render::MultipleScattering>> multiple;
+    std::map<std::string, double> multipleSeconds;
+    // The spheres' exact escaping fractions, by scene name: value and standard error.
+    std::map<std::string, std::pair<double, double>> exactEscaped;
 };
 
 struct MeasureOptions {

@@ -10,9 +10,11 @@
 #include "dustdome/optics/phase_function.h"
 #include "dustdome/optics/scattering_table.h"
 #include "dustdome/scene/scene.h"
+#include "dustdome/volumes/pyramid.h"
 
 #include <array>
 #include <cstdint>
+#include <memory>
 
 namespace dustdome::render {
 class GpuRenderer;
@@ -37,6 +39,15 @@ struct SphereResult {
 
 // photons: rounded up to whole blocks of 4096; deterministic for (problem, photons, seed).
 SphereResult simulateSphere(const SphereProblem& problem, std::uint64_t photons, std::uint64_t seed = 1);
+
+// The box [−1, 1]³ of n³ voxels with the uniform sphere of `radius` (V-band σ_sct per pc `sigma`
+// inside), each voxel holding the sphere's share of its volume (4³ sub-samples) so that its mass
+// and radial depth do not jump with the grid, as a pyramid of 4 levels. half: only the half
+// x ≥ 0 (a sharp plane through the centre).
+std::unique_ptr<volumes::DustPyramid> uniformSpherePyramid(int n, double radius, double sigma, bool half = false);
+
+// The scattering table of the sphere's voxels (τ_sct below 0.3 at 32³ and more: rows to τ = 1).
+optics::ScatteringTableParams sphereTableParams(double albedo, double g, std::uint64_t photons, std::uint64_t seed);
 
 // How the fast renderer treats light scattered more than once (scene::MultipleScattering).
 struct SphereRenderCase {
