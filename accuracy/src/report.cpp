@@ -667,7 +667,7 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
           "up to the next collision / the two split by a ball of an eighth of the box about the "
           "star / this): τ 0.1 outside 6.0 / 24.8 / 6.0 / 4.6%, τ 0.1 inside 13.7 / 16.4 / 9.1 / "
           "5.3%, τ 1 outside 7.0 / 26.7 / 6.9 / 5.5%, τ 10 outside 12.5 / 33.8 / 12.2 / 8.2%, at "
-          "2-3 times the reference's time (a sixth of the quick gate's). Equiangular samples alone "
+          "2-3 times the reference's time (a quarter of the quick gate's: 225 of 917 s). Equiangular samples alone "
           "miss the bubbles' shells (the star's closest approach lies in the empty bubble); the "
           "uniform ones find them. It is unbiased and clamps nothing: accuracy_tests "
           "ReferenceRender.NextToAStarIsExactSingleScattering checks rays 0.02 to 0.00125 pc from "
