@@ -1,7 +1,8 @@
 #version 450
 // The reference's camera paths (accuracy/src/path_tracer.cpp, tracePath) on the GL: one
 // invocation per pixel and channel, SAMPLES paths each, for measuring whether a GPU reference
-// pays (issue #21 item 8; docs/performance.md "The reference on the GL"). The same estimator in
+// pays (issue #21 item 8; docs/performance.md "The reference on the GL"). The estimator as it was
+// when measured (the CPU's now gathers the stars' light along each segment's line), in
 // single precision, for dust and point stars (no emission, no background): delta tracking to
 // real collisions, next-event estimation at tentative collisions with ratio-tracked
 // transmittance, Henyey-Greenstein scattering, Russian roulette. Its random numbers are its own

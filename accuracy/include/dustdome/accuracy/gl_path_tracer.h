@@ -1,8 +1,11 @@
 #pragma once
 // The reference's camera paths ported to an OpenGL compute shader
 // (accuracy/shaders/accuracy/path_trace.comp), to measure whether a GPU reference pays
-// (issue #21 item 8): the same estimator as renderReference (path_tracer.h) in single precision,
-// with its own random numbers, for dust and point stars with a Henyey-Greenstein phase function.
+// (issue #21 item 8): renderReference's estimator (path_tracer.h) as it was when measured, with
+// the stars' light by next-event estimation at tentative collisions (the CPU's now samples each
+// segment's line, uniform and equiangular), in single precision, with its own random numbers,
+// for dust and point stars with a Henyey-Greenstein phase function. An unbiased estimator of the
+// same image, which is what its test checks.
 // `quality: reference` keeps the CPU path tracer; docs/performance.md "The reference on the GL"
 // gives the measurement behind that choice (`dustdome bench reference-gl`).
 #include "dustdome/accuracy/path_tracer.h"
