@@ -4,6 +4,7 @@
 #include "dustdome/gl/buffer.h"
 #include "dustdome/gl/embedded_shader.h"
 #include "dustdome/gl/shader.h"
+#include "dustdome/gl/error.h"
 
 #include <glm/gtc/type_ptr.hpp>
 
@@ -131,7 +132,7 @@ ReferenceImage renderReferenceGl(const render::RenderScene& scene, const optics:
     out.stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const std::vector<glm::vec2> acc = sums.read<glm::vec2>(std::size_t(count));
     if (const GLenum e = glGetError(); e != GL_NO_ERROR)
-        throw Error("reference on the GL: OpenGL error 0x" + std::to_string(e));
+        throw Error("reference on the GL: " + gl::errorMessage(e));
     const double ns = settings.samplesPerPixel;
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x)

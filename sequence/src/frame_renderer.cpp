@@ -32,6 +32,7 @@
 #include "dustdome/sky/sky.h"
 #include "dustdome/timeline/show.h"
 #include "dustdome/volumes/volume_io.h"
+#include "dustdome/gl/error.h"
 
 #include <glm/matrix.hpp>
 
@@ -374,11 +375,8 @@ struct FrameRenderer::Impl {
         gpuStars->add(view, points, viewPixels, false, {int(img.channelCount()), y0});
         glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
         glGetNamedBufferSubData(viewPixels.id(), 0, GLsizeiptr(bytes), rows);
-        if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
-            char code[16];
-            std::snprintf(code, sizeof code, "0x%04x", unsigned(e));
-            throw Error(std::string("OpenGL error ") + code + " while drawing a view's stars on the GPU");
-        }
+        if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+            throw Error(gl::errorMessage(e) + " while drawing a view's stars on the GPU");
     }
 
     // Adds the stars' images to the resampled domemaster, premultiplied by the rim's alpha as the
@@ -489,7 +487,7 @@ struct FrameRenderer::Impl {
         }
         if (gpu) {
             if (const GLenum e = glGetError(); e != GL_NO_ERROR)
-                throw Error("OpenGL error 0x" + std::to_string(e) + " while finishing a frame");
+                throw Error(gl::errorMessage(e) + " while finishing a frame");
         }
         j.timings.resampling = since(t0);
         settings = j.settings;
@@ -657,7 +655,7 @@ image::Image FrameRenderer::lastFrame() const {
     image::Image img(m.frameWidth, m.frameHeight, {"R", "G", "B", "A"});
     glGetNamedBufferSubData(m.pixels.id(), 0, GLsizeiptr(img.pixels.size() * sizeof(float)), img.pixels.data());
     if (const GLenum e = glGetError(); e != GL_NO_ERROR)
-        throw Error("OpenGL error 0x" + std::to_string(e) + " while reading a frame back");
+        throw Error(gl::errorMessage(e) + " while reading a frame back");
     return img;
 }
 

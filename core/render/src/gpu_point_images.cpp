@@ -3,6 +3,7 @@
 #include "dustdome/base/check.h"
 #include "dustdome/base/error.h"
 #include "dustdome/gl/embedded_shader.h"
+#include "dustdome/gl/error.h"
 
 #include <glm/matrix.hpp>
 #include <tbb/parallel_for.h>
@@ -11,7 +12,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
 #include <vector>
 
 namespace dustdome::render_shaders {
@@ -308,12 +308,8 @@ void GpuPointImages::add(const View& view, std::span<const PointSource> points,
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT |
                     GL_PIXEL_BUFFER_BARRIER_BIT);
     timed(4);
-    if (const GLenum e = glGetError(); e != GL_NO_ERROR) {
-        char code[16];
-        std::snprintf(code, sizeof code, "0x%04x", unsigned(e));
-        throw Error(std::string("OpenGL error ") + code + " while drawing " + std::to_string(stars.size()) +
-                    " stars on the GPU");
-    }
+    if (const GLenum e = glGetError(); e != GL_NO_ERROR)
+        throw Error(gl::errorMessage(e) + " while drawing " + std::to_string(stars.size()) + " stars on the GPU");
 }
 
 }  // namespace dustdome::render

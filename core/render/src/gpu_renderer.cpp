@@ -8,6 +8,7 @@
 #include "dustdome/render/channel_table.h"
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/multiple_scattering.h"
+#include "dustdome/gl/error.h"
 #include "lit_volume.h"
 #include "march_shared.h"
 
@@ -520,7 +521,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         images.push_back(std::move(sum));
     }
     const GLenum err = glGetError();
-    if (err != GL_NO_ERROR) throw Error("render: OpenGL error 0x" + std::to_string(err) + " in the ray-caster");
+    if (err != GL_NO_ERROR) throw Error("render: " + gl::errorMessage(err) + " in the ray-caster");
     image::Image img = combineMultires(images);
     if (scene.background) compositeBackground(scene, view, transmittance, img);
     if (settings.drawStars) drawStarsCpu(scene, view, settings, img);
