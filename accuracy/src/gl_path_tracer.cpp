@@ -5,10 +5,12 @@
 #include "dustdome/gl/embedded_shader.h"
 #include "dustdome/gl/shader.h"
 #include "dustdome/gl/error.h"
+#include "medium_scales.h"
 
 #include <glm/gtc/type_ptr.hpp>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <string>
@@ -26,12 +28,6 @@ constexpr int k_maxStars = 8;  // path_trace.comp MAX_STARS
 // Paths per invocation and dispatch: short dispatches (a GPU driver's watchdog), and a progress
 // point between them.
 constexpr int k_samplesPerDispatch = 16;
-// As path_tracer.cpp's k_directPerCrossing and k_minAlbedo.
-constexpr double k_directPerCrossing = 16.0;
-constexpr double k_minAlbedo = 1e-6;
-
-double channelOf(const optics::Rgb& v, int c) { return c == 0 ? v.r : (c == 1 ? v.g : v.b); }
-
 }  // namespace
 
 ReferenceImage renderReferenceGl(const render::RenderScene& scene, const optics::HenyeyGreenstein& phase,
@@ -45,20 +41,14 @@ ReferenceImage renderReferenceGl(const render::RenderScene& scene, const optics:
                     std::to_string(k_maxStars) + " are ported");
     const volumes::DustGrid& dust = scene.dust->level(0);
     const volumes::GridDims& n = dust.dims();
-    float peak = 0.0f;
-    for (float v : dust.values()) peak = std::max(peak, v);
-    const render::RenderOptics& o = scene.optics;
-    const double a = std::max(o.albedo, k_minAlbedo);
     const volumes::Box box = dust.box();
-    const double extent = std::max({box.size.x, box.size.y, box.size.z});
-    glm::vec3 scale, majorant;
-    double interstellar[3];
-    for (int c = 0; c < 3; ++c) {
-        // path_tracer.cpp prepare(): s_c = densityScale k_c / a, σ̄ ≥ s_c × the largest voxel.
-        scale[c] = float(o.densityScale * channelOf(o.extinctionRatio, c) / a);
-        majorant[c] = float(std::max(double(scale[c]) * double(peak) * (1.0 + 1e-6), k_directPerCrossing / extent));
-        interstellar[c] = std::exp(-channelOf(o.extinctionRatio, c) * o.interstellarDepthV);
-    }
+    // The CPU reference's medium (path_tracer.cpp prepare()): no emission here, so its bounds are
+    // the dust's box.
+    const detail::MediumScales m = detail::mediumScales(scene, box);
+    const double extent = m.extent;
+    const glm::vec3 scale(float(m.scale[0]), float(m.scale[1]), float(m.scale[2]));
+    const glm::vec3 majorant(float(m.majorant[0]), float(m.majorant[1]), float(m.majorant[2]));
+    const std::array<double, 3>& interstellar = m.interstellar;
 
     gl::ShaderLibrary library({gl_shaders::embeddedFiles(), accuracy_shaders::embeddedFiles()});
     const gl::ComputeProgram program(library, "accuracy/path_trace.comp",
@@ -103,7 +93,7 @@ ReferenceImage renderReferenceGl(const render::RenderScene& scene, const optics:
     glUniform3fv(loc("u_boxSize"), 1, glm::value_ptr(glm::vec3(box.size)));
     glUniform3fv(loc("u_scale"), 1, glm::value_ptr(scale));
     glUniform3fv(loc("u_majorant"), 1, glm::value_ptr(majorant));
-    glUniform1f(loc("u_albedo"), float(std::min(1.0, a)));
+    glUniform1f(loc("u_albedo"), float(m.albedo));
     glUniform1f(loc("u_extent"), float(extent));
     glUniform1f(loc("u_g"), float(phase.g()));
     glUniform1i(loc("u_maxScatterings"), settings.maxScatterings);
@@ -140,8 +130,8 @@ ReferenceImage renderReferenceGl(const render::RenderScene& scene, const optics:
                 const glm::vec2 v = acc[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 3 + std::size_t(c)];
                 const double mean = double(v.x) / ns;
                 const double var = ns > 1 ? std::max(0.0, (double(v.y) - ns * mean * mean) / (ns - 1.0)) : 0.0;
-                out.radiance.at(r.x0 + x, r.y0 + y, std::size_t(c)) = float(interstellar[c] * mean);
-                out.standardError.at(r.x0 + x, r.y0 + y, std::size_t(c)) = float(interstellar[c] * std::sqrt(var / ns));
+                out.radiance.at(r.x0 + x, r.y0 + y, std::size_t(c)) = float(interstellar[std::size_t(c)] * mean);
+                out.standardError.at(r.x0 + x, r.y0 + y, std::size_t(c)) = float(interstellar[std::size_t(c)] * std::sqrt(var / ns));
             }
     out.stats.paths = std::uint64_t(count) * std::uint64_t(settings.samplesPerPixel);
     return out;

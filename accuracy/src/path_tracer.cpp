@@ -3,6 +3,7 @@
 #include "dustdome/base/error.h"
 #include "dustdome/base/format.h"
 #include "dustdome/render/cpu_renderer.h"
+#include "medium_scales.h"
 #include "transport.h"
 
 #include <tbb/parallel_for.h>
@@ -73,10 +74,41 @@ struct Prepared {
     std::array<double, 3> interstellar{};  // exp(−k_c τ_ISM)
 };
 
-double channelOf(const optics::Rgb& v, int c) { return c == 0 ? v.r : (c == 1 ? v.g : v.b); }
+using detail::channelOf;
 
 Prepared prepare(const render::RenderScene& scene) {
     scene.validate();
+    const volumes::DustGrid& dust = scene.dust->level(0);
+    volumes::Box bounds = dust.box();
+    if (scene.emission) {
+        const glm::dvec3 lo = glm::min(bounds.origin, scene.emission->box().origin);
+        const glm::dvec3 hi = glm::max(bounds.max(), scene.emission->box().max());
+        bounds = {lo, hi - lo};
+    }
+    const detail::MediumScales m = detail::mediumScales(scene, bounds);
+    Prepared p;
+    for (int c = 0; c < 3; ++c) {
+        const std::size_t i = std::size_t(c);
+        SceneChannel& ch = p.channels[i];
+        ch.scene = &scene;
+        ch.dust = &dust;
+        ch.bounds = bounds;
+        ch.channel = c;
+        ch.extent = m.extent;
+        ch.albedo = m.albedo;
+        ch.scale = m.scale[i];
+        ch.emissionScale = channelOf(scene.optics.emissionScale, c);
+        ch.sigmaMajorant = m.majorant[i];
+        p.interstellar[i] = m.interstellar[i];
+    }
+    return p;
+}
+
+}  // namespace
+
+namespace detail {
+
+MediumScales mediumScales(const render::RenderScene& scene, const volumes::Box& bounds) {
     const volumes::DustGrid& dust = scene.dust->level(0);
     float peak = 0.0f;
     for (std::size_t i = 0; i < dust.values().size(); ++i) {
@@ -90,31 +122,24 @@ Prepared prepare(const render::RenderScene& scene) {
     if (!(o.densityScale >= 0.0) || !std::isfinite(o.densityScale))
         throw Error("reference: densityScale must be finite and >= 0 (got " + shortNumber(o.densityScale) + ")");
     const double a = std::max(o.albedo, k_minAlbedo);
-    volumes::Box bounds = dust.box();
-    if (scene.emission) {
-        const glm::dvec3 lo = glm::min(bounds.origin, scene.emission->box().origin);
-        const glm::dvec3 hi = glm::max(bounds.max(), scene.emission->box().max());
-        bounds = {lo, hi - lo};
-    }
-    Prepared p;
+    MediumScales m;
+    m.albedo = std::min(1.0, a);
+    m.extent = std::max({bounds.size.x, bounds.size.y, bounds.size.z});
     for (int c = 0; c < 3; ++c) {
-        SceneChannel& ch = p.channels[std::size_t(c)];
-        ch.scene = &scene;
-        ch.dust = &dust;
-        ch.bounds = bounds;
-        ch.channel = c;
-        ch.extent = std::max({bounds.size.x, bounds.size.y, bounds.size.z});
-        ch.albedo = std::min(1.0, a);
-        ch.scale = o.densityScale * channelOf(o.extinctionRatio, c) / a;
-        ch.emissionScale = channelOf(o.emissionScale, c);
+        const std::size_t i = std::size_t(c);
+        m.scale[i] = o.densityScale * channelOf(o.extinctionRatio, c) / a;
         // Trilinear samples never exceed the largest voxel (float rounding: a relative 1e-6 more).
         // Where there is no dust the tentative collisions still estimate emission (j/σ̄), so σ̄
         // has a floor of k_tentativePerCrossing per crossing of the bounds.
-        ch.sigmaMajorant = std::max(ch.scale * double(peak) * (1.0 + 1e-6), k_tentativePerCrossing / ch.extent);
-        p.interstellar[std::size_t(c)] = std::exp(-channelOf(o.extinctionRatio, c) * o.interstellarDepthV);
+        m.majorant[i] = std::max(m.scale[i] * double(peak) * (1.0 + 1e-6), k_tentativePerCrossing / m.extent);
+        m.interstellar[i] = std::exp(-channelOf(o.extinctionRatio, c) * o.interstellarDepthV);
     }
-    return p;
+    return m;
 }
+
+}  // namespace detail
+
+namespace {
 
 struct PathCounters {
     std::uint64_t collisions = 0, capped = 0;

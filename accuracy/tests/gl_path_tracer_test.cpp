@@ -7,6 +7,7 @@
 #include "dustdome/base/error.h"
 #include "dustdome/gl/context.h"
 #include "dustdome/optics/scattering_table.h"
+#include "dustdome/testing/error_of.h"
 
 #include <gtest/gtest.h>
 
@@ -97,4 +98,9 @@ TEST(ReferenceGl, IsDeterministicAndRefusesWhatItDoesNotPort) {
     EXPECT_GT(lit, 0.0);
     sc->scene.stars.resize(9, sc->scene.stars[0]);
     EXPECT_THROW(accuracy::renderReferenceGl(sc->scene, phase, sc->view, rs), Error);
+    sc->scene.stars.resize(1);
+    // The medium is the CPU reference's (medium_scales.h), its checks included.
+    const_cast<volumes::DustGrid&>(sc->scene.dust->level(0)).at(3, 0, 0) = std::nanf("");
+    EXPECT_EQ(dustdome::testing::errorOf([&] { accuracy::renderReferenceGl(sc->scene, phase, sc->view, rs); }),
+              "reference: dust voxel 3 is nan; depths must be finite and >= 0");
 }
