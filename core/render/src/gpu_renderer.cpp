@@ -110,21 +110,22 @@ gl::Texture uploadPacked(const std::array<const volumes::DustGrid*, 4>& grids) {
 struct GpuRenderer::Impl {
     gl::ShaderLibrary library{
         {gl_shaders::embeddedFiles(), optics_shaders::embeddedFiles(), render_shaders::embeddedFiles()}};
-    // One march program per (stars in the pass, emission, multiple scattering, exact source, the
-    // view's ray generator's shader), compiled when first needed; one bake program per star count
-    // and multiple scattering (folded into the first pass's lit volume).
-    std::map<std::tuple<int, bool, bool, bool, std::string>, gl::ComputeProgram> marchPrograms;
+    // One march program per (stars in the pass, emission, multiple scattering as march.comp's
+    // HAS_MULTIPLE, exact source, the view's ray generator's shader), compiled when first needed;
+    // one bake program per star count and multiple scattering (folded into the first pass's lit
+    // volume).
+    std::map<std::tuple<int, bool, int, bool, std::string>, gl::ComputeProgram> marchPrograms;
     std::map<std::pair<int, bool>, gl::ComputeProgram> bakePrograms;
 
-    const gl::ComputeProgram& marchProgram(int stars, bool withEmission, bool withMultiple, bool exact,
+    const gl::ComputeProgram& marchProgram(int stars, bool withEmission, int multipleMode, bool exact,
                                            const RayGenerator* rays) {
         const std::string raysFile = rays ? std::string(rays->shaderName()) : std::string();
-        const auto key = std::tuple{stars, withEmission, withMultiple, exact, raysFile};
+        const auto key = std::tuple{stars, withEmission, multipleMode, exact, raysFile};
         auto it = marchPrograms.find(key);
         if (it == marchPrograms.end()) {
             const gl::ShaderDefines defines{{"NUM_STARS", std::to_string(stars)},
                                             {"HAS_EMISSION", withEmission ? "1" : "0"},
-                                            {"HAS_MULTIPLE", withMultiple ? "1" : "0"},
+                                            {"HAS_MULTIPLE", std::to_string(multipleMode)},
                                             {"EXACT_SOURCE", exact ? "1" : "0"}};
             gl::ShaderAliases aliases;
             if (rays) {
@@ -158,6 +159,9 @@ struct GpuRenderer::Impl {
     struct LitTextures {
         std::uint64_t key = 0;
         gl::Texture texture;  // RGBA32F
+        // The first pass's multiply scattered part of it alone (bake.comp's u_multipleOut),
+        // RGBA32F, for the exact zones' samples; none without multiple scattering.
+        gl::Texture multiple;
         volumes::GridDims dims;
         LitScales scales;
     };
@@ -420,8 +424,15 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                         lit->texture = makeTexture(GL_TEXTURE_3D);
                         glTextureStorage3D(lit->texture.id(), 1, GL_RGBA32F, n.nx, n.ny, n.nz);
                         setFilter(lit->texture.id(), GL_LINEAR);
+                        lit->multiple = gl::Texture();
                         lit->dims = n;
                     }
+                    if (multiple && !lit->multiple.id()) {
+                        lit->multiple = makeTexture(GL_TEXTURE_3D);
+                        glTextureStorage3D(lit->multiple.id(), 1, GL_RGBA32F, n.nx, n.ny, n.nz);
+                        setFilter(lit->multiple.id(), GL_LINEAR);
+                    }
+                    if (!multiple) lit->multiple = gl::Texture();
                     const double step = settings.stepVoxels * dust.voxelLength();
                     lit->scales = litScales(scene, level, {first, count}, m.storedRatio, m.saturationSlope, step);
                     const gl::ComputeProgram& bake = m.bakeProgram(count, multiple);
@@ -441,6 +452,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                     glUniform1i(bake.uniform("u_blockEdge"), k_occupancyBlock);
                     glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
                     glBindImageTexture(0, lit->texture.id(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+                    if (multiple) glBindImageTexture(1, lit->multiple.id(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
                     glDispatchCompute(GLuint((n.nx + 127) / 128), GLuint((n.ny + 1) / 2), GLuint((n.nz + k_bakeRun - 1) / k_bakeRun));
                     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
                     lit->key = key.value();
@@ -453,10 +465,12 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
             if (w == 0 || h == 0) continue;
             // One march program over the region; zoneSplit as march.comp's u_zoneSplit.
             // The lit program reads the multiple scattering from the lit volume; the exact one
-            // adds it per sample (the zones' samples, or every sample with the exact source).
+            // beside it from the moments in the camera zone and from that bake's multiply
+            // scattered part alone beyond it, and without a lit volume from the moments at every
+            // sample (march.comp's HAS_MULTIPLE).
             auto march = [&](bool exactProgram, int zoneSplit) {
-                const bool perSample = multiple && exactProgram;
-                const gl::ComputeProgram& prog = m.marchProgram(count, emission, perSample, exactProgram, lv.rays.get());
+                const int multipleMode = !(multiple && exactProgram) ? 0 : lit ? 2 : 1;
+                const gl::ComputeProgram& prog = m.marchProgram(count, emission, multipleMode, exactProgram, lv.rays.get());
                 prog.use();
                 setSource(prog);
                 auto loc = [&](const char* name) { return prog.uniform(name); };
@@ -487,7 +501,8 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                 glBindTextureUnit(1, emission ? m.emission.id() : m.dummy3D.id());
                 glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
                 glBindTextureUnit(6, lit ? lit->texture.id() : m.dummy3D.id());
-                if (perSample) setMultiple(prog);
+                if (multipleMode != 0) setMultiple(prog);
+                if (multipleMode == 2) glBindTextureUnit(10, lit->multiple.id());
                 glDispatchCompute(GLuint((w + 7) / 8), GLuint((h + 7) / 8), 1);
                 ++m_stats.dispatches;
             };

@@ -24,6 +24,7 @@
 #include <cstdio>
 #include <functional>
 #include <new>
+#include <optional>
 #include <sstream>
 
 using namespace dustdome;
@@ -403,6 +404,53 @@ TEST_F(GpuRendererTest, TheLitVolumeIsTheExactSourceWithinItsMeasuredError) {
                 EXPECT_LE(e.worstBlock, 0.03) << name;
             }
         }
+    }
+}
+
+TEST_F(GpuRendererTest, TheExactZonesAddTheMultipleScatteringOnce) {
+    // The exact program beside a lit volume takes the multiply scattered light from the moments
+    // in the camera zone and from the bake's part alone beyond it (march.comp's HAS_MULTIPLE 2),
+    // the lit program from the lit volume. The multiply scattered light alone (the image with it
+    // less the image without) is the exact source's within the lit volume's targets (1% RMS, 3%
+    // in the worst 8×8 block, as above): counted twice it would be 100% too bright, missing 100%
+    // too dark. Inside the dust with the default zones (most of it from the moments, 8 voxels
+    // around the camera), and from outside with star zones so large that every ray is the exact
+    // program's and the camera zone holds no dust (all of it from the bake's part).
+    auto t = makeScene(k_box, {64, 64, 64}, clumpy, {{{0, 0, 0}}, {{0.3, 0.1, 0.1}}}, 0.6, 0.6);
+    MultipleScatteringParams mp;
+    mp.photons = 40000;
+    mp.maxGridEdge = 16;
+    const MultipleScattering ms = computeMultipleScattering(t->scene, optics::HenyeyGreenstein(0.6), mp);
+    RenderScene withMultiple = t->scene;
+    withMultiple.multipleScattering = &ms;
+    MarchSettings s;
+    s.drawStars = false;
+    s.stepVoxels = 1.0;
+    auto alone = [&](const View& view, const MarchSettings& settings) {
+        image::Image a = gpu->render(withMultiple, view, settings);
+        const image::Image b = gpu->render(t->scene, view, settings);
+        for (std::size_t i = 0; i < a.pixels.size(); ++i) a.pixels[i] -= b.pixels[i];
+        return a;
+    };
+    struct Case {
+        const char* what;
+        RenderCamera camera;
+        std::optional<double> starZoneVoxels;  // none: the default
+    };
+    for (const Case& c : {Case{"inside, default zones", {{0.15, -0.1, 0.75}, glm::dmat3(1.0)}, std::nullopt},
+                          Case{"outside, default zones", {{0.4, 0.3, 3.0}, glm::dmat3(1.0)}, std::nullopt},
+                          Case{"outside, every ray in a star zone", {{0.4, 0.3, 3.0}, glm::dmat3(1.0)}, 1000.0}}) {
+        const View view = perspectiveView(c.camera, 60, 48, 48);
+        s.exactSource = true;
+        const image::Image reference = alone(view, s);
+        s.exactSource = false;
+        s.litStarZoneVoxels = c.starZoneVoxels;
+        const ImageError e = imageError(alone(view, s), reference);
+        std::printf("multiple scattering alone, %s: rms %.4f, worst block %.4f\n", c.what, e.rms, e.worstBlock);
+        EXPECT_LE(e.rms, 0.01) << c.what;
+        EXPECT_LE(e.worstBlock, 0.03) << c.what;
+        // The same path on the CPU.
+        expectAgreement(gpuAgainstCpu(*gpu, withMultiple, view, s), c.what);
     }
 }
 

@@ -21,7 +21,9 @@
 // the multiply-scattered source toward the camera is added to Ĵ here too, per unit of dust and
 // converted from an emissivity to the lit volume's weighting (march_shared.glsl's
 // litMultipleFactor), so that the lit march reads every order of scattering with its one fetch
-// per sample; the exact zones' samples add it per sample instead (march.comp).
+// per sample. The same term alone goes to a second volume, u_multipleOut, which the exact
+// program reads for the zones' samples (march.comp, HAS_MULTIPLE 2): one fetch there too, in
+// place of the three moments' fetches and the emissivity's step weight.
 #include "common/constants.glsl"
 #include "render/march_shared.glsl"
 #include "render/star_light.glsl"
@@ -37,6 +39,8 @@
 #include "render/multiple_source.glsl"
 uniform float u_step;           // the march's step h (pc), litMultipleFactor's
 uniform vec3 u_interstellarTransmittance;  // exp(−k_c τ_interstellar), as in u_starFlux
+// rgb: the multiply scattered part of Ĵ alone (linear, the saturation not taken out), a: 0.
+layout(rgba32f, binding = 1) uniform writeonly image3D u_multipleOut;
 #endif
 
 #ifndef BAKE_RUN
@@ -69,6 +73,9 @@ void bakeVoxel(ivec3 v) {
     // voxel of dust, inside blocks whose neighbourhood holds some (the march skips the others).
     if (texelFetch(u_occupancy, v / u_blockEdge, 0).r <= 0.0) {
         imageStore(u_litOut, v, vec4(vec3(k_litLogFloor), 0.0));
+#if HAS_MULTIPLE
+        imageStore(u_multipleOut, v, vec4(0.0));
+#endif
         return;
     }
     vec4 depths0 = texelFetch(u_dustDepth, v, 0);
@@ -91,9 +98,11 @@ void bakeVoxel(ivec3 v) {
     vec3 perDust = passLight(depths0, depths1, depths2, x, d, sigma, R, kOverA, 0.0, tableCoordinate(tau)) / tau;
 #if HAS_MULTIPLE
     vec3 kappa = kOverA * sigma;
-    perDust += u_interstellarTransmittance * u_k * multipleSource(x, -d) *
-               vec3(litMultipleFactor(kappa.r, R, u_step), litMultipleFactor(kappa.g, R, u_step),
-                    litMultipleFactor(kappa.b, R, u_step));
+    vec3 multiple = u_interstellarTransmittance * u_k * multipleSource(x, -d) *
+                    vec3(litMultipleFactor(kappa.r, R, u_step), litMultipleFactor(kappa.g, R, u_step),
+                         litMultipleFactor(kappa.b, R, u_step));
+    imageStore(u_multipleOut, v, vec4(multiple, 0.0));
+    perDust += multiple;
 #endif
     perDust *= 1.0 + u_saturation * sigma;
     vec3 logged = max(log(max(perDust, vec3(1e-38))) - u_logScale, vec3(k_litLogFloor));

@@ -18,10 +18,13 @@
 // from the extinction ratios; τ_opt = τ_sct / a.
 //
 // Program variants (gpu_renderer.cpp compiles one per combination): NUM_STARS, 0 to 8, the stars
-// of this pass, HAS_EMISSION, 0 or 1, HAS_MULTIPLE, 0 or 1 (the object-space multiple
-// scattering's source per sample in the first pass, render/multiple_scattering.h; like the stars'
-// light it is zero where there is no dust, so empty-space skipping stays; with the lit volume it
-// is baked into the volume instead and only the exact program has it), and EXACT_SOURCE. With these
+// of this pass, HAS_EMISSION, 0 or 1, HAS_MULTIPLE (the object-space multiple scattering in the
+// first pass, render/multiple_scattering.h; like the stars' light it is zero where there is no
+// dust, so empty-space skipping stays): 0 none or the lit volume's (baked into it, the lit
+// program), 1 its source per sample from the moments (the exact source without a lit volume, the
+// bake's reference), 2 beside a lit volume (the exact zones' program): the moments within the
+// camera zone, where the direction to the camera turns fastest, and beyond it the bake's multiply
+// scattered part alone, one fetch per sample (marchRange's nearCamera), and EXACT_SOURCE. With these
 // constant, every star's code and texture are fixed at compile time: on llvmpipe a runtime star loop and a sampler chosen by a
 // runtime index (an if-chain over eight samplers) ran 5-10 times slower (docs/performance.md
 // "Render").
@@ -41,7 +44,7 @@
 #error "EXACT_SOURCE must be defined (0 or 1)"
 #endif
 #ifndef HAS_MULTIPLE
-#error "HAS_MULTIPLE must be defined (0 or 1)"
+#error "HAS_MULTIPLE must be defined (0, 1 or 2)"
 #endif
 #include "render/star_light.glsl"
 
@@ -64,6 +67,14 @@ layout(binding = 6) uniform sampler3D u_lit;
 #if HAS_MULTIPLE
 // The multiple scattering's moments (multiple_scattering.h), units 7-9.
 #include "render/multiple_source.glsl"
+#endif
+#if HAS_MULTIPLE == 2
+#if !EXACT_SOURCE || NUM_STARS == 0
+#error "HAS_MULTIPLE 2 is the exact zones' (EXACT_SOURCE 1) of a pass with stars"
+#endif
+// The multiply scattered part of the lit volume's Ĵ alone, on the lit volume's grid (bake.comp's
+// u_multipleOut): rgb per unit of dust, in the lit volume's weighting.
+layout(binding = 10) uniform sampler3D u_multipleLit;
 #endif
 
 uniform mat3 u_rayBasis;        // direction = u_rayBasis * generateRay(u, v)
@@ -109,8 +120,15 @@ bool clipBox(vec3 d, out float t0, out float t1) {
 
 // One sample of the march, number i of the ray's steps (t = t0 + (i + 1/2) ds along the unit
 // direction d): its emission and scattered light added to radiance, its dust to depth.
-void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 kOverA,
+// nearCamera: a sample of the camera zone (with HAS_MULTIPLE 2, its multiply scattered light from
+// the moments). Every call passes a constant, so the compiler keeps one side only (on llvmpipe a
+// branch costs both sides, taken or not).
+void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 kOverA, bool nearCamera,
                  inout vec3 radiance, inout float depth) {
+    // Where this sample's multiply scattered light comes from the moments (multiple_source.glsl),
+    // and where from the bake's part alone.
+    bool fromMoments = HAS_MULTIPLE == 1 || (HAS_MULTIPLE == 2 && nearCamera);
+    bool fromBake = HAS_MULTIPLE == 2 && !nearCamera;
     float t = t0 + (float(i) + 0.5) * ds;
     vec3 x = d * t;
     vec3 uvw = (x - u_boxOrigin) * invBox;  // voxel centres at texel centres
@@ -122,23 +140,26 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
     float sigma = lit.a;  // density scale included
 #endif
 #if HAS_EMISSION || HAS_MULTIPLE
-    vec3 emitted = vec3(0.0);
+    if (HAS_EMISSION == 1 || fromMoments) {
+        vec3 emitted = vec3(0.0);
 #if HAS_EMISSION
-    emitted += u_emissionScale * textureLod(u_emission, uvw, 0.0).rgb;
+        emitted += u_emissionScale * textureLod(u_emission, uvw, 0.0).rgb;
 #endif
 #if HAS_MULTIPLE
-    // The light scattered more than once: a source like the emission's, σ_sct,c = k_c σ times
-    // the moments' source toward the camera (multiple_source.glsl; as the CPU reference). Only
-    // the exact source's program adds it per sample: the lit volume holds it (bake.comp), so
-    // the lit program is compiled without it and the zones' samples get it here, once.
-    emitted += u_k * sigma * multipleSource(x, -d);
+        // The light scattered more than once: a source like the emission's, σ_sct,c = k_c σ times
+        // the moments' source toward the camera (multiple_source.glsl; as the CPU reference). The
+        // exact source's program adds it so at every sample; beside a lit volume, which holds it
+        // (bake.comp), the zones' samples in the camera zone do, the others read its bake
+        // (fromBake, below): each sample once.
+        if (fromMoments) emitted += u_k * sigma * multipleSource(x, -d);
 #endif
-    vec3 kappa = kOverA * sigma;
-    vec3 transmittance = exp(-(kOverA * depth + u_interstellar));
-    // Emission constant over the step, integrated exactly (march_shared.glsl).
-    vec3 weight = vec3(emissionStepWeight(kappa.r, ds), emissionStepWeight(kappa.g, ds),
-                       emissionStepWeight(kappa.b, ds));
-    radiance += transmittance * emitted * weight;
+        vec3 kappa = kOverA * sigma;
+        vec3 transmittance = exp(-(kOverA * depth + u_interstellar));
+        // Emission constant over the step, integrated exactly (march_shared.glsl).
+        vec3 weight = vec3(emissionStepWeight(kappa.r, ds), emissionStepWeight(kappa.g, ds),
+                           emissionStepWeight(kappa.b, ds));
+        radiance += transmittance * emitted * weight;
+    }
 #endif
 #if NUM_STARS > 0
     if (sigma > 0.0) {
@@ -162,6 +183,13 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
         vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, sigma, R, kOverA, frontDepth,
                                    tableCoordinate(sigma * u_voxelLength));
         radiance += scattered * (ds / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
+#if HAS_MULTIPLE == 2
+        // Beyond the camera zone, the multiply scattered light as the lit program adds it
+        // (march_shared.glsl's litMultipleFactor: σ ds Ĵ_c exp(−κ_c D_front), the step weight
+        // baked at the voxel's σ), from this camera position's bake: one fetch and three
+        // exponentials where the moments cost three fetches and six (docs/performance.md).
+        if (fromBake) radiance += sigma * ds * textureLod(u_multipleLit, uvw, 0.0).rgb * exp(-kOverA * frontDepth);
+#endif
 #else
         // J = σ Ĵ' · litSaturation(τ_c) (bake.comp): Ĵ' from its interpolated logarithm, the
         // table's saturation at this sample's own τ; the front transmittance in the same exp:
@@ -173,6 +201,33 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
     }
 #endif
     depth += sigma * ds;
+}
+
+// The ray's samples [i, end), with empty-space skipping by chunks of samples: one occupancy fetch
+// per chunk, at its first sample. A chunk spans less than a block edge, so it stays inside the 3³
+// blocks around that sample, and u_occupancy holds the densest voxel of those (gpu_renderer.cpp).
+// The inner loop then has no per-sample test (a per-sample block test cost 25% on llvmpipe).
+// nearCamera as marchSample's (a constant at every call).
+void marchRange(int i, int end, bool nearCamera, float t0, float ds, vec3 d, float R, vec3 invBox,
+                vec3 kOverA, inout vec3 radiance, inout float depth) {
+    ivec3 lastOccupancy = textureSize(u_occupancy, 0) - 1;
+    int chunk = clamp(int(u_minBlockEdge / ds), 1, 8);
+    while (i < end) {
+        int chunkEnd = min(i + chunk, end);
+#if HAS_EMISSION == 0
+        vec3 first = d * (t0 + (float(i) + 0.5) * ds);
+        ivec3 block = clamp(ivec3(floor((first - u_boxOrigin) / u_blockSize)), ivec3(0), lastOccupancy);
+        if (texelFetch(u_occupancy, block, 0).r <= 0.0) {
+            i = chunkEnd;
+            continue;
+        }
+#endif
+        for (; i < chunkEnd; ++i) {
+            marchSample(i, t0, ds, d, R, invBox, kOverA, nearCamera, radiance, depth);
+            // Every channel's transmittance is below the threshold (u_terminationDepth).
+            if (depth > u_terminationDepth) i = end;  // ends both loops
+        }
+    }
 }
 
 void main() {
@@ -205,6 +260,7 @@ void main() {
         float ds = (t1 - t0) / float(steps);
         // The samples this program marches, [begin, end).
         int begin = 0, end = steps;
+        int nearEnd = 0;  // the samples before it are within the camera zone (u_zoneSplit != 0)
         bool handOff = false;  // the exact program's part of a ray the lit program continues
         if (u_zoneSplit != 0) {
             // The lit volume's exact zones: a ray near a star is the exact program's, whole; the
@@ -213,7 +269,7 @@ void main() {
             bool meets = false;
             for (int s = 0; s < u_zoneStars; ++s)
                 meets = meets || rayMeetsBall(d, t0, t1, u_starPos[s], u_starZone);
-            int nearEnd = clamp(int(ceil((u_cameraZone - t0) / ds - 0.5)), 0, steps);
+            nearEnd = clamp(int(ceil((u_cameraZone - t0) / ds - 0.5)), 0, steps);
             if (u_zoneSplit == 1) {
                 if (meets) return;
                 begin = nearEnd;
@@ -226,30 +282,16 @@ void main() {
             }
         }
         float R = k_voxelSphereRadius * u_voxelLength;  // voxel sphere of equal volume (DESIGN.md)
-        ivec3 lastOccupancy = textureSize(u_occupancy, 0) - 1;
         vec3 invBox = 1.0 / u_boxSize;
-        // Empty-space skipping by chunks of samples: one occupancy fetch per chunk, at its first
-        // sample. A chunk spans less than a block edge, so it stays inside the 3³ blocks around
-        // that sample, and u_occupancy holds the densest voxel of those (gpu_renderer.cpp). The
-        // inner loop then has no per-sample test (a per-sample block test cost 25% on llvmpipe).
-        int chunk = clamp(int(u_minBlockEdge / ds), 1, 8);
-        int i = begin;
-        while (i < end) {
-            int chunkEnd = min(i + chunk, end);
-#if HAS_EMISSION == 0
-            vec3 first = d * (t0 + (float(i) + 0.5) * ds);
-            ivec3 block = clamp(ivec3(floor((first - u_boxOrigin) / u_blockSize)), ivec3(0), lastOccupancy);
-            if (texelFetch(u_occupancy, block, 0).r <= 0.0) {
-                i = chunkEnd;
-                continue;
-            }
+#if HAS_MULTIPLE == 2
+        // The camera zone's samples, then the rest (each loop compiled for its own source of the
+        // multiply scattered light); a ray that ended in the first skips the second.
+        int split = clamp(nearEnd, begin, end);
+        marchRange(begin, split, true, t0, ds, d, R, invBox, kOverA, radiance, depth);
+        marchRange(depth > u_terminationDepth ? end : split, end, false, t0, ds, d, R, invBox, kOverA, radiance, depth);
+#else
+        marchRange(begin, end, false, t0, ds, d, R, invBox, kOverA, radiance, depth);
 #endif
-            for (; i < chunkEnd; ++i) {
-                marchSample(i, t0, ds, d, R, invBox, kOverA, radiance, depth);
-                // Every channel's transmittance is below the threshold (u_terminationDepth).
-                if (depth > u_terminationDepth) i = end;  // ends both loops
-            }
-        }
         if (handOff) {
             // A ray the lit program continues: its radiance and depth so far (a depth beyond the
             // termination ends it there).
