@@ -58,9 +58,10 @@ sky:                 # the real sky behind the nebula (docs/sky.md)
 quality:
   preset: draft
   # Single scattering with the table's in-voxel multiple scattering, as the draft preset was
-  # before the object-space source (docs/rendering.md "Multiple scattering"): that source's three
-  # extra fetches per sample double the draft march on llvmpipe (1.5 -> 3.1 s of ray casting a
-  # frame) and would take the demo from 50 s to 80 s, over its 60 s (docs/performance.md).
+  # before the object-space source (docs/rendering.md "Multiple scattering"): the camera flies
+  # through the B1V star's exact zone, where that source still costs the march, and the 20
+  # frames take 1.26 times the hierarchy's CPU with it, about 65 s on a quiet machine against
+  # the demo's 60 s (docs/performance.md "The exact zones read the bake").
   multiple_scattering: hierarchy
 output:
   directory: ../renders/default
