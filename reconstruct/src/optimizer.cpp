@@ -308,6 +308,7 @@ public:
             gS = c * lg.gradient.starLuminosity;
         }
         double f = cFirst * r.firstLoss + cVisible * r.visibleLoss;
+        m_lastChi2 = f;
         if (m_settings.tvWeight > 0.0) {
             const double cMain = m_stage.fitVisible ? cVisible : cFirst;
             const double w = cMain * m_settings.tvWeight;
@@ -385,6 +386,55 @@ public:
         return m_best;
     }
 
+    // The visible stage's dust map scaled as a whole, d → c d, with k_e and Φ solved at each c
+    // (settings.solveLinearScalars): the valley along which the image hardly changes (thin dust
+    // lit by a bright star against thicker dust and a dimmer star: the scattered light of thin
+    // dust is ∝ Φ d, paper 001 eq. 2) and which a fit from zero maps can end in at its thin end
+    // (docs/reconstruct.md "Priors on the dust": Φ 6339x the truth's). c is chosen by the
+    // image's χ² alone on log10 c ∈ [−2, 2] every half decade, then a golden section (Kiefer
+    // 1953) to 0.05 decades about the best: the dust-to-gas prior scales as c² and, in the
+    // objective, pulls fits toward the thin end where the image no longer tells (measured,
+    // 64 px, searched at every level by the objective: the ring and lobes at 90°, o 130°, Φ
+    // 1.0e10 for the true maps' 3.0; by χ² at the finest level, 3.02). The map is moved to
+    // that c only where the whole objective (priors included) drops; returns the drop.
+    double searchDustScale() {
+        if (!m_stage.freeDust || !m_stage.fitVisible || !m_solve.starLuminosity ||
+            m_bestX.size() == 0)
+            return 0.0;
+        const StageResult saved = m_best;
+        const Eigen::VectorXd savedX = m_bestX;
+        const ModelScalars savedScalars = m_bestScalars;
+        unpack(savedX);
+        const Map start = m_neb.dust;
+        double bestLog = 0.0, bestChi2 = std::numeric_limits<double>::infinity();
+        const auto at = [&](double logScale) {
+            const double c = std::pow(10.0, logScale);
+            for (std::size_t i = 0; i < start.size(); ++i) m_neb.dust.values[i] = c * start.values[i];
+            const Eigen::VectorXd y = pack().cwiseProduct(m_scale);
+            Eigen::VectorXd g;
+            (void)(*this)(y, g);
+            return m_lastChi2;
+        };
+        const auto chi2At = [&](double logScale) {
+            const double c2 = at(logScale);
+            if (c2 < bestChi2) {
+                bestChi2 = c2;
+                bestLog = logScale;
+            }
+            return c2;
+        };
+        for (int k = -4; k <= 4; ++k) chi2At(0.5 * k);
+        (void)goldenSectionMinimum(chi2At, bestLog - 0.5, bestLog + 0.5, 0.05);
+        // Only the chosen c may replace the fit: the search's other points do not count.
+        m_best = saved;
+        m_bestX = savedX;
+        m_bestScalars = savedScalars;
+        if (bestLog != 0.0) (void)at(bestLog);
+        unpack(m_bestX);
+        m_neb.scalars = m_bestScalars;
+        return saved.objective - m_best.objective;
+    }
+
 private:
     Nebula& m_neb;
     const Level& m_level;
@@ -401,6 +451,7 @@ private:
     StageResult m_best{std::numeric_limits<double>::infinity(), 0.0, 0.0};
     Eigen::VectorXd m_bestX;
     ModelScalars m_bestScalars;
+    double m_lastChi2 = 0.0;  // the last evaluation's χ² without the priors
 };
 
 std::vector<Stage> stagesOf(Pipeline p) {
@@ -525,8 +576,9 @@ public:
     }
 
     // Stage 2 on levels start..finest with stage 1's map `firstMap` (any size; resampled to
-    // each level): from zero with the multi-start over the degenerate scalars at `start`, or from
-    // `warm` (any size).
+    // each level): from zero with the multi-start over the degenerate scalars at `start` and the
+    // dust scale searched at `finest` (a warm start's scale is its fit's), or from `warm` (any
+    // size).
     Result visible(int start, int finest, const Map& firstMap, const Nebula* warm) {
         Result out;
         const bool radio = m_stages[0].firstTracesGas;
@@ -537,9 +589,10 @@ public:
             const Level& lv = m_levels[std::size_t(l)];
             resampleTo(neb, lv);
             (radio ? neb.gas : neb.dust) = firstMap.resampled(lv.nr, lv.nz);
-            const StageResult r = l == start && !warm
-                                      ? multiStart(neb, lv, m_stages[1], l)
-                                      : runStage(neb, lv, m_stages[1], l, m_s.maxIterations);
+            const StageResult r =
+                l == start && !warm
+                    ? multiStart(neb, lv, m_stages[1], l, l == finest)
+                    : runStage(neb, lv, m_stages[1], l, m_s.maxIterations, l == finest && !warm);
             out.converged = out.converged && r.converged;
         }
         const Level& lv = m_levels[std::size_t(finest)];
@@ -553,9 +606,20 @@ public:
     }
 
 private:
-    StageResult runStage(Nebula& neb, const Level& lv, const Stage& stage, int l, int iterations) {
+    // One stage's fit; with `searchScale` (settings.dustScaleSearch, at the finest level of a
+    // visible fit) the visible stage's dust scale is then searched
+    // (StageProblem::searchDustScale) and, where that lowered χ², the fit continued: at the
+    // level whose χ² counts, so the result is never worse than the fit alone (at the coarser
+    // levels too it moved fits that then ended worse at the finest: measured, the hourglass at
+    // 45°, the true end's fit at 72.6° χ² 9143 against 5561 at 64 px).
+    StageResult runStage(Nebula& neb, const Level& lv, const Stage& stage, int l, int iterations,
+                         bool searchScale = false) {
         StageProblem problem(neb, lv, stage, m_s, l, int(m_levels.size()), m_evaluations);
-        return problem.run(iterations);
+        StageResult r = problem.run(iterations);
+        if (searchScale && m_s.dustScaleSearch &&
+            problem.searchDustScale() > m_s.convergenceChi2)
+            r = problem.run(iterations);
+        return r;
     }
 
     // Stage 2 from several starts of the degenerate scalars, each fitted at this level and the
@@ -563,7 +627,8 @@ private:
     // (settings.solveLinearScalars), so one start suffices; without that, Φ starts at 0.1, 1 and
     // 10 times its reference with k_e from the least-squares ratio of the visible image to the
     // gas' emission. Infrared: k_d (the dust's absorption, not linear) starts at 0.1, 1 and 10.
-    StageResult multiStart(Nebula& neb, const Level& lv, const Stage& stage, int l) {
+    StageResult multiStart(Nebula& neb, const Level& lv, const Stage& stage, int l,
+                           bool searchScale) {
         const bool radio = stage.freeEmissionScale;
         const int n = radio && m_s.solveLinearScalars ? 1 : std::max(1, m_s.scalarStarts);
         if (radio) neb.scalars.emissionScale = emissionScaleEstimate(neb, lv);
@@ -580,7 +645,7 @@ private:
                 trial.scalars.dustScale = factor;
                 trial.scalars.starLuminosity = 0.5 * k_starReference;
             }
-            const StageResult r = runStage(trial, lv, stage, l, m_s.maxIterations);
+            const StageResult r = runStage(trial, lv, stage, l, m_s.maxIterations, searchScale);
             if (r.objective < bestResult.objective) {
                 bestResult = r;
                 best = std::move(trial);
@@ -1274,6 +1339,40 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
                 visibleTrial(t.inclination);
         std::sort(visibleTrials.begin(), visibleTrials.end(),
                   [](const Trial& x, const Trial& y) { return x.inclination < y.inclination; });
+        // Warm starts from the neighbours where a trial's fit stopped short: a profile
+        // likelihood is the minimum over the free map at each angle, so a trial above the chord
+        // of its two neighbours by more than the interval's Δχ² (settings.chi2Threshold) is
+        // fitted again from each neighbour's fit, and the lower χ² kept (measured: fits from
+        // zero that ended 50-300 in χ² above both neighbours, at the budget). Repeated until
+        // no trial changes, at most settings.profileWarmPasses times.
+        {
+            ReconstructionSettings warmSettings = endSettings;
+            SequentialFit warmFit(levels, pipeline, warmSettings, out.evaluations);
+            for (int pass = 0; pass < s.profileWarmPasses; ++pass) {
+                bool changed = false;
+                for (std::size_t k = 1; k + 1 < visibleTrials.size(); ++k) {
+                    const Trial &lo = visibleTrials[k - 1], &hi = visibleTrials[k + 1];
+                    Trial& t = visibleTrials[k];
+                    const double f = (t.inclination - lo.inclination) /
+                                     (hi.inclination - lo.inclination);
+                    const double chord = lo.chi2 + f * (hi.chi2 - lo.chi2);
+                    if (t.chi2 <= chord + s.chi2Threshold) continue;
+                    for (const Trial* from : {&lo, &hi}) {
+                        setAngles(t.inclination, orientation);
+                        SequentialFit::Result r =
+                            warmFit.visible(endLevel, endLevel, t.fit.firstMap, &from->fit.nebula);
+                        const double c =
+                            2.0 * pixels * r.visibleLoss / (lv.noiseVisible * lv.noiseVisible);
+                        if (c < t.chi2 - s.convergenceChi2) {
+                            t.fit = std::move(r);
+                            t.chi2 = c;
+                            changed = true;
+                        }
+                    }
+                }
+                if (!changed) break;
+            }
+        }
         std::size_t b = 0;
         for (std::size_t k = 1; k < visibleTrials.size(); ++k)
             if (visibleTrials[k].chi2 < visibleTrials[b].chi2) b = k;

@@ -41,6 +41,21 @@ bool inclinationFromVisible() {
     return s && std::string(s) == "visible";
 }
 
+// DUSTDOME_TEST_SET_DUST_SCALE=on turns the visible stage's dust-scale search on
+// (ReconstructionSettings::dustScaleSearch; docs/reconstruct.md records it, measured against the
+// same build).
+bool dustScaleSearch() {
+    const char* s = std::getenv("DUSTDOME_TEST_SET_DUST_SCALE");
+    return s ? std::string(s) == "on" : ReconstructionSettings{}.dustScaleSearch;
+}
+
+// DUSTDOME_TEST_SET_WARM_PASSES=N sets the visible profile's passes of warm starts
+// (ReconstructionSettings::profileWarmPasses).
+int profileWarmPasses() {
+    const char* s = std::getenv("DUSTDOME_TEST_SET_WARM_PASSES");
+    return s ? std::atoi(s) : ReconstructionSettings{}.profileWarmPasses;
+}
+
 // One shape's sky images: each normalized to its peak, 1% noise added, with a TAN WCS whose
 // reference pixel is the star's (the image's centre).
 SkyImage skyImage(const std::vector<double>& v, int n, double scale, unsigned seed) {
@@ -128,10 +143,6 @@ TruthFit truthVisibleFit(const testset::Shape& shape, const Reconstruction& r,
     }
     return {std::sqrt(sum / w), ke, phi};
 }
-double truthVisibleRms(const testset::Shape& shape, const Reconstruction& r,
-                       const ObservedImage& visible, double inclination, double orientation) {
-    return truthVisibleFit(shape, r, visible, inclination, orientation).rms;
-}
 
 // The angle between two axes as lines (the map is free in z, so a and -a are one axis).
 double axisAngleDeg(double i1, double o1, double i2, double o2) {
@@ -214,6 +225,8 @@ TEST_P(TestSet, RadioPipelineFindsTheAnglesAndTheGas) {
     s.backgroundNoiseFirst = pair.firstBackground.sigma;
     s.backgroundNoiseVisible = pair.visibleBackground.sigma;
     s.inclinationFromVisible = inclinationFromVisible();
+    s.dustScaleSearch = dustScaleSearch();
+    s.profileWarmPasses = profileWarmPasses();
     const Reconstruction r =
         reconstruct(pair.first, pair.visible, pair.centerX, pair.centerY, Pipeline::Radio, s);
 
@@ -232,8 +245,8 @@ TEST_P(TestSet, RadioPipelineFindsTheAnglesAndTheGas) {
     truth.orientationDeg = c.orientation;
     const bool flipped = glm::dot(found.axis(), truth.axis()) < 0.0;
     const double gasError = mapError(r.nebula.gas, shape.gas, flipped);
-    const double truthRms =
-        truthVisibleRms(shape, r, pair.visible, c.inclination, c.orientation);
+    const TruthFit truthFit = truthVisibleFit(shape, r, pair.visible, c.inclination, c.orientation);
+    const double truthRms = truthFit.rms;
     // The RMS of pure noise over N pixels scatters by σ/√(2N).
     const double pixels = double(n) * n;
     const double rmsScatter = pair.visibleBackground.sigma / std::sqrt(2.0 * pixels);
@@ -245,6 +258,14 @@ TEST_P(TestSet, RadioPipelineFindsTheAnglesAndTheGas) {
     for (const Reconstruction::AxisCandidate& a : r.axisCandidates)
         std::cout << "    axis o " << a.orientationDeg << " (i " << a.inclinationDeg
                   << "): first chi2 " << a.firstChi2 << ", visible chi2 " << a.visibleChi2 << "\n";
+    for (const AngleTrial& t : r.inclinationProfile)
+        std::cout << "    profile i " << t.inclinationDeg << ": chi2 " << t.chi2 << " (delta "
+                  << t.deltaChi2 << (t.converged ? "" : ", not converged") << ")\n";
+    if (r.chosenEnd)
+        std::cout << "    ends: chosen chi2 " << r.chosenEnd->chi2 << ", other " << r.otherEnd->chi2
+                  << "\n";
+    std::cout << "    Phi " << r.nebula.scalars.starLuminosity << " (the true maps' best "
+              << truthFit.starLuminosity << ")\n";
     for (const Reconstruction::Phase& ph : r.phases)
         std::cout << "    " << ph.name << ": " << ph.evaluations << " evaluations, " << ph.seconds
                   << " s\n";

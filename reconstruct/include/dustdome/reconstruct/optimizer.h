@@ -81,6 +81,13 @@ struct ReconstructionSettings {
     // Starts of the visible stage over the degenerate scalars, a decade apart around the
     // reference (radio: Φ; infrared: k_d), at the coarsest level; the best is continued.
     int scalarStarts = 3;
+    // The radio pipeline's visible stage fitted from zero: at its finest level the dust map's
+    // overall scale searched along the thin-dust/bright-star degeneracy (k_e and Φ solved at
+    // each scale, the scale chosen by χ²) and the fit continued where the objective dropped.
+    // Off by default: measured, it rescues fits stranded at the thin end but changes no
+    // inclination of the test set and brightens Φ on the ring at 45° (docs/reconstruct.md
+    // "The optimization").
+    bool dustScaleSearch = false;
     double tvWeight = 0.0;     // total-variation weight on every fitted map (0: none)
     // Total variation on the first image's map in the final fit (not in the angle trials).
     double firstTvWeight = 1e-5;
@@ -105,6 +112,10 @@ struct ReconstructionSettings {
     // visible stage fitted at the end level at each inclination the first image allows, with
     // the first map fitted there; off: the first image's profile minimum (its golden sections).
     bool inclinationFromVisible = false;
+    // Passes of warm starts from the neighbours for the visible profile's trials above the
+    // chord of their neighbours (0: none, the default; measured, no inclination of the test set
+    // improved: docs/reconstruct.md "Angles").
+    int profileWarmPasses = 0;
     // Its best trial and neighbours are continued for this many iterations (0: not).
     int profileRefineIterations = 80;
     double inclinationScanStep = 5.0;  // the scan over [inclinationMin, 90]
