@@ -81,6 +81,26 @@ TEST(Reconstruct, RadioPipelineAtKnownAngles) {
     EXPECT_GT(columnError, 0.3);
 }
 
+// The dust scale search (ReconstructionSettings::dustScaleSearch, off by default; measured in
+// docs/reconstruct.md "Making the visible trials' fits reliable") on the same pair: it moves a
+// fit only where the objective drops, so the fit meets RadioPipelineAtKnownAngles' targets
+// with it too (the comparison with the fit without it is printed: the final fit continues
+// either start on its own path, so neither is bound to end lower).
+TEST(Reconstruct, DustScaleSearchKeepsTheFitAtKnownAngles) {
+    const auto p = syntheticPair(32, 73.0, 20.0, true);
+    ReconstructionSettings s = testSettings();
+    s.inclinationDeg = 73.0;
+    s.orientationDeg = 20.0;
+    const Reconstruction off = run("radio 73, scale search off", p, Pipeline::Radio, s);
+    s.dustScaleSearch = true;
+    const Reconstruction on = run("radio 73, scale search on", p, Pipeline::Radio, s);
+    std::cout << "[ scale search ] visible RMS " << off.visible.rms << " -> " << on.visible.rms
+              << ", Phi " << off.nebula.scalars.starLuminosity << " -> "
+              << on.nebula.scalars.starLuminosity << "\n";
+    EXPECT_LT(on.visible.rms, 0.0015);
+    EXPECT_LT(synthetic::mapError(on.nebula.gas, synthetic::truthGas), 0.1);
+}
+
 TEST(Reconstruct, EquatorialSymmetryMirrorsBothMapsAndStillFits) {
     // The truth is symmetric about its equator; constrained so, the fit keeps both maps exactly
     // mirrored (each variable sets two cells, its gradient sums theirs) and reaches the target.
