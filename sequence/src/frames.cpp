@@ -880,6 +880,11 @@ RenderMemory estimateRenderMemory(const timeline::Show& show, const RenderMemory
         // at a time.
         m.litVolume = mul(level0Voxels, 16);
     }
+    // With the object-space multiple scattering the lit volume also keeps its multiply scattered
+    // part alone, for the exact zones' samples (bake.comp's u_multipleOut, the first pass's, on the
+    // GPU; cpu_renderer.cpp's LitGrid::multiple): RGBA float32 at level 0.
+    if (state.multipleScattering == scene::MultipleScattering::Object)
+        m.litVolume = add(m.litVolume, mul(level0Voxels, 16));
 
     // Images: RGBA float32 (16 B per pixel). The dome: resampled, colour-converted, the preview,
     // its readback and the encoded file. The faces: 6 of W x W, W = --face-size or the full

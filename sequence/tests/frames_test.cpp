@@ -547,6 +547,27 @@ TEST(Memory, TheWholeRenderIsCheckedNotEachGrid) {
               "or --face-size, or raise the budget (--memory-budget GiB)");
 }
 
+TEST(Memory, TheObjectSpaceMultipleScatteringAddsItsPartOfTheLitVolume) {
+    // bake.comp's u_multipleOut (GPU, the first pass) and cpu_renderer.cpp's LitGrid::multiple:
+    // one more RGBA float32 grid at level 0, whatever the number of passes.
+    const std::string base = std::string(k_manyStars) + "stars:\n" + [] {
+        std::string list;
+        for (int i = 0; i < 9; ++i) list += "  - {name: s" + std::to_string(i) + "}\n";
+        return list;
+    }();
+    const timeline::Show hierarchy = timeline::Show::parse(base, "crowd.yaml", ".");
+    const timeline::Show object =
+        timeline::Show::parse(base + "quality: {multiple_scattering: object}\n", "crowd.yaml", ".");
+    const std::uint64_t grid = 128ull * 128 * 128 * 16;
+    for (const bool gpu : {false, true}) {
+        RenderMemoryInputs in;
+        in.gpu = gpu;
+        const std::uint64_t passes = gpu ? 2 : 1;  // 9 stars: two passes of 8 on the GPU
+        EXPECT_EQ(estimateRenderMemory(hierarchy, in).litVolume, grid * passes);
+        EXPECT_EQ(estimateRenderMemory(object, in).litVolume, grid * passes + grid);
+    }
+}
+
 TEST(Memory, FaceSizeAndContactSheetCount) {
     // --face-size 16384 reached 6.4 GB before failing; a contact sheet kept every full-size
     // preview (16 MB per 1K frame, ~46 GB for fly_through).
