@@ -60,30 +60,43 @@ double storedRatio(const RenderOptics& o, const Channels& k, double beta) {
 // One star's single-scattered light at x per unit length (DESIGN.md "Illumination"; the CPU
 // twin of star_light.glsl without the front transmittance): S(τ, μ)/l · Φ_c/(4π r²) ·
 // exp(−k_c τ_path / a), with the table row at tableTau (the sample's σ l, or bake.comp's floor)
-// and the star's depth cut at the voxel sphere's surface by sigma.
+// and the star's depth cut at the voxel sphere's surface by sigma. ds: the march's step centred
+// on x, over which 1/r² and μ are integrated near the star (march_shared.glsl
+// starStepSubsamples; the mean over the step), or 0 for the value at the point x (the bake's).
 Channels starSource(const RenderScene& scene, const RenderStar& star, int level, const glm::dvec3& x,
-                    const glm::dvec3& d, double sigma, double tableTau, double R, double l,
+                    const glm::dvec3& d, double ds, double sigma, double tableTau, double R, double l,
                     const Channels& k, double a) {
     const RenderOptics& o = scene.optics;
-    const glm::dvec3 toSample = x - star.position;
-    const double r2 = glm::dot(toSample, toSample);
-    const double invR2 = march::starInverseSquare(r2, R);
-    // μ: starlight's direction of travel (star → sample) against the direction from the sample
-    // to the camera (DESIGN.md); +1 is forward scattering.
-    const double mu = r2 > 0.0 ? glm::dot(toSample, -d) / std::sqrt(r2) : 0.0;
     // The table's voxel is lit on its surface (paper 000 appendix), so the depth that dims its
     // light stops at the voxel sphere's surface: the grid's depth to the centre, less the
     // sample's own dust over the radius R.
     const double tauPath =
         std::max(0.0, o.densityScale * double(star.illumination->level(level).sample(x)) - sigma * R);
     const Channels phi = toChannels(star.luminosity);
+    Channels flux{};
+    // Paper 000 eq. 2, DESIGN.md: F_c = Φ_c/(4π r²) exp(−k_c τ_path / a), here without its 1/r².
+    for (std::size_t c = 0; c < 3; ++c) flux[c] = phi[c] / (4.0 * std::numbers::pi) * std::exp(-k[c] * tauPath / a);
+    const glm::dvec3 toStar = star.position - x;
+    double theta0, dTheta, weight;
+    const int n = march::starStepSubsamples(toStar, d, ds, R, theta0, dTheta, weight);
     Channels out{};
-    for (std::size_t c = 0; c < 3; ++c) {
-        // Paper 000 eq. 2, DESIGN.md: F_c = Φ_c/(4π r²) exp(−k_c τ_path / a).
-        const double flux = phi[c] * invR2 / (4.0 * std::numbers::pi) * std::exp(-k[c] * tauPath / a);
-        // S(τ_c, μ) per voxel length (DESIGN.md "Table normalization").
-        out[c] = tableValue(o, k, tableTau, mu, c) / l * flux;
+    if (n > 0) {
+        // Near the star: the step's equiangular sub-samples, each with its own μ (as star_light.glsl).
+        for (int j = 0; j < n; ++j) {
+            double oneMinusMu;
+            const double mu = march::starSubsampleMu(theta0 + (j + 0.5) * dTheta, oneMinusMu);
+            for (std::size_t c = 0; c < 3; ++c) out[c] += tableValue(o, k, tableTau, mu, c);
+        }
+        for (std::size_t c = 0; c < 3; ++c) out[c] *= weight / l * flux[c];  // S per voxel length
+        return out;
     }
+    const double r2 = glm::dot(toStar, toStar);
+    const double invR2 = march::starInverseSquare(r2, R);
+    // μ: starlight's direction of travel (star → sample) against the direction from the sample
+    // to the camera (DESIGN.md); +1 is forward scattering.
+    const double mu = r2 > 0.0 ? glm::dot(toStar, d) / std::sqrt(r2) : 0.0;
+    // S(τ_c, μ) per voxel length (DESIGN.md "Table normalization").
+    for (std::size_t c = 0; c < 3; ++c) out[c] = tableValue(o, k, tableTau, mu, c) / l * flux[c] * invR2;
     return out;
 }
 
@@ -115,7 +128,7 @@ LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const 
                 const double tau = std::max(sigma * l, thinTau(o));
                 Channels perDust{};
                 for (int s = pass.first; s < pass.first + pass.count; ++s) {
-                    const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, sigma, tau, R, l, k, a);
+                    const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, 0.0, sigma, tau, R, l, k, a);
                     for (std::size_t ch = 0; ch < 3; ++ch) perDust[ch] += c[ch] * l / tau * interstellar[ch];
                 }
                 for (std::size_t ch = 0; ms && ch < 3; ++ch) {
@@ -166,8 +179,7 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
     if (dust.box().clipRay(origin, d, t0, t1)) {
         t1 = std::min(t1, maxDistance);
         const double l = dust.voxelLength();
-        // The voxel sphere of equal volume (DESIGN.md): R = l (3/4π)^{1/3}; the mean of 1/r²
-        // over it, 3/R², is the flux factor for the voxel containing a star.
+        // The voxel sphere of equal volume (DESIGN.md): R = l (3/4π)^{1/3}, the table's voxel.
         const double R = march::k_voxelSphereRadius * l;
         const int steps = std::max(1, int(std::ceil((t1 - t0) / (settings.stepVoxels * l))));
         const double ds = (t1 - t0) / steps;
@@ -206,7 +218,7 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
             if (sigma > 0.0) {
                 if (exactHere) {
                     for (int s = pass.first; s < pass.first + pass.count; ++s) {
-                        const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, sigma, sigma * l, R, l, k, a);
+                        const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, ds, sigma, sigma * l, R, l, k, a);
                         for (std::size_t ch = 0; ch < 3; ++ch) scattered[ch] += c[ch];
                     }
                 } else {

@@ -10,10 +10,13 @@
 namespace dustdome::render::march {
 using glm::dot;
 using std::abs;
+using std::ceil;
+using std::cos;
 using std::exp;
 using std::log;
 using std::max;
 using std::min;
+using std::sin;
 using std::sqrt;
 // GLSL's roundEven: the default floating-point rounding, to nearest with ties to even.
 inline double roundEven(double x) { return std::nearbyint(x); }

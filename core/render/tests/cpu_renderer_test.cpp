@@ -102,6 +102,46 @@ TEST(CpuRenderer, ForwardPeakedPhaseFunctionsMatchExactSingleScatteringInAThinSp
     }
 }
 
+TEST(CpuRenderer, ARayThroughTheStarsOwnVoxelIsExactSingleScattering) {
+    // Issue 21 (docs/accuracy.md "The camera inside"): rays that pass the star inside its voxel
+    // sphere (radius R_v = 0.62 voxel) and just outside it, at impact parameter b, in the thin
+    // sphere of the test above (g = 0.6), against exact single scattering at that b. Their light
+    // peaks as the line integral of 1/r², about π/b: the voxel sphere's mean 3/R_v² gave a plateau
+    // of 6√(R_v² − b²)/R_v² instead (0.19 of the exact value at b = 0.1 R_v), which the march's
+    // per-step integral of 1/r² and μ (march_shared.glsl starStepSubsamples) replaces. At the draft
+    // step (1 voxel, the coarsest sampling of μ) and the final one (a quarter voxel). 2%: as
+    // ThinDustConvergesToExactSingleScattering (the table's thin limit 1%, its Monte-Carlo noise
+    // over the μ bins the ray sweeps 0.5%) plus the sub-samples' quadrature in θ (below 0.5%).
+    const double R = 0.9, sigma = 0.01 / R, a = 0.6, g = 0.6;
+    const volumes::Box box{{-1, -1, -1}, {2, 2, 2}};
+    auto t = makeScene(box, {64, 64, 64}, [=](glm::dvec3 x) { return glm::length(x) < R ? sigma : 0.0; },
+                       {{{0, 0, 0}}}, a, g, 1, 0.1, 400000);
+    const double voxelSphere = optics::k_voxelSphereRadius * t->scene.dust->level(0).voxelLength();
+    for (const double stepVoxels : {1.0, 0.25}) {
+        MarchSettings settings;
+        settings.stepVoxels = stepVoxels;
+        settings.exactSource = true;
+        for (const double f : {0.01, 0.1, 0.3, 0.6, 0.9, 1.5, 4.0}) {
+            const double b = f * voxelSphere;
+            // Off the voxel grid's planes (x = 0.3 b): any direction of approach to the star.
+            const RaySample got = marchRayCpu(t->scene, 0, {0.3 * b, std::sqrt(0.91) * b, 3}, k_forward, 1e30, settings);
+            const auto ref = thinSphereSingleScattering(R, sigma, b, a, g, t->scene.optics.extinctionRatio);
+            const double ratio[3] = {got.radiance.r / ref[0], got.radiance.g / ref[1], got.radiance.b / ref[2]};
+            std::printf("step %.2f  b/R_v = %.2f  renderer/exact (R, V, B) = %.4f %.4f %.4f\n", stepVoxels, f,
+                        ratio[0], ratio[1], ratio[2]);
+            for (int c = 0; c < 3; ++c)
+                EXPECT_NEAR(ratio[c], 1.0, 0.02) << "step " << stepVoxels << " b/R_v " << f << " channel " << c;
+        }
+        // A ray through the star itself: b is floored (k_starMinImpact), the light finite and
+        // brighter than at any b above.
+        const RaySample through = marchRayCpu(t->scene, 0, {0, 0, 3}, k_forward, 1e30, settings);
+        const RaySample nearest =
+            marchRayCpu(t->scene, 0, {0.003 * voxelSphere, 0.0095 * voxelSphere, 3}, k_forward, 1e30, settings);
+        for (const double v : {through.radiance.r, through.radiance.g, through.radiance.b}) EXPECT_TRUE(std::isfinite(v));
+        EXPECT_GT(through.radiance.g, nearest.radiance.g);
+    }
+}
+
 TEST(CpuRenderer, ThinDustInFrontOfTheStarIsMuchBrighterThanBehindIt) {
     // Paper 000 section 4.1: forward scattering. The same thin layer, once between the star and
     // the camera, once behind the star. HG g = 0.6: p(1)/p(-1) = ((1+g)/(1-g))³ = 64; over the

@@ -572,9 +572,12 @@ TEST_F(GpuRendererTest, EachMultiresLevelOnlyBrightensAndMostInFrontOnTheGpu) {
 
 TEST_F(GpuRendererTest, CameraPassingThroughAStar) {
     // Issue 6 item 3: the camera at a star, and just beside it, inside the dust: finite images that
-    // agree with the reference (the scattered light around a star falls as 1/r² only down to the
-    // voxel sphere, where it is the sphere's mean), and a finite drawn star (distance floored at
-    // MarchSettings::minStarDistance).
+    // agree with the reference, and a finite drawn star (distance floored at
+    // MarchSettings::minStarDistance). Every ray from a camera at the star passes it at b = 0: the
+    // march's line integral of 1/r² (march_shared.glsl starStepSubsamples) floors b at
+    // k_starMinImpact R, so the image is finite though bright (it was the voxel sphere's mean
+    // 3/R² over the first R until issue 21; the star's light is now integrated along each step,
+    // which diverges as a ray's b goes to 0).
     auto t = makeScene(k_box, {16, 16, 16}, clumpy, {{{0.1, 0.05, 0.2}}, {{-0.4, 0.1, 0.0}}}, 0.6, 0.6);
     MarchSettings s;
     for (const glm::dvec3& p : {glm::dvec3(0.1, 0.05, 0.2), glm::dvec3(0.1, 0.05, 0.2 + 1e-4)}) {
@@ -583,6 +586,50 @@ TEST_F(GpuRendererTest, CameraPassingThroughAStar) {
         expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), "at a star");
         s.drawStars = true;
         for (float v : gpu->render(t->scene, view, s).pixels) ASSERT_TRUE(std::isfinite(v));
+    }
+}
+
+TEST_F(GpuRendererTest, TheStarsOwnVoxelIsExactSingleScatteringOnTheGpu) {
+    // Issue 21: CpuRenderer.ARayThroughTheStarsOwnVoxelIsExactSingleScattering on the GPU, a
+    // close-up of the star (1.5° across from 3 pc: 0.17 voxel spheres per pixel) so that about 110
+    // pixels' rays pass it inside its voxel sphere, each against exact single scattering at its
+    // own b, for both sources (the star's exact zone marches the lit volume's rays near it with the
+    // exact term), and the frame against the CPU twin (the sub-samples' μ in float: 1 − μ without
+    // cancellation, starSubsampleMu). 2%: the CPU test's.
+    const double R = 0.9, sigma = 0.01 / R, a = 0.6, g = 0.6;
+    const RenderCamera camera{{0.0013, 0.0021, 3}, glm::dmat3(1.0)};  // the star off the pixel grid
+    const View view = perspectiveView(camera, 1.5, 24, 24);
+    auto t = makeScene(k_box, {64, 64, 64}, [=](glm::dvec3 x) { return glm::length(x) < R ? sigma : 0.0; },
+                       {{{0, 0, 0}}}, a, g, 1, 0.1, 400000);
+    const double voxelSphere = optics::k_voxelSphereRadius * t->scene.dust->level(0).voxelLength();
+    for (const double stepVoxels : {1.0, 0.25}) {
+        MarchSettings s;
+        s.drawStars = false;
+        s.stepVoxels = stepVoxels;
+        for (const bool exact : {false, true}) {
+            s.exactSource = exact;
+            expectAgreement(gpuAgainstCpu(*gpu, t->scene, view, s), exact ? "star's voxel, exact" : "star's voxel, lit");
+            const image::Image img = gpu->render(t->scene, view, s);
+            int inside = 0;
+            double worst = 0.0;
+            for (int y = 0; y < view.height; ++y)
+                for (int x = 0; x < view.width; ++x) {
+                    const glm::dvec3 d = view.direction(2.0 * (x + 0.5) / view.width - 1.0, 2.0 * (y + 0.5) / view.height - 1.0);
+                    const double b = glm::length(glm::cross(-camera.position, glm::normalize(d)));
+                    if (b > 3.0 * voxelSphere) continue;
+                    const auto ref = thinSphereSingleScattering(R, sigma, b, a, g, t->scene.optics.extinctionRatio);
+                    for (int c = 0; c < 3; ++c) {
+                        const double ratio = double(img.at(x, y, std::size_t(c))) / ref[std::size_t(c)];
+                        worst = std::max(worst, std::abs(ratio - 1.0));
+                        EXPECT_NEAR(ratio, 1.0, 0.02) << "b/R_v " << b / voxelSphere << " pixel " << x << ", " << y
+                                                      << " channel " << c << (exact ? " exact" : " lit");
+                    }
+                    if (b < voxelSphere) ++inside;
+                }
+            EXPECT_GT(inside, 90);
+            std::printf("GPU step %.2f %s: %d pixels within R_v, worst |renderer/exact - 1| within 3 R_v = %.4f\n",
+                        stepVoxels, exact ? "exact" : "lit", inside, worst);
+        }
     }
 }
 

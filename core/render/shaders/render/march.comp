@@ -159,7 +159,8 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
         // The table row of this sample's V-band voxel depth τ_V = σ l, shared by every star and
         // channel; beyond the last row every channel is saturated. The front transmittance
         // inside each star's exp (one per channel).
-        vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, sigma, R, kOverA, frontDepth,
+        // The star's 1/r² and μ integrated over the step near the star (star_light.glsl).
+        vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, ds, sigma, R, kOverA, frontDepth,
                                    tableCoordinate(sigma * u_voxelLength));
         radiance += scattered * (ds / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
 #else

@@ -16,9 +16,75 @@ DD_CONST k_voxelSphereRadius = 0.62035049089940001;
 DD_CONST k_minAlbedo = 1e-6;
 
 // The flux factor 1/r² of a star at squared distance r2, with the mean of 1/r² over the voxel
-// sphere of radius R, 3/R², inside it (DESIGN.md "Illumination").
+// sphere of radius R, 3/R², inside it (DESIGN.md "Illumination"): the value at a point, which the
+// lit volume's bake takes at the voxel centres. The march integrates 1/r² over its steps instead
+// (starStepSubsamples below).
 DD_FUNC DD_REAL starInverseSquare(DD_REAL r2, DD_REAL R) {
     return r2 < R * R ? 3.0 / (R * R) : 1.0 / r2;
+}
+
+// The star's light along one march step near the star (issue 21; docs/rendering.md "The star's
+// own voxel"). A step of length ds is a straight segment; with t measured along it from the point
+// of closest approach to the star, at impact parameter b, the line integral of 1/r² is
+//     ∫ dt / (b² + t²) = (atan(t1/b) − atan(t0/b)) / b
+// (the Lorentzian's antiderivative; the same line integral gives the reference's equiangular
+// sampling, Kulla & Fajardo 2012 eq. 4-6), whose peak π/b a ray passing the star needs: the point
+// sample of 1/r² misses it, and the voxel sphere's mean 3/R² made a plateau 6√(R² − b²)/R²
+// (0.52-0.74 of the peak pixel, docs/accuracy.md "The camera inside"). The other factors of the
+// source vary along the step too, the scattering angle fastest: with t = b tan θ the star's light
+// is uniform in θ (dt/r² = dθ/b) and μ = −sin θ exactly (the starlight's direction of travel
+// against the direction to the camera, for a ray running along +t away from the camera). So the
+// step is cut into n equal parts of θ (equiangular sub-samples, Kulla & Fajardo 2012), each with
+// its own μ and the weight dθ/(b ds), and the weights add up to the exact mean of 1/r² over the step.
+// Steps whose midpoint is farther than k_starNearSteps steps (and two voxel spheres) from the
+// star keep the point sample: there a step subtends less than 1/k_starNearSteps rad at the star
+// and the midpoint rule on 1/r² errs by at most (ds²/24)·max|f''/f| = (ds/r)²/4 ≈ 0.4% of that
+// step's light (f = 1/(b² + t²), f''/f = (6t² − 2b²)/r⁴), so the switch shows no edge. Sub-samples are at most k_starSubsampleAngle = π/32 apart in θ (the midpoint
+// rule on the HG phase function across one of them errs by (Δθ²/24) |p''/p| ≈ 0.5% at g = 0.6),
+// at most 32 per step (Δθ ≤ π).
+DD_CONST k_starNearSteps = 8.0;
+DD_CONST k_starSubsampleAngle = 0.098174770424681038;  // π/32
+// A ray through the star itself (b = 0) has an infinite line integral: b is floored at this
+// fraction of R. A ray that close lies in the pixel of the star's own point image, which outshines
+// the light scattered there by far (the ratio is about σ p(1) w²/(2b) for a pixel of footprint w);
+// the floor keeps every value finite in float (at most π/(1e-3 R) per unit length times the
+// step's mean).
+DD_CONST k_starMinImpact = 1e-3;
+
+// For one step of length ds centred on the sample (toStar: the star's position less the sample's,
+// d the ray's unit direction), the number n of equiangular sub-samples (0: the step is far from
+// the star, or a point, ds = 0: take the point sample), the angle theta0 of the step's start, the
+// sub-samples' spacing dTheta and each one's weight, its share of the step's mean 1/r².
+DD_FUNC int starStepSubsamples(DD_VEC3 toStar, DD_VEC3 d, DD_REAL ds, DD_REAL R, DD_OUT(DD_REAL) theta0,
+                               DD_OUT(DD_REAL) dTheta, DD_OUT(DD_REAL) weight) {
+    theta0 = 0.0;
+    dTheta = 0.0;
+    weight = 0.0;
+    DD_REAL nearDistance = max(k_starNearSteps * ds, 2.0 * R);
+    if (!(ds > 0.0) || dot(toStar, toStar) >= nearDistance * nearDistance) return 0;
+    DD_REAL tc = dot(toStar, d);  // the closest approach, along d from the sample
+    DD_VEC3 p = toStar - tc * d;
+    DD_REAL b = max(sqrt(dot(p, p)), k_starMinImpact * R);
+    // The step's ends, t0 = −ds/2 − tc and t1 = ds/2 − tc from the closest approach:
+    // atan(t1/b) − atan(t0/b) = atan2(b (t1 − t0), b² + t0 t1), an angle in (0, π) without the
+    // cancellation of two angles near ±π/2.
+    DD_REAL t0 = -0.5 * ds - tc, t1 = 0.5 * ds - tc;
+    DD_REAL angle = DD_ATAN2(b * ds, b * b + t0 * t1);
+    int n = min(max(int(ceil(angle / k_starSubsampleAngle)), 1), 32);
+    theta0 = DD_ATAN2(t0, b);
+    dTheta = angle / DD_REAL(n);
+    weight = dTheta / (b * ds);
+    return n;
+}
+
+// The scattering angle of the sub-sample at θ (starStepSubsamples): μ = −sin θ, and 1 − μ, which
+// near the forward peak (θ → −π/2) is cos²θ / (1 + μ), without the cancellation of 1 − μ there
+// (the table's finest bins, optics/table_mu.glsl).
+DD_FUNC DD_REAL starSubsampleMu(DD_REAL theta, DD_OUT(DD_REAL) oneMinusMu) {
+    DD_REAL mu = -sin(theta);
+    DD_REAL c = cos(theta);
+    oneMinusMu = mu > 0.0 ? c * c / (1.0 + mu) : 1.0 - mu;
+    return mu;
 }
 
 // The emission of one step of length ds through extinction κ, emission constant over the step:

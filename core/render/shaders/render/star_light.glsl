@@ -28,55 +28,77 @@ float tableCoordinate(float tauV) {
 // voxel sphere (frontDepth 0: none). The two extinctions share one exp per channel (and the
 // interstellar extinction is in u_starFlux). d is the unit direction from the camera to x; μ the
 // cosine between the starlight's direction of travel and the direction to the camera. s is a
-// compile-time constant.
-vec3 starLight(int s, float depthV, vec3 x, vec3 d, float sigma, float R,
+// compile-time constant. ds: the march's step centred on x, over which 1/r² and μ are integrated
+// near the star (march_shared.glsl starStepSubsamples; the mean over the step is returned), or 0
+// for the value at the point x (the bake's, with the voxel sphere's mean 3/R² inside it).
+vec3 starLight(int s, float depthV, vec3 x, vec3 d, float ds, float sigma, float R,
                vec3 kOverA, float frontDepth, float tableY) {
-    vec3 toSample = x - u_starPos[s];
-    float r2 = dot(toSample, toSample);
+    vec3 toStar = u_starPos[s] - x;
+    // The table's voxel is lit on its surface: the depth stops at the voxel sphere's surface
+    // (the sample's own dust over R removed).
+    float tauPath = max(0.0, u_densityScale * depthV - sigma * R);
+    vec3 flux = u_starFlux[s] * exp(-kOverA * (tauPath + frontDepth));
+    float theta0, dTheta, weight;
+    int n = starStepSubsamples(toStar, d, ds, R, theta0, dTheta, weight);
+    if (n > 0) {
+        // Near the star: the step's equiangular sub-samples, each with its own μ, the table's row
+        // (the sample's τ_V), the star's depth and the front transmittance the step's.
+        vec3 light = vec3(0.0);
+        for (int j = 0; j < n; ++j) {
+            float oneMinusMu;
+            float mu = starSubsampleMu(theta0 + (float(j) + 0.5) * dTheta, oneMinusMu);
+            light += textureLod(u_table, vec2(tableMuCoordinate(mu, oneMinusMu), tableY), 0.0).rgb;
+        }
+        return light * (weight * flux);
+    }
+    float r2 = dot(toStar, toStar);
     float invR2 = starInverseSquare(r2, R);
     // On the star itself (r2 = 0) the direction is undefined: μ = 0 there.
-    vec3 dir = r2 > 0.0 ? toSample * inversesqrt(r2) : vec3(0.0);
+    vec3 dir = r2 > 0.0 ? -toStar * inversesqrt(r2) : vec3(0.0);
     float mu = r2 > 0.0 ? dot(dir, -d) : 0.0;
     // 1 − μ = |dir + d|²/2 (unit vectors), without the cancellation of 1 − μ near the forward
     // peak, where the table's bins are finest (optics/table_mu.glsl).
     vec3 q = dir + d;
     float oneMinusMu = r2 > 0.0 ? 0.5 * dot(q, q) : 1.0;
-    // The table's voxel is lit on its surface: the depth stops at the voxel sphere's surface
-    // (the sample's own dust over R removed).
-    float tauPath = max(0.0, u_densityScale * depthV - sigma * R);
-    vec3 flux = u_starFlux[s] * (invR2 * exp(-kOverA * (tauPath + frontDepth)));
     vec2 tc = vec2(tableMuCoordinate(mu, oneMinusMu), tableY);
-    return textureLod(u_table, tc, 0.0).rgb * flux;
+    return textureLod(u_table, tc, 0.0).rgb * (flux * invR2);
 }
 
 // The sum of starLight over the pass's NUM_STARS stars at x, whose V-band depths are
-// depths0.gba (stars 0-2; r is the dust), depths1 (stars 3-6) and depths2 (star 7).
-vec3 passLight(vec4 depths0, vec4 depths1, float depths2, vec3 x, vec3 d, float sigma, float R,
+// depths0.gba (stars 0-2; r is the dust), depths1 (stars 3-6) and depths2 (star 7), over the
+// march's step ds (0: at the point x).
+vec3 passLight(vec4 depths0, vec4 depths1, float depths2, vec3 x, vec3 d, float ds, float sigma, float R,
                vec3 kOverA, float frontDepth, float tableY) {
     vec3 light = vec3(0.0);
 #if NUM_STARS > 0
-    light += starLight(0, depths0.g, x, d, sigma, R, kOverA, frontDepth, tableY);
+    light += starLight(0, depths0.g, x, d, ds, sigma, R, kOverA, frontDepth, tableY);
 #endif
 #if NUM_STARS > 1
-    light += starLight(1, depths0.b, x, d, sigma, R, kOverA, frontDepth, tableY);
+    light += starLight(1, depths0.b, x, d, ds, sigma, R, kOverA, frontDepth, tableY);
 #endif
 #if NUM_STARS > 2
-    light += starLight(2, depths0.a, x, d, sigma, R, kOverA, frontDepth, tableY);
+    light += starLight(2, depths0.a, x, d, ds, sigma, R, kOverA, frontDepth, tableY);
 #endif
 #if NUM_STARS > 3
-    light += starLight(3, depths1.r, x, d, sigma, R, kOverA, frontDepth, tableY);
+    light += starLight(3, depths1.r, x, d, ds, sigma, R, kOverA, frontDepth, tableY);
 #endif
 #if NUM_STARS > 4
-    light += starLight(4, depths1.g, x, d, sigma, R, kOverA, frontDepth, tableY);
+    light += starLight(4, depths1.g, x, d, ds, sigma, R, kOverA, frontDepth, tableY);
 #endif
 #if NUM_STARS > 5
-    light += starLight(5, depths1.b, x, d, sigma, R, kOverA, frontDepth, tableY);
+    light += starLight(5, depths1.b, x, d, ds, sigma, R, kOverA, frontDepth, tableY);
 #endif
 #if NUM_STARS > 6
-    light += starLight(6, depths1.a, x, d, sigma, R, kOverA, frontDepth, tableY);
+    light += starLight(6, depths1.a, x, d, ds, sigma, R, kOverA, frontDepth, tableY);
 #endif
 #if NUM_STARS > 7
-    light += starLight(7, depths2, x, d, sigma, R, kOverA, frontDepth, tableY);
+    light += starLight(7, depths2, x, d, ds, sigma, R, kOverA, frontDepth, tableY);
 #endif
     return light;
+}
+
+// The value at the point x (the lit volume's bake at the voxel centres, bake.comp).
+vec3 passLight(vec4 depths0, vec4 depths1, float depths2, vec3 x, vec3 d, float sigma, float R,
+               vec3 kOverA, float frontDepth, float tableY) {
+    return passLight(depths0, depths1, depths2, x, d, 0.0, sigma, R, kOverA, frontDepth, tableY);
 }
