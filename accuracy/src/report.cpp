@@ -413,13 +413,17 @@ std::string insideSection(const AccuracyMeasurements& run,
           "the brightest pixels; from inside these are the few pixels whose ray passes the "
           "star within the radius R = 0.62 voxel of its voxel sphere. There the reference has "
           "the line integral of the point source's 1/r², about π/b for a ray passing at "
-          "distance b (exact: 2/b · atan(√(R² − b²)/b) through the sphere), while the fast "
-          "renderer uses the mean of 1/r² over the voxel sphere, 3/R², for every sample inside "
-          "it (DESIGN.md \"Illumination\", cpu_renderer.cpp and march.comp): a plateau of "
-          "6√(R² − b²)/R² instead of the peak. At the brightest pixel the fast renderer gives "
+          "distance b (exact: 2/b · atan(√(R² − b²)/b) through the sphere). Until issue 21 the "
+          "fast renderer used the mean of 1/r² over the voxel sphere, 3/R², for every sample "
+          "inside it (DESIGN.md \"Illumination\"): a plateau of 6√(R² − b²)/R² instead of the "
+          "peak, 0.52 to 0.74 of the reference at the brightest pixel, and 99-100% of final's "
+          "squared V error with the object-space source came from the pixels within R (the full "
+          "report of 2026-12-18 11:35 UTC: final object 23.1-28.7% V, 10.6-13.4% in 4 × 4 "
+          "blocks). The march now integrates 1/r² and the scattering angle over each step near "
+          "the star (march_shared.glsl starStepSubsamples; docs/rendering.md \"The star's own "
+          "voxel\"): at the brightest pixel the fast renderer gives "
        << fmt("%.2f", pLo) << " to " << fmt("%.2f", pHi)
-       << " of the reference. This is the model's approximation of the star's voxel, not a defect "
-          "of the march, and the table shows it:\n\n"
+       << " of the reference. Where the error lies now:\n\n"
        << "| scene | configuration | V error | pixels within R | their share of Σ(f − r)² (V) | V "
           "error, other pixels | noise, other pixels | share of Σ(f − r)² under the star's "
           "image |\n"
@@ -444,17 +448,13 @@ std::string insideSection(const AccuracyMeasurements& run,
           "both renderers share) is at least 10 times the scattered light, so that a frame "
           "shows the star there.\n\n"
        << finerGrid
-       << "Reading it: in thin dust (τ 0.1) the other pixels' error is about their noise, so "
-          "all that the per-channel error resolves is the star's voxel. In every inside scene "
-          "most of the squared error lies where a frame shows the star (the last column); the "
-          "display error, which weighs the frame as seen, is small for the same reason. In "
-          "thicker dust a model error remains in the other pixels too (the multiple scattering "
-          "that draft leaves out and final's levels recover only in part, issue 21). What "
-          "would remove the star's term is a renderer change, not a test change: sub-steps "
-          "within about 2R of a star with 1/r² evaluated exactly there (the plateau shrunk to "
-          "the sub-step's own sphere). It is proposed in issue 17 with its measurement; "
-          "DESIGN.md's 3/R² rule "
-          "would change with it.\n\n";
+       << "Reading it: the pixels within R are where the reference's own noise is largest (the "
+          "1/r² of a point source), and where the table's voxel, lit on its surface, stands in "
+          "for the star's own voxel, lit from inside; compare their share with the other "
+          "pixels' error and noise. In thin dust (τ 0.1) the other pixels' error is about their "
+          "noise. In thicker dust a model error remains in the other pixels (the multiple "
+          "scattering that draft leaves out and final's levels recover only in part, issue "
+          "21).\n\n";
     return md.str();
 }
 
@@ -512,9 +512,9 @@ std::string finalTargetSection(const AccuracyMeasurements& run,
        << " where the model's error is smooth over a block, and the reference resolves a few "
           "percent. The measured error is about sqrt(model error² + noise²), so the model error "
           "is estimated as sqrt(max(0, E² − noise²)); a scene resolves the target where its noise "
-          "in the larger pixels is at most 1%. From inside, the star's own voxel dominates the V "
-          "error (\"The camera inside\" below), a term of the voxel model that no "
-          "multiple-scattering method changes; the display error weighs the frame as seen.\n\n"
+          "in the larger pixels is at most 1%. From inside, the star's own voxel dominated the V "
+          "error until the march integrated the star's 1/r² along its steps (\"The camera "
+          "inside\" below); the display error weighs the frame as seen.\n\n"
        << "| scene | noise (V), pixels | noise (V), " << k << "×" << k
        << " | final hierarchy: V | model | display | final object: V | model | display | object ≤ 3% "
           "|\n|---|---|---|---|---|---|---|---|---|---|\n";
@@ -609,7 +609,7 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
             std::to_string(2 * sizes.gridResolution) + "³ instead of " +
             std::to_string(sizes.gridResolution) +
             "³, draft, the same image and reference "
-            "sizes) halves R, so the plateau resolves more of the peak: the V error goes from " +
+            "sizes) halves R: the V error goes from " +
             pct(run.results[si][0].error.channel[1]) + " to " + pct(e.channel[1]) + " ± " +
             pct(e.channelSd[1]) + ", and the pixels within R, now " + std::to_string(d.pixels) +
             ", hold " + fmt("%.0f%%", 100 * d.shareOfSquaredError) +
@@ -820,9 +820,11 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
     }
     md << "\nFixed multires levels over-brighten wherever the camera is near a star (the inside "
           "scenes, rows \"final step, fixed multires 2, 3\"): that is why final's levels are "
-          "automatic. Errors of 10-30% that remain at every setting are the model's (the voxel "
-          "table's sphere approximation, the pyramid's averaging, the star's 3/R² "
-          "voxel), not the march's: step and termination change them by a point or two.\n\n";
+          "automatic (with the star's 1/r² integrated along each step, a coarse level's star voxel, "
+          "which holds the dust of the walls averaged in, is lit by the star's full peak instead "
+          "of the plateau 3/R², and these rows grew). Errors that remain at every setting are the "
+          "model's (the voxel table's sphere approximation, the pyramid's averaging), not the "
+          "march's: step and termination change them by a point or two.\n\n";
 
     md << "## Automatic multires levels\n\n"
        << "`render::autoMarchSettings` (core/render/include/dustdome/render/auto_quality.h) keeps "
