@@ -791,6 +791,13 @@ void intervalFromProfile(Reconstruction& out, const Level& lv, int level,
 }  // namespace
 
 namespace {
+// The visible image's χ² at level lv from its fit's loss (the mean squared residual's half, as
+// chi2Of weighs each image): 2 N loss / σ² over the level's N pixels.
+double visibleChi2(const Level& lv, double visibleLoss) {
+    const double pixels = double(lv.geometry.width) * double(lv.geometry.height);
+    return 2.0 * pixels * visibleLoss / (lv.noiseVisible * lv.noiseVisible);
+}
+
 // The volume of cell (ir, iz) of the revolved map over the map's volume: 2π r dr dz / (π R² 2H).
 double volumeFraction(const Map& m, int ir) {
     return 2.0 * (ir + 0.5) * m.cellR() * m.cellR() * m.cellZ() /
@@ -1084,8 +1091,7 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
             u.fit = endFit.visible(coarsest, level, e == 0 ? t.fit.firstMap : flippedZ(t.fit.firstMap),
                                    nullptr);
             const Level& lv = levels[std::size_t(level)];
-            const double pixels = double(lv.geometry.width) * double(lv.geometry.height);
-            u.chi2 = 2.0 * pixels * u.fit.visibleLoss / (lv.noiseVisible * lv.noiseVisible);
+            u.chi2 = visibleChi2(lv, u.fit.visibleLoss);
             if (s.progress)
                 s.progress({"axis end o=" + std::to_string(u.orientation).substr(0, 6), level,
                             levelCount, lv.geometry.width, lv.geometry.height, 0, u.chi2});
@@ -1295,7 +1301,6 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
         out.firstProfile = std::move(out.inclinationProfile);
         out.inclinationProfile.clear();
         const Level& lv = levels[std::size_t(endLevel)];
-        const double pixels = double(lv.geometry.width) * double(lv.geometry.height);
         std::vector<Trial> visibleTrials;
         if (endTrial) visibleTrials.push_back(*endTrial);
         const auto firstMapAt = [&](double inc) {
@@ -1325,7 +1330,7 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
             u.orientation = wrapDegrees(orientation);
             u.level = endLevel;
             u.fit = endFit.visible(coarsest, endLevel, m, nullptr);
-            u.chi2 = 2.0 * pixels * u.fit.visibleLoss / (lv.noiseVisible * lv.noiseVisible);
+            u.chi2 = visibleChi2(lv, u.fit.visibleLoss);
             if (s.progress)
                 s.progress({"visible i=" + std::to_string(inc).substr(0, 5), endLevel, levelCount,
                             lv.geometry.width, lv.geometry.height, 0, u.chi2});
@@ -1361,8 +1366,7 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
                         setAngles(t.inclination, orientation);
                         SequentialFit::Result r =
                             warmFit.visible(endLevel, endLevel, t.fit.firstMap, &from->fit.nebula);
-                        const double c =
-                            2.0 * pixels * r.visibleLoss / (lv.noiseVisible * lv.noiseVisible);
+                        const double c = visibleChi2(lv, r.visibleLoss);
                         if (c < t.chi2 - s.convergenceChi2) {
                             t.fit = std::move(r);
                             t.chi2 = c;
@@ -1389,7 +1393,7 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
                 Trial& t = visibleTrials[k];
                 setAngles(t.inclination, orientation);
                 t.fit = refineFit.visible(endLevel, endLevel, t.fit.firstMap, &t.fit.nebula);
-                t.chi2 = 2.0 * pixels * t.fit.visibleLoss / (lv.noiseVisible * lv.noiseVisible);
+                t.chi2 = visibleChi2(lv, t.fit.visibleLoss);
             }
             b = lo;
             for (std::size_t k = lo + 1; k <= hi; ++k)
