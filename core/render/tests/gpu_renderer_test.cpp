@@ -660,11 +660,8 @@ TEST_F(GpuRendererTest, TheStarsOwnVoxelIsExactSingleScatteringOnTheGpu) {
             const image::Image img = gpu->render(t->scene, view, s);
             int inside = 0;
             double worst = 0.0;
-            for (int y = 0; y < view.height; ++y)
-                for (int x = 0; x < view.width; ++x) {
-                    const glm::dvec3 d = view.direction(2.0 * (x + 0.5) / view.width - 1.0, 2.0 * (y + 0.5) / view.height - 1.0);
-                    const double b = glm::length(glm::cross(-camera.position, glm::normalize(d)));
-                    if (b > 3.0 * voxelSphere) continue;
+            forEachPixelImpact(view, camera, [&](int x, int y, double b) {
+                    if (b > 3.0 * voxelSphere) return;
                     const auto ref = thinSphereSingleScattering(R, sigma, b, a, g, t->scene.optics.extinctionRatio);
                     for (int c = 0; c < 3; ++c) {
                         const double ratio = double(img.at(x, y, std::size_t(c))) / ref[std::size_t(c)];
@@ -673,7 +670,7 @@ TEST_F(GpuRendererTest, TheStarsOwnVoxelIsExactSingleScatteringOnTheGpu) {
                                                       << " channel " << c << (exact ? " exact" : " lit");
                     }
                     if (b < voxelSphere) ++inside;
-                }
+                });
             EXPECT_GT(inside, 90);
             std::printf("GPU step %.2f %s: %d pixels within R_v, worst |renderer/exact - 1| within 3 R_v = %.4f\n",
                         stepVoxels, exact ? "exact" : "lit", inside, worst);
@@ -706,11 +703,8 @@ TEST_F(GpuRendererTest, ForwardPeakedPhaseFunctionsMatchExactSingleScatteringOnT
             const image::Image img = gpu->render(t->scene, view, s);
             int checked = 0;
             double worst = 0.0;
-            for (int y = 0; y < view.height; ++y)
-                for (int x = 0; x < view.width; ++x) {
-                    const glm::dvec3 d = view.direction(2.0 * (x + 0.5) / view.width - 1.0, 2.0 * (y + 0.5) / view.height - 1.0);
-                    const double b = glm::length(glm::cross(-camera.position, d));  // the star at the origin
-                    if (b < 0.1 * R || b > 0.9 * R) continue;
+            forEachPixelImpact(view, camera, [&](int x, int y, double b) {
+                    if (b < 0.1 * R || b > 0.9 * R) return;
                     const auto ref = thinSphereSingleScattering(R, sigma, b, a, g, t->scene.optics.extinctionRatio);
                     for (int c = 0; c < 3; ++c) {
                         const double ratio = double(img.at(x, y, std::size_t(c))) / ref[std::size_t(c)];
@@ -719,7 +713,7 @@ TEST_F(GpuRendererTest, ForwardPeakedPhaseFunctionsMatchExactSingleScatteringOnT
                                                            << " channel " << c << (exact ? " exact" : " lit");
                     }
                     ++checked;
-                }
+                });
             EXPECT_GT(checked, 100);
             std::printf("GPU g = %.3f %s: %d pixels, worst |renderer/exact - 1| = %.4f\n", g, exact ? "exact" : "lit",
                         checked, worst);

@@ -2,6 +2,9 @@
 // Small scenes for the renderer tests: owned volumes, depths and a table, and the RenderScene
 // that points at them.
 #include "dustdome/render/render_scene.h"
+#include "dustdome/render/view.h"
+
+#include <glm/geometric.hpp>
 
 #include <array>
 #include <functional>
@@ -41,5 +44,17 @@ std::unique_ptr<TestScene> makeScene(const volumes::Box& box, volumes::GridDims 
 // Independent of the renderer and of the optics library (test_scenes.cpp gives the formula).
 std::array<double, 3> thinSphereSingleScattering(double R, double sigma, double b, double a, double g,
                                                  const optics::Rgb& k);
+
+// Calls f(x, y, b) for every pixel of `view` from `camera`, b the distance from the origin (the
+// thin sphere's star, thinSphereSingleScattering) to the ray through the pixel's centre.
+template <typename F>
+void forEachPixelImpact(const View& view, const RenderCamera& camera, F&& f) {
+    for (int y = 0; y < view.height; ++y)
+        for (int x = 0; x < view.width; ++x) {
+            const glm::dvec3 d =
+                view.direction(2.0 * (x + 0.5) / view.width - 1.0, 2.0 * (y + 0.5) / view.height - 1.0);
+            f(x, y, glm::length(glm::cross(-camera.position, glm::normalize(d))));
+        }
+}
 
 }  // namespace dustdome::render::testing
