@@ -123,8 +123,10 @@ bool clipBox(vec3 d, out float t0, out float t1) {
 // nearCamera: a sample of the camera zone (with HAS_MULTIPLE 2, its multiply scattered light from
 // the moments). Every call passes a constant, so the compiler keeps one side only (on llvmpipe a
 // branch costs both sides, taken or not).
+// nearStar: a sample that may lie within starStepSubsamples' near distance of a star of the pass
+// (nearStarSteps), whose light is integrated over the step; the others take the point value.
 void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 kOverA, bool nearCamera,
-                 inout vec3 radiance, inout float depth) {
+                 bool nearStar, inout vec3 radiance, inout float depth) {
     // Where this sample's multiply scattered light comes from the moments (multiple_source.glsl),
     // and where from the bake's part alone.
     bool fromMoments = HAS_MULTIPLE == 1 || (HAS_MULTIPLE == 2 && nearCamera);
@@ -181,8 +183,10 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
         // channel; beyond the last row every channel is saturated. The front transmittance
         // inside each star's exp (one per channel).
         // The star's 1/r² and μ integrated over the step near the star (star_light.glsl).
-        vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, ds, sigma, R, kOverA, frontDepth,
-                                   tableCoordinate(sigma * u_voxelLength));
+        // Beyond the near distance the step's integral is the point value (starStepSubsamples), so
+        // the far samples take it without the near path's code (ds 0).
+        vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, nearStar ? ds : 0.0, sigma, R, kOverA,
+                                   frontDepth, tableCoordinate(sigma * u_voxelLength));
         radiance += scattered * (ds / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
 #if HAS_MULTIPLE == 2
         // Beyond the camera zone, the multiply scattered light as the lit program adds it
@@ -208,9 +212,11 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
 // per chunk, at its first sample. A chunk spans less than a block edge, so it stays inside the 3³
 // blocks around that sample, and u_occupancy holds the densest voxel of those (gpu_renderer.cpp).
 // The inner loop then has no per-sample test (a per-sample block test cost 25% on llvmpipe).
-// nearCamera as marchSample's (a constant at every call).
-void marchRange(int i, int end, bool nearCamera, float t0, float ds, vec3 d, float R, vec3 invBox,
-                vec3 kOverA, inout vec3 radiance, inout float depth) {
+// nearCamera and nearStar as marchSample's (constants at every call). A ray already ended (its
+// depth beyond the termination) marches nothing.
+void marchRange(int i, int end, bool nearCamera, bool nearStar, float t0, float ds, vec3 d, float R,
+                vec3 invBox, vec3 kOverA, inout vec3 radiance, inout float depth) {
+    if (depth > u_terminationDepth) return;
     ivec3 lastOccupancy = textureSize(u_occupancy, 0) - 1;
     int chunk = clamp(int(u_minBlockEdge / ds), 1, 8);
     while (i < end) {
@@ -224,11 +230,46 @@ void marchRange(int i, int end, bool nearCamera, float t0, float ds, vec3 d, flo
         }
 #endif
         for (; i < chunkEnd; ++i) {
-            marchSample(i, t0, ds, d, R, invBox, kOverA, nearCamera, radiance, depth);
+            marchSample(i, t0, ds, d, R, invBox, kOverA, nearCamera, nearStar, radiance, depth);
             // Every channel's transmittance is below the threshold (u_terminationDepth).
             if (depth > u_terminationDepth) i = end;  // ends both loops
         }
     }
+}
+
+// The steps [nearBegin, nearEnd) of a ray (t0 + (i + 1/2) ds, i < steps) that hold every step whose
+// midpoint lies within starStepSubsamples' near distance, max(k_starNearSteps ds, 2R), of a star
+// of the pass: the hull of each star's ball's chord, widened by a step each side against rounding
+// (within it each step still takes the near path only if it is near). Empty (nearBegin =
+// nearEnd) where the ray passes no star.
+void nearStarSteps(vec3 d, float t0, float ds, float R, int steps, out int nearBegin, out int nearEnd) {
+    float lo = float(steps), hi = 0.0;
+    float nearDistance = max(k_starNearSteps * ds, 2.0 * R);
+    for (int s = 0; s < NUM_STARS; ++s) {
+        float tc = dot(u_starPos[s], d);
+        vec3 q = u_starPos[s] - tc * d;
+        float h2 = nearDistance * nearDistance - dot(q, q);
+        if (h2 <= 0.0) continue;
+        float h = sqrt(h2);
+        // Midpoints in [tc − h, tc + h]: i from (tc − h − t0)/ds − 1/2 to (tc + h − t0)/ds − 1/2.
+        lo = min(lo, floor((tc - h - t0) / ds - 0.5) - 1.0);
+        hi = max(hi, ceil((tc + h - t0) / ds - 0.5) + 2.0);
+    }
+    // Clamped as floats first: a star far along the ray would overflow int.
+    nearBegin = int(clamp(lo, 0.0, float(steps)));
+    nearEnd = max(nearBegin, int(clamp(hi, 0.0, float(steps))));
+}
+
+// The samples [i, end) as marchRange, those in [nearBegin, nearEnd) with the near path, the others
+// without: the near path's code, which on llvmpipe costs every sample of a loop that contains it
+// whether taken or not (docs/performance.md "The star's own voxel"), is only in the loop of the
+// steps that can be near a star.
+void marchSegments(int i, int end, bool nearCamera, int nearBegin, int nearEnd, float t0, float ds, vec3 d,
+                   float R, vec3 invBox, vec3 kOverA, inout vec3 radiance, inout float depth) {
+    marchRange(i, min(end, nearBegin), nearCamera, false, t0, ds, d, R, invBox, kOverA, radiance, depth);
+    marchRange(max(i, nearBegin), min(end, nearEnd), nearCamera, true, t0, ds, d, R, invBox, kOverA, radiance,
+               depth);
+    marchRange(max(i, nearEnd), end, nearCamera, false, t0, ds, d, R, invBox, kOverA, radiance, depth);
 }
 
 void main() {
@@ -284,14 +325,20 @@ void main() {
         }
         float R = k_voxelSphereRadius * u_voxelLength;  // voxel sphere of equal volume (DESIGN.md)
         vec3 invBox = 1.0 / u_boxSize;
+#if EXACT_SOURCE && NUM_STARS > 0
+        int starBegin, starEnd;  // the steps that may be near a star
+        nearStarSteps(d, t0, ds, R, steps, starBegin, starEnd);
 #if HAS_MULTIPLE == 2
         // The camera zone's samples, then the rest (each loop compiled for its own source of the
         // multiply scattered light); a ray that ended in the first skips the second.
         int split = clamp(nearEnd, begin, end);
-        marchRange(begin, split, true, t0, ds, d, R, invBox, kOverA, radiance, depth);
-        marchRange(depth > u_terminationDepth ? end : split, end, false, t0, ds, d, R, invBox, kOverA, radiance, depth);
+        marchSegments(begin, split, true, starBegin, starEnd, t0, ds, d, R, invBox, kOverA, radiance, depth);
+        marchSegments(split, end, false, starBegin, starEnd, t0, ds, d, R, invBox, kOverA, radiance, depth);
 #else
-        marchRange(begin, end, false, t0, ds, d, R, invBox, kOverA, radiance, depth);
+        marchSegments(begin, end, false, starBegin, starEnd, t0, ds, d, R, invBox, kOverA, radiance, depth);
+#endif
+#else
+        marchRange(begin, end, false, false, t0, ds, d, R, invBox, kOverA, radiance, depth);
 #endif
         if (handOff) {
             // A ray the lit program continues: its radiance and depth so far (a depth beyond the
