@@ -9,6 +9,7 @@
 #include "dustdome/image/jpeg.h"
 #include "dustdome/image/png.h"
 #include "dustdome/image/tiff.h"
+#include "dustdome/render/scene_preparer.h"
 #include "dustdome/scene/scene_json.h"
 #include "dustdome/sequence/exposure.h"
 #include "dustdome/timeline/show.h"
@@ -803,7 +804,8 @@ std::uint64_t mul(std::uint64_t a, std::uint64_t b) {
 std::uint64_t RenderMemory::total() const {
     std::uint64_t t = 0;
     for (const std::uint64_t b :
-         {dust, starDepths, emission, gpuCopies, litVolume, cubeFaces, domemaster, contactSheet, process})
+         {dust, starDepths, emission, gpuCopies, litVolume, multipleScattering, cubeFaces, domemaster, contactSheet,
+          process})
         t = add(t, b);
     return t;
 }
@@ -822,6 +824,7 @@ std::string RenderMemory::describe() const {
     item("emission", emission);
     item("GL textures", gpuCopies);
     item("lit volume", litVolume);
+    item("multiple scattering", multipleScattering);
     item("cube faces", cubeFaces);
     item("domemaster", domemaster);
     item("contact sheet", contactSheet);
@@ -885,6 +888,17 @@ RenderMemory estimateRenderMemory(const timeline::Show& show, const RenderMemory
     // GPU; cpu_renderer.cpp's LitGrid::multiple): RGBA float32 at level 0.
     if (state.multipleScattering == scene::MultipleScattering::Object)
         m.litVolume = add(m.litVolume, mul(level0Voxels, 16));
+    // The object-space multiple scattering itself (render/multiple_scattering.h): ScenePreparer
+    // keeps each star's solution for unit light and their sum, and the GPU a copy of the sum, each
+    // three RGBA float32 grids (a channel each) on the tally grid: the first pyramid level with
+    // every edge at most the preset's maxGridEdge (computeMultipleScattering's choice).
+    if (state.multipleScattering == scene::MultipleScattering::Object && dims && stars > 0) {
+        const int edge = render::multipleScatteringParams(in.output.quality.value_or(state.quality)).maxGridEdge;
+        volumes::GridDims d = *dims;
+        for (int count = 1; std::max({d.nx, d.ny, d.nz}) > edge && count < volumes::maxPyramidLevels(*dims); ++count)
+            d = {(d.nx + 1) / 2, (d.ny + 1) / 2, (d.nz + 1) / 2};
+        m.multipleScattering = mul(mul(d.voxelCount(), 3 * 16), stars + 1 + (in.gpu ? 1 : 0));
+    }
 
     // Images: RGBA float32 (16 B per pixel). The dome: resampled, colour-converted, the preview,
     // its readback and the encoded file. The faces: 6 of W x W, W = --face-size or the full

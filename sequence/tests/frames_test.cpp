@@ -565,6 +565,17 @@ TEST(Memory, TheObjectSpaceMultipleScatteringAddsItsPartOfTheLitVolume) {
         const std::uint64_t passes = gpu ? 2 : 1;  // 9 stars: two passes of 8 on the GPU
         EXPECT_EQ(estimateRenderMemory(hierarchy, in).litVolume, grid * passes);
         EXPECT_EQ(estimateRenderMemory(object, in).litVolume, grid * passes + grid);
+        // The solution itself: the tally grid of the 128³ dust at the show's preset (preview by
+        // default: edges at most 32, pyramid level 2, 32³), three RGBA float32 grids each for the
+        // 9 stars' solutions, their sum and, on the GPU, its copy.
+        EXPECT_EQ(estimateRenderMemory(hierarchy, in).multipleScattering, 0u);
+        EXPECT_EQ(estimateRenderMemory(object, in).multipleScattering,
+                  32ull * 32 * 32 * 48 * (9 + 1 + (gpu ? 1 : 0)));
+        // At final, edges at most 64: pyramid level 1, 64³.
+        RenderMemoryInputs finalIn = in;
+        finalIn.output.quality = scene::QualityPreset::Final;
+        EXPECT_EQ(estimateRenderMemory(object, finalIn).multipleScattering,
+                  64ull * 64 * 64 * 48 * (9 + 1 + (gpu ? 1 : 0)));
     }
 }
 

@@ -45,7 +45,6 @@ struct Tally {
     volumes::GridDims n;
     glm::dvec3 origin{0.0}, voxel{1.0};
     std::vector<double> kappa;  // σ / a per pc: the V band's extinction; channel c's is k_c times it
-    std::array<double, 3> quantum{1.0, 1.0, 1.0};  // weight × pc per integer unit, per channel
 
     std::size_t cell(int i, int j, int k) const {
         return std::size_t(i) + std::size_t(n.nx) * (std::size_t(j) + std::size_t(n.ny) * std::size_t(k));
@@ -149,7 +148,6 @@ constexpr double k_midpointSpread = 0.05;
 struct Job {
     std::size_t star;
     std::uint64_t block;
-    std::array<double, 3> weight;  // the starting weight of each photon per channel: Φ_c / N_s
 };
 
 // One photon carries the three channels along one path (hero-wavelength sampling, Wilkie,
@@ -190,80 +188,86 @@ struct HeroPath {
 
 }  // namespace
 
-MultipleScattering computeMultipleScattering(const RenderScene& scene, const optics::PhaseFunction& phase,
-                                             const MultipleScatteringParams& params,
-                                             MultipleScatteringStats* stats) {
+namespace {
+
+// What every star's walk shares: the tally grid, the first pyramid level with every edge ≤
+// maxGridEdge, from the scene's pyramid or, when it has too few levels, a pyramid built here from
+// its level 0, and the channels' optics.
+struct Walk {
+    const volumes::DustGrid* level = nullptr;
+    std::unique_ptr<volumes::DustPyramid> own;
+    Tally t;
+    double cellVolume = 1.0, minEdge = 1.0, a = 1.0, kSpread = 0.0;
+    std::array<double, 3> k{};
+};
+
+std::unique_ptr<Walk> makeWalk(const RenderScene& scene, const MultipleScatteringParams& params) {
     params.validate();
     DD_CHECK(scene.dust != nullptr);
-    const auto start = std::chrono::steady_clock::now();
-    // The tally grid: the first pyramid level with every edge ≤ maxGridEdge, from the scene's
-    // pyramid or, when it has too few levels, a pyramid built here from its level 0.
+    auto w = std::make_unique<Walk>();
     auto fits = [&](const volumes::GridDims& d) {
         return std::max({d.nx, d.ny, d.nz}) <= params.maxGridEdge;
     };
-    const volumes::DustGrid* level = nullptr;
-    std::unique_ptr<volumes::DustPyramid> own;
-    for (int i = 0; i < scene.dust->levelCount() && !level; ++i)
-        if (fits(scene.dust->level(i).dims())) level = &scene.dust->level(i);
-    if (!level) {
+    for (int i = 0; i < scene.dust->levelCount() && !w->level; ++i)
+        if (fits(scene.dust->level(i).dims())) w->level = &scene.dust->level(i);
+    if (!w->level) {
         const volumes::DustGrid& top = scene.dust->level(0);
         int count = 1;
         for (volumes::GridDims d = top.dims(); !fits(d) && count < volumes::maxPyramidLevels(top.dims()); ++count)
             d = {(d.nx + 1) / 2, (d.ny + 1) / 2, (d.nz + 1) / 2};
-        own = std::make_unique<volumes::DustPyramid>(top, count, volumes::MemoryBudget::system());
-        level = &own->level(own->levelCount() - 1);
+        w->own = std::make_unique<volumes::DustPyramid>(top, count, volumes::MemoryBudget::system());
+        w->level = &w->own->level(w->own->levelCount() - 1);
     }
+    const volumes::DustGrid& level = *w->level;
     const RenderOptics& o = scene.optics;
-    const double a = std::max(o.albedo, march::k_minAlbedo);
-    const std::array<double, 3> k{o.extinctionRatio.r, o.extinctionRatio.g, o.extinctionRatio.b};
+    w->a = std::max(o.albedo, march::k_minAlbedo);
+    w->k = {o.extinctionRatio.r, o.extinctionRatio.g, o.extinctionRatio.b};
+    w->kSpread = std::max({w->k[0], w->k[1], w->k[2]}) - std::min({w->k[0], w->k[1], w->k[2]});
+    w->cellVolume = level.voxelSize().x * level.voxelSize().y * level.voxelSize().z;
+    w->minEdge = std::min({level.voxelSize().x, level.voxelSize().y, level.voxelSize().z});
+    Tally& t = w->t;
+    t.n = level.dims();
+    t.origin = level.box().origin;
+    t.voxel = level.voxelSize();
+    t.kappa.resize(level.values().size());
+    for (std::size_t i = 0; i < t.kappa.size(); ++i) {
+        const double v = double(level.values()[i]);
+        t.kappa[i] = std::isfinite(v) && v > 0.0 ? o.densityScale * v / w->a : 0.0;  // τ_opt = τ_sct / a
+    }
+    return w;
+}
 
+// Per channel, a bound of march_shared.glsl's multipleScatteringSource over the grid's trilinear
+// interpolant and every direction (MultipleScattering::maxSource).
+double maxSource(const volumes::Grid<glm::vec4>& g, double meanCosine) {
+    double phi0 = 0.0, ratio = 0.0;
+    for (const glm::vec4& v : g.values())
+        if (v.w > 0.0f) {
+            phi0 = std::max(phi0, double(v.w));
+            ratio = std::max(ratio, double(glm::length(glm::vec3(v))) / double(v.w));
+        }
+    const double G = std::abs(meanCosine) * std::min(ratio, march::k_maxFluxRatio);
+    return phi0 * march::k_inverseFourPi * (1.0 + G) / ((1.0 - G) * (1.0 - G));
+}
+
+// Star `starIndex`'s photons, `blocks` blocks of k_photonsPerBlock, each starting with 1/N in every
+// channel (N the star's photons): its solution for Φ_c = 1, stats added to.
+MultipleScattering traceStar(const Walk& walk, const RenderScene& scene, std::size_t starIndex, std::uint64_t blocks,
+                             const optics::PhaseFunction& phase, const MultipleScatteringParams& params,
+                             MultipleScatteringStats& stats) {
+    const volumes::DustGrid* level = walk.level;
+    const Tally& t = walk.t;
+    const double a = walk.a, kSpread = walk.kSpread;
+    const std::array<double, 3>& k = walk.k;
+    const volumes::GridDims& n = t.n;
     MultipleScattering out;
     out.g = phase.meanCosine();
-    Tally t;
-    const volumes::GridDims& n = level->dims();
-    const double cellVolume = level->voxelSize().x * level->voxelSize().y * level->voxelSize().z;
-    const double minEdge = std::min({level->voxelSize().x, level->voxelSize().y, level->voxelSize().z});
-    t.n = n;
-    t.origin = level->box().origin;
-    t.voxel = level->voxelSize();
-    t.kappa.resize(level->values().size());
-    for (std::size_t i = 0; i < t.kappa.size(); ++i) {
-        const double v = double(level->values()[i]);
-        t.kappa[i] = std::isfinite(v) && v > 0.0 ? o.densityScale * v / a : 0.0;  // τ_opt = τ_sct / a
-    }
-
-    // Photons per star, in proportion to the star's share of the luminosity summed over the
-    // channels but at least a quarter of an equal share (a faint star's light still converges),
-    // rounded up to whole blocks; each photon then starts with Φ_c,s / N_s in channel c.
-    std::vector<Job> jobs;
-    auto phi = [&](std::size_t s, std::size_t c) {
-        const optics::Rgb& l = scene.stars[s].luminosity;
-        return std::max(0.0, c == 0 ? l.r : (c == 1 ? l.g : l.b));
-    };
-    auto starTotal = [&](std::size_t s) { return phi(s, 0) + phi(s, 1) + phi(s, 2); };
-    double total = 0.0;
-    for (std::size_t s = 0; s < scene.stars.size(); ++s) total += starTotal(s);
-    std::array<double, 3> maxWeight{};
-    for (std::size_t s = 0; s < scene.stars.size() && total > 0.0; ++s) {
-        if (!(starTotal(s) > 0.0)) continue;
-        const double share = 0.25 / double(scene.stars.size()) + 0.75 * starTotal(s) / total;
-        const std::uint64_t blocks =
-            std::max<std::uint64_t>(1, std::uint64_t(std::ceil(share * double(params.photons) / double(k_photonsPerBlock))));
-        Job job{s, 0, {}};
-        for (std::size_t c = 0; c < 3; ++c) {
-            job.weight[c] = phi(s, c) / double(blocks * k_photonsPerBlock);
-            maxWeight[c] = std::max(maxWeight[c], job.weight[c]);
-        }
-        for (std::uint64_t b = 0; b < blocks; ++b) {
-            job.block = b;
-            jobs.push_back(job);
-        }
-    }
+    const double unit = 1.0 / double(blocks * k_photonsPerBlock);
+    const Job job0{starIndex, 0};
     // A deposit of the largest channel weight (at most 3 times the starting weight, HeroPath)
     // over the smallest cell edge is 2^32 units: rounding costs 2^-33 of it, and ~10^9 such
     // deposits fit in one cell's int64.
-    for (std::size_t c = 0; c < 3; ++c) t.quantum[c] = maxWeight[c] > 0.0 ? 3.0 * maxWeight[c] * minEdge * 0x1.0p-32 : 1.0;
-    const double kSpread = std::max({k[0], k[1], k[2]}) - std::min({k[0], k[1], k[2]});
+    const double quantum = 3.0 * unit * walk.minEdge * 0x1.0p-32;
 
     std::atomic<std::uint64_t> photons{0}, interactions{0}, cellSteps{0};
     tbb::enumerable_thread_specific<Sums> threadSums([&] {
@@ -272,9 +276,10 @@ MultipleScattering computeMultipleScattering(const RenderScene& scene, const opt
         return s;
     });
     auto noDeposit = [](std::size_t, double, double, double) {};
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, jobs.size(), 1), [&](const tbb::blocked_range<std::size_t>& r) {
-        for (std::size_t j = r.begin(); j != r.end(); ++j) {
-            const Job& job = jobs[j];
+    tbb::parallel_for(tbb::blocked_range<std::uint64_t>(0, blocks, 1), [&](const tbb::blocked_range<std::uint64_t>& r) {
+        for (std::uint64_t b = r.begin(); b != r.end(); ++b) {
+            Job job = job0;
+            job.block = b;
             Sums& sums = threadSums.local();
             const glm::dvec3 star = scene.stars[job.star].position;
             Rng rng(params.seed, job.star, job.block);
@@ -340,7 +345,7 @@ MultipleScattering computeMultipleScattering(const RenderScene& scene, const opt
                             scale /= 2.0 * panels;
                         }
                         for (std::size_t c = 0; c < 3; ++c)
-                            if (job.weight[c] > 0.0) sums.add(c, cell, integral[c] * scale * job.weight[c] / t.quantum[c], dir);
+                            sums.add(c, cell, integral[c] * scale * unit / quantum, dir);
                     };
                     const double flight = -std::log(rng.uniformOpenZero()) / k[hero];
                     if (!track(t, pos, dir, flight, steps, deposit)) break;  // left the dust's box
@@ -361,7 +366,7 @@ MultipleScattering computeMultipleScattering(const RenderScene& scene, const opt
             for (std::size_t i = 0; i < sums[c].size(); ++i) sums[c][i] += s.values[c][i];
     for (std::size_t c = 0; c < 3; ++c) {
         volumes::Grid<glm::vec4> g(n, level->box(), volumes::MemoryBudget::system(), "multiple scattering");
-        const double scale = t.quantum[c] / cellVolume;  // φ = Σ w ℓ / V
+        const double scale = quantum / walk.cellVolume;  // φ = Σ w ℓ / V
         const std::vector<std::int64_t>& s = sums[c];
         for (int z = 0; z < n.nz; ++z)
             for (int y = 0; y < n.ny; ++y)
@@ -370,22 +375,109 @@ MultipleScattering computeMultipleScattering(const RenderScene& scene, const opt
                     g.at(x, y, z) = glm::vec4(float(double(s[4 * i + 0]) * scale), float(double(s[4 * i + 1]) * scale),
                                               float(double(s[4 * i + 2]) * scale), float(double(s[4 * i + 3]) * scale));
                 }
-        double phi0 = 0.0, ratio = 0.0;
-        for (const glm::vec4& v : g.values())
-            if (v.w > 0.0f) {
-                phi0 = std::max(phi0, double(v.w));
-                ratio = std::max(ratio, double(glm::length(glm::vec3(v))) / double(v.w));
-            }
-        const double G = std::abs(out.g) * std::min(ratio, march::k_maxFluxRatio);
-        out.maxSource[c] = phi0 * march::k_inverseFourPi * (1.0 + G) / ((1.0 - G) * (1.0 - G));
+        out.maxSource[c] = maxSource(g, out.g);
         out.moments[c] = std::move(g);
     }
-    if (stats) {
-        stats->photons = photons;
-        stats->interactions = interactions;
-        stats->cellSteps = cellSteps;
-        stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats.photons += photons;
+    stats.interactions += interactions;
+    stats.cellSteps += cellSteps;
+    return out;
+}
+
+// Star s's light in channel c, Φ_c,s (never negative).
+double starFlux(const RenderScene& scene, std::size_t s, std::size_t c) {
+    const optics::Rgb& l = scene.stars[s].luminosity;
+    return std::max(0.0, c == 0 ? l.r : (c == 1 ? l.g : l.b));
+}
+
+}  // namespace
+
+std::vector<std::uint64_t> multipleScatteringBlocks(const RenderScene& scene, const MultipleScatteringParams& params) {
+    params.validate();
+    // Photons per star in proportion to the star's share of the luminosity summed over the
+    // channels, but at least a quarter of an equal share (a faint star's light still converges),
+    // the share rounded to the nearest power of two (in its logarithm), then up to whole blocks:
+    // while the luminosities animate, a star's photons, and so its solution, stay the same until
+    // its share moves past a factor √2 (one star: always all the photons).
+    auto starTotal = [&](std::size_t s) { return starFlux(scene, s, 0) + starFlux(scene, s, 1) + starFlux(scene, s, 2); };
+    double total = 0.0;
+    for (std::size_t s = 0; s < scene.stars.size(); ++s) total += starTotal(s);
+    std::vector<std::uint64_t> blocks(scene.stars.size(), 0);
+    for (std::size_t s = 0; s < scene.stars.size() && total > 0.0; ++s) {
+        if (!(starTotal(s) > 0.0)) continue;
+        const double share = 0.25 / double(scene.stars.size()) + 0.75 * starTotal(s) / total;
+        const double rounded = std::exp2(std::round(std::log2(share)));
+        blocks[s] = std::max<std::uint64_t>(
+            1, std::uint64_t(std::ceil(rounded * double(params.photons) / double(k_photonsPerBlock))));
     }
+    return blocks;
+}
+
+MultipleScattering computeStarMultipleScattering(const RenderScene& scene, std::size_t star, std::uint64_t blocks,
+                                                 const optics::PhaseFunction& phase,
+                                                 const MultipleScatteringParams& params,
+                                                 MultipleScatteringStats* stats) {
+    DD_CHECK(star < scene.stars.size() && blocks > 0);
+    const auto start = std::chrono::steady_clock::now();
+    const std::unique_ptr<Walk> walk = makeWalk(scene, params);
+    MultipleScatteringStats s;
+    MultipleScattering out = traceStar(*walk, scene, star, blocks, phase, params, s);
+    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (stats) *stats = s;
+    return out;
+}
+
+MultipleScattering combineMultipleScattering(const RenderScene& scene,
+                                             const std::vector<const MultipleScattering*>& perStar) {
+    DD_CHECK(perStar.size() == scene.stars.size());
+    MultipleScattering out;
+    const MultipleScattering* first = nullptr;
+    for (const MultipleScattering* m : perStar)
+        if (m && !first) first = m;
+    DD_CHECK(first != nullptr);
+    out.g = first->g;
+    for (std::size_t c = 0; c < 3; ++c) {
+        const volumes::Grid<glm::vec4>& shape = first->moments[c];
+        volumes::Grid<glm::vec4> g(shape.dims(), shape.box(), volumes::MemoryBudget::system(), "multiple scattering");
+        std::vector<glm::dvec4> sum(shape.values().size(), glm::dvec4(0.0));
+        for (std::size_t s = 0; s < perStar.size(); ++s) {
+            if (!perStar[s]) continue;
+            const volumes::Grid<glm::vec4>& m = perStar[s]->moments[c];
+            DD_CHECK(m.dims() == shape.dims());
+            const double phi = starFlux(scene, s, c);
+            for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += phi * glm::dvec4(m.values()[i]);
+        }
+        for (std::size_t i = 0; i < sum.size(); ++i) g.values()[i] = glm::vec4(sum[i]);
+        out.maxSource[c] = maxSource(g, out.g);
+        out.moments[c] = std::move(g);
+    }
+    return out;
+}
+
+MultipleScattering computeMultipleScattering(const RenderScene& scene, const optics::PhaseFunction& phase,
+                                             const MultipleScatteringParams& params,
+                                             MultipleScatteringStats* stats) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::unique_ptr<Walk> walk = makeWalk(scene, params);
+    const std::vector<std::uint64_t> blocks = multipleScatteringBlocks(scene, params);
+    MultipleScatteringStats s;
+    std::vector<MultipleScattering> solutions;
+    solutions.reserve(scene.stars.size());
+    std::vector<const MultipleScattering*> perStar(scene.stars.size(), nullptr);
+    for (std::size_t star = 0; star < scene.stars.size(); ++star)
+        if (blocks[star] > 0) perStar[star] = &solutions.emplace_back(traceStar(*walk, scene, star, blocks[star], phase, params, s));
+    MultipleScattering out;
+    if (!solutions.empty()) {
+        out = combineMultipleScattering(scene, perStar);
+    } else {
+        // No light: every moment zero, on the tally grid.
+        out.g = phase.meanCosine();
+        for (auto& g : out.moments)
+            g = volumes::Grid<glm::vec4>(walk->t.n, walk->level->box(), volumes::MemoryBudget::system(),
+                                         "multiple scattering");
+    }
+    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (stats) *stats = s;
     return out;
 }
 

@@ -164,6 +164,14 @@ struct ScenePreparer::Impl {
     std::unique_ptr<optics::ScatteringTable> table;
     std::string backgroundKey;
     std::unique_ptr<image::Image> background;
+    // The object-space multiple scattering: each star's solution for unit light, by the star's
+    // index in the scene, with the key of what it depends on; and their sum with the stars'
+    // luminosities, with its key.
+    struct StarSolution {
+        std::uint64_t key = 0;
+        std::unique_ptr<MultipleScattering> solution;
+    };
+    std::vector<StarSolution> starMultiple;
     std::uint64_t multipleKey = 0;
     std::unique_ptr<MultipleScattering> multiple;
     RenderScene scene;
@@ -283,27 +291,60 @@ const RenderScene& ScenePreparer::prepare(const scene::SceneState& state,
     }
     rs.background = m.background.get();
 
-    // Multiple scattering in object space: solved again only when what it depends on changes
-    // (the dust, every star's position and luminosity, the optics, the preset), never for the
-    // camera. Star luminosity and colour, albedo, g, R_V and the density scale are keys too: an
-    // animation of them costs one solve per frame (docs/performance.md "Multiple scattering").
+    // Multiple scattering in object space: solved again only when what it depends on changes,
+    // never for the camera. Each star's solution for unit light depends on the dust, the optics
+    // (albedo, g, R_V, the density scale: an animation of them costs a solve per frame), the
+    // preset, the star's position and its photons (multipleScatteringBlocks); the scene's is their
+    // sum with the stars' luminosities, so an animated luminosity or colour costs only the sum
+    // (docs/performance.md "Multiple scattering").
     rs.multipleScattering = nullptr;
     const scene::QualityPreset preset = quality.value_or(state.quality);
     if (state.multipleScattering == scene::MultipleScattering::Object && !rs.stars.empty() &&
         preset != scene::QualityPreset::Reference) {
         const MultipleScatteringParams mp = multipleScatteringParams(preset);
-        StableHash h;
-        h.add(m.dustKey).add(rs.optics.albedo).add(neb.optics.g).add(rs.optics.densityScale);
-        h.add(rs.optics.extinctionRatio.r).add(rs.optics.extinctionRatio.g).add(rs.optics.extinctionRatio.b);
-        h.add(std::int64_t(mp.photons)).add(mp.maxGridEdge).add(std::int64_t(mp.seed));
-        for (const RenderStar& st : rs.stars)
-            h.add(st.position.x).add(st.position.y).add(st.position.z)
-                .add(st.luminosity.r).add(st.luminosity.g).add(st.luminosity.b);
-        if (!m.multiple || h.value() != m.multipleKey) {
-            const optics::HenyeyGreenstein phase(neb.optics.g);
-            m.multiple = std::make_unique<MultipleScattering>(computeMultipleScattering(rs, phase, mp));
-            m.multipleKey = h.value();
-            ++m_stats.multipleScatteringSolves;
+        StableHash common;
+        common.add(m.dustKey).add(rs.optics.albedo).add(neb.optics.g).add(rs.optics.densityScale);
+        common.add(rs.optics.extinctionRatio.r).add(rs.optics.extinctionRatio.g).add(rs.optics.extinctionRatio.b);
+        common.add(std::int64_t(mp.photons)).add(mp.maxGridEdge).add(std::int64_t(mp.seed));
+        const std::vector<std::uint64_t> blocks = multipleScatteringBlocks(rs, mp);
+        m.starMultiple.resize(rs.stars.size());
+        std::vector<const MultipleScattering*> perStar(rs.stars.size(), nullptr);
+        StableHash sumKey;
+        bool solved = false;
+        for (std::size_t s = 0; s < rs.stars.size(); ++s) {
+            Impl::StarSolution& e = m.starMultiple[s];
+            const RenderStar& st = rs.stars[s];
+            if (blocks[s] == 0) {  // no light: nothing to trace, nothing to add
+                e.solution.reset();
+                sumKey.add(std::int64_t(-1));
+                continue;
+            }
+            StableHash h;
+            h.add(common.value()).add(std::int64_t(s)).add(std::int64_t(blocks[s]));
+            h.add(st.position.x).add(st.position.y).add(st.position.z);
+            if (!e.solution || e.key != h.value()) {
+                const optics::HenyeyGreenstein phase(neb.optics.g);
+                e.solution = std::make_unique<MultipleScattering>(
+                    computeStarMultipleScattering(rs, s, blocks[s], phase, mp));
+                e.key = h.value();
+                ++m_stats.multipleScatteringStarSolves;
+                solved = true;
+            }
+            perStar[s] = e.solution.get();
+            sumKey.add(e.key).add(st.luminosity.r).add(st.luminosity.g).add(st.luminosity.b);
+        }
+        if (solved) ++m_stats.multipleScatteringSolves;
+        sumKey.add(common.value());
+        if (!m.multiple || sumKey.value() != m.multipleKey) {
+            const bool lit =
+                std::any_of(perStar.begin(), perStar.end(), [](const MultipleScattering* p) { return p != nullptr; });
+            // No star with light: the zero solution on the tally grid (nothing traced), so that
+            // the hierarchy's levels stay off as with any object-space solution.
+            m.multiple = std::make_unique<MultipleScattering>(
+                lit ? combineMultipleScattering(rs, perStar)
+                    : computeMultipleScattering(rs, optics::HenyeyGreenstein(neb.optics.g), mp));
+            m.multipleKey = sumKey.value();
+            ++m_stats.multipleScatteringSums;
         }
         rs.multipleScattering = m.multiple.get();
     }

@@ -151,6 +151,105 @@ TEST(ScenePreparer, MultipleScatteringIsSolvedWhenTheLightChangesNeverForTheCame
     EXPECT_EQ(f.preparer.stats().multipleScatteringSolves, 3);
 }
 
+// An object-space solution's φ0 (the fluence rate) at cell i of channel c.
+static double fluence(const MultipleScattering& m, std::size_t c, std::size_t i) {
+    return double(m.moments[c].values()[i].w);
+}
+
+// The largest |x_i − y_i| over the grid of channel c, against the largest |y_i|.
+template <class F>
+static std::pair<double, double> worstAndLargest(const MultipleScattering& m, std::size_t c, F&& difference) {
+    double worst = 0.0, largest = 0.0;
+    for (std::size_t i = 0; i < m.moments[c].values().size(); ++i) {
+        worst = std::max(worst, std::abs(difference(i)));
+        largest = std::max(largest, std::abs(fluence(m, c, i)));
+    }
+    return {worst, largest};
+}
+
+TEST(ScenePreparer, AStarsAnimatedLuminosityOrColourSumsItsSolutionWithoutTracingPhotons) {
+    // Issue 21 item 7: the object-space solution is linear in each star's light (a photon's path
+    // does not depend on it), so the preparer keeps one solution per star for unit light and an
+    // animation of a star's luminosity or colour costs a weighted sum, not a solve. The sum is what
+    // a fresh preparer gives at that frame (a frame does not depend on the frames rendered before
+    // it, so a farm's chunks agree), and a star whose share of the light moves past a factor √2
+    // is traced again (its photons follow its share).
+    Fixture f;
+    scene::SceneState s = baseState();
+    s.quality = scene::QualityPreset::Draft;
+    s.multipleScattering = scene::MultipleScattering::Object;
+    scene::Star second = s.stars[0];
+    second.position = {-0.8, 0.5, 0.2};
+    second.colorMode = scene::StarColorMode::Rgb;
+    second.rgb = {1.0, 0.8, 0.6};
+    second.luminosity = 1.0;  // the two stars' shares near 1/2, the middle of their power of two
+    s.stars.push_back(second);
+    s.stars[0].colorMode = scene::StarColorMode::Rgb;
+    s.stars[0].rgb = {0.8, 0.9, 1.0};
+    const MultipleScatteringParams mp = multipleScatteringParams(scene::QualityPreset::Draft);
+    const RenderScene& prepared = f.preparer.prepare(s);  // the preparer's scene, refilled by each prepare
+    ASSERT_NE(prepared.multipleScattering, nullptr);
+    const MultipleScattering before = *prepared.multipleScattering;
+    const std::vector<std::uint64_t> blocksBefore = multipleScatteringBlocks(prepared, mp);
+    EXPECT_EQ(f.preparer.stats().multipleScatteringStarSolves, 2);
+    EXPECT_EQ(f.preparer.stats().multipleScatteringSolves, 1);
+    EXPECT_EQ(f.preparer.stats().multipleScatteringSums, 1);
+
+    // Star 0 brighter and bluer, its share of the light within the same power of two.
+    s.stars[0].luminosity = 1.1;
+    s.stars[0].rgb = {0.7, 0.9, 1.1};
+    f.preparer.prepare(s);
+    EXPECT_EQ(multipleScatteringBlocks(prepared, mp), blocksBefore) << "the test's premise: the same photons";
+    EXPECT_EQ(f.preparer.stats().multipleScatteringStarSolves, 2) << "no photons traced for a luminosity";
+    EXPECT_EQ(f.preparer.stats().multipleScatteringSolves, 1);
+    EXPECT_EQ(f.preparer.stats().multipleScatteringSums, 2);
+    ASSERT_NE(prepared.multipleScattering, nullptr);
+    const MultipleScattering& after = *prepared.multipleScattering;
+    EXPECT_NE(after.generation.value(), before.generation.value()) << "a new grid for the GPU to upload";
+    // A fresh preparer at this frame gives the same grid, to float rounding.
+    Fixture fresh;
+    const MultipleScattering& direct = *fresh.preparer.prepare(s).multipleScattering;
+    for (std::size_t c = 0; c < 3; ++c) {
+        ASSERT_EQ(after.moments[c].values().size(), direct.moments[c].values().size());
+        const auto [worst, largest] =
+            worstAndLargest(direct, c, [&](std::size_t i) { return fluence(after, c, i) - fluence(direct, c, i); });
+        ASSERT_GT(largest, 0.0);
+        EXPECT_LE(worst, 1e-6 * largest) << "channel " << c << ": the sum against a fresh solve";
+        const auto [moved, unused] =
+            worstAndLargest(direct, c, [&](std::size_t i) { return fluence(after, c, i) - fluence(before, c, i); });
+        EXPECT_GT(moved, 1e-3 * largest) << "channel " << c << ": the luminosity's change is in the sum";
+    }
+
+    // Linear in Φ_0: with star 0's light scaled by 1, 1.1 and 1.21, (c − b) = 1.1 (b − a) at every
+    // cell and channel, to float rounding.
+    s.stars[0].luminosity = 1.0;
+    const MultipleScattering a = *f.preparer.prepare(s).multipleScattering;
+    s.stars[0].luminosity = 1.1;
+    const MultipleScattering b = *f.preparer.prepare(s).multipleScattering;
+    s.stars[0].luminosity = 1.21;
+    const MultipleScattering c2 = *f.preparer.prepare(s).multipleScattering;
+    EXPECT_EQ(multipleScatteringBlocks(prepared, mp), blocksBefore);
+    EXPECT_EQ(f.preparer.stats().multipleScatteringStarSolves, 2) << "still no photons traced";
+    for (std::size_t c = 0; c < 3; ++c) {
+        const auto [worst, largest] = worstAndLargest(c2, c, [&](std::size_t i) {
+            return (fluence(c2, c, i) - fluence(b, c, i)) - 1.1 * (fluence(b, c, i) - fluence(a, c, i));
+        });
+        ASSERT_GT(largest, 0.0);
+        EXPECT_LE(worst, 1e-5 * largest) << "channel " << c;
+    }
+
+    // Star 0 twenty times brighter: both stars' shares move past a factor √2 (star 0's toward
+    // all the light, the second's toward its floor of a quarter of an equal share), so both are
+    // traced again with their new photons.
+    s.stars[0].luminosity = 20.0;
+    f.preparer.prepare(s);
+    const std::vector<std::uint64_t> blocksAfter = multipleScatteringBlocks(prepared, mp);
+    EXPECT_GT(blocksAfter[0], blocksBefore[0]);
+    EXPECT_LT(blocksAfter[1], blocksBefore[1]);
+    EXPECT_EQ(f.preparer.stats().multipleScatteringStarSolves, 4);
+    EXPECT_EQ(f.preparer.stats().multipleScatteringSolves, 2);
+}
+
 TEST(ScenePreparer, AShowsPerFrameAnimationRecomputesNothingOverManyFrames) {
     // A sequence of frames in which the camera flies, the star changes colour (temperature, then
     // an RGB tint) and luminosity, and R_V, density and density scale are animated: after the

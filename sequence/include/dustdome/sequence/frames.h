@@ -245,6 +245,8 @@ struct RenderMemory {
     std::uint64_t emission = 0;    // RGB float32
     std::uint64_t gpuCopies = 0;   // the GL textures of the above (llvmpipe keeps them in memory)
     std::uint64_t litVolume = 0;   // the baked source at level 0 (docs/rendering.md "The lit volume")
+    // The object-space multiple scattering: each star's solution, their sum and its GL copy
+    std::uint64_t multipleScattering = 0;
     std::uint64_t cubeFaces = 0;   // RGBA float32 faces, their multires levels, GL targets
     std::uint64_t domemaster = 0;  // the resampled, colour-converted and encoded frame
     std::uint64_t contactSheet = 0;

@@ -18,6 +18,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 namespace dustdome::render {
 
@@ -25,8 +26,9 @@ struct RenderScene;
 
 struct MultipleScatteringParams {
     // Photons, each carrying the three channels along one path (multiple_scattering.cpp's
-    // HeroPath), shared among the stars (in proportion to their luminosity summed over the
-    // channels, at least a quarter of an equal share each).
+    // HeroPath), shared among the stars (multipleScatteringBlocks: in proportion to their
+    // luminosity summed over the channels, at least a quarter of an equal share each, the share
+    // rounded to a power of two).
     std::uint64_t photons = 400000;
     // The tally grid: the first pyramid level of the dust whose every edge is at most this many
     // voxels (the dust averaged as the pyramid averages it; paper 000 section 4.2's levels).
@@ -70,8 +72,32 @@ struct MultipleScattering {
 // (Lux & Koblinger, "Monte Carlo Particle Transport Methods", 1991, ch. 6: φ = Σ w ℓ / V).
 // Deterministic: photon blocks have their own random streams from (seed, star, block)
 // and the tallies are fixed-point integer sums, the same whatever the thread count or order.
+// Every star of the scene: each star's solution (computeStarMultipleScattering, with the photons
+// of multipleScatteringBlocks) combined by combineMultipleScattering.
 MultipleScattering computeMultipleScattering(const RenderScene& scene, const optics::PhaseFunction& phase,
                                              const MultipleScatteringParams& params,
                                              MultipleScatteringStats* stats = nullptr);
+
+// The solution is linear in each star's light: a photon's path does not depend on it (its hero
+// channel is its index, its starting weight Φ_c / N in every channel), so the scene's moments are
+// Σ_s Φ_c,s times star s's solution for Φ = 1, and an animation of a star's luminosity or colour
+// costs a weighted sum of the stars' grids instead of a solve (ScenePreparer keeps one solution
+// per star; docs/performance.md "Multiple scattering").
+//
+// The photon blocks (4095 photons each, multiple_scattering.cpp) of each star of the scene: in proportion to
+// its share of the luminosity (summed over the channels), at least a quarter of an equal share,
+// the share rounded to a power of two so that animated luminosities change a star's photons only
+// when its share moves by a factor √2; 0 for a star without light.
+std::vector<std::uint64_t> multipleScatteringBlocks(const RenderScene& scene, const MultipleScatteringParams& params);
+// Star `star`'s solution for Φ_c = 1 in every channel, traced with `blocks` blocks of photons
+// (their random streams from (params.seed, star, block): the same photons whatever the other stars).
+MultipleScattering computeStarMultipleScattering(const RenderScene& scene, std::size_t star, std::uint64_t blocks,
+                                                 const optics::PhaseFunction& phase,
+                                                 const MultipleScatteringParams& params,
+                                                 MultipleScatteringStats* stats = nullptr);
+// Σ_s Φ_c,s perStar[s] per channel, with the scene's luminosities (perStar[s] null: a star
+// without light); at least one solution, all on one grid.
+MultipleScattering combineMultipleScattering(const RenderScene& scene,
+                                             const std::vector<const MultipleScattering*>& perStar);
 
 }  // namespace dustdome::render

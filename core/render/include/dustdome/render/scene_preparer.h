@@ -31,9 +31,13 @@ struct PrepareStats {
     int illuminationBuilds = 0;  // per star
     int tableBuilds = 0;         // tables produced (interpolated or loaded)
     int backgroundLoads = 0;     // background image read (file, exposure or rotation changed)
-    // Object-space multiple scattering solved (the dust, the stars, the optics or the preset
-    // changed; never the camera).
+    // Object-space multiple scattering solved: frames that traced photons for at least one star
+    // (the dust, a star's position or photons, the optics or the preset changed; never the camera).
     int multipleScatteringSolves = 0;
+    int multipleScatteringStarSolves = 0;  // stars traced, in all
+    // The stars' solutions summed with their luminosities (a solve, or only a star's luminosity
+    // or colour changed: multiple_scattering.h combineMultipleScattering).
+    int multipleScatteringSums = 0;
 };
 
 class ScenePreparer {
