@@ -137,8 +137,9 @@ TEST_F(Pipeline, OnlyRaysAreRecomputedWhenPerFrameParametersChange) {
     EXPECT_EQ(r.prepareStats().illuminationBuilds, prep.illuminationBuilds);
     EXPECT_EQ(r.prepareStats().tableBuilds, prep.tableBuilds);
     // The exception, stated (docs/performance.md "Multiple scattering"): the object-space
-    // multiple scattering depends on the density scale, R_V and the star's luminosity, which this
-    // show animates, so it is solved again each frame (0.2 s at draft); the camera alone would not.
+    // multiple scattering depends on the density scale and R_V, which this show animates, so it
+    // is solved again each frame (0.2 s at draft); the camera alone would not, and the star's
+    // animated luminosity alone would cost only the sum of the stars' solutions.
     EXPECT_EQ(r.prepareStats().multipleScatteringSolves, prep.multipleScatteringSolves + 3);
     ASSERT_TRUE(r.usesGpu()) << "this test checks the GPU uploads; it needs a GL context";
     EXPECT_EQ(r.gpuStats()->volumeUploads, gpu->volumeUploads);
