@@ -20,6 +20,7 @@
 #include <array>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <tuple>
 
@@ -211,9 +212,57 @@ struct GpuRenderer::Impl {
         }
         return t;
     }
-    const std::vector<float>& readBack(const gl::Texture& tex, int width, int height) {
+    // The passes' sum per level (region-sized RGBA32F), when a frame has more than one pass.
+    struct Sum {
+        gl::Texture texture;
+        int width = 0, height = 0;
+    };
+    std::vector<Sum> sums;
+    Sum& sum(int level, int width, int height) {
+        if (int(sums.size()) <= level) sums.resize(std::size_t(level) + 1);
+        Sum& s = sums[std::size_t(level)];
+        if (s.width != width || s.height != height) {
+            s.texture = makeTexture(GL_TEXTURE_2D);
+            glTextureStorage2D(s.texture.id(), 1, GL_RGBA32F, width, height);
+            s.width = width;
+            s.height = height;
+        }
+        return s;
+    }
+    // The multires combination's images per level (render/multires.comp): D_j for j >= 1, the
+    // combined level 0 at index 0, each sized to where it can be non-zero.
+    std::vector<Sum> combined;
+    Sum& combination(int level, int width, int height) {
+        if (int(combined.size()) <= level) combined.resize(std::size_t(level) + 1);
+        Sum& s = combined[std::size_t(level)];
+        if (s.width != width || s.height != height) {
+            s.texture = makeTexture(GL_TEXTURE_2D);
+            glTextureStorage2D(s.texture.id(), 1, GL_RGBA32F, width, height);
+            s.width = width;
+            s.height = height;
+        }
+        return s;
+    }
+    std::optional<gl::ComputeProgram> multiresProgram;  // render/multires.comp
+    std::optional<gl::ComputeProgram> addProgram;  // render/add_image.comp
+    // sum = pass (the first pass) or sum + pass over the w x h texels.
+    void addPass(const gl::Texture& pass, const Sum& s, int w, int h, bool first) {
+        if (w == 0 || h == 0) return;
+        if (first) {
+            glCopyImageSubData(pass.id(), GL_TEXTURE_2D, 0, 0, 0, 0, s.texture.id(), GL_TEXTURE_2D, 0, 0, 0, 0, w, h, 1);
+        } else {
+            if (!addProgram) addProgram.emplace(library, "render/add_image.comp");
+            addProgram->use();
+            glBindImageTexture(2, pass.id(), 0, GL_FALSE, 0, GL_READ_ONLY, GL_RGBA32F);
+            glBindImageTexture(3, s.texture.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
+            glUniform2i(addProgram->uniform("u_size"), w, h);
+            glDispatchCompute(GLuint((w + 7) / 8), GLuint((h + 7) / 8), 1);
+        }
+        glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT | GL_TEXTURE_FETCH_BARRIER_BIT);
+    }
+    const std::vector<float>& readBack(GLuint tex, int width, int height) {
         readback.resize(std::size_t(width) * std::size_t(height) * 4);
-        glGetTextureSubImage(tex.id(), 0, 0, 0, 0, width, height, 1, GL_RGBA, GL_FLOAT,
+        glGetTextureSubImage(tex, 0, 0, 0, 0, width, height, 1, GL_RGBA, GL_FLOAT,
                              GLsizei(readback.size() * sizeof(float)), readback.data());
         return readback;
     }
@@ -233,10 +282,74 @@ const ChannelTable* GpuRenderer::channelTable() const { return m_impl->channelTa
 void GpuRenderer::setShaderSourceRoot(const std::filesystem::path& root) {
     m_impl->library.setSourceRoot(root);
     m_impl->marchPrograms.clear();
+    m_impl->addProgram.reset();
+    m_impl->multiresProgram.reset();
 }
 
 image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                                  const MarchSettings& settings) {
+    Marched marched = march(scene, view, settings);
+    image::Image img;
+    if (marched.image) {
+        img = std::move(*marched.image);
+    } else {
+        // Only the texture's rectangle comes back (the region, and with multires levels the
+        // pixels around it that the combination's up-sampling reaches, as on the CPU).
+        img = image::Image(view.width, view.height, {"R", "G", "B"});
+        const image::PixelRect& r = marched.rect;
+        const int w = r.x1 - r.x0, h = r.y1 - r.y0;
+        std::vector<float>& rgba = m_impl->readback;
+        rgba.resize(std::size_t(w) * std::size_t(h) * 4);
+        glGetTextureSubImage(marched.texture, 0, 0, 0, 0, w, h, 1, GL_RGBA, GL_FLOAT,
+                             GLsizei(rgba.size() * sizeof(float)), rgba.data());
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                for (std::size_t c = 0; c < 3; ++c)
+                    img.at(r.x0 + x, r.y0 + y, c) = rgba[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c];
+        if (const GLenum err = glGetError(); err != GL_NO_ERROR)
+            throw Error("render: " + gl::errorMessage(err) + " reading the ray-caster's image back");
+    }
+    if (settings.drawStars) drawStarsCpu(scene, view, settings, img);
+    return img;
+}
+
+void GpuRenderer::renderIntoCubeFace(const RenderScene& scene, const View& view, const MarchSettings& settings,
+                                     unsigned cubeTexture, int face, const image::PixelRect& keep) {
+    DD_CHECK(!settings.drawStars);
+    DD_CHECK(keep.x0 >= view.region.x0 && keep.y0 >= view.region.y0 && keep.x1 <= view.region.x1 &&
+             keep.y1 <= view.region.y1);
+    Marched marched = march(scene, view, settings);
+    const image::PixelRect& r = marched.rect;  // holds the region
+    if (keep.empty()) return;
+    if (marched.image) {
+        writeImageRect(cubeTexture, face, *marched.image, keep);
+    } else {
+        // GPU to GPU (GL 4.5 §18.3.3): the march's RGBA32F texels as they are.
+        glCopyImageSubData(marched.texture, GL_TEXTURE_2D, 0, keep.x0 - r.x0, keep.y0 - r.y0, 0, cubeTexture,
+                           GL_TEXTURE_CUBE_MAP, 0, keep.x0, keep.y0, face, keep.x1 - keep.x0, keep.y1 - keep.y0, 1);
+    }
+    if (const GLenum err = glGetError(); err != GL_NO_ERROR)
+        throw Error("render: " + gl::errorMessage(err) + " writing a cube face");
+}
+
+void writeImageRect(unsigned texture, int layer, const image::Image& img, const image::PixelRect& rect) {
+    DD_CHECK(img.channelCount() >= 3 && rect.x0 >= 0 && rect.y0 >= 0 && rect.x1 <= img.width && rect.y1 <= img.height);
+    if (rect.empty()) return;
+    const int w = rect.x1 - rect.x0, h = rect.y1 - rect.y0;
+    const std::size_t channels = img.channelCount();
+    std::vector<float> rgba(std::size_t(w) * std::size_t(h) * 4);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (std::size_t c = 0; c < 4; ++c)
+                rgba[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c] =
+                    c < channels ? img.at(rect.x0 + x, rect.y0 + y, c) : 1.0f;
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+    glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+    glTextureSubImage3D(texture, 0, rect.x0, rect.y0, layer, w, h, 1, GL_RGBA, GL_FLOAT, rgba.data());
+}
+
+GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& view,
+                                        const MarchSettings& settings) {
     scene.validate();
     Impl& m = *m_impl;
     const int levelCount = settings.multiresLevels + 1;
@@ -338,7 +451,9 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
     double interstellar[3];
     for (int c = 0; c < 3; ++c) interstellar[c] = std::exp(-kd[c] * o.interstellarDepthV);
     const glm::dvec3 cam = view.camera.position;
-    std::vector<image::Image> images;
+    // Each level's radiance on the GPU (region-sized: the march's target with one pass, else the
+    // passes' sum), and level 0's transmittance for the background.
+    std::vector<GLuint> levelTextures;
     image::Image transmittance;
     for (int level = 0; level < levelCount; ++level) {
         const View lv = levelView(view, level);
@@ -349,7 +464,10 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         glBindImageTexture(0, target.radiance.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
         glBindImageTexture(1, target.transmittance.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
 
-        image::Image sum(lv.width, lv.height, {"R", "G", "B"});
+        // With several passes their images are summed on the GPU, in pass order (as the CPU
+        // added them before, so the sum is the same floats).
+        if (passCount > 1) m.sum(level, std::max(w, 1), std::max(h, 1));
+        levelTextures.push_back(passCount > 1 ? m.sums[std::size_t(level)].texture.id() : target.radiance.id());
         for (int pass = 0; pass < passCount; ++pass) {
             const bool emission = pass == 0 && m.emission.id();
             const bool multiple = pass == 0 && scene.multipleScattering;
@@ -516,16 +634,11 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                 march(true, 0);
             }
             glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
-            // Only the region comes back (the textures are sized to it), added into the image.
-            const std::vector<float>& rgba = m.readBack(target.radiance, w, h);
-            for (int y = 0; y < h; ++y)
-                for (int x = 0; x < w; ++x)
-                    for (std::size_t c = 0; c < 3; ++c)
-                        sum.at(lv.region.x0 + x, lv.region.y0 + y, c) += rgba[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c];
+            if (passCount > 1) m.addPass(target.radiance, m.sums[std::size_t(level)], w, h, pass == 0);
             if (level == 0 && pass == 0 && scene.background) {
                 // Every pass marches the same extinction; read it once. Outside the region the
                 // background is not composited (compositeBackground covers the region only).
-                const std::vector<float>& tr = m.readBack(target.transmittance, w, h);
+                const std::vector<float>& tr = m.readBack(target.transmittance.id(), w, h);
                 transmittance = image::Image(lv.width, lv.height, {"R", "G", "B"});
                 for (int y = 0; y < h; ++y)
                     for (int x = 0; x < w; ++x)
@@ -533,14 +646,74 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                             transmittance.at(lv.region.x0 + x, lv.region.y0 + y, c) = tr[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c];
             }
         }
-        images.push_back(std::move(sum));
     }
     const GLenum err = glGetError();
     if (err != GL_NO_ERROR) throw Error("render: " + gl::errorMessage(err) + " in the ray-caster");
-    image::Image img = combineMultires(images);
-    if (scene.background) compositeBackground(scene, view, transmittance, img);
-    if (settings.drawStars) drawStarsCpu(scene, view, settings, img);
-    return img;
+    const int w0 = std::max(0, view.region.x1 - view.region.x0), h0 = std::max(0, view.region.y1 - view.region.y0);
+    if (w0 == 0 || h0 == 0) return {0, view.region, image::Image(view.width, view.height, {"R", "G", "B"})};
+    Marched out{levelTextures[0], view.region, std::nullopt};
+    if (levelCount > 1) out = combineLevels(view, levelTextures);
+    if (!scene.background) return out;
+    // The background on the CPU: the combined radiance read back into an image of the view,
+    // zero outside the rectangle.
+    const int w = out.rect.x1 - out.rect.x0, h = out.rect.y1 - out.rect.y0;
+    image::Image img(view.width, view.height, {"R", "G", "B"});
+    const std::vector<float>& rgba = m.readBack(out.texture, w, h);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (std::size_t c = 0; c < 3; ++c)
+                img.at(out.rect.x0 + x, out.rect.y0 + y, c) = rgba[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c];
+    compositeBackground(scene, view, transmittance, img);
+    return {0, view.region, std::move(img)};
+}
+
+GpuRenderer::Marched GpuRenderer::combineLevels(const View& view, const std::vector<unsigned>& levelTextures) {
+    Impl& m = *m_impl;
+    if (!m.multiresProgram) m.multiresProgram.emplace(m.library, "render/multires.comp");
+    const gl::ComputeProgram& prog = *m.multiresProgram;
+    prog.use();
+    auto loc = [&](const char* name) { return prog.uniform(name); };
+    auto rect = [&](const char* name, const image::PixelRect& r) { glUniform4i(loc(name), r.x0, r.y0, r.x1, r.y1); };
+    const int n = int(levelTextures.size()) - 1;
+    // Where D_j can be non-zero: level j's region, and where up(D_{j+1}) reaches (a coarse texel
+    // i weighs in fine pixels 2i − 1 ... 2i + 2, multires.comp's up), within the level's image.
+    image::PixelRect coarserRect{};  // of D_{j+1}
+    GLuint coarser = 0;
+    for (int j = n; j >= 0; --j) {
+        const View lv = levelView(view, j);
+        image::PixelRect r = lv.region;
+        if (!coarserRect.empty())
+            r = {std::max(0, std::min(r.x0, 2 * coarserRect.x0 - 1)), std::max(0, std::min(r.y0, 2 * coarserRect.y0 - 1)),
+                 std::min(lv.width, std::max(r.x1, 2 * coarserRect.x1 + 1)),
+                 std::min(lv.height, std::max(r.y1, 2 * coarserRect.y1 + 1))};
+        const int w = r.x1 - r.x0, h = r.y1 - r.y0;
+        Impl::Sum& target = m.combination(j, std::max(w, 1), std::max(h, 1));
+        glUniform2i(loc("u_size"), lv.width, lv.height);
+        rect("u_levelRect", lv.region);
+        glBindImageTexture(2, levelTextures[std::size_t(j)], 0, GL_FALSE, 0, GL_READ_ONLY, GL_RGBA32F);
+        if (j > 0) {
+            const View fv = levelView(view, j - 1);
+            glUniform2i(loc("u_finerSize"), fv.width, fv.height);
+            rect("u_finerRect", fv.region);
+            glBindImageTexture(3, levelTextures[std::size_t(j - 1)], 0, GL_FALSE, 0, GL_READ_ONLY, GL_RGBA32F);
+        } else {
+            glBindImageTexture(3, levelTextures[0], 0, GL_FALSE, 0, GL_READ_ONLY, GL_RGBA32F);  // unused
+        }
+        const View cv = levelView(view, std::min(j + 1, n));
+        glUniform2i(loc("u_coarserSize"), cv.width, cv.height);
+        rect("u_coarserRect", coarserRect);
+        glBindImageTexture(4, coarser ? coarser : levelTextures[0], 0, GL_FALSE, 0, GL_READ_ONLY, GL_RGBA32F);
+        glBindImageTexture(5, target.texture.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+        rect("u_outRect", r);
+        glUniform1i(loc("u_final"), j == 0 ? 1 : 0);
+        if (w > 0 && h > 0) glDispatchCompute(GLuint((w + 7) / 8), GLuint((h + 7) / 8), 1);
+        glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT | GL_TEXTURE_FETCH_BARRIER_BIT);
+        coarserRect = w > 0 && h > 0 ? r : image::PixelRect{};
+        coarser = target.texture.id();
+    }
+    if (const GLenum err = glGetError(); err != GL_NO_ERROR)
+        throw Error("render: " + gl::errorMessage(err) + " combining the multires levels");
+    return {coarser, coarserRect, std::nullopt};
 }
 
 }  // namespace dustdome::render

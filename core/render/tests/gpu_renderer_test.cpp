@@ -1,6 +1,7 @@
 // The GPU ray-caster against the CPU reference on llvmpipe (OpenColorIO's GPU tests do the same
 // with explicit tolerances): outside and inside cameras, one and many stars, emission, multires,
 // cube faces, and the extremes.
+#include "dustdome/gl/buffer.h"
 #include "dustdome/gl/context.h"
 #include "dustdome/optics/extinction.h"
 #include "dustdome/render/bench.h"
@@ -173,6 +174,81 @@ TEST_F(GpuRendererTest, CubeFacesRenderOnlyTheirRegion) {
         expectAgreement(compare(g, cpuWithGpuTable(*gpu, t->scene, view, s)), image::cubeFaceName(f));
         for (int y = 13; y < 24; ++y)
             for (int x = 0; x < 24; ++x) ASSERT_EQ(g.at(x, y, 1), 0.0f) << "outside the region";
+    }
+}
+
+TEST_F(GpuRendererTest, TheCubeFaceWrittenOnTheGpuIsTheRenderedImage) {
+    // The frame pipeline's faces (issue 19 item 5): renderIntoCubeFace writes the kept pixels of
+    // a face into a cube texture without a read-back, the passes summed and the multires levels
+    // combined on the GPU, or, with a background, composited on the CPU and uploaded. Its pixels
+    // are render()'s bit for bit (the same floats), and the texture is untouched outside `keep`.
+    // Cases: one pass without levels; 10 stars (two passes) with 2 levels, whose combination
+    // reaches past the region (the up-sampling's spill, read back by render() as the CPU's
+    // combineMultires has it); a background with a level.
+    std::vector<TestStar> many;
+    for (int i = 0; i < 10; ++i)
+        many.push_back({{0.6 * std::cos(i * 0.7), 0.3 * std::sin(i * 1.3), 0.6 * std::sin(i * 0.7)},
+                        {0.2 + 0.05 * i, 0.3, 0.5 - 0.03 * i}});
+    const image::Image bg = gradientBackground(0.5, 0.02, 0.03);
+    struct Case {
+        const char* what;
+        std::vector<TestStar> stars;
+        int levels;
+        bool background;
+    };
+    const Case cases[] = {{"one pass", {{{0.1, 0, 0}}}, 0, false},
+                          {"two passes, 2 levels", many, 2, false},
+                          {"background, 1 level", {{{0.1, 0, 0}}, {{-0.3, 0.2, 0.1}}}, 1, true}};
+    constexpr int k_face = 24;
+    const image::PixelRect region{0, 0, k_face, 14}, keep{2, 1, 21, 13};
+    for (const Case& c : cases) {
+        auto t = makeScene(k_box, {32, 32, 32}, clumpy, c.stars, 0.6, 0.6, 3);
+        if (c.background) t->scene.background = &bg;
+        MarchSettings s;
+        s.drawStars = false;
+        s.multiresLevels = c.levels;
+        View view = cubeFaceView({{0.1, 0.2, 1.6}, glm::dmat3(1.0)}, glm::dmat3(1.0), image::CubeFace::NegZ, k_face);
+        view.region = region;
+        const image::Image rendered = gpu->render(t->scene, view, s);
+        GLuint id = 0;
+        glCreateTextures(GL_TEXTURE_CUBE_MAP, 1, &id);
+        const gl::Texture cube(id);
+        glTextureStorage2D(id, 1, GL_RGBA32F, k_face, k_face);
+        const float marker[4] = {-7.0f, -7.0f, -7.0f, -7.0f};
+        glClearTexImage(id, 0, GL_RGBA, GL_FLOAT, marker);
+        const int face = int(image::CubeFace::NegZ);
+        gpu->renderIntoCubeFace(t->scene, view, s, id, face, keep);
+        std::vector<float> texels(std::size_t(k_face) * k_face * 4);
+        glGetTextureSubImage(id, 0, 0, 0, face, k_face, k_face, 1, GL_RGBA, GL_FLOAT, GLsizei(texels.size() * sizeof(float)),
+                             texels.data());
+        ASSERT_EQ(glGetError(), GLenum(GL_NO_ERROR)) << c.what;
+        double peak = 0;
+        int mismatches = 0, touched = 0;
+        for (int y = 0; y < k_face; ++y)
+            for (int x = 0; x < k_face; ++x) {
+                const float* texel = &texels[(std::size_t(y) * k_face + std::size_t(x)) * 4];
+                if (!keep.contains(x, y)) {
+                    touched += texel[0] != -7.0f || texel[3] != -7.0f;
+                    continue;
+                }
+                for (std::size_t ch = 0; ch < 3; ++ch) {
+                    mismatches += texel[ch] != rendered.at(x, y, ch);
+                    peak = std::max(peak, double(rendered.at(x, y, ch)));
+                }
+                mismatches += texel[3] != 1.0f;
+            }
+        EXPECT_EQ(mismatches, 0) << c.what;
+        EXPECT_EQ(touched, 0) << c.what << ": texels outside the kept pixels written";
+        EXPECT_GT(peak, 0.0) << c.what << ": a dark face would pass trivially";
+        // The whole face against the CPU reference, the combination's spill below the region
+        // included (the row after it is lit by the levels' up-sampling alone).
+        const image::Image cpu = cpuWithGpuTable(*gpu, t->scene, view, s);
+        expectAgreement(compare(rendered, cpu), c.what);
+        if (c.levels > 0) {
+            double spill = 0;
+            for (int x = 0; x < k_face; ++x) spill += double(rendered.at(x, region.y1, 1));
+            EXPECT_GT(spill, 0.0) << c.what << ": no spill, the case tests nothing of it";
+        }
     }
 }
 

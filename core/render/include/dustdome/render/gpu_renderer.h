@@ -7,6 +7,8 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
+#include <vector>
 
 namespace dustdome::render {
 
@@ -44,6 +46,15 @@ public:
     // density scale and the camera are per-frame uniforms.
     image::Image render(const RenderScene& scene, const View& view, const MarchSettings& settings);
 
+    // The same radiance as render() without the stars' images (settings.drawStars must be
+    // false), its pixels `keep` (inside view.region) written into face `face` of `cubeTexture`
+    // (an RGBA32F cube map whose faces have the view's size) at the same pixel coordinates,
+    // alpha 1 where a ray was cast: the frame pipeline's cube faces, which the resampler reads
+    // where they are (sequence::FrameRenderer, issue 19 item 5). Nothing is read back unless the
+    // scene has a background (composited on the CPU, see march()).
+    void renderIntoCubeFace(const RenderScene& scene, const View& view, const MarchSettings& settings,
+                            unsigned cubeTexture, int face, const image::PixelRect& keep);
+
     const GpuRenderStats& stats() const { return m_stats; }
     // The per-channel table of the last render (channel_table.h), with its measured interpolation
     // error; null before the first. Tests give it to the CPU reference (RenderOptics::channelTable).
@@ -62,9 +73,31 @@ public:
     static constexpr int k_occupancyBlock = 8;
 
 private:
+    // The view's radiance before the stars: on the GPU in `texture` (RGBA32F, texel (0, 0) at
+    // the corner of `rect`, the view's pixels outside it zero), its star passes summed and its
+    // multires levels combined there (rect: the region, and with levels the pixels around it
+    // that the combination's up-sampling reaches, as combineMultires's image has them); or,
+    // with a background, composited on the CPU into `image` (the whole view).
+    struct Marched {
+        unsigned texture = 0;
+        image::PixelRect rect;
+        std::optional<image::Image> image;
+    };
+    Marched march(const RenderScene& scene, const View& view, const MarchSettings& settings);
+    // Paper 000 section 4.2 on the GPU (render/multires.comp, combineMultires's twin): the
+    // levels' region-sized textures combined into level 0's.
+    Marched combineLevels(const View& view, const std::vector<unsigned>& levelTextures);
+
     struct Impl;
     std::unique_ptr<Impl> m_impl;
     GpuRenderStats m_stats;
 };
+
+// Writes the pixels `rect` of `img` (its R, G, B and its fourth channel, or 1 where it has
+// three) into layer `layer` of an RGBA32F cube-map or array texture at the same pixel
+// coordinates (a cube map's layers are its faces in GL order, GL 4.5 §8.6, Table 8.27). Needs a
+// current GL context. fisheye::uploadCubeMap, renderIntoCubeFace's CPU-combined faces and the
+// frame's faces made on the CPU all upload through it.
+void writeImageRect(unsigned texture, int layer, const image::Image& img, const image::PixelRect& rect);
 
 }  // namespace dustdome::render
