@@ -3,6 +3,7 @@
 #include "dustdome/base/check.h"
 #include "dustdome/base/error.h"
 #include "dustdome/gl/embedded_shader.h"
+#include "dustdome/render/gpu_renderer.h"
 
 #include <numbers>
 #include <vector>
@@ -13,33 +14,32 @@ std::span<const EmbeddedFile> embeddedFiles();  // fisheye/shaders, embedded by 
 
 namespace dustdome::fisheye {
 
-gl::Texture uploadCubeMap(const CubeMap& cube) {
-    DD_CHECK(cube.size > 0 && cube.faces[0].channelCount() >= 3);
+gl::Texture makeCubeTexture(int size) {
+    DD_CHECK(size > 0);
     GLuint id = 0;
     glCreateTextures(GL_TEXTURE_CUBE_MAP, 1, &id);
     gl::Texture tex(id);
-    glTextureStorage2D(id, 1, GL_RGBA32F, cube.size, cube.size);
-    const std::size_t channels = cube.faces[0].channelCount();
-    std::vector<float> rgba(std::size_t(cube.size) * std::size_t(cube.size) * 4);
-    glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
-    glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
-    for (CubeFace f : k_cubeFaces) {
-        const image::Image& img = cube.face(f);
-        DD_CHECK(img.width == cube.size && img.height == cube.size &&
-                 img.channelCount() == channels);
-        for (std::size_t i = 0, n = std::size_t(cube.size) * std::size_t(cube.size); i < n; ++i)
-            for (std::size_t c = 0; c < 4; ++c)
-                rgba[4 * i + c] = c < channels ? img.pixels[i * channels + c] : 1.0f;
-        // DSA addresses cube faces as layers: zoffset k is GL_TEXTURE_CUBE_MAP_POSITIVE_X + k
-        // (GL 4.5 §8.6, Table 8.27), and CubeFace follows that order.
-        glTextureSubImage3D(id, 0, 0, 0, int(f), cube.size, cube.size, 1, GL_RGBA, GL_FLOAT,
-                            rgba.data());
-    }
+    glTextureStorage2D(id, 1, GL_RGBA32F, size, size);
+    glClearTexImage(id, 0, GL_RGBA, GL_FLOAT, nullptr);  // zero (GL 4.5 §8.21)
     glTextureParameteri(id, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
     glTextureParameteri(id, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTextureParameteri(id, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     glTextureParameteri(id, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     glTextureParameteri(id, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
+    return tex;
+}
+
+gl::Texture uploadCubeMap(const CubeMap& cube) {
+    DD_CHECK(cube.size > 0 && cube.faces[0].channelCount() >= 3);
+    gl::Texture tex = makeCubeTexture(cube.size);
+    for (CubeFace f : k_cubeFaces) {
+        const image::Image& img = cube.face(f);
+        DD_CHECK(img.width == cube.size && img.height == cube.size &&
+                 img.channelCount() == cube.faces[0].channelCount());
+        // DSA addresses cube faces as layers: layer k is GL_TEXTURE_CUBE_MAP_POSITIVE_X + k
+        // (GL 4.5 §8.6, Table 8.27), and CubeFace follows that order.
+        render::writeImageRect(tex.id(), int(f), img, {0, 0, cube.size, cube.size});
+    }
     return tex;
 }
 

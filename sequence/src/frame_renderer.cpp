@@ -144,6 +144,12 @@ struct FrameRenderer::Impl {
     std::unique_ptr<render::GpuRenderer> gpu;
     std::unique_ptr<fisheye::GpuResampler> resampler;
     std::unique_ptr<render::GpuPointImages> gpuStars;  // null with cpuStars
+    // A domemaster's cube faces on the GPU (fisheye::makeCubeTexture), which the ray-caster
+    // writes and the resampler reads where they are (issue 19 item 5), kept between frames; the
+    // pixels outside the faces' kept rectangles stay zero (cleared when those change).
+    gl::Texture cubeFaces;
+    int cubeFaceSize = 0;
+    std::vector<image::PixelRect> cubeKeep;
     gl::Buffer viewPixels;  // a ray-cast view's rows for the GPU's stars (addViewStars)
     std::size_t viewPixelBytes = 0;
     std::string rendererName = "cpu";
@@ -158,6 +164,7 @@ struct FrameRenderer::Impl {
         render::MarchSettings settings;              // the frame's (the tiles draw no stars)
         FrameView view = FrameView::Dome;
         bool direct = false;                // a domemaster ray-cast directly
+        bool facesOnGpu = false;            // cube faces written into cubeFaces (no images)
         fisheye::DomemasterSpec spec;       // the domemaster (Dome)
         std::vector<render::View> views;    // cube faces in CubeFace order, or one image
         std::vector<image::PixelRect> keep;  // the pixels of each view the frame uses
@@ -250,6 +257,34 @@ struct FrameRenderer::Impl {
     image::Image renderTile(const render::View& view, const render::MarchSettings& s) {
         if (job->referencePhase) return referenceTile(view);
         return gpu ? gpu->render(*job->scene, view, s) : render::renderCpu(*job->scene, view, s);
+    }
+
+    // A tile's kept pixels of cube face `face` into cubeFaces: the ray-caster's straight from the
+    // GPU, the path tracer's (made on the CPU) uploaded.
+    void renderTileIntoCube(const render::View& view, int face, const image::PixelRect& keep,
+                            const render::MarchSettings& s) {
+        if (job->referencePhase) {
+            render::writeImageRect(cubeFaces.id(), face, referenceTile(view), keep);
+            return;
+        }
+        gpu->renderIntoCubeFace(*job->scene, view, s, cubeFaces.id(), face, keep);
+    }
+
+    // The cube texture for the job's faces: made at their size, and cleared where the kept
+    // rectangles changed (a new FOV or face size), so that what a frame does not render is zero
+    // as in the CPU's faces.
+    void prepareCubeFaces(const Job& j) {
+        const int size = j.views[0].width;
+        if (!cubeFaces.id() || cubeFaceSize != size) {
+            cubeFaces = fisheye::makeCubeTexture(size);
+            cubeFaceSize = size;
+        } else if (!std::equal(cubeKeep.begin(), cubeKeep.end(), j.keep.begin(), j.keep.end(),
+                               [](const image::PixelRect& a, const image::PixelRect& b) {
+                                   return a.x0 == b.x0 && a.y0 == b.y0 && a.x1 == b.x1 && a.y1 == b.y1;
+                               })) {
+            glClearTexImage(cubeFaces.id(), 0, GL_RGBA, GL_FLOAT, nullptr);
+        }
+        cubeKeep = j.keep;
     }
 
     // quality: reference (docs/rendering-shows.md "The reference quality"): the Monte-Carlo
@@ -439,20 +474,23 @@ struct FrameRenderer::Impl {
         frameOnGpu = false;
         textureCurrent = false;
         if (j.view == FrameView::Dome && !j.direct) {
-            image::CubeMap cube;
-            cube.size = j.images[0].width;
-            for (std::size_t f = 0; f < 6; ++f) cube.faces[f] = std::move(j.images[f]);
             const fisheye::ResampleOptions ro{.supersample = options.supersample};
-            if (resampler) {
-                const gl::Texture tex = fisheye::uploadCubeMap(cube);
+            if (j.facesOnGpu) {
+                // The faces are in cubeFaces already; the domemaster stays on the GPU too, in
+                // `pixels`, with the stars drawn there (addDomeStars), until lastFrame() reads it
+                // back once.
                 const std::size_t bytes = std::size_t(j.spec.size) * std::size_t(j.spec.size) * 4 * sizeof(float);
                 if (bytes != pixelBytes) {
                     pixels = gl::Buffer::ofSize(bytes, GL_DYNAMIC_COPY);
                     pixelBytes = bytes;
                 }
-                resampler->dispatch(tex.id(), j.spec, ro, pixels);
+                glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT);
+                resampler->dispatch(cubeFaces.id(), j.spec, ro, pixels);
                 frameOnGpu = true;
             } else {
+                image::CubeMap cube;
+                cube.size = j.images[0].width;
+                for (std::size_t f = 0; f < 6; ++f) cube.faces[f] = std::move(j.images[f]);
                 frame = fisheye::resampleToDomemaster(cube, j.spec, ro);
             }
             frameWidth = frameHeight = j.spec.size;
@@ -568,8 +606,14 @@ void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& re
         job->skyMinRadiance = render::skyMinRadiance(std::exp2(exposure));
         job->glareCeiling = m.glareLevel(state) / std::exp2(exposure);
     }
-    for (const render::View& v : job->views)
-        job->images.emplace_back(v.width, v.height, std::vector<std::string>{"R", "G", "B"});
+    // A domemaster's faces go straight into the GPU's cube texture when the resampler is there;
+    // every other view is assembled on the CPU.
+    job->facesOnGpu = request.view == FrameView::Dome && !job->direct && m.resampler;
+    if (job->facesOnGpu)
+        m.prepareCubeFaces(*job);
+    else
+        for (const render::View& v : job->views)
+            job->images.emplace_back(v.width, v.height, std::vector<std::string>{"R", "G", "B"});
     job->tiles = planTiles(job->views, job->keep, s.multiresLevels, request.tileSize);
     job->tilesLeft.assign(job->views.size(), 0);
     for (const Tile& t : job->tiles) ++job->tilesLeft[std::size_t(t.view)];
@@ -596,6 +640,13 @@ bool FrameRenderer::refine(double budgetSeconds) {
             const Tile& t = job.tiles[job.next];
             render::View view = job.views[std::size_t(t.view)];
             view.region = t.rendered;
+            if (job.facesOnGpu) {
+                // No stars on these views (starsOnViews): they are drawn on the domemaster.
+                m.renderTileIntoCube(view, t.view, t.keep, tileSettings);
+                ++job.next;
+                if (job.onTile) job.onTile(int(job.next), int(job.tiles.size()));
+                continue;
+            }
             const image::Image part = m.renderTile(view, tileSettings);
             image::Image& out = job.images[std::size_t(t.view)];
             for (int y = t.keep.y0; y < t.keep.y1; ++y)

@@ -888,16 +888,19 @@ RenderMemory estimateRenderMemory(const timeline::Show& show, const RenderMemory
 
     // Images: RGBA float32 (16 B per pixel). The dome: resampled, colour-converted, the preview,
     // its readback and the encoded file. The faces: 6 of W x W, W = --face-size or the full
-    // resolution 2N/pi (DESIGN.md "Conventions"), with their multires levels (4/3: the sum of
-    // 1/4 per level) and, on the GPU, the march's radiance and transmittance targets of one face
-    // and the cube's texture for the resampler.
+    // resolution 2N/pi (DESIGN.md "Conventions"). On the CPU, the six faces with their multires
+    // levels (4/3: the sum of 1/4 per level). On the GPU (frame_renderer.cpp, issue 19 item 5)
+    // the faces are the cube texture the resampler reads (6); the ray-caster keeps, for one
+    // face, the march's radiance and transmittance targets and the star passes' sums with their
+    // levels (3 x 4/3), and where it combines multires levels or a background on the CPU, that
+    // face's levels, its combined image and its transmittance (4/3 + 2).
     const int n = in.output.size.value_or(state.dome.size);
     const fisheye::DomemasterSpec spec{n, state.dome.fovDeg, state.dome.tiltDeg};
     const std::uint64_t w = in.faceSize > 0 ? std::uint64_t(in.faceSize)
                                             : std::uint64_t(fisheye::fullResolutionFaceSize(spec));
     const std::uint64_t face = mul(mul(w, w), 16);
-    m.cubeFaces = mul(face, 8);  // 6 faces x 4/3
-    if (in.gpu) m.cubeFaces = add(m.cubeFaces, add(mul(face, 8) / 3, mul(face, 6)));
+    m.cubeFaces = in.gpu ? add(mul(face, 6), add(mul(face, 4), mul(face, 10) / 3))
+                         : mul(face, 8);  // 6 faces x 4/3
     m.domemaster = mul(mul(std::uint64_t(n) * std::uint64_t(n), 16), 5);
     if (in.contactSheet) {
         // One RGB float32 thumbnail per frame, and the sheet they make.

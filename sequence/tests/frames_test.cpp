@@ -539,6 +539,15 @@ TEST(Memory, TheWholeRenderIsCheckedNotEachGrid) {
     in.gpu = false;
     // A 1024^2 dome: full-resolution faces of 2N/pi = 652 pixels (fisheye::fullResolutionFaceSize).
     EXPECT_EQ(m.cubeFaces, 652ull * 652 * 16 * 8);
+    {
+        // On the GPU the faces stay there (issue 19 item 5): the resampler's cube texture (6
+        // faces), the ray-caster's targets and pass sums of one face with their levels (3 x 4/3),
+        // and one face's CPU multires combination (4/3 + 2), no CPU copy of the six faces.
+        RenderMemoryInputs gpuIn = in;
+        gpuIn.gpu = true;
+        const std::uint64_t face = 652ull * 652 * 16;
+        EXPECT_EQ(estimateRenderMemory(show, gpuIn).cubeFaces, face * 6 + face * 4 + face * 10 / 3);
+    }
     EXPECT_EQ(m.domemaster, 1024ull * 1024 * 16 * 5);
     EXPECT_EQ(errorOf([&] { checkRenderMemory(m, std::uint64_t{16} << 30); }),
               "this render needs about 89.7 GiB (dust and its pyramid 9.1 MiB, star depths "

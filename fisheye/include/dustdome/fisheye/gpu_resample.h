@@ -18,10 +18,15 @@
 
 namespace dustdome::fisheye {
 
-// Uploads a cube map as a GL_RGBA32F cube-map texture without mipmaps: face k of the CubeMap to
+// A GL_RGBA32F cube-map texture of size x size faces without mipmaps, zero, with linear filtering,
+// clamped to the edge: what the resampler reads. The frame pipeline's ray-caster writes its
+// faces into one (render::GpuRenderer::renderIntoCubeFace). Needs a current GL context.
+gl::Texture makeCubeTexture(int size);
+
+// Uploads a cube map into a makeCubeTexture: face k of the CubeMap to
 // GL_TEXTURE_CUBE_MAP_POSITIVE_X + k, rows top row first (cube.h's t axis is GL's t), R, G, B
-// from the first three channels and A from the fourth (1 when there are three). Linear
-// filtering, clamped to the edge. Needs a current GL context.
+// from the first three channels and A from the fourth (1 when there are three)
+// (render::writeImageRect).
 gl::Texture uploadCubeMap(const CubeMap& cube);
 
 class GpuResampler {
