@@ -680,7 +680,11 @@ int FrameRenderer::tileCount() const { return m_impl->job ? int(m_impl->job->til
 image::Image FrameRenderer::render(const scene::SceneState& state, const FrameRequest& request,
                                    FrameTimings* timings) {
     renderInPlace(state, request, timings);
-    return lastFrame();
+    // The frame's one read-back from the GPU (or its copy on the CPU) counts with its assembly.
+    const auto t0 = Clock::now();
+    image::Image frame = lastFrame();
+    if (timings) timings->resampling += since(t0);
+    return frame;
 }
 
 void FrameRenderer::renderInPlace(const scene::SceneState& state, const FrameRequest& request,
