@@ -369,6 +369,32 @@ TEST_F(Pipeline, EveryViewShowsTheSamePixelsAtFinalWithMultires) {
     EXPECT_LE(p.max, 1e-5 * p.peak) << "the perspective image is not the cube's front face";
 }
 
+TEST_F(Pipeline, TheKeptCubeTextureHoldsOnlyTheFramesOwnFaces) {
+    // The dome's faces are written into one cube texture that the renderer keeps between frames
+    // (issue 19 item 5): a frame after others of another face size (a coarse level: the texture
+    // made again) or another FOV (other kept rectangles: cleared) is the frame a new renderer
+    // makes, pixel for pixel. Not tested: the clearing itself, which the resampler does not
+    // show (it samples within the kept rectangles; with the clear left out this test passes).
+    scene::SceneState full = show().evaluateFrame(2);
+    scene::SceneState narrow = full;
+    narrow.dome.fovDeg = 120.0;
+    FrameRequest coarse;
+    coarse.coarseLevel = 1;
+    FrameRenderer kept(rendererOptions(32));
+    (void)kept.render(full);
+    const image::Image keptCoarse = kept.render(full, coarse);
+    const image::Image keptNarrow = kept.render(narrow);
+    const image::Image keptFull = kept.render(full);
+    const Difference c = difference(keptCoarse, FrameRenderer(rendererOptions(32)).render(full, coarse));
+    const Difference n = difference(keptNarrow, FrameRenderer(rendererOptions(32)).render(narrow));
+    const Difference f = difference(keptFull, FrameRenderer(rendererOptions(32)).render(full));
+    EXPECT_GT(c.peak, 0.0);
+    EXPECT_GT(n.peak, 0.0);
+    EXPECT_EQ(c.max, 0.0) << "after a full-size frame";
+    EXPECT_EQ(n.max, 0.0) << "after a 180 degree frame";
+    EXPECT_EQ(f.max, 0.0) << "after a 120 degree frame";
+}
+
 TEST_F(Pipeline, TheShowsExactSourceKeyIsTheExactSourceOption) {
     // quality.source: exact (issue 19 item 4) renders what --exact-source renders, pixel for
     // pixel, and not what the lit volume renders.
