@@ -41,7 +41,7 @@ struct StillOptions {
     int width = 1024, height = 576;
     int faceSize = 0;  // 0: from the dome size
     int size = 0;      // 0: the show's dome.size
-    bool cpu = false, allowCpuFallback = false, exactSource = false;
+    bool cpu = false, allowCpuFallback = false, exactSource = false, noJitter = false;
     bool reference = false;          // --reference: quality reference
     std::optional<double> noise;     // --noise: quality.noise, per cent
     bool cpuStars = false;  // --cpu-stars: a GPU frame's stars drawn on the CPU (the reference)
@@ -109,6 +109,7 @@ void runStill(const StillOptions& o) {
     ro.allowCpuFallback = o.allowCpuFallback;
     ro.exactSource = o.exactSource;
     ro.cpuStars = o.cpuStars;
+    ro.jitter = !o.noJitter;
     if (!o.ocio.empty()) ro.ocioConfig = o.ocio;
     if (!o.quality.empty()) ro.quality = parseQuality(o.quality);
     if (o.reference) ro.quality = scene::QualityPreset::Reference;
@@ -354,6 +355,9 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
     s->add_flag("--cpu-stars", still->cpuStars,
                 "draw a GPU frame's stars on the CPU (render::pointImage, the reference) instead "
                 "of on the GPU (docs/rendering.md \"Stars\")");
+    s->add_flag("--no-jitter", still->noJitter,
+                "the march's samples at its steps' midpoints instead of shifted by a fixed per-pixel "
+                "jitter (docs/rendering.md \"Banding\"; for comparison)");
     s->add_flag("--allow-cpu-fallback", still->allowCpuFallback,
                 "render on the CPU when no GPU context can be made (default: an error)");
     s->callback([still] { runStill(*still); });

@@ -559,6 +559,7 @@ void FrameRenderer::begin(const scene::SceneState& state, const FrameRequest& re
     s.stepVoxels *= double(1 << request.coarseLevel);
     s.drawStars = request.drawStars;
     s.exactSource = m.options.exactSource || state.exactSource;
+    s.jitter = m.options.jitter;
     job->settings = s;
 
     m.planViews(*job, state, request);

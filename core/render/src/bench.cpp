@@ -413,6 +413,7 @@ PresetBenchResult runPresetBench(const PresetBenchOptions& options) {
             s.minTransmittance = 1e-7;
             s.multiresLevels = multires;
             s.drawStars = false;
+            s.jitter = false;  // the fine steps' midpoints
             for (const View& v : views) r.push_back(renderCpu(scene, v, s));
         }
         return r;
@@ -464,6 +465,22 @@ PresetBenchResult runPresetBench(const PresetBenchOptions& options) {
         }
         const MarchSettings timed = frameMarchSettings(preset, scene, timeView.camera.position);
         result.rows.push_back({name, "preset", sums.relative(), time(scene, timed, timeView)});
+    }
+    // The per-pixel jitter of the steps (issue 19 item 6; MarchSettings::jitter): each preset
+    // again with its samples at the steps' midpoints, against the same reference. The jitter
+    // must not add error (it applies only without multires levels: jittersLevel).
+    for (const auto& [name, preset] : presets) {
+        RmsSums sums;
+        for (std::size_t i = 0; i < views.size(); ++i) {
+            MarchSettings s = frameMarchSettings(preset, scene, views[i].camera.position);
+            s.drawStars = false;
+            s.jitter = false;
+            sums.add(gpu.render(scene, views[i], s), reference(s.multiresLevels)[i]);
+        }
+        MarchSettings timed = frameMarchSettings(preset, scene, timeView.camera.position);
+        timed.jitter = false;
+        result.rows.push_back({std::string(name) + ", midpoint samples", "jitter", sums.relative(),
+                               time(scene, timed, timeView)});
     }
     MarchSettings base;  // step 0.5, min transmittance 1e-4, multires 0
     for (double step : {2.0, 1.0, 0.5, 0.25}) {

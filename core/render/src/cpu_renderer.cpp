@@ -165,10 +165,11 @@ LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const 
 
 // One march along a ray through level `level` (the reference of march.comp), for the stars of
 // `pass` (and the emission when `emission`): their source exact per sample, or from the lit
-// volume `lit` outside the exact zones.
+// volume `lit` outside the exact zones. The steps shifted by `jitter` − 1/2 of a step (the pixel's
+// rayJitter; 1/2: the samples at the midpoints from the box's entry).
 RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origin,
                     const glm::dvec3& direction, double maxDistance, const MarchSettings& settings,
-                    StarPass pass, bool emission, const LitGrid* lit) {
+                    StarPass pass, bool emission, const LitGrid* lit, double jitter = 0.5) {
     const volumes::DustGrid& dust = scene.dust->level(level);
     const RenderOptics& o = scene.optics;
     const Channels k = toChannels(o.extinctionRatio);
@@ -192,6 +193,9 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
         const double R = march::k_voxelSphereRadius * l;
         const int steps = std::max(1, int(std::ceil((t1 - t0) / (settings.stepVoxels * l))));
         const double ds = (t1 - t0) / steps;
+        // The start of the steps, shifted by the pixel's jitter (march.comp's tStart): every
+        // step's sample at its midpoint, its weights and front depth as without the shift.
+        const double tStart = t0 + (jitter - 0.5) * ds;
         // The lit volume's rays, unless this one meets an exact zone of the pass's stars: then
         // the exact term (march_shared.glsl, as march.comp's u_zoneSplit).
         bool exact = lit == nullptr;
@@ -199,7 +203,7 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
             exact = march::rayMeetsBall(d, t0, t1, scene.stars[std::size_t(s)].position - origin, litStarZone(dust, settings));
         const double cameraZone = lit ? litCameraZone(dust, settings) : 0.0;
         for (int i = 0; i < steps; ++i) {
-            const double t = t0 + (i + 0.5) * ds;
+            const double t = tStart + (i + 0.5) * ds;
             const glm::dvec3 x = origin + d * t;
             // Samples closer to the camera than its zone: exact too (march.comp's nearEnd).
             const bool exactHere = exact || t < cameraZone;
@@ -315,10 +319,12 @@ image::Image renderLevel(const RenderScene& scene, const View& view, int level,
             if (!view.hasRay(u, v)) continue;  // outside a fisheye: black, nothing seen through
             optics::Rgb radiance{0.0, 0.0, 0.0};
             RaySample first;
+            const double jitter =
+                jittersLevel(settings, level) ? march::rayJitter(std::uint32_t(x), std::uint32_t(y)) : 0.5;
             for (std::size_t p = 0; p < passes.size(); ++p) {
                 const RaySample s = marchPass(scene, level, view.camera.position, view.direction(u, v),
                                               std::numeric_limits<double>::infinity(), settings,
-                                              passes[p], p == 0, lits[p] ? &*lits[p] : nullptr);
+                                              passes[p], p == 0, lits[p] ? &*lits[p] : nullptr, jitter);
                 radiance = {radiance.r + s.radiance.r, radiance.g + s.radiance.g, radiance.b + s.radiance.b};
                 if (p == 0) first = s;  // the transmittance of the first pass (as the GPU)
             }

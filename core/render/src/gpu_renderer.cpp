@@ -479,6 +479,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                             float(o.emissionScale.b));
                 glUniform1f(loc("u_terminationDepth"), float(terminationDepth));
                 glUniform1i(loc("u_zoneSplit"), zoneSplit);
+                glUniform1i(loc("u_jitter"), jittersLevel(settings, level) ? 1 : 0);
                 glUniform1f(loc("u_starZone"), float(litStarZone(dust, settings)));
                 glUniform1f(loc("u_cameraZone"), float(litCameraZone(dust, settings)));
                 glUniform1i(loc("u_zoneStars"), count);

@@ -8,6 +8,7 @@
 #define DUSTDOME_COMMON_SHARED
 #ifdef __cplusplus
 #define DD_REAL double
+#define DD_UINT std::uint32_t
 #define DD_VEC2 glm::dvec2
 #define DD_VEC3 glm::dvec3
 #define DD_OUT(T) T&
@@ -18,6 +19,7 @@
 #define DD_ROUNDING 1e-12
 #else
 #define DD_REAL float
+#define DD_UINT uint
 #define DD_VEC2 vec2
 #define DD_VEC3 vec3
 #define DD_OUT(T) out T

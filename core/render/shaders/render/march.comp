@@ -100,6 +100,7 @@ uniform int u_zoneSplit;         // 0: every pixel; 1 (lit): all but the zones' 
 uniform float u_starZone;        // k_litStarZoneVoxels · l, pc
 uniform int u_zoneStars;         // the pass's stars (u_starPos) whose zones count
 uniform float u_cameraZone;      // k_litCameraZoneVoxels · l, pc: the exact program's part of every ray
+uniform int u_jitter;            // jittersLevel: each pixel's steps shifted by rayJitter (main())
 
 // The box's entry and exit along the ray (slab method); t0 >= 0 (the camera may be inside).
 // A direction component of exactly zero (a ray along a face) would give 0 · ∞ = NaN: that slab
@@ -119,7 +120,8 @@ bool clipBox(vec3 d, out float t0, out float t1) {
 }
 
 // One sample of the march, number i of the ray's steps (t = t0 + (i + 1/2) ds along the unit
-// direction d): its emission and scattered light added to radiance, its dust to depth.
+// direction d, t0 the start of the ray's steps, main()): its emission and scattered light added to
+// radiance, its dust to depth.
 // nearCamera: a sample of the camera zone (with HAS_MULTIPLE 2, its multiply scattered light from
 // the moments). Every call passes a constant, so the compiler keeps one side only (on llvmpipe a
 // branch costs both sides, taken or not).
@@ -237,7 +239,8 @@ void marchRange(int i, int end, bool nearCamera, bool nearStar, float t0, float 
     }
 }
 
-// The steps [nearBegin, nearEnd) of a ray (t0 + (i + 1/2) ds, i < steps) that hold every step whose
+// The steps [nearBegin, nearEnd) of a ray (t0 + (i + 1/2) ds, i < steps; t0 the start of its steps,
+// the pixel's jitter included) that hold every step whose
 // midpoint lies within starStepSubsamples' near distance, max(k_starNearSteps ds, 2R), of a star
 // of the pass: the hull of each star's ball's chord, widened by a step each side against rounding
 // (within it each step still takes the near path only if it is near). Empty (nearBegin =
@@ -297,9 +300,16 @@ void main() {
     float t0, t1;
     bool inBox = clipBox(d, t0, t1);
     if (inBox) {
-        // Midpoint steps of at most u_step, evenly dividing [t0, t1] (as the CPU reference).
+        // Steps of at most u_step, evenly dividing [t0, t1], a sample at each midpoint; with
+        // u_jitter the steps shifted by the pixel's fraction j − 1/2 of a step, the samples at
+        // t0 + (i + j) ds (march_shared.glsl rayJitter; as the CPU reference). Everything below
+        // takes the shifted steps' start: the camera zone's and the stars' steps, the chunks'
+        // occupancy and each step's weights, its front depth included, are the midpoint's of its
+        // shifted step, so that the lit program's multiply scattered source (litMultipleFactor)
+        // and the exact program's still agree. The box's entry and exit stay the zones' bounds.
         int steps = max(1, int(ceil((t1 - t0) / u_step)));
         float ds = (t1 - t0) / float(steps);
+        float tStart = t0 + (u_jitter != 0 ? rayJitter(uint(pixel.x), uint(pixel.y)) - 0.5 : 0.0) * ds;
         // The samples this program marches, [begin, end).
         int begin = 0, end = steps;
         int nearEnd = 0;  // the samples before it are within the camera zone (u_zoneSplit != 0)
@@ -311,7 +321,7 @@ void main() {
             bool meets = false;
             for (int s = 0; s < u_zoneStars; ++s)
                 meets = meets || rayMeetsBall(d, t0, t1, u_starPos[s], u_starZone);
-            nearEnd = clamp(int(ceil((u_cameraZone - t0) / ds - 0.5)), 0, steps);
+            nearEnd = clamp(int(ceil((u_cameraZone - tStart) / ds - 0.5)), 0, steps);
             if (u_zoneSplit == 1) {
                 if (meets) return;
                 begin = nearEnd;
@@ -327,18 +337,18 @@ void main() {
         vec3 invBox = 1.0 / u_boxSize;
 #if EXACT_SOURCE && NUM_STARS > 0
         int starBegin, starEnd;  // the steps that may be near a star
-        nearStarSteps(d, t0, ds, R, steps, starBegin, starEnd);
+        nearStarSteps(d, tStart, ds, R, steps, starBegin, starEnd);
 #if HAS_MULTIPLE == 2
         // The camera zone's samples, then the rest (each loop compiled for its own source of the
         // multiply scattered light); a ray that ended in the first skips the second.
         int split = clamp(nearEnd, begin, end);
-        marchSegments(begin, split, true, starBegin, starEnd, t0, ds, d, R, invBox, kOverA, radiance, depth);
-        marchSegments(split, end, false, starBegin, starEnd, t0, ds, d, R, invBox, kOverA, radiance, depth);
+        marchSegments(begin, split, true, starBegin, starEnd, tStart, ds, d, R, invBox, kOverA, radiance, depth);
+        marchSegments(split, end, false, starBegin, starEnd, tStart, ds, d, R, invBox, kOverA, radiance, depth);
 #else
-        marchSegments(begin, end, false, starBegin, starEnd, t0, ds, d, R, invBox, kOverA, radiance, depth);
+        marchSegments(begin, end, false, starBegin, starEnd, tStart, ds, d, R, invBox, kOverA, radiance, depth);
 #endif
 #else
-        marchRange(begin, end, false, false, t0, ds, d, R, invBox, kOverA, radiance, depth);
+        marchRange(begin, end, false, false, tStart, ds, d, R, invBox, kOverA, radiance, depth);
 #endif
         if (handOff) {
             // A ray the lit program continues: its radiance and depth so far (a depth beyond the

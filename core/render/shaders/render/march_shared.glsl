@@ -15,6 +15,22 @@ DD_CONST k_voxelSphereRadius = 0.62035049089940001;
 // zero at a = 0 (the dust is then black and opaque, the finite limit).
 DD_CONST k_minAlbedo = 1e-6;
 
+// Where in its step each sample of a ray lies, per pixel (issue 19 item 6; docs/rendering.md
+// "Banding"): with the fixed step every ray of a view puts its samples at the same depths from its
+// entry, so the step's quadrature error, alike in neighbouring pixels, draws concentric arcs and
+// diagonal streaks (wood grain) at the draft and preview steps. Shifting the steps of pixel (x, y)
+// by a fraction of a step, its samples at t0 + (i + j) ds instead of the midpoints (j = 1/2),
+// turns the arcs into fine noise. j is the R2 sequence's dither (Roberts 2018, "The unreasonable
+// effectiveness of quasirandom sequences", section "Dithering": j = frac(x/φ₂ + y/φ₂²), φ₂ =
+// 1.32471795... the plastic number), a low-discrepancy pattern over neighbouring pixels; fixed per
+// pixel, so a still camera's frames do not shimmer. In 16-bit fixed point (65536/φ₂ = 49471.4,
+// 65536/φ₂² = 37345.0; the products wrap in 32 bits alike), so that float and double compute the
+// same offset exactly, half a unit of the last place keeping it inside (0, 1).
+DD_FUNC DD_REAL rayJitter(DD_UINT x, DD_UINT y) {
+    DD_UINT h = (x * 49471u + y * 37345u) & 65535u;
+    return (DD_REAL(h) + 0.5) / 65536.0;
+}
+
 // The flux factor 1/r² of a star at squared distance r2, with the mean of 1/r² over the voxel
 // sphere of radius R, 3/R², inside it (DESIGN.md "Illumination"): the value at a point, which the
 // lit volume's bake takes at the voxel centres. The march integrates 1/r² over its steps instead

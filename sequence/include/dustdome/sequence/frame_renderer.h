@@ -79,6 +79,10 @@ struct FrameRendererOptions {
     // on the GPU (render::GpuPointImages, every view): --cpu-stars, the reference of the GPU
     // drawing's speed and pixels.
     bool cpuStars = false;
+    // Each pixel's march steps shifted by its fixed jitter (render::MarchSettings::jitter);
+    // false: the samples at the steps' midpoints (`still --no-jitter`, the banding's comparison;
+    // tests whose views must march the same samples for the same ray).
+    bool jitter = true;
     // The scattering tables' grid, photons and seed (tests use small ones); the cache folder
     // is $DUSTDOME_CACHE_DIR or the default (optics/table_cache.h) unless set.
     optics::ScatteringTableParams tableParams;

@@ -78,6 +78,11 @@ struct MarchSettings {
     double minTransmittance = 1e-4;
     int multiresLevels = 0;  // wide-range multiple scattering levels (paper 000 section 4.2); 0: off
     bool drawStars = true;   // stars as point sources (render/star_image.h)
+    // Each pixel's march steps shifted by a fixed per-pixel fraction of a step (the R2 dither,
+    // march_shared.glsl rayJitter) instead of its samples at the midpoints from the box's entry:
+    // fine noise instead of the fixed step's arcs and streaks (issue 19 item 6; docs/rendering.md
+    // "Banding"). Only where no multires level is combined (jittersLevel).
+    bool jitter = true;
     // The single-scattered source per ray sample (paper 000 section 5's kernel) instead of the
     // lit volume baked at the voxel centres for the camera's position (DESIGN.md "Where the model
     // is evaluated"; docs/rendering.md "The lit volume"): the reference of the lit volume's error.
@@ -90,5 +95,15 @@ struct MarchSettings {
     // finite: 1e-3 pc is about 200 au.
     double minStarDistance = 1e-3;
 };
+
+// Whether level `level` of a render jitters its samples (MarchSettings::jitter): only a render
+// without multires levels. Their combination adds the positive part of each level's image less
+// the finer one's, downsampled (paper 000 section 4.2), so the jitter's noise in those
+// differences, rectified, adds light, even with level 0 alone jittered (measured on branch jit2:
+// tau 10 clumpy inside, preview, R 28% -> 50%; docs/rendering.md "Banding"). The object-space
+// multiple scattering and the path tracer take no levels: their frames jitter at every preset.
+inline bool jittersLevel(const MarchSettings& s, int level) {
+    return s.jitter && s.multiresLevels == 0 && level == 0;
+}
 
 }  // namespace dustdome::render
