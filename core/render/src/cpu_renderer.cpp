@@ -193,9 +193,10 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
         const double R = march::k_voxelSphereRadius * l;
         const int steps = std::max(1, int(std::ceil((t1 - t0) / (settings.stepVoxels * l))));
         const double ds = (t1 - t0) / steps;
-        // The start of the steps, shifted by the pixel's jitter (march.comp's tStart): every
-        // step's sample at its midpoint, its weights and front depth as without the shift.
-        const double tStart = t0 + (jitter - 0.5) * ds;
+        // The start of the steps, shifted by the pixel's jitter (march.comp's tStart), the first
+        // and last steps ending at the box (march_shared.glsl jitteredStepLength).
+        const double shift = (jitter - 0.5) * ds;
+        const double tStart = t0 + shift;
         // The lit volume's rays, unless this one meets an exact zone of the pass's stars: then
         // the exact term (march_shared.glsl, as march.comp's u_zoneSplit).
         bool exact = lit == nullptr;
@@ -205,6 +206,7 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
         for (int i = 0; i < steps; ++i) {
             const double t = tStart + (i + 0.5) * ds;
             const glm::dvec3 x = origin + d * t;
+            const double len = march::jitteredStepLength(i, steps, ds, shift);  // this step's length
             // Samples closer to the camera than its zone: exact too (march.comp's nearEnd).
             const bool exactHere = exact || t < cameraZone;
             glm::vec4 litSample(0.0f);
@@ -234,7 +236,7 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
             if (sigma > 0.0) {
                 if (exactHere) {
                     for (int s = pass.first; s < pass.first + pass.count; ++s) {
-                        const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, ds, sigma, sigma * l, R, l, k, a);
+                        const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, len, sigma, sigma * l, R, l, k, a);
                         for (std::size_t ch = 0; ch < 3; ++ch) scattered[ch] += c[ch];
                     }
                     if (multipleFromBake) {
@@ -256,20 +258,23 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
             // The table's S already includes the voxel's self-shielding on the way out, so the
             // scattered light is dimmed by the dust in front of the voxel sphere only: the
             // transmittance at t − R, the last R taken at the sample's density (exact for uniform
-            // dust), never more than at the box's entry. Emission is a plain emissivity.
-            const double inside = std::min(R, (i + 0.5) * ds);
+            // dust), never more than at the box's entry. Emission is a plain emissivity. The sample
+            // lies ds/2 into its step, the first step's shift more, and (i + 1/2) ds + shift from
+            // the entry (march.comp).
+            const double inside = std::min(R, (i + 0.5) * ds + shift);
+            const double intoStep = 0.5 * ds + (i == 0 ? shift : 0.0);
             for (std::size_t c = 0; c < 3; ++c) {
                 const double kappa = k[c] * sigma / a;  // extinction per pc, τ_opt = τ_sct/a
-                const double attenuation = std::exp(-kappa * ds);
+                const double attenuation = std::exp(-kappa * len);
                 // A transmittance that has underflowed to 0 stays 0 (not 0 · Inf for τ ≳ 1e3 per voxel).
                 const double front = transmittance[c] > 0.0
-                    ? std::min(transmittance[c] * std::exp(kappa * (inside - 0.5 * ds)), entry[c]) : 0.0;
+                    ? std::min(transmittance[c] * std::exp(kappa * (inside - intoStep)), entry[c]) : 0.0;
                 // Emission constant over the step, integrated exactly: ∫ e^{-κs} ds.
-                const double weight = march::emissionStepWeight(kappa, ds);
-                radiance[c] += front * scattered[c] * ds + transmittance[c] * emitted[c] * weight;
+                const double weight = march::emissionStepWeight(kappa, len);
+                radiance[c] += front * scattered[c] * len + transmittance[c] * emitted[c] * weight;
                 transmittance[c] *= attenuation;
             }
-            depth += sigma * ds;
+            depth += sigma * len;
             if (depth > stopDepth) {
                 transmittance = {0.0, 0.0, 0.0};
                 break;

@@ -720,3 +720,70 @@ TEST_F(GpuRendererTest, ForwardPeakedPhaseFunctionsMatchExactSingleScatteringOnT
         }
     }
 }
+
+namespace {
+// The image's error against a reference, in luminance-free terms (every channel), split by scale:
+// the 4x4-block means of the error (the structure a fixed step draws, arcs and streaks, which
+// survives averaging over neighbouring pixels) and the whole error, each as an RMS relative to
+// the reference's (sqrt(Σe²/Σr²)).
+struct ScaleSplitError {
+    double blocks = 0.0, total = 0.0;
+};
+ScaleSplitError scaleSplitError(const image::Image& img, const image::Image& ref, int block) {
+    double e2 = 0.0, r2 = 0.0, b2 = 0.0, rb2 = 0.0;
+    const int nc = int(ref.channels.size());
+    for (int by = 0; by + block <= ref.height; by += block)
+        for (int bx = 0; bx + block <= ref.width; bx += block)
+            for (int c = 0; c < nc; ++c) {
+                double e = 0.0, r = 0.0;
+                for (int y = by; y < by + block; ++y)
+                    for (int x = bx; x < bx + block; ++x) {
+                        const double d = double(img.at(x, y, std::size_t(c))) - double(ref.at(x, y, std::size_t(c)));
+                        e += d;
+                        r += double(ref.at(x, y, std::size_t(c)));
+                        e2 += d * d;
+                        r2 += double(ref.at(x, y, std::size_t(c))) * double(ref.at(x, y, std::size_t(c)));
+                    }
+                b2 += e * e;
+                rb2 += r * r;
+            }
+    return {std::sqrt(b2 / rb2), std::sqrt(e2 / r2)};
+}
+}  // namespace
+
+TEST_F(GpuRendererTest, TheJitterIsFixedPerPixelAndTurnsTheStepsStructureIntoNoise) {
+    // Issue 19 item 6 (MarchSettings::jitter, march_shared.glsl rayJitter): at the draft step the
+    // fixed step's error is alike in neighbouring pixels (arcs, streaks); shifting each pixel's
+    // steps by a fixed fraction turns it into noise. Clumpy dust, a star, the camera inside.
+    auto t = makeScene(k_box, {32, 32, 32}, clumpy, {{{0.05, 0.0, 0.02}, {1.0, 0.9, 0.7}}}, 0.6, 0.6);
+    const RenderCamera inside{{0.1, -0.2, 0.3}, glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.7, glm::dvec3(0, 1, 0)))};
+    const RenderCamera outside{{0.4, 0.3, 3.0}, glm::dmat3(1.0)};
+    for (const RenderCamera& cam : {inside, outside}) {
+        const View view = perspectiveView(cam, 60, 64, 64);
+        MarchSettings s;
+        s.drawStars = false;
+        s.stepVoxels = 1.0;  // the draft step
+        const image::Image jittered = gpu->render(t->scene, view, s);
+        // Fixed per pixel: the same frame again is the same image, bit for bit (a still camera's
+        // frames do not shimmer).
+        EXPECT_EQ(gpu->render(t->scene, view, s).pixels, jittered.pixels);
+        s.jitter = false;
+        const image::Image midpoints = gpu->render(t->scene, view, s);
+        EXPECT_NE(midpoints.pixels, jittered.pixels);
+        MarchSettings fine = s;
+        fine.stepVoxels = 0.125;
+        fine.minTransmittance = 1e-7;
+        const image::Image ref = renderCpu(t->scene, view, fine);
+        const ScaleSplitError j = scaleSplitError(jittered, ref, 4), m = scaleSplitError(midpoints, ref, 4);
+        RecordProperty(cam.position.z > 1.0 ? "outside" : "inside",
+                       "block error " + std::to_string(m.blocks) + " -> " + std::to_string(j.blocks) +
+                           ", pixel error " + std::to_string(m.total) + " -> " + std::to_string(j.total));
+        // The jitter adds no structure: what its 4x4-block means hold beyond the midpoints' is at
+        // most its own noise averaged over a block's 16 pixels, total²/16 (noise independent between
+        // pixels; the R2 dither's is anticorrelated, so less). Measured: inside 2.55% -> 2.51%
+        // (pixel error 2.85% -> 5.81%: the step's error made noise), outside 0.331% -> 0.343%
+        // (0.691% -> 0.587%).
+        EXPECT_LE(j.blocks * j.blocks, m.blocks * m.blocks + j.total * j.total / 16.0)
+            << "block error " << m.blocks << " -> " << j.blocks << ", pixel error " << m.total << " -> " << j.total;
+    }
+}

@@ -102,6 +102,11 @@ uniform int u_zoneStars;         // the pass's stars (u_starPos) whose zones cou
 uniform float u_cameraZone;      // k_litCameraZoneVoxels · l, pc: the exact program's part of every ray
 uniform int u_jitter;            // jittersLevel: each pixel's steps shifted by rayJitter (main())
 
+// The ray's step count and its steps' shift, (j − 1/2) ds for the pixel's jitter j (0 without):
+// set once per ray in main() for marchSample's end steps (jitteredStepLength).
+int g_steps;
+float g_shift;
+
 // The box's entry and exit along the ray (slab method); t0 >= 0 (the camera may be inside).
 // A direction component of exactly zero (a ray along a face) would give 0 · ∞ = NaN: that slab
 // bounds nothing if the camera lies in it, faces included (as the CPU reference), else it misses.
@@ -136,6 +141,9 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
     float t = t0 + (float(i) + 0.5) * ds;
     vec3 x = d * t;
     vec3 uvw = (x - u_boxOrigin) * invBox;  // voxel centres at texel centres
+    // This step's length: ds, but the first and last with the pixel's shift, so that the steps
+    // cover the ray from its entry to its exit (march_shared.glsl; as the CPU reference).
+    float len = jitteredStepLength(i, g_steps, ds, g_shift);
 #if EXACT_SOURCE
     vec4 dustDepth = textureLod(u_dustDepth, uvw, 0.0);
     float sigma = u_densityScale * dustDepth.r;
@@ -160,8 +168,8 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
         vec3 kappa = kOverA * sigma;
         vec3 transmittance = exp(-(kOverA * depth + u_interstellar));
         // Emission constant over the step, integrated exactly (march_shared.glsl).
-        vec3 weight = vec3(emissionStepWeight(kappa.r, ds), emissionStepWeight(kappa.g, ds),
-                           emissionStepWeight(kappa.b, ds));
+        vec3 weight = vec3(emissionStepWeight(kappa.r, len), emissionStepWeight(kappa.g, len),
+                           emissionStepWeight(kappa.b, len));
         radiance += transmittance * emitted * weight;
     }
 #endif
@@ -169,9 +177,12 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
     if (sigma > 0.0) {
         // Scattered light is dimmed by the dust in front of the voxel sphere only (the table
         // includes its self-shielding): the depth at t − R, the last R taken at the sample's
-        // density, never below the entry's (as the CPU reference).
-        float inside = min(R, (float(i) + 0.5) * ds);
-        float frontDepth = max(0.0, depth - sigma * (inside - 0.5 * ds));
+        // density, never below the entry's (as the CPU reference). The sample lies ds/2 into its
+        // step, the first step's shift more (jitteredStepLength), and (i + 1/2) ds + shift from
+        // the ray's entry.
+        float inside = min(R, (float(i) + 0.5) * ds + g_shift);
+        float intoStep = 0.5 * ds + (i == 0 ? g_shift : 0.0);
+        float frontDepth = max(0.0, depth - sigma * (inside - intoStep));
 #if EXACT_SOURCE
         vec4 depths1 = vec4(0.0);
         float depths2 = 0.0;
@@ -186,16 +197,18 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
         // inside each star's exp (one per channel).
         // The star's 1/r² and μ integrated over the step near the star (star_light.glsl).
         // Beyond the near distance the step's integral is the point value (starStepSubsamples), so
-        // the far samples take it without the near path's code (ds 0).
-        vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, nearStar ? ds : 0.0, sigma, R, kOverA,
+        // the far samples take it without the near path's code (ds 0). A jittered ray's first and
+        // last steps take their own length, centred on the sample (their ends differ by the shift:
+        // an approximation only where a star lies within a ray's end step).
+        vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, nearStar ? len : 0.0, sigma, R, kOverA,
                                    frontDepth, tableCoordinate(sigma * u_voxelLength));
-        radiance += scattered * (ds / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
+        radiance += scattered * (len / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
 #if HAS_MULTIPLE == 2
         // Beyond the camera zone, the multiply scattered light as the lit program adds it
         // (march_shared.glsl's litMultipleFactor: σ ds Ĵ_c exp(−κ_c D_front), the step weight
         // baked at the voxel's σ), from this camera position's bake: one fetch and three
         // exponentials where the moments cost three fetches and six (docs/performance.md).
-        if (fromBake) radiance += sigma * ds * textureLod(u_multipleLit, uvw, 0.0).rgb * exp(-kOverA * frontDepth);
+        if (fromBake) radiance += sigma * len * textureLod(u_multipleLit, uvw, 0.0).rgb * exp(-kOverA * frontDepth);
 #endif
 #else
         // J = σ Ĵ' · litSaturation(τ_c) (bake.comp): Ĵ' from its interpolated logarithm, the
@@ -203,11 +216,11 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
         // three per sample, whatever the number of stars. Where every voxel around holds the
         // floor there is no source (starlight lost to opaque dust).
         vec3 source = exp(lit.rgb + u_logScale - kOverA * frontDepth) / (1.0 + u_saturation * sigma);
-        radiance += sigma * ds * mix(source, vec3(0.0), lessThanEqual(lit.rgb, vec3(k_litLogFloor)));
+        radiance += sigma * len * mix(source, vec3(0.0), lessThanEqual(lit.rgb, vec3(k_litLogFloor)));
 #endif
     }
 #endif
-    depth += sigma * ds;
+    depth += sigma * len;
 }
 
 // The ray's samples [i, end), with empty-space skipping by chunks of samples: one occupancy fetch
@@ -244,10 +257,12 @@ void marchRange(int i, int end, bool nearCamera, bool nearStar, float t0, float 
 // midpoint lies within starStepSubsamples' near distance, max(k_starNearSteps ds, 2R), of a star
 // of the pass: the hull of each star's ball's chord, widened by a step each side against rounding
 // (within it each step still takes the near path only if it is near). Empty (nearBegin =
-// nearEnd) where the ray passes no star.
+// nearEnd) where the ray passes no star. The near distance scales with a step's length, and a
+// jittered ray's first and last steps are up to |shift| longer (jitteredStepLength): the hull
+// takes the longest step's.
 void nearStarSteps(vec3 d, float t0, float ds, float R, int steps, out int nearBegin, out int nearEnd) {
     float lo = float(steps), hi = 0.0;
-    float nearDistance = max(k_starNearSteps * ds, 2.0 * R);
+    float nearDistance = max(k_starNearSteps * (ds + abs(g_shift)), 2.0 * R);
     for (int s = 0; s < NUM_STARS; ++s) {
         float tc = dot(u_starPos[s], d);
         vec3 q = u_starPos[s] - tc * d;
@@ -302,14 +317,17 @@ void main() {
     if (inBox) {
         // Steps of at most u_step, evenly dividing [t0, t1], a sample at each midpoint; with
         // u_jitter the steps shifted by the pixel's fraction j − 1/2 of a step, the samples at
-        // t0 + (i + j) ds (march_shared.glsl rayJitter; as the CPU reference). Everything below
-        // takes the shifted steps' start: the camera zone's and the stars' steps, the chunks'
-        // occupancy and each step's weights, its front depth included, are the midpoint's of its
-        // shifted step, so that the lit program's multiply scattered source (litMultipleFactor)
-        // and the exact program's still agree. The box's entry and exit stay the zones' bounds.
+        // t0 + (i + j) ds (march_shared.glsl rayJitter; as the CPU reference), the first and last
+        // steps lengthened or shortened to end at the box (jitteredStepLength). The camera zone's
+        // and the stars' steps and the chunks' occupancy take the shifted start tStart; every
+        // other sample keeps the midpoint's weights, ds and its front depth ds/2 before it, so
+        // that the lit program's multiply scattered source (litMultipleFactor, baked for steps
+        // of ds) and the exact program's still agree. The box's entry and exit bound the zones.
         int steps = max(1, int(ceil((t1 - t0) / u_step)));
         float ds = (t1 - t0) / float(steps);
-        float tStart = t0 + (u_jitter != 0 ? rayJitter(uint(pixel.x), uint(pixel.y)) - 0.5 : 0.0) * ds;
+        g_steps = steps;
+        g_shift = (u_jitter != 0 ? rayJitter(uint(pixel.x), uint(pixel.y)) - 0.5 : 0.0) * ds;
+        float tStart = t0 + g_shift;
         // The samples this program marches, [begin, end).
         int begin = 0, end = steps;
         int nearEnd = 0;  // the samples before it are within the camera zone (u_zoneSplit != 0)

@@ -30,6 +30,18 @@ DD_FUNC DD_REAL rayJitter(DD_UINT x, DD_UINT y) {
     DD_UINT h = (x * 49471u + y * 37345u) & 65535u;
     return (DD_REAL(h) + 0.5) / 65536.0;
 }
+// The steps of a ray of n steps of ds from its entry, shifted by shift = (j − 1/2) ds (the samples
+// at entry + (i + j) ds), still cover exactly the ray's [entry, exit]: the first begins at the entry
+// and the last ends at the exit, the others are ds long. This is step i's length. Shifting the
+// whole tiling instead counted (j − 1/2) ds beyond each end (behind the camera, when it is inside
+// the dust): a per-pixel error of about (j − 1/2) κ ds at a camera in dense dust, which the accuracy
+// gate saw (tau 10 smooth inside, draft, display 4.94% -> 5.62%; docs/rendering.md "Banding").
+DD_FUNC DD_REAL jitteredStepLength(int i, int n, DD_REAL ds, DD_REAL shift) {
+    DD_REAL length = ds;
+    if (i == 0) length += shift;
+    if (i == n - 1) length -= shift;
+    return length;
+}
 
 // The flux factor 1/r² of a star at squared distance r2, with the mean of 1/r² over the voxel
 // sphere of radius R, 3/R², inside it (DESIGN.md "Illumination"): the value at a point, which the
