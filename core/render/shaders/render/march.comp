@@ -258,12 +258,24 @@ void marchRange(int i, int end, bool nearCamera, bool nearStar, float t0, float 
 // of the pass: the hull of each star's ball's chord, widened by a step each side against rounding
 // (within it each step still takes the near path only if it is near). Empty (nearBegin =
 // nearEnd) where the ray passes no star. The near distance scales with a step's length, and a
-// jittered ray's first and last steps are up to |shift| longer (jitteredStepLength): the hull
-// takes the longest step's.
+// jittered ray's first and last steps are up to |shift| longer (jitteredStepLength): each of them
+// is in the range too where the star is within its own near distance (a hull of the longest
+// step's for every step took the near path 1.5 times as far along the ray, 8% of a draft frame).
 void nearStarSteps(vec3 d, float t0, float ds, float R, int steps, out int nearBegin, out int nearEnd) {
     float lo = float(steps), hi = 0.0;
-    float nearDistance = max(k_starNearSteps * (ds + abs(g_shift)), 2.0 * R);
+    float nearDistance = max(k_starNearSteps * ds, 2.0 * R);
+    float endDistance = max(k_starNearSteps * (ds + abs(g_shift)), 2.0 * R);
     for (int s = 0; s < NUM_STARS; ++s) {
+        vec3 toFirst = u_starPos[s] - d * (t0 + 0.5 * ds);
+        vec3 toLast = u_starPos[s] - d * (t0 + (float(steps) - 0.5) * ds);
+        if (dot(toFirst, toFirst) < endDistance * endDistance) {
+            lo = 0.0;
+            hi = max(hi, 1.0);
+        }
+        if (dot(toLast, toLast) < endDistance * endDistance) {
+            lo = min(lo, float(steps - 1));
+            hi = float(steps);
+        }
         float tc = dot(u_starPos[s], d);
         vec3 q = u_starPos[s] - tc * d;
         float h2 = nearDistance * nearDistance - dot(q, q);
