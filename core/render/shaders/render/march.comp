@@ -260,7 +260,8 @@ void marchRange(int i, int end, bool nearCamera, bool nearStar, float t0, float 
 // nearEnd) where the ray passes no star. The near distance scales with a step's length, and a
 // jittered ray's first and last steps are up to |shift| longer (jitteredStepLength): each of them
 // is in the range too where the star is within its own near distance (a hull of the longest
-// step's for every step took the near path 1.5 times as far along the ray, 8% of a draft frame).
+// step's for every step would take the near path 1.5 times as far along the ray; on a 1K draft
+// of the default show the two cost the same within the noise, docs/performance.md).
 void nearStarSteps(vec3 d, float t0, float ds, float R, int steps, out int nearBegin, out int nearEnd) {
     float lo = float(steps), hi = 0.0;
     float nearDistance = max(k_starNearSteps * ds, 2.0 * R);
