@@ -165,10 +165,11 @@ LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const 
 
 // One march along a ray through level `level` (the reference of march.comp), for the stars of
 // `pass` (and the emission when `emission`): their source exact per sample, or from the lit
-// volume `lit` outside the exact zones.
+// volume `lit` outside the exact zones. The steps shifted by `jitter` − 1/2 of a step (the pixel's
+// rayJitter; 1/2: the samples at the midpoints from the box's entry).
 RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origin,
                     const glm::dvec3& direction, double maxDistance, const MarchSettings& settings,
-                    StarPass pass, bool emission, const LitGrid* lit) {
+                    StarPass pass, bool emission, const LitGrid* lit, double jitter = 0.5) {
     const volumes::DustGrid& dust = scene.dust->level(level);
     const RenderOptics& o = scene.optics;
     const Channels k = toChannels(o.extinctionRatio);
@@ -192,6 +193,10 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
         const double R = march::k_voxelSphereRadius * l;
         const int steps = std::max(1, int(std::ceil((t1 - t0) / (settings.stepVoxels * l))));
         const double ds = (t1 - t0) / steps;
+        // The start of the steps, shifted by the pixel's jitter (march.comp's tStart), the first
+        // and last steps ending at the box (march_shared.glsl jitteredStepLength).
+        const double shift = (jitter - 0.5) * ds;
+        const double tStart = t0 + shift;
         // The lit volume's rays, unless this one meets an exact zone of the pass's stars: then
         // the exact term (march_shared.glsl, as march.comp's u_zoneSplit).
         bool exact = lit == nullptr;
@@ -199,8 +204,9 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
             exact = march::rayMeetsBall(d, t0, t1, scene.stars[std::size_t(s)].position - origin, litStarZone(dust, settings));
         const double cameraZone = lit ? litCameraZone(dust, settings) : 0.0;
         for (int i = 0; i < steps; ++i) {
-            const double t = t0 + (i + 0.5) * ds;
+            const double t = tStart + (i + 0.5) * ds;
             const glm::dvec3 x = origin + d * t;
+            const double len = march::jitteredStepLength(i, steps, ds, shift);  // this step's length
             // Samples closer to the camera than its zone: exact too (march.comp's nearEnd).
             const bool exactHere = exact || t < cameraZone;
             glm::vec4 litSample(0.0f);
@@ -230,7 +236,7 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
             if (sigma > 0.0) {
                 if (exactHere) {
                     for (int s = pass.first; s < pass.first + pass.count; ++s) {
-                        const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, ds, sigma, sigma * l, R, l, k, a);
+                        const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, len, sigma, sigma * l, R, l, k, a);
                         for (std::size_t ch = 0; ch < 3; ++ch) scattered[ch] += c[ch];
                     }
                     if (multipleFromBake) {
@@ -252,20 +258,23 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
             // The table's S already includes the voxel's self-shielding on the way out, so the
             // scattered light is dimmed by the dust in front of the voxel sphere only: the
             // transmittance at t − R, the last R taken at the sample's density (exact for uniform
-            // dust), never more than at the box's entry. Emission is a plain emissivity.
-            const double inside = std::min(R, (i + 0.5) * ds);
+            // dust), never more than at the box's entry. Emission is a plain emissivity. The sample
+            // lies ds/2 into its step, the first step's shift more, and (i + 1/2) ds + shift from
+            // the entry (march.comp).
+            const double inside = std::min(R, (i + 0.5) * ds + shift);
+            const double intoStep = 0.5 * ds + (i == 0 ? shift : 0.0);
             for (std::size_t c = 0; c < 3; ++c) {
                 const double kappa = k[c] * sigma / a;  // extinction per pc, τ_opt = τ_sct/a
-                const double attenuation = std::exp(-kappa * ds);
+                const double attenuation = std::exp(-kappa * len);
                 // A transmittance that has underflowed to 0 stays 0 (not 0 · Inf for τ ≳ 1e3 per voxel).
                 const double front = transmittance[c] > 0.0
-                    ? std::min(transmittance[c] * std::exp(kappa * (inside - 0.5 * ds)), entry[c]) : 0.0;
+                    ? std::min(transmittance[c] * std::exp(kappa * (inside - intoStep)), entry[c]) : 0.0;
                 // Emission constant over the step, integrated exactly: ∫ e^{-κs} ds.
-                const double weight = march::emissionStepWeight(kappa, ds);
-                radiance[c] += front * scattered[c] * ds + transmittance[c] * emitted[c] * weight;
+                const double weight = march::emissionStepWeight(kappa, len);
+                radiance[c] += front * scattered[c] * len + transmittance[c] * emitted[c] * weight;
                 transmittance[c] *= attenuation;
             }
-            depth += sigma * ds;
+            depth += sigma * len;
             if (depth > stopDepth) {
                 transmittance = {0.0, 0.0, 0.0};
                 break;
@@ -315,10 +324,12 @@ image::Image renderLevel(const RenderScene& scene, const View& view, int level,
             if (!view.hasRay(u, v)) continue;  // outside a fisheye: black, nothing seen through
             optics::Rgb radiance{0.0, 0.0, 0.0};
             RaySample first;
+            const double jitter =
+                jittersLevel(settings, level) ? march::rayJitter(std::uint32_t(x), std::uint32_t(y)) : 0.5;
             for (std::size_t p = 0; p < passes.size(); ++p) {
                 const RaySample s = marchPass(scene, level, view.camera.position, view.direction(u, v),
                                               std::numeric_limits<double>::infinity(), settings,
-                                              passes[p], p == 0, lits[p] ? &*lits[p] : nullptr);
+                                              passes[p], p == 0, lits[p] ? &*lits[p] : nullptr, jitter);
                 radiance = {radiance.r + s.radiance.r, radiance.g + s.radiance.g, radiance.b + s.radiance.b};
                 if (p == 0) first = s;  // the transmittance of the first pass (as the GPU)
             }
