@@ -33,8 +33,13 @@ void addAccuracyCommands(CLI::App& app, CLI::App& bench, CommandContext& ctx) {
     auto options = std::make_shared<accuracy::ReportOptions>();
     report->add_option("--out", options->markdown, "The markdown file (the SVG goes beside it)");
     report->add_flag("--quick", options->quick,
-                     "The CI gate's sizes: the full scenes against a reference of 64 instead of "
-                     "256 paths per pixel");
+                     "The CI gate's sizes: the full scenes against a reference of 64 paths per "
+                     "pixel instead of 256 and more per scene to 1% noise in 4x4 blocks");
+    report->add_option("--scenes", options->scenes,
+                       "Only the scenes whose name matches this regular expression (e.g. 'tau 10 "
+                       ".*outside|g 0.95'): a partial report for work on a few scenes, its "
+                       "references those of the full run, the gate on their rows only, without "
+                       "the slabs, the uniform sphere and the reseed check, and no --write-baseline");
     report->add_option("--check", options->checkBaseline,
                        "Compare with this baseline (accuracy/baseline/quick.json or full.json) and "
                        "exit 1 when an error "

@@ -91,10 +91,13 @@ double normalQuantileAbove(double p) {
 }
 
 void requireComparableSizes(const AccuracySizes& run, const AccuracySizes& baseline) {
-    if (!(run == baseline))
+    // The reference's paths may differ: they set its noise, which each row's sd holds, and the
+    // bound's variance sum is an upper bound when the runs share paths (the same seed's first
+    // pass: positively correlated errors differ less than independent ones).
+    if (!run.sameFastImages(baseline))
         throw Error("accuracy gate: the baseline was measured at " + baseline.describe() +
                     ", this run at " + run.describe() +
-                    "; compare a run with the baseline of its own sizes");
+                    "; compare a run with a baseline of the same grid, image and table sizes");
 }
 
 GateResult checkAgainstBaseline(const AccuracyMeasurements& now,
@@ -180,6 +183,8 @@ std::string baselineJson(const AccuracyMeasurements& run) {
     j["sizes"] = {{"grid_resolution", run.sizes.gridResolution},
                   {"image_size", run.sizes.imageSize},
                   {"samples_per_pixel", run.sizes.samplesPerPixel},
+                  {"reference_noise_target", run.sizes.referenceNoiseTarget},
+                  {"reference_max_samples", run.sizes.referenceMaxSamples},
                   {"table_photons", run.sizes.tablePhotons},
                   {"table_tau_rows", run.sizes.tableTauRows}};
     json rows = json::array();
@@ -215,6 +220,9 @@ AccuracyMeasurements parseBaseline(const std::string& text, const std::string& n
         run.sizes.samplesPerPixel = s.at("samples_per_pixel").get<int>();
         run.sizes.tablePhotons = s.at("table_photons").get<int>();
         run.sizes.tableTauRows = s.at("table_tau_rows").get<int>();
+        // Baselines from before per-scene reference paths had samplesPerPixel only.
+        run.sizes.referenceNoiseTarget = s.value("reference_noise_target", 0.0);
+        run.sizes.referenceMaxSamples = s.value("reference_max_samples", run.sizes.samplesPerPixel);
         std::map<std::string, std::size_t> sceneIndex, configIndex;
         for (const json& r : j.at("rows")) {
             const std::string scene = r.at("scene").get<std::string>(),

@@ -42,6 +42,17 @@ double errorSlope(double f, double r, double e, double den) {
 
 }  // namespace
 
+double referenceNoise(const ReferenceImage& ref, std::size_t c) {
+    double noise = 0.0, den = 0.0;
+    const std::size_t n = std::size_t(ref.radiance.width) * std::size_t(ref.radiance.height);
+    for (std::size_t p = 0; p < n; ++p) {
+        const double rv = ref.radiance.pixels[p * 3 + c], sv = ref.standardError.pixels[p * 3 + c];
+        noise += sv * sv;
+        den += rv * rv;
+    }
+    return den > 0 ? std::sqrt(noise / den) : 0.0;
+}
+
 ImageError compareToReference(const image::Image& fast, const ReferenceImage& ref,
                               const color::DisplayTransform& display) {
     if (fast.width != ref.radiance.width || fast.height != ref.radiance.height ||
@@ -54,18 +65,17 @@ ImageError compareToReference(const image::Image& fast, const ReferenceImage& re
                       stride = fast.channelCount();
     const std::vector<float>& r = ref.radiance.pixels;
     const std::vector<float>& s = ref.standardError.pixels;
-    double num[3] = {}, den[3] = {}, noise[3] = {}, sumG = 0.0;
+    double num[3] = {}, den[3] = {}, sumG = 0.0;
     for (std::size_t p = 0; p < n; ++p)
         for (std::size_t c = 0; c < 3; ++c) {
-            const double f = fast.pixels[p * stride + c], rv = r[p * 3 + c], sv = s[p * 3 + c];
+            const double f = fast.pixels[p * stride + c], rv = r[p * 3 + c];
             num[c] += (f - rv) * (f - rv);
             den[c] += rv * rv;
-            noise[c] += sv * sv;
             if (c == 1) sumG += rv;
         }
     for (std::size_t c = 0; c < 3; ++c) {
         e.channel[c] = den[c] > 0 ? std::sqrt(num[c] / den[c]) : 0.0;
-        e.noise[c] = den[c] > 0 ? std::sqrt(noise[c] / den[c]) : 0.0;
+        e.noise[c] = referenceNoise(ref, c);
         // Var(E) ≈ Σ_p (∂E/∂r_p)² σ_p²: the pixels and channels of the reference are independent
         // estimates (a random stream each, path_tracer.h). At E = 0 the slope is undefined; the
         // noise itself, sqrt(Σσ²/Σr²), is then the scale of E under another seed.

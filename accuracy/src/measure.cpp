@@ -2,6 +2,7 @@
 // scene against the reference (docs/accuracy.md "Scenes and method").
 #include "dustdome/accuracy/report.h"
 
+#include "dustdome/base/error.h"
 #include "dustdome/base/format.h"
 #include "dustdome/color/config.h"
 #include "dustdome/optics/extinction.h"
@@ -20,6 +21,7 @@
 #include <cstdio>
 #include <ctime>
 #include <numbers>
+#include <regex>
 
 namespace dustdome::accuracy {
 
@@ -29,6 +31,8 @@ AccuracySizes AccuracySizes::quick() {
     // docs/accuracy.md measures, in about 30 s on 2 quiet cores instead of a few minutes.
     AccuracySizes s;
     s.samplesPerPixel = 64;
+    s.referenceNoiseTarget = 0.0;
+    s.referenceMaxSamples = s.samplesPerPixel;
     return s;
 }
 
@@ -39,14 +43,45 @@ AccuracySizes AccuracySizes::small() {
     s.samplesPerPixel = 16;
     s.tablePhotons = 10000;
     s.tableTauRows = 200;
+    s.referenceNoiseTarget = 0.0;
+    s.referenceMaxSamples = s.samplesPerPixel;
     return s;
 }
 
+bool AccuracySizes::sameFastImages(const AccuracySizes& o) const {
+    return gridResolution == o.gridResolution && imageSize == o.imageSize &&
+           tablePhotons == o.tablePhotons && tableTauRows == o.tableTauRows;
+}
+
 std::string AccuracySizes::describe() const {
+    std::string paths = std::to_string(samplesPerPixel) + " reference paths per pixel and channel";
+    if (referenceNoiseTarget > 0)
+        paths += " and more per scene, up to " + std::to_string(referenceMaxSamples) +
+                 ", until the V noise of " + std::to_string(k_coarsePixels) + " × " +
+                 std::to_string(k_coarsePixels) + " block means is at most " +
+                 shortNumber(100 * referenceNoiseTarget) + "%";
     return std::to_string(gridResolution) + "³ voxels, " + std::to_string(imageSize) +
-           "² pixels, " + std::to_string(samplesPerPixel) +
-           " reference paths per pixel and channel, a table of " + std::to_string(tableTauRows) +
-           " τ rows × " + std::to_string(tablePhotons) + " photons";
+           "² pixels, " + paths + ", a table of " + std::to_string(tableTauRows) + " τ rows × " +
+           std::to_string(tablePhotons) + " photons";
+}
+
+std::vector<std::size_t> selectedScenes(const std::string& filter) {
+    const std::vector<AccuracySceneSpec> specs = accuracyScenes();
+    std::vector<std::size_t> out;
+    std::regex re;
+    try {
+        re = std::regex(filter, std::regex::ECMAScript);
+    } catch (const std::regex_error& e) {
+        throw Error("accuracy: --scenes '" + filter + "' is not a regular expression: " + e.what());
+    }
+    for (std::size_t i = 0; i < specs.size(); ++i)
+        if (filter.empty() || std::regex_search(specs[i].name(), re)) out.push_back(i);
+    if (out.empty()) {
+        std::string names;
+        for (const AccuracySceneSpec& spec : specs) names += (names.empty() ? "" : ", ") + spec.name();
+        throw Error("accuracy: --scenes '" + filter + "' matches no scene (the scenes: " + names + ")");
+    }
+    return out;
 }
 
 std::string AccuracySceneSpec::name() const {
@@ -318,6 +353,22 @@ ReferenceImage blockMeans(const ReferenceImage& ref, int k) {
 
 }  // namespace
 
+NoiseTarget AccuracySizes::referenceTarget() const {
+    NoiseTarget t;
+    t.firstSamples = samplesPerPixel;
+    // No target: one pass of samplesPerPixel (the loop ends at maxSamples).
+    t.relative = referenceNoiseTarget > 0 ? referenceNoiseTarget : 1.0;
+    t.maxSamples = referenceNoiseTarget > 0 ? referenceMaxSamples : samplesPerPixel;
+    // The noise the report resolves the 3% target with (docs/accuracy.md "Final against the 3%
+    // target"): V in the block means, whose standard errors are those of means of independent
+    // pixels.
+    t.measure = [](const ReferenceImage& ref) { return referenceNoise(blockMeans(ref, k_coarsePixels), 1); };
+    t.stopWhenOutOfReach = true;
+    // The report seeds scene i with seed + i (fewer than 1000 scenes): pass p draws at + 1000 p.
+    t.seedStride = 1000;
+    return t;
+}
+
 AccuracyMeasurements measureAccuracy(const MeasureOptions& options) {
     auto log = [&](const std::string& s) {
         if (options.log) options.log(s);
@@ -336,7 +387,8 @@ AccuracyMeasurements measureAccuracy(const MeasureOptions& options) {
     MeasureCache local;
     MeasureCache& cache = options.cache ? *options.cache : local;
     const std::vector<AccuracyConfig> configs = accuracyConfigs();
-    const std::vector<AccuracySceneSpec> specs = accuracyScenes();
+    const std::vector<AccuracySceneSpec> allSpecs = accuracyScenes();
+    const std::vector<std::size_t> selected = selectedScenes(options.sceneFilter);
     // The tables the fast renderer uses, per optics (accuracyTableParams).
     auto tableFor = [&](const AccuracySceneSpec& spec) -> const optics::ScatteringTable& {
         const bool main = spec.albedo == 0.6 && spec.g == 0.6;
@@ -357,22 +409,42 @@ AccuracyMeasurements measureAccuracy(const MeasureOptions& options) {
                                           {.premultipliedAlpha = false});
     std::vector<ReferenceImage>& references = cache.references;
     const bool reuse = !references.empty();
-    if (reuse && references.size() != specs.size())
+    if (reuse && references.size() != selected.size())
         throw Error("accuracy: " + std::to_string(references.size()) + " references given for " +
-                    std::to_string(specs.size()) + " scenes");
-    out.results.assign(specs.size(), std::vector<AccuracyMeasurement>(configs.size()));
-    for (std::size_t si = 0; si < specs.size(); ++si) {
-        const AccuracySceneSpec& spec = specs[si];
+                    std::to_string(selected.size()) + " scenes");
+    const NoiseTarget target = sizes.referenceTarget();
+    out.results.assign(selected.size(), std::vector<AccuracyMeasurement>(configs.size()));
+    for (std::size_t si = 0; si < selected.size(); ++si) {
+        const AccuracySceneSpec& spec = allSpecs[selected[si]];
         out.scenes.push_back(spec.name());
         auto scene = makeAccuracyScene(spec, tableFor(spec), sizes.gridResolution, sizes.imageSize);
         if (!reuse) {
-            references.push_back(renderReference(
+            // The scene's seed by its place in the full list, so that a filtered run draws the
+            // full run's reference.
+            std::vector<std::pair<int, double>> passes;
+            const ProgressiveReference r = renderReferenceToNoise(
                 scene->scene, *scene->phase, scene->view,
-                {.samplesPerPixel = sizes.samplesPerPixel, .seed = options.seed + si}));
-            out.referenceSeconds += references.back().stats.seconds;
-            log(spec.name() + ": reference " + shortNumber(references.back().stats.seconds) + " s");
+                {.samplesPerPixel = sizes.samplesPerPixel, .seed = options.seed + selected[si]}, target,
+                [&](int paths, double noise) {
+                    passes.emplace_back(paths, noise);
+                    log(spec.name() + ": reference " + std::to_string(paths) + " paths, V noise in " +
+                        std::to_string(k_coarsePixels) + "² blocks " + shortNumber(100 * noise) + "%");
+                });
+            references.push_back(r.image);
+            cache.referencePaths.push_back(r.samplesPerPixel);
+            cache.referenceOutOfReach.push_back(r.outOfReach);
+            cache.referencePasses.push_back(passes);
+            log(spec.name() + ": reference " + shortNumber(r.image.stats.seconds) + " s" +
+                (r.outOfReach ? " (the noise target is out of reach within " +
+                                    std::to_string(target.maxSamples) + " paths)"
+                              : ""));
         }
         const ReferenceImage& ref = references[si];
+        out.referencePaths.push_back(cache.referencePaths[si]);
+        out.referenceOutOfReach.push_back(cache.referenceOutOfReach[si]);
+        out.referencePasses.push_back(cache.referencePasses[si]);
+        out.referenceSceneSeconds.push_back(ref.stats.seconds);
+        out.referenceSeconds += ref.stats.seconds;
         const ReferenceImage coarseRef = blockMeans(ref, k_coarsePixels);
         const bool sphere = spec.kind == AccuracySceneKind::Sphere;
         {
@@ -396,6 +468,25 @@ AccuracyMeasurements measureAccuracy(const MeasureOptions& options) {
             }
             out.exactEscaped.push_back(exact.first);
             out.exactEscapedError.push_back(exact.second);
+            std::pair<double, double> area{0.0, 0.0};
+            if (sphere) {
+                auto it = cache.areaEscaped.find(spec.name());
+                if (it == cache.areaEscaped.end()) {
+                    // As many paths as the scene's reference took (the noise target's count),
+                    // seeds apart from its passes' (seed + scene + 1000 · pass).
+                    const ReferenceImage a = renderReference(
+                        scene->scene, *scene->phase, scene->view,
+                        {.samplesPerPixel = cache.referencePaths[si],
+                         .seed = options.seed + 500 + selected[si],
+                         .pixelArea = true});
+                    log(spec.name() + ": reference over the pixels' areas " + shortNumber(a.stats.seconds) + " s");
+                    it = cache.areaEscaped.emplace(spec.name(), imageEscaped(a.radiance, &a.standardError, scene->view))
+                             .first;
+                }
+                area = it->second;
+            }
+            out.areaEscaped.push_back(area.first);
+            out.areaEscapedError.push_back(area.second);
         }
         std::array<double, 4> depth{};
         for (int l = 0; l < 4; ++l)
@@ -436,6 +527,12 @@ AccuracyMeasurements measureAccuracy(const MeasureOptions& options) {
             AccuracyMeasurement& m = out.results[si][ci];
             m.error = compareToReference(img, ref, display);
             m.starDisc = starDiscError(img, ref, scene->scene, scene->view);
+            {
+                double f = 0.0, r = 0.0;
+                for (int y = 0; y < img.height; ++y)
+                    for (int x = 0; x < img.width; ++x) f += double(img.at(x, y, 1)), r += double(ref.radiance.at(x, y, 1));
+                m.fluxRatio = r > 0 ? f / r : 0.0;
+            }
             m.ms = median(times);
             m.levels = s.multiresLevels;
             m.solveSeconds = solveSeconds;

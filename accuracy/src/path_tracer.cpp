@@ -253,15 +253,19 @@ ReferenceImage renderReference(const render::RenderScene& scene, const optics::P
         PathCounters counters;
         for (int x = r.x0; x < r.x1; ++x) {
             // The pixel's centre, as renderCpu samples it: the comparison measures the model, not
-            // the pixel filter.
-            const double u = 2.0 * (x + 0.5) / view.width - 1.0;
-            const double v = 2.0 * (y + 0.5) / view.height - 1.0;
-            const glm::dvec3 dir = view.direction(u, v);
+            // the pixel filter. With pixelArea, a uniform position in the pixel per path.
+            auto direction = [&](double px, double py) {
+                return view.direction(2.0 * (x + px) / view.width - 1.0, 2.0 * (y + py) / view.height - 1.0);
+            };
+            const glm::dvec3 centre = direction(0.5, 0.5);
             const std::uint64_t pixel = std::uint64_t(y) * std::uint64_t(view.width) + std::uint64_t(x);
             for (int c = 0; c < 3; ++c) {
                 detail::Rng rng(settings.seed, pixel * 3 + std::uint64_t(c));
                 double sum = 0.0, sum2 = 0.0;
                 for (int s = 0; s < settings.samplesPerPixel; ++s) {
+                    const double px = settings.pixelArea ? rng.uniform() : 0.5;
+                    const double py = settings.pixelArea ? rng.uniform() : 0.5;
+                    const glm::dvec3 dir = settings.pixelArea ? direction(px, py) : centre;
                     const double L = tracePath(p.channels[std::size_t(c)], phase, view.camera.position, dir,
                                                settings.maxScatterings, rng, counters);
                     sum += L;
@@ -317,13 +321,15 @@ ProgressiveReference renderReferenceToNoise(const render::RenderScene& scene, co
                                             const NoiseTarget& target, const std::function<void(int, double)>& onPass) {
     if (!(target.relative > 0) || target.firstSamples < 1 || target.maxSamples < target.firstSamples)
         throw Error("reference: the noise target needs relative > 0 and 1 <= firstSamples <= maxSamples");
+    // Passes with one seed would draw the same paths, which pooling takes for independent.
+    if (target.seedStride < 1) throw Error("reference: the noise target's seedStride must be >= 1");
     ProgressiveReference out;
     const image::PixelRect r = view.region;
     int next = target.firstSamples;
     for (std::uint64_t pass = 0;; ++pass) {
         ReferenceSettings s = settings;
         s.samplesPerPixel = next;
-        s.seed = settings.seed + pass;
+        s.seed = settings.seed + pass * target.seedStride;
         ReferenceImage part = renderReference(scene, phase, view, s);
         if (pass == 0) {
             out.image = std::move(part);
@@ -347,12 +353,17 @@ ProgressiveReference renderReferenceToNoise(const render::RenderScene& scene, co
             out.image.stats.seconds += part.stats.seconds;
         }
         out.samplesPerPixel += next;
-        out.noise = relativeNoise(out.image, r);
+        out.noise = target.measure ? target.measure(out.image) : relativeNoise(out.image, r);
         out.met = out.noise <= target.relative;
         if (onPass) onPass(out.samplesPerPixel, out.noise);
         if (out.met || out.samplesPerPixel >= target.maxSamples) return out;
-        // Noise ∝ 1/√n: the paths that are missing, with 10% to spare, between 1× and 3× those so far.
+        // Noise ∝ 1/√n (the standard error of a mean): the paths that are missing, with 10% to
+        // spare, between 1× and 3× those so far.
         const double wanted = out.samplesPerPixel * (out.noise / target.relative) * (out.noise / target.relative) * 1.1;
+        if (target.stopWhenOutOfReach && wanted > target.maxSamples) {
+            out.outOfReach = true;
+            return out;
+        }
         const double more = std::clamp(wanted - out.samplesPerPixel, double(out.samplesPerPixel), 3.0 * out.samplesPerPixel);
         next = int(std::min(more, double(target.maxSamples - out.samplesPerPixel)));
     }

@@ -321,7 +321,7 @@ std::string reseedSection(int seeds, const std::function<void(const std::string&
     MeasureCache cache;
     std::vector<AccuracyMeasurements> runs;
     for (int k = 0; k < seeds; ++k) {
-        cache.references.clear();
+        cache.clearReferences();
         MeasureOptions o;
         o.sizes = small;
         o.seed = 1000 * std::uint64_t(k + 1);
@@ -458,6 +458,70 @@ std::string insideSection(const AccuracyMeasurements& run,
     return md.str();
 }
 
+// How many paths the references took per scene, and at what cost (docs/accuracy.md "The
+// reference", "Paths per scene").
+std::string referencePathsSummary(const AccuracyMeasurements& run) {
+    const AccuracySizes& sizes = run.sizes;
+    std::ostringstream t;
+    int lo = sizes.samplesPerPixel, hi = sizes.samplesPerPixel;
+    for (int n : run.referencePaths) lo = std::min(lo, n), hi = std::max(hi, n);
+    t << sizes.samplesPerPixel << " paths per pixel and channel";
+    if (sizes.referenceNoiseTarget > 0)
+        t << " and more per scene to the noise target, " << lo << " to " << hi
+          << " (\"The reference\": paths per scene)";
+    t << " (" << fmt("%.0f", run.referenceSeconds) << " s for all scenes)";
+    return t.str();
+}
+
+std::string referencePathsSection(const AccuracyMeasurements& run) {
+    const AccuracySizes& sizes = run.sizes;
+    if (!(sizes.referenceNoiseTarget > 0)) return {};
+    const double target = sizes.referenceNoiseTarget;
+    std::ostringstream md;
+    md << "**Paths per scene.** The 3% target is resolved where the reference's V noise in the "
+       << k_coarsePixels << " × " << k_coarsePixels
+       << " block means (\"Final against the 3% target\") is at most " << shortNumber(100 * target)
+       << "%, so each scene's reference is rendered to that noise (`renderReferenceToNoise`, the "
+          "measure `referenceNoise` of the block means in V): a first pass of "
+       << sizes.samplesPerPixel
+       << " paths per pixel and channel with the scene's seed (the image of a fixed-count run), then "
+          "passes of the paths that the noise's 1/√n fall says are missing, with 10% to spare "
+          "(at least as many as so far, at most 3 times), each with a seed of its own (seed + "
+          "scene + 1000 · pass), pooled, until the noise is met, within "
+       << sizes.referenceMaxSamples << " paths in all (" << sizes.referenceMaxSamples / sizes.samplesPerPixel
+       << " times the first pass). Where even " << sizes.referenceMaxSamples
+       << " would not reach it by 1/√n, no paths are spent after the first pass (*out of reach*: "
+          "the paths and time the target would take are the first pass's times (noise / "
+       << shortNumber(100 * target)
+       << "%)²). The noise after each pass (paths: noise):\n\n"
+       << "| scene | passes | paths | s | target |\n|---|---|---|---|---|\n";
+    for (std::size_t si = 0; si < run.scenes.size(); ++si) {
+        md << "| " << run.scenes[si] << " | ";
+        const auto& passes = run.referencePasses[si];
+        for (std::size_t p = 0; p < passes.size(); ++p)
+            md << (p ? ", " : "") << passes[p].first << ": " << pct(passes[p].second);
+        md << " | " << run.referencePaths[si] << " | " << fmt("%.0f", run.referenceSceneSeconds[si]) << " | ";
+        if (run.referenceOutOfReach[si] && !passes.empty()) {
+            const double f = std::pow(passes.back().second / target, 2);
+            md << "out of reach: about " << fmt("%.0f", passes.back().first * f) << " paths, "
+               << fmt("%.0f", run.referenceSceneSeconds[si] * f / 60.0) << " min";
+        } else {
+            md << (!passes.empty() && passes.back().second <= target ? "met" : "not met");
+        }
+        md << " |\n";
+    }
+    double more = 0.0, first = 0.0;
+    for (std::size_t si = 0; si < run.scenes.size(); ++si) {
+        if (run.referencePaths[si] > sizes.samplesPerPixel)
+            more += run.referenceSceneSeconds[si] * (1.0 - double(sizes.samplesPerPixel) / run.referencePaths[si]);
+        first += run.referenceSceneSeconds[si] * double(sizes.samplesPerPixel) / run.referencePaths[si];
+    }
+    md << "\nThe references took " << fmt("%.0f", run.referenceSeconds) << " s in all, about "
+       << fmt("%.0f", first) << " s of them the first passes and " << fmt("%.0f", more)
+       << " s the added paths (in proportion to the paths; the shared machine's load varies).\n\n";
+    return md.str();
+}
+
 // The spheres' escaping fractions (issue 21 item 6): the reference's and each preset's, against
 // the sphere's exact Monte-Carlo.
 std::string sphereScenesSection(const AccuracyMeasurements& run,
@@ -472,14 +536,14 @@ std::string sphereScenesSection(const AccuracyMeasurements& run,
        << "³ voxels). The reference's own deviation is what the voxelized sphere (trilinear "
           "occupancy) and the images' pixel-centre quadrature cost; the rows' deviations include "
           "it. ± : the standard errors of the exact value and of the reference's sum.\n\n"
-       << "| scene | exact | reference | reference − exact";
+       << "| scene | exact | reference | reference − exact | reference, pixel areas | pixel areas − exact";
     std::vector<std::size_t> presetRows;
     for (std::size_t ci = 0; ci < configs.size(); ++ci)
         if (configs[ci].preset) {
             presetRows.push_back(ci);
             md << " | " << configs[ci].name;
         }
-    md << " |\n|---|---|---|---";
+    md << " |\n|---|---|---|---|---|---";
     for (std::size_t i = 0; i < presetRows.size(); ++i) md << "|---";
     md << "|\n";
     for (std::size_t si = 0; si < specs.size(); ++si) {
@@ -488,7 +552,9 @@ std::string sphereScenesSection(const AccuracyMeasurements& run,
         md << "| " << specs[si].name() << " | " << fmt("%.4f", exact) << " ± "
            << fmt("%.4f", run.exactEscapedError[si]) << " | " << fmt("%.4f", run.referenceEscaped[si])
            << " ± " << fmt("%.4f", run.referenceEscapedError[si]) << " | "
-           << fmt("%+.1f%%", 100.0 * (run.referenceEscaped[si] / exact - 1.0));
+           << fmt("%+.1f%%", 100.0 * (run.referenceEscaped[si] / exact - 1.0)) << " | "
+           << fmt("%.4f", run.areaEscaped[si]) << " ± " << fmt("%.4f", run.areaEscapedError[si]) << " | "
+           << fmt("%+.1f%%", 100.0 * (run.areaEscaped[si] / exact - 1.0));
         for (std::size_t ci : presetRows)
             md << " | " << fmt("%+.1f%%", 100.0 * (run.results[si][ci].escaped / exact - 1.0));
         md << " |\n";
@@ -516,8 +582,8 @@ std::string finalTargetSection(const AccuracyMeasurements& run,
           "error until the march integrated the star's 1/r² along its steps (\"The camera "
           "inside\" below); the display error weighs the frame as seen.\n\n"
        << "| scene | noise (V), pixels | noise (V), " << k << "×" << k
-       << " | final hierarchy: V | model | display | final object: V | model | display | object ≤ 3% "
-          "|\n|---|---|---|---|---|---|---|---|---|---|\n";
+       << " | reference paths | final hierarchy: V | model | display | final object: V | model | display | object ≤ 3% "
+          "|\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     std::size_t fh = 0, fo = 0;
     for (std::size_t ci = 0; ci < configs.size(); ++ci)
         if (configs[ci].preset == scene::QualityPreset::Final)
@@ -534,13 +600,30 @@ std::string finalTargetSection(const AccuracyMeasurements& run,
         resolved += isResolved;
         met += isResolved && model(o) <= 0.03;
         md << "| " << specs[si].name() << " | " << pct(run.results[si][fo].error.noise[1]) << " | "
-           << pct(noise) << " | " << pct(h.channel[1]) << " ± " << pct(h.channelSd[1]) << " | "
+           << pct(noise) << " | " << run.referencePaths[si]
+           << (run.referenceOutOfReach[si] ? " (out of reach)" : "") << " | " << pct(h.channel[1]) << " ± " << pct(h.channelSd[1]) << " | "
            << pct(model(h)) << " | " << pct(h.display) << " | " << pct(o.channel[1]) << " ± "
            << pct(o.channelSd[1]) << " | " << pct(model(o)) << " | " << pct(o.display) << " | "
            << (!isResolved ? "not resolved" : model(o) <= 0.03 ? "yes" : "**no**") << " |\n";
     }
     md << "\nResolved (noise at most 1% in the larger pixels): " << resolved << " of " << specs.size()
        << " scenes; final with the object-space source within 3% on " << met << " of them.\n\n";
+    // Where the resolved misses' error lies (final object, V, per pixel).
+    bool header = false;
+    for (std::size_t si = 0; si < specs.size(); ++si) {
+        const AccuracyMeasurement& m = run.results[si][fo];
+        const double noise = m.coarse.noise[1];
+        if (!(noise <= 0.01) || std::sqrt(std::max(0.0, m.coarse.channel[1] * m.coarse.channel[1] - noise * noise)) <= 0.03)
+            continue;
+        if (!header) md << "Where the resolved misses' error lies (final object, V, per pixel):\n\n";
+        header = true;
+        md << "- " << specs[si].name() << ": the image's V sum " << fmt("%+.1f%%", 100 * (m.fluxRatio - 1))
+           << " of the reference's; " << m.starDisc.pixels << " pixels whose ray passes within R of the star hold "
+           << fmt("%.0f%%", 100 * m.starDisc.shareOfSquaredError) << " of the squared error (fast / reference "
+           << fmt("%.3f", m.starDisc.peakRatio) << " at the brightest of them); the other pixels' error "
+           << pct(m.starDisc.errorElsewhere) << " against their noise " << pct(m.starDisc.noiseElsewhere) << ".\n";
+    }
+    if (header) md << "\n";
     return md.str();
 }
 
@@ -555,14 +638,37 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
     // Read the baseline first: a missing or foreign file fails before minutes of measurement.
     MeasureOptions mo;
     mo.sizes = quick ? AccuracySizes::quick() : AccuracySizes::full();
+    mo.sceneFilter = options.scenes;
+    const bool partial = !options.scenes.empty();
+    if (partial && !options.writeBaseline.empty())
+        throw Error("accuracy report: --write-baseline needs every scene (a baseline of the scenes '" +
+                    options.scenes + "' would drop the other rows); leave out --scenes");
+    // The scenes this run measures, in the order of accuracyScenes() (throws for a filter that
+    // matches none, before minutes of measurement).
+    std::vector<AccuracySceneSpec> specs;
+    for (std::size_t i : selectedScenes(options.scenes)) specs.push_back(accuracyScenes()[i]);
     std::optional<AccuracyMeasurements> baseline;
     if (!options.checkBaseline.empty()) {
         baseline = readBaseline(options.checkBaseline);
         requireComparableSizes(mo.sizes, baseline->sizes);
+        if (partial) {
+            // Only the selected scenes' rows are compared.
+            AccuracyMeasurements kept = *baseline;
+            kept.scenes.clear();
+            kept.results.clear();
+            for (std::size_t si = 0; si < baseline->scenes.size(); ++si)
+                for (const AccuracySceneSpec& spec : specs)
+                    if (spec.name() == baseline->scenes[si]) {
+                        kept.scenes.push_back(baseline->scenes[si]);
+                        kept.results.push_back(baseline->results[si]);
+                    }
+            baseline = std::move(kept);
+        }
     }
 
-    const std::string slabs = slabSection(quick, log);
-    const std::string spheres = quick ? std::string() : sphereSection(log);
+    // A partial run leaves out the sections that are not per scene.
+    const std::string slabs = partial ? std::string() : slabSection(quick, log);
+    const std::string spheres = quick || partial ? std::string() : sphereSection(log);
     mo.seed = options.seed;
     mo.timingRuns = quick ? 1 : 3;
     mo.log = options.log;
@@ -581,12 +687,11 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
             " regressions");
     }
     const std::vector<AccuracyConfig> configs = accuracyConfigs();
-    const std::vector<AccuracySceneSpec> specs = accuracyScenes();
     const AccuracySizes& sizes = run.sizes;
 
     // The resolution trend of the star's voxel term: the thin inside scene at twice the grid.
     std::string finerGrid;
-    {
+    if (!partial) {
         const AccuracySceneSpec spec{0.1, false, true};
         auto scene =
             makeAccuracyScene(spec, *cache.table, 2 * sizes.gridResolution, sizes.imageSize);
@@ -617,7 +722,7 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
             " against their noise of " + pct(d.noiseElsewhere) + ".\n\n";
         log("finer grid: " + shortNumber(ref.stats.seconds) + " s");
     }
-    const std::string reseed = quick ? std::string() : reseedSection(16, log);
+    const std::string reseed = quick || partial ? std::string() : reseedSection(16, log);
 
     std::optional<GateResult> gate;
     if (baseline) {
@@ -630,7 +735,11 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
        << "Generated by `dustdome accuracy report" << (quick ? " --quick" : "")
        << (options.checkBaseline.empty() ? ""
                                          : " --check " + options.checkBaseline.generic_string())
+       << (partial ? " --scenes '" + options.scenes + "'" : std::string())
        << "` (accuracy/src/report.cpp); do not edit by hand. Issues 10 and 17.\n\n";
+    if (partial)
+        md << "A partial report: only the scenes that match '" << options.scenes
+           << "', without the slabs, the uniform sphere, the reseed check and the finer grid.\n\n";
     md << "Run: " << run.date
        << (quick ? ", quick sizes (the CI gate's: noisy numbers)" : ", full sizes") << ": "
        << sizes.describe() << ", reference seed " << run.seed << ".";
@@ -676,14 +785,16 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
           "that the star's light reaches only through much dust (the sphere at τ 5, the thick "
           "nebulae): backward paths find the star's surroundings rarely there, and their "
           "escaping light is checked against the sphere's exact forward Monte-Carlo instead "
-          "(\"The spheres\").\n\n";
+          "(\"The spheres\").\n\n"
+       << referencePathsSection(run);
 
+    if (!slabs.empty())
     md << "## Validation: plane-parallel slabs\n\n"
        << "The same transport kernels (accuracy/src/transport.h) against shared/DESIGN.md's van de "
           "Hulst / DISORT values. CI (`accuracy_tests`, ReferenceSlab.*) runs 2^18-2^19 "
           "photons with 4σ "
           "tolerances.\n\n";
-    md << slabs << "\n";
+    if (!slabs.empty()) md << slabs << "\n";
 
     if (!spheres.empty()) md << "## Multiple scattering: the uniform sphere\n\n" << spheres << "\n";
 
@@ -696,9 +807,8 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
           "along the box's edge (mean σ_sct/a · 2 pc): 0.1, 1, 10. Smooth: no noise; clumpy: "
           "4 octaves of Perlin fBm, ln density's standard deviation 0.15, 5 cycles per box, no fade at the faces. Outside: perspective 42° from 3.6 pc; "
           "inside: the −z cube face from inside the bubble, 0.2 pc from the star. Images "
-       << sizes.imageSize << "² pixels; reference " << sizes.samplesPerPixel
-       << " paths per pixel and channel (" << fmt("%.0f", run.referenceSeconds)
-       << " s for all scenes). Stars' point images are off in both (an exact term the renderers "
+       << sizes.imageSize << "² pixels; reference " << referencePathsSummary(run)
+       << ". Stars' point images are off in both (an exact term the renderers "
           "share). The fast renderer is `render::renderCpu` (the GPU path's kernel agrees with "
           "it to ~1e-6 on llvmpipe; its resampled table adds at most about one Monte-Carlo "
           "standard error of the table, docs/rendering.md) with the scene preparer's table "
@@ -854,7 +964,8 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
     }
     md << "\n";
 
-    md << insideSection(run, configs, specs, finerGrid);
+    if (std::any_of(specs.begin(), specs.end(), [](const AccuracySceneSpec& sp) { return sp.inside; }))
+        md << insideSection(run, configs, specs, finerGrid);
 
     md << "## Notes\n\n"
        << "- Reading the errors: the per-channel relative RMS is dominated by the brightest pixels "

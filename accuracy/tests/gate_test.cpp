@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -93,12 +94,35 @@ TEST(AccuracyGate, EveryRowMustBeCompared) {
     const GateResult h = checkAgainstBaseline(base, fewer);
     EXPECT_FALSE(h.passed());
     EXPECT_EQ(h.unmatched.size(), 2u);
+    // Other fast images (the small sizes' grid, image and table) cannot be compared...
+    AccuracyMeasurements small = base;
+    small.sizes = AccuracySizes::small();
+    EXPECT_EQ(dustdome::testing::errorOf([&] { checkAgainstBaseline(small, base); }),
+              "accuracy gate: the baseline was measured at " + AccuracySizes::quick().describe() +
+                  ", this run at " + AccuracySizes::small().describe() +
+                  "; compare a run with a baseline of the same grid, image and table sizes");
+    // ... while other reference paths can (the full sizes' fast images are the quick ones'): the
+    // rows' sds hold the reference's noise.
     AccuracyMeasurements full = base;
     full.sizes = AccuracySizes::full();
-    EXPECT_EQ(dustdome::testing::errorOf([&] { checkAgainstBaseline(full, base); }),
-              "accuracy gate: the baseline was measured at " + AccuracySizes::quick().describe() +
-                  ", this run at " + AccuracySizes::full().describe() +
-                  "; compare a run with the baseline of its own sizes");
+    EXPECT_TRUE(checkAgainstBaseline(full, base).passed());
+}
+
+// `accuracy report --scenes REGEX`: the scenes by a regular expression on their names, in the
+// full list's order (their indices give their reference seeds); bad expressions are named.
+TEST(AccuracyScenes, SelectedByRegularExpression) {
+    const std::vector<AccuracySceneSpec> all = accuracyScenes();
+    EXPECT_EQ(selectedScenes("").size(), all.size());
+    const std::vector<std::size_t> outside = selectedScenes("tau 10 .*outside|g 0.95");
+    ASSERT_EQ(outside.size(), 3u);
+    EXPECT_EQ(all[outside[0]].name(), "tau 10 smooth outside");
+    EXPECT_EQ(all[outside[1]].name(), "tau 10 clumpy outside");
+    EXPECT_EQ(all[outside[2]].name(), "sphere tau 0.1 g 0.95");
+    EXPECT_TRUE(std::is_sorted(outside.begin(), outside.end()));
+    EXPECT_EQ(dustdome::testing::errorOf([] { selectedScenes("tau (1"); }).rfind("accuracy: --scenes 'tau (1' is not a regular expression: ", 0),
+              0u);
+    EXPECT_EQ(dustdome::testing::errorOf([] { selectedScenes("nebula"); }).rfind("accuracy: --scenes 'nebula' matches no scene (the scenes: tau 0.1 smooth outside, ", 0),
+              0u);
 }
 
 TEST(AccuracyGate, BaselineFileRoundTrips) {

@@ -310,6 +310,96 @@ TEST(ReferenceRender, RendersDownToANoiseTarget) {
     EXPECT_EQ(again.samplesPerPixel, r.samplesPerPixel);
 }
 
+// The report's rule (AccuracySizes::referenceTarget): a target that even maxSamples paths would
+// not reach by the 1/√n fall stops after the first pass; a caller's measure decides; pass p
+// draws with seed + p · seedStride, and the pooled image is exactly the pooling of the passes.
+TEST(ReferenceRender, NoiseTargetOutOfReachMeasureAndSeedStride) {
+    auto s = thinScene(0.5, 0.8);
+    s->scene.stars[0].position = {0.0, 0.0, -2.5};
+    const optics::HenyeyGreenstein phase(0.3);
+    const render::View view = render::perspectiveView({{0.0, 0.0, 3.0}, glm::dmat3(1.0)}, 50, 16, 12);
+    const ReferenceSettings settings{.seed = 5};
+    {
+        // 1e-4 from a noise of about 50% at 4 paths would need ~10^8 paths.
+        const NoiseTarget target{.relative = 1e-4, .firstSamples = 4, .maxSamples = 4096, .stopWhenOutOfReach = true};
+        int passes = 0;
+        const ProgressiveReference r = renderReferenceToNoise(s->scene, phase, view, settings, target, [&](int, double) { ++passes; });
+        EXPECT_EQ(passes, 1);
+        EXPECT_TRUE(r.outOfReach);
+        EXPECT_FALSE(r.met);
+        EXPECT_EQ(r.samplesPerPixel, 4);
+    }
+    // The V noise of the whole image (referenceNoise), to 5%: two passes at least.
+    auto measure = [](const ReferenceImage& img) { return referenceNoise(img, 1); };
+    const NoiseTarget target{.relative = 0.05, .firstSamples = 4, .maxSamples = 4096, .measure = measure,
+                             .stopWhenOutOfReach = true, .seedStride = 1000};
+    std::vector<int> paths;
+    const ProgressiveReference r =
+        renderReferenceToNoise(s->scene, phase, view, settings, target, [&](int n, double) { paths.push_back(n); });
+    ASSERT_TRUE(r.met);
+    EXPECT_FALSE(r.outOfReach);
+    EXPECT_EQ(r.noise, measure(r.image));
+    EXPECT_LE(r.noise, 0.05);
+    ASSERT_GE(paths.size(), 2u) << "4 paths reach 5%: the test has no power";
+    // Rebuild the first two passes by hand and pool them as renderReferenceToNoise documents.
+    const NoiseTarget twoPasses{.relative = 1e-9, .firstSamples = 4, .maxSamples = paths[1], .measure = measure,
+                                .seedStride = 1000};
+    const ProgressiveReference pooled = renderReferenceToNoise(s->scene, phase, view, settings, twoPasses);
+    ASSERT_EQ(pooled.samplesPerPixel, paths[1]);
+    const ReferenceImage a = renderReference(s->scene, phase, view, {.samplesPerPixel = 4, .seed = 5});
+    const ReferenceImage b = renderReference(s->scene, phase, view, {.samplesPerPixel = paths[1] - 4, .seed = 1005});
+    const double n1 = 4, n2 = paths[1] - 4;
+    for (std::size_t i = 0; i < a.radiance.pixels.size(); ++i)
+        ASSERT_EQ(pooled.image.radiance.pixels[i],
+                  float((n1 * double(a.radiance.pixels[i]) + n2 * double(b.radiance.pixels[i])) / (n1 + n2)))
+            << i;
+    EXPECT_EQ(dustdome::testing::errorOf([&] {
+                  renderReferenceToNoise(s->scene, phase, view, settings, {.seedStride = 0});
+              }),
+              "reference: the noise target's seedStride must be >= 1");
+}
+
+// ReferenceSettings::pixelArea: an emitting box with no dust seen whole from 20 pc in 6² pixels,
+// whose silhouette cuts the pixels. The image's flux Σ I Ω is then ∫ j dV / r² over the box
+// (I = ∫ j ds along each ray), computed here by the midpoint rule. Averaged over the pixels' areas
+// the reference gives it within its noise; at the pixels' centres it does not (the quadrature's
+// error at a sharp edge, what the sphere scenes' escaping fractions showed: docs/accuracy.md
+// "The spheres"). The solid angles are the pixel centres' (View::pixelSolidAngle); over a 7.5°
+// view they vary by 0.3% at most across the image and so by far less across a pixel.
+TEST(ReferenceRender, PixelAreaGivesTheFluxOfASharpEdgedSource) {
+    auto s = thinScene(0.0, 0.6);
+    s->scene.stars.clear();
+    volumes::EmissionGrid e({4, 4, 4}, {{-1, -1, -1}, {2, 2, 2}}, volumes::MemoryBudget::system(), "emission");
+    for (glm::vec3& v : e.values()) v = {1.0f, 1.0f, 1.0f};
+    s->scene.emission = &e;
+    const optics::HenyeyGreenstein phase(0.6);
+    const glm::dvec3 camera{0.13, -0.21, 20.0};
+    const render::View view = render::perspectiveView({camera, glm::dmat3(1.0)}, 7.5, 6, 6);
+    const int m = 80;
+    double exact = 0.0;
+    for (int k = 0; k < m; ++k)
+        for (int j = 0; j < m; ++j)
+            for (int i = 0; i < m; ++i) {
+                const glm::dvec3 x = glm::dvec3(-1.0) + 2.0 * (glm::dvec3(i, j, k) + 0.5) / double(m);
+                exact += std::pow(2.0 / m, 3) / glm::dot(x - camera, x - camera);
+            }
+    auto flux = [&](bool area) {
+        const ReferenceImage r = renderReference(s->scene, phase, view, {.samplesPerPixel = 4000, .seed = 9, .pixelArea = area});
+        double sum = 0.0, var = 0.0;
+        for (int y = 0; y < 6; ++y)
+            for (int x = 0; x < 6; ++x) {
+                const double omega = view.pixelSolidAngle(x, y);
+                sum += double(r.radiance.at(x, y, 1)) * omega;
+                var += std::pow(double(r.standardError.at(x, y, 1)) * omega, 2);
+            }
+        return std::pair{sum, std::sqrt(var)};
+    };
+    const auto [areaSum, areaError] = flux(true);
+    const auto [centreSum, centreError] = flux(false);
+    EXPECT_NEAR(areaSum, exact, 4.0 * areaError);
+    EXPECT_GT(std::abs(centreSum - exact), 4.0 * centreError) << "the centres' quadrature is exact here: no power";
+}
+
 TEST(ReferenceRender, EmissionAndInterstellarExtinction) {
     // Emission only (no stars, no dust): the radiance is ∫ j ds along the chord, exactly, dimmed by
     // exp(−k_c τ_ISM). A 2 pc chord through a uniform j = (1, 2, 3)/pc gives (2, 4, 6).

@@ -23,7 +23,8 @@
 // pixel has its own random stream and sums its samples in order.
 //
 // What it renders: the radiance of render::renderCpu with drawStars = false (stars' point images
-// are a separate, exact term both renderers would share), at each pixel's centre like renderCpu:
+// are a separate, exact term both renderers would share), at each pixel's centre like renderCpu
+// (or averaged over the pixel, ReferenceSettings::pixelArea):
 // scattered starlight (any number of scatterings), emission (which is scattered too: the fast
 // renderer does not scatter emission, a model difference that is measured), the background seen
 // through and scattered by the dust, and the interstellar extinction exp(−k_c τ_ISM).
@@ -42,6 +43,11 @@ struct ReferenceSettings {
     std::uint64_t seed = 1;
     // A path that has scattered this often ends (the only bias; counted in ReferenceStats).
     int maxScatterings = 100000;
+    // Each path through a uniform random position in its pixel: the pixel's mean radiance,
+    // whose sum times the pixels' solid angles is the image's flux without the pixel-centre
+    // quadrature's error (docs/accuracy.md "The spheres"). Off: the pixel's centre, as renderCpu
+    // samples it.
+    bool pixelArea = false;
     void validate() const;  // throws dustdome::Error naming the field
 };
 
@@ -72,21 +78,33 @@ inline constexpr double k_noiseLitFraction = 0.05;
 double relativeNoise(const ReferenceImage& image, const image::PixelRect& region);
 
 struct NoiseTarget {
-    double relative = 0.02;  // relativeNoise to reach
+    double relative = 0.02;  // the noise to reach (relativeNoise unless `measure` is set)
     int firstSamples = 16;   // paths per pixel and channel of the first pass
     int maxSamples = 4096;   // and of all passes together, at most
+    // The noise of a pooled image; empty: relativeNoise over the view's region. The accuracy
+    // report measures its references by the V noise of block means (docs/accuracy.md).
+    std::function<double(const ReferenceImage&)> measure;
+    // Stop after a pass when the 1/√n fall of the noise says that even maxSamples paths would
+    // not reach the target: paths that cannot resolve it are not spent (the report's rule for
+    // its heavy-tailed scenes; `quality: reference` renders on to maxSamples).
+    bool stopWhenOutOfReach = false;
+    // Pass p draws with the seed settings.seed + p · seedStride: a caller that gives its images
+    // consecutive seeds (the report: seed + scene) keeps every pass's seed apart with a stride
+    // larger than its count of images.
+    std::uint64_t seedStride = 1;
 };
 
 struct ProgressiveReference {
     ReferenceImage image;     // every pass's paths, pooled
     int samplesPerPixel = 0;  // paths per pixel and channel in all
-    double noise = 0;         // relativeNoise(image, view.region)
+    double noise = 0;         // the target's measure of image (relativeNoise(image, view.region))
     bool met = false;         // noise <= target.relative (else maxSamples ended it)
+    bool outOfReach = false;  // stopWhenOutOfReach ended it
 };
 
 // renderReference in passes until relativeNoise reaches the target: each pass adds the paths
 // that the 1/√n fall of the noise says are missing (at least as many as so far, at most three
-// times as many, within maxSamples), with a seed of its own (settings.seed + pass), and is pooled
+// times as many, within maxSamples), with a seed of its own (settings.seed + pass · seedStride), and is pooled
 // with the ones before (sample means weighted by their paths; the standard errors combined as
 // those of independent means). onPass(samplesPerPixel, noise) after each pass, for progress.
 // Deterministic for settings.seed.

@@ -40,6 +40,9 @@ struct ImageError {
 };
 ImageError compareToReference(const image::Image& fast, const ReferenceImage& reference,
                               const color::DisplayTransform& display);
+// The reference's noise in channel c on the scale of the relative RMS error, sqrt(Σ σ² / Σ r²)
+// over the pixels (ImageError::noise).
+double referenceNoise(const ReferenceImage& reference, std::size_t c);
 
 // The measured scenes. Nebula: a generated nebula (paper 000 section 4.3) in a 2 pc box with its
 // star at the bubble's centre; tauAcross is the mean V-band extinction optical depth along the
@@ -82,19 +85,30 @@ std::unique_ptr<AccuracyScene> makeAccuracyScene(const AccuracySceneSpec& spec,
                                                  const optics::ScatteringTable& table,
                                                  int gridResolution, int imageSize);
 
-// The sizes of a run. A baseline is only comparable with a run of the same sizes.
+// The sizes of a run. A baseline is only comparable with a run whose fast images are the same
+// (sameFastImages): the grid, the image and the table; the reference's paths only set its noise,
+// which the gate's bound holds (gate.h).
 struct AccuracySizes {
     int gridResolution = 32;
     int imageSize = 48;
-    int samplesPerPixel = 256;  // reference paths per pixel and channel
+    int samplesPerPixel = 256;  // reference paths per pixel and channel (of the first pass)
     int tablePhotons = 100000;  // per τ row of the fast renderer's table
     int tableTauRows = 1000;    // the scene preparer's grid: τ rows to 10, 72 μ bins
+    // More reference paths per scene until the V noise of the k_coarsePixels² block means
+    // (AccuracyMeasurement::coarse) is at most this (0: samplesPerPixel only), at most
+    // referenceMaxSamples in all, and none where the 1/√n fall of the noise says that would not
+    // reach it (renderReferenceToNoise, stopWhenOutOfReach): issue 21 item 6's ≤ 1%.
+    double referenceNoiseTarget = 0.01;
+    int referenceMaxSamples = 4096;
     static AccuracySizes full() { return {}; }
     static AccuracySizes quick();  // the CI gate's sizes
     // 16³, 24², 16 paths, a 200 × 10000 table: seconds, for the reseed check and unit tests.
     static AccuracySizes small();
     bool operator==(const AccuracySizes&) const = default;
+    bool sameFastImages(const AccuracySizes& other) const;
     std::string describe() const;  // "32³ voxels, 48² pixels, 256 paths per pixel and channel, ..."
+    // The reference's passes for these sizes (renderReferenceToNoise).
+    NoiseTarget referenceTarget() const;
 };
 
 // One configuration of the fast renderer. A preset's row renders what users get: the preset
@@ -148,6 +162,7 @@ struct AccuracyMeasurement {
     // reference resolves a few percent (docs/accuracy.md "Final against the 3% target").
     ImageError coarse;
     StarDiscError starDisc;  // not part of the baseline
+    double fluxRatio = 0.0;  // Σ fast / Σ reference over the pixels in V (not part of the baseline)
     double ms = 0.0;         // renderCpu wall time per frame, median of the timing runs
     int levels = 0;          // the multires levels rendered
     double solveSeconds = 0.0;  // the object-space solution's time (0: the hierarchy)
@@ -166,6 +181,16 @@ struct AccuracyMeasurements {
     // Per scene: the reference image's escaping fraction in V and its standard error (sphere
     // scenes; 0 otherwise), and the sphere's exact value (simulateSphere) with its error.
     std::vector<double> referenceEscaped, referenceEscapedError, exactEscaped, exactEscapedError;
+    // The same from a reference averaged over each pixel's area (ReferenceSettings::pixelArea,
+    // as many paths as the scene's reference): the flux without the pixel-centre quadrature.
+    std::vector<double> areaEscaped, areaEscapedError;
+    // Per scene: the reference's paths per pixel and channel, its seconds, and whether the noise
+    // target was out of reach within AccuracySizes::referenceMaxSamples (not in the baseline).
+    std::vector<int> referencePaths;
+    std::vector<double> referenceSceneSeconds;
+    std::vector<bool> referenceOutOfReach;
+    // Per scene: after each pass, the paths so far and the noise the target measures.
+    std::vector<std::vector<std::pair<int, double>>> referencePasses;
     double referenceSeconds = 0.0;
     std::string date;  // UTC, "YYYY-MM-DD HH:MM UTC"
 };
@@ -176,13 +201,23 @@ struct MeasureCache {
     std::optional<optics::ScatteringTable> table;  // a = g = 0.6
     // The tables of scenes with other optics, by (albedo, g).
     std::map<std::pair<double, double>, optics::ScatteringTable> otherTables;
-    std::vector<ReferenceImage> references;  // one per scene of accuracyScenes()
+    std::vector<ReferenceImage> references;  // one per measured scene (MeasureOptions::sceneFilter)
+    std::vector<int> referencePaths;         // their paths per pixel and channel
+    std::vector<bool> referenceOutOfReach;   // ProgressiveReference::outOfReach
+    std::vector<std::vector<std::pair<int, double>>> referencePasses;  // AccuracyMeasurements'
+    void clearReferences() {
+        references.clear();
+        referencePaths.clear();
+        referenceOutOfReach.clear();
+        referencePasses.clear();
+    }
     // The object-space solutions, by dust, optics and preset (a fault that changes the optics
     // gets its own solution: the source depends on them).
     std::map<std::string, std::unique_ptr<render::MultipleScattering>> multiple;
     std::map<std::string, double> multipleSeconds;
-    // The spheres' exact escaping fractions, by scene name: value and standard error.
-    std::map<std::string, std::pair<double, double>> exactEscaped;
+    // The spheres' exact escaping fractions, by scene name: value and standard error; and the
+    // pixel-area reference's (AccuracyMeasurements::areaEscaped).
+    std::map<std::string, std::pair<double, double>> exactEscaped, areaEscaped;
 };
 
 struct MeasureOptions {
@@ -196,7 +231,13 @@ struct MeasureOptions {
     // Optional: what an earlier run with the same sizes and seed computed is reused from here,
     // and what this run computes is stored here.
     MeasureCache* cache = nullptr;
+    // Non-empty: only the scenes whose name matches this ECMAScript regular expression (anywhere
+    // in the name). Each scene keeps its seed of the full list, so its reference is the full run's.
+    std::string sceneFilter;
 };
+// The indices in accuracyScenes() of the scenes whose name matches `filter` (all when empty).
+// Throws dustdome::Error for an invalid expression or one that matches no scene.
+std::vector<std::size_t> selectedScenes(const std::string& filter);
 AccuracyMeasurements measureAccuracy(const MeasureOptions& options);
 
 struct ReportOptions {
@@ -206,6 +247,11 @@ struct ReportOptions {
     std::filesystem::path svg;                    // empty: accuracy-plot.svg beside the markdown
     std::filesystem::path checkBaseline;          // non-empty: compare with this baseline (gate.h)
     std::filesystem::path writeBaseline;          // non-empty: write this run's baseline here
+    // Non-empty: a partial report of the scenes that match (MeasureOptions::sceneFilter), for
+    // work on a few scenes: the gate checks only their rows, the sections that are not per scene
+    // (slabs, the uniform sphere, the reseed check, the finer grid) are left out, and no baseline
+    // can be written.
+    std::string scenes;
     std::function<void(const std::string&)> log;  // progress lines, optional
 };
 
