@@ -215,6 +215,8 @@ MultipleScattering computeMultipleScattering(const RenderScene& scene, const opt
     }
     const RenderOptics& o = scene.optics;
     const double a = std::max(o.albedo, march::k_minAlbedo);
+    // Level 0's voxels: the voxel table's (the first collision's voxel, below).
+    const glm::dvec3 fineOrigin = scene.dust->level(0).box().origin, fineVoxel = scene.dust->level(0).voxelSize();
     const std::array<double, 3> k{o.extinctionRatio.r, o.extinctionRatio.g, o.extinctionRatio.b};
 
     MultipleScattering out;
@@ -306,6 +308,18 @@ MultipleScattering computeMultipleScattering(const RenderScene& scene, const opt
                 const double first = -std::log1p(-rng.uniform() * path.F[hero]) / k[hero];
                 if (!track(t, pos, dir, first, steps, noDeposit)) continue;  // rounding at the far edge
                 path.depth = first;
+                // The voxel table holds every order of scattering inside the voxel of the first
+                // collision (its Monte-Carlo follows each photon until it leaves the voxel's
+                // sphere, DESIGN.md "Monte-Carlo voxel table"), so the tally starts where the path
+                // first leaves that voxel (of the dust's level 0, whatever the tally grid):
+                // tallied from the first collision, the in-voxel orders ≥ 2 were counted twice
+                // (docs/rendering.md "Double counting").
+                const Vec3 rel{(pos.x - fineOrigin.x) / fineVoxel.x, (pos.y - fineOrigin.y) / fineVoxel.y,
+                               (pos.z - fineOrigin.z) / fineVoxel.z};
+                const glm::dvec3 voxelLo =
+                    fineOrigin + glm::dvec3(std::floor(rel.x), std::floor(rel.y), std::floor(rel.z)) * fineVoxel;
+                const glm::dvec3 voxelHi = voxelLo + fineVoxel;
+                bool inFirstVoxel = true;
                 // The weight every channel shares: a per collision and the roulette's factor.
                 double w = 1.0;
                 for (;;) {
@@ -324,7 +338,30 @@ MultipleScattering computeMultipleScattering(const RenderScene& scene, const opt
                     // within k_midpointSpread²/24 ≈ 1e-4 of the deposit; longer tracks take 2-point
                     // Gauss-Legendre per panel of at most 1/(k_max − k_min) of depth, over which
                     // ln W_c bends by at most 1/4: error below 1e-4 (Abramowitz & Stegun 25.4.30).
+                    // The flight's track inside the first collision's voxel, [0, excluded).
+                    double excluded = 0.0, travelled = 0.0;
+                    if (inFirstVoxel) {
+                        excluded = std::numeric_limits<double>::infinity();
+                        const double p[3] = {pos.x, pos.y, pos.z}, dv[3] = {dir.x, dir.y, dir.z};
+                        for (int ax = 0; ax < 3; ++ax)
+                            if (dv[ax] != 0.0)
+                                excluded = std::min(excluded, ((dv[ax] > 0.0 ? voxelHi[ax] : voxelLo[ax]) - p[ax]) / dv[ax]);
+                        excluded = std::max(0.0, excluded);
+                    }
                     auto deposit = [&](std::size_t cell, double length, double before, double dTau) {
+                        if (travelled < excluded) {
+                            // The part of this cell's track beyond the first voxel, with its
+                            // depths (κ = dTau / length over the cell).
+                            const double cut = std::min(length, excluded - travelled);
+                            travelled += length;
+                            if (!(length > cut)) return;
+                            const double f = cut / length;
+                            before += f * dTau;
+                            dTau -= f * dTau;
+                            length -= cut;
+                        } else {
+                            travelled += length;
+                        }
                         std::array<double, 3> integral{};
                         double scale = w * length;
                         if (dTau * kSpread <= k_midpointSpread) {
@@ -343,8 +380,16 @@ MultipleScattering computeMultipleScattering(const RenderScene& scene, const opt
                             if (job.weight[c] > 0.0) sums.add(c, cell, integral[c] * scale * job.weight[c] / t.quantum[c], dir);
                     };
                     const double flight = -std::log(rng.uniformOpenZero()) / k[hero];
+                    const Vec3 from = pos;
                     if (!track(t, pos, dir, flight, steps, deposit)) break;  // left the dust's box
                     path.depth += flight;
+                    // Still inside the first voxel when the next collision is (a photon that
+                    // left it and came back is tallied: the table's photons do not come back).
+                    if (inFirstVoxel) {
+                        const double moved = std::sqrt((pos.x - from.x) * (pos.x - from.x) + (pos.y - from.y) * (pos.y - from.y) +
+                                                       (pos.z - from.z) * (pos.z - from.z));
+                        inFirstVoxel = moved < excluded;
+                    }
                 }
             }
             photons += k_photonsPerBlock;

@@ -66,7 +66,8 @@ struct MultipleScattering {
 // noise is correlated and the light's colour is far less noisy than its brightness),
 // weight times a at each collision, Russian roulette below a tenth of the
 // starting weight (optics/photon_walk.h), the phase function sampled by its inverse CDF; every
-// path after the first collision is tallied by its track length in each cell crossed
+// path, from where it first leaves the level-0 voxel of its first collision (the voxel table
+// holds every order inside that voxel), is tallied by its track length in each cell crossed
 // (Lux & Koblinger, "Monte Carlo Particle Transport Methods", 1991, ch. 6: φ = Σ w ℓ / V).
 // Deterministic: photon blocks have their own random streams from (seed, star, block)
 // and the tallies are fixed-point integer sums, the same whatever the thread count or order.
