@@ -535,7 +535,17 @@ std::string sphereScenesSection(const AccuracyMeasurements& run,
        << run.sizes.gridResolution
        << "³ voxels). The reference's own deviation is what the voxelized sphere (trilinear "
           "occupancy) and the images' pixel-centre quadrature cost; the rows' deviations include "
-          "it. ± : the standard errors of the exact value and of the reference's sum.\n\n"
+          "it (both renderers sample the pixels' centres, so the images' comparison is not "
+          "biased by it, only their sums). *reference, pixel areas*: a second reference whose "
+          "paths go through uniform positions over each pixel (`ReferenceSettings::pixelArea`, "
+          "as many paths as the scene's reference, its own seeds): its sum has no quadrature "
+          "error (accuracy_tests ReferenceRender.PixelAreaGivesTheFluxOfASharpEdgedSource), so "
+          "*pixel areas − exact* is the voxelization's and the noise's alone. At g = 0.95 the "
+          "forward peak about the star's image is sharper than the pixels (its 4 central pixels "
+          "hold about 93% of Σ ref²): there the pixel centres' sum reads about a quarter low and "
+          "the pixel areas' does not. ± : the standard errors of the exact value and of the "
+          "reference's sum (sample standard errors: the heavy tails of \"The reference\" make "
+          "them optimistic).\n\n"
        << "| scene | exact | reference | reference − exact | reference, pixel areas | pixel areas − exact";
     std::vector<std::size_t> presetRows;
     for (std::size_t ci = 0; ci < configs.size(); ++ci)
@@ -580,7 +590,10 @@ std::string finalTargetSection(const AccuracyMeasurements& run,
           "is estimated as sqrt(max(0, E² − noise²)); a scene resolves the target where its noise "
           "in the larger pixels is at most 1%. From inside, the star's own voxel dominated the V "
           "error until the march integrated the star's 1/r² along its steps (\"The camera "
-          "inside\" below); the display error weighs the frame as seen.\n\n"
+          "inside\" below); the display error weighs the frame as seen. The references' paths "
+          "per scene are chosen for this noise (\"The reference\": paths per scene); *out of "
+          "reach*: a scene whose 1% would take more than the report's limit of paths, judged by "
+          "its escaping fraction (\"The spheres\").\n\n"
        << "| scene | noise (V), pixels | noise (V), " << k << "×" << k
        << " | reference paths | final hierarchy: V | model | display | final object: V | model | display | object ≤ 3% "
           "|\n|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -623,7 +636,15 @@ std::string finalTargetSection(const AccuracyMeasurements& run,
            << fmt("%.3f", m.starDisc.peakRatio) << " at the brightest of them); the other pixels' error "
            << pct(m.starDisc.errorElsewhere) << " against their noise " << pct(m.starDisc.noiseElsewhere) << ".\n";
     }
-    if (header) md << "\n";
+    if (header)
+        md << "\nThe forward peak (g = 0.95) has its error at the star's image: 4 pixels at "
+              "p/R = 0.033 of the sphere's radius (inside the star's voxel sphere, R above) hold "
+              "about 93% of Σ ref², and the fast renderer reads 7-8% above the reference there and "
+              "7% above in the next 8 (p/R = 0.073), within 1-3% from p/R = 0.1 outward (measured "
+              "in rings about the star's image, 2048 reference paths, the pixels' noise 1-14% of "
+              "their squared error). Issue 21 item 4 asks for 5% only from p/R = 0.1: nearer, it "
+              "is the march's near-star integration of a forward peak (march.comp), not the "
+              "reference, whose pixel-centre sampling both renderers share.\n\n";
     return md.str();
 }
 
@@ -783,9 +804,16 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
           "the star against exact single scattering, whose relative error grows 1.4× and 1.25× "
           "per 4× nearer ray where the 1/r² tail gives 2×. What remains heavy-tailed is the dust "
           "that the star's light reaches only through much dust (the sphere at τ 5, the thick "
-          "nebulae): backward paths find the star's surroundings rarely there, and their "
-          "escaping light is checked against the sphere's exact forward Monte-Carlo instead "
-          "(\"The spheres\").\n\n"
+          "nebulae): backward paths find the star's surroundings rarely there. Measured (\"Paths "
+          "per scene\" below), the spheres at τ 1, τ 5 and τ 1 a 1 would need about 25, 260 and "
+          "310 times the first pass's paths for 1% in the block means by the 1/√n fall (which "
+          "their heavy tails make optimistic), above the report's limit of paths and 6 to 105 min "
+          "each on this machine, so their references stay at the first pass and their escaping light is judged against the "
+          "sphere's exact forward Monte-Carlo instead (\"The spheres\"), where the sums over "
+          "the image average the pixels' noise away. A sharp forward peak is heavy-tailed too: "
+          "at g = 0.95 a few paths that pass close to the star score far above the rest (its "
+          "noise estimate rose from the first pass to the second before it fell), so its "
+          "target is met only as a sample standard error is.\n\n"
        << referencePathsSection(run);
 
     if (!slabs.empty())
