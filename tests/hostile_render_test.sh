@@ -27,11 +27,12 @@ fails() {
 fails "$exe" render "$src/shows/default.yaml" --out "$out/budget" --memory-budget 0.01 --quiet
 grep -q "^dustdome: error: this render needs about .* more than the memory budget of 10.2 MiB; " "$work/err.txt"
 test ! -e "$out/budget/default.00000.exr"
-# --face-size 16384: 6 faces of 16384^2 RGBA float32 with their levels (32 GiB), the GL targets
-# and the resampler's cube texture (34.7 GiB) are refused at once; they were allocated until
-# 6.4 GB and then failed.
+# --face-size 16384: the cube texture the ray-caster writes and the resampler reads (6 faces of
+# 16384^2 RGBA float32, 24 GiB), one face's march targets and star passes' sum with their levels
+# (16 GiB) and one face's multires combination (13.3 GiB; docs/limits.md) are refused at once;
+# they were allocated until 6.4 GB and then failed.
 fails "$exe" render "$tiny" --out "$out/faces" --face-size 16384 --memory-budget 8 --quiet
-grep -q "cube faces 66.7 GiB" "$work/err.txt"
+grep -q "cube faces 53.3 GiB" "$work/err.txt"
 
 # 2. Two renders of the same frames: the second is refused, naming the first. The scattering
 # table is computed into the cache first: a render stopped while it held the table's lock would
