@@ -98,6 +98,9 @@ TEST_F(ExtremesGpu, MoreMultiresLevelsOnlyBrighten) {
             MarchSettings s;
             s.drawStars = false;
             s.multiresLevels = levels;
+            // The same samples at every level count: with levels the jitter is off
+            // (render_scene.h jittersLevel), so the 0-level image is compared at the midpoints too.
+            s.jitter = false;
             const image::Image img = gpu->render(t->scene, view, s);
             ASSERT_TRUE(allFinite(img.pixels));
             if (levels > 0) {

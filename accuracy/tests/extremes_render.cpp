@@ -80,6 +80,9 @@ TEST(ExtremesRenderCpu, MoreMultiresLevelsOnlyBrighten) {
             MarchSettings s;
             s.drawStars = false;
             s.multiresLevels = levels;
+            // The same samples at every level count: with levels the jitter is off
+            // (render_scene.h jittersLevel), so the 0-level image is compared at the midpoints too.
+            s.jitter = false;
             const image::Image img = renderCpu(t->scene, view, s);
             ASSERT_TRUE(allFinite(img.pixels));
             if (levels > 0) {
@@ -199,6 +202,10 @@ TEST(AutoQuality, ThinDustSkipsMultiresWithBoundedErrorDenseKeepsIt) {
     final3.stepVoxels = 0.25;
     final3.multiresLevels = 3;
     final3.drawStars = false;
+    // The multires choice alone: the same (midpoint) samples with and without levels, since with
+    // levels the jitter is off (render_scene.h jittersLevel); the jitter's own error is the gate's
+    // and TheJitterIsFixedPerPixelAndTurnsTheStepsStructureIntoNoise's.
+    final3.jitter = false;
     const glm::dvec3 camera{0.2, 0.1, 3.5};
     const MarchSettings autoThin = autoMarchSettings(final3, thin->scene, camera);
     EXPECT_EQ(autoThin.multiresLevels, 0);
