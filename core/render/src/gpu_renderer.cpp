@@ -217,10 +217,10 @@ struct GpuRenderer::Impl {
         gl::Texture texture;
         int width = 0, height = 0;
     };
-    std::vector<Sum> sums;
-    Sum& sum(int level, int width, int height) {
-        if (int(sums.size()) <= level) sums.resize(std::size_t(level) + 1);
-        Sum& s = sums[std::size_t(level)];
+    // Entry `level` of one of these lists, (re)allocated as a width x height RGBA32F texture.
+    static Sum& sized(std::vector<Sum>& list, int level, int width, int height) {
+        if (int(list.size()) <= level) list.resize(std::size_t(level) + 1);
+        Sum& s = list[std::size_t(level)];
         if (s.width != width || s.height != height) {
             s.texture = makeTexture(GL_TEXTURE_2D);
             glTextureStorage2D(s.texture.id(), 1, GL_RGBA32F, width, height);
@@ -229,20 +229,12 @@ struct GpuRenderer::Impl {
         }
         return s;
     }
+    std::vector<Sum> sums;
+    Sum& sum(int level, int width, int height) { return sized(sums, level, width, height); }
     // The multires combination's images per level (render/multires.comp): D_j for j >= 1, the
     // combined level 0 at index 0, each sized to where it can be non-zero.
     std::vector<Sum> combined;
-    Sum& combination(int level, int width, int height) {
-        if (int(combined.size()) <= level) combined.resize(std::size_t(level) + 1);
-        Sum& s = combined[std::size_t(level)];
-        if (s.width != width || s.height != height) {
-            s.texture = makeTexture(GL_TEXTURE_2D);
-            glTextureStorage2D(s.texture.id(), 1, GL_RGBA32F, width, height);
-            s.width = width;
-            s.height = height;
-        }
-        return s;
-    }
+    Sum& combination(int level, int width, int height) { return sized(combined, level, width, height); }
     std::optional<gl::ComputeProgram> multiresProgram;  // render/multires.comp
     std::optional<gl::ComputeProgram> addProgram;  // render/add_image.comp
     // sum = pass (the first pass) or sum + pass over the w x h texels.
