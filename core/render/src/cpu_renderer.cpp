@@ -258,17 +258,15 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
             // The table's S already includes the voxel's self-shielding on the way out, so the
             // scattered light is dimmed by the dust in front of the voxel sphere only: the
             // transmittance at t − R, the last R taken at the sample's density (exact for uniform
-            // dust), never more than at the box's entry. Emission is a plain emissivity. The sample
-            // lies ds/2 into its step, the first step's shift more, and (i + 1/2) ds + shift from
-            // the entry (march.comp).
-            const double inside = std::min(R, (i + 0.5) * ds + shift);
-            const double intoStep = 0.5 * ds + (i == 0 ? shift : 0.0);
+            // dust), never more than at the box's entry (march_shared.glsl sampleFrontSpan).
+            // Emission is a plain emissivity.
+            const double frontSpan = march::sampleFrontSpan(i, ds, shift, R);
             for (std::size_t c = 0; c < 3; ++c) {
                 const double kappa = k[c] * sigma / a;  // extinction per pc, τ_opt = τ_sct/a
                 const double attenuation = std::exp(-kappa * len);
                 // A transmittance that has underflowed to 0 stays 0 (not 0 · Inf for τ ≳ 1e3 per voxel).
                 const double front = transmittance[c] > 0.0
-                    ? std::min(transmittance[c] * std::exp(kappa * (inside - intoStep)), entry[c]) : 0.0;
+                    ? std::min(transmittance[c] * std::exp(kappa * frontSpan), entry[c]) : 0.0;
                 // Emission constant over the step, integrated exactly: ∫ e^{-κs} ds.
                 const double weight = march::emissionStepWeight(kappa, len);
                 radiance[c] += front * scattered[c] * len + transmittance[c] * emitted[c] * weight;

@@ -175,14 +175,9 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
 #endif
 #if NUM_STARS > 0
     if (sigma > 0.0) {
-        // Scattered light is dimmed by the dust in front of the voxel sphere only (the table
-        // includes its self-shielding): the depth at t − R, the last R taken at the sample's
-        // density, never below the entry's (as the CPU reference). The sample lies ds/2 into its
-        // step, the first step's shift more (jitteredStepLength), and (i + 1/2) ds + shift from
-        // the ray's entry.
-        float inside = min(R, (float(i) + 0.5) * ds + g_shift);
-        float intoStep = 0.5 * ds + (i == 0 ? g_shift : 0.0);
-        float frontDepth = max(0.0, depth - sigma * (inside - intoStep));
+        // Scattered light is dimmed by the dust in front of the voxel sphere only: the depth at
+        // t − R, never below the entry's (march_shared.glsl sampleFrontSpan; as the CPU reference).
+        float frontDepth = max(0.0, depth - sigma * sampleFrontSpan(i, ds, g_shift, R));
 #if EXACT_SOURCE
         vec4 depths1 = vec4(0.0);
         float depths2 = 0.0;

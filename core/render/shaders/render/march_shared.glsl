@@ -42,6 +42,17 @@ DD_FUNC DD_REAL jitteredStepLength(int i, int n, DD_REAL ds, DD_REAL shift) {
     if (i == n - 1) length -= shift;
     return length;
 }
+// The scattered light of a sample is dimmed by the dust in front of its voxel sphere only (the
+// table includes its self-shielding): the camera ray's depth at t − R, never before the entry, the
+// last part taken at the sample's density σ. This is that part's length, which the march takes
+// off its running depth (at the sample's step's start) as σ times it: min(R, the sample's distance
+// from the entry) less the part of its step before it. Step i's sample lies (i + 1/2) ds + shift
+// from the entry and ds/2 into its step, the first step's shift more (jitteredStepLength).
+DD_FUNC DD_REAL sampleFrontSpan(int i, DD_REAL ds, DD_REAL shift, DD_REAL R) {
+    DD_REAL inside = min(R, (DD_REAL(i) + 0.5) * ds + shift);
+    DD_REAL intoStep = 0.5 * ds + (i == 0 ? shift : 0.0);
+    return inside - intoStep;
+}
 
 // The flux factor 1/r² of a star at squared distance r2, with the mean of 1/r² over the voxel
 // sphere of radius R, 3/R², inside it (DESIGN.md "Illumination"): the value at a point, which the
