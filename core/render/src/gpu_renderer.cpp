@@ -252,11 +252,17 @@ struct GpuRenderer::Impl {
         }
         glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT | GL_TEXTURE_FETCH_BARRIER_BIT);
     }
-    const std::vector<float>& readBack(GLuint tex, int width, int height) {
-        readback.resize(std::size_t(width) * std::size_t(height) * 4);
-        glGetTextureSubImage(tex, 0, 0, 0, 0, width, height, 1, GL_RGBA, GL_FLOAT,
+    // The RGB of texels [0, w) x [0, h) of a region-sized RGBA32F texture, read back into `img`
+    // at rect's corner (rect: where the texture lies in the view's image, w x h).
+    void readInto(GLuint tex, const image::PixelRect& rect, image::Image& img) {
+        const int w = rect.x1 - rect.x0, h = rect.y1 - rect.y0;
+        readback.resize(std::size_t(w) * std::size_t(h) * 4);
+        glGetTextureSubImage(tex, 0, 0, 0, 0, w, h, 1, GL_RGBA, GL_FLOAT,
                              GLsizei(readback.size() * sizeof(float)), readback.data());
-        return readback;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                for (std::size_t c = 0; c < 3; ++c)
+                    img.at(rect.x0 + x, rect.y0 + y, c) = readback[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c];
     }
 };
 
@@ -288,16 +294,7 @@ image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
         // Only the texture's rectangle comes back (the region, and with multires levels the
         // pixels around it that the combination's up-sampling reaches, as on the CPU).
         img = image::Image(view.width, view.height, {"R", "G", "B"});
-        const image::PixelRect& r = marched.rect;
-        const int w = r.x1 - r.x0, h = r.y1 - r.y0;
-        std::vector<float>& rgba = m_impl->readback;
-        rgba.resize(std::size_t(w) * std::size_t(h) * 4);
-        glGetTextureSubImage(marched.texture, 0, 0, 0, 0, w, h, 1, GL_RGBA, GL_FLOAT,
-                             GLsizei(rgba.size() * sizeof(float)), rgba.data());
-        for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x)
-                for (std::size_t c = 0; c < 3; ++c)
-                    img.at(r.x0 + x, r.y0 + y, c) = rgba[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c];
+        m_impl->readInto(marched.texture, marched.rect, img);
         if (const GLenum err = glGetError(); err != GL_NO_ERROR)
             throw Error("render: " + gl::errorMessage(err) + " reading the ray-caster's image back");
     }
@@ -631,12 +628,9 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
             if (level == 0 && pass == 0 && scene.background) {
                 // Every pass marches the same extinction; read it once. Outside the region the
                 // background is not composited (compositeBackground covers the region only).
-                const std::vector<float>& tr = m.readBack(target.transmittance.id(), w, h);
                 transmittance = image::Image(lv.width, lv.height, {"R", "G", "B"});
-                for (int y = 0; y < h; ++y)
-                    for (int x = 0; x < w; ++x)
-                        for (std::size_t c = 0; c < 3; ++c)
-                            transmittance.at(lv.region.x0 + x, lv.region.y0 + y, c) = tr[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c];
+                m.readInto(target.transmittance.id(), {lv.region.x0, lv.region.y0, lv.region.x0 + w, lv.region.y0 + h},
+                           transmittance);
             }
         }
     }
@@ -649,13 +643,8 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
     if (!scene.background) return out;
     // The background on the CPU: the combined radiance read back into an image of the view,
     // zero outside the rectangle.
-    const int w = out.rect.x1 - out.rect.x0, h = out.rect.y1 - out.rect.y0;
     image::Image img(view.width, view.height, {"R", "G", "B"});
-    const std::vector<float>& rgba = m.readBack(out.texture, w, h);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            for (std::size_t c = 0; c < 3; ++c)
-                img.at(out.rect.x0 + x, out.rect.y0 + y, c) = rgba[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c];
+    m.readInto(out.texture, out.rect, img);
     compositeBackground(scene, view, transmittance, img);
     return {0, view.region, std::move(img)};
 }
