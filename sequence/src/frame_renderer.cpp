@@ -278,10 +278,7 @@ struct FrameRenderer::Impl {
         if (!cubeFaces.id() || cubeFaceSize != size) {
             cubeFaces = fisheye::makeCubeTexture(size);
             cubeFaceSize = size;
-        } else if (!std::equal(cubeKeep.begin(), cubeKeep.end(), j.keep.begin(), j.keep.end(),
-                               [](const image::PixelRect& a, const image::PixelRect& b) {
-                                   return a.x0 == b.x0 && a.y0 == b.y0 && a.x1 == b.x1 && a.y1 == b.y1;
-                               })) {
+        } else if (cubeKeep != j.keep) {
             glClearTexImage(cubeFaces.id(), 0, GL_RGBA, GL_FLOAT, nullptr);
         }
         cubeKeep = j.keep;

@@ -35,6 +35,7 @@ glm::dvec3 faceToDirection(CubeFace face, glm::dvec2 st);
 struct PixelRect {
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
     bool empty() const { return x0 >= x1 || y0 >= y1; }
+    bool operator==(const PixelRect&) const = default;
     long long pixels() const { return empty() ? 0 : static_cast<long long>(x1 - x0) * (y1 - y0); }
     bool contains(int x, int y) const { return x >= x0 && y >= y0 && x < x1 && y < y1; }
 };
