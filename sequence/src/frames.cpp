@@ -890,13 +890,11 @@ RenderMemory estimateRenderMemory(const timeline::Show& show, const RenderMemory
         m.litVolume = add(m.litVolume, mul(level0Voxels, 16));
     // The object-space multiple scattering itself (render/multiple_scattering.h): ScenePreparer
     // keeps each star's solution for unit light and their sum, and the GPU a copy of the sum, each
-    // three RGBA float32 grids (a channel each) on the tally grid: the first pyramid level with
-    // every edge at most the preset's maxGridEdge (computeMultipleScattering's choice).
+    // three RGBA float32 grids (a channel each) on the tally grid that computeMultipleScattering
+    // uses (render::multipleScatteringTallyDims).
     if (state.multipleScattering == scene::MultipleScattering::Object && dims && stars > 0) {
         const int edge = render::multipleScatteringParams(in.output.quality.value_or(state.quality)).maxGridEdge;
-        volumes::GridDims d = *dims;
-        for (int count = 1; std::max({d.nx, d.ny, d.nz}) > edge && count < volumes::maxPyramidLevels(*dims); ++count)
-            d = {(d.nx + 1) / 2, (d.ny + 1) / 2, (d.nz + 1) / 2};
+        const volumes::GridDims d = render::multipleScatteringTallyDims(*dims, edge);
         m.multipleScattering = mul(mul(d.voxelCount(), 3 * 16), stars + 1 + (in.gpu ? 1 : 0));
     }
 

@@ -207,18 +207,15 @@ std::unique_ptr<Walk> makeWalk(const RenderScene& scene, const MultipleScatterin
     params.validate();
     DD_CHECK(scene.dust != nullptr);
     auto w = std::make_unique<Walk>();
-    auto fits = [&](const volumes::GridDims& d) {
-        return std::max({d.nx, d.ny, d.nz}) <= params.maxGridEdge;
-    };
-    for (int i = 0; i < scene.dust->levelCount() && !w->level; ++i)
-        if (fits(scene.dust->level(i).dims())) w->level = &scene.dust->level(i);
-    if (!w->level) {
-        const volumes::DustGrid& top = scene.dust->level(0);
-        int count = 1;
-        for (volumes::GridDims d = top.dims(); !fits(d) && count < volumes::maxPyramidLevels(top.dims()); ++count)
-            d = {(d.nx + 1) / 2, (d.ny + 1) / 2, (d.nz + 1) / 2};
-        w->own = std::make_unique<volumes::DustPyramid>(top, count, volumes::MemoryBudget::system());
-        w->level = &w->own->level(w->own->levelCount() - 1);
+    // The tally grid from the scene's pyramid or, when it has too few levels, a pyramid built here
+    // from its level 0.
+    const volumes::DustGrid& top = scene.dust->level(0);
+    const int tallyLevel = multipleScatteringTallyLevel(top.dims(), params.maxGridEdge);
+    if (tallyLevel < scene.dust->levelCount()) {
+        w->level = &scene.dust->level(tallyLevel);
+    } else {
+        w->own = std::make_unique<volumes::DustPyramid>(top, tallyLevel + 1, volumes::MemoryBudget::system());
+        w->level = &w->own->level(tallyLevel);
     }
     const volumes::DustGrid& level = *w->level;
     const RenderOptics& o = scene.optics;
@@ -439,6 +436,21 @@ double starFlux(const RenderScene& scene, std::size_t s, std::size_t c) {
 }
 
 }  // namespace
+
+int multipleScatteringTallyLevel(const volumes::GridDims& level0, int maxGridEdge) {
+    int level = 0;
+    for (volumes::GridDims d = level0;
+         std::max({d.nx, d.ny, d.nz}) > maxGridEdge && level + 1 < volumes::maxPyramidLevels(level0); ++level)
+        d = {(d.nx + 1) / 2, (d.ny + 1) / 2, (d.nz + 1) / 2};
+    return level;
+}
+
+volumes::GridDims multipleScatteringTallyDims(const volumes::GridDims& level0, int maxGridEdge) {
+    volumes::GridDims d = level0;
+    for (int i = multipleScatteringTallyLevel(level0, maxGridEdge); i > 0; --i)
+        d = {(d.nx + 1) / 2, (d.ny + 1) / 2, (d.nz + 1) / 2};
+    return d;
+}
 
 std::vector<std::uint64_t> multipleScatteringBlocks(const RenderScene& scene, const MultipleScatteringParams& params) {
     params.validate();

@@ -73,6 +73,13 @@ struct MultipleScattering {
 // (Lux & Koblinger, "Monte Carlo Particle Transport Methods", 1991, ch. 6: φ = Σ w ℓ / V).
 // Deterministic: photon blocks have their own random streams from (seed, star, block)
 // and the tallies are fixed-point integer sums, the same whatever the thread count or order.
+// The tally grid of a dust grid of level-0 size `level0`: the first pyramid level (0-based; each
+// level halves the edges, rounding up) whose every edge is at most maxGridEdge, or the last level
+// a pyramid of that grid can have. computeMultipleScattering tallies on it, and the render's
+// memory estimate counts it (sequence/frames.cpp).
+int multipleScatteringTallyLevel(const volumes::GridDims& level0, int maxGridEdge);
+volumes::GridDims multipleScatteringTallyDims(const volumes::GridDims& level0, int maxGridEdge);
+
 // Every star of the scene: each star's solution (computeStarMultipleScattering, with the photons
 // of multipleScatteringBlocks) combined by combineMultipleScattering.
 MultipleScattering computeMultipleScattering(const RenderScene& scene, const optics::PhaseFunction& phase,
