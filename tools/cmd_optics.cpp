@@ -50,7 +50,7 @@ void addGridOptions(CLI::App* cmd, TableOptions& o) {
     cmd->add_option("--tau-count", o.tauCount, "Number of tau rows")->capture_default_str();
     cmd->add_option("--tau-min", o.tauMin, "First tau row")->capture_default_str();
     cmd->add_option("--tau-max", o.tauMax, "Last tau row")->capture_default_str();
-    cmd->add_option("--mu-bins", o.muBins, "Number of mu bins from -1 to 1")->capture_default_str();
+    cmd->add_option("--mu-bins", o.muBins, "Number of mu bins from -1 to 1 (raised for a forward peak narrower than 4 degrees, as the renderer's tables: docs/optics.md)")->capture_default_str();
     cmd->add_option("--threads", o.threads, "Worker threads (0: all cores)")->capture_default_str();
 }
 
@@ -58,7 +58,8 @@ optics::ScatteringTableParams paramsFrom(const TableOptions& o) {
     optics::ScatteringTableParams p;
     p.albedo = o.albedo;
     p.phase = optics::makePhaseFunction(o.g, o.phaseFile);
-    p.grid = {o.tauCount, o.tauMin, o.tauMax, o.muBins};
+    // The renderer's grid for this phase function (AnimatedScatteringTables::tableAt).
+    p.grid = optics::forwardPeakGrid({o.tauCount, o.tauMin, o.tauMax, o.muBins}, *p.phase);
     p.photons = o.photons;
     p.seed = o.seed;
     p.validate();

@@ -135,7 +135,8 @@ optics::ScatteringTableParams sphereTableParams(double albedo, double g, std::ui
     optics::ScatteringTableParams p;
     p.albedo = albedo;
     p.phase = std::make_shared<optics::HenyeyGreenstein>(g);
-    p.grid = {.tauCount = 101, .tauMin = 0.0, .tauMax = 1.0, .muBins = 72};
+    // The scene preparer's μ grid for these optics (AnimatedScatteringTables::tableAt).
+    p.grid = optics::forwardPeakGrid({.tauCount = 101, .tauMin = 0.0, .tauMax = 1.0, .muBins = 72}, *p.phase);
     p.photons = photons;
     p.seed = seed;
     return p;

@@ -25,8 +25,9 @@ AnimatedScatteringTables::AnimatedScatteringTables(ScatteringTableCache& cache,
     m_hg = dynamic_cast<const HenyeyGreenstein*>(m_base.phase.get()) != nullptr;
 }
 
-ScatteringTableParams AnimatedScatteringTables::paramsFor(double albedo, double g) const {
+ScatteringTableParams AnimatedScatteringTables::paramsFor(double albedo, double g, const TableGrid& grid) const {
     ScatteringTableParams p = m_base;
+    p.grid = grid;
     p.albedo = albedo;
     if (m_hg) p.phase = std::make_shared<HenyeyGreenstein>(g);
     return p;
@@ -89,10 +90,15 @@ std::vector<AnimatedScatteringTables::Corner> AnimatedScatteringTables::corners(
 
 ScatteringTable AnimatedScatteringTables::tableAt(double albedo, double g, Progress* progress) {
     const std::vector<Corner> cs = corners(albedo, g);
-    const TableGrid grid = m_base.grid;
+    // Every corner on the grid of the most forward-peaked one (forwardPeakGrid), so that their
+    // bins add one to one and the blend has the bins the sharper peak needs.
+    double gPeak = -1.0;
+    for (const Corner& c : cs) gPeak = std::max(gPeak, c.g);
+    const TableGrid grid =
+        m_hg ? forwardPeakGrid(m_base.grid, HenyeyGreenstein(gPeak)) : forwardPeakGrid(m_base.grid, *m_base.phase);
     std::vector<double> v(grid.size(), 0.0), e(grid.size(), 0.0);
     for (const Corner& c : cs) {
-        auto t = m_cache.get(paramsFor(c.albedo, c.g), nullptr, progress);
+        auto t = m_cache.get(paramsFor(c.albedo, c.g, grid), nullptr, progress);
         for (std::size_t i = 0; i < v.size(); ++i) {
             v[i] += c.weight * double(t->values()[i]);
             // Errors of independent corner tables add in quadrature with the weights.

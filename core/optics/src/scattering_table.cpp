@@ -24,16 +24,23 @@ double TableGrid::tau(int row) const {
     return tauMin + (tauMax - tauMin) * double(row) / double(tauCount - 1);
 }
 
-double tableMuCoordinate(double mu) { return table_mu::tableMuCoordinate(mu, 1.0 - mu); }
+double tableMuCoordinate(double mu, double edgeGap) {
+    return table_mu::tableMuCoordinate(mu, 1.0 - mu, edgeGap);
+}
 
-double tableMuAt(double u) {
+TableMuStretchRange tableMuStretchRange(double edgeGap) {
+    const double lo = table_mu::tableMuStretch(-1.0, 2.0, edgeGap);
+    return {lo, 1.0 / (table_mu::tableMuStretch(1.0, 0.0, edgeGap) - lo)};
+}
+
+double tableMuAt(double u, double edgeGap) {
     if (!(u > 0.0)) return -1.0;
     if (u >= 1.0) return 1.0;
     // Bisection on the monotonic w(μ) over the unclamped range; 64 halvings reach the last bit.
-    double lo = -1.0, hi = table_mu::k_tableMuEdge;
+    double lo = -1.0, hi = 1.0 - edgeGap;
     for (int i = 0; i < 64 && hi - lo > 0.0; ++i) {
         const double mid = 0.5 * (lo + hi);
-        (tableMuCoordinate(mid) < u ? lo : hi) = mid;
+        (tableMuCoordinate(mid, edgeGap) < u ? lo : hi) = mid;
     }
     return 0.5 * (lo + hi);
 }
@@ -41,12 +48,39 @@ double tableMuAt(double u) {
 double TableGrid::muEdge(int k) const {
     if (k <= 0) return -1.0;
     if (k >= muBins) return 1.0;
-    return tableMuAt(double(k) / muBins);
+    return tableMuAt(double(k) / muBins, muEdgeGap);
 }
 
-double TableGrid::muCentre(int bin) const { return tableMuAt((bin + 0.5) / muBins); }
+double TableGrid::muCentre(int bin) const { return tableMuAt((bin + 0.5) / muBins, muEdgeGap); }
 
-double TableGrid::muCoordinate(double mu) const { return tableMuCoordinate(mu) * muBins - 0.5; }
+double TableGrid::muCoordinate(double mu) const { return tableMuCoordinate(mu, muEdgeGap) * muBins - 0.5; }
+
+TableGrid forwardPeakGrid(const TableGrid& asked, const PhaseFunction& phase) {
+    // θ_e: the default's 0.07 rad, or where p(cos θ) falls to 0.9 p(1) if that is sooner. The
+    // forward bin then averages p over at most a 10% fall (and its mean is within about 5% of
+    // p there), while the bins outside the clamp keep 10% of θ each: the binning error of single
+    // scattering in a thin g = 0.95 sphere is then within 0.8% for every p/R from 0.005 to 0.2, and
+    // 0.9% at g = 0.999 (docs/optics.md "The forward peak", against 25% and 45× with θ_e = 0.07).
+    const double thetaDefault = 2.0 * std::asin(std::sqrt(0.5 * k_tableMuEdgeGap));
+    const double forward = phase.pdf(1.0);
+    auto gapAt = [](double theta) { return 2.0 * std::sin(0.5 * theta) * std::sin(0.5 * theta); };
+    auto fallen = [&](double theta) { return phase.pdf(1.0 - gapAt(theta)) < 0.9 * forward; };
+    TableGrid grid = asked;
+    if (!(forward > 0.0) || !fallen(thetaDefault)) return grid;
+    double lo = 0.0, hi = thetaDefault;  // p(cos lo) ≥ 0.9 p(1) > p(cos hi)
+    for (int i = 0; i < 60; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (fallen(mid) ? hi : lo) = mid;
+    }
+    // Floored at 1e-5 rad (1 − μ_e = 5e-11): a peak that narrow is a delta function to the
+    // table, and the floor keeps the bins' count and ln(1 − μ) finite.
+    const double theta = std::max(lo, 1e-5);
+    grid.muEdgeGap = gapAt(theta);
+    // The stretched coordinate's span grows by this (table_mu.glsl).
+    const double widen = tableMuStretchRange(asked.muEdgeGap).invSpan / tableMuStretchRange(grid.muEdgeGap).invSpan;
+    grid.muBins = int(std::ceil(asked.muBins * widen - 1e-9));
+    return grid;
+}
 
 void TableGrid::validate() const {
     if (tauCount < 1 || tauCount > 1000000)
@@ -55,6 +89,9 @@ void TableGrid::validate() const {
     if (muBins < 1 || muBins > 100000)
         throw Error("table grid: mu bins " + std::to_string(muBins) +
                     " must be between 1 and 100000");
+    if (!(muEdgeGap >= 1e-11 && muEdgeGap <= k_tableMuEdgeGap))
+        throw Error("table grid: mu edge gap " + exactNumber(muEdgeGap) + " must be between 1e-11 and " +
+                    exactNumber(k_tableMuEdgeGap));
     if (!std::isfinite(tauMin) || !std::isfinite(tauMax) || tauMin < 0.0)
         throw Error("table grid: tau range [" + exactNumber(tauMin) + ", " + exactNumber(tauMax) +
                     "] must be finite and non-negative");
@@ -77,7 +114,7 @@ std::string ScatteringTableParams::cacheKey() const {
            ";tau_count=" + std::to_string(grid.tauCount) + ";tau_min=" + exactNumber(grid.tauMin) +
            ";tau_max=" + exactNumber(grid.tauMax) + ";mu_bins=" + std::to_string(grid.muBins) +
            ";mu_grid=stretch(c=" + exactNumber(table_mu::k_tableMuLinear) +
-           ",edge=" + exactNumber(table_mu::k_tableMuEdge) + ")" +
+           ",edge_gap=" + exactNumber(grid.muEdgeGap) + ")" +
            ";photons=" + std::to_string(photons) + ";seed=" + std::to_string(seed) +
            ";cache_code=" + std::to_string(k_cacheCodeVersion) +
            ";algorithm=" + std::to_string(k_scatteringTableAlgorithmVersion);
@@ -131,12 +168,13 @@ struct VoxelSphere {
     double* sumW;   // per μ bin
     double* sumW2;  // per μ bin, for the standard error
     int muBins;
+    double edgeGap;  // TableGrid::muEdgeGap
 
     bool outside(const detail::Vec3& p) const {
         return p.x * p.x + p.y * p.y + p.z * p.z >= k_voxelSphereRadius * k_voxelSphereRadius;
     }
     void exit(const detail::Vec3& d, double w) const {
-        int k = int(tableMuCoordinate(d.z) * muBins);
+        int k = int(tableMuCoordinate(d.z, edgeGap) * muBins);
         k = std::clamp(k, 0, muBins - 1);
         sumW[k] += w;
         sumW2[k] += w * w;
@@ -221,7 +259,7 @@ ScatteringTable computeScatteringTable(const ScatteringTableParams& params,
                 const double tau = grid.tau(int(row));
                 // No scattering at τ = 0, and none at a = 0 (every interaction absorbs).
                 if (tau > 0.0 && params.albedo > 0.0) {
-                    VoxelSphere sphere{&sumW[task * bins], &sumW2[task * bins], grid.muBins};
+                    VoxelSphere sphere{&sumW[task * bins], &sumW2[task * bins], grid.muBins, grid.muEdgeGap};
                     const std::uint64_t firstBlock = (task % tasksPerRow) * k_blocksPerTask;
                     const std::uint64_t lastBlock =
                         std::min(blocksPerRow, firstBlock + k_blocksPerTask);

@@ -16,12 +16,13 @@ static_assert(std::endian::native == std::endian::little,
 
 namespace {
 constexpr char k_magic[8] = {'D', 'D', 'S', 'C', 'T', 'T', 'A', 'B'};
-constexpr std::uint32_t k_formatVersion = 1;
+// 2: the grid's forward clamp (TableGrid::muEdgeGap) after its bounds.
+constexpr std::uint32_t k_formatVersion = 2;
 
 // The size of a valid entry (encodeTableEntry): magic, version, key length and key, the grid's
-// two counts and two bounds, 8 bytes per cell (value and standard error), the checksum.
+// two counts, two bounds and μ clamp, 8 bytes per cell (value and standard error), the checksum.
 std::uint64_t entryBytes(std::string_view key, const TableGrid& g) {
-    return sizeof k_magic + 4 + 4 + key.size() + 4 + 4 + 8 + 8 + 8 * std::uint64_t(g.size()) + 8;
+    return sizeof k_magic + 4 + 4 + key.size() + 4 + 4 + 8 + 8 + 8 + 8 * std::uint64_t(g.size()) + 8;
 }
 
 template <class T>
@@ -81,6 +82,7 @@ std::string encodeTableEntry(std::string_view key, const ScatteringTable& table)
     put(out, std::uint32_t(g.muBins));
     put(out, g.tauMin);
     put(out, g.tauMax);
+    put(out, g.muEdgeGap);
     for (float v : table.values()) put(out, v);
     for (float v : table.standardErrors()) put(out, v);
     put(out, StableHash().bytes(out.data(), out.size()).value());
@@ -100,7 +102,7 @@ std::optional<ScatteringTable> decodeTableEntry(std::string_view bytes, std::str
     if (!r.get(keyLen) || !r.bytes(keyLen, storedKey)) return reject(whyNot, "truncated key");
     if (storedKey != key) return reject(whyNot, "entry is for another key");
     TableGrid g;
-    if (!r.get(tauCount) || !r.get(muBins) || !r.get(g.tauMin) || !r.get(g.tauMax))
+    if (!r.get(tauCount) || !r.get(muBins) || !r.get(g.tauMin) || !r.get(g.tauMax) || !r.get(g.muEdgeGap))
         return reject(whyNot, "truncated header");
     g.tauCount = int(tauCount);
     g.muBins = int(muBins);

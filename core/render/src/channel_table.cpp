@@ -25,7 +25,7 @@ double ChannelTable::lookup(double tauV, double mu, int channel) const {
     if (!(tauV > 0.0)) return 0.0;  // also NaN, as ScatteringTable::lookup
     if (std::isnan(mu)) mu = 0.0;
     // Bin centres at integers, on the table's μ grid (optics/table_mu.glsl).
-    const double x = optics::tableMuCoordinate(std::clamp(mu, -1.0, 1.0)) * muBins - 0.5;
+    const double x = optics::tableMuCoordinate(std::clamp(mu, -1.0, 1.0), muEdgeGap) * muBins - 0.5;
     if (x <= 0.0) return value(tauV, 0, channel);
     if (x >= muBins - 1) return value(tauV, muBins - 1, channel);
     const int b = int(x);
@@ -72,6 +72,7 @@ ChannelTable makeChannelTable(const optics::ScatteringTable& table, const std::a
     const double top = std::max(g.tauMax, g.tauMin) / kMin;
     ChannelTable out;
     out.muBins = g.muBins;
+    out.muEdgeGap = g.muEdgeGap;
     const double wanted = std::ceil(top / (h / (kMax * std::max(1, subdivision))));
     out.rows = int(std::clamp(wanted + 1.0, 2.0, double(maxRows)));
     out.step = top > 0.0 ? top / (out.rows - 1) : 1.0;

@@ -479,6 +479,10 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
                 glUniform1f(loc("u_tableInvStep"), float(1.0 / m.channelTable->step));
                 glUniform1f(loc("u_tableLastRow"), float(m.channelTable->rows - 1));
                 glUniform1f(loc("u_tableInvRows"), 1.0f / float(m.channelTable->rows));
+                glUniform1f(loc("u_tableMuEdgeGap"), float(m.channelTable->muEdgeGap));
+                const optics::TableMuStretchRange muRange = optics::tableMuStretchRange(m.channelTable->muEdgeGap);
+                glUniform1f(loc("u_tableMuLo"), float(muRange.lo));
+                glUniform1f(loc("u_tableMuInvSpan"), float(muRange.invSpan));
                 const glm::vec3 boxOrigin(dust.box().origin - cam);
                 glUniform3fv(loc("u_boxOrigin"), 1, glm::value_ptr(boxOrigin));
                 glUniform1f(loc("u_voxelLength"), float(dust.voxelLength()));

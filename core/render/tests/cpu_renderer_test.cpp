@@ -102,6 +102,38 @@ TEST(CpuRenderer, ForwardPeakedPhaseFunctionsMatchExactSingleScatteringInAThinSp
     }
 }
 
+TEST(CpuRenderer, ForwardPeaksAreResolvedWithinATenthOfTheSpheresRadius) {
+    // Issue 21 item 4, nearer the star than its p/R ≥ 0.1 (docs/optics.md "The forward peak"):
+    // at p/R = 0.02-0.073 a line of sight sees scattering angles down to p/R rad, inside the
+    // default grid's 4° clamp, where the forward bin's mean made g = 0.95 25% too bright (p/R =
+    // 0.05) and g = 0.999 46× (exact bin averages). optics::forwardPeakGrid narrows the clamp to the
+    // peak's core; its own binning error is ≤ 0.6% here. The sphere of the test above; the rays
+    // pass the star at 0.58-2.1 voxels (the nearest just inside its voxel sphere, R_v = 0.62). 3%: the binning's 0.6%, the 1% of the
+    // scene's own (the g = 0.6 row above), the table's Monte-Carlo noise in the few forward bins
+    // that hold this light (400000 photons per row, half of them in the peak's bins at g ≥ 0.95),
+    // and the sub-samples' quadrature in θ near the star.
+    const double R = 0.9, sigma = 0.01 / R, a = 0.6;
+    const volumes::Box box{{-1, -1, -1}, {2, 2, 2}};
+    for (const double g : {0.9, 0.95, 0.99, 0.999}) {
+        auto t = makeScene(box, {64, 64, 64}, [=](glm::dvec3 x) { return glm::length(x) < R ? sigma : 0.0; },
+                           {{{0, 0, 0}}}, a, g, 1, 0.1, 400000);
+        MarchSettings settings;
+        settings.stepVoxels = 0.25;
+        settings.exactSource = true;
+        for (const double pr : {0.02, 0.033, 0.05, 0.073}) {
+            const double b = pr * R;
+            // Off the voxel grid's planes, as the star's-voxel test below.
+            const RaySample got = marchRayCpu(t->scene, 0, {0.3 * b, std::sqrt(0.91) * b, 3}, k_forward, 1e30, settings);
+            const auto ref = thinSphereSingleScattering(R, sigma, b, a, g, t->scene.optics.extinctionRatio);
+            const double ratio[3] = {got.radiance.r / ref[0], got.radiance.g / ref[1], got.radiance.b / ref[2]};
+            std::printf("g = %.3f  p/R = %.3f  renderer/exact (R, V, B) = %.4f %.4f %.4f\n", g, pr, ratio[0],
+                        ratio[1], ratio[2]);
+            for (int c = 0; c < 3; ++c)
+                EXPECT_NEAR(ratio[c], 1.0, 0.03) << "g " << g << " p/R " << pr << " channel " << c;
+        }
+    }
+}
+
 TEST(CpuRenderer, ARayThroughTheStarsOwnVoxelIsExactSingleScattering) {
     // Issue 21 (docs/accuracy.md "The camera inside"): rays that pass the star inside its voxel
     // sphere (radius R_v = 0.62 voxel) and just outside it, at impact parameter b, in the thin

@@ -22,7 +22,8 @@ const optics::ScatteringTable& testTable(double albedo, double g, double tauMax,
         optics::ScatteringTableParams p;
         p.albedo = albedo;
         p.phase = std::make_shared<optics::HenyeyGreenstein>(g);
-        p.grid = {.tauCount = 101, .tauMin = 0.0, .tauMax = tauMax, .muBins = 72};
+        // The scene preparer's μ grid for this g (AnimatedScatteringTables::tableAt).
+        p.grid = optics::forwardPeakGrid({.tauCount = 101, .tauMin = 0.0, .tauMax = tauMax, .muBins = 72}, *p.phase);
         p.photons = photons;
         p.seed = 7;
         slot = std::make_unique<optics::ScatteringTable>(optics::computeScatteringTable(p));

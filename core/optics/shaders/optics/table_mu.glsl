@@ -24,24 +24,32 @@
 // scattering in a thin sphere is then ≤ 0.6% for 0.6 ≤ g ≤ 0.999 at p/R ≥ 0.1 (docs/optics.md),
 // and no bin of a g = 0.6 table gets a smaller share of the photons than with equal bins.
 DD_CONST k_tableMuLinear = 2.0;
-// μ_e = cos θ_e, θ_e = 0.07 rad (4°): the forward bin ends at 4.4°, so a ray whose scattering
-// angle stays above 5.7° (p/R = 0.1 from outside) never interpolates towards it; finer bins
-// would hold too few photons for a g ≤ 0.9 table to be smooth. Given as 1 − μ_e = 2 sin²(θ_e/2).
-DD_CONST k_tableMuEdgeGap = 0.0024489997467204;
-DD_CONST k_tableMuEdge = 1.0 - k_tableMuEdgeGap;
+// μ_e = cos θ_e: the clamp, given as its gap 1 − μ_e = 2 sin²(θ_e/2) (a table's TableGrid::muEdgeGap,
+// the GPU's u_tableMuEdgeGap). θ_e = 0.07 rad (4°, optics::k_tableMuEdgeGap) unless the phase
+// function's forward peak is narrower (optics::forwardPeakGrid): the forward bin then ends at
+// 4.4°, so a ray whose scattering angle stays above 5.7° (p/R = 0.1 from outside) never
+// interpolates towards it, and finer bins would hold too few photons for a g ≤ 0.77 table to be
+// smooth. At higher g the peak's core, 0.27 (1 − g)/√g wide, is narrower than 4°, and the forward
+// bin's mean over it was up to 25% above the phase function a ray passing within p/R = 0.1 of the
+// star sees (g = 0.95: docs/optics.md "The forward peak").
 
-// w(μ) (see above). The caller passes 1 − μ too, computed without cancellation where it can
-// (the GPU's float: star_light.glsl), since w depends on ln(1 − μ).
-DD_FUNC DD_REAL tableMuStretch(DD_REAL mu, DD_REAL oneMinusMu) {
-    return k_tableMuLinear * clamp(mu, -1.0, k_tableMuEdge) -
-           0.5 * log(clamp(oneMinusMu, k_tableMuEdgeGap, 2.0));
+// w(μ) (see above), with the clamp's gap. The caller passes 1 − μ too, computed without
+// cancellation where it can (the GPU's float: star_light.glsl), since w depends on ln(1 − μ).
+DD_FUNC DD_REAL tableMuStretch(DD_REAL mu, DD_REAL oneMinusMu, DD_REAL edgeGap) {
+    return k_tableMuLinear * clamp(mu, -1.0, 1.0 - edgeGap) - 0.5 * log(clamp(oneMinusMu, edgeGap, 2.0));
 }
 
 // The table coordinate u ∈ [0, 1] of μ: bin k of n covers u ∈ [k/n, (k+1)/n), so that u is also
 // the GL texture coordinate whose texel centres are the bin centres (GL_LINEAR between them and
-// CLAMP_TO_EDGE in the outer half-bins, as ScatteringTable::lookup).
-DD_FUNC DD_REAL tableMuCoordinate(DD_REAL mu, DD_REAL oneMinusMu) {
-    DD_REAL lo = tableMuStretch(-1.0, 2.0);
-    return (tableMuStretch(mu, oneMinusMu) - lo) / (tableMuStretch(1.0, 0.0) - lo);
+// CLAMP_TO_EDGE in the outer half-bins, as ScatteringTable::lookup). lo = w(−1) and invSpan =
+// 1 / (w(+1) − w(−1)) depend on the grid alone: the GPU takes them as uniforms (star_light.glsl),
+// computed once by tableMuCoordinate's own terms (optics::tableMuStretchRange).
+DD_FUNC DD_REAL tableMuCoordinateIn(DD_REAL mu, DD_REAL oneMinusMu, DD_REAL edgeGap, DD_REAL lo, DD_REAL invSpan) {
+    return (tableMuStretch(mu, oneMinusMu, edgeGap) - lo) * invSpan;
+}
+
+DD_FUNC DD_REAL tableMuCoordinate(DD_REAL mu, DD_REAL oneMinusMu, DD_REAL edgeGap) {
+    DD_REAL lo = tableMuStretch(-1.0, 2.0, edgeGap);
+    return tableMuCoordinateIn(mu, oneMinusMu, edgeGap, lo, 1.0 / (tableMuStretch(1.0, 0.0, edgeGap) - lo));
 }
 #endif

@@ -13,6 +13,9 @@ uniform float u_densityScale;
 uniform float u_tableInvStep;   // table rows per unit τ_V
 uniform float u_tableLastRow;   // rows − 1
 uniform float u_tableInvRows;   // 1 / rows
+uniform float u_tableMuEdgeGap; // 1 − μ_e of the μ grid's forward clamp (TableGrid::muEdgeGap)
+uniform float u_tableMuLo;      // and its stretched coordinate's terms (optics::tableMuStretchRange)
+uniform float u_tableMuInvSpan;
 uniform vec3 u_starPos[MAX_STARS];  // camera-relative
 // Φ_c / (4π) exp(−τ_interstellar,c): the interstellar extinction before the nebula included.
 uniform vec3 u_starFlux[MAX_STARS];
@@ -47,7 +50,7 @@ vec3 starLight(int s, float depthV, vec3 x, vec3 d, float ds, float sigma, float
         for (int j = 0; j < n; ++j) {
             float oneMinusMu;
             float mu = starSubsampleMu(theta0 + (float(j) + 0.5) * dTheta, oneMinusMu);
-            light += textureLod(u_table, vec2(tableMuCoordinate(mu, oneMinusMu), tableY), 0.0).rgb;
+            light += textureLod(u_table, vec2(tableMuCoordinateIn(mu, oneMinusMu, u_tableMuEdgeGap, u_tableMuLo, u_tableMuInvSpan), tableY), 0.0).rgb;
         }
         return light * (weight * flux);
     }
@@ -60,7 +63,7 @@ vec3 starLight(int s, float depthV, vec3 x, vec3 d, float ds, float sigma, float
     // peak, where the table's bins are finest (optics/table_mu.glsl).
     vec3 q = dir + d;
     float oneMinusMu = r2 > 0.0 ? 0.5 * dot(q, q) : 1.0;
-    vec2 tc = vec2(tableMuCoordinate(mu, oneMinusMu), tableY);
+    vec2 tc = vec2(tableMuCoordinateIn(mu, oneMinusMu, u_tableMuEdgeGap, u_tableMuLo, u_tableMuInvSpan), tableY);
     return textureLod(u_table, tc, 0.0).rgb * (flux * invR2);
 }
 

@@ -26,7 +26,8 @@ public:
     AnimatedScatteringTables(ScatteringTableCache& cache, ScatteringTableParams base,
                              TableLattice lattice = {});
 
-    // The table for (albedo, g); g is ignored for a tabulated phase function. Throws
+    // The table for (albedo, g), on base's grid refined for the forward peak of the sharpest
+    // corner (forwardPeakGrid); g is ignored for a tabulated phase function. Throws
     // dustdome::Error for albedo outside [0, 1] or |g| ≥ 1.
     ScatteringTable tableAt(double albedo, double g, Progress* progress = nullptr);
 
@@ -37,7 +38,7 @@ public:
     std::vector<Corner> corners(double albedo, double g) const;
 
 private:
-    ScatteringTableParams paramsFor(double albedo, double g) const;
+    ScatteringTableParams paramsFor(double albedo, double g, const TableGrid& grid) const;
 
     ScatteringTableCache& m_cache;
     ScatteringTableParams m_base;

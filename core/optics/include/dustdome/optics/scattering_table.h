@@ -26,11 +26,23 @@ class Progress;
 
 namespace dustdome::optics {
 
+// The gap 1 − μ_e of the μ grid's forward clamp, θ_e = 0.07 rad: 2 sin²(0.035) (optics/table_mu.glsl;
+// forwardPeakGrid narrows it for a phase function whose peak is narrower).
+inline constexpr double k_tableMuEdgeGap = 0.0024489997467204;
+
 // The table coordinate u ∈ [0, 1] of μ (optics/table_mu.glsl, the one definition shared with the
-// GPU's fetch): bin k of n covers u ∈ [k/n, (k+1)/n). NaN gives NaN.
-double tableMuCoordinate(double mu);
+// GPU's fetch) on a grid whose clamp has the gap edgeGap: bin k of n covers u ∈ [k/n, (k+1)/n).
+// NaN gives NaN.
+double tableMuCoordinate(double mu, double edgeGap = k_tableMuEdgeGap);
 // Its inverse: the μ at coordinate u ∈ [0, 1] (u outside is clamped).
-double tableMuAt(double u);
+double tableMuAt(double u, double edgeGap = k_tableMuEdgeGap);
+// The stretched coordinate's value at μ = −1 and the inverse of its span to μ = +1 on a grid with
+// this clamp: the terms of tableMuCoordinate that depend on the grid alone, for the GPU's fetch,
+// which takes them as uniforms (table_mu.glsl tableMuCoordinateIn).
+struct TableMuStretchRange {
+    double lo, invSpan;
+};
+TableMuStretchRange tableMuStretchRange(double edgeGap);
 
 // R/l for the voxel sphere of equal volume: (3/4π)^{1/3} ≈ 0.6204.
 inline constexpr double k_voxelSphereRadius = 0.62035049089940001;
@@ -44,6 +56,9 @@ struct TableGrid {
     // Bins from μ = −1 to +1, uniform in the stretched coordinate of optics/table_mu.glsl
     // (tableMuCoordinate): Δμ ≈ 0.045 backwards, 10% of θ wide towards μ = +1 (issue 21 item 4).
     int muBins = 72;
+    // 1 − μ_e of the forward clamp (table_mu.glsl): the default, or narrower for a sharper
+    // forward peak (forwardPeakGrid).
+    double muEdgeGap = k_tableMuEdgeGap;
 
     double tau(int row) const;
     // The lower edge of bin k (k = 0 … muBins; muEdge(0) = −1, muEdge(muBins) = +1).
@@ -57,6 +72,14 @@ struct TableGrid {
     // Throws dustdome::Error naming the bad field.
     void validate() const;
 };
+
+// The grid a table of this phase function needs (issue 21 item 4; docs/optics.md "The forward
+// peak"): `asked` with the forward clamp θ_e narrowed from 0.07 rad to where the phase function
+// has fallen to 0.9 of its forward value (HG: 0.27 (1 − g)/√g, below 0.07 from g ≈ 0.77), and the
+// μ bins raised in proportion to the stretched coordinate's longer span, so that every bin
+// keeps the default grid's width in it (g = 0.95: 88 bins for 72 asked; g = 0.999: 127).
+// A phase function whose forward peak is 4° or wider gets `asked` unchanged.
+TableGrid forwardPeakGrid(const TableGrid& asked, const PhaseFunction& phase);
 
 struct ScatteringTableParams {
     double albedo = 0.6;  // paper 000 section 4.1: a = 0.6, g = 0.6 for interstellar dust

@@ -12,6 +12,7 @@ namespace dustdome::render {
 struct ChannelTable {
     int rows = 0;        // rows j = 0 … rows − 1 at τ_V = j · step
     int muBins = 0;      // the source's μ bins, unchanged
+    double muEdgeGap = optics::k_tableMuEdgeGap;  // the source's μ clamp (TableGrid::muEdgeGap)
     double step = 1.0;   // row spacing in τ_V
     // RGBA per (row, bin), row-major; rgb: T_c(τ_V, μ_b) = S(k_c τ_V, μ_b), a: 0.
     std::vector<float> rgba;
