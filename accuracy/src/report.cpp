@@ -636,15 +636,7 @@ std::string finalTargetSection(const AccuracyMeasurements& run,
            << fmt("%.3f", m.starDisc.peakRatio) << " at the brightest of them); the other pixels' error "
            << pct(m.starDisc.errorElsewhere) << " against their noise " << pct(m.starDisc.noiseElsewhere) << ".\n";
     }
-    if (header)
-        md << "\nThe forward peak (g = 0.95) has its error at the star's image: 4 pixels at "
-              "p/R = 0.033 of the sphere's radius (inside the star's voxel sphere, R above) hold "
-              "about 93% of Σ ref², and the fast renderer reads 7-8% above the reference there and "
-              "7% above in the next 8 (p/R = 0.073), within 1-3% from p/R = 0.1 outward (measured "
-              "in rings about the star's image, 2048 reference paths, the pixels' noise 1-14% of "
-              "their squared error). Issue 21 item 4 asks for 5% only from p/R = 0.1: nearer, it "
-              "is the march's near-star integration of a forward peak (march.comp), not the "
-              "reference, whose pixel-centre sampling both renderers share.\n\n";
+    if (header) md << "\n";
     return md.str();
 }
 
@@ -826,6 +818,15 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
 
     if (!spheres.empty()) md << "## Multiple scattering: the uniform sphere\n\n" << spheres << "\n";
 
+    // The μ grid of the g = 0.95 sphere's table (accuracyTableParams), for the text below.
+    struct {
+        double theta;
+        int bins;
+    } forwardPeak;
+    {
+        const optics::TableGrid g = accuracyTableParams({.tauAcross = 0.1, .kind = AccuracySceneKind::Sphere, .g = 0.95}, sizes).grid;
+        forwardPeak = {std::acos(1.0 - g.muEdgeGap), g.muBins};
+    }
     md << "## Scenes and method\n\n"
        << "Generated nebulae (paper 000 section 4.3, `volumes::generateNebula`, the bubble "
           "recipe's profile) in a 2 pc box, "
@@ -850,7 +851,10 @@ ReportResult writeAccuracyReport(const ReportOptions& options) {
           "(the forward peak of issue 21 item 4), and the half sphere x ≥ 0 at τ 1, whose plane "
           "through the star is a sharp edge seen edge-on (where image-space multiple scattering "
           "adds light). Scenes of other optics than a = g = 0.6 get their own table "
-          "(`accuracyTableParams`: 101 rows to τ = 1).\n\n"
+          "(`accuracyTableParams`: 101 rows to τ = 1, on the μ grid the scene preparer gives their phase "
+          "function: at g = 0.95 a forward clamp of "
+       << fmt("%.2f", forwardPeak.theta * 180.0 / std::numbers::pi) << "° and " << forwardPeak.bins
+       << " bins, docs/optics.md \"The forward peak\").\n\n"
        << "Configurations. The rows named after a preset (draft, preview, final) render what users "
           "get: `render::frameMarchSettings(preset, scene, camera)` "
           "(core/render/include/dustdome/render/auto_quality.h), the preset's settings with "
