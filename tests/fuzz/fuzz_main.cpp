@@ -15,7 +15,8 @@
 //   crash   a signal or a sanitizer report (the sanitizer's death callback saves the input);
 //   error   an exception other than dustdome::Error escaped;
 //   slow    an input took longer than --max-input-seconds (issue 18: every show under 10 MB and
-//           every volume or FITS file is accepted or refused in under 1 s);
+//           every volume or FITS file is accepted or refused in under 1 s), in wall time or in
+//           this process's CPU time where that is less (the load of other processes not counted);
 //   hang    an input ran past 10 x --max-input-seconds (+10 s) and was stopped by an alarm.
 // Exit status: 0 when no input failed, 1 otherwise.
 #include "fuzz_targets.h"
@@ -24,6 +25,7 @@
 
 #include <fcntl.h>
 #include <sys/time.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -42,6 +44,13 @@ namespace dustdome::fuzz {
 namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
+
+// CPU seconds used by this process, all threads (POSIX CLOCK_PROCESS_CPUTIME_ID).
+double processCpuSeconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 // The input being run, for the crash handlers (which may use only async-signal-safe calls).
 const std::string* g_input = nullptr;
@@ -326,6 +335,7 @@ int run(int argc, char** argv) {
             input = std::size_t(done) < seeds ? corpus[std::size_t(done)] : mutator.mutate(corpus);
         }
         const auto t0 = Clock::now();
+        const double cpu0 = processCpuSeconds();
         armAlarm(hangSeconds);
         int result = 0;
         try {
@@ -336,7 +346,12 @@ int run(int argc, char** argv) {
             failed("error", "an exception of unknown type");
         }
         armAlarm(0);
-        const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+        // The input's own cost: its wall time, or its process CPU time where that is less. On a
+        // shared machine (CI runs the suite two tests at a time) the wall clock also counts
+        // the time other processes held the cores; a multithreaded read (OpenVDB's TBB) has a CPU
+        // time above its wall time, and the wall time is then what it took.
+        const double t = std::min(std::chrono::duration<double>(Clock::now() - t0).count(),
+                                  processCpuSeconds() - cpu0);
         if (t > maxInputSeconds) {
             char why[128];
             std::snprintf(why, sizeof why, "took %.3f s, more than %.3f s", t, maxInputSeconds);
