@@ -7,7 +7,7 @@ dustdome_embed_files(dustdome_render NAMESPACE render_shaders ROOT shaders
   FILES shaders/render/march.comp shaders/render/march_shared.glsl shaders/render/rays.glsl
         shaders/render/star_light.glsl shaders/render/star_psf.glsl shaders/render/bake.comp shaders/render/trivial_march.comp
         shaders/render/point_images.comp shaders/render/linear_point_rays.glsl shaders/render/multiple_source.glsl
-        shaders/render/add_image.comp shaders/render/multires.comp)
+        shaders/render/add_image.comp shaders/render/multires.comp shaders/render/background.comp)
 target_link_libraries(dustdome_render
   PUBLIC dustdome_base dustdome_image dustdome_gl dustdome_optics dustdome_volumes dustdome_scene glm::glm
   PRIVATE TBB::tbb dustdome_warnings dustdome_opt)

@@ -420,11 +420,10 @@ image::Image renderCpu(const RenderScene& scene, const View& view, const MarchSe
 }
 
 optics::Rgb sampleBackground(const image::Image& bg, const glm::dvec3& direction) {
-    const glm::dvec3 d = glm::normalize(direction);
-    // Texel centres at ((i + 0.5)/W, (j + 0.5)/H), as a GL_LINEAR texture with REPEAT in u.
-    const double u = 0.5 + std::atan2(d.x, -d.z) / (2.0 * std::numbers::pi);
-    const double v = std::acos(std::clamp(d.y, -1.0, 1.0)) / std::numbers::pi;
-    const double x = u * bg.width - 0.5, y = std::clamp(v * bg.height - 0.5, 0.0, double(bg.height - 1));
+    // Texel centres at ((i + 0.5)/W, (j + 0.5)/H), as a GL_LINEAR texture with REPEAT in u
+    // (march_shared.glsl backgroundCoordinate, background.comp's).
+    const glm::dvec2 uv = march::backgroundCoordinate(glm::normalize(direction));
+    const double x = uv.x * bg.width - 0.5, y = std::clamp(uv.y * bg.height - 0.5, 0.0, double(bg.height - 1));
     const int x0 = int(std::floor(x)), y0 = int(y);
     const double fx = x - x0, fy = y - y0;
     const int y1 = std::min(y0 + 1, bg.height - 1);

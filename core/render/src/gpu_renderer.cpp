@@ -120,22 +120,58 @@ struct GpuRenderer::Impl {
 
     const gl::ComputeProgram& marchProgram(int stars, bool withEmission, int multipleMode, bool exact,
                                            const RayGenerator* rays) {
-        const std::string raysFile = rays ? std::string(rays->shaderName()) : std::string();
-        const auto key = std::tuple{stars, withEmission, multipleMode, exact, raysFile};
+        const auto key = std::tuple{stars, withEmission, multipleMode, exact, rays ? std::string(rays->shaderName()) : std::string()};
         auto it = marchPrograms.find(key);
         if (it == marchPrograms.end()) {
             const gl::ShaderDefines defines{{"NUM_STARS", std::to_string(stars)},
                                             {"HAS_EMISSION", withEmission ? "1" : "0"},
                                             {"HAS_MULTIPLE", std::to_string(multipleMode)},
                                             {"EXACT_SOURCE", exact ? "1" : "0"}};
-            gl::ShaderAliases aliases;
-            if (rays) {
-                library.addSet(rays->shaderFiles());
-                aliases.push_back({"render/rays.glsl", raysFile});
-            }
-            it = marchPrograms.emplace(key, gl::ComputeProgram(library, "render/march.comp", defines, aliases)).first;
+            it = marchPrograms.emplace(key, gl::ComputeProgram(library, "render/march.comp", defines, raysAliases(rays))).first;
         }
         return it->second;
+    }
+    // A program that generates the view's rays (march.comp, background.comp) includes
+    // render/rays.glsl, which a view with a RayGenerator replaces with its own.
+    gl::ShaderAliases raysAliases(const RayGenerator* rays) {
+        gl::ShaderAliases aliases;
+        if (rays) {
+            library.addSet(rays->shaderFiles());
+            aliases.push_back({"render/rays.glsl", std::string(rays->shaderName())});
+        }
+        return aliases;
+    }
+    // render/background.comp per ray generator's shader.
+    std::map<std::string, gl::ComputeProgram> backgroundPrograms;
+    const gl::ComputeProgram& backgroundProgram(const RayGenerator* rays) {
+        const std::string raysFile = rays ? std::string(rays->shaderName()) : std::string();
+        auto it = backgroundPrograms.find(raysFile);
+        if (it == backgroundPrograms.end())
+            it = backgroundPrograms.emplace(raysFile, gl::ComputeProgram(library, "render/background.comp", {}, raysAliases(rays))).first;
+        return it->second;
+    }
+    // RenderScene::background's R, G, B as an RGBA32F texture (GL_LINEAR, REPEAT in u,
+    // CLAMP_TO_EDGE in v: march_shared.glsl backgroundCoordinate), uploaded when an image of
+    // another generation comes.
+    gl::Texture background;
+    std::uint64_t backgroundGeneration = 0;
+    void uploadBackground(const image::Image& bg) {
+        if (background.id() && backgroundGeneration == bg.generation.value()) return;
+        DD_CHECK(bg.channelCount() >= 3 && bg.width >= 1 && bg.height >= 1);
+        std::vector<float> rgba(std::size_t(bg.width) * std::size_t(bg.height) * 4, 0.0f);
+        for (int y = 0; y < bg.height; ++y)
+            for (int x = 0; x < bg.width; ++x)
+                for (std::size_t c = 0; c < 3; ++c)
+                    rgba[(std::size_t(y) * std::size_t(bg.width) + std::size_t(x)) * 4 + c] = bg.at(x, y, c);
+        background = makeTexture(GL_TEXTURE_2D);
+        glTextureStorage2D(background.id(), 1, GL_RGBA32F, bg.width, bg.height);
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+        glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+        glTextureSubImage2D(background.id(), 0, 0, 0, bg.width, bg.height, GL_RGBA, GL_FLOAT, rgba.data());
+        setFilter(background.id(), GL_LINEAR);
+        glTextureParameteri(background.id(), GL_TEXTURE_WRAP_S, GL_REPEAT);
+        glTextureParameteri(background.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        backgroundGeneration = bg.generation.value();
     }
     const gl::ComputeProgram& bakeProgram(int stars, bool withMultiple) {
         auto it = bakePrograms.find({stars, withMultiple});
@@ -280,24 +316,20 @@ const ChannelTable* GpuRenderer::channelTable() const { return m_impl->channelTa
 void GpuRenderer::setShaderSourceRoot(const std::filesystem::path& root) {
     m_impl->library.setSourceRoot(root);
     m_impl->marchPrograms.clear();
+    m_impl->backgroundPrograms.clear();
     m_impl->addProgram.reset();
     m_impl->multiresProgram.reset();
 }
 
 image::Image GpuRenderer::render(const RenderScene& scene, const View& view,
                                  const MarchSettings& settings) {
-    Marched marched = march(scene, view, settings);
-    image::Image img;
-    if (marched.image) {
-        img = std::move(*marched.image);
-    } else {
-        // Only the texture's rectangle comes back (the region, and with multires levels the
-        // pixels around it that the combination's up-sampling reaches, as on the CPU).
-        img = image::Image(view.width, view.height, {"R", "G", "B"});
-        m_impl->readInto(marched.texture, marched.rect, img);
-        if (const GLenum err = glGetError(); err != GL_NO_ERROR)
-            throw Error("render: " + gl::errorMessage(err) + " reading the ray-caster's image back");
-    }
+    const Marched marched = march(scene, view, settings);
+    // Only the texture's rectangle comes back (the region, and with multires levels the pixels
+    // around it that the combination's up-sampling reaches, as on the CPU).
+    image::Image img(view.width, view.height, {"R", "G", "B"});
+    m_impl->readInto(marched.texture, marched.rect, img);
+    if (const GLenum err = glGetError(); err != GL_NO_ERROR)
+        throw Error("render: " + gl::errorMessage(err) + " reading the ray-caster's image back");
     if (settings.drawStars) drawStarsCpu(scene, view, settings, img);
     return img;
 }
@@ -307,16 +339,12 @@ void GpuRenderer::renderIntoCubeFace(const RenderScene& scene, const View& view,
     DD_CHECK(!settings.drawStars);
     DD_CHECK(keep.x0 >= view.region.x0 && keep.y0 >= view.region.y0 && keep.x1 <= view.region.x1 &&
              keep.y1 <= view.region.y1);
-    Marched marched = march(scene, view, settings);
+    const Marched marched = march(scene, view, settings);
     const image::PixelRect& r = marched.rect;  // holds the region
     if (keep.empty()) return;
-    if (marched.image) {
-        writeImageRect(cubeTexture, face, *marched.image, keep);
-    } else {
-        // GPU to GPU (GL 4.5 §18.3.3): the march's RGBA32F texels as they are.
-        glCopyImageSubData(marched.texture, GL_TEXTURE_2D, 0, keep.x0 - r.x0, keep.y0 - r.y0, 0, cubeTexture,
-                           GL_TEXTURE_CUBE_MAP, 0, keep.x0, keep.y0, face, keep.x1 - keep.x0, keep.y1 - keep.y0, 1);
-    }
+    // GPU to GPU (GL 4.5 §18.3.3): the march's RGBA32F texels as they are.
+    glCopyImageSubData(marched.texture, GL_TEXTURE_2D, 0, keep.x0 - r.x0, keep.y0 - r.y0, 0, cubeTexture,
+                       GL_TEXTURE_CUBE_MAP, 0, keep.x0, keep.y0, face, keep.x1 - keep.x0, keep.y1 - keep.y0, 1);
     if (const GLenum err = glGetError(); err != GL_NO_ERROR)
         throw Error("render: " + gl::errorMessage(err) + " writing a cube face");
 }
@@ -441,9 +469,8 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
     for (int c = 0; c < 3; ++c) interstellar[c] = std::exp(-kd[c] * o.interstellarDepthV);
     const glm::dvec3 cam = view.camera.position;
     // Each level's radiance on the GPU (region-sized: the march's target with one pass, else the
-    // passes' sum), and level 0's transmittance for the background.
+    // passes' sum); level 0's target keeps its transmittance for the background.
     std::vector<GLuint> levelTextures;
-    image::Image transmittance;
     for (int level = 0; level < levelCount; ++level) {
         const View lv = levelView(view, level);
         const volumes::DustGrid& dust = scene.dust->level(level);
@@ -629,28 +656,39 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
             }
             glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
             if (passCount > 1) m.addPass(target.radiance, m.sums[std::size_t(level)], w, h, pass == 0);
-            if (level == 0 && pass == 0 && scene.background) {
-                // Every pass marches the same extinction; read it once. Outside the region the
-                // background is not composited (compositeBackground covers the region only).
-                transmittance = image::Image(lv.width, lv.height, {"R", "G", "B"});
-                m.readInto(target.transmittance.id(), {lv.region.x0, lv.region.y0, lv.region.x0 + w, lv.region.y0 + h},
-                           transmittance);
-            }
         }
     }
     const GLenum err = glGetError();
     if (err != GL_NO_ERROR) throw Error("render: " + gl::errorMessage(err) + " in the ray-caster");
     const int w0 = std::max(0, view.region.x1 - view.region.x0), h0 = std::max(0, view.region.y1 - view.region.y0);
-    if (w0 == 0 || h0 == 0) return {0, view.region, image::Image(view.width, view.height, {"R", "G", "B"})};
-    Marched out{levelTextures[0], view.region, std::nullopt};
+    if (w0 == 0 || h0 == 0) return {levelTextures[0], {}};
+    Marched out{levelTextures[0], view.region};
     if (levelCount > 1) out = combineLevels(view, levelTextures);
-    if (!scene.background) return out;
-    // The background on the CPU: the combined radiance read back into an image of the view,
-    // zero outside the rectangle.
-    image::Image img(view.width, view.height, {"R", "G", "B"});
-    m.readInto(out.texture, out.rect, img);
-    compositeBackground(scene, view, transmittance, img);
-    return {0, view.region, std::move(img)};
+    if (scene.background) {
+        // The background seen through the dust, added in place on the GPU after the levels'
+        // combination (render/background.comp; compositeBackground's twin), in the region only:
+        // every pass marched the same extinction, and level 0's target holds it.
+        m.uploadBackground(*scene.background);
+        const gl::ComputeProgram& prog = m.backgroundProgram(view.rays.get());
+        prog.use();
+        const glm::mat3 basis(view.rayBasis);
+        glUniformMatrix3fv(prog.uniform("u_rayBasis"), 1, GL_FALSE, glm::value_ptr(basis));
+        const glm::vec4 rayParameters = view.rays ? view.rays->shaderParameters() : glm::vec4(0.0f);
+        glUniform4fv(prog.uniform("u_rayParameters"), 1, glm::value_ptr(rayParameters));
+        glUniform2i(prog.uniform("u_size"), view.width, view.height);
+        glUniform4i(prog.uniform("u_region"), view.region.x0, view.region.y0, view.region.x1, view.region.y1);
+        glUniform2i(prog.uniform("u_radianceOrigin"), out.rect.x0, out.rect.y0);
+        glUniform1f(prog.uniform("u_gain"), float(scene.backgroundGain));
+        glBindImageTexture(2, m.targets[0].transmittance.id(), 0, GL_FALSE, 0, GL_READ_ONLY, GL_RGBA32F);
+        glBindImageTexture(3, out.texture, 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
+        glBindTextureUnit(0, m.background.id());
+        glDispatchCompute(GLuint((w0 + 7) / 8), GLuint((h0 + 7) / 8), 1);
+        glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT | GL_TEXTURE_FETCH_BARRIER_BIT);
+        ++m_stats.dispatches;
+        if (const GLenum bgErr = glGetError(); bgErr != GL_NO_ERROR)
+            throw Error("render: " + gl::errorMessage(bgErr) + " compositing the background");
+    }
+    return out;
 }
 
 GpuRenderer::Marched GpuRenderer::combineLevels(const View& view, const std::vector<unsigned>& levelTextures) {
@@ -699,7 +737,7 @@ GpuRenderer::Marched GpuRenderer::combineLevels(const View& view, const std::vec
     }
     if (const GLenum err = glGetError(); err != GL_NO_ERROR)
         throw Error("render: " + gl::errorMessage(err) + " combining the multires levels");
-    return {coarser, coarserRect, std::nullopt};
+    return {coarser, coarserRect};
 }
 
 }  // namespace dustdome::render

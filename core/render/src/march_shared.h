@@ -2,6 +2,7 @@
 // The march's constants and closed forms that the CPU reference shares with march.comp, compiled
 // as C++ in double (shaders/render/march_shared.glsl).
 #include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 #include <algorithm>
@@ -11,6 +12,8 @@
 namespace dustdome::render::march {
 using glm::dot;
 using std::abs;
+using std::acos;
+using std::clamp;
 using std::ceil;
 using std::cos;
 using std::exp;

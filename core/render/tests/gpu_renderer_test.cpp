@@ -277,8 +277,9 @@ TEST_F(GpuRendererTest, NewContentAtAReusedAddressIsUploadedAgain) {
     // Issue 17 item 3: the GPU cached its uploads by address, and the scene preparer frees a grid
     // before it allocates the next, so a new grid at a reused address showed the old texture.
     // Here the dust pyramid is destroyed and a denser one built at the same address, a star's
-    // depths are assigned anew in place, and the emission is rewritten in place (touch()): each
-    // next frame must be what a fresh renderer makes of the new content, pixel for pixel.
+    // depths are assigned anew in place, the emission is rewritten in place (touch()), and a
+    // background is changed in place and replaced: each next frame must be what a fresh renderer
+    // makes of the new content, pixel for pixel.
     const volumes::MemoryBudget budget = volumes::MemoryBudget::system();
     auto t = makeScene(k_box, {16, 16, 16}, clumpy, {{{0.1, 0, 0}}}, 0.6, 0.6, 2);
     volumes::EmissionGrid emission({8, 8, 8}, k_box, budget, "test emission");
@@ -317,6 +318,23 @@ TEST_F(GpuRendererTest, NewContentAtAReusedAddressIsUploadedAgain) {
     const image::Image emissionChanged = gpu->render(t->scene, view, s);
     EXPECT_GT(maxDiff(emissionChanged, dustChanged), 0.0);
     EXPECT_EQ(maxDiff(emissionChanged, fresh()), 0.0) << "the old emission stayed on the GPU";
+
+    // A background (uploaded by its image's generation, issue 19 item 5), then brightened in
+    // place (generation.bump()), then replaced at the same address.
+    image::Image bg = gradientBackground(0.5, 0.02, 0.03);
+    t->scene.background = &bg;
+    const image::Image withBackground = gpu->render(t->scene, view, s);
+    EXPECT_GT(maxDiff(withBackground, emissionChanged), 0.0);
+    EXPECT_EQ(maxDiff(withBackground, fresh()), 0.0);
+    for (float& v : bg.pixels) v *= 2.0f;
+    bg.generation.bump();
+    const image::Image brighter = gpu->render(t->scene, view, s);
+    EXPECT_GT(maxDiff(brighter, withBackground), 0.0);
+    EXPECT_EQ(maxDiff(brighter, fresh()), 0.0) << "the old background stayed on the GPU";
+    bg = gradientBackground(0.1, 0.05, 0.01);
+    const image::Image replaced = gpu->render(t->scene, view, s);
+    EXPECT_GT(maxDiff(replaced, brighter), 0.0);
+    EXPECT_EQ(maxDiff(replaced, fresh()), 0.0) << "the old background stayed on the GPU";
 }
 
 TEST_F(GpuRendererTest, ExtremesStayFiniteOnTheGpu) {

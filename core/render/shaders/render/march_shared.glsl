@@ -218,4 +218,15 @@ DD_FUNC DD_REAL litMultipleFactor(DD_REAL kappa, DD_REAL R, DD_REAL h) {
 // The baked log Ĵ (bake.comp) is stored relative to its bound, and no lower than this: e^−60 of
 // the brightest source the bake can produce is black in any exposure.
 DD_CONST k_litLogFloor = -60.0;
+// The background's equirectangular coordinate (RenderScene::background) of a unit world
+// direction d: u = 0.5 + atan2(x, −z)/(2π) (the centre column looks along −Z, wrapping around
+// in longitude) and v = acos(y)/π from the zenith (+Y) at the top, both in [0, 1] with the
+// texel centres at ((i + 0.5)/W, (j + 0.5)/H), as a GL_LINEAR texture samples them (REPEAT in
+// u, CLAMP_TO_EDGE in v): the CPU's sampleBackground and the GPU's background.comp.
+DD_CONST k_inverseTwoPi = 0.15915494309189535;  // 1/(2π)
+DD_CONST k_inversePi = 0.31830988618379067;     // 1/π
+DD_FUNC DD_VEC2 backgroundCoordinate(DD_VEC3 d) {
+    return DD_VEC2(0.5 + DD_ATAN2(d.x, -d.z) * k_inverseTwoPi, acos(clamp(d.y, -1.0, 1.0)) * k_inversePi);
+}
+
 #endif

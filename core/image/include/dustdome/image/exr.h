@@ -1,6 +1,8 @@
 #pragma once
 // OpenEXR I/O for frames, tables and test images. Writing is atomic (a temporary file, then a
 // rename), so a killed render never leaves a truncated frame under its final name.
+#include "dustdome/base/generation.h"
+
 #include <array>
 #include <filesystem>
 #include <map>
@@ -16,6 +18,10 @@ struct Image {
     int height = 0;
     std::vector<std::string> channels;  // e.g. {"R","G","B","A"} or {"Y"}
     std::vector<float> pixels;          // width * height * channels.size()
+    // A number no other image of the process has had (base/generation.h), new at every copy:
+    // the GPU keys its upload of a background by it (GpuRenderer). Code that changes the pixels
+    // of an image already rendered from calls generation.bump().
+    Generation generation;
 
     Image() = default;
     Image(int w, int h, std::vector<std::string> names);

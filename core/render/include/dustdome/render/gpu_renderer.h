@@ -50,8 +50,8 @@ public:
     // false), its pixels `keep` (inside view.region) written into face `face` of `cubeTexture`
     // (an RGBA32F cube map whose faces have the view's size) at the same pixel coordinates,
     // alpha 1 where a ray was cast: the frame pipeline's cube faces, which the resampler reads
-    // where they are (sequence::FrameRenderer, issue 19 item 5). Nothing is read back unless the
-    // scene has a background (composited on the CPU, see march()).
+    // where they are (sequence::FrameRenderer, issue 19 item 5). Nothing is read back, a
+    // background included (composited on the GPU, see march()).
     void renderIntoCubeFace(const RenderScene& scene, const View& view, const MarchSettings& settings,
                             unsigned cubeTexture, int face, const image::PixelRect& keep);
 
@@ -76,12 +76,11 @@ private:
     // The view's radiance before the stars: on the GPU in `texture` (RGBA32F, texel (0, 0) at
     // the corner of `rect`, the view's pixels outside it zero), its star passes summed and its
     // multires levels combined there (rect: the region, and with levels the pixels around it
-    // that the combination's up-sampling reaches, as combineMultires's image has them); or,
-    // with a background, composited on the CPU into `image` (the whole view).
+    // that the combination's up-sampling reaches, as combineMultires's image has them), with
+    // the background seen through the dust added in the region (render/background.comp).
     struct Marched {
         unsigned texture = 0;
         image::PixelRect rect;
-        std::optional<image::Image> image;
     };
     Marched march(const RenderScene& scene, const View& view, const MarchSettings& settings);
     // Paper 000 section 4.2 on the GPU (render/multires.comp, combineMultires's twin): the
