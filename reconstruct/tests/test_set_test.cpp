@@ -56,6 +56,14 @@ int profileWarmPasses() {
     return s ? std::atoi(s) : ReconstructionSettings{}.profileWarmPasses;
 }
 
+// DUSTDOME_TEST_SET_SWEEPS=N and DUSTDOME_TEST_SET_TRIAL_ITERATIONS=K set the visible profile's
+// continuation sweeps and its trials' budget (ReconstructionSettings::profileSweeps,
+// profileTrialIterations).
+int envInt(const char* name, int fallback) {
+    const char* s = std::getenv(name);
+    return s ? std::atoi(s) : fallback;
+}
+
 // One shape's sky images: each normalized to its peak, 1% noise added, with a TAN WCS whose
 // reference pixel is the star's (the image's centre).
 SkyImage skyImage(const std::vector<double>& v, int n, double scale, unsigned seed) {
@@ -227,6 +235,11 @@ TEST_P(TestSet, RadioPipelineFindsTheAnglesAndTheGas) {
     s.inclinationFromVisible = inclinationFromVisible();
     s.dustScaleSearch = dustScaleSearch();
     s.profileWarmPasses = profileWarmPasses();
+    s.preconditionVisibleDust = std::string(std::getenv("DUSTDOME_TEST_SET_PRECONDITION_VISIBLE")
+                                                ? std::getenv("DUSTDOME_TEST_SET_PRECONDITION_VISIBLE")
+                                                : "off") == "on";
+    s.profileSweeps = envInt("DUSTDOME_TEST_SET_SWEEPS", s.profileSweeps);
+    s.profileTrialIterations = envInt("DUSTDOME_TEST_SET_TRIAL_ITERATIONS", s.profileTrialIterations);
     const Reconstruction r =
         reconstruct(pair.first, pair.visible, pair.centerX, pair.centerY, Pipeline::Radio, s);
 
@@ -265,7 +278,10 @@ TEST_P(TestSet, RadioPipelineFindsTheAnglesAndTheGas) {
         std::cout << "    ends: chosen chi2 " << r.chosenEnd->chi2 << ", other " << r.otherEnd->chi2
                   << "\n";
     std::cout << "    Phi " << r.nebula.scalars.starLuminosity << " (the true maps' best "
-              << truthFit.starLuminosity << ")\n";
+              << truthFit.starLuminosity << "); the true maps' visible chi2 at the true angles "
+              << pixels * truthRms * truthRms /
+                     (pair.visibleBackground.sigma * pair.visibleBackground.sigma)
+              << "\n";
     for (const Reconstruction::Phase& ph : r.phases)
         std::cout << "    " << ph.name << ": " << ph.evaluations << " evaluations, " << ph.seconds
                   << " s\n";
