@@ -427,9 +427,8 @@ bool RayPlan::fits(const Nebula& n) const {
            n.gas.halfHeight == m_halfHeight && n.optics.g == m_g;
 }
 
-ProjectionMatrix::ProjectionMatrix(const RayPlan& plan, Weighting weighting)
+ProjectionMatrix::ProjectionMatrix(const RayPlan& plan)
     : m_cells(plan.cells()), m_width(plan.geometry().width) {
-    const bool scattering = weighting == Weighting::ThinScattering;
     const int height = plan.geometry().height, width = plan.geometry().width;
     const int blocks = std::min(height, k_maxRowBlocks);
     const std::size_t cells = m_cells;
@@ -447,14 +446,12 @@ ProjectionMatrix::ProjectionMatrix(const RayPlan& plan, Weighting weighting)
         for (int i = y0 * width; i < y1 * width; ++i) {
             const double ds = plan.step(i);
             for (std::size_t j = plan.begin(i); j < plan.end(i); ++j) {
-                const RayPlan::Sample& sample = plan.samples()[j];
-                const PlanBilinear b(sample, plan.strideR(), plan.strideZ());
-                const double f = scattering ? ds * double(sample.phaseFlux) : ds;
+                const PlanBilinear b(plan.samples()[j], plan.strideR(), plan.strideZ());
                 for (const auto& [c, w] : {std::pair{b.i00, b.w00}, std::pair{b.i10, b.w10},
                                            std::pair{b.i01, b.w01}, std::pair{b.i11, b.w11}}) {
                     if (w == 0.0) continue;
                     if (dense[c] == 0.0) touched.push_back(std::uint32_t(c));
-                    dense[c] += w * f;
+                    dense[c] += w * ds;
                 }
             }
             for (std::uint32_t c : touched) {

@@ -176,23 +176,11 @@ public:
         // Not for the visible stage, whose sensitivity is the star's 1/ρ² and the gas behind
         // the dust: the projection's diagonal slowed its dust fits (measured).
         m_scale = Eigen::VectorXd::Ones(size());
-        if (!settings.precondition) return;
-        if (m_stage.fitVisible) {
-            if (settings.preconditionVisibleDust && m_stage.freeDust && !m_stage.freeGas)
-                scaleBySensitivity(
-                    ProjectionMatrix(m_plan, ProjectionMatrix::Weighting::ThinScattering).diagonal());
-            return;
-        }
+        if (!settings.precondition || m_stage.fitVisible) return;
         std::vector<double> h = m_projection.diagonal();
         if (m_stage.fitFirst && !m_stage.firstTracesGas && !m_level.emissivity.empty())
             for (std::size_t c = 0; c < h.size(); ++c)
                 h[c] *= m_level.emissivity[c] * m_level.emissivity[c];
-        scaleBySensitivity(h);
-    }
-
-    // The free maps' variables in units of √h (h: a Gauss-Newton diagonal per map cell),
-    // relative to the largest and floored at 1e-3 of it; the scalars keep unit scale.
-    void scaleBySensitivity(const std::vector<double>& h) {
         Eigen::VectorXd hx(size());
         Eigen::Index k = 0;
         if (m_stage.freeGas) packGradient(m_neb.gas, h, hx, k);
@@ -1333,9 +1321,6 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
         ReconstructionSettings tvSettings = trialSettings;
         tvSettings.tvWeight = s.tvWeight + s.firstTvWeight;
         SequentialFit tvFirst(levels, pipeline, tvSettings, out.evaluations);
-        ReconstructionSettings trialVisibleSettings = endSettings;
-        if (s.profileTrialIterations > 0) trialVisibleSettings.maxIterations = s.profileTrialIterations;
-        SequentialFit trialVisibleFit(levels, pipeline, trialVisibleSettings, out.evaluations);
         const auto visibleTrial = [&](double inc) {
             const Map raw = firstMapAt(inc);  // (a new first trial sets the angles)
             setAngles(inc, orientation);
@@ -1344,7 +1329,7 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
             u.inclination = inc;
             u.orientation = wrapDegrees(orientation);
             u.level = endLevel;
-            u.fit = trialVisibleFit.visible(coarsest, endLevel, m, nullptr);
+            u.fit = endFit.visible(coarsest, endLevel, m, nullptr);
             u.chi2 = visibleChi2(lv, u.fit.visibleLoss);
             if (s.progress)
                 s.progress({"visible i=" + std::to_string(inc).substr(0, 5), endLevel, levelCount,
@@ -1391,31 +1376,6 @@ Reconstruction reconstruct(const ObservedImage& firstIn, const ObservedImage& vi
                 }
                 if (!changed) break;
             }
-        }
-        // Continuation along the profile (settings.profileSweeps): upward, each trial fitted
-        // again from the one below it (already swept), then downward from the one above; the
-        // lower χ² kept. The profile is the minimum over the free map at each angle, and the
-        // maps of neighbouring trials a few degrees apart are close, so a neighbour's fit in a
-        // deeper valley is a start in that valley (measured: docs/reconstruct.md "Angles").
-        for (int sweep = 0; sweep < s.profileSweeps; ++sweep) {
-            bool changed = false;
-            const std::size_t n = visibleTrials.size();
-            for (int dir : {+1, -1})
-                for (std::size_t j = 1; j < n; ++j) {
-                    const std::size_t k = dir > 0 ? j : n - 1 - j;
-                    const Trial& from = visibleTrials[dir > 0 ? k - 1 : k + 1];
-                    Trial& t = visibleTrials[k];
-                    setAngles(t.inclination, orientation);
-                    SequentialFit::Result r =
-                        trialVisibleFit.visible(endLevel, endLevel, t.fit.firstMap, &from.fit.nebula);
-                    const double c = visibleChi2(lv, r.visibleLoss);
-                    if (c < t.chi2 - s.convergenceChi2) {
-                        t.fit = std::move(r);
-                        t.chi2 = c;
-                        changed = true;
-                    }
-                }
-            if (!changed) break;
         }
         std::size_t b = 0;
         for (std::size_t k = 1; k < visibleTrials.size(); ++k)

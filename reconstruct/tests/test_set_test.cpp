@@ -56,10 +56,17 @@ int profileWarmPasses() {
     return s ? std::atoi(s) : ReconstructionSettings{}.profileWarmPasses;
 }
 
-// DUSTDOME_TEST_SET_SWEEPS=N and DUSTDOME_TEST_SET_TRIAL_ITERATIONS=K set the visible profile's
-// continuation sweeps and its trials' budget (ReconstructionSettings::profileSweeps,
-// profileTrialIterations).
-int envInt(const char* name, int fallback) {
+// DUSTDOME_TEST_SET_DUST_TO_GAS=W sets the visible stage's dust-to-gas prior weight
+// (ReconstructionSettings::dustToGasWeight; docs/reconstruct.md records what it moves).
+double dustToGasWeight() {
+    const char* s = std::getenv("DUSTDOME_TEST_SET_DUST_TO_GAS");
+    return s ? std::atof(s) : ReconstructionSettings{}.dustToGasWeight;
+}
+
+// DUSTDOME_TEST_SET_PROFILE_SIZE=N and DUSTDOME_TEST_SET_END_SIZE=N set the level of the first
+// image's profile and of the ends' (and the visible profile's) fits
+// (ReconstructionSettings::profileImageSize, endImageSize; default 64 px).
+int envSize(const char* name, int fallback) {
     const char* s = std::getenv(name);
     return s ? std::atoi(s) : fallback;
 }
@@ -235,11 +242,9 @@ TEST_P(TestSet, RadioPipelineFindsTheAnglesAndTheGas) {
     s.inclinationFromVisible = inclinationFromVisible();
     s.dustScaleSearch = dustScaleSearch();
     s.profileWarmPasses = profileWarmPasses();
-    s.preconditionVisibleDust = std::string(std::getenv("DUSTDOME_TEST_SET_PRECONDITION_VISIBLE")
-                                                ? std::getenv("DUSTDOME_TEST_SET_PRECONDITION_VISIBLE")
-                                                : "off") == "on";
-    s.profileSweeps = envInt("DUSTDOME_TEST_SET_SWEEPS", s.profileSweeps);
-    s.profileTrialIterations = envInt("DUSTDOME_TEST_SET_TRIAL_ITERATIONS", s.profileTrialIterations);
+    s.dustToGasWeight = dustToGasWeight();
+    s.profileImageSize = envSize("DUSTDOME_TEST_SET_PROFILE_SIZE", s.profileImageSize);
+    s.endImageSize = envSize("DUSTDOME_TEST_SET_END_SIZE", s.endImageSize);
     const Reconstruction r =
         reconstruct(pair.first, pair.visible, pair.centerX, pair.centerY, Pipeline::Radio, s);
 
@@ -277,6 +282,8 @@ TEST_P(TestSet, RadioPipelineFindsTheAnglesAndTheGas) {
     if (r.chosenEnd)
         std::cout << "    ends: chosen chi2 " << r.chosenEnd->chi2 << ", other " << r.otherEnd->chi2
                   << "\n";
+    // The true maps' χ² on the finest grid, Σ r² / σ²: comparable with the visible profile's
+    // trials where the end level is the finest (64 px, CI), not at 128 px (their level is 64 px).
     std::cout << "    Phi " << r.nebula.scalars.starLuminosity << " (the true maps' best "
               << truthFit.starLuminosity << "); the true maps' visible chi2 at the true angles "
               << pixels * truthRms * truthRms /

@@ -157,12 +157,7 @@ struct LossAndGradient;
 // evaluation is then one product and one transposed product instead of a march.
 class ProjectionMatrix {
 public:
-    // What each sample contributes: Emission, its bilinear weight times the step (the
-    // emission-only image, eq. 4 and 5); ThinScattering, that times the sample's
-    // p(μ)/(2π) · 1/(4π ρ²) (the starlight scattered by optically thin dust per unit Φ, eq. 2
-    // without attenuation: the visible image's sensitivity to the dust where τ ≪ 1).
-    enum class Weighting { Emission, ThinScattering };
-    explicit ProjectionMatrix(const RayPlan& plan, Weighting weighting = Weighting::Emission);
+    explicit ProjectionMatrix(const RayPlan& plan);
     int pixels() const { return int(m_row.size()) - 1; }
     std::size_t cells() const { return m_cells; }
     // P m (k_e = 1).

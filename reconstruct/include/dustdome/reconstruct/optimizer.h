@@ -78,10 +78,6 @@ struct ReconstructionSettings {
     bool solveLinearScalars = true;
     // Scale each map variable by its projection's sensitivity (Jacobi preconditioning).
     bool precondition = true;
-    // The radio pipeline's visible stage preconditioned as well: each dust cell scaled by the
-    // square root of the optically thin scattered light's Gauss-Newton diagonal (the starlight's
-    // p(μ)/(4π ρ²) along the rays, ProjectionMatrix::Weighting::ThinScattering).
-    bool preconditionVisibleDust = false;
     // Starts of the visible stage over the degenerate scalars, a decade apart around the
     // reference (radio: Φ; infrared: k_d), at the coarsest level; the best is continued.
     int scalarStarts = 3;
@@ -120,14 +116,6 @@ struct ReconstructionSettings {
     // chord of their neighbours (0: none, the default; measured, no inclination of the test set
     // improved: docs/reconstruct.md "Angles").
     int profileWarmPasses = 0;
-    // Continuation sweeps over the visible profile (0: none): every trial, in order of
-    // inclination upward and then downward, fitted again from its neighbour's fit on the side
-    // the sweep comes from, the lower χ² kept, so that a fit that found the deeper valley
-    // carries it along the profile (docs/reconstruct.md "Angles").
-    int profileSweeps = 0;
-    // The visible profile's trials' budget per level (0: endIterations), from zero and in the
-    // sweeps.
-    int profileTrialIterations = 0;
     // Its best trial and neighbours are continued for this many iterations (0: not).
     int profileRefineIterations = 80;
     double inclinationScanStep = 5.0;  // the scan over [inclinationMin, 90]
