@@ -56,6 +56,21 @@ int profileWarmPasses() {
     return s ? std::atoi(s) : ReconstructionSettings{}.profileWarmPasses;
 }
 
+// DUSTDOME_TEST_SET_DUST_TO_GAS=W sets the visible stage's dust-to-gas prior weight
+// (ReconstructionSettings::dustToGasWeight; docs/reconstruct.md records what it moves).
+double dustToGasWeight() {
+    const char* s = std::getenv("DUSTDOME_TEST_SET_DUST_TO_GAS");
+    return s ? std::atof(s) : ReconstructionSettings{}.dustToGasWeight;
+}
+
+// DUSTDOME_TEST_SET_PROFILE_SIZE=N and DUSTDOME_TEST_SET_END_SIZE=N set the level of the first
+// image's profile and of the ends' (and the visible profile's) fits
+// (ReconstructionSettings::profileImageSize, endImageSize; default 64 px).
+int envSize(const char* name, int fallback) {
+    const char* s = std::getenv(name);
+    return s ? std::atoi(s) : fallback;
+}
+
 // One shape's sky images: each normalized to its peak, 1% noise added, with a TAN WCS whose
 // reference pixel is the star's (the image's centre).
 SkyImage skyImage(const std::vector<double>& v, int n, double scale, unsigned seed) {
@@ -227,6 +242,9 @@ TEST_P(TestSet, RadioPipelineFindsTheAnglesAndTheGas) {
     s.inclinationFromVisible = inclinationFromVisible();
     s.dustScaleSearch = dustScaleSearch();
     s.profileWarmPasses = profileWarmPasses();
+    s.dustToGasWeight = dustToGasWeight();
+    s.profileImageSize = envSize("DUSTDOME_TEST_SET_PROFILE_SIZE", s.profileImageSize);
+    s.endImageSize = envSize("DUSTDOME_TEST_SET_END_SIZE", s.endImageSize);
     const Reconstruction r =
         reconstruct(pair.first, pair.visible, pair.centerX, pair.centerY, Pipeline::Radio, s);
 
@@ -264,8 +282,13 @@ TEST_P(TestSet, RadioPipelineFindsTheAnglesAndTheGas) {
     if (r.chosenEnd)
         std::cout << "    ends: chosen chi2 " << r.chosenEnd->chi2 << ", other " << r.otherEnd->chi2
                   << "\n";
+    // The true maps' χ² on the finest grid, Σ r² / σ²: comparable with the visible profile's
+    // trials where the end level is the finest (64 px, CI), not at 128 px (their level is 64 px).
     std::cout << "    Phi " << r.nebula.scalars.starLuminosity << " (the true maps' best "
-              << truthFit.starLuminosity << ")\n";
+              << truthFit.starLuminosity << "); the true maps' visible chi2 at the true angles "
+              << pixels * truthRms * truthRms /
+                     (pair.visibleBackground.sigma * pair.visibleBackground.sigma)
+              << "\n";
     for (const Reconstruction::Phase& ph : r.phases)
         std::cout << "    " << ph.name << ": " << ph.evaluations << " evaluations, " << ph.seconds
                   << " s\n";
