@@ -43,10 +43,10 @@ bool g_softwareGl = true;
 }  // namespace
 void setSoftwareGl(bool software) { g_softwareGl = software; }
 double worstAgreement() { return g_softwareGl ? 1e-4 : 0.02; }
-void expectAgreement(const Diff& d, const char* what) {
+void expectAgreement(const Diff& d, const char* what, double extra) {
     ::testing::Test::RecordProperty(std::string(what) + " mean relative", std::to_string(d.sumAbs / d.sumRef));
     ::testing::Test::RecordProperty(std::string(what) + " worst / peak", std::to_string(d.maxAbs / d.maxRef));
-    const double mean = g_softwareGl ? 1e-4 : 0.01, worst = worstAgreement();
+    const double mean = (g_softwareGl ? 1e-4 : 0.01) + extra, worst = worstAgreement() + extra;
     EXPECT_GT(d.maxRef, 0.0) << what;
     EXPECT_LT(d.sumAbs / d.sumRef, mean) << what << ": mean relative difference";
     EXPECT_LT(d.maxAbs, worst * d.maxRef) << what << ": worst pixel, relative to the peak";

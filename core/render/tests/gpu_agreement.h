@@ -24,7 +24,9 @@ Diff compare(const image::Image& gpu, const image::Image& cpu);
 void setSoftwareGl(bool software);
 // The worst pixel's difference allowed, relative to the image's peak.
 double worstAgreement();
-void expectAgreement(const Diff& d, const char* what);
+// extra: a relative error the scene's own numerics add on top of the bound (for a phase
+// function's resolved peak, the float angle's: ExtremesAgreeWithTheCpuAndStayFinite).
+void expectAgreement(const Diff& d, const char* what, double extra = 0.0);
 
 // A 48 × 24 equirectangular background, a smooth gradient distinct per channel.
 image::Image gradientBackground(double base, double perColumn, double perRow);

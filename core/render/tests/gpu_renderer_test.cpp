@@ -597,7 +597,19 @@ TEST_F(GpuRendererTest, ExtremesAgreeWithTheCpuAndStayFinite) {
                     EXPECT_EQ(r.pixels[i], 0.0f) << what.str();
                 }
             } else {
-                expectAgreement(compare(g, r), what.str().c_str());
+                // g = 0.999: the table resolves the forward peak, about 1 − g = 1e-3 rad wide
+                // (optics::forwardPeakGrid), where ln p changes by up to 3√g / (2(1 − g)) ≈ 1500
+                // per rad (HG's largest log-slope, at θ = (1 − g)/√g). The GPU's scattering angle
+                // comes from float positions relative to the camera, whose last bit is 2^-24 |x|:
+                // about 2^-24 · 4 pc / 0.5 pc ≈ 5e-7 rad for a sample 0.5 pc from a star seen
+                // from 4 pc, so the light of the peak's samples moves by up to 7e-4 between the
+                // GPU and the CPU's double (measured: 1.4e-4 mean, thin dust at a = 1). The
+                // bound adds that; every other case is ordinary (the peak is binned backward,
+                // and below g ≈ 0.77 its clamp is 4°).
+                const double floatPeak =
+                    c.g > 0.77 ? 3.0 * std::sqrt(c.g) / (2.0 * (1.0 - c.g)) * std::ldexp(glm::length(cam.position), -24) / 0.5
+                               : 0.0;
+                expectAgreement(compare(g, r), what.str().c_str(), floatPeak);
             }
         }
     }
