@@ -403,6 +403,20 @@ void addRenderCommands(CLI::App& app, CLI::App& bench, CommandContext& context) 
         std::fputs(render::formatRenderBench(r).c_str(), stdout);
     });
 
+    auto* bk = bench.add_subcommand("bake", "The lit volume's bake alone, per star count, with and without the "
+                                           "object-space multiple scattering");
+    auto bakeOptions = std::make_shared<render::BakeBenchOptions>();
+    bk->add_option("--resolution", bakeOptions->resolution, "nebula voxels along each edge")->check(CLI::Range(8, 512));
+    bk->add_option("--repetitions", bakeOptions->repetitions, "timed bakes per row (median)")->check(CLI::Range(1, 1000));
+    bk->add_flag("!--no-multiple", bakeOptions->multiple, "leave out the rows with the object-space multiple scattering");
+    bk->add_option("--shader-root", bakeOptions->shaderRoot,
+                   "read the bake's shaders from this source tree instead of the built-in copies")
+        ->check(CLI::ExistingDirectory);
+    bk->callback([bakeOptions] {
+        const auto ctx = gl::HeadlessContext::create();
+        std::fputs(render::formatBakeBench(render::runBakeBench(*bakeOptions)).c_str(), stdout);
+    });
+
     auto* z = bench.add_subcommand(
         "lit-zones", "The lit volume's error and time against the exact source, by the size of its exact zones");
     auto zoneOptions = std::make_shared<render::LitZoneBenchOptions>();

@@ -6,12 +6,15 @@
 #include "dustdome/gl/buffer.h"
 #include "dustdome/gl/shader.h"
 #include "dustdome/optics/extinction.h"
+#include "dustdome/optics/phase_function.h"
 #include "dustdome/optics/table_cache.h"
 #include "dustdome/render/channel_table.h"
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/gpu_renderer.h"
+#include "dustdome/render/multiple_scattering.h"
 #include "dustdome/render/scene_preparer.h"
 #include "dustdome/volumes/generator.h"
+#include "lit_volume.h"
 #include "march_shared.h"
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -23,6 +26,7 @@
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <optional>
 
 namespace dustdome::render_shaders {
 std::span<const EmbeddedFile> embeddedFiles();
@@ -269,6 +273,75 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
     result.trivial.samplesPerSecond = samples / median(result.trivial.seconds);
     result.trivial.vsTrivial = 1.0;
     return result;
+}
+
+BakeBenchResult runBakeBench(const BakeBenchOptions& options) {
+    BakeBenchResult result;
+    result.renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+    result.resolution = options.resolution;
+    result.repetitions = options.repetitions;
+    const BenchScene bench(options.resolution, 5);
+    optics::ScatteringTableCache cache;
+    const auto table = cache.get(optics::ScatteringTableParams{});  // a = g = 0.6, 1000 x 72
+    {
+        const volumes::DustGrid occ = occupancyGrid(bench.dust, GpuRenderer::k_occupancyBlock);
+        std::size_t occupied = 0;
+        for (float v : occ.values()) occupied += v > 0.0f ? 1 : 0;
+        result.occupiedFraction = double(occupied) / double(occ.values().size());
+    }
+    const RenderCamera camera{{0, 0, 3.2}, glm::dmat3(1.0)};
+    View view = perspectiveView(camera, 40, 64, 64);
+    view.region = {0, 0, 0, 0};  // nothing marched: the render is its bake
+    GpuRenderer renderer;
+    if (!options.shaderRoot.empty()) renderer.setShaderSourceRoot(options.shaderRoot);
+    MarchSettings settings = presetSettings(scene::QualityPreset::Draft);
+    settings.drawStars = false;
+    // The multiple scattering only for its moments' presence in the bake: its photons do not
+    // change the bake's work, so a small solution does.
+    MultipleScatteringParams mp;
+    mp.photons = 20000;
+    std::optional<MultipleScattering> ms;
+    for (const bool multiple : {false, true}) {
+        if (multiple && !options.multiple) continue;
+        for (int stars = 1; stars <= 5; ++stars) {
+            RenderScene scene = bench.scene(stars, *table);
+            if (multiple) {
+                if (!ms) ms = computeMultipleScattering(bench.scene(5, *table), optics::HenyeyGreenstein(0.6), mp);
+                scene.multipleScattering = &*ms;
+            }
+            BakeBenchRow row{stars, multiple, {}};
+            View moved = view;
+            for (int r = -1; r < options.repetitions; ++r) {  // r = -1: uploads and compilation
+                moved.camera.position.x = view.camera.position.x + 1e-9 * (r + 2);
+                glFinish();
+                const auto t = Clock::now();
+                renderer.render(scene, moved, settings);
+                glFinish();
+                if (r >= 0) row.seconds.push_back(since(t));
+            }
+            result.rows.push_back(row);
+        }
+    }
+    return result;
+}
+
+std::string formatBakeBench(const BakeBenchResult& r) {
+    std::string s = "renderer: " + r.renderer + "\n";
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "the lit volume's bake of a %d^3 nebula (%.1f%% of its voxels in occupied blocks), median "
+                  "of %d bakes, each to glFinish\n",
+                  r.resolution, 100.0 * r.occupiedFraction, r.repetitions);
+    s += line;
+    std::snprintf(line, sizeof line, "%-6s %-10s %10s %10s %10s\n", "stars", "multiple", "ms", "min ms", "max ms");
+    s += line;
+    for (const BakeBenchRow& w : r.rows) {
+        const auto [lo, hi] = std::minmax_element(w.seconds.begin(), w.seconds.end());
+        std::snprintf(line, sizeof line, "%-6d %-10s %10.1f %10.1f %10.1f\n", w.stars, w.multiple ? "object" : "-",
+                      1e3 * median(w.seconds), 1e3 * *lo, 1e3 * *hi);
+        s += line;
+    }
+    return s;
 }
 
 ImageError imageError(const image::Image& image, const image::Image& reference, int blockSize) {

@@ -280,6 +280,7 @@ const ChannelTable* GpuRenderer::channelTable() const { return m_impl->channelTa
 void GpuRenderer::setShaderSourceRoot(const std::filesystem::path& root) {
     m_impl->library.setSourceRoot(root);
     m_impl->marchPrograms.clear();
+    m_impl->bakePrograms.clear();
     m_impl->addProgram.reset();
     m_impl->multiresProgram.reset();
 }

@@ -80,6 +80,35 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options);
 
 std::string formatRenderBench(const RenderBenchResult& r);
 
+// `dustdome bench bake`: the lit volume's bake alone (issue 19; docs/performance.md "The lit
+// volume"), per star count of the pass, with and without the object-space multiple scattering in
+// it: a render of an empty region from a camera moved by a hair bakes and marches nothing, timed
+// to glFinish.
+struct BakeBenchOptions {
+    int resolution = 128;  // nebula voxels per edge
+    int repetitions = 7;   // timed bakes per row (median)
+    bool multiple = true;  // also the rows with the object-space multiple scattering baked in
+    // Non-empty: bake.comp from this source tree (shader development: a variant's time).
+    std::filesystem::path shaderRoot;
+};
+
+struct BakeBenchRow {
+    int stars = 1;
+    bool multiple = false;
+    std::vector<double> seconds;  // one bake each
+};
+
+struct BakeBenchResult {
+    std::string renderer;  // GL_RENDERER
+    int resolution = 0, repetitions = 0;
+    double occupiedFraction = 0;  // level-0 voxels inside occupancy blocks with dust around
+    std::vector<BakeBenchRow> rows;
+};
+
+// Needs a current GL context.
+BakeBenchResult runBakeBench(const BakeBenchOptions& options);
+std::string formatBakeBench(const BakeBenchResult& r);
+
 // `dustdome bench presets`.
 struct PresetBenchOptions {
     int resolution = 64;     // nebula voxels per edge
