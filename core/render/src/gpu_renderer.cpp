@@ -35,10 +35,21 @@ namespace dustdome::render {
 
 namespace {
 
-// Voxels per bake.comp invocation (its BAKE_RUN), a run along z: on llvmpipe one invocation per
-// voxel spent more in the dispatch than in the bake (docs/performance.md "The lit volume"; runs
-// of 1, 2, 4, 8, 16, 32 measured, 16 the fastest).
-constexpr int k_bakeRun = 16;
+// The occupancy blocks that bake.comp bakes (its u_blocks): those whose 3³ block neighbourhood
+// holds dust, x | y << 10 | z << 20 in blocks. On llvmpipe a test per voxel in the shader cost as
+// much as skipping saved (both sides of a branch run), so the bake's work is only dispatched for
+// these (docs/performance.md "The lit volume").
+std::vector<std::uint32_t> occupiedBlocks(const volumes::DustGrid& occupancy) {
+    const volumes::GridDims& b = occupancy.dims();
+    DD_CHECK(b.nx <= 1024 && b.ny <= 1024 && b.nz <= 1024);
+    std::vector<std::uint32_t> blocks;
+    for (int z = 0; z < b.nz; ++z)
+        for (int y = 0; y < b.ny; ++y)
+            for (int x = 0; x < b.nx; ++x)
+                if (occupancy.at(x, y, z) > 0.0f)
+                    blocks.push_back(std::uint32_t(x) | std::uint32_t(y) << 10 | std::uint32_t(z) << 20);
+    return blocks;
+}
 
 gl::Texture makeTexture(GLenum target) {
     GLuint id = 0;
@@ -144,7 +155,7 @@ struct GpuRenderer::Impl {
                                       gl::ComputeProgram(library, "render/bake.comp",
                                                                 {{"NUM_STARS", std::to_string(stars)},
                                                                  {"HAS_MULTIPLE", withMultiple ? "1" : "0"},
-                                                                 {"BAKE_RUN", std::to_string(k_bakeRun)}})).first;
+                                                                 {"BLOCK_EDGE", std::to_string(k_occupancyBlock)}})).first;
         return it->second;
     }
 
@@ -154,12 +165,17 @@ struct GpuRenderer::Impl {
         std::uint64_t dust = 0;  // the level's dust generation
         gl::Texture occupancy;
         glm::dvec3 occupancyBlock{1.0};
+        gl::Buffer occupiedBlocks;  // bake.comp's u_blocks (occupiedBlocks)
+        int occupiedBlockCount = 0;
     };
     // The lit volume of one level and pass (bake.comp), baked again when what it depends on
     // changes: the camera's position, the pass's stars, the dust, the optics, the table.
     struct LitTextures {
         std::uint64_t key = 0;
         gl::Texture texture;  // RGBA32F
+        // The dust generation whose empty blocks the textures hold cleared (the floor, σ 0):
+        // the bake writes the occupied blocks only.
+        std::uint64_t clearedDust = 0;
         // The first pass's multiply scattered part of it alone (bake.comp's u_multipleOut),
         // RGBA32F, for the exact zones' samples; none without multiple scattering.
         gl::Texture multiple;
@@ -354,7 +370,11 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
         const volumes::DustGrid& dust = scene.dust->level(i);
         Impl::LevelTextures& t = m.levels[std::size_t(i)];
         if (t.dust == dust.generation()) continue;
-        t.occupancy = upload3D(occupancyGrid(dust, k_occupancyBlock), GL_NEAREST);
+        const volumes::DustGrid occupancy = occupancyGrid(dust, k_occupancyBlock);
+        t.occupancy = upload3D(occupancy, GL_NEAREST);
+        const std::vector<std::uint32_t> blocks = occupiedBlocks(occupancy);
+        t.occupiedBlockCount = int(blocks.size());
+        t.occupiedBlocks = blocks.empty() ? gl::Buffer() : gl::Buffer::withData(std::span<const std::uint32_t>(blocks));
         t.occupancyBlock = dust.voxelSize() * double(k_occupancyBlock);
         t.dust = dust.generation();
     }
@@ -534,13 +554,26 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
                         setFilter(lit->texture.id(), GL_LINEAR);
                         lit->multiple = gl::Texture();
                         lit->dims = n;
+                        lit->clearedDust = 0;
                     }
                     if (multiple && !lit->multiple.id()) {
                         lit->multiple = makeTexture(GL_TEXTURE_3D);
                         glTextureStorage3D(lit->multiple.id(), 1, GL_RGBA32F, n.nx, n.ny, n.nz);
                         setFilter(lit->multiple.id(), GL_LINEAR);
+                        lit->clearedDust = 0;
                     }
                     if (!multiple) lit->multiple = gl::Texture();
+                    if (lit->clearedDust != dust.generation()) {
+                        // What the bake does not write: the voxels of the blocks without dust
+                        // around, which the march skips (bake.comp), as the per-voxel test in the
+                        // bake stored them before: the floor and σ 0, and no multiple scattering.
+                        const float floor[4] = {float(march::k_litLogFloor), float(march::k_litLogFloor),
+                                                float(march::k_litLogFloor), 0.0f};
+                        glClearTexImage(lit->texture.id(), 0, GL_RGBA, GL_FLOAT, floor);
+                        const float zero[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+                        if (multiple) glClearTexImage(lit->multiple.id(), 0, GL_RGBA, GL_FLOAT, zero);
+                        lit->clearedDust = dust.generation();
+                    }
                     const double step = settings.stepVoxels * dust.voxelLength();
                     lit->scales = litScales(scene, level, {first, count}, m.storedRatio, m.saturationSlope, step);
                     const gl::ComputeProgram& bake = m.bakeProgram(count, multiple);
@@ -557,11 +590,15 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
                     glUniform1f(bake.uniform("u_logScale"), lit->scales.logScale);
                     const glm::vec3 saturation = glm::vec3(m.saturationSlope * dust.voxelLength()) * k;
                     glUniform3fv(bake.uniform("u_saturation"), 1, glm::value_ptr(saturation));
-                    glUniform1i(bake.uniform("u_blockEdge"), k_occupancyBlock);
-                    glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
+                    const Impl::LevelTextures& lt = m.levels[std::size_t(level)];
+                    glUniform1i(bake.uniform("u_blockCount"), lt.occupiedBlockCount);
+                    if (lt.occupiedBlocks.id()) lt.occupiedBlocks.bindStorage(0);
                     glBindImageTexture(0, lit->texture.id(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
                     if (multiple) glBindImageTexture(1, lit->multiple.id(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
-                    glDispatchCompute(GLuint((n.nx + 127) / 128), GLuint((n.ny + 1) / 2), GLuint((n.nz + k_bakeRun - 1) / k_bakeRun));
+                    // One work group per occupied block, in rows of at most 65535 (GL 4.5's
+                    // guaranteed GL_MAX_COMPUTE_WORK_GROUP_COUNT).
+                    const int groups = lt.occupiedBlockCount, row = std::min(groups, 65535);
+                    if (groups > 0) glDispatchCompute(GLuint(row), GLuint((groups + row - 1) / row), 1);
                     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
                     lit->key = key.value();
                     ++m_stats.litBakes;

@@ -43,10 +43,19 @@ uniform vec3 u_interstellarTransmittance;  // exp(−k_c τ_interstellar), as in
 layout(rgba32f, binding = 1) uniform writeonly image3D u_multipleOut;
 #endif
 
-#ifndef BAKE_RUN
-#error "BAKE_RUN must be defined (voxels per invocation along z)"
+#ifndef BLOCK_EDGE
+#error "BLOCK_EDGE must be defined (the occupancy block's edge in voxels)"
 #endif
-layout(local_size_x = 128, local_size_y = 2, local_size_z = 1) in;
+// One work group per occupied block (u_blocks), each invocation a run of the block's voxels
+// along z: on llvmpipe both sides of a branch run for every lane, so a voxel skipped by a test in
+// the shader cost what a baked one did; and one invocation per voxel spent more in the dispatch
+// than in the bake (docs/performance.md "The lit volume").
+layout(local_size_x = BLOCK_EDGE, local_size_y = BLOCK_EDGE, local_size_z = 1) in;
+// The occupancy blocks (march.comp's u_occupancy) that hold dust in their 3³ block neighbourhood,
+// x | y << 10 | z << 20 in blocks. The voxels of the other blocks hold the floor and σ 0, cleared
+// when the dust changes (gpu_renderer.cpp), and the march skips them.
+layout(std430, binding = 0) readonly buffer OccupiedBlocks { uint u_blocks[]; };
+uniform int u_blockCount;
 // rgb: log(Ĵ) − u_logScale (at least k_litLogFloor), a: σ. Float32: on llvmpipe a trilinear
 // RGBA32F fetch costs less than an RGBA16F one (its half-to-float conversion; docs/performance.md
 // "The lit volume"), and the float texel is what the CPU twin computes.
@@ -55,10 +64,6 @@ layout(rgba32f, binding = 0) uniform writeonly image3D u_litOut;
 layout(binding = 0) uniform sampler3D u_dustDepth;  // r: dust, g, b, a: stars 0-2's depths
 layout(binding = 4) uniform sampler3D u_depths1;    // stars 3-6
 layout(binding = 5) uniform sampler3D u_depths2;    // star 7
-// r: the densest voxel of each block's 3³ block neighbourhood (march.comp's occupancy).
-layout(binding = 3) uniform sampler3D u_occupancy;
-uniform int u_blockEdge;  // voxels per occupancy block
-
 uniform ivec3 u_dims;
 uniform vec3 u_boxOrigin;   // camera-relative
 uniform vec3 u_voxelSize;   // per axis (pc)
@@ -69,15 +74,6 @@ uniform float u_logScale;
 uniform vec3 u_saturation;  // β k_c l: the saturation per unit σ (litSaturation)
 
 void bakeVoxel(ivec3 v) {
-    // Only voxels that a sample with dust interpolates from need the source: those within a
-    // voxel of dust, inside blocks whose neighbourhood holds some (the march skips the others).
-    if (texelFetch(u_occupancy, v / u_blockEdge, 0).r <= 0.0) {
-        imageStore(u_litOut, v, vec4(vec3(k_litLogFloor), 0.0));
-#if HAS_MULTIPLE
-        imageStore(u_multipleOut, v, vec4(0.0));
-#endif
-        return;
-    }
     vec4 depths0 = texelFetch(u_dustDepth, v, 0);
     float sigma = u_densityScale * depths0.r;
     vec3 x = u_boxOrigin + (vec3(v) + 0.5) * u_voxelSize;
@@ -110,10 +106,11 @@ void bakeVoxel(ivec3 v) {
 }
 
 void main() {
-    // Each invocation bakes a run of BAKE_RUN voxels along z: on llvmpipe a dispatch of one
-    // invocation per voxel at 128³ took 0.14-0.17 s with an empty shader (2-core machine under
-    // load; docs/performance.md "The lit volume"), its compute threads' overhead, not the bake.
-    ivec3 first = ivec3(gl_GlobalInvocationID) * ivec3(1, 1, BAKE_RUN);
+    uint b = gl_WorkGroupID.x + gl_WorkGroupID.y * gl_NumWorkGroups.x;
+    if (b >= uint(u_blockCount)) return;
+    uint code = u_blocks[b];
+    ivec3 block = ivec3(code & 1023u, (code >> 10) & 1023u, code >> 20);
+    ivec3 first = block * BLOCK_EDGE + ivec3(gl_LocalInvocationID.xy, 0);
     if (any(greaterThanEqual(first, u_dims))) return;
-    for (int z = first.z; z < min(first.z + BAKE_RUN, u_dims.z); ++z) bakeVoxel(ivec3(first.xy, z));
+    for (int z = first.z; z < min(first.z + BLOCK_EDGE, u_dims.z); ++z) bakeVoxel(ivec3(first.xy, z));
 }
