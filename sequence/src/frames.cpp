@@ -883,11 +883,8 @@ RenderMemory estimateRenderMemory(const timeline::Show& show, const RenderMemory
         // at a time.
         m.litVolume = mul(level0Voxels, 16);
     }
-    // With the object-space multiple scattering the lit volume also keeps its multiply scattered
-    // part alone, for the exact zones' samples (bake.comp's u_multipleOut, the first pass's, on the
-    // GPU; cpu_renderer.cpp's LitGrid::multiple): RGBA float32 at level 0.
-    if (state.multipleScattering == scene::MultipleScattering::Object)
-        m.litVolume = add(m.litVolume, mul(level0Voxels, 16));
+    // With the object-space multiple scattering the lit volume holds it in the same texels
+    // (bake.comp); the exact zones compute theirs from the moments (below), so it adds nothing.
     // The object-space multiple scattering itself (render/multiple_scattering.h): ScenePreparer
     // keeps each star's solution for unit light and their sum, and the GPU a copy of the sum, each
     // three RGBA float32 grids (a channel each) on the tally grid that computeMultipleScattering

@@ -556,9 +556,11 @@ TEST(Memory, TheWholeRenderIsCheckedNotEachGrid) {
               "or --face-size, or raise the budget (--memory-budget GiB)");
 }
 
-TEST(Memory, TheObjectSpaceMultipleScatteringAddsItsPartOfTheLitVolume) {
-    // bake.comp's u_multipleOut (GPU, the first pass) and cpu_renderer.cpp's LitGrid::multiple:
-    // one more RGBA float32 grid at level 0, whatever the number of passes.
+TEST(Memory, TheObjectSpaceMultipleScatteringAddsNothingToTheLitVolume) {
+    // The lit volume holds the multiply scattered light in its own texels (bake.comp) and the exact
+    // zones compute theirs from the moments: 16 bytes per level-0 voxel and pass on the GPU, one
+    // pass on the CPU, with or without it (a copy of the multiply scattered part alone for the
+    // zones was 16 bytes more per voxel, 512 MiB at 256³ with one pass; issue 19's bar is 256 MiB).
     const std::string base = std::string(k_manyStars) + "stars:\n" + [] {
         std::string list;
         for (int i = 0; i < 9; ++i) list += "  - {name: s" + std::to_string(i) + "}\n";
@@ -573,7 +575,7 @@ TEST(Memory, TheObjectSpaceMultipleScatteringAddsItsPartOfTheLitVolume) {
         in.gpu = gpu;
         const std::uint64_t passes = gpu ? 2 : 1;  // 9 stars: two passes of 8 on the GPU
         EXPECT_EQ(estimateRenderMemory(hierarchy, in).litVolume, grid * passes);
-        EXPECT_EQ(estimateRenderMemory(object, in).litVolume, grid * passes + grid);
+        EXPECT_EQ(estimateRenderMemory(object, in).litVolume, grid * passes);
         // The solution itself: the tally grid of the 128³ dust at the show's preset (preview by
         // default: edges at most 32, pyramid level 2, 32³), three RGBA float32 grids each for the
         // 9 stars' solutions, their sum and, on the GPU, its copy.
@@ -586,6 +588,28 @@ TEST(Memory, TheObjectSpaceMultipleScatteringAddsItsPartOfTheLitVolume) {
         EXPECT_EQ(estimateRenderMemory(object, finalIn).multipleScattering,
                   64ull * 64 * 64 * 48 * (9 + 1 + (gpu ? 1 : 0)));
     }
+}
+
+TEST(Memory, TheLitVolumeOfA256CubedSceneWithObjectSpaceMultipleScatteringIs256MiB) {
+    // Issue 19's memory bar: the lit volume of a 256³ scene at most 256 MiB of GPU memory, with
+    // quality.multiple_scattering: object too. The estimate's formula (docs/limits.md): 16 bytes
+    // per level-0 voxel and pass of 8 stars, nothing more for the multiple scattering.
+    const std::string show256 = std::string(R"(show: {name: big, duration: 1}
+dome: {size: 1024}
+nebula: {dust: {generator: {resolution: 256}}}
+quality: {multiple_scattering: object}
+stars:
+)") + [] {
+        std::string list;
+        for (int i = 0; i < 5; ++i) list += "  - {name: s" + std::to_string(i) + "}\n";
+        return list;
+    }();
+    const timeline::Show show = timeline::Show::parse(show256, "big.yaml", ".");
+    RenderMemoryInputs in;
+    in.gpu = true;
+    const std::uint64_t lit = estimateRenderMemory(show, in).litVolume;
+    EXPECT_EQ(lit, 256ull * 256 * 256 * 16);
+    EXPECT_LE(lit, std::uint64_t{256} << 20);
 }
 
 TEST(Memory, FaceSizeAndContactSheetCount) {

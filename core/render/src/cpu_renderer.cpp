@@ -40,9 +40,6 @@ struct LitGrid {
     volumes::Grid<glm::vec4> values;
     LitScales scales;
     Channels saturation{};  // β k_c l per unit σ (litSaturation)
-    // The first pass's multiply scattered part of Ĵ alone (rgb; bake.comp's u_multipleOut), for
-    // the exact zones' samples; empty without multiple scattering.
-    std::optional<volumes::Grid<glm::vec4>> multiple;
 };
 
 // T_c(τ_V, μ), the table the march reads: the GPU's resampled one when the scene carries it
@@ -119,7 +116,6 @@ LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const 
                                 std::exp(-k[2] * o.interstellarDepthV)};
     // The first pass holds the multiple scattering too (bake.comp).
     const MultipleScattering* ms = pass.first == 0 ? scene.multipleScattering : nullptr;
-    if (ms) g.multiple.emplace(dust.dims(), dust.box(), volumes::MemoryBudget::system(), "lit volume's multiple scattering");
     const volumes::GridDims& n = dust.dims();
     tbb::parallel_for(0, n.nz, [&](int kz) {
         for (int j = 0; j < n.ny; ++j)
@@ -135,19 +131,14 @@ LitGrid bakeLitVolume(const RenderScene& scene, int level, StarPass pass, const 
                     const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, 0.0, sigma, tau, R, l, k, a);
                     for (std::size_t ch = 0; ch < 3; ++ch) perDust[ch] += c[ch] * l / tau * interstellar[ch];
                 }
-                glm::vec4 alone(0.0f);
                 for (std::size_t ch = 0; ms && ch < 3; ++ch) {
                     // k_c m_c toward the camera, weighted as the lit march weighs it
-                    // (march_shared.glsl's litMultipleFactor), dimmed as the stars' light; also
-                    // kept alone, in float as the GPU stores it, for the exact zones.
+                    // (march_shared.glsl's litMultipleFactor), dimmed as the stars' light.
                     const glm::vec4 m = ms->moments[ch].sample(x);
-                    const double part = interstellar[ch] * k[ch] *
-                                        march::multipleScatteringSource(double(m.w), glm::dvec3(m.x, m.y, m.z), -d, ms->g) *
-                                        march::litMultipleFactor(k[ch] * sigma / a, R, step);
-                    perDust[ch] += part;
-                    alone[int(ch)] = float(part);
+                    perDust[ch] += interstellar[ch] * k[ch] *
+                                   march::multipleScatteringSource(double(m.w), glm::dvec3(m.x, m.y, m.z), -d, ms->g) *
+                                   march::litMultipleFactor(k[ch] * sigma / a, R, step);
                 }
-                if (ms) g.multiple->at(i, j, kz) = alone;
                 // The table's saturation taken out at the voxel's σ (march_shared.glsl).
                 for (std::size_t ch = 0; ch < 3; ++ch) perDust[ch] /= march::litSaturation(1.0, g.saturation[ch] * sigma);
                 glm::vec4 v;
@@ -219,13 +210,11 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
                 emitted = {o.emissionScale.r * double(e.x), o.emissionScale.g * double(e.y),
                            o.emissionScale.b * double(e.z)};
             }
-            // The multiply scattered light of the exact zones' samples beside a lit volume,
-            // beyond the camera zone: from the bake (below; march.comp's HAS_MULTIPLE 2).
-            const bool multipleFromBake = exact && lit && lit->multiple && !(t < cameraZone);
-            if (emission && scene.multipleScattering && sigma > 0.0 && exactHere && !multipleFromBake) {
+            if (emission && scene.multipleScattering && sigma > 0.0 && exactHere) {
                 // The light scattered more than once, a source like the emission's (in the
                 // first pass, as the GPU): σ_sct,c = k_c σ times the moments' source toward the
-                // camera (march_shared.glsl). Outside the exact zones the lit volume holds it.
+                // camera (march_shared.glsl), at every exact sample, the zones' included (as
+                // march.comp's exact program). Outside the exact zones the lit volume holds it.
                 const MultipleScattering& ms = *scene.multipleScattering;
                 for (std::size_t c = 0; c < 3; ++c) {
                     const glm::vec4 m = ms.moments[c].sample(x);
@@ -238,13 +227,6 @@ RaySample marchPass(const RenderScene& scene, int level, const glm::dvec3& origi
                     for (int s = pass.first; s < pass.first + pass.count; ++s) {
                         const Channels c = starSource(scene, scene.stars[std::size_t(s)], level, x, d, len, sigma, sigma * l, R, l, k, a);
                         for (std::size_t ch = 0; ch < 3; ++ch) scattered[ch] += c[ch];
-                    }
-                    if (multipleFromBake) {
-                        // The bake's multiply scattered part alone, as the lit samples take it,
-                        // σ Ĵ_c dimmed from the voxel sphere's front, its interstellar factor
-                        // divided out.
-                        const glm::vec4 alone = lit->multiple->sample(x);
-                        for (std::size_t ch = 0; ch < 3; ++ch) scattered[ch] += sigma * double(alone[int(ch)]) / entry[ch];
                     }
                 } else {
                     // J = σ Ĵ (bake.comp), its interstellar factor divided out here: this march

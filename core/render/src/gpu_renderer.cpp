@@ -126,18 +126,18 @@ struct GpuRenderer::Impl {
     // HAS_MULTIPLE, exact source, the view's ray generator's shader), compiled when first needed;
     // one bake program per star count and multiple scattering (folded into the first pass's lit
     // volume).
-    std::map<std::tuple<int, bool, int, bool, std::string>, gl::ComputeProgram> marchPrograms;
+    std::map<std::tuple<int, bool, bool, bool, std::string>, gl::ComputeProgram> marchPrograms;
     std::map<std::pair<int, bool>, gl::ComputeProgram> bakePrograms;
 
-    const gl::ComputeProgram& marchProgram(int stars, bool withEmission, int multipleMode, bool exact,
+    const gl::ComputeProgram& marchProgram(int stars, bool withEmission, bool withMultiple, bool exact,
                                            const RayGenerator* rays) {
         const std::string raysFile = rays ? std::string(rays->shaderName()) : std::string();
-        const auto key = std::tuple{stars, withEmission, multipleMode, exact, raysFile};
+        const auto key = std::tuple{stars, withEmission, withMultiple, exact, raysFile};
         auto it = marchPrograms.find(key);
         if (it == marchPrograms.end()) {
             const gl::ShaderDefines defines{{"NUM_STARS", std::to_string(stars)},
                                             {"HAS_EMISSION", withEmission ? "1" : "0"},
-                                            {"HAS_MULTIPLE", std::to_string(multipleMode)},
+                                            {"HAS_MULTIPLE", withMultiple ? "1" : "0"},
                                             {"EXACT_SOURCE", exact ? "1" : "0"}};
             gl::ShaderAliases aliases;
             if (rays) {
@@ -176,9 +176,6 @@ struct GpuRenderer::Impl {
         // The dust generation whose empty blocks the textures hold cleared (the floor, σ 0):
         // the bake writes the occupied blocks only.
         std::uint64_t clearedDust = 0;
-        // The first pass's multiply scattered part of it alone (bake.comp's u_multipleOut),
-        // RGBA32F, for the exact zones' samples; none without multiple scattering.
-        gl::Texture multiple;
         volumes::GridDims dims;
         LitScales scales;
     };
@@ -552,26 +549,16 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
                         lit->texture = makeTexture(GL_TEXTURE_3D);
                         glTextureStorage3D(lit->texture.id(), 1, GL_RGBA32F, n.nx, n.ny, n.nz);
                         setFilter(lit->texture.id(), GL_LINEAR);
-                        lit->multiple = gl::Texture();
                         lit->dims = n;
                         lit->clearedDust = 0;
                     }
-                    if (multiple && !lit->multiple.id()) {
-                        lit->multiple = makeTexture(GL_TEXTURE_3D);
-                        glTextureStorage3D(lit->multiple.id(), 1, GL_RGBA32F, n.nx, n.ny, n.nz);
-                        setFilter(lit->multiple.id(), GL_LINEAR);
-                        lit->clearedDust = 0;
-                    }
-                    if (!multiple) lit->multiple = gl::Texture();
                     if (lit->clearedDust != dust.generation()) {
                         // What the bake does not write: the voxels of the blocks without dust
                         // around, which the march skips (bake.comp), as the per-voxel test in the
-                        // bake stored them before: the floor and σ 0, and no multiple scattering.
+                        // bake stored them before: the floor and σ 0.
                         const float floor[4] = {float(march::k_litLogFloor), float(march::k_litLogFloor),
                                                 float(march::k_litLogFloor), 0.0f};
                         glClearTexImage(lit->texture.id(), 0, GL_RGBA, GL_FLOAT, floor);
-                        const float zero[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-                        if (multiple) glClearTexImage(lit->multiple.id(), 0, GL_RGBA, GL_FLOAT, zero);
                         lit->clearedDust = dust.generation();
                     }
                     const double step = settings.stepVoxels * dust.voxelLength();
@@ -594,7 +581,6 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
                     glUniform1i(bake.uniform("u_blockCount"), lt.occupiedBlockCount);
                     if (lt.occupiedBlocks.id()) lt.occupiedBlocks.bindStorage(0);
                     glBindImageTexture(0, lit->texture.id(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
-                    if (multiple) glBindImageTexture(1, lit->multiple.id(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
                     // One work group per occupied block, in rows of at most 65535 (GL 4.5's
                     // guaranteed GL_MAX_COMPUTE_WORK_GROUP_COUNT).
                     const int groups = lt.occupiedBlockCount, row = std::min(groups, 65535);
@@ -609,13 +595,13 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
             }
             if (w == 0 || h == 0) continue;
             // One march program over the region; zoneSplit as march.comp's u_zoneSplit.
-            // The lit program reads the multiple scattering from the lit volume; the exact one
-            // beside it from the moments in the camera zone and from that bake's multiply
-            // scattered part alone beyond it, and without a lit volume from the moments at every
-            // sample (march.comp's HAS_MULTIPLE).
+            // The lit program reads the multiple scattering from the lit volume; the exact one,
+            // beside it (the zones) or without it, from the moments at every sample (march.comp's
+            // HAS_MULTIPLE; the lit volume keeps no copy of its multiply scattered part alone for
+            // the zones: 16 bytes more per voxel, docs/rendering.md "The lit volume").
             auto march = [&](bool exactProgram, int zoneSplit) {
-                const int multipleMode = !(multiple && exactProgram) ? 0 : lit ? 2 : 1;
-                const gl::ComputeProgram& prog = m.marchProgram(count, emission, multipleMode, exactProgram, lv.rays.get());
+                const bool withMultiple = multiple && exactProgram;
+                const gl::ComputeProgram& prog = m.marchProgram(count, emission, withMultiple, exactProgram, lv.rays.get());
                 prog.use();
                 setSource(prog);
                 auto loc = [&](const char* name) { return prog.uniform(name); };
@@ -647,8 +633,7 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
                 glBindTextureUnit(1, emission ? m.emission.id() : m.dummy3D.id());
                 glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
                 glBindTextureUnit(6, lit ? lit->texture.id() : m.dummy3D.id());
-                if (multipleMode != 0) setMultiple(prog);
-                if (multipleMode == 2) glBindTextureUnit(10, lit->multiple.id());
+                if (withMultiple) setMultiple(prog);
                 glDispatchCompute(GLuint((w + 7) / 8), GLuint((h + 7) / 8), 1);
                 ++m_stats.dispatches;
             };

@@ -485,13 +485,13 @@ TEST_F(GpuRendererTest, TheLitVolumeIsTheExactSourceWithinItsMeasuredError) {
 
 TEST_F(GpuRendererTest, TheExactZonesAddTheMultipleScatteringOnce) {
     // The exact program beside a lit volume takes the multiply scattered light from the moments
-    // in the camera zone and from the bake's part alone beyond it (march.comp's HAS_MULTIPLE 2),
-    // the lit program from the lit volume. The multiply scattered light alone (the image with it
-    // less the image without) is the exact source's within the lit volume's targets (1% RMS, 3%
-    // in the worst 8×8 block, as above): counted twice it would be 100% too bright, missing 100%
-    // too dark. Inside the dust with the default zones (most of it from the moments, 8 voxels
-    // around the camera), and from outside with star zones so large that every ray is the exact
-    // program's and the camera zone holds no dust (all of it from the bake's part).
+    // at every sample (march.comp's HAS_MULTIPLE 1), the lit program from the lit volume. The
+    // multiply scattered light alone (the image with it less the image without) is the exact
+    // source's within the lit volume's targets (1% RMS, 3% in the worst 8×8 block, as above):
+    // counted twice it would be 100% too bright, missing 100% too dark. Inside the dust with the
+    // default zones (the camera zone's 8 voxels from the moments, the rest from the lit volume),
+    // and from outside with star zones so large that every ray is the exact program's and the
+    // camera zone holds no dust (all of it from the moments beside a lit volume).
     auto t = makeScene(k_box, {64, 64, 64}, clumpy, {{{0, 0, 0}}, {{0.3, 0.1, 0.1}}}, 0.6, 0.6);
     MultipleScatteringParams mp;
     mp.photons = 40000;

@@ -21,9 +21,10 @@
 // the multiply-scattered source toward the camera is added to Ĵ here too, per unit of dust and
 // converted from an emissivity to the lit volume's weighting (march_shared.glsl's
 // litMultipleFactor), so that the lit march reads every order of scattering with its one fetch
-// per sample. The same term alone goes to a second volume, u_multipleOut, which the exact
-// program reads for the zones' samples (march.comp, HAS_MULTIPLE 2): one fetch there too, in
-// place of the three moments' fetches and the emissivity's step weight.
+// per sample. The exact program computes the zones' samples' multiply scattered light from the
+// moments itself (march.comp, HAS_MULTIPLE 1): a copy of this term alone on the lit volume's grid
+// for them was another 16 bytes per voxel, 256 MiB at 256³ (issue 19's memory bar;
+// docs/rendering.md "The lit volume").
 #include "common/constants.glsl"
 #include "render/march_shared.glsl"
 #include "render/star_light.glsl"
@@ -39,8 +40,6 @@
 #include "render/multiple_source.glsl"
 uniform float u_step;           // the march's step h (pc), litMultipleFactor's
 uniform vec3 u_interstellarTransmittance;  // exp(−k_c τ_interstellar), as in u_starFlux
-// rgb: the multiply scattered part of Ĵ alone (linear, the saturation not taken out), a: 0.
-layout(rgba32f, binding = 1) uniform writeonly image3D u_multipleOut;
 #endif
 
 #ifndef BLOCK_EDGE
@@ -97,7 +96,6 @@ void bakeVoxel(ivec3 v) {
     vec3 multiple = u_interstellarTransmittance * u_k * multipleSource(x, -d) *
                     vec3(litMultipleFactor(kappa.r, R, u_step), litMultipleFactor(kappa.g, R, u_step),
                          litMultipleFactor(kappa.b, R, u_step));
-    imageStore(u_multipleOut, v, vec4(multiple, 0.0));
     perDust += multiple;
 #endif
     perDust *= 1.0 + u_saturation * sigma;

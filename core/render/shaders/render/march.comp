@@ -22,9 +22,9 @@
 // first pass, render/multiple_scattering.h; like the stars' light it is zero where there is no
 // dust, so empty-space skipping stays): 0 none or the lit volume's (baked into it, the lit
 // program), 1 its source per sample from the moments (the exact source without a lit volume, the
-// bake's reference), 2 beside a lit volume (the exact zones' program): the moments within the
-// camera zone, where the direction to the camera turns fastest, and beyond it the bake's multiply
-// scattered part alone, one fetch per sample (marchRange's nearCamera), and EXACT_SOURCE. With these
+// bake's reference, and the exact zones' program beside a lit volume: the lit volume keeps no
+// copy of its multiply scattered part alone, docs/rendering.md "The lit volume"), and
+// EXACT_SOURCE. With these
 // constant, every star's code and texture are fixed at compile time: on llvmpipe a runtime star loop and a sampler chosen by a
 // runtime index (an if-chain over eight samplers) ran 5-10 times slower (docs/performance.md
 // "Render").
@@ -44,7 +44,7 @@
 #error "EXACT_SOURCE must be defined (0 or 1)"
 #endif
 #ifndef HAS_MULTIPLE
-#error "HAS_MULTIPLE must be defined (0, 1 or 2)"
+#error "HAS_MULTIPLE must be defined (0 or 1)"
 #endif
 #include "render/star_light.glsl"
 
@@ -67,14 +67,6 @@ layout(binding = 6) uniform sampler3D u_lit;
 #if HAS_MULTIPLE
 // The multiple scattering's moments (multiple_scattering.h), units 7-9.
 #include "render/multiple_source.glsl"
-#endif
-#if HAS_MULTIPLE == 2
-#if !EXACT_SOURCE || NUM_STARS == 0
-#error "HAS_MULTIPLE 2 is the exact zones' (EXACT_SOURCE 1) of a pass with stars"
-#endif
-// The multiply scattered part of the lit volume's Ĵ alone, on the lit volume's grid (bake.comp's
-// u_multipleOut): rgb per unit of dust, in the lit volume's weighting.
-layout(binding = 10) uniform sampler3D u_multipleLit;
 #endif
 
 uniform mat3 u_rayBasis;        // direction = u_rayBasis * generateRay(u, v)
@@ -127,17 +119,10 @@ bool clipBox(vec3 d, out float t0, out float t1) {
 // One sample of the march, number i of the ray's steps (t = t0 + (i + 1/2) ds along the unit
 // direction d, t0 the start of the ray's steps, main()): its emission and scattered light added to
 // radiance, its dust to depth.
-// nearCamera: a sample of the camera zone (with HAS_MULTIPLE 2, its multiply scattered light from
-// the moments). Every call passes a constant, so the compiler keeps one side only (on llvmpipe a
-// branch costs both sides, taken or not).
 // nearStar: a sample that may lie within starStepSubsamples' near distance of a star of the pass
 // (nearStarSteps), whose light is integrated over the step; the others take the point value.
-void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 kOverA, bool nearCamera,
-                 bool nearStar, inout vec3 radiance, inout float depth) {
-    // Where this sample's multiply scattered light comes from the moments (multiple_source.glsl),
-    // and where from the bake's part alone.
-    bool fromMoments = HAS_MULTIPLE == 1 || (HAS_MULTIPLE == 2 && nearCamera);
-    bool fromBake = HAS_MULTIPLE == 2 && !nearCamera;
+void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 kOverA, bool nearStar,
+                 inout vec3 radiance, inout float depth) {
     float t = t0 + (float(i) + 0.5) * ds;
     vec3 x = d * t;
     vec3 uvw = (x - u_boxOrigin) * invBox;  // voxel centres at texel centres
@@ -152,26 +137,24 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
     float sigma = lit.a;  // density scale included
 #endif
 #if HAS_EMISSION || HAS_MULTIPLE
-    if (HAS_EMISSION == 1 || fromMoments) {
-        vec3 emitted = vec3(0.0);
+    vec3 emitted = vec3(0.0);
 #if HAS_EMISSION
-        emitted += u_emissionScale * textureLod(u_emission, uvw, 0.0).rgb;
+    emitted += u_emissionScale * textureLod(u_emission, uvw, 0.0).rgb;
 #endif
 #if HAS_MULTIPLE
-        // The light scattered more than once: a source like the emission's, σ_sct,c = k_c σ times
-        // the moments' source toward the camera (multiple_source.glsl; as the CPU reference). The
-        // exact source's program adds it so at every sample; beside a lit volume, which holds it
-        // (bake.comp), the zones' samples in the camera zone do, the others read its bake
-        // (fromBake, below): each sample once.
-        if (fromMoments) emitted += u_k * sigma * multipleSource(x, -d);
+    // The light scattered more than once: a source like the emission's, σ_sct,c = k_c σ times
+    // the moments' source toward the camera (multiple_source.glsl; as the CPU reference). Only
+    // the exact program adds it per sample (the exact source, and the exact zones beside a lit
+    // volume): the lit volume holds it (bake.comp), so the lit program is compiled without it and
+    // the zones' samples get it here, once.
+    emitted += u_k * sigma * multipleSource(x, -d);
 #endif
-        vec3 kappa = kOverA * sigma;
-        vec3 transmittance = exp(-(kOverA * depth + u_interstellar));
-        // Emission constant over the step, integrated exactly (march_shared.glsl).
-        vec3 weight = vec3(emissionStepWeight(kappa.r, len), emissionStepWeight(kappa.g, len),
-                           emissionStepWeight(kappa.b, len));
-        radiance += transmittance * emitted * weight;
-    }
+    vec3 kappa = kOverA * sigma;
+    vec3 transmittance = exp(-(kOverA * depth + u_interstellar));
+    // Emission constant over the step, integrated exactly (march_shared.glsl).
+    vec3 weight = vec3(emissionStepWeight(kappa.r, len), emissionStepWeight(kappa.g, len),
+                       emissionStepWeight(kappa.b, len));
+    radiance += transmittance * emitted * weight;
 #endif
 #if NUM_STARS > 0
     if (sigma > 0.0) {
@@ -198,13 +181,6 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
         vec3 scattered = passLight(dustDepth, depths1, depths2, x, d, nearStar ? len : 0.0, sigma, R, kOverA,
                                    frontDepth, tableCoordinate(sigma * u_voxelLength));
         radiance += scattered * (len / u_voxelLength);  // S per voxel length (DESIGN.md "Table normalization")
-#if HAS_MULTIPLE == 2
-        // Beyond the camera zone, the multiply scattered light as the lit program adds it
-        // (march_shared.glsl's litMultipleFactor: σ ds Ĵ_c exp(−κ_c D_front), the step weight
-        // baked at the voxel's σ), from this camera position's bake: one fetch and three
-        // exponentials where the moments cost three fetches and six (docs/performance.md).
-        if (fromBake) radiance += sigma * len * textureLod(u_multipleLit, uvw, 0.0).rgb * exp(-kOverA * frontDepth);
-#endif
 #else
         // J = σ Ĵ' · litSaturation(τ_c) (bake.comp): Ĵ' from its interpolated logarithm, the
         // table's saturation at this sample's own τ; the front transmittance in the same exp:
@@ -222,9 +198,9 @@ void marchSample(int i, float t0, float ds, vec3 d, float R, vec3 invBox, vec3 k
 // per chunk, at its first sample. A chunk spans less than a block edge, so it stays inside the 3³
 // blocks around that sample, and u_occupancy holds the densest voxel of those (gpu_renderer.cpp).
 // The inner loop then has no per-sample test (a per-sample block test cost 25% on llvmpipe).
-// nearCamera and nearStar as marchSample's (constants at every call). A ray already ended (its
+// nearStar as marchSample's (a constant at every call). A ray already ended (its
 // depth beyond the termination) marches nothing.
-void marchRange(int i, int end, bool nearCamera, bool nearStar, float t0, float ds, vec3 d, float R,
+void marchRange(int i, int end, bool nearStar, float t0, float ds, vec3 d, float R,
                 vec3 invBox, vec3 kOverA, inout vec3 radiance, inout float depth) {
     if (depth > u_terminationDepth) return;
     ivec3 lastOccupancy = textureSize(u_occupancy, 0) - 1;
@@ -240,7 +216,7 @@ void marchRange(int i, int end, bool nearCamera, bool nearStar, float t0, float 
         }
 #endif
         for (; i < chunkEnd; ++i) {
-            marchSample(i, t0, ds, d, R, invBox, kOverA, nearCamera, nearStar, radiance, depth);
+            marchSample(i, t0, ds, d, R, invBox, kOverA, nearStar, radiance, depth);
             // Every channel's transmittance is below the threshold (u_terminationDepth).
             if (depth > u_terminationDepth) i = end;  // ends both loops
         }
@@ -290,12 +266,11 @@ void nearStarSteps(vec3 d, float t0, float ds, float R, int steps, out int nearB
 // without: the near path's code, which on llvmpipe costs every sample of a loop that contains it
 // whether taken or not (docs/performance.md "The star's own voxel"), is only in the loop of the
 // steps that can be near a star.
-void marchSegments(int i, int end, bool nearCamera, int nearBegin, int nearEnd, float t0, float ds, vec3 d,
-                   float R, vec3 invBox, vec3 kOverA, inout vec3 radiance, inout float depth) {
-    marchRange(i, min(end, nearBegin), nearCamera, false, t0, ds, d, R, invBox, kOverA, radiance, depth);
-    marchRange(max(i, nearBegin), min(end, nearEnd), nearCamera, true, t0, ds, d, R, invBox, kOverA, radiance,
-               depth);
-    marchRange(max(i, nearEnd), end, nearCamera, false, t0, ds, d, R, invBox, kOverA, radiance, depth);
+void marchSegments(int i, int end, int nearBegin, int nearEnd, float t0, float ds, vec3 d, float R,
+                   vec3 invBox, vec3 kOverA, inout vec3 radiance, inout float depth) {
+    marchRange(i, min(end, nearBegin), false, t0, ds, d, R, invBox, kOverA, radiance, depth);
+    marchRange(max(i, nearBegin), min(end, nearEnd), true, t0, ds, d, R, invBox, kOverA, radiance, depth);
+    marchRange(max(i, nearEnd), end, false, t0, ds, d, R, invBox, kOverA, radiance, depth);
 }
 
 void main() {
@@ -338,7 +313,6 @@ void main() {
         float tStart = t0 + g_shift;
         // The samples this program marches, [begin, end).
         int begin = 0, end = steps;
-        int nearEnd = 0;  // the samples before it are within the camera zone (u_zoneSplit != 0)
         bool handOff = false;  // the exact program's part of a ray the lit program continues
         if (u_zoneSplit != 0) {
             // The lit volume's exact zones: a ray near a star is the exact program's, whole; the
@@ -347,7 +321,7 @@ void main() {
             bool meets = false;
             for (int s = 0; s < u_zoneStars; ++s)
                 meets = meets || rayMeetsBall(d, t0, t1, u_starPos[s], u_starZone);
-            nearEnd = clamp(int(ceil((u_cameraZone - tStart) / ds - 0.5)), 0, steps);
+            int nearEnd = clamp(int(ceil((u_cameraZone - tStart) / ds - 0.5)), 0, steps);
             if (u_zoneSplit == 1) {
                 if (meets) return;
                 begin = nearEnd;
@@ -364,17 +338,9 @@ void main() {
 #if EXACT_SOURCE && NUM_STARS > 0
         int starBegin, starEnd;  // the steps that may be near a star
         nearStarSteps(d, tStart, ds, R, steps, starBegin, starEnd);
-#if HAS_MULTIPLE == 2
-        // The camera zone's samples, then the rest (each loop compiled for its own source of the
-        // multiply scattered light); a ray that ended in the first skips the second.
-        int split = clamp(nearEnd, begin, end);
-        marchSegments(begin, split, true, starBegin, starEnd, tStart, ds, d, R, invBox, kOverA, radiance, depth);
-        marchSegments(split, end, false, starBegin, starEnd, tStart, ds, d, R, invBox, kOverA, radiance, depth);
+        marchSegments(begin, end, starBegin, starEnd, tStart, ds, d, R, invBox, kOverA, radiance, depth);
 #else
-        marchSegments(begin, end, false, starBegin, starEnd, tStart, ds, d, R, invBox, kOverA, radiance, depth);
-#endif
-#else
-        marchRange(begin, end, false, false, tStart, ds, d, R, invBox, kOverA, radiance, depth);
+        marchRange(begin, end, false, tStart, ds, d, R, invBox, kOverA, radiance, depth);
 #endif
         if (handOff) {
             // A ray the lit program continues: its radiance and depth so far (a depth beyond the
