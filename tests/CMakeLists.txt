@@ -23,6 +23,12 @@ add_test(NAME Bench.RenderQuickPrintsThePapersTableAndBothReferenceKernels
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_render_test.sh $<TARGET_FILE:dustdome>)
 set_tests_properties(Bench.RenderQuickPrintsThePapersTableAndBothReferenceKernels PROPERTIES LABELS "integration;gl" TIMEOUT 300)
 
+# dustdome bench bake: the lit volume's bake alone, a row per star count with and without the
+# object-space multiple scattering; bench render's lit rows with the bake's own time.
+add_test(NAME Bench.BakePrintsEveryStarCountWithAndWithoutMultipleScattering
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_bake_test.sh $<TARGET_FILE:dustdome>)
+set_tests_properties(Bench.BakePrintsEveryStarCountWithAndWithoutMultipleScattering PROPERTIES LABELS "integration;gl" TIMEOUT 300)
+
 # dustdome render against clumsy and hostile use (issue 18): the whole render's memory budget,
 # two renders of one folder kept apart, what a SIGKILL leaves cleaned up, no writes outside the
 # output folder.

@@ -213,7 +213,7 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
                               {"5 stars, exact source", 5, 0, 1.9, true}};
     for (const Config& c : configs) {
         if (c.stars > options.maxStars) continue;
-        RenderBenchRow row{c.name, c.stars, c.multires, c.exact, c.paper, {}, 0, 0, 0, {}};
+        RenderBenchRow row{c.name, c.stars, c.multires, c.exact, c.paper, {}, 0, 0, 0, 0, 0, {}};
         const RenderScene scene = bench.scene(c.stars, *table);
         settings.multiresLevels = c.multires;
         settings.exactSource = c.exact;
@@ -230,7 +230,9 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
         // Every timed frame from a camera moved by a hair (1e-9 pc), as in a fly-through: the lit
         // volume is baked again each time (the bake is part of the frame).
         View moved = view;
-        std::vector<double> ratios, shares;
+        View bakeOnly = view;
+        bakeOnly.region = {0, 0, 0, 0};  // nothing marched: the render is its bake (as bench bake)
+        std::vector<double> ratios, shares, bakes;
         for (int r = 0; r < reps; ++r) {
             const double tt = trivial.run(samples);
             result.trivial.seconds.push_back(tt);
@@ -243,11 +245,22 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
                 t = Clock::now();
                 renderer.render(scene, moved, settings);  // the same camera: no bake
                 shares.push_back(1.0 - since(t) / row.seconds.back());
+                // The bake alone, from the next camera position, to glFinish.
+                bakeOnly.camera.position.x = view.camera.position.x + 1e-9 * (r + 1) + 0.5e-9;
+                glFinish();
+                t = Clock::now();
+                renderer.render(scene, bakeOnly, settings);
+                glFinish();
+                bakes.push_back(since(t));
             }
         }
         row.samplesPerSecond = samples / median(row.seconds);
         row.vsTrivial = median(ratios);
         if (!shares.empty()) row.bakeShare = median(shares);
+        if (!bakes.empty()) {
+            row.bakeSeconds = median(bakes);
+            row.bakeTimedShare = row.bakeSeconds / median(row.seconds);
+        }
         result.rows.push_back(row);
     }
     // The floor of the paper's algorithm: its two fetches per step (the dust and the GPU's own
@@ -390,19 +403,22 @@ std::string formatRenderBench(const RenderBenchResult& r) {
                   "standard errors\n",
                   r.tableError, r.tableErrorInStandardErrors);
     s += line;
-    std::snprintf(line, sizeof line, "%-28s %9s %9s %14s %10s %8s %10s %11s\n", "configuration", "fps",
-                  "paper", "Msamples/s", "vs trivial", "bake", "vs exact", "worst 8x8");
+    std::snprintf(line, sizeof line, "%-28s %9s %9s %14s %10s %8s %8s %9s %10s %11s\n", "configuration", "fps",
+                  "paper", "Msamples/s", "vs trivial", "bake", "bake ms", "bake/fr", "vs exact", "worst 8x8");
     s += line;
     auto row = [&](const RenderBenchRow& w, bool lit, bool paper, double vsTrivial) {
-        char bake[16] = "-", rms[16] = "-", block[16] = "-", fps[16] = "-";
+        char bake[16] = "-", bakeMs[16] = "-", bakeTimed[16] = "-", rms[16] = "-", block[16] = "-", fps[16] = "-";
         if (lit) {
             std::snprintf(bake, sizeof bake, "%.1f%%", 100.0 * w.bakeShare);
+            std::snprintf(bakeMs, sizeof bakeMs, "%.1f", 1e3 * w.bakeSeconds);
+            std::snprintf(bakeTimed, sizeof bakeTimed, "%.1f%%", 100.0 * w.bakeTimedShare);
             std::snprintf(rms, sizeof rms, "%.2f%%", 100.0 * w.errorVsExact.rms);
             std::snprintf(block, sizeof block, "%.2f%%", 100.0 * w.errorVsExact.worstBlock);
         }
         if (paper) std::snprintf(fps, sizeof fps, "%.1f", w.paperFps);
-        std::snprintf(line, sizeof line, "%-28s %9.2f %9s %14.1f %9.1f%% %8s %10s %11s\n", w.name.c_str(),
-                      w.medianFps(), fps, w.samplesPerSecond / 1e6, 100.0 * vsTrivial, bake, rms, block);
+        std::snprintf(line, sizeof line, "%-28s %9.2f %9s %14.1f %9.1f%% %8s %8s %9s %10s %11s\n", w.name.c_str(),
+                      w.medianFps(), fps, w.samplesPerSecond / 1e6, 100.0 * vsTrivial, bake, bakeMs, bakeTimed, rms,
+                      block);
         s += line;
     };
     for (const RenderBenchRow& w : r.rows) row(w, !w.exactSource, true, w.vsTrivial);
@@ -410,7 +426,8 @@ std::string formatRenderBench(const RenderBenchResult& r) {
     row(r.trivial, false, false, 1.0);
     s += "(vs trivial: median over repetitions of the trivial kernel's time over the row's, each "
          "pair timed back to back; every frame from a moved camera, so the lit volume's bake is in "
-         "it; bake: its share of the frame; vs exact, worst 8x8: the image's relative RMS error "
+         "it; bake: its share of the frame (1 - a frame without a bake over one with it); bake ms: the bake "
+         "alone (an empty region's render, to glFinish), and bake/fr its median over the frame's median; vs exact, worst 8x8: the image's relative RMS error "
          "against the exact per-sample source (exact source rows, the paper's kernel), over the "
          "image and in its worst 8x8 block; Msamples/s counts the level-0 steps without skipping; "
          "the two-fetch floor is the paper's per-step texture fetches alone, dust and table, the "

@@ -42,6 +42,11 @@ struct RenderBenchRow {
     // against one whose did not, the median of the pairs), and the image's error against the
     // exact per-sample kernel's.
     double bakeShare = 0;
+    // The bake alone (a render of an empty region from a moved camera, to glFinish; as bench
+    // bake), the median, and that over the frame's median time: a direct measurement of its
+    // share, where bakeShare is a difference of two frames' times (noisy on a loaded machine).
+    double bakeSeconds = 0;
+    double bakeTimedShare = 0;
     ImageError errorVsExact;
 };
 
