@@ -6,12 +6,15 @@
 #include "dustdome/gl/buffer.h"
 #include "dustdome/gl/shader.h"
 #include "dustdome/optics/extinction.h"
+#include "dustdome/optics/phase_function.h"
 #include "dustdome/optics/table_cache.h"
 #include "dustdome/render/channel_table.h"
 #include "dustdome/render/cpu_renderer.h"
 #include "dustdome/render/gpu_renderer.h"
+#include "dustdome/render/multiple_scattering.h"
 #include "dustdome/render/scene_preparer.h"
 #include "dustdome/volumes/generator.h"
+#include "lit_volume.h"
 #include "march_shared.h"
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -23,6 +26,7 @@
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <optional>
 
 namespace dustdome::render_shaders {
 std::span<const EmbeddedFile> embeddedFiles();
@@ -209,7 +213,7 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
                               {"5 stars, exact source", 5, 0, 1.9, true}};
     for (const Config& c : configs) {
         if (c.stars > options.maxStars) continue;
-        RenderBenchRow row{c.name, c.stars, c.multires, c.exact, c.paper, {}, 0, 0, 0, {}};
+        RenderBenchRow row{c.name, c.stars, c.multires, c.exact, c.paper, {}, 0, 0, 0, 0, 0, {}};
         const RenderScene scene = bench.scene(c.stars, *table);
         settings.multiresLevels = c.multires;
         settings.exactSource = c.exact;
@@ -226,7 +230,9 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
         // Every timed frame from a camera moved by a hair (1e-9 pc), as in a fly-through: the lit
         // volume is baked again each time (the bake is part of the frame).
         View moved = view;
-        std::vector<double> ratios, shares;
+        View bakeOnly = view;
+        bakeOnly.region = {0, 0, 0, 0};  // nothing marched: the render is its bake (as bench bake)
+        std::vector<double> ratios, shares, bakes;
         for (int r = 0; r < reps; ++r) {
             const double tt = trivial.run(samples);
             result.trivial.seconds.push_back(tt);
@@ -239,11 +245,22 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
                 t = Clock::now();
                 renderer.render(scene, moved, settings);  // the same camera: no bake
                 shares.push_back(1.0 - since(t) / row.seconds.back());
+                // The bake alone, from the next camera position, to glFinish.
+                bakeOnly.camera.position.x = view.camera.position.x + 1e-9 * (r + 1) + 0.5e-9;
+                glFinish();
+                t = Clock::now();
+                renderer.render(scene, bakeOnly, settings);
+                glFinish();
+                bakes.push_back(since(t));
             }
         }
         row.samplesPerSecond = samples / median(row.seconds);
         row.vsTrivial = median(ratios);
         if (!shares.empty()) row.bakeShare = median(shares);
+        if (!bakes.empty()) {
+            row.bakeSeconds = median(bakes);
+            row.bakeTimedShare = row.bakeSeconds / median(row.seconds);
+        }
         result.rows.push_back(row);
     }
     // The floor of the paper's algorithm: its two fetches per step (the dust and the GPU's own
@@ -269,6 +286,75 @@ RenderBenchResult runRenderBench(const RenderBenchOptions& options) {
     result.trivial.samplesPerSecond = samples / median(result.trivial.seconds);
     result.trivial.vsTrivial = 1.0;
     return result;
+}
+
+BakeBenchResult runBakeBench(const BakeBenchOptions& options) {
+    BakeBenchResult result;
+    result.renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+    result.resolution = options.resolution;
+    result.repetitions = options.repetitions;
+    const BenchScene bench(options.resolution, 5);
+    optics::ScatteringTableCache cache;
+    const auto table = cache.get(optics::ScatteringTableParams{});  // a = g = 0.6, 1000 x 72
+    {
+        const volumes::DustGrid occ = occupancyGrid(bench.dust, GpuRenderer::k_occupancyBlock);
+        std::size_t occupied = 0;
+        for (float v : occ.values()) occupied += v > 0.0f ? 1 : 0;
+        result.occupiedFraction = double(occupied) / double(occ.values().size());
+    }
+    const RenderCamera camera{{0, 0, 3.2}, glm::dmat3(1.0)};
+    View view = perspectiveView(camera, 40, 64, 64);
+    view.region = {0, 0, 0, 0};  // nothing marched: the render is its bake
+    GpuRenderer renderer;
+    if (!options.shaderRoot.empty()) renderer.setShaderSourceRoot(options.shaderRoot);
+    MarchSettings settings = presetSettings(scene::QualityPreset::Draft);
+    settings.drawStars = false;
+    // The multiple scattering only for its moments' presence in the bake: its photons do not
+    // change the bake's work, so a small solution does.
+    MultipleScatteringParams mp;
+    mp.photons = 20000;
+    std::optional<MultipleScattering> ms;
+    for (const bool multiple : {false, true}) {
+        if (multiple && !options.multiple) continue;
+        for (int stars = 1; stars <= 5; ++stars) {
+            RenderScene scene = bench.scene(stars, *table);
+            if (multiple) {
+                if (!ms) ms = computeMultipleScattering(bench.scene(5, *table), optics::HenyeyGreenstein(0.6), mp);
+                scene.multipleScattering = &*ms;
+            }
+            BakeBenchRow row{stars, multiple, {}};
+            View moved = view;
+            for (int r = -1; r < options.repetitions; ++r) {  // r = -1: uploads and compilation
+                moved.camera.position.x = view.camera.position.x + 1e-9 * (r + 2);
+                glFinish();
+                const auto t = Clock::now();
+                renderer.render(scene, moved, settings);
+                glFinish();
+                if (r >= 0) row.seconds.push_back(since(t));
+            }
+            result.rows.push_back(row);
+        }
+    }
+    return result;
+}
+
+std::string formatBakeBench(const BakeBenchResult& r) {
+    std::string s = "renderer: " + r.renderer + "\n";
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "the lit volume's bake of a %d^3 nebula (%.1f%% of its voxels in occupied blocks), median "
+                  "of %d bakes, each to glFinish\n",
+                  r.resolution, 100.0 * r.occupiedFraction, r.repetitions);
+    s += line;
+    std::snprintf(line, sizeof line, "%-6s %-10s %10s %10s %10s\n", "stars", "multiple", "ms", "min ms", "max ms");
+    s += line;
+    for (const BakeBenchRow& w : r.rows) {
+        const auto [lo, hi] = std::minmax_element(w.seconds.begin(), w.seconds.end());
+        std::snprintf(line, sizeof line, "%-6d %-10s %10.1f %10.1f %10.1f\n", w.stars, w.multiple ? "object" : "-",
+                      1e3 * median(w.seconds), 1e3 * *lo, 1e3 * *hi);
+        s += line;
+    }
+    return s;
 }
 
 ImageError imageError(const image::Image& image, const image::Image& reference, int blockSize) {
@@ -317,19 +403,22 @@ std::string formatRenderBench(const RenderBenchResult& r) {
                   "standard errors\n",
                   r.tableError, r.tableErrorInStandardErrors);
     s += line;
-    std::snprintf(line, sizeof line, "%-28s %9s %9s %14s %10s %8s %10s %11s\n", "configuration", "fps",
-                  "paper", "Msamples/s", "vs trivial", "bake", "vs exact", "worst 8x8");
+    std::snprintf(line, sizeof line, "%-28s %9s %9s %14s %10s %8s %8s %9s %10s %11s\n", "configuration", "fps",
+                  "paper", "Msamples/s", "vs trivial", "bake", "bake ms", "bake/fr", "vs exact", "worst 8x8");
     s += line;
     auto row = [&](const RenderBenchRow& w, bool lit, bool paper, double vsTrivial) {
-        char bake[16] = "-", rms[16] = "-", block[16] = "-", fps[16] = "-";
+        char bake[16] = "-", bakeMs[16] = "-", bakeTimed[16] = "-", rms[16] = "-", block[16] = "-", fps[16] = "-";
         if (lit) {
             std::snprintf(bake, sizeof bake, "%.1f%%", 100.0 * w.bakeShare);
+            std::snprintf(bakeMs, sizeof bakeMs, "%.1f", 1e3 * w.bakeSeconds);
+            std::snprintf(bakeTimed, sizeof bakeTimed, "%.1f%%", 100.0 * w.bakeTimedShare);
             std::snprintf(rms, sizeof rms, "%.2f%%", 100.0 * w.errorVsExact.rms);
             std::snprintf(block, sizeof block, "%.2f%%", 100.0 * w.errorVsExact.worstBlock);
         }
         if (paper) std::snprintf(fps, sizeof fps, "%.1f", w.paperFps);
-        std::snprintf(line, sizeof line, "%-28s %9.2f %9s %14.1f %9.1f%% %8s %10s %11s\n", w.name.c_str(),
-                      w.medianFps(), fps, w.samplesPerSecond / 1e6, 100.0 * vsTrivial, bake, rms, block);
+        std::snprintf(line, sizeof line, "%-28s %9.2f %9s %14.1f %9.1f%% %8s %8s %9s %10s %11s\n", w.name.c_str(),
+                      w.medianFps(), fps, w.samplesPerSecond / 1e6, 100.0 * vsTrivial, bake, bakeMs, bakeTimed, rms,
+                      block);
         s += line;
     };
     for (const RenderBenchRow& w : r.rows) row(w, !w.exactSource, true, w.vsTrivial);
@@ -337,7 +426,8 @@ std::string formatRenderBench(const RenderBenchResult& r) {
     row(r.trivial, false, false, 1.0);
     s += "(vs trivial: median over repetitions of the trivial kernel's time over the row's, each "
          "pair timed back to back; every frame from a moved camera, so the lit volume's bake is in "
-         "it; bake: its share of the frame; vs exact, worst 8x8: the image's relative RMS error "
+         "it; bake: its share of the frame (1 - a frame without a bake over one with it); bake ms: the bake "
+         "alone (an empty region's render, to glFinish), and bake/fr its median over the frame's median; vs exact, worst 8x8: the image's relative RMS error "
          "against the exact per-sample source (exact source rows, the paper's kernel), over the "
          "image and in its worst 8x8 block; Msamples/s counts the level-0 steps without skipping; "
          "the two-fetch floor is the paper's per-step texture fetches alone, dust and table, the "

@@ -35,10 +35,21 @@ namespace dustdome::render {
 
 namespace {
 
-// Voxels per bake.comp invocation (its BAKE_RUN), a run along z: on llvmpipe one invocation per
-// voxel spent more in the dispatch than in the bake (docs/performance.md "The lit volume"; runs
-// of 1, 2, 4, 8, 16, 32 measured, 16 the fastest).
-constexpr int k_bakeRun = 16;
+// The occupancy blocks that bake.comp bakes (its u_blocks): those whose 3³ block neighbourhood
+// holds dust, x | y << 10 | z << 20 in blocks. On llvmpipe a test per voxel in the shader cost as
+// much as skipping saved (both sides of a branch run), so the bake's work is only dispatched for
+// these (docs/performance.md "The lit volume").
+std::vector<std::uint32_t> occupiedBlocks(const volumes::DustGrid& occupancy) {
+    const volumes::GridDims& b = occupancy.dims();
+    DD_CHECK(b.nx <= 1024 && b.ny <= 1024 && b.nz <= 1024);
+    std::vector<std::uint32_t> blocks;
+    for (int z = 0; z < b.nz; ++z)
+        for (int y = 0; y < b.ny; ++y)
+            for (int x = 0; x < b.nx; ++x)
+                if (occupancy.at(x, y, z) > 0.0f)
+                    blocks.push_back(std::uint32_t(x) | std::uint32_t(y) << 10 | std::uint32_t(z) << 20);
+    return blocks;
+}
 
 gl::Texture makeTexture(GLenum target) {
     GLuint id = 0;
@@ -115,17 +126,17 @@ struct GpuRenderer::Impl {
     // HAS_MULTIPLE, exact source, the view's ray generator's shader), compiled when first needed;
     // one bake program per star count and multiple scattering (folded into the first pass's lit
     // volume).
-    std::map<std::tuple<int, bool, int, bool, std::string>, gl::ComputeProgram> marchPrograms;
+    std::map<std::tuple<int, bool, bool, bool, std::string>, gl::ComputeProgram> marchPrograms;
     std::map<std::pair<int, bool>, gl::ComputeProgram> bakePrograms;
 
-    const gl::ComputeProgram& marchProgram(int stars, bool withEmission, int multipleMode, bool exact,
+    const gl::ComputeProgram& marchProgram(int stars, bool withEmission, bool withMultiple, bool exact,
                                            const RayGenerator* rays) {
-        const auto key = std::tuple{stars, withEmission, multipleMode, exact, rays ? std::string(rays->shaderName()) : std::string()};
+        const auto key = std::tuple{stars, withEmission, withMultiple, exact, rays ? std::string(rays->shaderName()) : std::string()};
         auto it = marchPrograms.find(key);
         if (it == marchPrograms.end()) {
             const gl::ShaderDefines defines{{"NUM_STARS", std::to_string(stars)},
                                             {"HAS_EMISSION", withEmission ? "1" : "0"},
-                                            {"HAS_MULTIPLE", std::to_string(multipleMode)},
+                                            {"HAS_MULTIPLE", withMultiple ? "1" : "0"},
                                             {"EXACT_SOURCE", exact ? "1" : "0"}};
             it = marchPrograms.emplace(key, gl::ComputeProgram(library, "render/march.comp", defines, raysAliases(rays))).first;
         }
@@ -180,7 +191,7 @@ struct GpuRenderer::Impl {
                                       gl::ComputeProgram(library, "render/bake.comp",
                                                                 {{"NUM_STARS", std::to_string(stars)},
                                                                  {"HAS_MULTIPLE", withMultiple ? "1" : "0"},
-                                                                 {"BAKE_RUN", std::to_string(k_bakeRun)}})).first;
+                                                                 {"BLOCK_EDGE", std::to_string(k_occupancyBlock)}})).first;
         return it->second;
     }
 
@@ -190,15 +201,17 @@ struct GpuRenderer::Impl {
         std::uint64_t dust = 0;  // the level's dust generation
         gl::Texture occupancy;
         glm::dvec3 occupancyBlock{1.0};
+        gl::Buffer occupiedBlocks;  // bake.comp's u_blocks (occupiedBlocks)
+        int occupiedBlockCount = 0;
     };
     // The lit volume of one level and pass (bake.comp), baked again when what it depends on
     // changes: the camera's position, the pass's stars, the dust, the optics, the table.
     struct LitTextures {
         std::uint64_t key = 0;
         gl::Texture texture;  // RGBA32F
-        // The first pass's multiply scattered part of it alone (bake.comp's u_multipleOut),
-        // RGBA32F, for the exact zones' samples; none without multiple scattering.
-        gl::Texture multiple;
+        // The dust generation whose empty blocks the textures hold cleared (the floor, σ 0):
+        // the bake writes the occupied blocks only.
+        std::uint64_t clearedDust = 0;
         volumes::GridDims dims;
         LitScales scales;
     };
@@ -317,6 +330,7 @@ void GpuRenderer::setShaderSourceRoot(const std::filesystem::path& root) {
     m_impl->library.setSourceRoot(root);
     m_impl->marchPrograms.clear();
     m_impl->backgroundPrograms.clear();
+    m_impl->bakePrograms.clear();
     m_impl->addProgram.reset();
     m_impl->multiresProgram.reset();
 }
@@ -381,7 +395,11 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
         const volumes::DustGrid& dust = scene.dust->level(i);
         Impl::LevelTextures& t = m.levels[std::size_t(i)];
         if (t.dust == dust.generation()) continue;
-        t.occupancy = upload3D(occupancyGrid(dust, k_occupancyBlock), GL_NEAREST);
+        const volumes::DustGrid occupancy = occupancyGrid(dust, k_occupancyBlock);
+        t.occupancy = upload3D(occupancy, GL_NEAREST);
+        const std::vector<std::uint32_t> blocks = occupiedBlocks(occupancy);
+        t.occupiedBlockCount = int(blocks.size());
+        t.occupiedBlocks = blocks.empty() ? gl::Buffer() : gl::Buffer::withData(std::span<const std::uint32_t>(blocks));
         t.occupancyBlock = dust.voxelSize() * double(k_occupancyBlock);
         t.dust = dust.generation();
     }
@@ -562,15 +580,18 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
                         lit->texture = makeTexture(GL_TEXTURE_3D);
                         glTextureStorage3D(lit->texture.id(), 1, GL_RGBA32F, n.nx, n.ny, n.nz);
                         setFilter(lit->texture.id(), GL_LINEAR);
-                        lit->multiple = gl::Texture();
                         lit->dims = n;
+                        lit->clearedDust = 0;
                     }
-                    if (multiple && !lit->multiple.id()) {
-                        lit->multiple = makeTexture(GL_TEXTURE_3D);
-                        glTextureStorage3D(lit->multiple.id(), 1, GL_RGBA32F, n.nx, n.ny, n.nz);
-                        setFilter(lit->multiple.id(), GL_LINEAR);
+                    if (lit->clearedDust != dust.generation()) {
+                        // What the bake does not write: the voxels of the blocks without dust
+                        // around, which the march skips (bake.comp), as the per-voxel test in the
+                        // bake stored them before: the floor and σ 0.
+                        const float floor[4] = {float(march::k_litLogFloor), float(march::k_litLogFloor),
+                                                float(march::k_litLogFloor), 0.0f};
+                        glClearTexImage(lit->texture.id(), 0, GL_RGBA, GL_FLOAT, floor);
+                        lit->clearedDust = dust.generation();
                     }
-                    if (!multiple) lit->multiple = gl::Texture();
                     const double step = settings.stepVoxels * dust.voxelLength();
                     lit->scales = litScales(scene, level, {first, count}, m.storedRatio, m.saturationSlope, step);
                     const gl::ComputeProgram& bake = m.bakeProgram(count, multiple);
@@ -587,11 +608,14 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
                     glUniform1f(bake.uniform("u_logScale"), lit->scales.logScale);
                     const glm::vec3 saturation = glm::vec3(m.saturationSlope * dust.voxelLength()) * k;
                     glUniform3fv(bake.uniform("u_saturation"), 1, glm::value_ptr(saturation));
-                    glUniform1i(bake.uniform("u_blockEdge"), k_occupancyBlock);
-                    glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
+                    const Impl::LevelTextures& lt = m.levels[std::size_t(level)];
+                    glUniform1i(bake.uniform("u_blockCount"), lt.occupiedBlockCount);
+                    if (lt.occupiedBlocks.id()) lt.occupiedBlocks.bindStorage(0);
                     glBindImageTexture(0, lit->texture.id(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
-                    if (multiple) glBindImageTexture(1, lit->multiple.id(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
-                    glDispatchCompute(GLuint((n.nx + 127) / 128), GLuint((n.ny + 1) / 2), GLuint((n.nz + k_bakeRun - 1) / k_bakeRun));
+                    // One work group per occupied block, in rows of at most 65535 (GL 4.5's
+                    // guaranteed GL_MAX_COMPUTE_WORK_GROUP_COUNT).
+                    const int groups = lt.occupiedBlockCount, row = std::min(groups, 65535);
+                    if (groups > 0) glDispatchCompute(GLuint(row), GLuint((groups + row - 1) / row), 1);
                     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
                     lit->key = key.value();
                     ++m_stats.litBakes;
@@ -602,13 +626,13 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
             }
             if (w == 0 || h == 0) continue;
             // One march program over the region; zoneSplit as march.comp's u_zoneSplit.
-            // The lit program reads the multiple scattering from the lit volume; the exact one
-            // beside it from the moments in the camera zone and from that bake's multiply
-            // scattered part alone beyond it, and without a lit volume from the moments at every
-            // sample (march.comp's HAS_MULTIPLE).
+            // The lit program reads the multiple scattering from the lit volume; the exact one,
+            // beside it (the zones) or without it, from the moments at every sample (march.comp's
+            // HAS_MULTIPLE; the lit volume keeps no copy of its multiply scattered part alone for
+            // the zones: 16 bytes more per voxel, docs/rendering.md "The lit volume").
             auto march = [&](bool exactProgram, int zoneSplit) {
-                const int multipleMode = !(multiple && exactProgram) ? 0 : lit ? 2 : 1;
-                const gl::ComputeProgram& prog = m.marchProgram(count, emission, multipleMode, exactProgram, lv.rays.get());
+                const bool withMultiple = multiple && exactProgram;
+                const gl::ComputeProgram& prog = m.marchProgram(count, emission, withMultiple, exactProgram, lv.rays.get());
                 prog.use();
                 setSource(prog);
                 auto loc = [&](const char* name) { return prog.uniform(name); };
@@ -640,8 +664,7 @@ GpuRenderer::Marched GpuRenderer::march(const RenderScene& scene, const View& vi
                 glBindTextureUnit(1, emission ? m.emission.id() : m.dummy3D.id());
                 glBindTextureUnit(3, m.levels[std::size_t(level)].occupancy.id());
                 glBindTextureUnit(6, lit ? lit->texture.id() : m.dummy3D.id());
-                if (multipleMode != 0) setMultiple(prog);
-                if (multipleMode == 2) glBindTextureUnit(10, lit->multiple.id());
+                if (withMultiple) setMultiple(prog);
                 glDispatchCompute(GLuint((w + 7) / 8), GLuint((h + 7) / 8), 1);
                 ++m_stats.dispatches;
             };

@@ -42,6 +42,11 @@ struct RenderBenchRow {
     // against one whose did not, the median of the pairs), and the image's error against the
     // exact per-sample kernel's.
     double bakeShare = 0;
+    // The bake alone (a render of an empty region from a moved camera, to glFinish; as bench
+    // bake), the median, and that over the frame's median time: a direct measurement of its
+    // share, where bakeShare is a difference of two frames' times (noisy on a loaded machine).
+    double bakeSeconds = 0;
+    double bakeTimedShare = 0;
     ImageError errorVsExact;
 };
 
@@ -79,6 +84,35 @@ struct RenderBenchOptions {
 RenderBenchResult runRenderBench(const RenderBenchOptions& options);
 
 std::string formatRenderBench(const RenderBenchResult& r);
+
+// `dustdome bench bake`: the lit volume's bake alone (issue 19; docs/performance.md "The lit
+// volume"), per star count of the pass, with and without the object-space multiple scattering in
+// it: a render of an empty region from a camera moved by a hair bakes and marches nothing, timed
+// to glFinish.
+struct BakeBenchOptions {
+    int resolution = 128;  // nebula voxels per edge
+    int repetitions = 7;   // timed bakes per row (median)
+    bool multiple = true;  // also the rows with the object-space multiple scattering baked in
+    // Non-empty: bake.comp from this source tree (shader development: a variant's time).
+    std::filesystem::path shaderRoot;
+};
+
+struct BakeBenchRow {
+    int stars = 1;
+    bool multiple = false;
+    std::vector<double> seconds;  // one bake each
+};
+
+struct BakeBenchResult {
+    std::string renderer;  // GL_RENDERER
+    int resolution = 0, repetitions = 0;
+    double occupiedFraction = 0;  // level-0 voxels inside occupancy blocks with dust around
+    std::vector<BakeBenchRow> rows;
+};
+
+// Needs a current GL context.
+BakeBenchResult runBakeBench(const BakeBenchOptions& options);
+std::string formatBakeBench(const BakeBenchResult& r);
 
 // `dustdome bench presets`.
 struct PresetBenchOptions {
