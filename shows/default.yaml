@@ -59,9 +59,9 @@ quality:
   preset: draft
   # Single scattering with the table's in-voxel multiple scattering, as the draft preset was
   # before the object-space source (docs/rendering.md "Multiple scattering"): the camera flies
-  # through the B1V star's exact zone, where that source still costs the march, and the 20
-  # frames take 1.26 times the hierarchy's CPU with it, about 65 s on a quiet machine against
-  # the demo's 60 s (docs/performance.md "The exact zones read the bake").
+  # through the B1V star's exact zone, where that source still costs the march. On a quiet
+  # machine the 20 frames took 38.9 s (61 CPU s) as they are and 54.2 s (87 CPU s) with
+  # `object`, against the demo's 60 s (docs/performance.md "The demo, seventh session").
   multiple_scattering: hierarchy
 output:
   directory: ../renders/default
