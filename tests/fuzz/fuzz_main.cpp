@@ -16,7 +16,8 @@
 //   error   an exception other than dustdome::Error escaped;
 //   slow    an input took longer than --max-input-seconds (issue 18: every show under 10 MB and
 //           every volume or FITS file is accepted or refused in under 1 s), in wall time or in
-//           this process's CPU time where that is less (the load of other processes not counted);
+//           CPU time (this process's and its children's) where that is less, the load of other
+//           processes not counted;
 //   hang    an input ran past 10 x --max-input-seconds (+10 s) and was stopped by an alarm.
 // Exit status: 0 when no input failed, 1 otherwise.
 #include "fuzz_targets.h"
@@ -24,8 +25,8 @@
 #include "dustdome/base/atomic_file.h"
 
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/time.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -45,11 +46,16 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-// CPU seconds used by this process, all threads (POSIX CLOCK_PROCESS_CPUTIME_ID).
+// CPU seconds used by this process (all threads) and by its children that have been waited
+// for (getrusage: RUSAGE_SELF and RUSAGE_CHILDREN, user and system): a volume is read in a
+// child process (base/contained.h), whose time is the input's too.
 double processCpuSeconds() {
-    timespec ts{};
-    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+    auto seconds = [](int who) {
+        rusage u{};
+        getrusage(who, &u);
+        return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+    };
+    return seconds(RUSAGE_SELF) + seconds(RUSAGE_CHILDREN);
 }
 
 // The input being run, for the crash handlers (which may use only async-signal-safe calls).
@@ -346,10 +352,11 @@ int run(int argc, char** argv) {
             failed("error", "an exception of unknown type");
         }
         armAlarm(0);
-        // The input's own cost: its wall time, or its process CPU time where that is less. On a
-        // shared machine (CI runs the suite two tests at a time) the wall clock also counts
-        // the time other processes held the cores; a multithreaded read (OpenVDB's TBB) has a CPU
-        // time above its wall time, and the wall time is then what it took.
+        // The input's own cost: its wall time, or its CPU time (this process's and its reading
+        // child's) where that is less. On a shared machine (CI runs the suite two tests at a
+        // time) the wall clock also counts the time other processes held the cores; a
+        // multithreaded read (OpenVDB's TBB) has a CPU time above its wall time, and the wall
+        // time is then what it took.
         const double t = std::min(std::chrono::duration<double>(Clock::now() - t0).count(),
                                   processCpuSeconds() - cpu0);
         if (t > maxInputSeconds) {

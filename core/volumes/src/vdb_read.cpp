@@ -91,15 +91,18 @@ Volume readVdb(const std::filesystem::path& path, const VolumeReadOptions& optio
     // itself (OpenVDB compresses a 2 KiB leaf to no less than its 64-byte mask and a blosc
     // header, under 1/16), plus one chunk and the libraries' working space; a corrupt file that
     // asks for more (a 25 KiB file grew to 9 GB in 20 s) fails at once. Time: far more than a
-    // valid file needs to be decoded, 0.25 s of CPU and 1 s per 32 MiB (OpenVDB reads 100 MB in
+    // valid file needs to be decoded, 0.5 s of CPU and 1 s per 32 MiB (OpenVDB reads 100 MB in
     // about 1 s on the 2-core test machine); readInChild adds the time to copy the voxels once
-    // it knows how many. A corrupt 25 KiB file looped in OpenVDB's reader until stopped.
+    // it knows how many. A corrupt 25 KiB file looped in OpenVDB's reader until stopped. The
+    // floor was 0.25 s: the memory bomb fixture's child, faulting in its 285.6 MiB, uses about
+    // 0.2 s of CPU, and beside another test of the suite its CPU limit fired before its memory
+    // limit (2 of 3 suite runs, 2026-12-18); 0.5 s still refuses a loop within issue 18's 1 s.
     std::error_code ec;
     const std::uint64_t fileBytes = std::filesystem::file_size(path, ec);
     const std::uint64_t childMemory =
         std::min(options.budget.bytes(), (std::uint64_t{256} << 20) + 64 * fileBytes +
                                              std::uint64_t(k_vdbChunkVoxels) * 28);
-    const double childSeconds = 0.25 + double(fileBytes) / double(std::uint64_t{32} << 20);
+    const double childSeconds = 0.5 + double(fileBytes) / double(std::uint64_t{32} << 20);
     ContainedTask child([&](int fd) { return readVdbInChild(path, options, childMemory, fd); },
                         childMemory, childSeconds, /*silent=*/true);
     // How the child ended, in words that do not depend on the heap it inherited: a corrupt
