@@ -35,6 +35,21 @@ namespace dustdome::render {
 
 namespace {
 
+// The RGBA texels of an image's rectangle (at least 3 channels; alpha 1 where it has none), row
+// by row, as glTextureSubImage* takes them.
+std::vector<float> rgbaTexels(const image::Image& img, const image::PixelRect& rect) {
+    DD_CHECK(img.channelCount() >= 3 && rect.x0 >= 0 && rect.y0 >= 0 && rect.x1 <= img.width && rect.y1 <= img.height);
+    const int w = rect.x1 - rect.x0, h = rect.y1 - rect.y0;
+    const std::size_t channels = img.channelCount();
+    std::vector<float> rgba(std::size_t(w) * std::size_t(h) * 4);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (std::size_t c = 0; c < 4; ++c)
+                rgba[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c] =
+                    c < channels ? img.at(rect.x0 + x, rect.y0 + y, c) : 1.0f;
+    return rgba;
+}
+
 // The occupancy blocks that bake.comp bakes (its u_blocks): those whose 3³ block neighbourhood
 // holds dust, x | y << 10 | z << 20 in blocks. On llvmpipe a test per voxel in the shader cost as
 // much as skipping saved (both sides of a branch run), so the bake's work is only dispatched for
@@ -168,12 +183,8 @@ struct GpuRenderer::Impl {
     std::uint64_t backgroundGeneration = 0;
     void uploadBackground(const image::Image& bg) {
         if (background.id() && backgroundGeneration == bg.generation.value()) return;
-        DD_CHECK(bg.channelCount() >= 3 && bg.width >= 1 && bg.height >= 1);
-        std::vector<float> rgba(std::size_t(bg.width) * std::size_t(bg.height) * 4, 0.0f);
-        for (int y = 0; y < bg.height; ++y)
-            for (int x = 0; x < bg.width; ++x)
-                for (std::size_t c = 0; c < 3; ++c)
-                    rgba[(std::size_t(y) * std::size_t(bg.width) + std::size_t(x)) * 4 + c] = bg.at(x, y, c);
+        DD_CHECK(bg.width >= 1 && bg.height >= 1);
+        const std::vector<float> rgba = rgbaTexels(bg, {0, 0, bg.width, bg.height});
         background = makeTexture(GL_TEXTURE_2D);
         glTextureStorage2D(background.id(), 1, GL_RGBA32F, bg.width, bg.height);
         glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
@@ -367,13 +378,7 @@ void writeImageRect(unsigned texture, int layer, const image::Image& img, const 
     DD_CHECK(img.channelCount() >= 3 && rect.x0 >= 0 && rect.y0 >= 0 && rect.x1 <= img.width && rect.y1 <= img.height);
     if (rect.empty()) return;
     const int w = rect.x1 - rect.x0, h = rect.y1 - rect.y0;
-    const std::size_t channels = img.channelCount();
-    std::vector<float> rgba(std::size_t(w) * std::size_t(h) * 4);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x)
-            for (std::size_t c = 0; c < 4; ++c)
-                rgba[(std::size_t(y) * std::size_t(w) + std::size_t(x)) * 4 + c] =
-                    c < channels ? img.at(rect.x0 + x, rect.y0 + y, c) : 1.0f;
+    const std::vector<float> rgba = rgbaTexels(img, rect);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
     glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
     glTextureSubImage3D(texture, 0, rect.x0, rect.y0, layer, w, h, 1, GL_RGBA, GL_FLOAT, rgba.data());
